@@ -1,0 +1,167 @@
+"""Coefficient tables: load, validate, look up by lambda (no numpy).
+
+Schema ``homing-coefficients/1`` (YAML)::
+
+    schema: homing-coefficients/1
+    name: <text>
+    provenance: {source: ..., ...}          # mapping, required
+    series_order: N                          # integer >= 1
+    angle_convention: bearing_from_recovery_point
+    saturation: {lower: -60.0, upper: 60.0}
+    scenario: {...}                          # optional, what it was optimised for
+    rows:
+      - lambda: 0.05                         # unique, 0 < lambda < 1
+        theta: [b0, b1, c1, ..., bN, cN]     # 2N + 1 finite numbers
+        ...                                  # optional per-row extras kept as-is
+
+Any defect raises CoefficientFileError with one line naming the file, the row
+and the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+SCHEMA = "homing-coefficients/1"
+ANGLE_CONVENTION = "bearing_from_recovery_point"
+#: Two lambdas closer than this are the same row.
+LAMBDA_TOLERANCE = 1e-9
+
+
+class CoefficientFileError(ValueError):
+    """A coefficient file that cannot be used; the message is one line."""
+
+
+@dataclass(frozen=True)
+class CoefficientRow:
+    lam: float
+    theta: tuple[float, ...]
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class CoefficientTable:
+    path: str
+    name: str
+    series_order: int
+    lower: float
+    upper: float
+    rows: tuple[CoefficientRow, ...]
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+    scenario: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def lambdas(self) -> tuple[float, ...]:
+        return tuple(row.lam for row in self.rows)
+
+    def row(self, lam: float) -> CoefficientRow:
+        """The row for ``lam``; KeyError listing the available lambdas otherwise."""
+        for row in self.rows:
+            if abs(row.lam - lam) <= LAMBDA_TOLERANCE:
+                return row
+        have = ", ".join(f"{x:g}" for x in self.lambdas)
+        raise KeyError(f"{self.path}: no row for lambda={lam:g}; it has lambda in [{have}]")
+
+
+def _fail(path: str, where: str, message: str) -> CoefficientFileError:
+    return CoefficientFileError(f"{path}: {where}: {message}")
+
+
+def _number(value: Any) -> float | None:
+    """A finite float, or None (bools are not numbers here)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def parse_table(document: Any, path: str = "<memory>") -> CoefficientTable:
+    """Validate a parsed YAML document and build the table."""
+    if not isinstance(document, dict):
+        raise _fail(path, "top level", "expected a mapping")
+    for key in ("schema", "provenance", "series_order", "angle_convention", "saturation", "rows"):
+        if key not in document:
+            raise _fail(path, key, "required field is missing")
+    if document["schema"] != SCHEMA:
+        raise _fail(path, "schema", f"expected {SCHEMA!r}, got {document['schema']!r}")
+    if not isinstance(document["provenance"], dict) or not document["provenance"]:
+        raise _fail(path, "provenance", "expected a non-empty mapping")
+    order = document["series_order"]
+    if isinstance(order, bool) or not isinstance(order, int) or order < 1:
+        raise _fail(path, "series_order", f"expected an integer >= 1, got {order!r}")
+    if document["angle_convention"] != ANGLE_CONVENTION:
+        raise _fail(path, "angle_convention",
+                    f"expected {ANGLE_CONVENTION!r}, got {document['angle_convention']!r}")
+    saturation = document["saturation"]
+    if not isinstance(saturation, dict):
+        raise _fail(path, "saturation", "expected a mapping with lower and upper")
+    lower, upper = _number(saturation.get("lower")), _number(saturation.get("upper"))
+    if lower is None or upper is None or not lower < upper:
+        raise _fail(path, "saturation",
+                    f"expected finite lower < upper, got {saturation.get('lower')!r}, {saturation.get('upper')!r}")
+    scenario = document.get("scenario", {})
+    if not isinstance(scenario, dict):
+        raise _fail(path, "scenario", "expected a mapping")
+    raw_rows = document["rows"]
+    if not isinstance(raw_rows, list) or not raw_rows:
+        raise _fail(path, "rows", "expected a non-empty list")
+
+    rows: list[CoefficientRow] = []
+    for index, raw in enumerate(raw_rows):
+        where = f"rows[{index}]"
+        if not isinstance(raw, dict):
+            raise _fail(path, where, "expected a mapping with lambda and theta")
+        if "lambda" not in raw:
+            raise _fail(path, f"{where}.lambda", "required field is missing")
+        lam = _number(raw["lambda"])
+        if lam is None or not 0.0 < lam < 1.0:
+            raise _fail(path, f"{where}.lambda", f"expected a number in (0, 1), got {raw['lambda']!r}")
+        where = f"rows[{index}] (lambda={lam:g})"
+        if any(abs(lam - row.lam) <= LAMBDA_TOLERANCE for row in rows):
+            raise _fail(path, f"{where}.lambda", "duplicate lambda")
+        if "theta" not in raw:
+            raise _fail(path, f"{where}.theta", "required field is missing")
+        theta = raw["theta"]
+        if not isinstance(theta, list) or len(theta) != 2 * order + 1:
+            got = len(theta) if isinstance(theta, list) else type(theta).__name__
+            raise _fail(path, f"{where}.theta", f"expected {2 * order + 1} numbers (N={order}), got {got}")
+        values = []
+        for k, item in enumerate(theta):
+            number = _number(item)
+            if number is None:
+                raise _fail(path, f"{where}.theta[{k}]", f"expected a finite number, got {item!r}")
+            values.append(number)
+        extra = {key: value for key, value in raw.items() if key not in ("lambda", "theta")}
+        rows.append(CoefficientRow(lam, tuple(values), extra))
+
+    return CoefficientTable(
+        path=path, name=str(document.get("name", Path(path).stem)), series_order=order,
+        lower=lower, upper=upper, rows=tuple(rows),
+        provenance=document["provenance"], scenario=scenario,
+    )
+
+
+def load_table(path: str | Path) -> CoefficientTable:
+    """Read and validate a coefficient file; CoefficientFileError on any defect."""
+    path = str(path)
+    try:
+        with open(path, encoding="utf-8") as stream:
+            document = yaml.safe_load(stream)
+    except OSError as error:
+        raise CoefficientFileError(f"{path}: cannot read: {error.strerror or error}") from None
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        at = f"line {mark.line + 1}" if mark is not None else "file"
+        raise CoefficientFileError(f"{path}: {at}: not valid YAML ({getattr(error, 'problem', None) or error})") from None
+    return parse_table(document, path)
+
+
+def default_table_path() -> Path:
+    """The paper's Table B.8, installed with the package."""
+    from coeffs import PAPER_TABLE
+    return PAPER_TABLE
