@@ -1,0 +1,105 @@
+"""Scenario options shared by homing-eval and homing-sitl (same names, same meanings)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+
+from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
+from firmware_py.law import SIDES, STARBOARD, FourierLaw, ReferenceLaw
+from sim_bridge.evaluator import INTEGRATORS, NAMED_INITIAL_CONDITIONS, Scenario
+
+LAWS = ("fourier", "reference")
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr and exit status 2, and
+    negative coordinate lists (``--x0 -86,-19,1.57``) are values, not options."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _floats(text: str, counts: tuple[int, ...]) -> tuple[float, ...]:
+    try:
+        values = tuple(float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if len(values) not in counts:
+        raise argparse.ArgumentTypeError(f"expected {' or '.join(map(str, counts))} numbers, got {text!r}")
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"numbers must be finite, got {text!r}")
+    return values
+
+
+def initial_state(text: str) -> tuple[float, ...]:
+    """X,Y,PSI[,U,V,R] (m, m, rad, m/s, m/s, rad/s) or a named condition (chi0w, A, B, C)."""
+    for name, state in NAMED_INITIAL_CONDITIONS.items():
+        if text.lower() == name.lower():
+            return state
+    values = _floats(text, (3, 6))
+    return values + (0.0, 0.0, 0.0) if len(values) == 3 else values
+
+
+def pair(text: str) -> tuple[float, float]:
+    """X,Y."""
+    return _floats(text, (2,))  # type: ignore[return-value]
+
+
+def positive(text: str) -> float:
+    """A finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser, x0_required: bool = True) -> None:
+    """The scenario options of homing-eval (also used by homing-sitl)."""
+    names = ", ".join(NAMED_INITIAL_CONDITIONS)
+    parser.add_argument("--law", choices=LAWS, default="fourier", help="control law (default: fourier)")
+    parser.add_argument("--lambda", dest="lam", type=float, default=0.5,
+                        help="row of the coefficient table (default: 0.5)")
+    parser.add_argument("--coeffs", default=None, help="coefficient file (default: the paper's Table B.8)")
+    parser.add_argument("--x0", type=initial_state, required=x0_required,
+                        default=None if x0_required else NAMED_INITIAL_CONDITIONS["chi0w"],
+                        help=f"initial state X,Y,PSI[,U,V,R] in m, rad, m/s, rad/s, or one of: {names}")
+    parser.add_argument("--target", type=pair, default=(0.0, 0.0),
+                        help="recovery point X,Y in m, local NED (default: 0,0)")
+    parser.add_argument("--duration", type=positive, default=1600.0,
+                        help="horizon T_f in s (default: 1600)")
+    parser.add_argument("--dt", type=positive, default=0.1, help="control period in s (default: 0.1)")
+    parser.add_argument("--current", type=pair, default=(0.0, 0.0),
+                        help="constant current VX,VY in m/s, inertial north/east (default: 0,0)")
+    parser.add_argument("--failed-side", choices=SIDES, default=STARBOARD,
+                        help="the thruster that failed (default: starboard)")
+    parser.add_argument("--reach-radius", type=positive, default=1.5,
+                        help="radius in m for the time to reach (default: 1.5)")
+    parser.add_argument("--integrator", choices=INTEGRATORS, default="euler",
+                        help="euler (the paper's scheme) or rk4 (4 substeps) (default: euler)")
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    return Scenario(x0=tuple(args.x0), target=args.target, duration=args.duration, dt=args.dt,
+                    current=args.current, failed_side=args.failed_side, reach_radius=args.reach_radius,
+                    integrator=args.integrator)
+
+
+def law_from_args(args: argparse.Namespace):
+    """(law, lambda or None). Raises CoefficientFileError / KeyError with a one-line message."""
+    if args.law == "reference":
+        return ReferenceLaw(failed_side=args.failed_side), None
+    table = load_table(args.coeffs or default_table_path())
+    row = table.row(args.lam)
+    return FourierLaw(row.theta, table.lower, table.upper, args.failed_side), row.lam
+
+
+__all__ = ["add_scenario_arguments", "scenario_from_args", "law_from_args", "CoefficientFileError"]

@@ -1,0 +1,68 @@
+"""homing-eval: one closed-loop run of a homing law on the MEDUSA model, with the paper's costs."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from firmware_py.coefficients import CoefficientFileError
+from sim_bridge.cli_common import OneLineParser, add_scenario_arguments, law_from_args, scenario_from_args
+from sim_bridge.evaluator import simulate
+
+
+def build_parser() -> OneLineParser:
+    parser = OneLineParser(prog="homing-eval", description=__doc__)
+    add_scenario_arguments(parser)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    return parser
+
+
+def result_record(result, scenario, law_name: str, lam) -> dict:
+    record = result.summary()
+    record.update({
+        "law": law_name, "lambda": lam,
+        "scenario": {"x0": list(scenario.x0), "target": list(scenario.target), "duration_s": scenario.duration,
+                     "dt_s": scenario.dt, "current_mps": list(scenario.current),
+                     "failed_side": scenario.failed_side, "reach_radius_m": scenario.reach_radius,
+                     "integrator": scenario.integrator},
+    })
+    return record
+
+
+def format_table(record: dict) -> str:
+    def fmt(value, spec):
+        return "n/a" if value is None else format(value, spec)
+    t_reach = record["t_reach_s"]
+    rows = [
+        ("law", record["law"] + ("" if record["lambda"] is None else f" (lambda = {record['lambda']:g})")),
+        ("J_ISE, eq. (20)", f"{record['j_ise']:.5g} m^2 s"),
+        ("J_E, eq. (21)", f"{record['j_e']:.5g} J"),
+        ("J_ISE(std)", f"{record['j_ise_std']:.4f}"),
+        ("J_E(std)", f"{record['j_e_std']:.4f}"),
+        ("J_Tot(std)", fmt(record["j_tot_std"], ".4f")),
+        (f"time to reach {record['scenario']['reach_radius_m']:g} m",
+         "never" if t_reach is None else f"{t_reach:.1f} s ({t_reach / 60:.2f} min)"),
+        ("final distance", f"{record['final_distance_m']:.2f} m"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        scenario = scenario_from_args(args)
+        law, lam = law_from_args(args)
+    except KeyError as error:  # lambda not in the table: the message lists what it has
+        parser.error(error.args[0])
+    except (CoefficientFileError, ValueError) as error:
+        parser.error(str(error))
+    result = simulate(law, scenario, lam)
+    record = result_record(result, scenario, args.law, lam)
+    print(json.dumps(record) if args.json else format_table(record))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

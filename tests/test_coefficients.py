@@ -1,0 +1,99 @@
+"""The coefficient table loader: Table B.8 as shipped, and every kind of bad file."""
+
+import copy
+import importlib.resources
+
+import pytest
+import yaml
+
+from coeffs import PAPER_TABLE
+from firmware_py.coefficients import CoefficientFileError, load_table, parse_table
+
+PAPER_LAMBDAS = tuple(round(0.05 * k, 2) for k in range(1, 20))
+
+
+def test_table_b8_has_all_19_rows():
+    table = load_table(PAPER_TABLE)
+    assert table.lambdas == pytest.approx(PAPER_LAMBDAS)
+    assert table.series_order == 5 and (table.lower, table.upper) == (-60.0, 60.0)
+    assert table.row(0.05).theta == (100.53, 29.09, -12.70, -8.38, 4.05, 3.68, 5.24, 3.48, -6.56, -2.62, -3.14)
+    assert table.row(0.95).theta[-1] == -8.87
+    assert table.provenance["table"] == "B.8"
+
+
+def test_table_travels_as_package_data():
+    text = importlib.resources.files("coeffs").joinpath("table_b8.yaml").read_text()
+    assert "lambda: 0.95" in text
+
+
+def test_lookup_of_a_missing_lambda_lists_what_there_is():
+    table = load_table(PAPER_TABLE)
+    with pytest.raises(KeyError) as info:
+        table.row(0.33)
+    message = info.value.args[0]
+    assert "0.33" in message and "0.05" in message and "0.95" in message
+
+
+def good_document():
+    with open(PAPER_TABLE) as stream:
+        return yaml.safe_load(stream)
+
+
+def write(tmp_path, document, name="table.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(document) if not isinstance(document, str) else document)
+    return path
+
+
+def mutate(fn):
+    document = copy.deepcopy(good_document())
+    fn(document)
+    return document
+
+
+BAD_FILES = {
+    "missing series_order": (lambda d: d.pop("series_order"), "series_order: required"),
+    "missing provenance": (lambda d: d.pop("provenance"), "provenance: required"),
+    "missing rows": (lambda d: d.pop("rows"), "rows: required"),
+    "wrong schema": (lambda d: d.update(schema="other/2"), "schema"),
+    "angle convention": (lambda d: d.update(angle_convention="bearing_to_recovery_point"), "angle_convention"),
+    "bad saturation": (lambda d: d.update(saturation={"lower": 60, "upper": -60}), "saturation"),
+    "short theta": (lambda d: d["rows"][3]["theta"].pop(), "rows[3] (lambda=0.2).theta: expected 11 numbers"),
+    "nan theta": (lambda d: d["rows"][2]["theta"].__setitem__(4, float("nan")), "rows[2] (lambda=0.15).theta[4]"),
+    "text theta": (lambda d: d["rows"][0]["theta"].__setitem__(0, "abc"), "rows[0] (lambda=0.05).theta[0]"),
+    "duplicate lambda": (lambda d: d["rows"][1].update({"lambda": 0.05}), "rows[1] (lambda=0.05).lambda: duplicate"),
+    "lambda out of range": (lambda d: d["rows"][5].update({"lambda": 1.0}), "rows[5].lambda: expected a number in (0, 1)"),
+    "lambda missing": (lambda d: d["rows"][6].pop("lambda"), "rows[6].lambda: required"),
+    "theta missing": (lambda d: d["rows"][7].pop("theta"), "rows[7] (lambda=0.4).theta: required"),
+    "empty rows": (lambda d: d.update(rows=[]), "rows: expected a non-empty list"),
+    "order mismatch": (lambda d: d.update(series_order=4), "rows[0] (lambda=0.05).theta: expected 9 numbers"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_FILES))
+def test_bad_file_fails_with_one_line_naming_file_row_and_field(tmp_path, case):
+    fn, expected = BAD_FILES[case]
+    path = write(tmp_path, mutate(fn))
+    with pytest.raises(CoefficientFileError) as info:
+        load_table(path)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(str(path) + ": ")
+    assert expected in message
+
+
+def test_unreadable_truncated_and_non_mapping_files(tmp_path):
+    with pytest.raises(CoefficientFileError, match="cannot read"):
+        load_table(tmp_path / "nope.yaml")
+    text = PAPER_TABLE.read_text()
+    truncated = write(tmp_path, text[: text.index("theta: [99.46") + 12], "trunc.yaml")
+    with pytest.raises(CoefficientFileError, match="not valid YAML"):
+        load_table(truncated)
+    with pytest.raises(CoefficientFileError, match="top level"):
+        load_table(write(tmp_path, "- 1\n- 2\n", "list.yaml"))
+
+
+def test_extra_row_fields_are_kept():
+    document = mutate(lambda d: d["rows"][0].update(provenance={"seed": 7}))
+    table = parse_table(document, "mem")
+    assert table.row(0.05).extra["provenance"] == {"seed": 7}

@@ -1,0 +1,105 @@
+"""The control laws of firmware_py.law: angle convention, periodicity, saturation, mirror."""
+
+import math
+import random
+
+import pytest
+
+from firmware_py.law import (FourierLaw, ReferenceLaw, fourier_series, relative_angle, saturate,
+                             side_angle, thruster_pair)
+
+THETA_005 = (100.53, 29.09, -12.70, -8.38, 4.05, 3.68, 5.24, 3.48, -6.56, -2.62, -3.14)
+
+
+def direct_series(alpha, theta):
+    """Eq. (25) written out term by term, to check the recurrence."""
+    n = (len(theta) - 1) // 2
+    return theta[0] / 2 + sum(theta[2 * j - 1] * math.cos(j * alpha) + theta[2 * j] * math.sin(j * alpha)
+                              for j in range(1, n + 1))
+
+
+@pytest.mark.parametrize("order", [0, 1, 2, 5, 9])
+def test_fourier_series_matches_eq25_for_any_order(order):
+    rng = random.Random(order)
+    theta = [rng.uniform(-50, 50) for _ in range(2 * order + 1)]
+    for _ in range(50):
+        alpha = rng.uniform(-10, 10)
+        assert fourier_series(alpha, theta) == pytest.approx(direct_series(alpha, theta), rel=1e-12, abs=1e-9)
+
+
+def test_relative_angle_uses_bearing_from_recovery_point():
+    # Vehicle due north of the point, heading north (away from it): alpha = 0 in
+    # REPRODUCTION.md's convention (eq. 24 + pi); eq. (24) as printed would give pi.
+    assert relative_angle(10.0, 0.0, 0.0, 0.0, 0.0) == pytest.approx(0.0)
+    assert abs(relative_angle(10.0, 0.0, math.pi, 0.0, 0.0)) == pytest.approx(math.pi)
+    # The recovery point anywhere: only the relative geometry matters.
+    assert relative_angle(110.0, -40.0, 0.3, 100.0, -40.0) == pytest.approx(0.3)
+
+
+def test_relative_angle_is_wrapped():
+    rng = random.Random(1)
+    for _ in range(200):
+        a = relative_angle(rng.uniform(-1e3, 1e3), rng.uniform(-1e3, 1e3), rng.uniform(-1e4, 1e4), 3.0, -7.0)
+        assert -math.pi <= a <= math.pi
+
+
+@pytest.mark.parametrize("m", [-1000, -3, -1, 1, 2, 7, 12345])
+def test_law_is_2pi_periodic_in_heading(m):
+    law = FourierLaw(THETA_005)
+    rng = random.Random(m)
+    for _ in range(50):
+        x, y, psi = rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(-math.pi, math.pi)
+        assert law.command(x, y, psi + 2 * math.pi * m, 1.0, 2.0) == pytest.approx(
+            law.command(x, y, psi, 1.0, 2.0), abs=1e-7)
+
+
+def test_saturation_limits_and_nan():
+    assert saturate(75.0, -60.0, 60.0) == 60.0
+    assert saturate(-75.0, -60.0, 60.0) == -60.0
+    assert saturate(12.5, -60.0, 60.0) == 12.5
+    assert saturate(float("nan"), -60.0, 60.0) == 0.0
+    assert saturate(float("inf"), -60.0, 60.0) == 60.0
+
+
+def test_fourier_law_saturates_at_configured_limits():
+    law = FourierLaw(THETA_005)  # b0/2 = 50.3 with large harmonics: it hits +60
+    values = [law.command(10.0, 0.0, a, 0.0, 0.0) for a in [i * 0.01 for i in range(629)]]
+    assert max(values) == 60.0 and min(values) > -60.0
+    unsaturated = [direct_series(a, THETA_005) for a in [i * 0.01 for i in range(629)]]
+    assert max(unsaturated) > 60.0  # so the clamp above did something
+    narrow = FourierLaw(THETA_005, lower=20.0, upper=40.0)
+    narrow_values = [narrow.command(10.0, 0.0, a, 0.0, 0.0) for a in [i * 0.01 for i in range(629)]]
+    assert min(narrow_values) == 20.0 and max(narrow_values) == 40.0
+
+
+def test_port_failed_law_is_the_mirror():
+    star = FourierLaw(THETA_005, failed_side="starboard")
+    port = FourierLaw(THETA_005, failed_side="port")
+    rng = random.Random(5)
+    for _ in range(100):
+        x, y, psi = rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(-4, 4)
+        # port-failed at the mirrored state (y -> -y, psi -> -psi) = starboard-failed at the state
+        assert port.command(x, -y, -psi, 0.0, 0.0) == pytest.approx(star.command(x, y, psi, 0.0, 0.0), abs=1e-9)
+    assert side_angle(0.4, "port") == -0.4
+    assert thruster_pair(33.0, "starboard") == (33.0, 0.0)
+    assert thruster_pair(33.0, "port") == (0.0, 33.0)
+
+
+def test_reference_law_switches_between_a0_plus_minus_delta():
+    law = ReferenceLaw()
+    # sin(psi + dpsi - psi_r) > 0 -> a0 + da; < 0 -> a0 - da
+    assert law.command(10.0, 0.0, math.pi + math.radians(63) + 0.5, 0.0, 0.0) == 60.0
+    assert law.command(10.0, 0.0, math.pi + math.radians(63) - 0.5, 0.0, 0.0) == 30.0
+    custom = ReferenceLaw(a0=50.0, delta_a=5.0, delta_psi=0.0)
+    assert custom.command(10.0, 0.0, math.pi + 0.5, 0.0, 0.0) == 55.0
+
+
+def test_bad_law_construction_is_rejected():
+    with pytest.raises(ValueError, match="2N\\+1"):
+        FourierLaw((1.0, 2.0))
+    with pytest.raises(ValueError, match="non-finite"):
+        FourierLaw((1.0, float("nan"), 2.0))
+    with pytest.raises(ValueError, match="limits"):
+        FourierLaw((1.0,), lower=10.0, upper=-10.0)
+    with pytest.raises(ValueError, match="failed side"):
+        FourierLaw((1.0,), failed_side="bow")
