@@ -1,0 +1,38 @@
+"""Print the paper's Tables 3 and 4 (and Table 2's reference costs) beside ours, as markdown.
+
+    python scripts/reproduce_tables.py
+"""
+
+from coeffs import PAPER_TABLE
+from firmware_py.coefficients import load_table
+from firmware_py.law import FourierLaw, ReferenceLaw
+from sim_bridge.evaluator import CHI_0W, Scenario, simulate
+
+TABLE_3 = {0.05: (0.741, 0.908, 0.750), 0.20: (0.743, 0.891, 0.772), 0.35: (0.746, 0.874, 0.791),
+           0.50: (0.754, 0.860, 0.807), 0.65: (0.764, 0.850, 0.820), 0.80: (0.803, 0.835, 0.829),
+           0.95: (0.867, 0.824, 0.826)}
+# Table 4 (J_ISE printed without the dT factor: REPRODUCTION.md §3), minutes, J_ISE, J_E
+TABLE_4 = {0.05: (18.48, 3.7879e7, 4.8772e4), 0.50: (18.58, 3.8534e7, 4.6202e4), 0.95: (21.33, 4.4293e7, 4.4303e4)}
+
+
+def main() -> None:
+    table = load_table(PAPER_TABLE)
+    scenario = Scenario(x0=CHI_0W)
+    print("Table 3 (from chi_0w, 1600 s): paper / ours\n")
+    print("| lambda | J_ISE(std) | J_E(std) | J_Tot(std) |\n|---|---|---|---|")
+    for lam, (ise, e, tot) in TABLE_3.items():
+        r = simulate(FourierLaw(table.row(lam).theta), scenario, lam)
+        print(f"| {lam:.2f} | {ise:.3f} / {r.j_ise_std:.3f} | {e:.3f} / {r.j_e_std:.3f} | {tot:.3f} / {r.j_tot_std:.3f} |")
+    print("\nTable 4 (proposed law): paper / ours\n")
+    print("| lambda | time to reach 1.5 m (min) | J_ISE (m^2 s), paper / 10 | J_E (J) |\n|---|---|---|---|")
+    for lam, (minutes, ise, e) in TABLE_4.items():
+        r = simulate(FourierLaw(table.row(lam).theta), scenario, lam)
+        print(f"| {lam:.2f} | {minutes:.2f} / {r.t_reach_s / 60:.2f} | {ise / 10:.4e} / {r.j_ise:.4e} "
+              f"| {e:.4e} / {r.j_e:.4e} |")
+    r = simulate(ReferenceLaw(), scenario)
+    print("\nTable 2, reference law (35)-(36): paper / ours\n")
+    print(f"| J_ISE(ref) (m^2 s) | J_E(ref) (J) |\n|---|---|\n| 5.1006e+06 / {r.j_ise:.4e} | 5.3712e+04 / {r.j_e:.4e} |")
+
+
+if __name__ == "__main__":
+    main()
