@@ -1,0 +1,176 @@
+"""Battery-aware choice of the coefficient set (pure; time injected; no numpy).
+
+Section 5 of the paper asks for "a function ... based on the amount of energy
+available in the batteries" that picks the weighting factor lambda and its
+coefficients. This module is that function. It never runs the plant model: each
+coefficient set carries an offline prediction (``SetPrediction``) of how long
+it takes to reach the arrival radius from a given distance and what it draws
+while homing and while waiting.
+
+The choice: the fastest set whose predicted need -- reach the point, then wait
+there until the pickup horizon T_f -- fits in the usable energy less a reserve.
+If none fits, the most economical set, flagged as not fitting. Hysteresis (a
+faster set must fit with a margin) and a minimum dwell keep it from flapping.
+``CoefficientBlend`` moves theta linearly from the old set to the new one over
+a few seconds, so a change never puts a step into the thruster command (the
+unsaturated law is linear in theta).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+
+@dataclass(frozen=True)
+class SetPrediction:
+    """Offline prediction for one coefficient set (SI units)."""
+
+    lam: float
+    distances_m: tuple[float, ...]  # increasing grid of starting distances
+    reach_time_s: tuple[float, ...]  # worst-case time to the arrival radius from each distance
+    homing_power_w: float  # mean electrical power while homing, hotel load included
+    wait_power_w: float  # mean power while waiting at the point with the law running (circling)
+    hold_power_w: float  # mean power while waiting in hold mode (thruster off, re-homing on drift)
+
+    def __post_init__(self) -> None:
+        d, t = self.distances_m, self.reach_time_s
+        if len(d) < 2 or len(d) != len(t):
+            raise ValueError(f"lambda {self.lam:g}: need >= 2 distances and as many reach times")
+        if any(not math.isfinite(v) or v < 0 for v in (*d, *t)):
+            raise ValueError(f"lambda {self.lam:g}: distances and reach times must be finite and >= 0")
+        if any(b <= a for a, b in zip(d, d[1:])):
+            raise ValueError(f"lambda {self.lam:g}: distances must increase")
+        for name in ("homing_power_w", "wait_power_w", "hold_power_w"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"lambda {self.lam:g}: {name} must be finite and >= 0, got {value!r}")
+
+    def time_to_reach(self, distance_m: float) -> float:
+        """Predicted time (s) to the arrival radius: linear in the grid, extended
+        beyond its end with the slope of its last segment."""
+        d, t = self.distances_m, self.reach_time_s
+        if distance_m <= d[0]:
+            return t[0] * max(distance_m, 0.0) / d[0] if d[0] > 0 else t[0]
+        k = min(bisect.bisect_right(d, distance_m), len(d) - 1)
+        slope = (t[k] - t[k - 1]) / (d[k] - d[k - 1])
+        return t[k - 1] + slope * (distance_m - d[k - 1])
+
+    def energy_needed(self, distance_m: float, time_left_s: float, hold: bool) -> tuple[float, float]:
+        """(time to reach, energy in J to reach and then wait until T_f)."""
+        reach = self.time_to_reach(distance_m)
+        homing = min(reach, max(time_left_s, 0.0))
+        waiting = max(time_left_s - reach, 0.0)
+        return reach, homing * self.homing_power_w + waiting * (self.hold_power_w if hold else self.wait_power_w)
+
+
+def usable_energy(remaining_fraction: float | None, energy_consumed_j: float | None,
+                  capacity_j: float) -> float | None:
+    """Energy left (J) from a battery report, or None when it is unknown.
+
+    remaining_fraction in [0, 1] (MAVLink's battery_remaining / 100) wins; else
+    capacity less energy_consumed. Nonsense (NaN, negative, -1 for unknown,
+    more consumed than the capacity allows is fine: it means empty) gives None.
+    """
+    if remaining_fraction is not None and math.isfinite(remaining_fraction) and 0.0 <= remaining_fraction <= 1.0:
+        if math.isfinite(capacity_j) and capacity_j > 0:
+            return remaining_fraction * capacity_j
+    if energy_consumed_j is not None and math.isfinite(energy_consumed_j) and energy_consumed_j >= 0:
+        if math.isfinite(capacity_j) and capacity_j > 0:
+            return max(capacity_j - energy_consumed_j, 0.0)
+    return None
+
+
+@dataclass(frozen=True)
+class Decision:
+    lam: float
+    fits: bool | None  # None: energy unknown, the choice is the held/default one
+    predicted_need_j: float | None
+    predicted_reach_s: float | None
+    changed: bool
+    reason: str
+
+
+class CoefficientPolicy:
+    """Chooses lambda from energy, distance and time left; call about once a second."""
+
+    def __init__(self, predictions: Sequence[SetPrediction], reserve_j: float = 2000.0,
+                 hysteresis_j: float = 500.0, min_dwell_s: float = 30.0, initial_lambda: float | None = None):
+        if not predictions:
+            raise ValueError("the policy needs at least one coefficient set with predictions")
+        if not all(math.isfinite(v) and v >= 0 for v in (reserve_j, hysteresis_j, min_dwell_s)):
+            raise ValueError("reserve, hysteresis and dwell must be finite and >= 0")
+        self.predictions = tuple(predictions)
+        self.reserve_j = reserve_j
+        self.hysteresis_j = hysteresis_j
+        self.min_dwell_s = min_dwell_s
+        economical = min(self.predictions, key=lambda p: (p.homing_power_w, -p.lam))
+        start = initial_lambda if initial_lambda is not None else economical.lam
+        self.current = self._by_lambda(start)
+        self.last_change_s: float | None = None
+
+    def _by_lambda(self, lam: float) -> SetPrediction:
+        for p in self.predictions:
+            if abs(p.lam - lam) <= 1e-9:
+                return p
+        raise KeyError(f"no prediction for lambda={lam:g}")
+
+    def update(self, now_s: float, energy_left_j: float | None, distance_m: float, time_left_s: float,
+               hold: bool = False) -> Decision:
+        current = self.current
+        if energy_left_j is None or not math.isfinite(energy_left_j) or energy_left_j < 0 \
+                or not math.isfinite(distance_m) or not math.isfinite(time_left_s):
+            return Decision(current.lam, None, None, None, False, "energy unknown: keeping the current set")
+        budget = energy_left_j - self.reserve_j
+        needs = {p.lam: p.energy_needed(distance_m, time_left_s, hold) for p in self.predictions}
+        current_reach, current_need = needs[current.lam]
+        # The current set fits as it is; another must fit with the hysteresis margin.
+        fitting = [p for p in self.predictions
+                   if needs[p.lam][1] + (0.0 if p is current else self.hysteresis_j) <= budget]
+        if fitting:
+            choice, fits = min(fitting, key=lambda p: needs[p.lam]), True  # fastest, then cheapest
+        else:  # nothing fits: the set that needs least, and say so
+            choice, fits = min(self.predictions, key=lambda p: (needs[p.lam][1], needs[p.lam][0])), False
+
+        in_dwell = self.last_change_s is not None and now_s - self.last_change_s < self.min_dwell_s
+        if choice is not current and in_dwell:
+            return Decision(current.lam, current_need <= budget, current_need, current_reach, False,
+                            "dwell: change deferred")
+        changed = choice is not current
+        if changed:
+            self.current = choice
+            self.last_change_s = now_s
+        reach, need = needs[choice.lam]
+        if not fits:
+            reason = "no set fits the energy left: most economical set"
+        elif changed:
+            reason = "faster set fits" if reach < current_reach else "current set no longer fits"
+        else:
+            reason = "keeping the current set"
+        return Decision(choice.lam, fits, need, reach, changed, reason)
+
+
+class CoefficientBlend:
+    """Linear blend of theta from one set to another over ``duration_s``."""
+
+    def __init__(self, theta: Sequence[float], duration_s: float = 5.0):
+        if not (math.isfinite(duration_s) and duration_s >= 0):
+            raise ValueError(f"blend duration must be finite and >= 0, got {duration_s!r}")
+        self.duration_s = duration_s
+        self._from = self._to = tuple(float(c) for c in theta)
+        self._start_s = -math.inf
+
+    def retarget(self, now_s: float, theta: Sequence[float]) -> None:
+        """Start moving from the theta in force at ``now_s`` towards ``theta``."""
+        theta = tuple(float(c) for c in theta)
+        if len(theta) != len(self._to):
+            raise ValueError(f"theta has {len(theta)} numbers, the blend has {len(self._to)}")
+        self._from, self._to, self._start_s = self.theta(now_s), theta, now_s
+
+    def theta(self, now_s: float) -> tuple[float, ...]:
+        if self.duration_s == 0 or now_s - self._start_s >= self.duration_s:
+            return self._to
+        w = max(0.0, (now_s - self._start_s) / self.duration_s)
+        return tuple(a + w * (b - a) for a, b in zip(self._from, self._to))

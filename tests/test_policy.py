@@ -1,0 +1,126 @@
+"""The battery-aware coefficient policy (pure logic, time injected)."""
+
+import math
+
+import pytest
+
+from firmware_py.law import fourier_series
+from firmware_py.policy import CoefficientBlend, CoefficientPolicy, SetPrediction, usable_energy
+
+DIST = (0.0, 50.0, 100.0)
+# Fast and hungry, medium, slow and frugal: reach times (s) from 0/50/100 m and powers (W).
+FAST = SetPrediction(0.05, DIST, (0.0, 560.0, 1110.0), homing_power_w=30.5, wait_power_w=29.0, hold_power_w=26.2)
+MID = SetPrediction(0.50, DIST, (0.0, 570.0, 1120.0), homing_power_w=29.0, wait_power_w=28.0, hold_power_w=26.2)
+SLOW = SetPrediction(0.95, DIST, (0.0, 650.0, 1290.0), homing_power_w=27.8, wait_power_w=27.2, hold_power_w=26.1)
+SETS = (FAST, MID, SLOW)
+
+
+def need(p, d, t_left, hold=False):
+    return p.energy_needed(d, t_left, hold)[1]
+
+
+def policy(**kw):
+    kw = {"reserve_j": 1000.0, "hysteresis_j": 300.0, "min_dwell_s": 20.0, **kw}
+    return CoefficientPolicy(SETS, **kw)
+
+
+def test_prediction_interpolates_and_extrapolates():
+    assert FAST.time_to_reach(75.0) == pytest.approx(835.0)
+    assert FAST.time_to_reach(150.0) == pytest.approx(1110.0 + 50 * 550 / 50)
+    assert FAST.time_to_reach(-5.0) == 0.0
+    reach, energy = FAST.energy_needed(100.0, 1600.0, hold=False)
+    assert reach == 1110.0 and energy == pytest.approx(1110 * 30.5 + 490 * 29.0)
+    assert FAST.energy_needed(100.0, 1600.0, hold=True)[1] == pytest.approx(1110 * 30.5 + 490 * 26.2)
+    # Time runs out before it gets there: only the homing part until T_f counts.
+    assert FAST.energy_needed(100.0, 600.0, hold=False)[1] == pytest.approx(600 * 30.5)
+
+
+def test_ample_energy_keeps_the_fastest_set():
+    p = policy(initial_lambda=0.95)
+    d = p.update(0.0, 1e6, 100.0, 1600.0)
+    assert d.lam == 0.05 and d.fits and d.changed
+    assert p.update(100.0, 1e6, 90.0, 1500.0).lam == 0.05
+
+
+@pytest.mark.parametrize("energy, expected", [(49_500.0, 0.05), (47_500.0, 0.50), (46_000.0, 0.95)])
+def test_fastest_set_that_fits_after_the_reserve(energy, expected):
+    p = policy(hysteresis_j=0.0, initial_lambda=0.95)
+    d = p.update(0.0, energy, 100.0, 1600.0)
+    assert d.lam == expected and d.fits
+    assert d.predicted_need_j + 1000.0 <= energy
+
+
+def test_reserve_is_respected():
+    e = need(FAST, 100.0, 1600.0) + 500.0  # fits with no reserve, not with 1000 J
+    assert policy(reserve_j=0.0, hysteresis_j=0.0).update(0.0, e, 100.0, 1600.0).lam == 0.05
+    assert policy(reserve_j=1000.0, hysteresis_j=0.0).update(0.0, e, 100.0, 1600.0).lam != 0.05
+
+
+def test_nothing_fits_falls_back_to_the_most_economical_and_says_so():
+    d = policy(initial_lambda=0.05).update(0.0, 30_000.0, 100.0, 1600.0)
+    assert d.lam == 0.95 and d.fits is False and "economical" in d.reason
+
+
+def test_hysteresis_a_faster_set_must_fit_with_a_margin():
+    p = policy(hysteresis_j=300.0, initial_lambda=0.95, min_dwell_s=0.0)
+    e_fast = need(FAST, 100.0, 1600.0) + 1000.0  # fits exactly, without the margin
+    d = p.update(0.0, e_fast + 100.0, 100.0, 1600.0)
+    assert d.lam != 0.05
+    assert p.update(1.0, e_fast + 400.0, 100.0, 1600.0).lam == 0.05
+    # ... and once chosen it is kept while it fits without the margin (no flapping at the edge)
+    assert p.update(2.0, e_fast + 10.0, 100.0, 1600.0).lam == 0.05
+
+
+def test_dwell_defers_a_change():
+    p = policy(min_dwell_s=20.0, initial_lambda=0.95)
+    assert p.update(0.0, 1e6, 100.0, 1600.0).changed  # -> 0.05
+    d = p.update(5.0, 46_500.0, 100.0, 1595.0)  # 0.05 no longer fits, but only 5 s after the change
+    assert d.lam == 0.05 and not d.changed and "dwell" in d.reason
+    d = p.update(21.0, 46_500.0, 100.0, 1579.0)
+    assert d.lam != 0.05 and d.changed
+
+
+@pytest.mark.parametrize("energy", [float("nan"), -1.0, -500.0, None, float("inf") * 0])
+def test_nonsense_battery_figures_keep_the_set_and_do_not_pretend(energy):
+    p = policy(initial_lambda=0.50)
+    d = p.update(0.0, energy, 100.0, 1600.0)
+    assert d.lam == 0.50 and d.fits is None and not d.changed and d.predicted_need_j is None
+
+
+def test_usable_energy_from_battery_reports():
+    assert usable_energy(0.5, None, 46_000.0) == 23_000.0
+    assert usable_energy(None, 6_000.0, 46_000.0) == 40_000.0
+    assert usable_energy(-0.01, 6_000.0, 46_000.0) == 40_000.0  # -1 % means unknown: use consumed
+    assert usable_energy(None, 50_000.0, 46_000.0) == 0.0
+    for bad in (float("nan"), -1.0, float("inf")):
+        assert usable_energy(bad, bad, 46_000.0) is None
+    assert usable_energy(0.5, 10.0, float("nan")) is None
+
+
+def test_blend_has_no_step_in_the_command():
+    theta_a = (100.53, 29.09, -12.70, -8.38, 4.05, 3.68, 5.24, 3.48, -6.56, -2.62, -3.14)
+    theta_b = (94.75, 29.25, -17.99, -13.89, 7.20, 0.99, 16.53, 2.53, -4.73, -5.39, -8.87)
+    blend = CoefficientBlend(theta_a, duration_s=5.0)
+    alpha = 1.3
+    before = fourier_series(alpha, blend.theta(9.9))
+    blend.retarget(10.0, theta_b)
+    commands = [fourier_series(alpha, blend.theta(10.0 + 0.1 * k)) for k in range(60)]
+    assert commands[0] == pytest.approx(before)
+    full_step = abs(fourier_series(alpha, theta_b) - fourier_series(alpha, theta_a))
+    assert full_step > 5.0
+    assert max(abs(b - a) for a, b in zip(commands, commands[1:])) <= full_step / 50 + 1e-9
+    assert commands[-1] == pytest.approx(fourier_series(alpha, theta_b))
+    # Retargeting mid-blend starts from where the blend is, not from either end.
+    blend.retarget(20.0, theta_a)
+    mid = blend.theta(22.5)
+    blend.retarget(22.5, theta_b)
+    assert blend.theta(22.5) == pytest.approx(mid)
+
+
+def test_bad_predictions_are_rejected():
+    with pytest.raises(ValueError, match="increase"):
+        SetPrediction(0.1, (0.0, 50.0, 40.0), (0, 1, 2), 30, 29, 26)
+    with pytest.raises(ValueError, match="homing_power_w"):
+        SetPrediction(0.1, DIST, (0, 1, 2), math.nan, 29, 26)
+    with pytest.raises(ValueError):
+        CoefficientPolicy([])
