@@ -2,17 +2,25 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 
 from firmware_py.coefficients import CoefficientFileError
-from sim_bridge.cli_common import OneLineParser, add_scenario_arguments, law_from_args, scenario_from_args
+from firmware_py.hold import HoldGate
+from sim_bridge.cli_common import OneLineParser, add_scenario_arguments, law_from_args, positive, scenario_from_args
 from sim_bridge.evaluator import simulate
 
 
 def build_parser() -> OneLineParser:
     parser = OneLineParser(prog="homing-eval", description=__doc__)
     add_scenario_arguments(parser)
+    parser.add_argument("--battery-energy", type=positive, default=None, metavar="J",
+                        help="usable battery energy at start in J (default: unlimited); when it runs out "
+                             "the thruster and the hotel load stop")
+    parser.add_argument("--hold-release", type=positive, default=None, metavar="M",
+                        help="hold mode: thruster off inside the reach radius, homing again beyond this "
+                             "radius in m (default: off, the paper's law keeps circling)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
@@ -24,7 +32,7 @@ def result_record(result, scenario, law_name: str, lam) -> dict:
         "scenario": {"x0": list(scenario.x0), "target": list(scenario.target), "duration_s": scenario.duration,
                      "dt_s": scenario.dt, "current_mps": list(scenario.current),
                      "failed_side": scenario.failed_side, "reach_radius_m": scenario.reach_radius,
-                     "integrator": scenario.integrator},
+                     "integrator": scenario.integrator, "battery_energy_j": scenario.battery_energy_j},
     })
     return record
 
@@ -44,6 +52,10 @@ def format_table(record: dict) -> str:
          "never" if t_reach is None else f"{t_reach:.1f} s ({t_reach / 60:.2f} min)"),
         ("final distance", f"{record['final_distance_m']:.2f} m"),
     ]
+    if record["energy_left_j"] is not None:
+        empty = record["battery_exhausted_s"]
+        rows.append(("battery", f"{record['energy_left_j']:.0f} J left" if empty is None
+                     else f"ran out at {empty:.1f} s"))
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
@@ -52,13 +64,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        scenario = scenario_from_args(args)
+        scenario = dataclasses.replace(scenario_from_args(args), battery_energy_j=args.battery_energy)
         law, lam = law_from_args(args)
+        hold = None if args.hold_release is None else HoldGate(scenario.reach_radius, args.hold_release)
     except KeyError as error:  # lambda not in the table: the message lists what it has
         parser.error(error.args[0])
     except (CoefficientFileError, ValueError) as error:
         parser.error(str(error))
-    result = simulate(law, scenario, lam)
+    result = simulate(law, scenario, lam, hold=hold)
     record = result_record(result, scenario, args.law, lam)
     print(json.dumps(record) if args.json else format_table(record))
     return 0

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from firmware_py.hold import HoldGate
 from firmware_py.law import STARBOARD, side_angle, thruster_pair
 from sim_bridge import medusa
 from sim_bridge.medusa import DEFAULT_PARAMS, MedusaParams, State
@@ -52,6 +53,7 @@ class Scenario:
     reach_radius: float = 1.5  # m
     integrator: str = "euler"
     substeps: int = 4  # RK4 substeps per dt
+    battery_energy_j: float | None = None  # usable energy at start; None: unlimited
     params: MedusaParams = field(default=DEFAULT_PARAMS, repr=False)
 
     def __post_init__(self) -> None:
@@ -67,6 +69,8 @@ class Scenario:
             raise ValueError(f"reach radius must be > 0, got {self.reach_radius!r}")
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
+        if self.battery_energy_j is not None and not (self.battery_energy_j >= 0 and math.isfinite(self.battery_energy_j)):
+            raise ValueError(f"battery energy must be finite and >= 0, got {self.battery_energy_j!r}")
         if self.substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {self.substeps!r}")
         side_angle(0.0, self.failed_side)
@@ -106,15 +110,24 @@ class Result:
     t_reach_s: float | None  # first t_i with distance < reach radius
     final_distance_m: float
     final_state: State
+    battery_exhausted_s: float | None = None  # when the battery ran out (None: never)
+    energy_left_j: float | None = None  # None with an unlimited battery
     trajectory: list[tuple[float, ...]] | None = None  # (t, x, y, psi, u, v, r, a_port, a_stbd, P)
 
     def summary(self) -> dict:
-        keys = ("j_ise", "j_e", "j_ise_std", "j_e_std", "j_tot_std", "t_reach_s", "final_distance_m")
+        keys = ("j_ise", "j_e", "j_ise_std", "j_e_std", "j_tot_std", "t_reach_s", "final_distance_m",
+                "battery_exhausted_s", "energy_left_j")
         return {k: getattr(self, k) for k in keys}
 
 
-def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: bool = False) -> Result:
-    """Run the closed loop from scenario.x0 and accumulate the paper's costs."""
+def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: bool = False,
+             hold: HoldGate | None = None) -> Result:
+    """Run the closed loop from scenario.x0 and accumulate the paper's costs.
+
+    With ``hold`` the thruster is off while the gate holds (firmware_py.hold).
+    With a battery (scenario.battery_energy_j) the thruster and the hotel load
+    stop when it runs out; J_E counts what was drawn.
+    """
     if law.failed_side != scenario.failed_side:
         raise ValueError(f"law is for a failed {law.failed_side} thruster, scenario has {scenario.failed_side}")
     x_r, y_r = scenario.target
@@ -124,13 +137,21 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     failed = scenario.failed_side
     state = tuple(float(v) for v in scenario.x0)
     j_ise = j_e = 0.0
-    t_reach = None
+    t_reach = t_empty = None
+    energy_left = scenario.battery_energy_j
     trajectory = [] if record else None
     for i in range(n + 1):
         x, y, psi = state[0], state[1], state[2]
-        a_port, a_stbd = thruster_pair(command(x, y, psi, x_r, y_r), failed)
         dist2 = (x - x_r) ** 2 + (y - y_r) ** 2
-        p_el = power(state, a_port, a_stbd)
+        if t_empty is not None or (hold is not None and hold.update(math.sqrt(dist2))):
+            a_port = a_stbd = 0.0
+        else:
+            a_port, a_stbd = thruster_pair(command(x, y, psi, x_r, y_r), failed)
+        p_el = 0.0 if t_empty is not None else power(state, a_port, a_stbd)
+        if energy_left is not None and t_empty is None:
+            if p_el * dt >= energy_left:  # runs out during this period: draw what is left
+                p_el, t_empty = energy_left / dt, i * dt
+            energy_left -= p_el * dt
         j_ise += dist2 * dt
         j_e += p_el * dt
         if t_reach is None and dist2 < reach2:
@@ -141,4 +162,5 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
             state = step(state, a_port, a_stbd)
     final = math.hypot(state[0] - x_r, state[1] - y_r)
     return Result(j_ise=j_ise, j_e=j_e, **standardised(j_ise, j_e, lam), t_reach_s=t_reach,
-                  final_distance_m=final, final_state=state, trajectory=trajectory)
+                  final_distance_m=final, final_state=state, battery_exhausted_s=t_empty,
+                  energy_left_j=energy_left, trajectory=trajectory)
