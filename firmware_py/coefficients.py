@@ -12,7 +12,9 @@ Schema ``homing-coefficients/1`` (YAML)::
     rows:
       - lambda: 0.05                         # unique, 0 < lambda < 1
         theta: [b0, b1, c1, ..., bN, cN]     # 2N + 1 finite numbers
-        ...                                  # optional per-row extras kept as-is
+        prediction: {distances_m: [...], reach_time_s: [...],   # optional, for the battery policy
+                     homing_power_w: W, wait_power_w: W, hold_power_w: W}
+        ...                                  # other per-row extras kept as-is
 
 Any defect raises CoefficientFileError with one line naming the file, the row
 and the field.
@@ -26,6 +28,8 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import yaml
+
+from firmware_py.policy import SetPrediction
 
 SCHEMA = "homing-coefficients/1"
 ANGLE_CONVENTION = "bearing_from_recovery_point"
@@ -42,6 +46,7 @@ class CoefficientRow:
     lam: float
     theta: tuple[float, ...]
     extra: Mapping[str, Any] = field(default_factory=dict)
+    prediction: SetPrediction | None = None  # offline energy/time model (sim_bridge.predictions)
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,13 @@ class CoefficientTable:
     rows: tuple[CoefficientRow, ...]
     provenance: Mapping[str, Any] = field(default_factory=dict)
     scenario: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def predictions(self) -> tuple[SetPrediction, ...]:
+        """The rows' predictions; empty unless every row has one."""
+        if any(row.prediction is None for row in self.rows):
+            return ()
+        return tuple(row.prediction for row in self.rows)  # type: ignore[misc]
 
     @property
     def lambdas(self) -> tuple[float, ...]:
@@ -78,6 +90,34 @@ def _number(value: Any) -> float | None:
         return None
     value = float(value)
     return value if math.isfinite(value) else None
+
+
+PREDICTION_FIELDS = ("distances_m", "reach_time_s", "homing_power_w", "wait_power_w", "hold_power_w")
+
+
+def _prediction(path: str, where: str, lam: float, raw: Any) -> SetPrediction:
+    where = f"{where}.prediction"
+    if not isinstance(raw, dict):
+        raise _fail(path, where, "expected a mapping")
+    values: dict[str, Any] = {}
+    for key in PREDICTION_FIELDS:
+        if key not in raw:
+            raise _fail(path, f"{where}.{key}", "required field is missing")
+        item = raw[key]
+        if key.endswith("_w"):
+            number = _number(item)
+            if number is None:
+                raise _fail(path, f"{where}.{key}", f"expected a finite number, got {item!r}")
+            values[key] = number
+        else:
+            numbers = [_number(v) for v in item] if isinstance(item, list) else [None]
+            if any(v is None for v in numbers):
+                raise _fail(path, f"{where}.{key}", f"expected a list of finite numbers, got {item!r}")
+            values[key] = tuple(numbers)
+    try:
+        return SetPrediction(lam=lam, **values)
+    except ValueError as error:
+        raise _fail(path, where, str(error)) from None
 
 
 def parse_table(document: Any, path: str = "<memory>") -> CoefficientTable:
@@ -136,8 +176,9 @@ def parse_table(document: Any, path: str = "<memory>") -> CoefficientTable:
             if number is None:
                 raise _fail(path, f"{where}.theta[{k}]", f"expected a finite number, got {item!r}")
             values.append(number)
-        extra = {key: value for key, value in raw.items() if key not in ("lambda", "theta")}
-        rows.append(CoefficientRow(lam, tuple(values), extra))
+        extra = {key: value for key, value in raw.items() if key not in ("lambda", "theta", "prediction")}
+        prediction = _prediction(path, where, lam, raw["prediction"]) if "prediction" in raw else None
+        rows.append(CoefficientRow(lam, tuple(values), extra, prediction))
 
     return CoefficientTable(
         path=path, name=str(document.get("name", Path(path).stem)), series_order=order,

@@ -124,3 +124,38 @@ def test_bad_predictions_are_rejected():
         SetPrediction(0.1, DIST, (0, 1, 2), math.nan, 29, 26)
     with pytest.raises(ValueError):
         CoefficientPolicy([])
+
+
+def test_predictions_are_generated_loaded_and_validated(tmp_path):
+    import shutil
+
+    import yaml
+
+    from coeffs import PAPER_TABLE
+    from firmware_py.coefficients import CoefficientFileError, load_table
+    from sim_bridge import predictions
+
+    document = yaml.safe_load(PAPER_TABLE.read_text())
+    document["rows"] = document["rows"][:1] + document["rows"][-1:]  # 0.05 and 0.95
+    path = tmp_path / "two.yaml"
+    path.write_text("# header kept\n" + yaml.safe_dump(document, sort_keys=False))
+    assert predictions.main([str(path), "--distances", "10,30", "--headings", "2"]) == 0
+    assert path.read_text().startswith("# header kept\n")
+    table = load_table(path)
+    fast, slow = table.predictions
+    for p in (fast, slow):
+        assert p.distances_m == (3.0, 10.0, 30.0)
+        assert p.reach_time_s[0] == 0.0 < p.reach_time_s[1] < p.reach_time_s[2]
+        assert p.homing_power_w > 26.0  # hotel load plus the thruster
+        assert 26.0 <= p.hold_power_w < p.wait_power_w  # holding saves energy
+    assert fast.homing_power_w > slow.homing_power_w
+    assert table.predictions[0].lam == 0.05 and table.row(0.95).prediction is slow
+
+    bad = yaml.safe_load(path.read_text())
+    bad["rows"][1]["prediction"]["hold_power_w"] = "lots"
+    bad_path = tmp_path / "bad.yaml"
+    bad_path.write_text(yaml.safe_dump(bad))
+    with pytest.raises(CoefficientFileError, match=r"rows\[1\] \(lambda=0.95\)\.prediction\.hold_power_w"):
+        load_table(bad_path)
+    shutil.copy(PAPER_TABLE, tmp_path / "plain.yaml")
+    assert load_table(tmp_path / "plain.yaml").predictions == ()
