@@ -127,8 +127,6 @@ def test_bad_predictions_are_rejected():
 
 
 def test_predictions_are_generated_loaded_and_validated(tmp_path):
-    import shutil
-
     import yaml
 
     from coeffs import PAPER_TABLE
@@ -157,5 +155,9 @@ def test_predictions_are_generated_loaded_and_validated(tmp_path):
     bad_path.write_text(yaml.safe_dump(bad))
     with pytest.raises(CoefficientFileError, match=r"rows\[1\] \(lambda=0.95\)\.prediction\.hold_power_w"):
         load_table(bad_path)
-    shutil.copy(PAPER_TABLE, tmp_path / "plain.yaml")
-    assert load_table(tmp_path / "plain.yaml").predictions == ()
+    partial = yaml.safe_load(path.read_text())
+    del partial["rows"][0]["prediction"]
+    partial_path = tmp_path / "partial.yaml"
+    partial_path.write_text(yaml.safe_dump(partial))
+    assert load_table(partial_path).predictions == ()  # all rows or none
+    assert len(load_table(PAPER_TABLE).predictions) == 19  # the shipped table has them
