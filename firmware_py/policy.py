@@ -9,6 +9,9 @@ while homing and while waiting.
 
 The choice: the fastest set whose predicted need -- reach the point, then wait
 there until the pickup horizon T_f -- fits in the usable energy less a reserve.
+"Fastest" is the set designed with the least weight on energy (smallest
+lambda): the predicted reach times of neighbouring rows differ by a few seconds
+either way, and ranking by them would swap sets for no real gain.
 If none fits, the most economical set, flagged as not fitting. Hysteresis (a
 faster set must fit with a margin) and a minimum dwell keep it from flapping.
 ``CoefficientBlend`` moves theta linearly from the old set to the new one over
@@ -130,7 +133,7 @@ class CoefficientPolicy:
         fitting = [p for p in self.predictions
                    if needs[p.lam][1] + (0.0 if p is current else self.hysteresis_j) <= budget]
         if fitting:
-            choice, fits = min(fitting, key=lambda p: needs[p.lam]), True  # fastest, then cheapest
+            choice, fits = min(fitting, key=lambda p: p.lam), True  # the fastest by design: least weight on energy
         else:  # nothing fits: the set that needs least, and say so
             choice, fits = min(self.predictions, key=lambda p: (needs[p.lam][1], needs[p.lam][0])), False
 

@@ -6,6 +6,7 @@ import argparse
 import math
 import re
 
+from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
 from firmware_py.law import SIDES, STARBOARD, FourierLaw, ReferenceLaw
 from sim_bridge.evaluator import INTEGRATORS, NAMED_INITIAL_CONDITIONS, Scenario
@@ -62,12 +63,23 @@ def positive(text: str) -> float:
     return value
 
 
+def lambda_choice(text: str) -> float | str:
+    """A lambda of the table, or 'auto'."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number or 'auto', got {text!r}") from None
+
+
 def add_scenario_arguments(parser: argparse.ArgumentParser, x0_required: bool = True) -> None:
     """The scenario options of homing-eval (also used by homing-sitl)."""
     names = ", ".join(NAMED_INITIAL_CONDITIONS)
     parser.add_argument("--law", choices=LAWS, default="fourier", help="control law (default: fourier)")
-    parser.add_argument("--lambda", dest="lam", type=float, default=0.5,
-                        help="row of the coefficient table (default: 0.5)")
+    parser.add_argument("--lambda", dest="lam", type=lambda_choice, default=0.5,
+                        help="row of the coefficient table, or 'auto': chosen from the battery by the "
+                             "service's policy (default: 0.5)")
     parser.add_argument("--coeffs", default=None, help="coefficient file (default: the paper's Table B.8)")
     parser.add_argument("--x0", type=initial_state, required=x0_required,
                         default=None if x0_required else NAMED_INITIAL_CONDITIONS["chi0w"],
@@ -94,10 +106,12 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 
 def law_from_args(args: argparse.Namespace):
-    """(law, lambda or None). Raises CoefficientFileError / KeyError with a one-line message."""
+    """(law, lambda or None or 'auto'). Raises CoefficientFileError / KeyError / ValueError with one line."""
     if args.law == "reference":
         return ReferenceLaw(failed_side=args.failed_side), None
     table = load_table(args.coeffs or default_table_path())
+    if args.lam == "auto":
+        return AdaptiveFourierLaw(table, args.failed_side), "auto"
     row = table.row(args.lam)
     return FourierLaw(row.theta, table.lower, table.upper, args.failed_side), row.lam
 

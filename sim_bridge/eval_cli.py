@@ -42,7 +42,7 @@ def format_table(record: dict) -> str:
         return "n/a" if value is None else format(value, spec)
     t_reach = record["t_reach_s"]
     rows = [
-        ("law", record["law"] + ("" if record["lambda"] is None else f" (lambda = {record['lambda']:g})")),
+        ("law", record["law"] + ("" if record["lambda"] is None else f" (lambda = {record['lambda']})")),
         ("J_ISE, eq. (20)", f"{record['j_ise']:.5g} m^2 s"),
         ("J_E, eq. (21)", f"{record['j_e']:.5g} J"),
         ("J_ISE(std)", f"{record['j_ise_std']:.4f}"),
@@ -52,6 +52,9 @@ def format_table(record: dict) -> str:
          "never" if t_reach is None else f"{t_reach:.1f} s ({t_reach / 60:.2f} min)"),
         ("final distance", f"{record['final_distance_m']:.2f} m"),
     ]
+    if record["lambda"] == "auto":
+        changes = ", ".join(f"{value:g} at {t:.0f} s" for t, value in record["lambda_changes"]) or "none"
+        rows.append(("lambda changes", changes))
     if record["energy_left_j"] is not None:
         empty = record["battery_exhausted_s"]
         rows.append(("battery", f"{record['energy_left_j']:.0f} J left" if empty is None
@@ -71,8 +74,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(error.args[0])
     except (CoefficientFileError, ValueError) as error:
         parser.error(str(error))
-    result = simulate(law, scenario, lam, hold=hold)
+    auto = lam == "auto"
+    result = simulate(law, scenario, None if auto else lam, hold=hold)
     record = result_record(result, scenario, args.law, lam)
+    if auto:
+        record["lambda_final"] = law.lam
+        record["lambda_changes"] = [[t, value] for t, value in law.changes]
     print(json.dumps(record) if args.json else format_table(record))
     return 0
 

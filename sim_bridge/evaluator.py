@@ -134,6 +134,7 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     dt, n = scenario.dt, scenario.steps
     reach2 = scenario.reach_radius ** 2
     command, step, power = law.command, scenario.step, scenario.power
+    observe = getattr(law, "observe", None)  # a law that adapts to the battery (firmware_py.adaptive)
     failed = scenario.failed_side
     state = tuple(float(v) for v in scenario.x0)
     j_ise = j_e = 0.0
@@ -143,6 +144,8 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     for i in range(n + 1):
         x, y, psi = state[0], state[1], state[2]
         dist2 = (x - x_r) ** 2 + (y - y_r) ** 2
+        if observe is not None:
+            observe(i * dt, energy_left, math.sqrt(dist2), scenario.duration - i * dt, hold is not None)
         if t_empty is not None or (hold is not None and hold.update(math.sqrt(dist2))):
             a_port = a_stbd = 0.0
         else:

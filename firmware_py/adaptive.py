@@ -1,0 +1,71 @@
+"""The Fourier law with its coefficient set chosen by the battery policy.
+
+This is what the service flies with FTC_LAMBDA = -1 and what homing-eval and
+homing-sitl run with ``--lambda auto``: the policy (firmware_py.policy) is
+consulted about once a period, and theta is blended to the chosen set so the
+command has no step. Pure: time and battery readings are passed in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from firmware_py.coefficients import CoefficientTable
+from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
+from firmware_py.policy import CoefficientBlend, CoefficientPolicy, Decision
+
+
+@dataclass(frozen=True)
+class PolicySettings:
+    reserve_j: float = 2000.0  # J kept in the battery at T_f
+    hysteresis_j: float = 500.0  # J of margin a faster set needs before it is taken
+    min_dwell_s: float = 30.0  # s between two changes
+    blend_s: float = 5.0  # s to move theta from one set to the next
+    period_s: float = 1.0  # s between two policy decisions
+
+
+class AdaptiveFourierLaw:
+    def __init__(self, table: CoefficientTable, failed_side: str, settings: PolicySettings = PolicySettings(),
+                 initial_lambda: float | None = None):
+        predictions = table.predictions
+        if not predictions:
+            raise ValueError(f"{table.path}: automatic lambda needs a prediction in every row "
+                             "(python -m sim_bridge.predictions)")
+        side_angle(0.0, failed_side)
+        self.table = table
+        self.failed_side = failed_side
+        self.lower, self.upper = table.lower, table.upper
+        self.settings = settings
+        self.policy = CoefficientPolicy(predictions, settings.reserve_j, settings.hysteresis_j,
+                                        settings.min_dwell_s, initial_lambda)
+        self.blend = CoefficientBlend(table.row(self.policy.current.lam).theta, settings.blend_s)
+        self.theta = self.blend.theta(0.0)
+        self.last_decision: Decision | None = None
+        self.changes: list[tuple[float, float]] = []  # (time s, lambda) of every change
+        self._next_decision_s = float("-inf")
+
+    @property
+    def lam(self) -> float:
+        return self.policy.current.lam
+
+    def observe(self, now_s: float, energy_left_j: float | None, distance_m: float, time_left_s: float,
+                hold: bool = False) -> Decision | None:
+        """Feed the latest readings; returns the policy's decision when one was taken now."""
+        decision = None
+        if now_s >= self._next_decision_s:
+            self._next_decision_s = now_s + self.settings.period_s
+            decision = self.policy.update(now_s, energy_left_j, distance_m, time_left_s, hold)
+            if decision.changed:
+                theta = self.table.row(decision.lam).theta
+                if self.last_decision is None:  # nothing flown yet: start on the chosen set
+                    self.blend = CoefficientBlend(theta, self.settings.blend_s)
+                else:
+                    self.blend.retarget(now_s, theta)
+                self.changes.append((now_s, decision.lam))
+            self.last_decision = decision
+        self.theta = self.blend.theta(now_s)
+        return decision
+
+    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
+        alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), self.failed_side)
+        return saturate(fourier_series(alpha, self.theta), self.lower, self.upper)
