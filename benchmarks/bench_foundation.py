@@ -1,0 +1,195 @@
+"""Speed of the foundation: one law evaluation, one mission, the batch evaluator.
+
+    python benchmarks/bench_foundation.py            # full: 10,000 trajectories x 16,000 steps
+    python benchmarks/bench_foundation.py --quick    # ~10 s: 8,192 x 2,000 steps, same targets
+
+Prints the machine and a markdown table of medians over repeats, and exits 1
+if a target is missed (2 if a result disagrees with the scalar evaluator):
+
+* FourierLaw.command, one call: <= 3 us;
+* simulate(), one 1600 s mission (Euler, dt 0.1 s, chi_0w): <= 0.15 s;
+* evaluate_batch with the power model, per trajectory-step, for each backend
+  that is installed: <= 100 ns.
+
+Timings on a shared, noisy machine: medians, not minima; the load average at
+the start is printed beside them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
+
+import coeffs  # noqa: E402
+from firmware_py.coefficients import load_table  # noqa: E402
+from firmware_py.law import FourierLaw  # noqa: E402
+from sim_bridge.batch import evaluate_batch, numba_available  # noqa: E402
+from sim_bridge.evaluator import Scenario, simulate  # noqa: E402
+
+LAW_TARGET_US = 3.0
+MISSION_TARGET_S = 0.15
+BATCH_TARGET_NS = 100.0
+AGREEMENT = 1e-9  # relative, batch vs scalar, on the spot-checked trajectories
+
+
+def machine() -> dict:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as stream:
+            for line in stream:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    info = {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "usable_cores": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count(),
+        "load_average_1min": round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": None,
+    }
+    if numba_available():
+        import numba
+        info["numba"] = f"{numba.__version__} ({numba.get_num_threads()} threads)"
+    return info
+
+
+def bench_law(repeats: int, number: int) -> float:
+    """Median time of one FourierLaw.command call (us), over varied states."""
+    law = FourierLaw(load_table(coeffs.PAPER_TABLE).row(0.05).theta)
+    states = [(100.0 * math.cos(b), 100.0 * math.sin(b), 1.7 * b, 0.0, 0.0) for b in np.linspace(-3.0, 3.0, 16)]
+    command = law.command
+
+    def calls() -> None:
+        for x, y, psi, x_r, y_r in states:
+            command(x, y, psi, x_r, y_r)
+
+    times = timeit.repeat(calls, number=max(1, number // len(states)), repeat=repeats)
+    return statistics.median(times) / (max(1, number // len(states)) * len(states)) * 1e6
+
+
+def bench_mission(repeats: int) -> float:
+    """Median wall time of one 1600 s mission from chi_0w (s)."""
+    law = FourierLaw(load_table(coeffs.PAPER_TABLE).row(0.05).theta)
+    scenario = Scenario()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        simulate(law, scenario, 0.05)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def batch_inputs(count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Starts 100 m from home in all directions and headings, one table row each."""
+    rng = np.random.default_rng(seed)
+    bearing = rng.uniform(-math.pi, math.pi, count)
+    x0 = np.zeros((count, 6))
+    x0[:, 0], x0[:, 1] = 100.0 * np.cos(bearing), 100.0 * np.sin(bearing)
+    x0[:, 2] = rng.uniform(-math.pi, math.pi, count)
+    thetas = np.array([row.theta for row in load_table(coeffs.PAPER_TABLE).rows])
+    return x0, thetas[np.arange(count) % len(thetas)]
+
+
+def bench_batch(backend: str, count: int, duration: float, repeats: int) -> dict:
+    """Median ns per trajectory-step (steps = duration / dt) and a scalar spot check."""
+    scenario = Scenario(duration=duration)
+    x0, theta = batch_inputs(count)
+    start = time.perf_counter()
+    evaluate_batch(x0[:4], theta[:4], Scenario(duration=1.0), backend=backend)  # compile / warm up
+    warm_up = time.perf_counter() - start
+    times, result = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = evaluate_batch(x0, theta, scenario, backend=backend)
+        times.append(time.perf_counter() - start)
+    steps = count * scenario.steps
+    worst = 0.0
+    for k in range(min(3, count)):  # the numbers must be right, not just fast
+        ref = simulate(FourierLaw(tuple(theta[k])), Scenario(x0=tuple(x0[k]), duration=duration))
+        worst = max(worst, abs(result.j_ise[k] / ref.j_ise - 1.0), abs(result.j_e[k] / ref.j_e - 1.0))
+        if (ref.t_reach_s is None) != bool(np.isnan(result.t_reach_s[k])) or (
+                ref.t_reach_s is not None and ref.t_reach_s != result.t_reach_s[k]):
+            worst = math.inf
+    return {"backend": backend, "trajectories": count, "steps": scenario.steps,
+            "ns_per_trajectory_step": statistics.median(times) / steps * 1e9,
+            "best_ns_per_trajectory_step": min(times) / steps * 1e9,
+            "median_wall_s": statistics.median(times), "warm_up_s": warm_up, "worst_relative_error": worst}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="smaller batch (8,192 x 2,000 steps), ~10 s")
+    parser.add_argument("--trajectories", type=int, help="batch size M (default 10,000; quick 8,192)")
+    parser.add_argument("--duration", type=float, help="batch mission length in s (default 1600; quick 200)")
+    parser.add_argument("--repeats", type=int, help="repeats per measurement (default 5 / 3 for the batch)")
+    parser.add_argument("--backends", default="numpy,numba", help="comma-separated batch backends")
+    parser.add_argument("--json", type=Path, help="also write the results to this file")
+    args = parser.parse_args(argv)
+
+    count = args.trajectories or (8_192 if args.quick else 10_000)
+    duration = args.duration or (200.0 if args.quick else 1600.0)
+    repeats = args.repeats or (3 if args.quick else 5)
+    batch_repeats = args.repeats or 3
+    info = machine()
+    rows = []  # (measure, value text, target text, ok)
+
+    law_us = bench_law(repeats, 20_000 if args.quick else 100_000)
+    rows.append(("FourierLaw.command, one call", f"{law_us:.2f} µs", f"≤ {LAW_TARGET_US:g} µs",
+                 law_us <= LAW_TARGET_US))
+    mission_s = bench_mission(repeats)
+    rows.append(("simulate(), one 1600 s mission (Euler, χ0w)", f"{mission_s:.3f} s", f"≤ {MISSION_TARGET_S:g} s",
+                 mission_s <= MISSION_TARGET_S))
+    batches = []
+    for backend in [b.strip() for b in args.backends.split(",") if b.strip()]:
+        if backend == "numba" and not numba_available():
+            rows.append(("evaluate_batch, numba", "not installed", f"≤ {BATCH_TARGET_NS:g} ns", None))
+            continue
+        result = bench_batch(backend, count, duration, batch_repeats)
+        batches.append(result)
+        rows.append((f"evaluate_batch, {backend}, {count:,} × {result['steps']:,} steps (with power)",
+                     f"{result['ns_per_trajectory_step']:.1f} ns/trajectory-step "
+                     f"({result['median_wall_s']:.2f} s; warm-up {result['warm_up_s']:.2f} s)",
+                     f"≤ {BATCH_TARGET_NS:g} ns", result["ns_per_trajectory_step"] <= BATCH_TARGET_NS))
+
+    if any(b["backend"] == "numba" for b in batches):
+        import numba
+        info["numba"] += f", threading layer {numba.threading_layer()}"
+    print(f"Machine: {info['cpu']}, {info['cores']} cores ({info['usable_cores']} usable), "
+          f"load average {info['load_average_1min']} at start")
+    print(f"Python {info['python']}, numpy {info['numpy']}, numba {info['numba'] or 'not installed'}")
+    print(f"Medians over {repeats} repeats ({batch_repeats} for the batch).\n")
+    print("| measure | median | target | |")
+    print("|---|---|---|---|")
+    for measure, value, target, ok in rows:
+        status = "n/a" if ok is None else "ok" if ok else "**MISSED**"
+        print(f"| {measure} | {value} | {target} | {status} |")
+
+    wrong = [b for b in batches if not b["worst_relative_error"] <= AGREEMENT]
+    for b in wrong:
+        print(f"\nERROR: {b['backend']} disagrees with simulate(): relative error {b['worst_relative_error']:.3g}")
+    if args.json:
+        args.json.write_text(json.dumps({"machine": info, "law_us": law_us, "mission_s": mission_s,
+                                         "batch": batches}, indent=2) + "\n", encoding="utf-8")
+    if wrong:
+        return 2
+    return 0 if all(ok is not False for *_, ok in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,512 @@
+"""Batch evaluation of the saturated Fourier law: many trajectories at once.
+
+``evaluate_batch`` runs M closed loops (each with its own initial state and its
+own coefficients theta) and returns the costs of ``sim_bridge.evaluator.simulate``
+with a ``FourierLaw``, as arrays: J_ISE (20), J_E (21), the time of first entry
+into the reach radius and the final distance. The semantics are the scalar
+evaluator's (samples i = 0..n, Euler or RK4 with held commands, constant
+current, either failed side, any target, the power model with its
+``command == 0 -> 0 W`` rule, clipping at 0 W and the hotel load); the tests
+hold the two equal to 1e-9 over the full 1600 s (they agree to ~1e-13).
+
+Two backends share one formulation (so they agree to rounding):
+
+* ``numpy``: vectorised over a chunk of trajectories, in-place ufuncs on
+  preallocated buffers; memory is O(chunk_size), whatever M is.
+* ``numba`` (optional extra ``fast``): a compiled loop per trajectory,
+  parallel over trajectories. ``backend="auto"`` picks it when numba imports.
+
+Where the scalar code spends transcendental calls, the batch code uses exact
+identities (the results differ by rounding only, and the closed loop does not
+amplify rounding: a 1e-15 relative change of x0 changes J by ~1e-15):
+
+* cos/sin of the relative angle alpha = psi - phi come from cos/sin psi (needed
+  by the dynamics anyway) and the unit vector (dx, dy)/d from the recovery
+  point to the vehicle;
+* h(alpha) = P(cos alpha) + sin alpha * Q(cos alpha), with P and Q the
+  Chebyshev sums of eq. (25) rewritten once as ordinary polynomials (Horner);
+  a failed port thruster (h(-alpha)) is Q -> -Q;
+* the thruster torque of eqs. (28)-(34): with p = v_advance, q = v_blade and
+  beta = atan2(p, q), the lift and drag terms are sines and cosines of constant
+  angles minus 2 beta, so torque * hypot(p, q) is a homogeneous cubic in
+  (p, q) with constant coefficients. The power does not feed back into the
+  dynamics, so this only moves J_E by rounding.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from firmware_py.law import DEFAULT_COMMAND_LIMITS, STARBOARD
+from sim_bridge.evaluator import J_E_REF, J_ISE_REF, Scenario
+from sim_bridge.medusa import MedusaParams
+
+BACKENDS = ("auto", "numpy", "numba")
+#: Trajectories per numpy chunk: its ~30 buffers (1 MB; 60 with RK4) stay in a 2 MB L2 cache.
+DEFAULT_CHUNK_SIZE = 4096
+STATE_SIZE = 6
+
+
+class PlantConstants(NamedTuple):
+    """Every number the batch kernels need, derived once from the scenario.
+
+    All floats (a NamedTuple of floats is also a valid numba argument).
+    ``yaw_arm`` and ``advance_yaw_gain`` carry the failed side's sign.
+    """
+
+    dt: float  # s
+    x_r: float  # m
+    y_r: float  # m
+    current_x: float  # m/s
+    current_y: float  # m/s
+    reach2: float  # m^2, reach radius squared
+    # Dynamics, eqs. (1)-(13), exactly as sim_bridge.medusa.derivatives.
+    thrust_gain: float  # N, K
+    yaw_arm: float  # m, +L (port thruster working) or -L (starboard working)
+    m_u: float
+    m_v: float
+    m_r: float
+    m_uv: float
+    neg_m_u: float
+    neg_X_u: float
+    X_uu: float
+    neg_Y_v: float
+    Y_vv: float
+    neg_N_r: float
+    N_rr: float
+    # Power of the working thruster, eqs. (27)-(34) with REPRODUCTION.md §2.
+    advance_yaw_gain: float  # m: v_advance = u + advance_yaw_gain * r
+    blade_speed_per_command: float  # m/s: v_blade = k1 R_p omega
+    current_per_command: float  # A: friction term b omega / K_t
+    emf_per_command: float  # V: K_e n per command unit
+    torque_p3: float  # (torque / K_t) * hypot(p, q) = cubic in (p, q); coefficients in A s^2/m^2
+    torque_p2q: float
+    torque_pq2: float
+    torque_q3: float
+    R_a: float  # ohm
+    P_hotel: float  # W
+
+
+def plant_constants(scenario: Scenario) -> PlantConstants:
+    """The kernels' constants for this scenario (its params, target, side...)."""
+    p: MedusaParams = scenario.params
+    port_working = scenario.failed_side == STARBOARD
+    rev_per_command = p.n_max / 100.0  # rev/s per command unit, eq. (4)
+    omega_per_command = 2.0 * math.pi * rev_per_command  # rad/s, eq. (5)
+    # Lift and drag as functions of 2 beta: sin(A - 2 beta), cos(B - 2 beta).
+    lift_angle = 2.0 * (p.zeta - p.o_L)
+    drag_angle = 2.0 * (p.zeta - p.o_D)
+    drag_half_span = 0.5 * (p.C_D_max - p.C_D_min)
+    sin_a, cos_a = math.sin(lift_angle), math.cos(lift_angle)
+    sin_b, cos_b = math.sin(drag_angle), math.cos(drag_angle)
+    # torque * rho = 0.5 k1 tf * [C_L p (sinA (q^2-p^2) - 2 cosA p q)
+    #                 + q (D (rho^2 - cosB (q^2-p^2) - 2 sinB p q) + C_Dmin rho^2)]
+    scale = 0.5 * p.k1 * p.torque_factor / p.K_t
+    return PlantConstants(
+        dt=float(scenario.dt),
+        x_r=float(scenario.target[0]), y_r=float(scenario.target[1]),
+        current_x=float(scenario.current[0]), current_y=float(scenario.current[1]),
+        reach2=float(scenario.reach_radius) ** 2,
+        thrust_gain=p.K,
+        yaw_arm=p.L if port_working else -p.L,
+        m_u=p.m_u, m_v=p.m_v, m_r=p.m_r, m_uv=p.m_uv, neg_m_u=-p.m_u,
+        neg_X_u=-p.X_u, X_uu=p.X_uu, neg_Y_v=-p.Y_v, Y_vv=p.Y_vv, neg_N_r=-p.N_r, N_rr=p.N_rr,
+        # The starboard thruster is the port one's mirror image: it sees -r.
+        advance_yaw_gain=-p.l_y if port_working else p.l_y,
+        blade_speed_per_command=p.k1 * 0.5 * p.d_p * omega_per_command,
+        current_per_command=p.b_friction * omega_per_command / p.K_t,
+        emf_per_command=p.K_e * rev_per_command,
+        torque_p3=scale * (-p.C_L_max * sin_a),
+        torque_p2q=scale * (-2.0 * p.C_L_max * cos_a + drag_half_span * (1.0 + cos_b) + p.C_D_min),
+        torque_pq2=scale * (p.C_L_max * sin_a - 2.0 * drag_half_span * sin_b),
+        torque_q3=scale * (drag_half_span * (1.0 - cos_b) + p.C_D_min),
+        R_a=p.R_a, P_hotel=p.P_hotel,
+    )
+
+
+def law_polynomials(theta: np.ndarray, failed_side: str = STARBOARD) -> tuple[np.ndarray, np.ndarray]:
+    """Rewrite eq. (25) as h(alpha) = P(cos alpha) + sin alpha * Q(cos alpha).
+
+    theta: (..., 2N+1) as (b0, b1, c1, ..., bN, cN). Returns the ascending
+    coefficients of P, (..., N+1), and of Q, (..., N). cos(j a) = T_j(cos a)
+    and sin(j a) = sin a * U_{j-1}(cos a) (Chebyshev polynomials of the first
+    and second kind). For a failed port thruster the law is h(-alpha): Q -> -Q.
+    """
+    theta = np.asarray(theta, dtype=np.float64)
+    order = (theta.shape[-1] - 1) // 2
+    cheb_t = np.zeros((order + 1, order + 1))  # row j: T_j, ascending powers
+    cheb_u = np.zeros((max(order, 1), max(order, 1)))  # row j: U_j
+    cheb_t[0, 0] = 1.0
+    if order >= 1:
+        cheb_t[1, 1] = 1.0
+        cheb_u[0, 0] = 1.0
+    for j in range(1, order):
+        cheb_t[j + 1, 1:] = 2.0 * cheb_t[j, :-1]
+        cheb_t[j + 1] -= cheb_t[j - 1]
+        cheb_u[j, 1:] = 2.0 * cheb_u[j - 1, :-1]
+        if j >= 2:
+            cheb_u[j] -= cheb_u[j - 2]
+    # Summed term by term (not with a matrix product, whose rounding depends
+    # on the shapes), so a shared theta and a repeated one give equal numbers.
+    poly_cos = np.zeros(theta.shape[:-1] + (order + 1,))
+    poly_sin = np.zeros(theta.shape[:-1] + (order,))
+    poly_cos[..., 0] = 0.5 * theta[..., 0]
+    for j in range(1, order + 1):
+        poly_cos += theta[..., 2 * j - 1, None] * cheb_t[j]
+        poly_sin += theta[..., 2 * j, None] * cheb_u[j - 1, :order]
+    if failed_side != STARBOARD:
+        poly_sin = -poly_sin
+    return np.ascontiguousarray(poly_cos), np.ascontiguousarray(poly_sin)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Per-trajectory results, each of shape (M,) (final_state: (M, 6)). SI units."""
+
+    j_ise: np.ndarray  # m^2 s, eq. (20)
+    j_e: np.ndarray  # J, eq. (21)
+    t_reach_s: np.ndarray  # s, first t_i with distance < reach radius; NaN if never
+    final_distance_m: np.ndarray  # m
+    final_state: np.ndarray  # (x, y, psi, u, v, r) after the last step
+    backend: str  # "numpy" or "numba": what actually ran
+
+    @property
+    def j_ise_std(self) -> np.ndarray:
+        return self.j_ise / J_ISE_REF
+
+    @property
+    def j_e_std(self) -> np.ndarray:
+        return self.j_e / J_E_REF
+
+    def j_tot_std(self, lam: float | np.ndarray) -> np.ndarray:
+        """(1 - lam) J_ISE(std) + lam J_E(std); lam a scalar or (M,)."""
+        lam = np.asarray(lam, dtype=np.float64)
+        return (1.0 - lam) * self.j_ise_std + lam * self.j_e_std
+
+    def __len__(self) -> int:
+        return len(self.j_ise)
+
+
+def numba_available() -> bool:
+    """True when the compiled backend can be used."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def evaluate_batch(
+    x0: np.ndarray | None,
+    theta: np.ndarray,
+    scenario: Scenario | None = None,
+    lower: float = DEFAULT_COMMAND_LIMITS[0],
+    upper: float = DEFAULT_COMMAND_LIMITS[1],
+    *,
+    backend: str = "auto",
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+) -> BatchResult:
+    """Closed-loop costs of the saturated Fourier law for M trajectories.
+
+    x0: (M, 6) or (6,) initial states (x, y, psi, u, v, r); None takes
+    ``scenario.x0`` for every trajectory (otherwise ``scenario.x0`` is unused).
+    theta: (M, 2N+1) or (2N+1,) coefficients, one set per trajectory or shared.
+    A leading dimension of 1 broadcasts, as in numpy. Everything else (target,
+    duration, dt, current, failed side, reach radius, integrator, params)
+    comes from ``scenario``. lower, upper: the saturation of eq. (26).
+
+    backend: "numba" (compiled, parallel over trajectories), "numpy", or
+    "auto" (numba if it imports). chunk_size: trajectories per numpy chunk;
+    its memory is ~30 buffers (60 with RK4) of chunk_size floats whatever M is (the numba
+    kernel keeps no buffers). No trajectory is stored, only (M,)-sized results.
+    Raises ValueError on bad shapes or values, ImportError for backend="numba"
+    without numba.
+    """
+    scenario = Scenario() if scenario is None else scenario
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario must be a sim_bridge.evaluator.Scenario, got {type(scenario).__name__}")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+    lower, upper = float(lower), float(upper)
+    if not (math.isfinite(lower) and math.isfinite(upper) and lower <= upper):
+        raise ValueError(f"bad command limits [{lower}, {upper}]: need finite lower <= upper")
+    states, poly_cos, poly_sin = _prepare(scenario.x0 if x0 is None else x0, theta, scenario.failed_side)
+
+    if backend == "auto":
+        backend = "numba" if numba_available() else "numpy"
+    elif backend == "numba" and not numba_available():
+        raise ImportError("backend='numba' needs numba: pip install 'auv-ftc-homing[fast]'")
+
+    constants = plant_constants(scenario)
+    count = states.shape[0]
+    ise_sum = np.zeros(count)
+    power_sum = np.zeros(count)
+    reach_step = np.full(count, -1, dtype=np.int64)
+    n_steps = scenario.steps
+    use_rk4 = scenario.integrator == "rk4"
+    if backend == "numba":
+        from sim_bridge import _batch_numba
+        _batch_numba.run(states, poly_cos, poly_sin, constants, n_steps, lower, upper,
+                         use_rk4, scenario.substeps, ise_sum, power_sum, reach_step)
+    elif count:
+        shared = poly_cos.shape[0] == 1 and count > 1
+        # Equal chunks of at most chunk_size (a short last chunk pays the per-call overhead).
+        n_chunks = -(-count // chunk_size)
+        bounds = [round(k * count / n_chunks) for k in range(n_chunks + 1)]
+        for start, stop in zip(bounds[:-1], bounds[1:]):
+            rows = slice(0, 1) if shared else slice(start, stop)
+            with np.errstate(divide="ignore", invalid="ignore"):  # once: it costs ~1 us per entry
+                _run_chunk_numpy(states[start:stop], poly_cos[rows], poly_sin[rows], constants, n_steps,
+                                 lower, upper, use_rk4, scenario.substeps,
+                                 ise_sum[start:stop], power_sum[start:stop], reach_step[start:stop])
+
+    dt = constants.dt
+    # The hotel load is drawn at every one of the n + 1 samples.
+    j_e = (power_sum + (n_steps + 1) * constants.P_hotel) * dt
+    t_reach = np.where(reach_step >= 0, reach_step.astype(np.float64) * dt, np.nan)
+    final_distance = np.hypot(states[:, 0] - constants.x_r, states[:, 1] - constants.y_r)
+    return BatchResult(j_ise=ise_sum * dt, j_e=j_e, t_reach_s=t_reach, final_distance_m=final_distance,
+                       final_state=states, backend=backend)
+
+
+def _prepare(x0, theta, failed_side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Validate and broadcast: a fresh (M, 6) state array (integrated in
+    place) and the law polynomials, (M, N+1) and (M, N), or (1, .) if shared."""
+    x0 = np.asarray(x0, dtype=np.float64)
+    theta = np.asarray(theta, dtype=np.float64)
+    if x0.ndim not in (1, 2) or x0.shape[-1] != STATE_SIZE:
+        raise ValueError(f"x0 must have shape (M, 6) or (6,), got {x0.shape}")
+    if theta.ndim not in (1, 2) or theta.shape[-1] % 2 != 1:
+        raise ValueError(f"theta must have shape (M, 2N+1) or (2N+1,) with an odd last axis, got {theta.shape}")
+    if not np.all(np.isfinite(x0)):
+        raise ValueError("x0 has a non-finite value")
+    if not np.all(np.isfinite(theta)):
+        raise ValueError("theta has a non-finite coefficient")
+    x0_2d, theta_2d = np.atleast_2d(x0), np.atleast_2d(theta)
+    try:
+        (count,) = np.broadcast_shapes(x0_2d.shape[:1], theta_2d.shape[:1])
+    except ValueError:
+        raise ValueError(f"x0 {x0.shape} and theta {theta.shape} disagree on the number of "
+                         f"trajectories ({x0_2d.shape[0]} vs {theta_2d.shape[0]})") from None
+    states = np.array(np.broadcast_to(x0_2d, (count, STATE_SIZE)), dtype=np.float64, order="C")
+    poly_cos, poly_sin = law_polynomials(theta_2d, failed_side)
+    if theta_2d.shape[0] != count:  # shared (1, 2N+1): keep one row
+        poly_cos, poly_sin = poly_cos[:1], poly_sin[:1]
+    return states, poly_cos, poly_sin
+
+
+def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int, lower: float, upper: float,
+                     use_rk4: bool, substeps: int, ise_sum, power_sum, reach_step) -> None:
+    """Integrate one chunk in place (states (m, 6) is overwritten with the final
+    states) and accumulate sum_i d_i^2, sum_i P_i and the first reach step.
+
+    Every line mirrors one expression of sim_bridge.medusa / the law; ``t1``,
+    ``t2``, ``t3`` are scratch buffers. No buffer is allocated inside the loop.
+    """
+    mul, add, sub, div = np.multiply, np.add, np.subtract, np.divide
+    m = states.shape[0]
+    order = poly_cos.shape[1] - 1
+    if poly_cos.shape[0] == 1:  # shared law: Python floats broadcast for free
+        cos_terms = [float(v) for v in poly_cos[0]]
+        sin_terms = [float(v) for v in poly_sin[0]]
+    else:  # one contiguous row of m coefficients per power
+        cos_terms = list(np.ascontiguousarray(poly_cos.T))
+        sin_terms = list(np.ascontiguousarray(poly_sin.T))
+
+    state = np.ascontiguousarray(states.T)  # (6, m): rows x, y, psi, u, v, r
+    deriv = np.empty_like(state)
+    dx, dy, d2, dist, cos_psi, sin_psi, cos_alpha, sin_alpha, command, force, t1, t2, t3 = np.empty((13, m))
+    adv, blade, adv2, blade2, amps, power = np.empty((6, m))
+    unreached = np.ones(m, dtype=bool)
+    hit = np.empty(m, dtype=bool)
+    n_unreached = m
+    if use_rk4:
+        h = c.dt / substeps
+        k1, k2, k3, k4, stage = np.empty((5, STATE_SIZE, m))
+
+    for i in range(n_steps + 1):
+        x, y, psi, u, v, r = state
+        # Cost terms at t_i and first entry into the reach radius.
+        sub(x, c.x_r, out=dx)
+        sub(y, c.y_r, out=dy)
+        mul(dx, dx, out=d2)
+        mul(dy, dy, out=t1)
+        add(d2, t1, out=d2)
+        add(ise_sum, d2, out=ise_sum)
+        d2_min = d2.min()  # NaN if any is NaN
+        if n_unreached and not d2_min >= c.reach2:
+            np.less(d2, c.reach2, out=hit)
+            np.logical_and(hit, unreached, out=hit)
+            if hit.any():
+                newly = np.flatnonzero(hit)
+                reach_step[newly] = i
+                unreached[newly] = False
+                n_unreached -= len(newly)
+
+        # Relative angle: cos/sin(psi - phi) with (cos phi, sin phi) = (dx, dy) / d.
+        np.cos(psi, out=cos_psi)
+        np.sin(psi, out=sin_psi)
+        np.sqrt(d2, out=dist)
+        mul(cos_psi, dx, out=cos_alpha)
+        mul(sin_psi, dy, out=t1)
+        add(cos_alpha, t1, out=cos_alpha)
+        mul(sin_psi, dx, out=sin_alpha)
+        mul(cos_psi, dy, out=t1)
+        sub(sin_alpha, t1, out=sin_alpha)
+        div(cos_alpha, dist, out=cos_alpha)  # 0/0 where d = 0: patched just below
+        div(sin_alpha, dist, out=sin_alpha)
+        if not d2_min > 0.0:  # at the point itself (or NaN): phi = atan2(dy, dx) as the scalar law
+            _patch_zero_distance(psi, dx, dy, d2, cos_alpha, sin_alpha)
+
+        # h = P(cos a) + sin a * Q(cos a) (Horner), then saturation (26).
+        if order:
+            mul(cos_alpha, cos_terms[order], out=command)
+            add(command, cos_terms[order - 1], out=command)
+            for k in range(order - 2, -1, -1):
+                mul(command, cos_alpha, out=command)
+                add(command, cos_terms[k], out=command)
+            np.copyto(t1, sin_terms[order - 1])
+            for k in range(order - 2, -1, -1):
+                mul(t1, cos_alpha, out=t1)
+                add(t1, sin_terms[k], out=t1)
+            mul(t1, sin_alpha, out=t1)
+            add(command, t1, out=command)
+        else:
+            np.copyto(command, cos_terms[0])
+        np.minimum(command, upper, out=command)
+        np.maximum(command, lower, out=command)  # both propagate NaN...
+        if np.isnan(command.min()):  # ...and saturate() turns NaN into 0 (thruster off)
+            command[np.isnan(command)] = 0.0
+
+        # Working thruster's electrical power (W), eqs. (27)-(34).
+        mul(r, c.advance_yaw_gain, out=adv)
+        add(adv, u, out=adv)  # p = u - l_y r (port) or u + l_y r (starboard)
+        mul(command, c.blade_speed_per_command, out=blade)  # q
+        mul(adv, adv, out=adv2)
+        mul(blade, blade, out=blade2)
+        add(adv2, blade2, out=t3)
+        np.sqrt(t3, out=t3)  # hypot(p, q)
+        mul(adv, c.torque_p3, out=t1)
+        mul(blade, c.torque_p2q, out=t2)
+        add(t1, t2, out=t1)
+        mul(t1, adv2, out=t1)  # p^2 (k3 p + k2 q)
+        mul(adv, c.torque_pq2, out=t2)
+        mul(blade, c.torque_q3, out=power)
+        add(t2, power, out=t2)
+        mul(t2, blade2, out=t2)  # q^2 (k1 p + k0 q)
+        add(t1, t2, out=t1)
+        div(t1, t3, out=t1)  # torque / K_t (A); 0/0 only where the command is 0 (patched)
+        mul(command, c.current_per_command, out=amps)
+        add(amps, t1, out=amps)  # I
+        mul(amps, c.R_a, out=power)
+        mul(command, c.emf_per_command, out=t2)
+        add(power, t2, out=power)
+        mul(power, amps, out=power)  # I (R_a I + K_e n)
+        np.fmax(power, 0.0, out=power)  # no regeneration (and NaN -> 0, as `power > 0` does)
+        if not command.all():  # command exactly 0: driver off, 0 W
+            power[command == 0.0] = 0.0
+        add(power_sum, power, out=power_sum)
+
+        if i == n_steps:
+            break
+        # Thrust F = K |a| a, eqs. (6)-(7), held over the control period.
+        np.abs(command, out=force)
+        mul(force, c.thrust_gain, out=force)
+        mul(force, command, out=force)
+        if use_rk4:
+            _rk4_numpy(state, force, c, h, substeps, k1, k2, k3, k4, stage, cos_psi, sin_psi, t1)
+        else:
+            _derivatives_numpy(state, force, c, deriv, cos_psi, sin_psi, t1)
+            mul(deriv, c.dt, out=deriv)
+            add(state, deriv, out=state)
+    states[...] = state.T
+
+
+def _patch_zero_distance(psi, dx, dy, d2, cos_alpha, sin_alpha) -> None:
+    """Where d = 0 the unit vector is undefined: use atan2(dy, dx) (0 or +-pi by
+    the signs of the zeros), exactly as relative_angle() does."""
+    where = ~(d2 > 0.0)
+    alpha = psi[where] - np.arctan2(dy[where], dx[where])
+    cos_alpha[where] = np.cos(alpha)
+    sin_alpha[where] = np.sin(alpha)
+
+
+def _derivatives_numpy(state, force, c: PlantConstants, out, cos_psi, sin_psi, scratch) -> None:
+    """d chi / dt of sim_bridge.medusa.derivatives into ``out`` (6, m), with
+    cos_psi, sin_psi already holding cos/sin of state[2]."""
+    mul, add, sub, div = np.multiply, np.add, np.subtract, np.divide
+    _, _, _, u, v, r = state
+    dx, dy, dpsi, du, dv, dr = out
+    t1 = scratch
+    mul(u, cos_psi, out=dx)
+    mul(v, sin_psi, out=t1)
+    sub(dx, t1, out=dx)
+    add(dx, c.current_x, out=dx)  # even when 0: -0.0 + 0.0 is +0.0, and atan2 sees signed zeros
+    mul(u, sin_psi, out=dy)
+    mul(v, cos_psi, out=t1)
+    add(dy, t1, out=dy)
+    add(dy, c.current_y, out=dy)
+    np.copyto(dpsi, r)
+    # (F + m_v v r - (-X_u - X_|u| |u|) u) / m_u
+    mul(v, c.m_v, out=du)
+    mul(du, r, out=du)
+    add(force, du, out=du)
+    np.abs(u, out=t1)
+    mul(t1, c.X_uu, out=t1)
+    sub(c.neg_X_u, t1, out=t1)
+    mul(t1, u, out=t1)
+    sub(du, t1, out=du)
+    div(du, c.m_u, out=du)
+    # (-m_u u r - (-Y_v - Y_|v| |v|) v) / m_v
+    mul(u, c.neg_m_u, out=dv)
+    mul(dv, r, out=dv)
+    np.abs(v, out=t1)
+    mul(t1, c.Y_vv, out=t1)
+    sub(c.neg_Y_v, t1, out=t1)
+    mul(t1, v, out=t1)
+    sub(dv, t1, out=dv)
+    div(dv, c.m_v, out=dv)
+    # (+-L F + m_uv u v - (-N_r - N_|r| |r|) r) / m_r
+    mul(force, c.yaw_arm, out=dr)
+    mul(u, c.m_uv, out=t1)
+    mul(t1, v, out=t1)
+    add(dr, t1, out=dr)
+    np.abs(r, out=t1)
+    mul(t1, c.N_rr, out=t1)
+    sub(c.neg_N_r, t1, out=t1)
+    mul(t1, r, out=t1)
+    sub(dr, t1, out=dr)
+    div(dr, c.m_r, out=dr)
+
+
+def _rk4_numpy(state, force, c: PlantConstants, h: float, substeps: int, k1, k2, k3, k4, stage,
+               cos_psi, sin_psi, scratch) -> None:
+    """sim_bridge.medusa.step_rk4 in place on state (6, m); cos_psi and sin_psi
+    are reused as scratch (the law has already used them)."""
+    mul, add = np.multiply, np.add
+    half_h, sixth_h = 0.5 * h, h / 6.0
+    for _ in range(substeps):
+        for k_in, k_out, weight in ((None, k1, 0.0), (k1, k2, half_h), (k2, k3, half_h), (k3, k4, h)):
+            if k_in is None:
+                source = state
+            else:
+                mul(k_in, weight, out=stage)
+                add(state, stage, out=stage)
+                source = stage
+            np.cos(source[2], out=cos_psi)
+            np.sin(source[2], out=sin_psi)
+            _derivatives_numpy(source, force, c, k_out, cos_psi, sin_psi, scratch)
+        # state += h/6 (k1 + 2 k2 + 2 k3 + k4), summed left to right as the scalar code.
+        mul(k2, 2.0, out=stage)
+        add(k1, stage, out=stage)
+        mul(k3, 2.0, out=k2)
+        add(stage, k2, out=stage)
+        add(stage, k4, out=stage)
+        mul(stage, sixth_h, out=stage)
+        add(state, stage, out=state)
