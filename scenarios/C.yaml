@@ -1,0 +1,9 @@
+# Initial condition C of Table 5 (psi = pi/2), recovery point F at the origin.
+#   homing-sitl --spawn-controller --scenario scenarios/C.yaml
+schema: homing-sitl-scenario/1
+name: C
+description: initial condition C of Table 5
+x0: [-30.0, -75.0, 1.5707963267948966]
+target: [0.0, 0.0]
+duration: 1600
+lambda: 0.5
