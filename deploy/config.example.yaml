@@ -1,0 +1,36 @@
+# homing-controller configuration (copy to /etc/homing-controller/config.yaml).
+# Every key is optional; unknown keys are an error. Command-line flags override these.
+
+# Link to the vehicle side (navigation + battery in, HIL_ACTUATOR_CONTROLS out).
+plant: udpin:127.0.0.1:4560
+# Ground-station link (QGroundControl / MAVProxy listen on 14550).
+gcs: udpout:127.0.0.1:14550
+# Our MAVLink system id (the vehicle's); plant input is accepted only from this system.
+sysid: 1
+# Ground stations allowed to command us and change parameters.
+gcs_sysids: [245, 246, 247, 248, 249, 250, 251, 252, 253, 254, 255]
+# Real-time (false) or lockstep with a simulator (true).
+lockstep: false
+
+# Coefficient table (schema homing-coefficients/1); omit for the packaged Table B.8.
+# coefficients: /etc/homing-controller/coefficients.yaml
+# lambda used while FTC_LAMBDA = -1 (automatic; the battery policy comes later).
+default_lambda: 0.5
+
+# Persisted parameters (and the armed state next to them, params.state.yaml).
+# Omit under systemd: $STATE_DIRECTORY/params.yaml (/var/lib/homing-controller).
+# param_file: /var/lib/homing-controller/params.yaml
+
+# Geodetic origin of the local NED frame (GLOBAL_POSITION_INT, HOME_POSITION, GPS_GLOBAL_ORIGIN).
+origin: {lat_deg: 38.6936, lon_deg: -9.2208, alt_m: 0.0}
+
+# Defaults for parameters that are not in the parameter file yet.
+param_defaults:
+  FTC_RATE_HZ: 10
+  FTC_NAV_TOUT: 1.0
+
+# MAVLink 2 signing on the GCS link (32-byte secret, mode 0600). Under systemd use
+# LoadCredential= and --signing-key %d/signing.key instead (see homing-controller.service).
+# signing_key: /etc/homing-controller/signing.key
+
+log_level: INFO

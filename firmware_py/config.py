@@ -1,0 +1,199 @@
+"""Service configuration: an optional YAML file, overridden by command-line flags.
+
+Keys (all optional)::
+
+    coefficients: PATH          # coefficient table; default: the packaged Table B.8
+    param_file: PATH            # persisted parameters; default below
+    default_lambda: 0.5         # lambda used while FTC_LAMBDA = -1 (automatic)
+    origin: {lat_deg: 38.6936, lon_deg: -9.2208, alt_m: 0.0}   # local NED origin
+    sysid: 1                    # our MAVLink system id (the vehicle's)
+    gcs_sysids: [245, ..., 255] # ground stations allowed to command us
+    plant: udpin:127.0.0.1:4560
+    gcs: udpout:127.0.0.1:14550
+    lockstep: false
+    signing_key: PATH           # 32-byte MAVLink 2 signing secret (mode 0600)
+    param_defaults: {FTC_RATE_HZ: 10, ...}   # defaults for parameters not in param_file
+    log_level: INFO
+
+Relative paths are relative to the config file. Any defect raises ConfigError
+with one line naming the file, the field and the value.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from firmware_py.geo import DEFAULT_ORIGIN, Origin
+
+DEFAULT_PLANT = "udpin:127.0.0.1:4560"
+DEFAULT_GCS = "udpout:127.0.0.1:14550"
+DEFAULT_GCS_SYSIDS = tuple(range(245, 256))
+DEFAULT_LAMBDA = 0.5
+LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
+KEYS = ("coefficients", "param_file", "default_lambda", "origin", "sysid", "gcs_sysids", "plant", "gcs",
+        "lockstep", "signing_key", "param_defaults", "log_level")
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot be used; the message is one line."""
+
+
+def parse_udp_url(url: str) -> tuple[str, str, int]:
+    """("in" | "out", host, port) of a pymavlink UDP connection string.
+
+    udpin:HOST:PORT listens (the peer is learned from what arrives), udp:HOST:PORT
+    is the same, udpout:HOST:PORT sends to HOST:PORT and receives the replies.
+    """
+    kind, _, rest = str(url).partition(":")
+    host, _, port = rest.rpartition(":")
+    modes = {"udpin": "in", "udp": "in", "udpout": "out"}
+    if kind not in modes or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"expected udpin:HOST:PORT, udpout:HOST:PORT or udp:HOST:PORT, got {url!r}")
+    return modes[kind], host, int(port)
+
+
+def default_param_file() -> Path:
+    """$STATE_DIRECTORY/params.yaml under systemd, else ~/.local/state/homing-controller/params.yaml."""
+    state = os.environ.get("STATE_DIRECTORY")
+    if state:
+        return Path(state.split(":")[0]) / "params.yaml"
+    base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
+    return Path(base) / "homing-controller" / "params.yaml"
+
+
+def state_file(param_file: str | Path) -> Path:
+    """The armed-state file next to the parameter file."""
+    path = Path(param_file)
+    return path.with_name(path.stem + ".state.yaml")
+
+
+@dataclass
+class Config:
+    coefficients: Path | None = None  # None: the packaged Table B.8
+    param_file: Path = field(default_factory=default_param_file)
+    default_lambda: float = DEFAULT_LAMBDA
+    origin: Origin = DEFAULT_ORIGIN
+    sysid: int = 1
+    gcs_sysids: tuple[int, ...] = DEFAULT_GCS_SYSIDS
+    plant: str = DEFAULT_PLANT
+    gcs: str = DEFAULT_GCS
+    lockstep: bool = False
+    signing_key: Path | None = None
+    param_defaults: dict[str, float] = field(default_factory=dict)
+    log_level: str = "INFO"
+
+
+def _number(value: Any) -> float | None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return None
+    return float(value)
+
+
+def _sysid(value: Any) -> int | None:
+    return value if isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 255 else None
+
+
+def read(path: str | Path) -> dict[str, Any]:
+    """The validated key -> value mapping of a config file."""
+    path = Path(path)
+    try:
+        with open(path, encoding="utf-8") as stream:
+            document = yaml.safe_load(stream)
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read: {error.strerror or error}") from None
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        at = f"line {mark.line + 1}" if mark is not None else "file"
+        raise ConfigError(f"{path}: {at}: not valid YAML") from None
+    if document is None:
+        return {}
+    if not isinstance(document, dict):
+        raise ConfigError(f"{path}: top level: expected a mapping of keys {', '.join(KEYS)}")
+    base = path.parent
+
+    def fail(key: str, message: str) -> ConfigError:
+        return ConfigError(f"{path}: {key}: {message}")
+
+    def a_path(key: str, value: Any) -> Path:
+        if not isinstance(value, str) or not value:
+            raise fail(key, f"expected a path, got {value!r}")
+        p = Path(value).expanduser()
+        return p if p.is_absolute() else base / p
+
+    out: dict[str, Any] = {}
+    for key, value in document.items():
+        if key not in KEYS:
+            raise fail(str(key), f"unknown key (known: {', '.join(KEYS)})")
+        if key in ("coefficients", "param_file", "signing_key"):
+            out[key] = a_path(key, value)
+        elif key == "default_lambda":
+            if _number(value) is None or not 0.0 < value < 1.0:
+                raise fail(key, f"expected a number in (0, 1), got {value!r}")
+            out[key] = float(value)
+        elif key == "origin":
+            if not isinstance(value, dict) or set(value) - {"lat_deg", "lon_deg", "alt_m"} \
+                    or not {"lat_deg", "lon_deg"} <= set(value):
+                raise fail(key, f"expected {{lat_deg, lon_deg[, alt_m]}}, got {value!r}")
+            numbers = {k: _number(v) for k, v in value.items()}
+            bad = [k for k, v in numbers.items() if v is None]
+            if bad:
+                raise fail(f"{key}.{bad[0]}", f"expected a finite number, got {value[bad[0]]!r}")
+            try:
+                out[key] = Origin(**numbers)
+            except ValueError as error:
+                raise fail(key, str(error)) from None
+        elif key == "sysid":
+            if _sysid(value) is None:
+                raise fail(key, f"expected an integer in 1..255, got {value!r}")
+            out[key] = value
+        elif key == "gcs_sysids":
+            if not isinstance(value, list) or not value or any(_sysid(v) is None for v in value):
+                raise fail(key, f"expected a non-empty list of integers in 1..255, got {value!r}")
+            out[key] = tuple(value)
+        elif key in ("plant", "gcs"):
+            try:
+                parse_udp_url(value)
+            except ValueError as error:
+                raise fail(key, str(error)) from None
+            out[key] = value
+        elif key == "lockstep":
+            if not isinstance(value, bool):
+                raise fail(key, f"expected true or false, got {value!r}")
+            out[key] = value
+        elif key == "param_defaults":
+            if not isinstance(value, dict):
+                raise fail(key, f"expected a mapping of parameter names to numbers, got {value!r}")
+            out[key] = dict(value)
+        elif key == "log_level":
+            if value not in LOG_LEVELS:
+                raise fail(key, f"expected one of {', '.join(LOG_LEVELS)}, got {value!r}")
+            out[key] = value
+    return out
+
+
+def build(config_file: str | Path | None, overrides: dict[str, Any]) -> Config:
+    """The configuration: defaults < config file < ``overrides`` (non-None command-line values)."""
+    values = read(config_file) if config_file is not None else {}
+    for key, value in overrides.items():
+        if value is None:
+            continue
+        if key in ("plant", "gcs"):
+            try:
+                parse_udp_url(value)
+            except ValueError as error:
+                raise ConfigError(f"--{key}: {error}") from None
+        if key == "sysid" and _sysid(value) is None:
+            raise ConfigError(f"--sysid: expected an integer in 1..255, got {value!r}")
+        if key in ("param_file", "signing_key", "coefficients"):
+            value = Path(value).expanduser()
+        values[key] = value
+    config = Config(**values)
+    if config.sysid in config.gcs_sysids:
+        raise ConfigError(f"{config_file or 'config'}: gcs_sysids: must not contain our own sysid {config.sysid}")
+    return config

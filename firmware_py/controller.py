@@ -1,0 +1,272 @@
+"""The controller core: modes + validated input + control step + commands.
+
+Pure: no sockets, no clock (every method takes ``now``, seconds on the
+controller clock), no file I/O (persistence is injected as callbacks). The
+service feeds it SI input from the adapter and sends what it computes.
+
+Command methods return a MAV_RESULT name without the prefix (ACCEPTED,
+TEMPORARILY_REJECTED, DENIED, FAILED); what an operator must hear about is
+queued as :class:`~firmware_py.modes.Event` in ``events``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Iterator
+
+from firmware_py.coefficients import CoefficientTable
+from firmware_py.control import (
+    DROP_REASONS, OUT_OF_RANGE, STALE, Battery, ControlOutput, LawSelector, NavFuser, NavSample,
+    Odometry, SampleOrder, check_battery, check_odometry, control_step,
+)
+from firmware_py.geo import Origin, to_local
+from firmware_py.modes import Event, Mode, ModeMachine
+from firmware_py.params import ParamError, ParamStore
+
+#: NAMED_VALUE_INT names of the drop counters (at most 10 characters).
+COUNTER_NAMES = {
+    "non_finite": "DROP_NAN",
+    "out_of_range": "DROP_RNG",
+    "bad_frame": "DROP_FRM",
+    "unexpected_system": "DROP_SYS",
+    "unsigned": "DROP_SIG",
+    "stale": "DROP_STL",
+    "malformed": "DROP_BAD",
+}
+#: BATTERY_STATUS older than this (s) is reported unhealthy.
+BATTERY_TIMEOUT = 10.0
+
+
+def _no_op(*_args) -> None:
+    return None
+
+
+class Controller:
+    def __init__(self, params: ParamStore, table: CoefficientTable, default_lambda: float,
+                 origin: Origin, *, persist_params: Callable[[ParamStore], None] = _no_op,
+                 persist_armed: Callable[[bool], None] = _no_op) -> None:
+        self.params = params
+        self.modes = ModeMachine(params)
+        self.laws = LawSelector(table, default_lambda)
+        self.origin = origin
+        self.persist_params = persist_params
+        self.persist_armed = persist_armed
+        self.nav: NavSample | None = None
+        self.battery = Battery()
+        self.battery_time: float | None = None
+        self.drops = dict.fromkeys(DROP_REASONS, 0)
+        self.events: list[Event] = []
+        self.order = SampleOrder()
+        self.fuser = NavFuser()
+        self.clock: float | None = None
+        self.output = ControlOutput(0.0, Mode.STANDBY, 0.0, 0.0, self.laws.effective_lambda(params), None, None)
+
+    # -- events and counters ---------------------------------------------------
+
+    def emit(self, severity: str, text: str) -> None:
+        self.events.append(Event(severity, text))
+
+    def take_events(self) -> list[Event]:
+        events, self.events = self.events, []
+        return events
+
+    def drop(self, reason: str) -> None:
+        self.drops[reason] += 1
+
+    def counter_values(self) -> Iterator[tuple[str, int]]:
+        for reason, count in self.drops.items():
+            yield COUNTER_NAMES[reason], count
+
+    # -- input -----------------------------------------------------------------
+
+    def _accept(self, sample: NavSample, now: float) -> None:
+        self.nav = sample
+        self.modes.on_nav(now)
+
+    def on_odometry(self, odo: Odometry, now: float) -> bool:
+        """Validate an ODOMETRY; True if it became the navigation sample."""
+        sample = check_odometry(odo)
+        if isinstance(sample, str):
+            self.drops[sample] += 1
+            return False
+        order = self.order.check(sample.t, self.params["FTC_NAV_TOUT"])
+        if order == STALE:
+            self.drops[STALE] += 1
+            return False
+        if order == "reset":
+            self.emit("NOTICE", "Navigation time went back: source restarted")
+        self._accept(sample, now)
+        return True
+
+    def _fused(self, result: NavSample | str | None, now: float) -> None:
+        if isinstance(result, str):
+            self.drops[result] += 1
+        elif result is not None:
+            self._accept(result, now)
+
+    def on_local_position(self, t: float, x: float, y: float, z: float, vx: float, vy: float, now: float) -> None:
+        self._fused(self.fuser.on_position(t, x, y, z, vx, vy, self.params["FTC_NAV_TOUT"]), now)
+
+    def on_attitude(self, t: float, yaw: float, yawspeed: float, now: float) -> None:
+        self._fused(self.fuser.on_attitude(t, yaw, yawspeed, self.params["FTC_NAV_TOUT"]), now)
+
+    def on_battery(self, fields: dict, now: float) -> None:
+        battery, bad = check_battery(**fields)
+        if bad:
+            self.drops[OUT_OF_RANGE] += 1
+        self.battery, self.battery_time = battery, now
+
+    def battery_fresh(self, now: float) -> bool:
+        return self.battery_time is not None and now - self.battery_time <= BATTERY_TIMEOUT
+
+    # -- stepping --------------------------------------------------------------
+
+    def advance(self, now: float) -> None:
+        """Move the clock to ``now``; a jump back beyond the nav timeout is a clock reset."""
+        if self.clock is not None and now < self.clock - self.params["FTC_NAV_TOUT"]:
+            self.modes.clock_reset(now)
+            self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset")
+        self.clock = now
+
+    def _refresh(self, now: float):
+        """Update the mode at ``now``; returns the law (None if it cannot be built)."""
+        try:
+            law = self.laws.get(self.params)
+            if self.laws.take_change():
+                self.emit("INFO", self.laws.describe())
+        except (KeyError, ValueError) as error:
+            law = None
+            if self.modes.armed:
+                self.modes.set_fault(f"no usable law: {error}")
+        nav = self.nav
+        distance = None
+        if nav is not None:
+            distance = math.hypot(nav.x - self.params["FTC_HOME_X"], nav.y - self.params["FTC_HOME_Y"])
+        self.events.extend(self.modes.update(now, distance))
+        return law
+
+    def step(self, now: float) -> ControlOutput:
+        """One control step at ``now`` with the latest navigation sample."""
+        self.advance(now)
+        law = self._refresh(now)
+        mode = self.modes.mode
+        lam = self.laws.effective_lambda(self.params)
+        if law is None:
+            out = ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
+        else:
+            try:
+                out = control_step(now, mode, self.nav, self.params, law, lam)
+            except (ArithmeticError, ValueError) as error:  # never expected: input is validated
+                out = None
+                reason = f"control step failed: {error}"
+            else:
+                reason = "non-finite thruster command"
+            if out is None or not (math.isfinite(out.a_port) and math.isfinite(out.a_stbd)):
+                self.modes.set_fault(reason)
+                self.events.extend(self.modes.update(now))
+                out = ControlOutput(now, self.modes.mode, 0.0, 0.0, lam, None, None)
+        self.output = out
+        return out
+
+    def lockstep(self, odo: Odometry) -> ControlOutput:
+        """Lockstep: the ODOMETRY's time is the clock; exactly one output per call,
+        from this sample if it is valid, else from the last valid one (which may
+        have timed out: NAV_FAILSAFE)."""
+        now = odo.t
+        self.advance(now)
+        self.on_odometry(odo, now)
+        return self.step(now)
+
+    # -- commands --------------------------------------------------------------
+
+    def preflight(self) -> str | None:
+        """Why the controller cannot arm (None if it can)."""
+        try:
+            self.laws.get(self.params)
+        except (KeyError, ValueError) as error:
+            return str(error)
+        return None
+
+    def arm(self, now: float, resume: bool = False) -> str:
+        if self.modes.armed:
+            return "ACCEPTED"
+        problem = self.preflight()
+        if problem is not None:
+            self.emit("WARNING", f"Arming denied: {problem}")
+            return "DENIED"
+        self.modes.arm(now)
+        if resume:
+            self.emit("NOTICE", "Resuming homing after a restart (was armed)")
+        else:
+            self.emit("INFO", "Armed")
+            self.persist_armed(True)
+        self._refresh(now)
+        return "ACCEPTED"
+
+    def disarm(self, now: float) -> str:
+        was_armed = self.modes.armed
+        self.modes.disarm(now)
+        self.persist_armed(False)
+        if was_armed:
+            self.emit("INFO", "Disarmed")
+        self._refresh(now)
+        return "ACCEPTED"
+
+    def set_mode(self, custom_mode: int, now: float) -> str:
+        if custom_mode == Mode.STANDBY:
+            return self.disarm(now)
+        if custom_mode == Mode.HOMING:
+            if not self.modes.armed:
+                self.emit("WARNING", "HOMING denied: arm first (arming starts homing)")
+                return "DENIED"
+            if self.modes.mode in (Mode.HOMING, Mode.NAV_FAILSAFE):
+                return "ACCEPTED"
+            self.emit("WARNING", f"HOMING denied in {self.modes.mode.name}")
+            return "DENIED"
+        if custom_mode in (Mode.NAV_FAILSAFE, Mode.HOLD, Mode.FAULT):
+            self.emit("WARNING", f"Mode {Mode(custom_mode).name} is entered automatically only")
+        else:
+            self.emit("WARNING", f"Unknown custom mode {custom_mode}")
+        return "DENIED"
+
+    def _store(self, changes: dict[str, float]) -> None:
+        self.params.update(changes)
+        try:
+            self.persist_params(self.params)
+        except OSError as error:
+            self.emit("ERROR", f"Parameters not saved: {error.strerror or error}")
+
+    def set_param(self, name: str, value: float) -> bool:
+        """Validate and apply a parameter change (persisted); False if rejected."""
+        old = self.params[name]
+        try:
+            self._store({name: value})
+        except ParamError as error:
+            self.emit("WARNING", f"{name}={value:g} rejected: {error}")
+            return False
+        new = self.params[name]
+        if new != old:
+            self.emit("INFO", f"Parameter {name} = {new:g}")
+        return True
+
+    def set_home(self, x: float, y: float) -> str:
+        """The recovery point (m, local NED): FTC_HOME_X, FTC_HOME_Y."""
+        try:
+            self._store({"FTC_HOME_X": x, "FTC_HOME_Y": y})
+        except ParamError as error:
+            self.emit("WARNING", f"Recovery point rejected: {error}")
+            return "DENIED"
+        self.emit("INFO", f"Recovery point x={self.params['FTC_HOME_X']:.1f} m, y={self.params['FTC_HOME_Y']:.1f} m")
+        return "ACCEPTED"
+
+    def set_home_here(self, now: float) -> str:
+        if self.nav is None or not self.modes.nav_valid(now):
+            self.emit("WARNING", "Recovery point not set: no valid navigation")
+            return "TEMPORARILY_REJECTED"
+        return self.set_home(self.nav.x, self.nav.y)
+
+    def set_home_global(self, lat_deg: float, lon_deg: float) -> str:
+        if not (math.isfinite(lat_deg) and math.isfinite(lon_deg) and abs(lat_deg) <= 90.0 and abs(lon_deg) <= 180.0):
+            self.emit("WARNING", f"Recovery point rejected: lat={lat_deg!r}, lon={lon_deg!r}")
+            return "DENIED"
+        return self.set_home(*to_local(lat_deg, lon_deg, self.origin))

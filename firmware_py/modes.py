@@ -1,0 +1,186 @@
+"""Controller modes and the navigation failsafe (pure; time is injected).
+
+Modes (HEARTBEAT.custom_mode):
+
+=====  ============  =========  ==============  ==========================================
+ id     mode          armed      system_status   thrusters
+=====  ============  =========  ==============  ==========================================
+ 1      STANDBY       no         STANDBY         0
+ 2      HOMING        yes        ACTIVE          saturated Fourier law to the recovery point
+ 3      NAV_FAILSAFE  yes        CRITICAL        0 (no valid navigation for FTC_NAV_TOUT)
+ 4      HOLD          yes        ACTIVE          0 inside FTC_ARRIVE_R (only if FTC_HOLD_EN=1)
+ 5      FAULT         yes        EMERGENCY       0 (the controller cannot command safely)
+=====  ============  =========  ==============  ==========================================
+
+The vehicle is positively buoyant: 0 is the safe command in every mode but HOMING.
+NAV_FAILSAFE is left by itself when navigation returns; FAULT latches until disarm.
+HOLD is entered within FTC_ARRIVE_R and left beyond twice that (``hold.HoldGate``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Mapping
+
+from firmware_py.hold import HoldGate
+from firmware_py.params import FLOAT, INT, ParamDef
+
+PARAMS = (
+    ParamDef("FTC_NAV_TOUT", FLOAT, 1.0, 0.1, 60.0, "s",
+             "Navigation timeout: no valid position/yaw for this long -> NAV_FAILSAFE (thrusters 0)."),
+    ParamDef("FTC_ARRIVE_R", FLOAT, 3.0, 0.1, 1000.0, "m",
+             "Arrival radius R_f around the recovery point (arrival notice; HOLD radius if enabled)."),
+    ParamDef("FTC_TF", FLOAT, 1600.0, 1.0, 1.0e6, "s",
+             "Pickup horizon T_f after arming (notice when it has passed)."),
+    ParamDef("FTC_HOLD_EN", INT, 0, 0, 1, "",
+             "1: thrusters 0 (HOLD) inside FTC_ARRIVE_R; reserved for the battery policy, off by default."),
+    ParamDef("FTC_RESUME", INT, 1, 0, 1, "",
+             "1: after an unexpected restart, resume homing if the controller was armed."),
+)
+
+
+class Mode(IntEnum):
+    STANDBY = 1
+    HOMING = 2
+    NAV_FAILSAFE = 3
+    HOLD = 4
+    FAULT = 5
+
+
+#: system_status of each mode (the adapter maps these names to MAV_STATE).
+MODE_STATUS = {
+    Mode.STANDBY: "STANDBY",
+    Mode.HOMING: "ACTIVE",
+    Mode.NAV_FAILSAFE: "CRITICAL",
+    Mode.HOLD: "ACTIVE",
+    Mode.FAULT: "EMERGENCY",
+}
+
+#: Modes in which the law drives the thruster; every other mode commands 0.
+DRIVING_MODES = frozenset({Mode.HOMING})
+#: HOLD is left beyond this multiple of FTC_ARRIVE_R.
+HOLD_RELEASE_FACTOR = 2.0
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something an operator must hear about (STATUSTEXT + one log line).
+
+    severity is a MAV_SEVERITY name without the prefix: EMERGENCY, ALERT,
+    CRITICAL, ERROR, WARNING, NOTICE, INFO, DEBUG.
+    """
+
+    severity: str
+    text: str
+
+
+class ModeMachine:
+    """Arming, navigation freshness, hold and fault latch -> the mode.
+
+    ``params`` is read on every update (FTC_NAV_TOUT, FTC_ARRIVE_R, FTC_TF,
+    FTC_HOLD_EN), so parameter changes apply at once. Times are seconds on
+    the controller's clock (monotonic, or simulated time in lockstep).
+    """
+
+    def __init__(self, params: Mapping[str, float]) -> None:
+        self.params = params
+        self.armed = False
+        self.fault: str | None = None
+        self.last_nav: float | None = None
+        self.hold = False
+        self._gate: HoldGate | None = None
+        self.mode = Mode.STANDBY
+        self.armed_at: float | None = None
+        self.arrived = False
+        self.horizon_passed = False
+
+    # -- inputs --------------------------------------------------------------
+
+    def arm(self, now: float) -> None:
+        if not self.armed:
+            self.armed = True
+            self.armed_at = now
+            self.arrived = False
+            self.horizon_passed = False
+
+    def disarm(self, now: float) -> None:
+        self.armed = False
+        self.fault = None
+        self.armed_at = None
+
+    def on_nav(self, now: float) -> None:
+        """A valid navigation sample arrived at ``now``."""
+        self.last_nav = now
+
+    def set_fault(self, reason: str) -> None:
+        """The controller cannot command safely (latched until disarm)."""
+        if self.fault is None:
+            self.fault = reason
+
+    def clock_reset(self, now: float) -> None:
+        """The clock went backwards (a simulator restarted): forget time stamps."""
+        self.last_nav = None
+        if self.armed:
+            self.armed_at = now
+        self.horizon_passed = False
+
+    # -- outputs -------------------------------------------------------------
+
+    def nav_valid(self, now: float) -> bool:
+        return self.last_nav is not None and now - self.last_nav <= self.params["FTC_NAV_TOUT"]
+
+    def update(self, now: float, distance: float | None = None) -> list[Event]:
+        """Recompute the mode at ``now``; ``distance`` (m) to the recovery point if known.
+
+        Returns the events (mode changes, arrival, horizon) since the last call.
+        """
+        events: list[Event] = []
+        nav_ok = self.nav_valid(now)
+        radius = self.params["FTC_ARRIVE_R"]
+        if not (self.armed and nav_ok and distance is not None and self.params["FTC_HOLD_EN"]):
+            self._gate = None
+            self.hold = False
+        else:
+            if self._gate is None or self._gate.arrive_radius_m != radius:
+                self._gate = HoldGate(radius, HOLD_RELEASE_FACTOR * radius)
+            self.hold = self._gate.update(distance)
+
+        if not self.armed:
+            mode = Mode.STANDBY
+        elif self.fault is not None:
+            mode = Mode.FAULT
+        elif not nav_ok:
+            mode = Mode.NAV_FAILSAFE
+        elif self.hold:
+            mode = Mode.HOLD
+        else:
+            mode = Mode.HOMING
+        if mode != self.mode:
+            events.append(self._describe(self.mode, mode, now))
+            self.mode = mode
+
+        if self.armed and nav_ok and distance is not None and not self.arrived and distance <= radius:
+            self.arrived = True
+            events.append(Event("INFO", f"Arrived within {radius:g} m of the recovery point"))
+        if (self.armed and self.armed_at is not None and not self.horizon_passed
+                and now - self.armed_at >= self.params["FTC_TF"]):
+            self.horizon_passed = True
+            events.append(Event("NOTICE", f"Pickup horizon T_f={self.params['FTC_TF']:g} s has passed"))
+        return events
+
+    def _describe(self, old: Mode, new: Mode, now: float) -> Event:
+        if new == Mode.STANDBY:
+            return Event("INFO", "Mode STANDBY: disarmed, thrusters 0")
+        if new == Mode.FAULT:
+            return Event("EMERGENCY", f"Mode FAULT: thrusters 0: {self.fault}")
+        if new == Mode.NAV_FAILSAFE:
+            if self.last_nav is None:
+                return Event("CRITICAL", "Mode NAV_FAILSAFE: thrusters 0 until navigation is valid")
+            return Event("CRITICAL", f"Mode NAV_FAILSAFE: no valid navigation for "
+                                     f"{now - self.last_nav:.1f} s, thrusters 0")
+        if new == Mode.HOLD:
+            return Event("INFO", f"Mode HOLD: within {self.params['FTC_ARRIVE_R']:g} m, thrusters 0")
+        if old == Mode.NAV_FAILSAFE:
+            return Event("NOTICE", "Mode HOMING: navigation is back, homing resumed")
+        return Event("INFO", "Mode HOMING: homing to the recovery point")

@@ -1,0 +1,215 @@
+"""Onboard parameters: declarations, validation, persistence (pure Python).
+
+Each module declares the parameters it uses next to its code (PX4 style) as a
+tuple ``PARAMS`` of :class:`ParamDef`; :func:`registry` collects them. A
+:class:`ParamStore` holds the values, validates every change (type, range,
+cross-parameter checks) and can be saved to / loaded from a YAML file
+atomically. Nothing here knows MAVLink: the adapter maps ``"float"``/``"int"``
+to MAV_PARAM_TYPE_REAL32/INT32 (C-cast encoding).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping
+
+import yaml
+
+FLOAT = "float"
+INT = "int"
+PARAM_FILE_SCHEMA = "homing-controller-params/1"
+#: MAVLink param ids are at most 16 characters.
+MAX_NAME_LENGTH = 16
+
+
+class ParamError(ValueError):
+    """A rejected parameter value or a bad parameter file; the message is one line."""
+
+
+@dataclass(frozen=True)
+class ParamDef:
+    name: str
+    type: str  # FLOAT or INT
+    default: float
+    min: float
+    max: float
+    unit: str
+    description: str
+
+    def __post_init__(self) -> None:
+        if not (0 < len(self.name) <= MAX_NAME_LENGTH) or not self.name.isascii():
+            raise ValueError(f"bad parameter name {self.name!r}")
+        if self.type not in (FLOAT, INT):
+            raise ValueError(f"{self.name}: type must be {FLOAT!r} or {INT!r}")
+        if self.check(self.default) is not None:
+            raise ValueError(f"{self.name}: default {self.default!r} is invalid: {self.check(self.default)}")
+
+    def check(self, value: Any) -> str | None:
+        """Why ``value`` is not acceptable for this parameter (None if it is)."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"expected a number, got {value!r}"
+        if not math.isfinite(value):
+            return f"expected a finite number, got {value!r}"
+        if self.type == INT and value != int(value):
+            return f"expected an integer, got {value!r}"
+        if not self.min <= value <= self.max:
+            return f"{value:g} is outside [{self.min:g}, {self.max:g}]"
+        return None
+
+    def coerce(self, value: float) -> float | int:
+        return int(value) if self.type == INT else float(value)
+
+
+#: A cross-parameter check: gets the candidate values (name -> value) and may
+#: return a corrected mapping (e.g. a lambda snapped to its table row); raises
+#: ParamError to reject.
+Fixup = Callable[[dict[str, float]], dict[str, float]]
+
+
+def registry() -> tuple[ParamDef, ...]:
+    """Every parameter of the controller, in PARAM_VALUE index order."""
+    from firmware_py import control, modes, timing
+
+    defs = (*control.PARAMS, *modes.PARAMS, *timing.PARAMS)
+    names = [d.name for d in defs]
+    if len(set(names)) != len(names):
+        raise RuntimeError(f"duplicate parameter declarations in {names}")
+    return defs
+
+
+class ParamStore:
+    """Parameter values with validation. ``values`` maps name -> int | float."""
+
+    def __init__(self, defs: Iterable[ParamDef], fixups: Iterable[Fixup] = (),
+                 defaults: Mapping[str, float] | None = None) -> None:
+        self.defs = tuple(defs)
+        self.by_name = {d.name: d for d in self.defs}
+        self.index = {d.name: i for i, d in enumerate(self.defs)}
+        self.fixups = tuple(fixups)
+        values = {d.name: d.coerce(d.default) for d in self.defs}
+        if defaults:
+            values = self._validated(values, dict(defaults), "default")
+        #: The defaults in force (declared, overridden by the configuration's param_defaults).
+        self.defaults = dict(values)
+        self.values: dict[str, float] = values
+
+    def __getitem__(self, name: str) -> float:
+        return self.values[name]
+
+    def __len__(self) -> int:
+        return len(self.defs)
+
+    def _validated(self, base: dict[str, float], changes: Mapping[str, Any], what: str) -> dict[str, float]:
+        candidate = dict(base)
+        for name, value in changes.items():
+            definition = self.by_name.get(name)
+            if definition is None:
+                raise ParamError(f"unknown parameter {name!r}")
+            problem = definition.check(value)
+            if problem is not None:
+                raise ParamError(f"{what + ' ' if what else ''}{name}: {problem}")
+            candidate[name] = definition.coerce(value)
+        for fixup in self.fixups:
+            candidate = fixup(candidate)
+        return candidate
+
+    def set(self, name: str, value: Any) -> float:
+        """Validate and apply one change; returns the stored value (ParamError if rejected)."""
+        self.values = self._validated(self.values, {name: value}, "")
+        return self.values[name]
+
+    def update(self, changes: Mapping[str, Any], what: str = "") -> None:
+        """Validate and apply several changes at once (all or nothing)."""
+        self.values = self._validated(self.values, changes, what)
+
+    def changed_from_defaults(self) -> dict[str, float]:
+        return {d.name: self.values[d.name] for d in self.defs if self.values[d.name] != self.defaults[d.name]}
+
+
+# --- persistence -----------------------------------------------------------
+
+def write_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically: temp file in the same folder, fsync, rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    try:  # make the rename itself durable
+        dir_fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)
+    except OSError:
+        pass
+
+
+def save(store: ParamStore, path: str | Path) -> None:
+    """Persist the values that differ from the defaults in force (PX4 style), so a
+    default changed later (in the config's param_defaults or in a new version)
+    applies to every parameter the operator has not set."""
+    lines = ["# homing-controller parameters; written by the controller on every change.",
+             f"schema: {PARAM_FILE_SCHEMA}", "values:"]
+    changed = store.changed_from_defaults()
+    for d in store.defs:
+        if d.name in changed:
+            value = changed[d.name]
+            lines.append(f"  {d.name}: {value!r}" if d.type == FLOAT else f"  {d.name}: {int(value)}")
+    if not changed:
+        lines[-1] = "values: {}"
+    write_atomic(path, "\n".join(lines) + "\n")
+
+
+def read_file(path: str | Path) -> dict[str, Any] | None:
+    """The name -> value mapping of a parameter file; None if it does not exist.
+
+    ParamError (one line naming the file) if it cannot be read or parsed.
+    """
+    path = str(path)
+    try:
+        with open(path, encoding="utf-8") as stream:
+            document = yaml.safe_load(stream)
+    except FileNotFoundError:
+        return None
+    except OSError as error:
+        raise ParamError(f"{path}: cannot read: {error.strerror or error}") from None
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        at = f"line {mark.line + 1}" if mark is not None else "file"
+        raise ParamError(f"{path}: {at}: not valid YAML") from None
+    if not isinstance(document, dict) or document.get("schema") != PARAM_FILE_SCHEMA:
+        raise ParamError(f"{path}: schema: expected {PARAM_FILE_SCHEMA!r}")
+    unknown = set(document) - {"schema", "values"}
+    if unknown:
+        raise ParamError(f"{path}: {sorted(unknown)[0]}: unknown key")
+    values = document.get("values") or {}
+    if not isinstance(values, dict):
+        raise ParamError(f"{path}: values: expected a mapping of parameter names to numbers")
+    return values
+
+
+def load_into(store: ParamStore, path: str | Path) -> bool:
+    """Apply a parameter file to ``store`` (all or nothing). False if there is no file."""
+    values = read_file(path)
+    if values is None:
+        return False
+    try:
+        store.update(values, "value of")
+    except ParamError as error:
+        raise ParamError(f"{path}: {error}") from None
+    return True

@@ -1,0 +1,118 @@
+"""Loop timing with the clock injected (pure): fixed-rate schedule with deadline
+monitoring, jitter statistics, and rate limiters for telemetry."""
+
+from __future__ import annotations
+
+import math
+
+from firmware_py.params import INT, ParamDef
+
+PARAMS = (
+    ParamDef("FTC_RATE_HZ", INT, 10, 1, 50, "Hz",
+             "Control loop rate in real-time mode (in lockstep every ODOMETRY is one step)."),
+)
+
+
+class Every:
+    """Rate limiter on an injected clock: ``due(now)`` is true once per period.
+
+    The first call is due. A period <= 0 disables the stream. If the clock
+    falls behind by more than a period, or goes backwards (a simulator reset),
+    the schedule re-anchors on ``now`` instead of bursting.
+    """
+
+    __slots__ = ("period", "next")
+
+    def __init__(self, period: float) -> None:
+        self.period = period
+        self.next: float | None = None
+
+    def due(self, now: float) -> bool:
+        if self.period <= 0.0:
+            return False
+        nxt = self.next
+        if nxt is not None and nxt - self.period <= now < nxt:
+            return False
+        if nxt is None or now - nxt >= self.period or now < nxt - self.period:
+            self.next = now + self.period
+        else:
+            self.next = nxt + self.period
+        return True
+
+    def reset(self) -> None:
+        self.next = None
+
+
+class JitterStats:
+    """Histogram of loop start delays (s) with 10 us buckets up to 50 ms."""
+
+    def __init__(self, bucket: float = 1e-5, limit: float = 0.05) -> None:
+        self.bucket = bucket
+        self.counts = [0] * (int(limit / bucket) + 1)  # the last bucket is "limit or more"
+        self.count = 0
+        self.max = 0.0
+
+    def add(self, jitter: float) -> None:
+        jitter = abs(jitter)
+        index = int(jitter / self.bucket)
+        self.counts[index if index < len(self.counts) else -1] += 1
+        self.count += 1
+        if jitter > self.max:
+            self.max = jitter
+
+    def percentile(self, q: float) -> float:
+        """Upper edge of the bucket holding the q-th percentile (0 with no samples)."""
+        if self.count == 0:
+            return 0.0
+        rank = max(1, math.ceil(q / 100.0 * self.count))
+        seen = 0
+        last = len(self.counts) - 1
+        for index, n in enumerate(self.counts):
+            seen += n
+            if seen >= rank:
+                return self.max if index == last else min((index + 1) * self.bucket, self.max)
+        return self.max
+
+
+class FixedRate:
+    """A fixed-rate schedule on a monotonic clock with deadline monitoring.
+
+    ``start(now)`` begins a tick and records its jitter (start - scheduled);
+    ``finish(now)`` ends it: a tick whose work ends after the next scheduled
+    start has missed its deadline (an overrun) and the missed ticks are
+    skipped, so a stall never turns into a burst.
+    """
+
+    def __init__(self, period: float, now: float) -> None:
+        if not period > 0:
+            raise ValueError(f"period must be > 0, got {period!r}")
+        self.period = period
+        self.next = now
+        self.scheduled = now
+        self.jitter = JitterStats()
+        self.overruns = 0
+        self.ticks = 0
+        self.busy = 0.0  # seconds of work in the last tick
+        self._started = now
+
+    def wait_time(self, now: float) -> float:
+        return self.next - now
+
+    def start(self, now: float) -> None:
+        self.scheduled = self.next
+        self.jitter.add(now - self.scheduled)
+        self.next = self.scheduled + self.period
+        self.ticks += 1
+        self._started = now
+
+    def finish(self, now: float) -> None:
+        self.busy = now - self._started
+        if now > self.next:
+            self.overruns += 1
+            missed = math.ceil((now - self.next) / self.period)
+            self.next += missed * self.period
+
+    def set_period(self, period: float, now: float) -> None:
+        if period != self.period:
+            self.period = period
+            self.next = now + period

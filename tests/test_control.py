@@ -1,0 +1,299 @@
+"""The control step, input rejection, lockstep pairing and commands of the pure
+core, and the unit conversions at the MAVLink boundary. No sockets."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+
+from firmware_py import control as C
+from firmware_py.coefficients import default_table_path, load_table
+from firmware_py.controller import Controller
+from firmware_py.geo import DEFAULT_ORIGIN, Origin, to_geodetic, to_local
+from firmware_py.law import PORT, STARBOARD, FourierLaw
+from firmware_py.modes import Mode
+from firmware_py.params import ParamStore, registry
+
+TABLE = load_table(default_table_path())
+
+
+def odo(t=1.0, x=30.0, y=-40.0, psi=0.7, frame="LOCAL_NED", child="BODY_FRD", q=None, **kw):
+    if q is None:
+        q = (math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2))
+    fields = dict(t=t, frame=frame, child_frame=child, x=x, y=y, z=0.5, q=q, psi=psi, u=0.3, v=0.01, r=0.02)
+    fields.update(kw)
+    return C.Odometry(**fields)
+
+
+def core(**params) -> Controller:
+    store = ParamStore(registry(), C.param_fixups(TABLE))
+    store.update(params)
+    saved, armed = [], []
+    c = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN, persist_params=lambda s: saved.append(dict(s.values)),
+                   persist_armed=armed.append)
+    c.saved, c.armed_log = saved, armed
+    return c
+
+
+def expected(x, y, psi, lam=0.5, side=STARBOARD, home=(0.0, 0.0), lo=-60.0, hi=60.0):
+    a = FourierLaw(TABLE.row(lam).theta, lo, hi, side).command(x, y, psi, *home)
+    return (a, 0.0) if side == STARBOARD else (0.0, a)
+
+
+# --- control step ---------------------------------------------------------
+
+@pytest.mark.parametrize("side_param, side", [(1, STARBOARD), (2, PORT)])
+def test_control_step_is_the_fourier_law_on_the_working_thruster(side_param, side):
+    rng = random.Random(1)
+    params = {"FTC_HOME_X": 5.0, "FTC_HOME_Y": -3.0, "FTC_SAT_MIN": -60.0, "FTC_SAT_MAX": 60.0,
+              "FTC_FAIL_SIDE": side_param}
+    law = FourierLaw(TABLE.row(0.3).theta, -60.0, 60.0, side)
+    for _ in range(200):
+        x, y, psi = rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(-7, 7)
+        out = C.control_step(0.0, Mode.HOMING, C.NavSample(0.0, x, y, psi), params, law, 0.3)
+        assert (out.a_port, out.a_stbd) == expected(x, y, psi, 0.3, side, (5.0, -3.0))
+        assert out.distance == pytest.approx(math.hypot(x - 5.0, y + 3.0))
+        assert -math.pi <= out.alpha <= math.pi
+
+
+@pytest.mark.parametrize("mode", [Mode.STANDBY, Mode.NAV_FAILSAFE, Mode.HOLD, Mode.FAULT])
+def test_every_mode_but_homing_commands_zero(mode):
+    params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
+    law = FourierLaw(TABLE.row(0.5).theta)
+    out = C.control_step(0.0, mode, C.NavSample(0.0, 70.0, 70.0, 5.14), params, law, 0.5)
+    assert (out.a_port, out.a_stbd) == (0.0, 0.0) and out.distance == pytest.approx(70.0 * math.sqrt(2))
+    out = C.control_step(0.0, Mode.HOMING, None, params, law, 0.5)
+    assert (out.a_port, out.a_stbd, out.alpha, out.distance) == (0.0, 0.0, None, None)
+
+
+# --- input validation -------------------------------------------------------
+
+@pytest.mark.parametrize("changes, reason", [
+    ({"frame": "20"}, C.BAD_FRAME), ({"child": "LOCAL_NED"}, C.BAD_FRAME),
+    ({"x": math.nan}, C.NON_FINITE), ({"y": math.inf}, C.NON_FINITE), ({"x": -1.0e6 - 1}, C.OUT_OF_RANGE),
+    ({"q": (math.nan, 0.0, 0.0, 0.0)}, C.NON_FINITE), ({"q": (0.0, 0.0, 0.0, 0.0)}, C.OUT_OF_RANGE),
+    ({"q": (1.2, 0.0, 0.0, 0.0)}, C.OUT_OF_RANGE), ({"psi": math.nan}, C.NON_FINITE),
+])
+def test_check_odometry_rejects_with_a_reason(changes, reason):
+    assert C.check_odometry(odo(**changes)) == reason
+
+
+def test_check_odometry_accepts_unknown_unused_fields_as_zero():
+    sample = C.check_odometry(odo(z=math.nan, u=math.nan, v=math.inf, r=math.nan, q=(0.0, 0.0, 0.0, 1.05)))
+    assert isinstance(sample, C.NavSample)
+    assert (sample.z, sample.u, sample.v, sample.r) == (0.0, 0.0, 0.0, 0.0) and sample.x == 30.0
+
+
+def test_sample_order():
+    order = C.SampleOrder()
+    assert [order.check(t, 1.0) for t in (1.0, 1.1, 1.1, 1.05, 1.2, 0.1, 0.2)] == \
+        ["ok", "ok", C.STALE, C.STALE, "ok", "reset", "ok"]
+
+
+def test_nav_fuser_needs_both_halves_close_in_time():
+    fuser = C.NavFuser()
+    assert fuser.on_position(1.0, 10.0, 20.0, 0.0, 1.0, 0.0, 1.0) is None
+    sample = fuser.on_attitude(1.2, math.pi / 2, 0.1, 1.0)
+    assert (sample.x, sample.y, sample.psi, sample.t) == (10.0, 20.0, math.pi / 2, 1.2)
+    assert sample.u == pytest.approx(0.0, abs=1e-12) and sample.v == pytest.approx(-1.0)  # north speed, heading east
+    assert fuser.on_attitude(3.0, 0.0, 0.0, 1.0) == C.STALE
+    assert fuser.on_attitude(3.0, math.nan, 0.0, 1.0) == C.NON_FINITE
+    assert fuser.on_attitude(3.0, 7.0, 0.0, 1.0) == C.OUT_OF_RANGE
+    assert fuser.on_position(3.0, math.nan, 0.0, 0.0, 0.0, 0.0, 1.0) == C.NON_FINITE
+
+
+def test_check_battery():
+    b, bad = C.check_battery(15.2, 2.5, 0.8, 1.2e5, 3600.0)
+    assert (b.voltage, b.current, b.remaining, b.energy_consumed, b.charge_consumed, bad) == \
+        (15.2, 2.5, 0.8, 1.2e5, 3600.0, False)
+    b, bad = C.check_battery(math.nan, None, 1.5, -300.0, None)
+    assert b == C.Battery() and bad is True
+
+
+# --- the core: rejection, lockstep pairing, failsafe ----------------------------
+
+def test_rejected_input_never_reaches_the_law_and_is_counted():
+    c = core()
+    c.arm(0.0)
+    assert c.on_odometry(odo(t=1.0, x=30.0, y=-40.0, psi=0.7), 0.0)
+    good = c.step(0.05)
+    for bad in (odo(t=1.1, x=math.nan), odo(t=1.2, frame="9"), odo(t=1.3, x=5e6), odo(t=1.0, x=1.0)):
+        assert c.on_odometry(bad, 0.1) is False
+    out = c.step(0.1)
+    assert (out.a_port, out.a_stbd) == (good.a_port, good.a_stbd) == expected(30.0, -40.0, 0.7)
+    assert c.drops == {"non_finite": 1, "out_of_range": 1, "bad_frame": 1, "unexpected_system": 0,
+                       "unsigned": 0, "stale": 1, "malformed": 0}
+    assert dict(c.counter_values())["DROP_NAN"] == 1
+
+
+def test_lockstep_gives_one_output_per_odometry_from_that_state():
+    c = core(FTC_HOME_X=2.0, FTC_HOME_Y=1.0, FTC_LAMBDA=0.05)
+    c.arm(0.0)
+    rng = random.Random(7)
+    for i in range(50):
+        t = 0.1 * i
+        x, y, psi = rng.uniform(-80, 80), rng.uniform(-80, 80), rng.uniform(-3, 3)
+        out = c.lockstep(odo(t=t, x=x, y=y, psi=psi))
+        assert out.t == t and out.mode == Mode.HOMING
+        assert (out.a_port, out.a_stbd) == expected(x, y, psi, 0.05, home=(2.0, 1.0))
+
+
+def test_lockstep_failsafe_on_simulated_time_and_recovery():
+    c = core(FTC_NAV_TOUT=1.0)
+    c.arm(0.0)
+    assert c.lockstep(odo(t=10.0)).mode == Mode.HOMING
+    # Invalid samples still get exactly one reply each, from the last valid state ...
+    out = c.lockstep(odo(t=10.5, x=math.nan))
+    assert out.mode == Mode.HOMING and (out.a_port, out.a_stbd) == expected(30.0, -40.0, 0.7)
+    # ... until the last valid one is older than the timeout (simulated time).
+    out = c.lockstep(odo(t=11.1, x=math.inf))
+    assert out.mode == Mode.NAV_FAILSAFE and (out.a_port, out.a_stbd) == (0.0, 0.0)
+    assert any(e.severity == "CRITICAL" for e in c.take_events())
+    out = c.lockstep(odo(t=11.2, x=-20.0, y=15.0, psi=2.0))
+    assert out.mode == Mode.HOMING and (out.a_port, out.a_stbd) == expected(-20.0, 15.0, 2.0)
+
+
+def test_lockstep_clock_reset_is_a_new_run_not_a_stale_sample():
+    c = core()
+    c.arm(0.0)
+    c.lockstep(odo(t=500.0))
+    out = c.lockstep(odo(t=0.0, x=10.0, y=10.0, psi=1.0))
+    assert out.mode == Mode.HOMING and (out.a_port, out.a_stbd) == expected(10.0, 10.0, 1.0)
+    assert c.drops["stale"] == 0
+
+
+def test_realtime_failsafe_and_recovery():
+    c = core(FTC_NAV_TOUT=0.5)
+    c.on_odometry(odo(t=100.0), 0.0)
+    c.arm(0.0)
+    assert c.step(0.4).mode == Mode.HOMING
+    out = c.step(0.6)
+    assert out.mode == Mode.NAV_FAILSAFE and (out.a_port, out.a_stbd) == (0.0, 0.0)
+    c.on_odometry(odo(t=101.0), 0.7)
+    assert c.step(0.7).mode == Mode.HOMING
+
+
+def test_parameter_changes_apply_to_the_next_step_and_announce_coefficients():
+    c = core()
+    c.arm(0.0)
+    c.on_odometry(odo(), 0.0)
+    c.step(0.0)
+    c.take_events()
+    assert c.set_param("FTC_FAIL_SIDE", 2.0) and c.set_param("FTC_LAMBDA", 0.95)
+    out = c.step(0.1)
+    assert (out.a_port, out.a_stbd) == expected(30.0, -40.0, 0.7, 0.95, PORT)
+    assert out.lam == 0.95
+    assert any(t.text.startswith("Coefficients: lambda=0.95") for t in c.take_events())
+    assert c.saved[-1]["FTC_LAMBDA"] == 0.95
+
+
+def test_rejected_param_set_keeps_value_and_explains():
+    c = core()
+    assert c.set_param("FTC_SAT_MIN", 70.0) is False
+    assert c.params["FTC_SAT_MIN"] == -60.0 and c.saved == []
+    event = c.take_events()[-1]
+    assert event.severity == "WARNING" and "FTC_SAT_MIN" in event.text and "70" in event.text
+
+
+# --- commands -------------------------------------------------------------
+
+def test_arm_disarm_and_persisted_state():
+    c = core()
+    assert c.arm(0.0) == "ACCEPTED" and c.modes.armed and c.armed_log == [True]
+    assert c.modes.mode == Mode.NAV_FAILSAFE  # armed before navigation: accepted, failsafe until it comes
+    assert c.disarm(1.0) == "ACCEPTED" and not c.modes.armed and c.armed_log == [True, False]
+    assert c.arm(2.0, resume=True) == "ACCEPTED" and c.armed_log == [True, False]  # resume does not rewrite
+
+
+def test_arming_is_denied_without_a_coefficient_row():
+    store = ParamStore(registry())  # no fixups: the core must defend itself
+    store.set("FTC_LAMBDA", 0.33)
+    c = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN)
+    assert c.arm(0.0) == "DENIED" and not c.modes.armed
+    assert "lambda=0.33" in c.take_events()[-1].text
+
+
+def test_missing_row_while_armed_is_a_fault_with_zero_thrust():
+    store = ParamStore(registry())
+    c = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN)
+    c.arm(0.0)
+    c.on_odometry(odo(), 0.0)
+    assert c.step(0.0).mode == Mode.HOMING
+    store.set("FTC_LAMBDA", 0.33)
+    out = c.step(0.1)
+    assert out.mode == Mode.FAULT and (out.a_port, out.a_stbd) == (0.0, 0.0)
+    assert any(e.severity == "EMERGENCY" for e in c.take_events())
+
+
+def test_set_mode():
+    c = core()
+    assert c.set_mode(2, 0.0) == "DENIED" and "arm first" in c.take_events()[-1].text
+    c.arm(0.0)
+    assert c.set_mode(2, 0.0) == "ACCEPTED"
+    for mode in (3, 4, 5, 9):
+        assert c.set_mode(mode, 0.0) == "DENIED"
+    assert c.set_mode(1, 0.0) == "ACCEPTED" and not c.modes.armed
+
+
+def test_set_home_variants():
+    c = core()
+    assert c.set_home(12.0, -7.5) == "ACCEPTED" and (c.params["FTC_HOME_X"], c.params["FTC_HOME_Y"]) == (12.0, -7.5)
+    assert c.set_home(math.nan, 0.0) == "DENIED" and c.params["FTC_HOME_X"] == 12.0
+    assert c.set_home_here(0.0) == "TEMPORARILY_REJECTED"
+    c.on_odometry(odo(x=3.0, y=4.0), 0.0)
+    assert c.set_home_here(0.1) == "ACCEPTED" and (c.params["FTC_HOME_X"], c.params["FTC_HOME_Y"]) == (3.0, 4.0)
+    lat, lon = to_geodetic(-25.0, 40.0, DEFAULT_ORIGIN)
+    assert c.set_home_global(lat, lon) == "ACCEPTED"
+    assert c.params["FTC_HOME_X"] == pytest.approx(-25.0, abs=1e-6) and c.params["FTC_HOME_Y"] == pytest.approx(40.0)
+    assert c.set_home_global(91.0, 0.0) == "DENIED"
+    assert len(c.saved) == 3
+
+
+def test_geo_round_trip_and_scale():
+    origin = Origin(38.7, -9.1, 10.0)
+    lat, lon = to_geodetic(111.32, 0.0, origin)
+    assert lat - 38.7 == pytest.approx(0.001, rel=1e-3)
+    for x, y in [(0.0, 0.0), (1500.0, -800.0), (-3.0, 2.0)]:
+        assert to_local(*to_geodetic(x, y, origin), origin) == pytest.approx((x, y), abs=1e-6)
+
+
+# --- conversions at the MAVLink boundary (no sockets) ---------------------------
+
+def test_adapter_conversions():
+    from firmware_py import mavlink_adapter as A
+
+    for psi in (-3.0, -1.0, 0.0, 0.5, 2.0, 3.1):
+        q = (math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2))
+        assert A.yaw_from_quaternion(*q) == pytest.approx(psi)
+        assert A.yaw_from_quaternion(*(1.05 * v for v in q)) == pytest.approx(psi)  # scale-free
+    assert math.isnan(A.yaw_from_quaternion(math.nan, 0, 0, 0))
+    assert A._motor(math.nan, -60, 60) == 0.0 and A._motor(math.inf, -60, 60) == 0.0
+    assert A._motor(75.0, -60, 60) == 60.0 and A._motor(-75.0, -60, 60) == -60.0
+    assert A._motor(0.0, 10.0, 60.0) == 0.0  # zero is always allowed: the safe command
+    assert A._motor(150.0, -100.0, 200.0) == 100.0
+    assert (A.deg_e7(38.6936), A.to_mm(-1.2345)) == (386936000, -1234)
+
+    class Battery:
+        voltages = [15200] + [65535] * 9
+        voltages_ext = [0, 0, 0, 0]
+        current_battery = 250
+        battery_remaining = 80
+        energy_consumed = 1200
+        current_consumed = 1000
+    assert A.battery_si(Battery) == {"voltage": 15.2, "current": 2.5, "remaining": 0.8,
+                                     "energy_consumed": 120000.0, "charge_consumed": 3600.0}
+    Battery.voltages = [65535] * 10
+    Battery.current_battery = Battery.battery_remaining = Battery.energy_consumed = Battery.current_consumed = -1
+    assert set(A.battery_si(Battery).values()) == {None}
+
+
+def test_service_modules_do_not_import_numpy():
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['numpy'] = None\n"
+            "import firmware_py.service, firmware_py.mavlink_adapter\n"
+            "assert 'pymavlink.mavutil' not in sys.modules\n")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

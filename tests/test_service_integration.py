@@ -1,0 +1,457 @@
+"""The real homing-controller process over loopback UDP, with pymavlink (mavutil)
+on the test side as the plant and as the ground station.
+
+The service runs as ``python -m firmware_py`` with numpy made unimportable
+(see helpers_mavlink.NO_NUMPY_LAUNCHER): it must not need it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from firmware_py.coefficients import default_table_path, load_table
+from firmware_py.law import PORT, STARBOARD, FourierLaw
+from firmware_py.params import registry
+from helpers_mavlink import ROOT, Link, Service, as_sent, f32, free_udp_port, mavlink
+
+pytestmark = pytest.mark.sitl
+
+TABLE = load_table(default_table_path())
+ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+ACCEPTED, DENIED = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_DENIED
+REAL32, INT32 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32
+
+
+@pytest.fixture
+def start(tmp_path):
+    services: list[Service] = []
+
+    def _start(*args: str, config: str | None = None, **kw) -> Service:
+        s = Service(tmp_path, list(args), config, **kw)
+        services.append(s)
+        return s
+
+    yield _start
+    for s in services:
+        s.close()
+
+
+def law_command(x, y, psi, lam=0.5, side=STARBOARD, home=(0.0, 0.0)):
+    """The law's command, computed here independently, for the state as the service receives it."""
+    return FourierLaw(TABLE.row(lam).theta, -60.0, 60.0, side).command(*as_sent(x, y, psi), *home)
+
+
+def same_f32(control: float, command: float) -> bool:
+    """A HIL_ACTUATOR_CONTROLS channel (float32) equals command/100 to float32 precision."""
+    return abs(control - command / 100.0) <= 1e-7
+
+
+def texts(link: Link) -> str:
+    return "\n".join(m.text for m in link.seen if m.get_type() == "STATUSTEXT")
+
+
+# --- identity -----------------------------------------------------------------
+
+def test_heartbeat_identity_on_both_links_and_autopilot_version(start):
+    s = start()
+    hb = s.connect_gcs()
+    assert hb.get_msgbuf()[0] == 0xFD  # MAVLink 2 from the first frame
+    assert (hb.get_srcSystem(), hb.get_srcComponent()) == (1, mavlink.MAV_COMP_ID_AUTOPILOT1)
+    assert (hb.type, hb.autopilot) == (mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC)
+    assert hb.base_mode == mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED  # not armed
+    assert (hb.custom_mode, hb.system_status) == (1, mavlink.MAV_STATE_STANDBY)
+
+    s.plant.mav.heartbeat_send(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    phb = s.plant.wait("HEARTBEAT", timeout=3.0)
+    assert (phb.get_srcSystem(), phb.get_srcComponent(), phb.type) == (1, 1, mavlink.MAV_TYPE_SUBMARINE)
+
+    ack = s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    assert ack.result == ACCEPTED and (ack.target_system, ack.target_component) == (255, 190)
+    version = s.gcs.wait("AUTOPILOT_VERSION")
+    assert version.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    assert version.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+    assert s.terminate() == 0
+
+
+@pytest.mark.skipif(not (Path(sys.executable).parent / "homing-controller").exists(),
+                    reason="console script not installed in this environment")
+def test_console_script_starts_the_service(start):
+    s = start(launcher=[str(Path(sys.executable).parent / "homing-controller")])
+    assert s.connect_gcs().type == mavlink.MAV_TYPE_SUBMARINE
+    assert s.terminate() == 0
+
+
+# --- parameters ---------------------------------------------------------------
+
+def test_parameter_list_set_reject_and_persistence_across_restart(start, tmp_path):
+    s = start()
+    s.connect_gcs()
+    s.gcs.mav.param_request_list_send(1, 1)
+    values = {}
+    deadline = time.monotonic() + 5.0
+    defs = registry()
+    while len(values) < len(defs) and time.monotonic() < deadline:
+        m = s.gcs.wait("PARAM_VALUE", timeout=deadline - time.monotonic())
+        values[m.param_id] = m
+    assert set(values) == {d.name for d in defs}
+    assert sorted(m.param_index for m in values.values()) == list(range(len(defs)))
+    for d in defs:
+        m = values[d.name]
+        assert m.param_count == len(defs)
+        assert m.param_type == (REAL32 if d.type == "float" else INT32)
+        assert m.param_value == f32(d.default)
+
+    assert s.set_param("FTC_HOME_X", 12.5, REAL32).param_value == 12.5
+    assert s.set_param("FTC_FAIL_SIDE", 2, INT32).param_value == 2
+    # out of range, not a table row, wrong type: rejected with the unchanged value and a STATUSTEXT
+    assert s.set_param("FTC_RATE_HZ", 500, INT32).param_value == 10
+    assert "FTC_RATE_HZ" in s.gcs.wait("STATUSTEXT", lambda m: "FTC_RATE_HZ" in m.text).text
+    assert s.set_param("FTC_LAMBDA", 0.33, REAL32).param_value == -1.0
+    s.gcs.wait("STATUSTEXT", lambda m: "FTC_LAMBDA" in m.text)
+    assert s.set_param("FTC_FAIL_SIDE", 1.0, REAL32).param_value == 2
+    assert s.set_param("FTC_LAMBDA", 0.95, REAL32).param_value == f32(0.95)
+    s.gcs.mav.param_request_read_send(1, 1, b"", values["FTC_HOME_Y"].param_index)
+    assert s.gcs.wait("PARAM_VALUE").param_id == "FTC_HOME_Y"
+    assert s.terminate() == 0
+
+    s2 = start(param_file=s.param_file)
+    s2.connect_gcs()
+    assert s2.param("FTC_HOME_X").param_value == 12.5
+    assert s2.param("FTC_FAIL_SIDE").param_value == 2
+    assert s2.param("FTC_LAMBDA").param_value == f32(0.95)
+    assert s2.param("FTC_RATE_HZ").param_value == 10
+    assert s2.terminate() == 0
+
+
+# --- commands -----------------------------------------------------------------
+
+def test_every_listed_command_is_acknowledged_with_the_right_result(start):
+    s = start("--lockstep")
+    s.connect_gcs()
+    # Not from an allowed ground station: dropped (no ACK); the next ACK is for the next command.
+    s.gcs.mav.srcSystem = 100
+    s.gcs.mav.command_long_send(1, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    s.gcs.mav.srcSystem = 255
+    # Addressed to another system: ignored.
+    s.gcs.mav.command_long_send(42, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    ack = s.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2)
+    assert ack.result == DENIED  # HOMING while disarmed: arm first
+    assert "arm first" in s.gcs.wait("STATUSTEXT", lambda m: "arm" in m.text).text
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, 0, 2).result == DENIED  # not a custom mode
+
+    assert s.command(ARM, 1).result == ACCEPTED
+    hb = s.gcs.wait("HEARTBEAT", lambda m: m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+    assert (hb.custom_mode, hb.system_status) == (3, mavlink.MAV_STATE_CRITICAL)  # armed, no navigation yet
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2).result == ACCEPTED
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4).result == DENIED
+    assert s.command(ARM, 7).result == DENIED
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1).result == ACCEPTED
+    s.gcs.wait("HEARTBEAT", lambda m: not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and m.custom_mode == 1)
+    assert s.command(ARM, 1, use_int=True).result == ACCEPTED
+    assert s.command(ARM, 0).result == ACCEPTED
+
+    # DO_SET_HOME: current position needs navigation; lat/lon as COMMAND_LONG degrees or COMMAND_INT degE7
+    assert s.command(mavlink.MAV_CMD_DO_SET_HOME, 1).result == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+    from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
+    lat, lon = to_geodetic(-40.0, 25.0, DEFAULT_ORIGIN)
+    assert s.command(mavlink.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, lat, lon, 0).result == ACCEPTED
+    home = s.gcs.wait("HOME_POSITION", lambda m: abs(m.x + 40.0) < 1.0)
+    assert home.y == pytest.approx(25.0, abs=1.0)
+    assert s.param("FTC_HOME_X").param_value == pytest.approx(-40.0, abs=1.0)  # float32 degrees: ~0.5 m
+    lat, lon = to_geodetic(10.0, -5.0, DEFAULT_ORIGIN)
+    ack = s.command(mavlink.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, round(lat * 1e7), round(lon * 1e7), 0,
+                    use_int=True, frame=mavlink.MAV_FRAME_GLOBAL_INT)
+    assert ack.result == ACCEPTED
+    assert s.param("FTC_HOME_X").param_value == pytest.approx(10.0, abs=0.02)
+    assert s.param("FTC_HOME_Y").param_value == pytest.approx(-5.0, abs=0.02)
+    assert s.command(mavlink.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, 0, 0, 0, use_int=True,
+                     frame=mavlink.MAV_FRAME_LOCAL_NED).result == DENIED
+    assert s.command(mavlink.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, 95.0, 0, 0).result == DENIED
+
+    # REQUEST_MESSAGE / SET_MESSAGE_INTERVAL
+    assert s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN).result == ACCEPTED
+    origin = s.gcs.wait("GPS_GLOBAL_ORIGIN")
+    assert (origin.latitude, origin.longitude) == (386936000, -92208000)
+    assert s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, 9999).result == DENIED
+    assert s.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+                     100000).result == ACCEPTED
+    assert s.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 100000).result == DENIED
+    # Anything else: UNSUPPORTED, over COMMAND_LONG and COMMAND_INT
+    assert s.command(mavlink.MAV_CMD_NAV_TAKEOFF).result == mavlink.MAV_RESULT_UNSUPPORTED
+    assert s.command(mavlink.MAV_CMD_DO_REPOSITION, use_int=True).result == mavlink.MAV_RESULT_UNSUPPORTED
+
+    # SET_POSITION_TARGET_LOCAL_NED sets the recovery point; missions: count 0
+    s.gcs.mav.set_position_target_local_ned_send(0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0b110111111000,
+                                                  33.0, -21.0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    s.gcs.wait("HOME_POSITION", lambda m: abs(m.x - 33.0) < 1e-3 and abs(m.y + 21.0) < 1e-3)
+    s.gcs.mav.mission_request_list_send(1, 1, 0)
+    assert s.gcs.wait("MISSION_COUNT").count == 0
+    # Only the allowed ground station and our own address got answers.
+    acks = [m for m in s.gcs.seen if m.get_type() == "COMMAND_ACK"]
+    assert acks[0].command == mavlink.MAV_CMD_DO_SET_MODE
+    assert s.terminate() == 0
+
+
+# --- control -------------------------------------------------------------------
+
+def test_armed_lockstep_replies_are_the_law_for_the_sent_state(start):
+    s = start("--lockstep")
+    s.connect_gcs()
+    t = s.send_odometry(70.26, 70.26, 5.14)
+    reply = s.controls(t)
+    assert list(reply.controls) == [0.0] * 16 and reply.flags == mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
+    assert reply.mode == mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED  # disarmed
+    s.arm()
+    rng = random.Random(3)
+    for _ in range(40):
+        x, y, psi = rng.uniform(-90, 90), rng.uniform(-90, 90), rng.uniform(-6, 6)
+        t = s.send_odometry(x, y, psi)
+        reply = s.controls(t)
+        assert reply.flags == mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
+        assert reply.mode == mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        assert same_f32(reply.controls[0], law_command(x, y, psi))
+        assert list(reply.controls[1:]) == [0.0] * 15
+    # Invalid input gets its one reply, computed from the last valid state.
+    last = reply.controls[0]
+    for bad in ({"x": math.nan}, {"frame": mavlink.MAV_FRAME_BODY_FRD}, {"q": [0.0, 0.0, 0.0, 0.0]}):
+        args = {"x": 5.0, "y": 5.0, "psi": 0.0, **bad}
+        t = s.send_odometry(**args)
+        assert s.controls(t).controls[0] == last
+    # From another system: dropped, no reply; the next reply is for the next message.
+    s.plant.mav.srcSystem = 9
+    s.send_odometry(1.0, 2.0, 3.0)
+    s.plant.mav.srcSystem = 1
+    # The port thruster fails instead: h(-alpha) on the starboard one.
+    assert s.set_param("FTC_FAIL_SIDE", 2, INT32).param_value == 2
+    t = s.send_odometry(-30.0, 45.0, 1.0)
+    reply = s.controls()
+    assert reply.time_usec == t
+    assert reply.controls[0] == 0.0
+    assert same_f32(reply.controls[1], law_command(-30.0, 45.0, 1.0, side=PORT))
+    # The drop counters are visible.
+    assert s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT).result == ACCEPTED
+    counters = {}
+    while len(counters) < 4:
+        m = s.gcs.wait("NAMED_VALUE_INT")
+        counters[m.name] = m.value
+    assert counters["DROP_NAN"] == 1 and counters["DROP_FRM"] == 1 and counters["DROP_RNG"] == 1
+    assert counters["DROP_SYS"] == 1
+    assert s.terminate() == 0
+    assert "DROP_NAN=1" in s.stdout
+
+
+def test_stale_navigation_failsafe_and_recovery_in_real_time(start):
+    s = start(config="param_defaults: {FTC_NAV_TOUT: 0.3, FTC_RATE_HZ: 20}\n")
+    s.connect_gcs()
+    s.arm()
+
+    def pump(duration: float, send: bool):
+        """ODOMETRY at ~20 Hz (or silence) for ``duration`` s: (controls, GCS messages) received."""
+        controls, gcs = [], []
+        end = time.monotonic() + duration
+        while time.monotonic() < end:
+            if send:
+                s.send_odometry(60.0, -20.0, 1.0)
+            controls += [m for m in s.plant.drain(0.05) if m.get_type() == "HIL_ACTUATOR_CONTROLS"]
+            gcs += s.gcs.drain()
+        return controls, gcs
+
+    def heartbeats(gcs):
+        return [(m.custom_mode, m.system_status) for m in gcs if m.get_type() == "HEARTBEAT"]
+
+    expected = law_command(60.0, -20.0, 1.0)
+    assert expected != 0.0
+    controls, gcs = pump(1.2, True)
+    assert controls and same_f32(controls[-1].controls[0], expected) and controls[-1].flags == 0
+    assert heartbeats(gcs)[-1] == (2, mavlink.MAV_STATE_ACTIVE)
+
+    controls, gcs = pump(1.2, False)  # navigation goes stale
+    assert controls[-1].controls[0] == 0.0 and controls[-1].mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert sum(1 for m in controls if m.controls[0] != 0.0) <= 8  # 0.3 s at 20 Hz, plus scheduling slack
+    assert heartbeats(gcs)[-1] == (3, mavlink.MAV_STATE_CRITICAL)
+    assert any(m.get_type() == "STATUSTEXT" and m.severity == mavlink.MAV_SEVERITY_CRITICAL
+               and "NAV_FAILSAFE" in m.text for m in gcs)
+    status = [m for m in gcs if m.get_type() == "SYS_STATUS"][-1]
+    assert status.onboard_control_sensors_present & mavlink.MAV_SYS_STATUS_AHRS
+    assert not status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_AHRS
+
+    controls, gcs = pump(1.2, True)  # navigation returns: homing resumes by itself
+    assert same_f32(controls[-1].controls[0], expected)
+    assert heartbeats(gcs)[-1] == (2, mavlink.MAV_STATE_ACTIVE)
+    assert any(m.get_type() == "STATUSTEXT" and "resumed" in m.text for m in gcs)
+    status = [m for m in gcs if m.get_type() == "SYS_STATUS"][-1]
+    assert status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_AHRS
+    assert s.terminate() == 0
+
+
+def test_local_position_and_attitude_battery_and_ground_station_telemetry(start):
+    s = start(config="param_defaults: {FTC_RATE_HZ: 20, FTC_HOME_X: 5.0, FTC_HOME_Y: -5.0}\n"
+                     "origin: {lat_deg: 38.5, lon_deg: -9.0, alt_m: 2.0}\n")
+    s.connect_gcs()
+    s.arm()
+    x, y, psi = 40.0, 25.0, -2.0
+    controls, gcs = [], []
+    end = time.monotonic() + 1.3
+    boot_ms = 0
+    while time.monotonic() < end:
+        boot_ms += 50
+        s.plant.mav.local_position_ned_send(boot_ms, x, y, 0.3, 0.5, 0.0, 0.0)
+        s.plant.mav.attitude_send(boot_ms, 0.0, 0.0, psi, 0.0, 0.0, 0.02)
+        s.plant.mav.battery_status_send(0, 0, 0, 2000, [15200] + [65535] * 9, 250, 1000, 1200, 80)
+        controls += [m for m in s.plant.drain(0.05) if m.get_type() == "HIL_ACTUATOR_CONTROLS"]
+        gcs += s.gcs.drain()
+    expected = FourierLaw(TABLE.row(0.5).theta).command(f32(x), f32(y), f32(psi), 5.0, -5.0)
+    assert same_f32(controls[-1].controls[0], expected) and expected != 0.0
+
+    def last(mtype):
+        return [m for m in gcs if m.get_type() == mtype][-1]
+
+    status = last("SYS_STATUS")
+    assert (status.voltage_battery, status.current_battery, status.battery_remaining) == (15200, 250, 80)
+    assert status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+    assert status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_AHRS
+    from firmware_py.geo import Origin, to_geodetic
+    origin = Origin(38.5, -9.0, 2.0)
+    lat, lon = to_geodetic(f32(x), f32(y), origin)
+    gpi = last("GLOBAL_POSITION_INT")
+    assert (gpi.lat, gpi.lon) == (round(lat * 1e7), round(lon * 1e7))
+    assert (gpi.alt, gpi.relative_alt) == (1700, -300)  # 0.3 m down from a 2 m origin
+    assert gpi.hdg == round(math.degrees(f32(psi)) * 100) % 36000
+    assert gpi.vx == pytest.approx(50, abs=1) and gpi.vy == pytest.approx(0, abs=1)  # 0.5 m/s north
+    home = last("HOME_POSITION")
+    hlat, hlon = to_geodetic(5.0, -5.0, origin)
+    assert (home.latitude, home.longitude, home.x, home.y) == (round(hlat * 1e7), round(hlon * 1e7), 5.0, -5.0)
+    floats = {m.name: m.value for m in gcs if m.get_type() == "NAMED_VALUE_FLOAT"}
+    assert floats["FTC_LAMBDA"] == 0.5
+    assert floats["FTC_DIST"] == pytest.approx(math.hypot(35.0, 30.0), rel=1e-6)
+    alpha = math.remainder(f32(psi) - math.atan2(f32(y) + 5.0, f32(x) - 5.0), 2 * math.pi)
+    assert floats["FTC_ALPHA"] == pytest.approx(alpha, abs=1e-6)
+    outputs = last("ACTUATOR_OUTPUT_STATUS")
+    assert outputs.active == 0b01 and same_f32(outputs.actuator[0], expected) and outputs.actuator[1] == 0.0
+    assert s.terminate() == 0
+
+
+def test_sigterm_sends_a_last_zero_command_and_a_restart_resumes(start):
+    s = start()
+    s.connect_gcs()
+    s.arm()
+    end = time.monotonic() + 0.5
+    while time.monotonic() < end:
+        s.send_odometry(-50.0, 30.0, 2.0)
+        s.plant.drain(0.05)
+    assert s.controls().controls[0] != 0.0
+    assert s.terminate(signal.SIGTERM) == 0
+    last = [m for m in s.plant.drain(0.3) if m.get_type() == "HIL_ACTUATOR_CONTROLS"][-1]
+    assert list(last.controls) == [0.0] * 16
+    assert not last.mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    s.gcs.wait("STATUSTEXT", lambda m: "stopping" in m.text, timeout=2.0)
+
+    # The persisted armed state survives SIGTERM: a restart resumes homing ...
+    s2 = start(param_file=s.param_file)
+    hb = s2.gcs.wait("HEARTBEAT", timeout=10.0)
+    assert hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == 3
+    s2.gcs.saw("STATUSTEXT", lambda m: "Resuming" in m.text)
+    # ... an explicit disarm does not.
+    assert s2.command(ARM, 0).result == ACCEPTED
+    assert s2.terminate(signal.SIGINT) == 0
+    s3 = start(param_file=s.param_file)
+    assert not s3.connect_gcs().base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert s3.terminate() == 0
+
+
+# --- refusing to start ---------------------------------------------------------------
+
+def _run_expecting_failure(tmp_path, args, code):
+    """Run the service that must refuse to start; the plant side (udpout target) must hear nothing."""
+    plant_port = free_udp_port()
+    listener = Link(f"udpin:127.0.0.1:{plant_port}", 1, 200)
+    try:
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        proc = subprocess.run([sys.executable, "-m", "firmware_py", "--plant", f"udpout:127.0.0.1:{plant_port}",
+                               "--gcs", f"udpout:127.0.0.1:{free_udp_port()}", *args],
+                              capture_output=True, text=True, timeout=30, cwd=str(ROOT), env=env)
+        assert proc.returncode == code, proc.stderr
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("homing-controller: "), proc.stderr
+        assert listener.drain(0.1) == []  # no thruster command, nothing at all
+        return lines[0]
+    finally:
+        listener.close()
+
+
+def test_invalid_files_refuse_to_start_with_one_line_and_no_command(tmp_path):
+    params = ["--param-file", str(tmp_path / "p.yaml")]
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("lockstep: false\nrate: 10\n")
+    assert "rate: unknown key" in _run_expecting_failure(tmp_path, ["--config", str(cfg), *params], 2)
+
+    bad_table = tmp_path / "t.yaml"
+    bad_table.write_text(default_table_path().read_text().replace("theta: [100.53,", "theta: [.nan,", 1))
+    cfg.write_text(f"coefficients: {bad_table}\n")
+    assert "theta[0]" in _run_expecting_failure(tmp_path, ["--config", str(cfg), *params], 2)
+
+    cfg.write_text("default_lambda: 0.42\n")
+    assert "default_lambda" in _run_expecting_failure(tmp_path, ["--config", str(cfg), *params], 2)
+
+    (tmp_path / "p.yaml").write_text("schema: homing-controller-params/1\nvalues: {FTC_SAT_MAX: 900}\n")
+    assert "FTC_SAT_MAX" in _run_expecting_failure(tmp_path, params, 2)
+
+    key = tmp_path / "key.bin"
+    key.write_bytes(os.urandom(32))
+    key.chmod(0o644)
+    params = ["--param-file", str(tmp_path / "q.yaml")]
+    assert "group or others" in _run_expecting_failure(tmp_path, ["--signing-key", str(key), *params], 2)
+    key.write_bytes(os.urandom(31))
+    key.chmod(0o600)
+    assert "32 bytes" in _run_expecting_failure(tmp_path, ["--signing-key", str(key), *params], 2)
+
+    with _busy_port() as busy:
+        assert "plant link" in _run_expecting_failure(
+            tmp_path, [*params, "--plant", f"udpin:127.0.0.1:{busy}"], 1)
+
+
+class _busy_port:
+    """A loopback UDP port held by someone else."""
+
+    def __enter__(self) -> int:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        return self.sock.getsockname()[1]
+
+    def __exit__(self, *exc) -> None:
+        self.sock.close()
+
+
+# --- signing ---------------------------------------------------------------------
+
+def test_signing_signs_outgoing_and_requires_signed_commands(start, tmp_path):
+    key_file = tmp_path / "signing.key"
+    key = os.urandom(32)
+    key_file.write_bytes(key)
+    key_file.chmod(0o600)
+    s = start("--signing-key", str(key_file))
+    hb = s.connect_gcs()
+    assert hb.get_signed() is False  # no key on our side yet: not verified, but ...
+    assert hb.get_msgbuf()[2] & mavlink.MAVLINK_IFLAG_SIGNED  # ... the frame carries a signature
+    # An unsigned command is dropped; an unsigned read is answered.
+    s.gcs.mav.command_long_send(1, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    assert s.param("FTC_LAMBDA").param_value == -1.0
+    s.gcs.conn.setup_signing(key, sign_outgoing=True)
+    ack = s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT)
+    assert ack.result == ACCEPTED and ack.get_signed() is True
+    assert [m.command for m in s.gcs.seen if m.get_type() == "COMMAND_ACK"] == [ack.command]
+    sig = s.gcs.wait("NAMED_VALUE_INT", lambda m: m.name == "DROP_SIG")
+    assert sig.value == 1
+    assert not s.gcs.wait("HEARTBEAT").base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert s.command(ARM, 1).result == ACCEPTED
+    assert s.terminate() == 0
