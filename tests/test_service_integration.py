@@ -328,7 +328,10 @@ def test_local_position_and_attitude_battery_and_ground_station_telemetry(start)
     assert (gpi.alt, gpi.relative_alt) == (1700, -300)  # 0.3 m down from a 2 m origin
     assert gpi.hdg == round(math.degrees(f32(psi)) * 100) % 36000
     assert gpi.vx == pytest.approx(50, abs=1) and gpi.vy == pytest.approx(0, abs=1)  # 0.5 m/s north
-    home = last("HOME_POSITION")
+    # HOME_POSITION streams every 5 s; ask for it now, as a ground station does on connect
+    s.gcs.mav.command_long_send(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, mavlink.MAVLINK_MSG_ID_HOME_POSITION,
+                                0, 0, 0, 0, 0, 0)
+    home = s.gcs.wait("HOME_POSITION", timeout=3.0)
     hlat, hlon = to_geodetic(5.0, -5.0, origin)
     assert (home.latitude, home.longitude, home.x, home.y) == (round(hlat * 1e7), round(hlon * 1e7), 5.0, -5.0)
     floats = {m.name: m.value for m in gcs if m.get_type() == "NAMED_VALUE_FLOAT"}
