@@ -16,6 +16,7 @@ from typing import Protocol
 from firmware_py.hold import HoldGate
 from firmware_py.law import STARBOARD, side_angle, thruster_pair
 from sim_bridge import medusa
+from sim_bridge.battery import Battery, BatteryParams
 from sim_bridge.medusa import DEFAULT_PARAMS, MedusaParams, State
 
 #: Table 2's standardising denominators (the reference law from chi_0w).
@@ -69,8 +70,8 @@ class Scenario:
             raise ValueError(f"reach radius must be > 0, got {self.reach_radius!r}")
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
-        if self.battery_energy_j is not None and not (self.battery_energy_j >= 0 and math.isfinite(self.battery_energy_j)):
-            raise ValueError(f"battery energy must be finite and >= 0, got {self.battery_energy_j!r}")
+        if self.battery_energy_j is not None and not (self.battery_energy_j > 0 and math.isfinite(self.battery_energy_j)):
+            raise ValueError(f"battery energy must be finite and > 0, got {self.battery_energy_j!r}")
         if self.substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {self.substeps!r}")
         side_angle(0.0, self.failed_side)
@@ -138,23 +139,23 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     failed = scenario.failed_side
     state = tuple(float(v) for v in scenario.x0)
     j_ise = j_e = 0.0
-    t_reach = t_empty = None
-    energy_left = scenario.battery_energy_j
+    t_reach = None
+    battery = None if scenario.battery_energy_j is None else Battery(BatteryParams(scenario.battery_energy_j))
     trajectory = [] if record else None
     for i in range(n + 1):
         x, y, psi = state[0], state[1], state[2]
         dist2 = (x - x_r) ** 2 + (y - y_r) ** 2
         if observe is not None:
+            energy_left = None if battery is None else battery.remaining_j
             observe(i * dt, energy_left, math.sqrt(dist2), scenario.duration - i * dt, hold is not None)
-        if t_empty is not None or (hold is not None and hold.update(math.sqrt(dist2))):
+        empty = battery is not None and battery.depleted
+        if empty or (hold is not None and hold.update(math.sqrt(dist2))):
             a_port = a_stbd = 0.0
         else:
             a_port, a_stbd = thruster_pair(command(x, y, psi, x_r, y_r), failed)
-        p_el = 0.0 if t_empty is not None else power(state, a_port, a_stbd)
-        if energy_left is not None and t_empty is None:
-            if p_el * dt >= energy_left:  # runs out during this period: draw what is left
-                p_el, t_empty = energy_left / dt, i * dt
-            energy_left -= p_el * dt
+        p_el = power(state, a_port, a_stbd)
+        if battery is not None:  # what the pack delivers: all, what is left, or nothing once empty
+            p_el = battery.draw(p_el, dt, i * dt)
         j_ise += dist2 * dt
         j_e += p_el * dt
         if t_reach is None and dist2 < reach2:
@@ -165,5 +166,6 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
             state = step(state, a_port, a_stbd)
     final = math.hypot(state[0] - x_r, state[1] - y_r)
     return Result(j_ise=j_ise, j_e=j_e, **standardised(j_ise, j_e, lam), t_reach_s=t_reach,
-                  final_distance_m=final, final_state=state, battery_exhausted_s=t_empty,
-                  energy_left_j=energy_left, trajectory=trajectory)
+                  final_distance_m=final, final_state=state,
+                  battery_exhausted_s=None if battery is None else battery.depleted_at_s,
+                  energy_left_j=None if battery is None else battery.remaining_j, trajectory=trajectory)
