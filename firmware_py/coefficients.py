@@ -27,9 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from firmware_py.policy import SetPrediction
+from firmware_py.yamlfile import read_yaml
 
 SCHEMA = "homing-coefficients/1"
 ANGLE_CONVENTION = "bearing_from_recovery_point"
@@ -190,16 +189,7 @@ def parse_table(document: Any, path: str = "<memory>") -> CoefficientTable:
 def load_table(path: str | Path) -> CoefficientTable:
     """Read and validate a coefficient file; CoefficientFileError on any defect."""
     path = str(path)
-    try:
-        with open(path, encoding="utf-8") as stream:
-            document = yaml.safe_load(stream)
-    except OSError as error:
-        raise CoefficientFileError(f"{path}: cannot read: {error.strerror or error}") from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        at = f"line {mark.line + 1}" if mark is not None else "file"
-        raise CoefficientFileError(f"{path}: {at}: not valid YAML ({getattr(error, 'problem', None) or error})") from None
-    return parse_table(document, path)
+    return parse_table(read_yaml(path, CoefficientFileError), path)
 
 
 def default_table_path() -> Path:

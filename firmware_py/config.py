@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
+from firmware_py.yamlfile import read_yaml
 
 from firmware_py.geo import DEFAULT_ORIGIN, Origin
 
@@ -102,15 +102,7 @@ def _sysid(value: Any) -> int | None:
 def read(path: str | Path) -> dict[str, Any]:
     """The validated key -> value mapping of a config file."""
     path = Path(path)
-    try:
-        with open(path, encoding="utf-8") as stream:
-            document = yaml.safe_load(stream)
-    except OSError as error:
-        raise ConfigError(f"{path}: cannot read: {error.strerror or error}") from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        at = f"line {mark.line + 1}" if mark is not None else "file"
-        raise ConfigError(f"{path}: {at}: not valid YAML") from None
+    document = read_yaml(path, ConfigError)
     if document is None:
         return {}
     if not isinstance(document, dict):

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-import yaml
+from firmware_py.yamlfile import read_yaml
 
 from firmware_py.law import SIDES
 from sim_bridge.cli_common import initial_state, pair, positive
@@ -195,15 +195,7 @@ def parse_scenario(document: Any, path: str = "<memory>") -> ScenarioSpec:
 
 def load_scenario_file(path: str | Path) -> ScenarioSpec:
     path = str(path)
-    try:
-        with open(path, encoding="utf-8") as stream:
-            document = yaml.safe_load(stream)
-    except OSError as error:
-        raise ScenarioFileError(f"{path}: cannot read: {error.strerror or error}") from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        at = f"line {mark.line + 1}" if mark is not None else "file"
-        raise ScenarioFileError(f"{path}: {at}: not valid YAML ({getattr(error, 'problem', None) or error})") from None
+    document = read_yaml(path, ScenarioFileError)
     return parse_scenario({} if document is None else document, path)
 
 
