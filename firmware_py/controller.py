@@ -16,8 +16,9 @@ from typing import Callable, Iterator
 
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.control import (
-    DROP_REASONS, OUT_OF_RANGE, STALE, Battery, ControlOutput, LawSelector, NavFuser, NavSample,
-    Odometry, SampleOrder, check_battery, check_odometry, control_step,
+    BAD_FRAME, DROP_REASONS, MALFORMED, NON_FINITE, OUT_OF_RANGE, STALE, UNEXPECTED_SYSTEM, UNSIGNED, Battery,
+    ControlOutput, LawSelector, NavFuser, NavSample, Odometry, SampleOrder, check_battery, check_odometry,
+    control_step,
 )
 from firmware_py.geo import Origin, to_local
 from firmware_py.modes import Event, Mode, ModeMachine
@@ -25,13 +26,13 @@ from firmware_py.params import ParamError, ParamStore
 
 #: NAMED_VALUE_INT names of the drop counters (at most 10 characters).
 COUNTER_NAMES = {
-    "non_finite": "DROP_NAN",
-    "out_of_range": "DROP_RNG",
-    "bad_frame": "DROP_FRM",
-    "unexpected_system": "DROP_SYS",
-    "unsigned": "DROP_SIG",
-    "stale": "DROP_STL",
-    "malformed": "DROP_BAD",
+    NON_FINITE: "DROP_NAN",
+    OUT_OF_RANGE: "DROP_RNG",
+    BAD_FRAME: "DROP_FRM",
+    UNEXPECTED_SYSTEM: "DROP_SYS",
+    UNSIGNED: "DROP_SIG",
+    STALE: "DROP_STL",
+    MALFORMED: "DROP_BAD",
 }
 #: BATTERY_STATUS older than this (s) is reported unhealthy.
 BATTERY_TIMEOUT = 10.0

@@ -148,7 +148,7 @@ def prepare(args: argparse.Namespace):
     except ValueError as error:
         raise StartupError(f"{args.config or 'config'}: default_lambda: {error}", 2) from None
     resume = bool(store["FTC_RESUME"]) and read_armed_state(armed_path)
-    return config, table, core, key, resume
+    return config, core, key, resume
 
 
 class Service:
@@ -344,7 +344,7 @@ def main(argv: list[str] | None = None) -> int:
     fmt = "%(levelname)s %(message)s" if os.environ.get("INVOCATION_ID") else "%(asctime)s %(levelname)s %(message)s"
     logging.basicConfig(stream=sys.stdout, level=logging.INFO, format=fmt)
     try:
-        config, _table, core, key, resume = prepare(args)
+        config, core, key, resume = prepare(args)
     except StartupError as error:
         print(f"homing-controller: {error}", file=sys.stderr)
         return error.code
