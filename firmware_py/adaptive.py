@@ -10,9 +10,26 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from typing import Mapping
+
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
+from firmware_py.params import FLOAT, ParamDef
 from firmware_py.policy import CoefficientBlend, CoefficientPolicy, Decision
+
+PARAMS = (
+    ParamDef("FTC_BATT_J", FLOAT, 0.0, 0.0, 1.0e9, "J",
+             "Usable battery energy when full (the policy's capacity); 0 = unknown: automatic lambda "
+             "then keeps the default set."),
+    ParamDef("FTC_RESERVE_J", FLOAT, 2000.0, 0.0, 1.0e9, "J",
+             "Energy the battery policy keeps in reserve at the pickup horizon."),
+    ParamDef("FTC_POL_HYST", FLOAT, 500.0, 0.0, 1.0e9, "J",
+             "Margin a faster coefficient set needs over its predicted need before the policy takes it."),
+    ParamDef("FTC_POL_DWELL", FLOAT, 30.0, 0.0, 3600.0, "s",
+             "Minimum time between two changes of the coefficient set."),
+    ParamDef("FTC_BLEND_S", FLOAT, 5.0, 0.0, 120.0, "s",
+             "Time over which the coefficients move from one set to the next (no step in the command)."),
+)
 
 
 @dataclass(frozen=True)
@@ -23,10 +40,15 @@ class PolicySettings:
     blend_s: float = 5.0  # s to move theta from one set to the next
     period_s: float = 1.0  # s between two policy decisions
 
+    @classmethod
+    def from_params(cls, params: Mapping[str, float]) -> "PolicySettings":
+        return cls(reserve_j=params["FTC_RESERVE_J"], hysteresis_j=params["FTC_POL_HYST"],
+                   min_dwell_s=params["FTC_POL_DWELL"], blend_s=params["FTC_BLEND_S"])
+
 
 class AdaptiveFourierLaw:
     def __init__(self, table: CoefficientTable, failed_side: str, settings: PolicySettings = PolicySettings(),
-                 initial_lambda: float | None = None):
+                 initial_lambda: float | None = None, lower: float | None = None, upper: float | None = None):
         predictions = table.predictions
         if not predictions:
             raise ValueError(f"{table.path}: automatic lambda needs a prediction in every row "
@@ -34,7 +56,8 @@ class AdaptiveFourierLaw:
         side_angle(0.0, failed_side)
         self.table = table
         self.failed_side = failed_side
-        self.lower, self.upper = table.lower, table.upper
+        self.lower = table.lower if lower is None else lower
+        self.upper = table.upper if upper is None else upper
         self.settings = settings
         self.policy = CoefficientPolicy(predictions, settings.reserve_j, settings.hysteresis_j,
                                         settings.min_dwell_s, initial_lambda)

@@ -12,12 +12,14 @@ import math
 from dataclasses import dataclass
 from typing import Mapping
 
+from firmware_py.adaptive import AdaptiveFourierLaw, PolicySettings
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.law import PORT, STARBOARD, FourierLaw, active_side, relative_angle, thruster_pair
-from firmware_py.modes import DRIVING_MODES, Mode
+from firmware_py.modes import DRIVING_MODES, Mode, hold_fixup
 from firmware_py.params import FLOAT, INT, ParamDef, ParamError
 
-#: FTC_LAMBDA value meaning "chosen by the battery policy" (until it exists: the configured default).
+#: FTC_LAMBDA value meaning "chosen by the battery policy" (firmware_py.adaptive); a table
+#: without predictions flies the configured default_lambda instead.
 AUTO_LAMBDA = -1.0
 #: Position limit (m) in the local frame; farther is not a homing mission.
 POSITION_LIMIT = 1.0e6
@@ -26,8 +28,8 @@ LAMBDA_MATCH = 1e-6
 
 PARAMS = (
     ParamDef("FTC_LAMBDA", FLOAT, AUTO_LAMBDA, -1.0, 1.0, "",
-             "Energy weight lambda: a row of the coefficient table, or -1 = automatic "
-             "(battery policy; until it exists the configured default_lambda)."),
+             "Energy weight lambda: a row of the coefficient table, or -1 = automatic: the battery "
+             "policy picks the row (the configured default_lambda if the table has no predictions)."),
     ParamDef("FTC_FAIL_SIDE", INT, 1, 1, 2, "",
              "Failed stern thruster: 1 = starboard (drive port), 2 = port (drive starboard with h(-alpha))."),
     ParamDef("FTC_HOME_X", FLOAT, 0.0, -POSITION_LIMIT, POSITION_LIMIT, "m",
@@ -79,7 +81,7 @@ def param_fixups(table: CoefficientTable):
                              f"FTC_SAT_MAX ({values['FTC_SAT_MAX']:g})")
         return values
 
-    return [fixup]
+    return [fixup, hold_fixup]
 
 
 # --- input ------------------------------------------------------------------
@@ -252,7 +254,8 @@ class ControlOutput:
 
 
 class LawSelector:
-    """The FourierLaw for the current parameters, rebuilt only when they change."""
+    """The law for the current parameters, rebuilt only when they change: a FourierLaw
+    for a fixed lambda, the battery-driven AdaptiveFourierLaw for FTC_LAMBDA = -1."""
 
     def __init__(self, table: CoefficientTable, default_lambda: float) -> None:
         lam = table_lambda(table, default_lambda)
@@ -264,18 +267,33 @@ class LawSelector:
         self.law: FourierLaw | None = None
         self.changed = False  # set when the law is rebuilt; cleared by take_change()
 
+    def automatic(self, params: Mapping[str, float]) -> bool:
+        """FTC_LAMBDA = -1 and the table carries the predictions the policy needs."""
+        return params["FTC_LAMBDA"] == AUTO_LAMBDA and bool(self.table.predictions)
+
     def effective_lambda(self, params: Mapping[str, float]) -> float:
         lam = params["FTC_LAMBDA"]
-        return self.default_lambda if lam == AUTO_LAMBDA else lam
+        if lam != AUTO_LAMBDA:
+            return lam
+        if isinstance(self.law, AdaptiveFourierLaw) and self.automatic(params):
+            return self.law.lam
+        return self.default_lambda
 
-    def get(self, params: Mapping[str, float]) -> FourierLaw:
+    def get(self, params: Mapping[str, float]) -> FourierLaw | AdaptiveFourierLaw:
         """The law; KeyError if the lambda has no row, ValueError for bad limits."""
-        key = (self.effective_lambda(params), params["FTC_SAT_MIN"], params["FTC_SAT_MAX"],
-               params["FTC_FAIL_SIDE"])
+        side, lower, upper = FAIL_SIDES[int(params["FTC_FAIL_SIDE"])], params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]
+        if self.automatic(params):
+            key = ("auto", lower, upper, side, PolicySettings.from_params(params))
+        else:
+            key = (self.effective_lambda(params), lower, upper, side)
         if key == self.key and self.law is not None:
             return self.law
-        lam, lower, upper, side = key
-        law = FourierLaw(self.table.row(lam).theta, lower, upper, FAIL_SIDES[int(side)])
+        if key[0] == "auto":
+            # a policy rebuilt mid-mission starts from the set in force, not from the default
+            start = self.law.lam if isinstance(self.law, AdaptiveFourierLaw) else self.default_lambda
+            law = AdaptiveFourierLaw(self.table, side, key[4], initial_lambda=start, lower=lower, upper=upper)
+        else:
+            law = FourierLaw(self.table.row(key[0]).theta, lower, upper, side)
         self.key, self.law, self.changed = key, law, True
         return law
 
@@ -284,9 +302,10 @@ class LawSelector:
         return changed
 
     def describe(self) -> str:
-        lam, lower, upper, _ = self.key
+        lam, lower, upper = self.key[:3]
         law = self.law
-        return (f"Coefficients: lambda={lam:g} ({self.table.name}), saturation [{lower:g}, {upper:g}], "
+        which = "automatic (battery policy)" if lam == "auto" else f"{lam:g}"
+        return (f"Coefficients: lambda={which} ({self.table.name}), saturation [{lower:g}, {upper:g}], "
                 f"{law.failed_side} failed, driving {active_side(law.failed_side)}")
 
 

@@ -21,8 +21,9 @@ from firmware_py.control import (
     control_step,
 )
 from firmware_py.geo import Origin, to_local
-from firmware_py.modes import Event, Mode, ModeMachine
+from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.params import ParamError, ParamStore
+from firmware_py.policy import usable_energy
 
 #: NAMED_VALUE_INT names of the drop counters (at most 10 characters).
 COUNTER_NAMES = {
@@ -60,6 +61,7 @@ class Controller:
         self.order = SampleOrder()
         self.fuser = NavFuser()
         self.clock: float | None = None
+        self.energy_critical = False  # the battery policy found no set that fits
         self.output = ControlOutput(0.0, Mode.STANDBY, 0.0, 0.0, self.laws.effective_lambda(params), None, None)
 
     # -- events and counters ---------------------------------------------------
@@ -146,10 +148,53 @@ class Controller:
         self.events.extend(self.modes.update(now, distance))
         return law
 
+    # -- battery policy --------------------------------------------------------
+
+    def energy_left(self, now: float) -> float | None:
+        """Usable energy left (J) from a fresh BATTERY_STATUS and FTC_BATT_J; None if unknown."""
+        if not self.battery_fresh(now):
+            return None
+        return usable_energy(self.battery.remaining, self.battery.energy_consumed, self.params["FTC_BATT_J"])
+
+    def _observe(self, law, now: float) -> None:
+        """Feed the battery-driven law (FTC_LAMBDA = -1) while armed; announce what it decides."""
+        if not (self.modes.armed and hasattr(law, "observe")):
+            return
+        nav = self.nav
+        distance = math.inf if nav is None else math.hypot(nav.x - self.params["FTC_HOME_X"],
+                                                           nav.y - self.params["FTC_HOME_Y"])
+        armed_at = self.modes.armed_at if self.modes.armed_at is not None else now
+        time_left = self.params["FTC_TF"] - (now - armed_at)
+        before = law.lam
+        decision = law.observe(now, self.energy_left(now), distance, time_left, bool(self.params["FTC_HOLD_EN"]))
+        if decision is None:
+            return
+        if decision.changed and law.lam != before:
+            self.emit("INFO", f"Battery policy: lambda {before:g} -> {law.lam:g} ({decision.reason}; "
+                              f"need {decision.predicted_need_j / 1000:.1f} kJ, "
+                              f"reach in {decision.predicted_reach_s:.0f} s)")
+        if decision.fits is False and not self.energy_critical:
+            self.emit("CRITICAL", f"Battery policy: no coefficient set fits the energy left; "
+                                  f"flying the most economical (lambda {law.lam:g})")
+        elif decision.fits and self.energy_critical:
+            self.emit("NOTICE", f"Battery policy: lambda {law.lam:g} fits the energy left again")
+        if decision.fits is not None:
+            self.energy_critical = decision.fits is False
+
+    @property
+    def system_status(self) -> str:
+        """MODE_STATUS of the mode, raised to CRITICAL while no coefficient set fits the battery."""
+        status = MODE_STATUS[self.modes.mode]
+        if self.energy_critical and self.modes.armed and status == "ACTIVE":
+            return "CRITICAL"
+        return status
+
     def step(self, now: float) -> ControlOutput:
         """One control step at ``now`` with the latest navigation sample."""
         self.advance(now)
         law = self._refresh(now)
+        if law is not None:
+            self._observe(law, now)
         mode = self.modes.mode
         lam = self.laws.effective_lambda(self.params)
         if law is None:
@@ -207,6 +252,7 @@ class Controller:
     def disarm(self, now: float) -> str:
         was_armed = self.modes.armed
         self.modes.disarm(now)
+        self.energy_critical = False
         self.persist_armed(False)
         if was_armed:
             self.emit("INFO", "Disarmed")

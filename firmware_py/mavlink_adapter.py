@@ -277,10 +277,11 @@ class Plant:
 
 # --- the ground-station link ------------------------------------------------
 
-def heartbeat(link: UdpLink, mode: Mode, armed: bool) -> None:
+def heartbeat(link: UdpLink, mode: Mode, armed: bool, status: str | None = None) -> None:
+    """``status``: a MODE_STATUS name (default: the mode's own, see Controller.system_status)."""
     link.mav.heartbeat_send(
         mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
-        CUSTOM_MODE_FLAG | (ARMED_FLAG if armed else 0), int(mode), MAV_STATE[MODE_STATUS[mode]])
+        CUSTOM_MODE_FLAG | (ARMED_FLAG if armed else 0), int(mode), MAV_STATE[status or MODE_STATUS[mode]])
 
 
 class GroundStation:
@@ -334,7 +335,7 @@ class GroundStation:
         return int(self.now * 1000.0) & 0xFFFFFFFF
 
     def send_heartbeat(self) -> None:
-        heartbeat(self.link, self.core.modes.mode, self.core.modes.armed)
+        heartbeat(self.link, self.core.modes.mode, self.core.modes.armed, self.core.system_status)
 
     def send_sys_status(self) -> None:
         core = self.core

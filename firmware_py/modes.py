@@ -8,13 +8,16 @@ Modes (HEARTBEAT.custom_mode):
  1      STANDBY       no         STANDBY         0
  2      HOMING        yes        ACTIVE          saturated Fourier law to the recovery point
  3      NAV_FAILSAFE  yes        CRITICAL        0 (no valid navigation for FTC_NAV_TOUT)
- 4      HOLD          yes        ACTIVE          0 inside FTC_ARRIVE_R (only if FTC_HOLD_EN=1)
+ 4      HOLD          yes        ACTIVE          0 inside FTC_ARRIVE_R (FTC_HOLD_EN=1, the default)
  5      FAULT         yes        EMERGENCY       0 (the controller cannot command safely)
 =====  ============  =========  ==============  ==========================================
 
 The vehicle is positively buoyant: 0 is the safe command in every mode but HOMING.
 NAV_FAILSAFE is left by itself when navigation returns; FAULT latches until disarm.
-HOLD is entered within FTC_ARRIVE_R and left beyond twice that (``hold.HoldGate``).
+HOLD is entered within FTC_ARRIVE_R and left beyond FTC_HOLD_REL (``hold.HoldGate``).
+It is on by default because it saves energy in every case measured: from chi_0w
+over 1600 s, 0.3-2.3 kJ (0.6-4.7 %) with and without a current
+(scripts/energy_sweep.py; README "Battery-aware choice and hold").
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from enum import IntEnum
 from typing import Mapping
 
 from firmware_py.hold import HoldGate
-from firmware_py.params import FLOAT, INT, ParamDef
+from firmware_py.params import FLOAT, INT, ParamDef, ParamError
 
 PARAMS = (
     ParamDef("FTC_NAV_TOUT", FLOAT, 1.0, 0.1, 60.0, "s",
@@ -33,8 +36,11 @@ PARAMS = (
              "Arrival radius R_f around the recovery point (arrival notice; HOLD radius if enabled)."),
     ParamDef("FTC_TF", FLOAT, 1600.0, 1.0, 1.0e6, "s",
              "Pickup horizon T_f after arming (notice when it has passed)."),
-    ParamDef("FTC_HOLD_EN", INT, 0, 0, 1, "",
-             "1: thrusters 0 (HOLD) inside FTC_ARRIVE_R; reserved for the battery policy, off by default."),
+    ParamDef("FTC_HOLD_EN", INT, 1, 0, 1, "",
+             "1: thrusters 0 (HOLD, drifting) inside FTC_ARRIVE_R, homing again beyond FTC_HOLD_REL; "
+             "0: keep circling with the law as in the paper."),
+    ParamDef("FTC_HOLD_REL", FLOAT, 6.0, 0.2, 2000.0, "m",
+             "Hold release radius: homing re-engages beyond it (must exceed FTC_ARRIVE_R)."),
     ParamDef("FTC_RESUME", INT, 1, 0, 1, "",
              "1: after an unexpected restart, resume homing if the controller was armed."),
 )
@@ -59,8 +65,14 @@ MODE_STATUS = {
 
 #: Modes in which the law drives the thruster; every other mode commands 0.
 DRIVING_MODES = frozenset({Mode.HOMING})
-#: HOLD is left beyond this multiple of FTC_ARRIVE_R.
-HOLD_RELEASE_FACTOR = 2.0
+
+
+def hold_fixup(values: dict[str, float]) -> dict[str, float]:
+    """Cross-check for a ParamStore: the release radius lies outside the arrival radius."""
+    if not values["FTC_HOLD_REL"] > values["FTC_ARRIVE_R"]:
+        raise ParamError(f"FTC_HOLD_REL ({values['FTC_HOLD_REL']:g} m) must exceed "
+                         f"FTC_ARRIVE_R ({values['FTC_ARRIVE_R']:g} m)")
+    return values
 
 
 @dataclass(frozen=True)
@@ -142,8 +154,9 @@ class ModeMachine:
             self._gate = None
             self.hold = False
         else:
-            if self._gate is None or self._gate.arrive_radius_m != radius:
-                self._gate = HoldGate(radius, HOLD_RELEASE_FACTOR * radius)
+            release = self.params["FTC_HOLD_REL"]
+            if self._gate is None or (self._gate.arrive_radius_m, self._gate.release_radius_m) != (radius, release):
+                self._gate = HoldGate(radius, release)
             self.hold = self._gate.update(distance)
 
         if not self.armed:

@@ -113,6 +113,7 @@ class CoefficientPolicy:
         start = initial_lambda if initial_lambda is not None else economical.lam
         self.current = self._by_lambda(start)
         self.last_change_s: float | None = None
+        self.short = False  # the last verdict was "no set fits"
 
     def _by_lambda(self, lam: float) -> SetPrediction:
         for p in self.predictions:
@@ -129,18 +130,25 @@ class CoefficientPolicy:
         budget = energy_left_j - self.reserve_j
         needs = {p.lam: p.energy_needed(distance_m, time_left_s, hold) for p in self.predictions}
         current_reach, current_need = needs[current.lam]
-        # The current set fits as it is; another must fit with the hysteresis margin.
-        fitting = [p for p in self.predictions
-                   if needs[p.lam][1] + (0.0 if p is current else self.hysteresis_j) <= budget]
+        # The current set fits as it is, another must fit with the hysteresis margin; after a
+        # "nothing fits" even the current one needs the margin, so the verdict does not flap
+        # while the battery figure steps down and the predicted need slides under it.
+        def margin(p: SetPrediction) -> float:
+            return self.hysteresis_j if (p is not current or self.short) else 0.0
+
+        fitting = [p for p in self.predictions if needs[p.lam][1] + margin(p) <= budget]
         if fitting:
             choice, fits = min(fitting, key=lambda p: p.lam), True  # the fastest by design: least weight on energy
         else:  # nothing fits: the set that needs least, and say so
-            choice, fits = min(self.predictions, key=lambda p: (needs[p.lam][1], needs[p.lam][0])), False
+            # ties (identical rows) go to the larger lambda: the more economical by design
+            choice = min(self.predictions, key=lambda p: (needs[p.lam][1], needs[p.lam][0], -p.lam))
+            fits = False
 
         in_dwell = self.last_change_s is not None and now_s - self.last_change_s < self.min_dwell_s
         if choice is not current and in_dwell:
-            return Decision(current.lam, current_need <= budget, current_need, current_reach, False,
-                            "dwell: change deferred")
+            return Decision(current.lam, current_need + margin(current) <= budget, current_need, current_reach,
+                            False, "dwell: change deferred")
+        self.short = not fits
         changed = choice is not current
         if changed:
             self.current = choice

@@ -207,9 +207,9 @@ class Service:
     def wall_tasks(self, wall: float) -> float:
         """Heartbeats and the statistics log line on the wall clock; returns the next due time."""
         if wall >= self.next_heartbeat:
-            mode, armed = self.core.modes.mode, self.core.modes.armed
-            self.adapter.heartbeat(self.gcs_link, mode, armed)
-            self.adapter.heartbeat(self.plant_link, mode, armed)
+            mode, armed, status = self.core.modes.mode, self.core.modes.armed, self.core.system_status
+            self.adapter.heartbeat(self.gcs_link, mode, armed, status)
+            self.adapter.heartbeat(self.plant_link, mode, armed, status)
             self.next_heartbeat = max(self.next_heartbeat + HEARTBEAT_PERIOD, wall)
         if wall >= self.next_stats_log:
             self.log_stats()

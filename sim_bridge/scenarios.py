@@ -41,7 +41,7 @@ from typing import Any, Callable
 from firmware_py.yamlfile import read_yaml
 
 from firmware_py.law import SIDES
-from sim_bridge.cli_common import initial_state, pair, positive
+from sim_bridge.cli_common import initial_state, lambda_choice, pair, positive
 from sim_bridge.evaluator import INTEGRATORS, NAMED_INITIAL_CONDITIONS
 
 SCHEMA = "homing-sitl-scenario/1"
@@ -95,16 +95,6 @@ def choice(options: tuple[str, ...]) -> Callable[[str], str]:
     return check
 
 
-def any_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return value
-
-
 #: YAML key -> (argparse dest, the command line's type function).
 FIELDS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "x0": ("x0", initial_state),
@@ -116,9 +106,10 @@ FIELDS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "integrator": ("integrator", choice(INTEGRATORS)),
     "reach_radius": ("reach_radius", positive),
     "law": ("law", choice(("fourier", "reference"))),
-    "lambda": ("lam", any_float),
+    "lambda": ("lam", lambda_choice),
     "coeffs": ("coeffs", str),
     "battery_energy": ("battery_energy", positive),
+    "hold_release": ("hold_release", positive),
     "nav_noise": ("nav_noise", non_negative),
     "nav_dropout": ("nav_dropout", window),
     "loss_up": ("loss_up", probability),

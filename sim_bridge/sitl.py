@@ -39,6 +39,7 @@ from pathlib import Path
 import yaml
 
 from firmware_py.coefficients import CoefficientFileError, default_table_path
+from firmware_py.hold import HoldGate
 from firmware_py.law import PORT, STARBOARD
 from sim_bridge import medusa, runlog
 from sim_bridge.battery import DEFAULT_USABLE_ENERGY_J, Battery, BatteryParams
@@ -439,6 +440,7 @@ class Options:
     command_timeout_s: float = DEFAULT_COMMAND_TIMEOUT_S  # simulated
     startup_timeout_s: float = DEFAULT_STARTUP_TIMEOUT_S  # wall
     battery_energy_j: float = DEFAULT_USABLE_ENERGY_J
+    hold_release_m: float | None = None  # hold mode's release radius; None: the law keeps circling
     nav_noise_m: float = 0.0
     nav_dropout: tuple[float, float] | None = None
     loss_up: float = 0.0
@@ -545,7 +547,13 @@ class SitlRun:
         settings = [("FTC_LAMBDA", -1.0 if self.lam == "auto" else self.lam, real),
                     ("FTC_FAIL_SIDE", FAIL_SIDE_PARAM[sc.failed_side], integer_), ("FTC_HOME_X", sc.target[0], real),
                     ("FTC_HOME_Y", sc.target[1], real),
-                    ("FTC_ARRIVE_R", sc.reach_radius, real), ("FTC_TF", sc.duration, real)]
+                    ("FTC_ARRIVE_R", sc.reach_radius, real), ("FTC_TF", sc.duration, real),
+                    # what a ground station knows of the pack: its usable energy when full
+                    ("FTC_BATT_J", self.opt.battery_energy_j, real)]
+        hold = self.opt.hold_release_m
+        if hold is not None:
+            settings.append(("FTC_HOLD_REL", hold, real))
+        settings.append(("FTC_HOLD_EN", 0 if hold is None else 1, integer_))
         if self.controller is not None and self.opt.realtime:
             settings.append(("FTC_RATE_HZ", self.controller.rate_hz, integer_))
         for name, value, kind in settings:
@@ -841,9 +849,9 @@ class SitlRun:
         costs["battery_exhausted_s"] = None if battery is None else battery.depleted_at_s
         costs["energy_left_j"] = None if battery is None else battery.remaining_j
         from sim_bridge.eval_cli import result_record
-        scenario = dataclasses.replace(sc, battery_energy_j=self.opt.battery_energy_j) \
-            if "battery_energy_j" in {f.name for f in dataclasses.fields(Scenario)} else sc
+        scenario = dataclasses.replace(sc, battery_energy_j=self.opt.battery_energy_j)
         record = result_record(_Summary(costs), scenario, "fourier", self.lam)
+        record["scenario"]["hold_release_m"] = self.opt.hold_release_m
         steps = len(self.rows)
         if hasattr(self, "_losses"):
             self.lost_up, self.lost_down = self._losses[0].lost, self._losses[1].lost
@@ -1023,6 +1031,9 @@ def build_parser() -> OneLineParser:
     plant = parser.add_argument_group("plant and link impairments")
     plant.add_argument("--battery-energy", type=positive, default=DEFAULT_USABLE_ENERGY_J, metavar="J",
                        help=f"usable battery energy at start in J (default: {DEFAULT_USABLE_ENERGY_J:.0f})")
+    plant.add_argument("--hold-release", type=positive, default=None, metavar="M",
+                       help="hold mode, as homing-eval's: thruster off inside the reach radius, homing again "
+                            "beyond M m (sets FTC_HOLD_EN, FTC_HOLD_REL; default: off, the law keeps circling)")
     plant.add_argument("--nav-noise", type=non_negative, default=0.0, metavar="SIGMA_M",
                        help="white Gaussian noise on the reported x and y, 1-sigma in m (default: 0)")
     plant.add_argument("--nav-dropout", type=window, default=None, metavar="START,DURATION",
@@ -1069,7 +1080,7 @@ def options_from_args(args: argparse.Namespace) -> Options:
         controller_command=shlex.split(args.controller_cmd) if args.controller_cmd else None, sysid=args.sysid,
         realtime=args.realtime, speed=args.speed, reply_timeout_s=args.reply_timeout,
         command_timeout_s=args.command_timeout, startup_timeout_s=args.startup_timeout,
-        battery_energy_j=args.battery_energy, nav_noise_m=args.nav_noise, nav_dropout=args.nav_dropout,
+        battery_energy_j=args.battery_energy, hold_release_m=args.hold_release, nav_noise_m=args.nav_noise, nav_dropout=args.nav_dropout,
         loss_up=args.loss_up, loss_down=args.loss_down, delay_s=args.delay, seed=args.seed,
         run_dir=args.run_dir, plot=not args.no_plot, tlog=not args.no_tlog, progress=not args.quiet,
         configure=not args.no_configure)
@@ -1088,16 +1099,14 @@ def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, ar
             except ValueError as error:
                 parser.error(str(error))
     try:
-        scenario = scenario_from_args(args)
-        if isinstance(scenario, tuple):  # (Scenario, law_name, lam, coeffs) in some versions of cli_common
-            scenario = scenario[0]
+        scenario = dataclasses.replace(scenario_from_args(args), battery_energy_j=args.battery_energy)
         law, lam = law_from_args(args)
+        if args.hold_release is not None:
+            HoldGate(scenario.reach_radius, args.hold_release)  # validates the radii
     except KeyError as error:
         parser.error(error.args[0])
     except (CoefficientFileError, ValueError) as error:
         parser.error(str(error))
-    if "battery_energy_j" in {f.name for f in dataclasses.fields(Scenario)}:
-        scenario = dataclasses.replace(scenario, battery_energy_j=args.battery_energy)
     return SitlRun(scenario, lam, options_from_args(args), coeffs=args.coeffs, name=name, law=law,
                    out=None if args.quiet else out), args
 
@@ -1123,7 +1132,9 @@ def main(argv: list[str] | None = None) -> int:
     else:
         evaluated = None
         if run.law is not None and not run.interrupted:
-            evaluated = simulate(run.law, run.scenario, None if run.lam == "auto" else run.lam)
+            hold = None if run.opt.hold_release_m is None else HoldGate(run.scenario.reach_radius,
+                                                                         run.opt.hold_release_m)
+            evaluated = simulate(run.law, run.scenario, None if run.lam == "auto" else run.lam, hold=hold)
         print(format_summary(record, run.scenario, evaluated))
     return 130 if run.interrupted else 0
 

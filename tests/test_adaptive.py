@@ -42,7 +42,7 @@ def test_ample_energy_keeps_the_fastest_set_all_the_way():
 def largest_step_after_changes(blend_s):
     auto = AdaptiveFourierLaw(TABLE, "starboard", PolicySettings(blend_s=blend_s, min_dwell_s=0.0))
     rows = simulate(auto, LOW, record=True).trajectory
-    changes = [t for t, _ in auto.changes[1:] if t < 1590.0]
+    changes = [t for t, _ in auto.changes if 0.0 < t < 1590.0]  # mid-mission changes
     assert changes
     return max(abs(rows[i + 1][7] - rows[i][7])
                for t in changes for i in range(int(round(t / 0.1)) - 1, int(round(t / 0.1)) + 60))

@@ -9,7 +9,8 @@ from firmware_py.timing import Every, FixedRate, JitterStats
 
 
 def params(**over):
-    p = {"FTC_NAV_TOUT": 1.0, "FTC_ARRIVE_R": 3.0, "FTC_TF": 1600.0, "FTC_HOLD_EN": 0, "FTC_RESUME": 1}
+    p = {"FTC_NAV_TOUT": 1.0, "FTC_ARRIVE_R": 3.0, "FTC_TF": 1600.0, "FTC_HOLD_EN": 0, "FTC_HOLD_REL": 6.0,
+         "FTC_RESUME": 1}
     p.update(over)
     return p
 
@@ -185,3 +186,21 @@ def test_jitter_percentile():
     assert j.percentile(100.0) == pytest.approx(0.004)
     j.add(1.0)  # beyond the histogram: counted in the last bucket, max exact
     assert j.max == 1.0 and j.percentile(100.0) == 1.0
+
+
+def test_hold_release_radius_is_a_parameter():
+    m = ModeMachine(params(FTC_HOLD_EN=1, FTC_ARRIVE_R=3.0, FTC_HOLD_REL=10.0))
+    m.arm(0.0)
+    for t, d, expected in [(0.0, 2.0, Mode.HOLD), (1.0, 9.9, Mode.HOLD), (2.0, 10.1, Mode.HOMING)]:
+        m.on_nav(t)
+        m.update(t, d)
+        assert m.mode == expected, (t, d)
+
+
+def test_hold_release_must_exceed_the_arrival_radius():
+    from firmware_py.modes import hold_fixup
+    from firmware_py.params import ParamError
+
+    with pytest.raises(ParamError, match="FTC_HOLD_REL"):
+        hold_fixup({"FTC_HOLD_REL": 3.0, "FTC_ARRIVE_R": 3.0})
+    assert hold_fixup({"FTC_HOLD_REL": 6.0, "FTC_ARRIVE_R": 3.0})["FTC_HOLD_REL"] == 6.0

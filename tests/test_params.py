@@ -43,7 +43,7 @@ def test_defaults():
     assert s["FTC_LAMBDA"] == -1.0 and s["FTC_FAIL_SIDE"] == 1 and isinstance(s["FTC_FAIL_SIDE"], int)
     assert (s["FTC_SAT_MIN"], s["FTC_SAT_MAX"]) == (-60.0, 60.0)
     assert (s["FTC_RATE_HZ"], s["FTC_NAV_TOUT"], s["FTC_ARRIVE_R"], s["FTC_TF"]) == (10, 1.0, 3.0, 1600.0)
-    assert (s["FTC_HOLD_EN"], s["FTC_RESUME"]) == (0, 1)
+    assert (s["FTC_HOLD_EN"], s["FTC_HOLD_REL"], s["FTC_RESUME"]) == (1, 6.0, 1)  # hold saves energy: on
 
 
 @pytest.mark.parametrize("name, value", [

@@ -161,3 +161,15 @@ def test_predictions_are_generated_loaded_and_validated(tmp_path):
     partial_path.write_text(yaml.safe_dump(partial))
     assert load_table(partial_path).predictions == ()  # all rows or none
     assert len(load_table(PAPER_TABLE).predictions) == 19  # the shipped table has them
+
+
+def test_the_nothing_fits_verdict_does_not_flap_on_a_stepping_battery_figure():
+    edge = need(SLOW, 100.0, 1600.0) + 1000.0  # the slow set fits exactly here (reserve 1000 J)
+    wobble = [edge + (250.0 if k % 2 else 50.0) for k in range(10)]  # above the edge, within the margin
+    p = policy(hysteresis_j=300.0, min_dwell_s=0.0, initial_lambda=0.95)
+    assert [p.update(float(k), e, 100.0, 1600.0).fits for k, e in enumerate(wobble)] == [True] * 10
+    p = policy(hysteresis_j=300.0, min_dwell_s=0.0, initial_lambda=0.95)
+    assert p.update(0.0, edge - 150.0, 100.0, 1600.0).fits is False
+    # back above the need, but not by the margin: still short, no "fits again" every other second
+    assert [p.update(1.0 + k, e, 100.0, 1600.0).fits for k, e in enumerate(wobble)] == [False] * 10
+    assert p.update(20.0, edge + 350.0, 100.0, 1600.0).fits is True

@@ -1,0 +1,96 @@
+"""The battery policy inside the controller core (FTC_LAMBDA = -1), flown in-process
+against the plant: the same decisions and the same run as homing-eval --lambda auto."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from firmware_py import control as C
+from firmware_py.adaptive import AdaptiveFourierLaw
+from firmware_py.coefficients import default_table_path, load_table
+from firmware_py.controller import Controller
+from firmware_py.geo import DEFAULT_ORIGIN
+from firmware_py.hold import HoldGate
+from firmware_py.modes import Mode
+from firmware_py.params import ParamStore, registry
+from sim_bridge.battery import Battery, BatteryParams
+from sim_bridge.evaluator import CHI_0W, Scenario, simulate
+
+TABLE = load_table(default_table_path())
+
+
+def core(**params) -> Controller:
+    store = ParamStore(registry(), C.param_fixups(TABLE))
+    store.update(params)
+    return Controller(store, TABLE, 0.5, DEFAULT_ORIGIN)
+
+
+def odometry(t, state):
+    x, y, psi, u, v, r = state
+    q = (math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2))
+    return C.Odometry(t=t, frame="LOCAL_NED", child_frame="BODY_FRD", x=x, y=y, z=0.0, q=q, psi=psi, u=u, v=v, r=r)
+
+
+def fly(c: Controller, scenario: Scenario, report_battery=True):
+    """Lockstep, in-process: the controller core against the plant and the SITL's battery."""
+    battery = Battery(BatteryParams(scenario.battery_energy_j))
+    state, events, statuses, lams = scenario.x0, [], set(), []
+    c.arm(0.0)
+    for i in range(scenario.steps + 1):
+        t = i * scenario.dt
+        if report_battery:
+            c.on_battery(dict(voltage=15.8, current=1.8, remaining=battery.remaining_fraction,
+                              energy_consumed=battery.energy_used_j, charge_consumed=None), t)
+        out = c.lockstep(odometry(t, state))
+        events += c.take_events()
+        statuses.add(c.system_status)
+        lams.append(out.lam)
+        a_port, a_stbd = (0.0, 0.0) if battery.depleted else (out.a_port, out.a_stbd)
+        battery.draw(scenario.power(state, a_port, a_stbd), scenario.dt, t)
+        state = scenario.step(state, a_port, a_stbd)
+    return battery, events, statuses, lams
+
+
+def test_auto_lambda_in_the_controller_is_the_evaluators_policy():
+    scenario = Scenario(x0=CHI_0W, battery_energy_j=46_000.0, reach_radius=3.0)
+    c = core(FTC_LAMBDA=-1.0, FTC_BATT_J=46_000.0, FTC_ARRIVE_R=3.0, FTC_HOLD_REL=6.0, FTC_TF=1600.0)
+    battery, events, statuses, lams = fly(c, scenario)
+    reference = AdaptiveFourierLaw(TABLE, "starboard", initial_lambda=0.5)
+    expected = simulate(reference, scenario, hold=HoldGate(3.0, 6.0))
+    assert battery.depleted_at_s is None and expected.battery_exhausted_s is None
+    assert battery.energy_used_j == pytest.approx(expected.j_e, rel=1e-9)
+    assert c.laws.law.changes == reference.changes  # the same decisions at the same times
+    texts = [e.text for e in events]
+    assert sum("Battery policy: lambda" in t for t in texts) == len(reference.changes) - 1 + (reference.changes[0][1] != 0.5)
+    assert statuses <= {"ACTIVE", "CRITICAL"} and lams[0] != 0.5
+
+
+def test_unknown_energy_keeps_the_default_set_without_pretending():
+    scenario = Scenario(x0=CHI_0W, duration=120.0, battery_energy_j=46_000.0)
+    for kw in ({"report_battery": False}, {}):
+        c = core(FTC_LAMBDA=-1.0, FTC_BATT_J=0.0 if kw == {} else 46_000.0)
+        _, events, statuses, lams = fly(c, scenario, **kw)
+        assert set(lams) == {0.5}
+        assert not any("Battery policy" in e.text for e in events)
+        assert statuses == {"ACTIVE"}
+
+
+def test_nothing_fits_flies_the_economical_set_and_says_critical():
+    scenario = Scenario(x0=CHI_0W, duration=60.0, battery_energy_j=20_000.0)
+    c = core(FTC_LAMBDA=-1.0, FTC_BATT_J=20_000.0)
+    _, events, statuses, lams = fly(c, scenario)
+    assert lams[-1] == 0.95 and "CRITICAL" in statuses
+    assert any(e.severity == "CRITICAL" and "no coefficient set fits" in e.text for e in events)
+    assert c.modes.mode == Mode.HOMING  # still homing: the most economical set is the best it can do
+    c.disarm(61.0)
+    assert c.system_status == "STANDBY"
+
+
+def test_fixed_lambda_ignores_the_battery():
+    scenario = Scenario(x0=CHI_0W, duration=60.0, battery_energy_j=20_000.0)
+    c = core(FTC_LAMBDA=0.05, FTC_BATT_J=20_000.0)
+    _, events, statuses, lams = fly(c, scenario)
+    assert set(lams) == {0.05} and statuses == {"ACTIVE"}
+    assert not any("Battery policy" in e.text for e in events)
