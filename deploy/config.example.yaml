@@ -14,7 +14,8 @@ lockstep: false
 
 # Coefficient table (schema homing-coefficients/1); omit for the packaged Table B.8.
 # coefficients: /etc/homing-controller/coefficients.yaml
-# lambda used while FTC_LAMBDA = -1 (automatic; the battery policy comes later).
+# With FTC_LAMBDA = -1 (automatic) the battery policy chooses the row; this one is flown
+# until it knows the energy left (and always, if the table has no predictions).
 default_lambda: 0.5
 
 # Persisted parameters (and the armed state next to them, params.state.yaml).
@@ -28,6 +29,8 @@ origin: {lat_deg: 38.6936, lon_deg: -9.2208, alt_m: 0.0}
 param_defaults:
   FTC_RATE_HZ: 10
   FTC_NAV_TOUT: 1.0
+  # Usable energy of the pack when full (J), for the battery policy; 0 = unknown.
+  FTC_BATT_J: 0.0
 
 # MAVLink 2 signing on the GCS link (32-byte secret, mode 0600). Under systemd use
 # LoadCredential= and --signing-key %d/signing.key instead (see homing-controller.service).
