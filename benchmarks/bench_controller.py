@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import platform
 import re
 import socket
 import sys
@@ -37,21 +36,13 @@ sys.path.insert(0, str(ROOT))
 
 from helpers_mavlink import Service, mavlink, quaternion  # noqa: E402
 from pymavlink.dialects.v20 import common as dialect  # noqa: E402
+from machine import one_line  # benchmarks/machine.py
 
 TARGETS = {"rss_mb": 60.0, "cpu_pct": 3.0, "jitter_p99_ms": 2.0, "latency_p99_ms": 1.0}
 
 
 def machine() -> str:
-    model = "unknown CPU"
-    try:
-        for line in open("/proc/cpuinfo", encoding="utf-8"):
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{model}, {os.cpu_count()} cores, Linux {platform.release()}, "
-            f"Python {platform.python_version()}")
+    return one_line()
 
 
 def proc_status(pid: int) -> dict[str, float]:

@@ -20,8 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import platform
 import statistics
 import sys
 import time
@@ -37,6 +35,7 @@ from firmware_py.coefficients import load_table  # noqa: E402
 from firmware_py.law import FourierLaw  # noqa: E402
 from sim_bridge.batch import evaluate_batch, numba_available  # noqa: E402
 from sim_bridge.evaluator import Scenario, simulate  # noqa: E402
+from machine import describe  # benchmarks/machine.py
 
 LAW_TARGET_US = 3.0
 MISSION_TARGET_S = 0.15
@@ -45,24 +44,9 @@ AGREEMENT = 1e-9  # relative, batch vs scalar, on the spot-checked trajectories
 
 
 def machine() -> dict:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as stream:
-            for line in stream:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    info = {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "usable_cores": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count(),
-        "load_average_1min": round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None,
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "numba": None,
-    }
+    info = describe()
+    info["numpy"] = np.__version__
+    info["numba"] = None
     if numba_available():
         import numba
         info["numba"] = f"{numba.__version__} ({numba.get_num_threads()} threads)"

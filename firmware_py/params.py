@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
-import yaml
+from firmware_py.yamlfile import read_yaml
 
 FLOAT = "float"
 INT = "int"
@@ -181,17 +181,9 @@ def read_file(path: str | Path) -> dict[str, Any] | None:
     ParamError (one line naming the file) if it cannot be read or parsed.
     """
     path = str(path)
-    try:
-        with open(path, encoding="utf-8") as stream:
-            document = yaml.safe_load(stream)
-    except FileNotFoundError:
+    if not os.path.lexists(path):  # first start: nothing persisted yet
         return None
-    except OSError as error:
-        raise ParamError(f"{path}: cannot read: {error.strerror or error}") from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        at = f"line {mark.line + 1}" if mark is not None else "file"
-        raise ParamError(f"{path}: {at}: not valid YAML") from None
+    document = read_yaml(path, ParamError)
     if not isinstance(document, dict) or document.get("schema") != PARAM_FILE_SCHEMA:
         raise ParamError(f"{path}: schema: expected {PARAM_FILE_SCHEMA!r}")
     unknown = set(document) - {"schema", "values"}
