@@ -97,3 +97,22 @@ def test_extra_row_fields_are_kept():
     document = mutate(lambda d: d["rows"][0].update(provenance={"seed": 7}))
     table = parse_table(document, "mem")
     assert table.row(0.05).extra["provenance"] == {"seed": 7}
+
+
+def test_installed_package_carries_the_table(tmp_path):
+    """From outside the source tree, the installed package (pip install .) has the YAML."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import coeffs, firmware_py.coefficients as c; t = c.load_table(c.default_table_path()); "
+            "print(coeffs.PAPER_TABLE); print(len(t.rows), len(t.predictions))")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=60)
+    if proc.returncode != 0 and "No module named" in proc.stderr:
+        pytest.skip("the package is not installed in this environment (CI installs it with pip install .)")
+    assert proc.returncode == 0, proc.stderr
+    path, counts = proc.stdout.split()[0], proc.stdout.split()[1:]
+    assert "site-packages" in path or "dist-packages" in path
+    assert counts == ["19", "19"]
