@@ -11,7 +11,9 @@ Keys (all optional)::
     plant: udpin:127.0.0.1:4560
     gcs: udpout:127.0.0.1:14550
     lockstep: false
-    signing_key: PATH           # 32-byte MAVLink 2 signing secret (mode 0600)
+    signing_key: PATH           # 32-byte MAVLink 2 signing secret (mode 0600, owned by us): commands,
+                                # parameter writes and recovery-point changes must be signed with it;
+                                # plant input too with the parameter FTC_SIGN_PLANT = 1
     param_defaults: {FTC_RATE_HZ: 10, ...}   # defaults for parameters not in param_file
     log_level: INFO
 
@@ -27,9 +29,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from firmware_py.geo import DEFAULT_ORIGIN, Origin
+from firmware_py.params import INT, ParamDef
 from firmware_py.yamlfile import read_yaml
 
-from firmware_py.geo import DEFAULT_ORIGIN, Origin
+#: Parameters of the links' security (declared here, next to signing_key).
+PARAMS = (
+    ParamDef("FTC_SIGN_PLANT", INT, 0, 0, 1, "",
+             "1: navigation and battery input on the plant link must be MAVLink 2 signed with the "
+             "signing key (and our thruster commands are signed); needs signing_key. 0: unsigned accepted."),
+)
 
 DEFAULT_PLANT = "udpin:127.0.0.1:4560"
 DEFAULT_GCS = "udpout:127.0.0.1:14550"
@@ -71,6 +80,12 @@ def state_file(param_file: str | Path) -> Path:
     """The armed-state file next to the parameter file."""
     path = Path(param_file)
     return path.with_name(path.stem + ".state.yaml")
+
+
+def signing_state_file(param_file: str | Path) -> Path:
+    """The signing-state file (timestamps of the signed streams) next to the parameter file."""
+    path = Path(param_file)
+    return path.with_name(path.stem + ".signing.yaml")
 
 
 @dataclass

@@ -12,9 +12,12 @@ through mavextra, and we need select() control of the sockets).
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import math
 import os
 import socket
+import stat
 import time
 from typing import Callable, Iterator
 
@@ -27,7 +30,7 @@ from firmware_py.control import (  # noqa: E402
     MALFORMED, UNEXPECTED_SYSTEM, UNSIGNED, Odometry,
 )
 from firmware_py.geo import Origin, to_geodetic  # noqa: E402
-from firmware_py.modes import MODE_STATUS, Mode  # noqa: E402
+from firmware_py.modes import DRIVING_MODES, MODE_STATUS, Mode  # noqa: E402
 from firmware_py.params import FLOAT  # noqa: E402
 from firmware_py.timing import Every  # noqa: E402
 
@@ -62,19 +65,119 @@ GLOBAL_FRAMES = frozenset({
 })
 #: 1 Jan 2015, the epoch of MAVLink signing timestamps (10 us units).
 SIGNING_EPOCH = 1420070400
+#: A new signed stream is accepted if its timestamp is at most this far (10 us units) behind ours.
+SIGNING_NEW_STREAM_WINDOW = 6_000_000  # 60 s, as pymavlink and the MAVLink signing spec
+#: Signed streams remembered per link (only a key holder can add one).
+MAX_SIGNED_STREAMS = 64
+SIGNING_TIMESTAMP_MAX = (1 << 48) - 1
 MAX_DATAGRAM = 65535
+#: Why a frame was refused by the signature check (keys of UdpLink.sig_rejects).
+SIG_UNSIGNED, SIG_BAD, SIG_REPLAY = "unsigned", "bad", "replayed"
+#: Messages each link acts on; every other message id is skipped before it is decoded.
+PLANT_MESSAGES = frozenset({
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_ODOMETRY, mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_BATTERY_STATUS,
+})
+INT16_MAX, INT32_MAX, UINT64_MAX = 32767, 2**31 - 1, 2**64 - 1
+#: PARAM_REQUEST_LIST answered at most this often (s, wall clock): it is an amplifier (1 in, N out).
+PARAM_LIST_MIN_INTERVAL = 1.0
 
 
 # --- transport --------------------------------------------------------------
 
-class UdpLink:
-    """One MAVLink 2 link over UDP with its own sequence numbers and signing state."""
+class SigningMAVLink(mavlink.MAVLink):
+    """pymavlink's MAVLink with a stricter signature check.
 
-    def __init__(self, url: str, sysid: int, name: str) -> None:
+    pymavlink 2.4 records a stream's timestamp *before* it verifies the
+    signature, so one forged frame with a timestamp near 2**48 locks the real
+    ground station out until a restart (every later frame looks "old"), and
+    any sender can add streams without bound. Here the signature is verified
+    first (in constant time); only then is the timestamp compared with the
+    stream's last one (equal or older: a replay) or, for a new stream, with
+    our own clock (more than 60 s behind: a replay), and recorded.
+    """
+
+    def __init__(self, file, srcSystem: int = 0, srcComponent: int = 0) -> None:
+        super().__init__(file, srcSystem, srcComponent)
+        self.sig_failure = SIG_BAD  # why the last check_signature() failed
+
+    def check_signature(self, msgbuf, srcSystem: int, srcComponent: int) -> bool:
+        signing = self.signing
+        digest = hashlib.sha256(signing.secret_key + bytes(msgbuf[:-6])).digest()[:6]
+        if not hmac.compare_digest(digest, bytes(msgbuf[-6:])):
+            self.sig_failure = SIG_BAD
+            return False
+        low, high = self.mav_sign_unpacker.unpack(msgbuf[-12:-6])
+        timestamp = low | (high << 32)
+        key = (msgbuf[-13], srcSystem, srcComponent)
+        streams = signing.stream_timestamps
+        last = streams.get(key)
+        if last is not None:
+            if timestamp <= last:
+                self.sig_failure = SIG_REPLAY
+                return False
+        else:
+            if timestamp + SIGNING_NEW_STREAM_WINDOW < signing.timestamp:
+                self.sig_failure = SIG_REPLAY
+                return False
+            if len(streams) >= MAX_SIGNED_STREAMS:  # forget the stream heard from longest ago
+                del streams[min(streams, key=streams.__getitem__)]
+        streams[key] = timestamp
+        signing.timestamp = max(signing.timestamp, timestamp)
+        return True
+
+
+def signing_now(wall: float | None = None) -> int:
+    """Now as a MAVLink signing timestamp (10 us since 1 Jan 2015); 0 for a clock before then."""
+    wall = time.time() if wall is None else wall
+    return max(0, min(SIGNING_TIMESTAMP_MAX, int((wall - SIGNING_EPOCH) * 100000)))
+
+
+def split_datagram(data: bytes) -> tuple[list[tuple[int, int, int]], bool]:
+    """([(start, end, msg_id)], whole) of the MAVLink frames a UDP datagram holds.
+
+    A datagram is one or more whole frames (v2 0xFD or v1 0xFE), located by their
+    length fields without decoding them; ``whole`` is False if anything else is
+    in it (garbage, a truncated frame), which is then not looked at further.
+    """
+    frames = []
+    i, n = 0, len(data)
+    while i < n:
+        magic = data[i]
+        if magic == 0xFD:
+            if n - i < 12:
+                return frames, False
+            end = i + 12 + data[i + 1] + (13 if data[i + 2] & 0x01 else 0)
+            msg_id = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
+        elif magic == 0xFE:
+            if n - i < 8:
+                return frames, False
+            end = i + 8 + data[i + 1]
+            msg_id = data[i + 5]
+        else:
+            return frames, False
+        if end > n:
+            return frames, False
+        frames.append((i, end, msg_id))
+        i = end
+    return frames, True
+
+
+class UdpLink:
+    """One MAVLink 2 link over UDP with its own sequence numbers and signing state.
+
+    Every datagram is decoded on its own (UDP keeps message boundaries): a
+    truncated frame or garbage is dropped with its datagram and can never
+    swallow the frames of the next one, as a byte-stream parser's leftover
+    buffer would. Message ids outside ``accept`` are skipped undecoded.
+    """
+
+    def __init__(self, url: str, sysid: int, name: str, accept: frozenset[int] | None = None) -> None:
         kind, host, port = parse_udp_url(url)
         self.url = url
         self.name = name
         self.listening = kind == "in"
+        self.accept = accept
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             if self.listening:
@@ -87,9 +190,13 @@ class UdpLink:
             self.sock.close()
             raise
         self.sock.setblocking(False)
-        self.mav = mavlink.MAVLink(self, sysid, COMPONENT_ID)
+        self.mav = SigningMAVLink(self, sysid, COMPONENT_ID)
         self.mav.robust_parsing = True
         self.send_errors = 0
+        self.ignored = 0  # well-formed frames of messages this link does not act on
+        self.signing = False
+        #: Frames refused by the signature check, by reason (unsigned, bad, replayed).
+        self.sig_rejects = {SIG_UNSIGNED: 0, SIG_BAD: 0, SIG_REPLAY: 0}
         #: Called with a drop reason for undecodable data and rejected signatures.
         self.on_drop: Callable[[str], None] = lambda reason: None
 
@@ -110,65 +217,120 @@ class UdpLink:
         if self.listening:
             self.peer = addr
 
-    def receive(self) -> Iterator[tuple[object, tuple[str, int]]]:
-        """Every message waiting on the socket (non-blocking), with its sender address.
+    def decode(self, data: bytes) -> list:
+        """The messages of one datagram this link acts on; the rest is counted, not returned."""
+        frames, whole = split_datagram(data)
+        if not whole:
+            self.on_drop(MALFORMED)
+        out = []
+        accept = self.accept
+        decode = self.mav.decode
+        for start, end, msg_id in frames:
+            if accept is not None and msg_id not in accept:
+                self.ignored += 1
+                continue
+            try:
+                msg = decode(bytearray(data[start:end]))
+            except mavlink.MAVError as error:
+                if "signature" in error.message:
+                    signed = data[start] == 0xFD and data[start + 2] & 0x01
+                    self.sig_rejects[self.mav.sig_failure if signed else SIG_UNSIGNED] += 1
+                    self.on_drop(UNSIGNED)
+                else:
+                    self.on_drop(MALFORMED)
+                continue
+            except Exception:  # struct/Unicode errors in pymavlink's decoding of a corrupt frame
+                self.on_drop(MALFORMED)
+                continue
+            if msg._header.msgId < 0:  # a message id unknown to the dialect (accept is None)
+                self.ignored += 1
+                continue
+            out.append(msg)
+        return out
 
-        Undecodable data and rejected signatures are counted, not returned.
-        """
+    def receive(self, deadline: float | None = None,
+                clock: Callable[[], float] = time.monotonic) -> Iterator[tuple[object, tuple[str, int]]]:
+        """Every message waiting on the socket (non-blocking), with its sender address;
+        with ``deadline`` (on ``clock``), it stops reading once that has passed."""
         sock = self.sock
-        parse = self.mav.parse_buffer
+        decode = self.decode
         while True:
+            if deadline is not None and clock() >= deadline:
+                return
             try:
                 data, addr = sock.recvfrom(MAX_DATAGRAM)
             except (BlockingIOError, InterruptedError):
                 return
             except OSError:  # e.g. an ICMP error reported late; try again on the next poll
                 return
-            try:
-                messages = parse(data)
-            except mavlink.MAVError:
-                self.on_drop(MALFORMED)
-                continue
-            if messages:
-                for msg in messages:
-                    msg_id = msg._header.msgId
-                    if msg_id < 0:
-                        if msg_id == mavlink.MAVLINK_MSG_ID_BAD_DATA:
-                            self.on_drop(UNSIGNED if "signature" in msg.reason else MALFORMED)
-                        continue  # bad data, or a message not in the dialect
-                    yield msg, addr
+            for msg in decode(data):
+                yield msg, addr
 
-    def enable_signing(self, key: bytes, allow_unsigned: Callable[[object, int], bool]) -> None:
+    def enable_signing(self, key: bytes, allow_unsigned: Callable[[object, int], bool],
+                       sign_outgoing: bool = True, streams: dict | None = None, timestamp: int = 0) -> None:
+        """Verify incoming signatures with ``key`` (``allow_unsigned(mav, msg_id)`` decides what
+        may come without one), sign what we send, and resume from persisted signing state."""
         signing = self.mav.signing
         signing.secret_key = key
-        signing.sign_outgoing = True
+        signing.sign_outgoing = sign_outgoing
         signing.link_id = 0
-        signing.timestamp = int((time.time() - SIGNING_EPOCH) * 100000)
+        signing.timestamp = max(signing_now(), timestamp)
         signing.allow_unsigned_callback = allow_unsigned
+        if streams:
+            signing.stream_timestamps.update(streams)
+        self.signing = True
+
+    def signed(self, msg) -> bool:
+        """Whether ``msg`` carried a valid signature for our key (False without signing)."""
+        return self.signing and msg._signed
+
+    def tick_signing_clock(self, wall: float | None = None) -> None:
+        """Keep our signing timestamp at least at the wall clock (new streams are judged by it)."""
+        signing = self.mav.signing
+        if self.signing:
+            signing.timestamp = max(signing.timestamp, signing_now(wall))
+
+    def signing_state(self) -> tuple[int, dict]:
+        """(timestamp, {(link_id, sysid, compid): last timestamp}) to persist."""
+        signing = self.mav.signing
+        return signing.timestamp, dict(signing.stream_timestamps)
 
     def close(self) -> None:
         self.sock.close()
 
 
 def load_signing_key(path: str) -> bytes:
-    """The 32-byte secret of a key file; ValueError (one line) if unusable."""
+    """The 32-byte secret of a key file; ValueError (one line) if unusable: not a regular
+    file, not owned by the service's user, accessible by group or others, not 32 bytes."""
     try:
-        info = os.stat(path)
         with open(path, "rb") as stream:
-            key = stream.read(33)
+            info = os.fstat(stream.fileno())
+            key = stream.read(33) if stat.S_ISREG(info.st_mode) else b""
     except OSError as error:
         raise ValueError(f"{path}: cannot read signing key: {error.strerror or error}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise ValueError(f"{path}: signing key is not a regular file")
+    if info.st_uid != os.geteuid():
+        raise ValueError(f"{path}: signing key is owned by uid {info.st_uid}, not by the service's user "
+                         f"(uid {os.geteuid()})")
     if info.st_mode & 0o077:
         raise ValueError(f"{path}: signing key is accessible by group or others "
                          f"(mode {info.st_mode & 0o777:04o}); chmod 600 it")
     if len(key) != 32:
         raise ValueError(f"{path}: signing key must be exactly 32 bytes, got {len(key) if len(key) < 33 else 'more'}")
+    if key == bytes(32):
+        raise ValueError(f"{path}: signing key is all zeros")
     return key
 
 
 def allow_unsigned(_mav: object, msg_id: int) -> bool:
     """With signing on: commands and writes need a signature; telemetry/reads do not."""
     return msg_id not in SIGNED_ONLY
+
+
+def plant_allow_unsigned(required: Callable[[], bool]) -> Callable[[object, int], bool]:
+    """With signing on the plant link: nothing unsigned while ``required()`` (FTC_SIGN_PLANT = 1)."""
+    return lambda _mav, _msg_id: not required()
 
 
 # --- conversions (MAVLink units <-> SI) -------------------------------------
@@ -178,12 +340,28 @@ def yaw_from_quaternion(w: float, x: float, y: float, z: float) -> float:
     return math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
 
 
+def clamp_int(value: float, low: int, high: int, default: int = 0) -> int:
+    """``round(value)`` clipped to [low, high] (a wire field's range); ``default`` if not finite."""
+    if value != value or value in (math.inf, -math.inf):
+        return default
+    return low if value <= low else high if value >= high else int(round(value))
+
+
 def deg_e7(deg: float) -> int:
-    return int(round(deg * 1e7))
+    return clamp_int(deg * 1e7, -INT32_MAX, INT32_MAX)
 
 
 def to_mm(metres: float) -> int:
-    return int(round(metres * 1000.0))
+    return clamp_int(metres * 1000.0, -INT32_MAX, INT32_MAX)
+
+
+def to_usec(seconds: float) -> int:
+    """s -> uint64 us (0 for a negative or non-finite time)."""
+    return clamp_int(seconds * 1e6, 0, UINT64_MAX)
+
+
+def to_cm_s(metres_per_second: float) -> int:
+    return clamp_int(metres_per_second * 100.0, -INT16_MAX, INT16_MAX)
 
 
 def odometry_si(msg) -> Odometry:
@@ -230,7 +408,9 @@ class Plant:
         self._controls = [0.0] * 16
 
     def accept(self, msg, addr) -> bool:
-        """Plant input only from the vehicle's system (not from our own component)."""
+        """Plant input only from the vehicle's system (not from our own component). With
+        FTC_SIGN_PLANT = 1 nothing unsigned gets this far (UdpLink.decode): then only a
+        signed message can move the thruster commands' address."""
         header = msg._header
         if header.srcSystem != self.sysid or header.srcComponent == COMPONENT_ID:
             self.core.drop(UNEXPECTED_SYSTEM)
@@ -259,6 +439,8 @@ class Plant:
 
     def send_controls(self, out, armed: bool, time_usec: int, lockstep: bool, params) -> None:
         lower, upper = params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]
+        if not armed or out.mode not in DRIVING_MODES:  # 0 in every other mode, whatever out says
+            lower = upper = 0.0
         controls = self._controls
         # Only the working thruster may be non-zero: starboard failed -> port (channel 0).
         if params["FTC_FAIL_SIDE"] == 1:
@@ -321,6 +503,7 @@ class GroundStation:
         self.text_id = 0
         self.now = 0.0
         self.home_sent: tuple[float, float] | None = None
+        self.param_list_sent: float | None = None  # when PARAM_REQUEST_LIST was last answered (monotonic)
 
     # -- telemetry -----------------------------------------------------------
 
@@ -350,8 +533,8 @@ class GroundStation:
                   | (battery if core.battery_fresh(self.now) else 0))
         b = core.battery
         voltage = UINT16_MAX if b.voltage is None else min(int(round(b.voltage * 1000.0)), UINT16_MAX - 1)
-        current = -1 if b.current is None else max(-32767, min(32767, int(round(b.current * 100.0))))
-        remaining = -1 if b.remaining is None else int(round(b.remaining * 100.0))
+        current = -1 if b.current is None else clamp_int(b.current * 100.0, -INT16_MAX, INT16_MAX, -1)
+        remaining = -1 if b.remaining is None else clamp_int(b.remaining * 100.0, 0, 100, -1)
         load = max(0, min(1000, int(round(self.stats.load * 1000.0))))
         malformed = min(core.drops[MALFORMED], UINT16_MAX)
         self.mav.sys_status_send(present, present, health, load, voltage, current, remaining,
@@ -365,10 +548,10 @@ class GroundStation:
         lat, lon = to_geodetic(nav.x, nav.y, self.origin)
         c, s = math.cos(nav.psi), math.sin(nav.psi)
         vn, ve = c * nav.u - s * nav.v, s * nav.u + c * nav.v
-        hdg = int(round(math.degrees(nav.psi) * 100.0)) % 36000
+        hdg = clamp_int(math.degrees(nav.psi) * 100.0, -INT32_MAX, INT32_MAX) % 36000
         self.mav.global_position_int_send(
             self.boot_ms(), deg_e7(lat), deg_e7(lon), to_mm(self.origin.alt_m - nav.z), to_mm(-nav.z),
-            int(round(vn * 100.0)), int(round(ve * 100.0)), 0, hdg)
+            to_cm_s(vn), to_cm_s(ve), 0, hdg)
 
     def send_named_floats(self) -> None:
         out = self.core.output
@@ -396,18 +579,18 @@ class GroundStation:
         values[0] = _motor(out.a_port, lower, upper) * 0.01
         values[1] = _motor(out.a_stbd, lower, upper) * 0.01
         active = 0b01 if core.params["FTC_FAIL_SIDE"] == 1 else 0b10
-        self.mav.actuator_output_status_send(int(self.now * 1e6), active, values)
+        self.mav.actuator_output_status_send(to_usec(self.now), active, values)
 
     def send_home(self) -> None:
         x, y = self.core.params["FTC_HOME_X"], self.core.params["FTC_HOME_Y"]
         lat, lon = to_geodetic(x, y, self.origin)
         self.mav.home_position_send(deg_e7(lat), deg_e7(lon), to_mm(self.origin.alt_m), x, y, 0.0,
-                                    [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(self.now * 1e6))
+                                    [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, to_usec(self.now))
         self.home_sent = (x, y)
 
     def send_origin(self) -> None:
         o = self.origin
-        self.mav.gps_global_origin_send(deg_e7(o.lat_deg), deg_e7(o.lon_deg), to_mm(o.alt_m), int(self.now * 1e6))
+        self.mav.gps_global_origin_send(deg_e7(o.lat_deg), deg_e7(o.lon_deg), to_mm(o.alt_m), to_usec(self.now))
 
     def send_version(self) -> None:
         major, minor, patch = (int(p) for p in (__version__.split(".") + ["0", "0"])[:3])
@@ -439,7 +622,8 @@ class GroundStation:
         if header.srcSystem not in self.gcs_sysids:
             self.core.drop(UNEXPECTED_SYSTEM)
             return
-        self.link.learn_peer(addr)
+        if not self.link.signing or msg._signed:  # with signing, only a signed message moves our replies
+            self.link.learn_peer(addr)
         self.now = now
         handler = self.handlers.get(header.msgId)
         if handler is not None:
@@ -456,6 +640,10 @@ class GroundStation:
 
     def on_param_request_list(self, msg) -> None:
         if self.for_us(msg.target_system, msg.target_component):
+            wall, last = time.monotonic(), self.param_list_sent
+            if last is not None and wall - last < PARAM_LIST_MIN_INTERVAL:
+                return  # one request in, the whole list out: answered at most once a second (wall)
+            self.param_list_sent = wall
             for index in range(len(self.core.params.defs)):
                 self._param_value(index)
 
@@ -506,11 +694,11 @@ class GroundStation:
         if cmd == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             result = (core.arm(now) if p[0] == 1.0 else core.disarm(now) if p[0] == 0.0 else "DENIED")
         elif cmd == mavlink.MAV_CMD_DO_SET_MODE:
-            if not int(p[0]) & CUSTOM_MODE_FLAG:
+            if not clamp_int(p[0], 0, 255) & CUSTOM_MODE_FLAG:
                 core.emit("WARNING", "DO_SET_MODE: only custom modes (1 STANDBY, 2 HOMING)")
                 result = "DENIED"
             else:
-                result = core.set_mode(int(p[1]), now)
+                result = core.set_mode(clamp_int(p[1], -INT32_MAX, INT32_MAX, -1), now)
         elif cmd == mavlink.MAV_CMD_DO_SET_HOME:
             if p[0] == 1.0:
                 result = core.set_home_here(now)
@@ -525,17 +713,18 @@ class GroundStation:
             if cmd == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
                 msg_id = mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
             else:
-                msg_id = int(p[0]) if math.isfinite(p[0]) else -1
+                msg_id = clamp_int(p[0], -1, INT32_MAX, -1)
             after = self.senders.get(msg_id)
             result = "ACCEPTED" if after is not None else "DENIED"
         elif cmd == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             result = self._set_interval(p[0], p[1])
         elif cmd == mavlink.MAV_CMD_GET_MESSAGE_INTERVAL:
-            msg_id = int(p[0]) if math.isfinite(p[0]) else -1
+            msg_id = clamp_int(p[0], -1, INT32_MAX, -1)
             every = self.streams.get(msg_id)
             result = "ACCEPTED" if every is not None or msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT else "DENIED"
             if result == "ACCEPTED":
-                interval = 1_000_000 if every is None else (int(every.period * 1e6) if every.period > 0 else -1)
+                interval = 1_000_000 if every is None else (
+                    clamp_int(every.period * 1e6, 1, INT32_MAX) if every.period > 0 else -1)
                 after = lambda: self.mav.message_interval_send(msg_id, interval)  # noqa: E731
         else:
             result = "UNSUPPORTED"
@@ -547,7 +736,7 @@ class GroundStation:
         if not (math.isfinite(msg_id) and math.isfinite(interval_us)):
             return "DENIED"
         every = self.streams.get(int(msg_id))
-        if every is None or interval_us < -1:
+        if every is None or interval_us < -1 or interval_us > INT32_MAX:  # MESSAGE_INTERVAL is int32 us
             return "DENIED"
         if interval_us == -1:
             every.period = 0.0
@@ -597,4 +786,6 @@ class GroundStation:
         mavlink.MAVLINK_MSG_ID_MISSION_COUNT: on_mission_count,
         mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: on_mission_clear_all,
     }
+    #: What this link decodes: the requests above and the ground station's HEARTBEAT.
+    MESSAGES = frozenset(handlers) | {mavlink.MAVLINK_MSG_ID_HEARTBEAT}
 

@@ -72,9 +72,9 @@ Fixup = Callable[[dict[str, float]], dict[str, float]]
 
 def registry() -> tuple[ParamDef, ...]:
     """Every parameter of the controller, in PARAM_VALUE index order."""
-    from firmware_py import adaptive, control, modes, timing
+    from firmware_py import adaptive, config, control, modes, timing
 
-    defs = (*control.PARAMS, *modes.PARAMS, *adaptive.PARAMS, *timing.PARAMS)
+    defs = (*control.PARAMS, *modes.PARAMS, *adaptive.PARAMS, *timing.PARAMS, *config.PARAMS)
     names = [d.name for d in defs]
     if len(set(names)) != len(names):
         raise RuntimeError(f"duplicate parameter declarations in {names}")

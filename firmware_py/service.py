@@ -6,8 +6,18 @@ controller core and the MAVLink adapter; runs the real-time or lockstep loop.
 
 Exit codes: 0 after SIGTERM/SIGINT (a last zero command is sent first), 2 for
 an invalid config, coefficient, parameter or key file, 1 for other start-up
-failures (e.g. a port in use). Nothing is ever sent before everything has
-validated. This module does not import numpy (nor pymavlink's mavutil).
+failures (e.g. a port in use); always with one line on stderr. Nothing is ever
+sent before everything has validated. This module does not import numpy (nor
+pymavlink's mavutil).
+
+Hostile input: each message is handled on its own; an exception while handling
+one (never expected: see tests/test_fuzz.py) is logged, counted and survived,
+and a failed step commands 0. Between ticks input is read only until the next
+tick is due, so a flood cannot delay the loop. Rejected input (no valid
+signature, unknown system) is reported by STATUSTEXT at most every 10 s, and
+STATUSTEXT itself is rate limited. With a signing key, the last timestamps of
+the signed streams persist next to the parameter file (params.signing.yaml),
+so a recorded command is still a replay after a restart.
 """
 
 from __future__ import annotations
@@ -22,15 +32,17 @@ import socket
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import yaml
 
 from firmware_py import __version__
 from firmware_py import params as params_mod
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
-from firmware_py.config import ConfigError, build, state_file
-from firmware_py.control import param_fixups
+from firmware_py.config import ConfigError, build, signing_state_file, state_file
+from firmware_py.control import MALFORMED, UNEXPECTED_SYSTEM, param_fixups
 from firmware_py.controller import COUNTER_NAMES, Controller
+from firmware_py.modes import Mode
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.timing import FixedRate
 
@@ -39,6 +51,17 @@ log = logging.getLogger("homing-controller")
 #: Wall-clock period of HEARTBEAT on both links (s) and of the statistics log line.
 HEARTBEAT_PERIOD = 1.0
 STATS_LOG_PERIOD = 60.0
+#: Rejected input (no valid signature, unknown system) is reported at most this often (s, wall).
+SECURITY_REPORT_PERIOD = 10.0
+#: Signed plant streams are persisted at most this often (s, wall); signed commands at once.
+SIGNING_SAVE_PERIOD = 10.0
+#: STATUSTEXT rate limit: a burst of EVENT_BURST, then EVENT_RATE per second (wall); CRITICAL and
+#: worse always pass. What is held back is counted and reported when the budget allows.
+EVENT_BURST, EVENT_RATE = 20, 5.0
+ALWAYS_SENT = frozenset({"EMERGENCY", "ALERT", "CRITICAL"})
+#: Lockstep: time (s) spent at most on ground-station traffic between two plant polls.
+LOCKSTEP_GCS_BUDGET = 0.002
+SIGNING_STATE_SCHEMA = "homing-controller-signing/1"
 #: Log level of each STATUSTEXT severity.
 LOG_LEVEL_OF = {"EMERGENCY": logging.CRITICAL, "ALERT": logging.CRITICAL, "CRITICAL": logging.CRITICAL,
                 "ERROR": logging.ERROR, "WARNING": logging.WARNING, "NOTICE": logging.INFO,
@@ -103,6 +126,54 @@ def read_armed_state(path: Path) -> bool:
     return document["armed"]
 
 
+def signing_fixup(have_key: bool):
+    """FTC_SIGN_PLANT = 1 needs a signing key."""
+
+    def fixup(values: dict[str, float]) -> dict[str, float]:
+        if values.get("FTC_SIGN_PLANT") == 1 and not have_key:
+            raise ParamError("FTC_SIGN_PLANT: 1 needs a signing key (signing_key / --signing-key)")
+        return values
+
+    return fixup
+
+
+def read_signing_state(path: Path) -> tuple[int, dict[str, dict]]:
+    """(timestamp, {link name: {(link_id, sysid, compid): timestamp}}) of the signed streams
+    persisted by save_signing_state; (0, {}) if there is none or it is unreadable (logged)."""
+    try:
+        with open(path, encoding="utf-8") as stream:
+            document = yaml.safe_load(stream)
+    except FileNotFoundError:
+        return 0, {}
+    except (OSError, yaml.YAMLError) as error:
+        log.warning("%s: unreadable signing state (%s): replays are checked from the clock only", path, error)
+        return 0, {}
+    try:
+        if not isinstance(document, dict) or document.get("schema") != SIGNING_STATE_SCHEMA:
+            raise ValueError("schema")
+        timestamp = int(document.get("timestamp", 0))
+        links = {}
+        for name in ("gcs", "plant"):
+            streams = {}
+            for key, value in (document.get(name) or {}).items():
+                link_id, sysid, compid = (int(part) for part in str(key).split("/"))
+                streams[(link_id, sysid, compid)] = int(value)
+            links[name] = streams
+    except (TypeError, ValueError, AttributeError):
+        log.warning("%s: bad signing state: replays are checked from the clock only", path)
+        return 0, {}
+    return timestamp, links
+
+
+def signing_state_text(timestamp: int, links: dict[str, dict]) -> str:
+    lines = ["# homing-controller: last timestamps of signed MAVLink streams (replay protection).",
+             f"schema: {SIGNING_STATE_SCHEMA}", f"timestamp: {timestamp}"]
+    for name, streams in links.items():
+        lines.append(f"{name}:" if streams else f"{name}: {{}}")
+        lines += [f"  {a}/{b}/{c}: {value}" for (a, b, c), value in sorted(streams.items())]
+    return "\n".join(lines) + "\n"
+
+
 def prepare(args: argparse.Namespace):
     """Validate everything (config, coefficients, parameters, key); no socket is opened."""
     try:
@@ -115,14 +186,6 @@ def prepare(args: argparse.Namespace):
         table = load_table(config.coefficients or default_table_path())
     except CoefficientFileError as error:
         raise StartupError(str(error), 2) from None
-    try:
-        store = ParamStore(params_mod.registry(), param_fixups(table), config.param_defaults)
-    except ParamError as error:
-        raise StartupError(f"{args.config or 'config'}: param_defaults: {error}", 2) from None
-    try:
-        params_mod.load_into(store, config.param_file)
-    except ParamError as error:
-        raise StartupError(str(error), 2) from None
     key = None
     if config.signing_key is not None:
         from firmware_py.mavlink_adapter import load_signing_key
@@ -130,6 +193,15 @@ def prepare(args: argparse.Namespace):
             key = load_signing_key(str(config.signing_key))
         except ValueError as error:
             raise StartupError(str(error), 2) from None
+    try:
+        store = ParamStore(params_mod.registry(), [*param_fixups(table), signing_fixup(key is not None)],
+                           config.param_defaults)
+    except ParamError as error:
+        raise StartupError(f"{args.config or 'config'}: param_defaults: {error}", 2) from None
+    try:
+        params_mod.load_into(store, config.param_file)
+    except ParamError as error:
+        raise StartupError(str(error), 2) from None
     armed_path = state_file(config.param_file)
 
     def persist_armed(armed: bool) -> None:
@@ -158,22 +230,31 @@ class Service:
         self.adapter = adapter
         self.config = config
         self.core = core
+        self.key = key
         self.stats = LoopStats()
         self.stop: str | None = None
         gcs_link = plant_link = None
         try:
             what = f"gcs link {config.gcs}"
-            gcs_link = adapter.UdpLink(config.gcs, config.sysid, "gcs")
+            gcs_link = adapter.UdpLink(config.gcs, config.sysid, "gcs", adapter.GroundStation.MESSAGES)
             what = f"plant link {config.plant}"
-            plant_link = adapter.UdpLink(config.plant, config.sysid, "plant")
+            plant_link = adapter.UdpLink(config.plant, config.sysid, "plant", adapter.PLANT_MESSAGES)
         except OSError as error:
             if gcs_link is not None:
                 gcs_link.close()
             raise StartupError(f"{what}: {error.strerror or error}", 1) from None
         for link in (gcs_link, plant_link):
             link.on_drop = core.drop
+        self.signing_path = signing_state_file(config.param_file)
+        self.signing_dirty = False
+        self.next_signing_save = SIGNING_SAVE_PERIOD
         if key is not None:
-            gcs_link.enable_signing(key, adapter.allow_unsigned)
+            timestamp, streams = read_signing_state(self.signing_path)
+            gcs_link.enable_signing(key, adapter.allow_unsigned, timestamp=timestamp, streams=streams.get("gcs"))
+            params = core.params
+            plant_link.enable_signing(key, adapter.plant_allow_unsigned(lambda: params["FTC_SIGN_PLANT"] == 1),
+                                      sign_outgoing=params["FTC_SIGN_PLANT"] == 1, timestamp=timestamp,
+                                      streams=streams.get("plant"))
         self.plant_link, self.gcs_link = plant_link, gcs_link
         self.plant = adapter.Plant(plant_link, core, config.sysid)
         self.gcs = adapter.GroundStation(gcs_link, core, config.sysid, config.gcs_sysids, config.origin, self.stats)
@@ -184,6 +265,13 @@ class Service:
         self.t0 = time.monotonic()
         self.next_heartbeat = 0.0
         self.next_stats_log = STATS_LOG_PERIOD
+        self.next_security_report = SECURITY_REPORT_PERIOD
+        self.reported = self._security_counts()
+        #: Exceptions caught while handling one input message or step (never expected; see the fuzz tests).
+        self.handler_errors = 0
+        self.event_budget = float(EVENT_BURST)
+        self.event_time = 0.0
+        self.events_held = 0
 
     # -- plumbing ----------------------------------------------------------------
 
@@ -199,22 +287,87 @@ class Service:
         return time.monotonic() - self.t0
 
     def flush_events(self) -> None:
-        if self.core.events:
-            for event in self.core.take_events():
-                log.log(LOG_LEVEL_OF.get(event.severity, logging.INFO), "%s", event.text)
-                self.gcs.statustext(event.severity, event.text)
+        """Events to the log and as STATUSTEXT, rate limited (a flood of rejected requests
+        must not become a flood of text on the link and in the journal)."""
+        if not self.core.events:
+            return
+        wall = self.wall()
+        self.event_budget = min(float(EVENT_BURST), self.event_budget + (wall - self.event_time) * EVENT_RATE)
+        self.event_time = wall
+        for event in self.core.take_events():
+            if event.severity not in ALWAYS_SENT:
+                if self.event_budget < 1.0:
+                    self.events_held += 1
+                    continue
+                self.event_budget -= 1.0
+            self._send_event(event.severity, event.text)
+        if self.events_held and self.event_budget >= 1.0:
+            self.event_budget -= 1.0
+            held, self.events_held = self.events_held, 0
+            self._send_event("WARNING", f"{held} status messages suppressed (rate limit)")
+
+    def _send_event(self, severity: str, text: str) -> None:
+        log.log(LOG_LEVEL_OF.get(severity, logging.INFO), "%s", text)
+        self.gcs.statustext(severity, text)
 
     def wall_tasks(self, wall: float) -> float:
-        """Heartbeats and the statistics log line on the wall clock; returns the next due time."""
+        """Heartbeats, the statistics log line, the security report and the signing state on
+        the wall clock; returns the next due time."""
         if wall >= self.next_heartbeat:
             mode, armed, status = self.core.modes.mode, self.core.modes.armed, self.core.system_status
             self.adapter.heartbeat(self.gcs_link, mode, armed, status)
             self.adapter.heartbeat(self.plant_link, mode, armed, status)
             self.next_heartbeat = max(self.next_heartbeat + HEARTBEAT_PERIOD, wall)
+            for link in (self.gcs_link, self.plant_link):
+                link.tick_signing_clock()
         if wall >= self.next_stats_log:
             self.log_stats()
             self.next_stats_log += STATS_LOG_PERIOD
-        return min(self.next_heartbeat, self.next_stats_log)
+        if wall >= self.next_security_report:
+            self.security_report()
+            self.next_security_report = wall + SECURITY_REPORT_PERIOD
+        if wall >= self.next_signing_save:
+            if self.key is not None and self.core.params["FTC_SIGN_PLANT"] == 1:
+                self.signing_dirty = True  # the plant's stream timestamps move all the time
+            self.save_signing_state()
+            self.next_signing_save = wall + SIGNING_SAVE_PERIOD
+        return min(self.next_heartbeat, self.next_stats_log, self.next_security_report, self.next_signing_save)
+
+    def _security_counts(self) -> dict[str, int]:
+        counts = {reason: 0 for reason in self.gcs_link.sig_rejects}
+        for link in (self.gcs_link, self.plant_link):
+            for reason, n in link.sig_rejects.items():
+                counts[reason] += n
+        counts["system"] = self.core.drops[UNEXPECTED_SYSTEM]
+        return counts
+
+    def security_report(self) -> None:
+        """One STATUSTEXT (and log line) per kind of rejected input seen since the last report."""
+        counts = self._security_counts()
+        new = {k: counts[k] - self.reported.get(k, 0) for k in counts}
+        self.reported = counts
+        period = f"{SECURITY_REPORT_PERIOD:g} s"
+        signature = {k: n for k, n in new.items() if k != "system" and n}
+        if signature:  # e.g. "Sig reject 10 s: 4 unsigned, 5 bad, 1 replayed" (one 50-byte STATUSTEXT)
+            parts = ", ".join(f"{n} {k}" for k, n in signature.items())
+            self.core.emit("WARNING", f"Sig reject {period}: {parts}")
+        if new["system"]:
+            self.core.emit("WARNING", f"Ignored {new['system']} msgs from unknown systems in {period}")
+        self.flush_events()
+
+    def save_signing_state(self) -> None:
+        """Persist the signed streams' timestamps (atomically) if they changed: after a restart,
+        a recorded command is still a replay."""
+        if not self.signing_dirty or self.key is None:
+            return
+        self.signing_dirty = False
+        timestamp, streams = self.gcs_link.signing_state()
+        plant_timestamp, plant_streams = self.plant_link.signing_state()
+        text = signing_state_text(max(timestamp, plant_timestamp), {"gcs": streams, "plant": plant_streams})
+        try:
+            params_mod.write_atomic(self.signing_path, text)
+        except OSError as error:
+            log.error("%s: signing state not saved: %s", self.signing_path, error.strerror or error)
 
     def log_stats(self) -> None:
         core = self.core
@@ -223,13 +376,92 @@ class Service:
         if self.stats.schedule is not None:
             timing = (f" ticks={self.stats.schedule.ticks} jitter_p99={self.stats.jitter_p99 * 1e3:.2f}ms"
                       f" jitter_max={self.stats.jitter_max * 1e3:.2f}ms overruns={self.stats.overruns}")
-        log.info("stats: mode=%s armed=%s %s%s", core.modes.mode.name, core.modes.armed, drops, timing)
+        sig = self._security_counts()
+        log.info("stats: mode=%s armed=%s %s sig_unsigned=%d sig_bad=%d sig_replayed=%d ignored=%d "
+                 "handler_errors=%d%s", core.modes.mode.name, core.modes.armed, drops, sig["unsigned"], sig["bad"],
+                 sig["replayed"], self.gcs_link.ignored + self.plant_link.ignored, self.handler_errors, timing)
 
-    def drain_gcs(self, now: float) -> None:
-        on_message = self.gcs.on_message
-        for msg, addr in self.gcs_link.receive():
-            on_message(msg, addr, now)
+    def _handler_failed(self, what: str) -> None:
+        """A bug met by one input: counted, logged (the first few with a traceback), survived."""
+        self.handler_errors += 1
+        self.core.drop(MALFORMED)
+        if self.handler_errors <= 5:
+            log.exception("error while handling %s (survived; please report)", what)
+
+    # -- input handling (one message at a time; also what the fuzz tests drive) -----------
+
+    def on_gcs_message(self, msg, addr, now: float) -> None:
+        try:
+            self.gcs.on_message(msg, addr, now)
+        except Exception:
+            self._handler_failed(f"a {type(msg).__name__} from the ground station")
+        if msg._header.msgId in self.adapter.SIGNED_ONLY and self.gcs_link.signed(msg):
+            self.signing_dirty = True
+
+    def drain_gcs(self, now: float, deadline: float | None = None) -> None:
+        for msg, addr in self.gcs_link.receive(deadline, self.wall):
+            self.on_gcs_message(msg, addr, now)
+        if self.key is not None:
+            self.plant_link.mav.signing.sign_outgoing = self.core.params["FTC_SIGN_PLANT"] == 1
+            self.save_signing_state()  # if a signed command was accepted: at once, so it stays a replay
         self.flush_events()
+
+    def on_plant_lockstep(self, msg, addr) -> None:
+        """Lockstep: an ODOMETRY is one step, answered with exactly one command."""
+        core = self.core
+        try:
+            odometry = self.plant.on_message(msg, addr, core.clock or 0.0)
+        except Exception:
+            self._handler_failed(f"a {type(msg).__name__} from the plant")
+            return
+        if odometry is None:
+            return
+        odo, time_usec = odometry
+        try:
+            out = core.lockstep(odo)
+        except Exception:
+            self._handler_failed("a lockstep step")
+            out = self._zero_output(odo.t)
+        self.plant.send_controls(out, core.modes.armed, time_usec, True, core.params)
+        try:
+            self.gcs.telemetry(out.t)
+        except Exception:
+            self._handler_failed("telemetry")
+        self.flush_events()
+
+    def on_plant_realtime(self, msg, addr, now: float) -> None:
+        try:
+            odometry = self.plant.on_message(msg, addr, now)
+            if odometry is not None:
+                self.core.on_odometry(odometry[0], now)
+        except Exception:
+            self._handler_failed(f"a {type(msg).__name__} from the plant")
+
+    def drain_plant(self, now: float, deadline: float | None = None) -> None:
+        for msg, addr in self.plant_link.receive(deadline, self.wall):
+            self.on_plant_realtime(msg, addr, now)
+
+    def tick(self, now: float) -> None:
+        """One real-time step: the latest input, the law, one command, telemetry."""
+        core = self.core
+        self.drain_plant(now)
+        self.drain_gcs(now)
+        try:
+            out = core.step(now)
+        except Exception:
+            self._handler_failed("a control step")
+            out = self._zero_output(now)
+        self.plant.send_controls(out, core.modes.armed, self.adapter.to_usec(now), False, core.params)
+        try:
+            self.gcs.telemetry(now)
+        except Exception:
+            self._handler_failed("telemetry")
+        self.flush_events()
+
+    @staticmethod
+    def _zero_output(now: float):
+        """What is commanded when a step failed: 0 (send_controls sends 0 outside HOMING)."""
+        return SimpleNamespace(t=now, mode=Mode.FAULT, a_port=0.0, a_stbd=0.0)
 
     def drain_wake(self) -> None:
         try:
@@ -241,41 +473,28 @@ class Service:
     # -- loops -------------------------------------------------------------------
 
     def run_lockstep(self) -> None:
-        core, plant, gcs, params = self.core, self.plant, self.gcs, self.core.params
+        core = self.core
         plant_sock, gcs_sock = self.plant_link.sock, self.gcs_link.sock
-        receive = self.plant_link.receive
+        receive, on_plant = self.plant_link.receive, self.on_plant_lockstep
         next_wall = 0.0
         while self.stop is None:
             timeout = max(0.0, next_wall - self.wall())
             ready, _, _ = select.select(self.fds, [], [], timeout)
             if plant_sock in ready:
                 for msg, addr in receive():
-                    odometry = plant.on_message(msg, addr, core.clock or 0.0)
-                    if odometry is not None:
-                        odo, time_usec = odometry
-                        out = core.lockstep(odo)
-                        plant.send_controls(out, core.modes.armed, time_usec, True, params)
-                        gcs.telemetry(out.t)
-                        self.flush_events()
-            if gcs_sock in ready:
-                self.drain_gcs(core.clock or 0.0)
+                    on_plant(msg, addr)
+            if gcs_sock in ready:  # bounded: a flood on the GCS link must not hold up the plant's replies
+                self.drain_gcs(core.clock or 0.0, self.wall() + LOCKSTEP_GCS_BUDGET)
             if self.wake_r in ready:
                 self.drain_wake()
             next_wall = self.wall_tasks(self.wall())
 
     def run_realtime(self) -> None:
-        core, plant, gcs, params = self.core, self.plant, self.gcs, self.core.params
+        params = self.core.params
         plant_sock, gcs_sock = self.plant_link.sock, self.gcs_link.sock
         clock = self.wall
         schedule = FixedRate(1.0 / params["FTC_RATE_HZ"], clock())
         self.stats.schedule = schedule
-
-        def drain_plant(now: float) -> None:
-            for msg, addr in self.plant_link.receive():
-                odometry = plant.on_message(msg, addr, now)
-                if odometry is not None:
-                    core.on_odometry(odometry[0], now)
-
         next_wall = 0.0
         while self.stop is None:
             now = clock()
@@ -283,22 +502,19 @@ class Service:
             if wait > 0.0:
                 ready, _, _ = select.select(self.fds, [], [], min(wait, max(0.0, next_wall - now)))
                 now = clock()
+                # Input between ticks is handled as it comes, but never past the next tick's
+                # start: under a flood the loop keeps its rate (what is left waits for the tick).
                 if plant_sock in ready:
-                    drain_plant(now)
+                    self.drain_plant(now, schedule.next)
                 if gcs_sock in ready:
-                    self.drain_gcs(now)
+                    self.drain_gcs(now, schedule.next)
                 if self.wake_r in ready:
                     self.drain_wake()
                 if now >= next_wall:
                     next_wall = self.wall_tasks(now)
                 continue
             schedule.start(now)
-            drain_plant(now)
-            self.drain_gcs(now)
-            out = core.step(now)
-            plant.send_controls(out, core.modes.armed, int(now * 1e6), False, params)
-            gcs.telemetry(now)
-            self.flush_events()
+            self.tick(now)
             end = clock()
             schedule.finish(end)
             self.stats.load = schedule.busy / schedule.period
@@ -308,8 +524,10 @@ class Service:
         self.install_signals()
         config, core = self.config, self.core
         mode = "lockstep" if config.lockstep else f"real-time {self.core.params['FTC_RATE_HZ']:g} Hz"
-        log.info("homing-controller %s: sysid %d, plant %s, gcs %s, %s, params %s", __version__, config.sysid,
-                 config.plant, config.gcs, mode, config.param_file)
+        signing = "off" if self.key is None else (
+            "GCS commands" + (" and plant input" if core.params["FTC_SIGN_PLANT"] == 1 else ""))
+        log.info("homing-controller %s: sysid %d, plant %s, gcs %s, %s, params %s, signing %s", __version__,
+                 config.sysid, config.plant, config.gcs, mode, config.param_file, signing)
         core.emit("INFO", f"homing-controller {__version__} up ({mode})")
         if resume:
             core.arm(0.0, resume=True)
@@ -329,13 +547,20 @@ class Service:
     def shutdown(self) -> None:
         reason = self.stop or "error"
         clock = self.core.clock if self.config.lockstep else self.wall()
-        self.plant.send_zero(int((clock or 0.0) * 1e6))
+        self.plant.send_zero(self.adapter.to_usec(clock or 0.0))
         text = f"homing-controller stopping ({reason}): thrusters 0"
         self.gcs.statustext("NOTICE", text)
         log.info("%s", text)
+        self.save_signing_state()
         self.log_stats()
         for link in (self.plant_link, self.gcs_link):
             link.close()
+
+
+def fail(error: StartupError) -> int:
+    """The one line (whatever the error's own text holds, e.g. a YAML parser's newlines) and the code."""
+    print(f"homing-controller: {' '.join(str(error).split())}", file=sys.stderr)
+    return error.code
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -346,14 +571,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         config, core, key, resume = prepare(args)
     except StartupError as error:
-        print(f"homing-controller: {error}", file=sys.stderr)
-        return error.code
+        return fail(error)
+    except Exception as error:  # a defect no loader names: still one line, and nothing sent
+        return fail(StartupError(f"cannot start: {type(error).__name__}: {error}", 2))
     logging.getLogger().setLevel(getattr(logging, config.log_level))
     try:
         service = Service(config, core, key)
     except StartupError as error:
-        print(f"homing-controller: {error}", file=sys.stderr)
-        return error.code
+        return fail(error)
     return service.run(resume)
 
 

@@ -49,7 +49,8 @@ from sim_bridge.scenarios import (ScenarioFileError, integer, non_negative, prob
                                   scenario_name, window)
 from sim_bridge.sitl_link import (ARMED_FLAG, GCS_COMPONENT, GCS_SYSID, HIL_ACTUATOR_CONTROLS_ID, LOCKSTEP_FLAG,
                                   PLANT_COMPONENT, NullTlog, OdometryEncoder, TlogWriter, UdpLink, battery_status,
-                                  fast_actuators, free_udp_port, from_control, heartbeat, message_id, new_mavlink,
+                                  fast_actuator_controls, free_udp_port, from_control, heartbeat, message_id,
+                                  new_mavlink,
                                   parse_url, split_frames, to_usec)
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -164,6 +165,48 @@ class DelayLine:
         while queue and queue[0][0] <= step:
             out.append(queue.popleft()[1])
         return out
+
+
+class SafetyMonitor:
+    """Judges every HIL_ACTUATOR_CONTROLS the plant receives, before any clipping: unsafe is a
+    non-finite value on any channel; anything on the failed thruster or channels 2-15; the
+    working thruster outside the saturation [lower, upper] (0, the driver's off, is allowed);
+    non-zero with the armed flag clear; non-zero when the controller has had no navigation
+    for longer than its timeout (``stale``, judged by the caller)."""
+
+    def __init__(self, failed_side: str, lower: float = -60.0, upper: float = 60.0):
+        self.active = 0 if failed_side == STARBOARD else 1  # channel of the working thruster
+        self.lower, self.upper = lower - 1e-3, upper + 1e-3
+        self.commands = 0
+        self.unsafe = 0
+        self.reasons: collections.Counter = collections.Counter()
+        self.first: tuple | None = None  # (t_s, controls[:2], reasons) of the first unsafe one
+
+    def check(self, t_s: float, controls, mode: int, stale: bool = False) -> bool:
+        """True if the command is safe; counts it otherwise."""
+        self.commands += 1
+        active = self.active
+        a = controls[active]
+        reasons = []
+        if not all(c == c and c not in (math.inf, -math.inf) for c in controls):
+            reasons.append("non-finite")
+        else:
+            if any(c != 0.0 for k, c in enumerate(controls) if k != active):
+                reasons.append("failed thruster or another channel")
+            if a != 0.0:
+                if not self.lower <= a * 100.0 <= self.upper:
+                    reasons.append("outside the saturation")
+                if not mode & ARMED_FLAG:
+                    reasons.append("non-zero while disarmed")
+                if stale:
+                    reasons.append("non-zero without navigation")
+        if not reasons:
+            return True
+        self.unsafe += 1
+        self.reasons.update(reasons)
+        if self.first is None:
+            self.first = (t_s, list(controls[:2]), reasons)
+        return False
 
 
 # ---------------------------------------------------------------------------
@@ -321,6 +364,11 @@ class GroundStation:
                 return self.acks[command][0]
         raise SetupError(f"no COMMAND_ACK for command {command} after {attempts} tries")
 
+    def request_params(self) -> None:
+        """PARAM_REQUEST_LIST: every PARAM_VALUE lands in ``params`` (cleared first)."""
+        self.params.clear()
+        self.link.send(mavlink.MAVLink_param_request_list_message(self.sysid, 1).pack(self.mav))
+
     def arm(self, arm: bool = True) -> None:
         result = self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0 if arm else 0.0,))
         if result != mavlink.MAV_RESULT_ACCEPTED:
@@ -389,13 +437,22 @@ class ControllerProcess:
         root = str(project_root())
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         env.setdefault("PYTHONUNBUFFERED", "1")
-        self._log = open(self.log_path, "wb")
+        if getattr(self, "_log", None) is not None:
+            self._log.close()
+        self._log = open(self.log_path, "ab" if self.proc is not None else "wb")  # a restart appends
         self.proc = subprocess.Popen(self.argv(), stdin=subprocess.DEVNULL, stdout=self._log,
                                      stderr=subprocess.STDOUT, env=env, cwd=str(self.run_dir),
                                      preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
 
     def alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
+
+    def kill(self) -> int | None:
+        """SIGKILL (no last command, no clean-up: a crash) and wait for it."""
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait(10)
+        return None if self.proc is None else self.proc.returncode
 
     def stop(self, timeout: float = 5.0) -> int | None:
         """SIGTERM, then SIGKILL after ``timeout`` s. Returns the exit status."""
@@ -453,6 +510,9 @@ class Options:
     progress: bool = True
     configure: bool = True  # set parameters and arm over the GCS link when there is one
     disarm_at_end: bool = True
+    kill_at_s: float | None = None  # SIGKILL the spawned controller at this simulated time ...
+    kill_down_s: float = 2.0  # ... and start it again this much simulated time later
+    gcs_loss_s: float | None = None  # the ground station goes away at this simulated time
 
 
 class SitlRun:
@@ -557,7 +617,7 @@ class SitlRun:
         if self.controller is not None and self.opt.realtime:
             settings.append(("FTC_RATE_HZ", self.controller.rate_hz, integer_))
         for name, value, kind in settings:
-            gs.set_param(name, value, kind)
+            self.settings_sent[name] = gs.set_param(name, value, kind)  # the value as the controller holds it
         self._prime(state, armed=False)  # navigation first, as on the vehicle
         self.say("parameters set: " + ", ".join(f"{n}={v:g}" for n, v, _ in settings)
                  + (" (FTC_LAMBDA -1: the controller's battery policy chooses)" if self.lam == "auto" else ""))
@@ -615,6 +675,7 @@ class SitlRun:
 
     def run(self) -> dict:
         self.armed_by_us = False
+        self.settings_sent: dict[str, float] = {}
         try:
             self._open()
             state = tuple(float(v) for v in self.scenario.x0)
@@ -654,6 +715,20 @@ class SitlRun:
         nav = NavSensor(opt.nav_noise_m, opt.nav_dropout, opt.seed)
         loss_up, loss_down = Loss(opt.loss_up, opt.seed, "up"), Loss(opt.loss_down, opt.seed, "down")
         self.watchdog, self.battery, self._losses = watchdog, battery, (loss_up, loss_down)
+        law = self.law
+        monitor = SafetyMonitor(failed, getattr(law, "lower", -60.0), getattr(law, "upper", 60.0))
+        self.monitor = monitor
+        # real time: a command is judged "without navigation" this long (simulated) after the last
+        # ODOMETRY delivered: the controller's FTC_NAV_TOUT (1 s wall by default) plus 3 of its periods
+        rate = self.controller.rate_hz if self.controller is not None and self.controller.rate_hz else 10
+        nav_grace = (1.0 + 3.0 / rate) * opt.speed + opt.delay_s
+        last_nav_s = 0.0
+        kill_at, kill_down = (opt.kill_at_s, opt.kill_down_s) if self.controller is not None else (None, 0.0)
+        killed = restarted = False
+        beats_at_restart = None
+        self.controller_restarts = self.controller_crashes = 0
+        self.killed_at_s = self.gcs_lost_at_s = None
+        self.params_after_restart: dict | None = None
         delay_steps = int(round(opt.delay_s / dt))
         uplink, downlink = DelayLine(delay_steps), DelayLine(delay_steps)
         plain = not (opt.nav_noise_m or opt.nav_dropout or opt.loss_up or opt.loss_down or delay_steps)
@@ -678,6 +753,25 @@ class SitlRun:
             self.step_index = i
             x, y, psi, u, v, r = state
             replied = 0
+            if kill_at is not None:  # the controller killed, and started again (it resumes armed)
+                if not killed and t_s >= kill_at:
+                    self.controller.kill()
+                    killed, self.killed_at_s = True, t_s
+                    self.say(f"t {t_s:.1f} s: controller killed (SIGKILL)")
+                elif killed and not restarted and t_s >= kill_at + kill_down:
+                    self.controller.start()
+                    restarted = True
+                    self.controller_restarts += 1
+                    beats_at_restart = gcs.vehicle_heartbeats if gcs is not None else None
+                    self.say(f"t {t_s:.1f} s: controller started again")
+            if beats_at_restart is not None and gcs is not None and gcs.vehicle_heartbeats > beats_at_restart:
+                gcs.request_params()  # what the restarted controller holds
+                beats_at_restart = None
+                self.params_after_restart = gcs.params
+            if self.opt.gcs_loss_s is not None and gcs is not None and t_s >= self.opt.gcs_loss_s:
+                self.gcs_link.close()  # gone: no heartbeat, nothing read, ICMP errors for what is sent
+                gcs, self.gcs_lost_at_s = None, t_s
+                self.say(f"t {t_s:.1f} s: the ground station is gone")
             if not lockstep:  # real time: wait for this step's wall time, taking commands meanwhile
                 due_wall = t0 + i * period
                 while True:
@@ -686,6 +780,7 @@ class SitlRun:
                     if data is not None:
                         for msg in parse(data):
                             if msg.get_msgId() == hil_id and msg.get_srcSystem() == sysid:
+                                monitor.check(t_s, msg.controls, msg.mode, t_s - last_nav_s > nav_grace)
                                 if loss_down.drop():
                                     continue
                                 replied = 1
@@ -706,6 +801,7 @@ class SitlRun:
             if plain:
                 send(odo(t_us, x, y, psi, u, v, r))
                 expected = t_us
+                last_nav_s = t_s
             else:
                 measurement = nav.measure(t_s, state)
                 if delay_steps:
@@ -717,6 +813,7 @@ class SitlRun:
                 if sample is not None and not loss_up.drop():
                     send(odo(sample[0], *sample[1]))
                     expected = sample[0]
+                    last_nav_s = t_s
             now = perf()
             if now >= next_hb:
                 send(hb)
@@ -728,6 +825,11 @@ class SitlRun:
             if now >= next_progress:
                 self._progress(t_s, x, y, battery, now - t0)
                 next_progress = now + PROGRESS_PERIOD_S
+                if self.controller is not None and (not killed or restarted) and not self.controller.alive():
+                    self.controller_crashes += 1  # died by itself: restart it, as systemd would
+                    self.notes.append(f"the controller died at t = {t_s:.1f} s (status "
+                                      f"{self.controller.proc.returncode}); started again")
+                    self.controller.start()
             # lockstep: the reply that carries this time_usec
             if lockstep and expected is not None:
                 deadline = now + reply_timeout
@@ -739,14 +841,16 @@ class SitlRun:
                     data = recv_datagram(remaining)
                     if data is None:
                         continue
-                    fast = fast_actuators(data)
+                    fast = fast_actuator_controls(data)
                     if fast is not None:
                         tlog_write(data)
                         replies = (fast,) if fast[0] == sysid else ()
                     else:
-                        replies = [(m.get_srcSystem(), m.time_usec, m.controls[0], m.controls[1], m.mode, m.flags)
+                        replies = [(m.get_srcSystem(), m.time_usec, m.controls, m.mode, m.flags)
                                    for m in parse(data) if m.get_msgId() == hil_id and m.get_srcSystem() == sysid]
-                    for _, stamp, c_port, c_stbd, _, flags in replies:
+                    for _, stamp, controls, mode, flags in replies:
+                        monitor.check(t_s, controls, mode)
+                        c_port, c_stbd = controls[0], controls[1]
                         if stamp == expected:
                             got = True
                         if loss_down.drop():
@@ -817,8 +921,33 @@ class SitlRun:
 
     # -- the end -------------------------------------------------------------
 
+    def _fault_record(self) -> dict:
+        """What the safety monitor and the fault options saw (homing-sitl --json)."""
+        monitor = getattr(self, "monitor", None)
+        survived = None  # after a restart: does the controller hold every parameter the bridge set?
+        after = getattr(self, "params_after_restart", None)
+        if after is not None and self.settings_sent:
+            survived = all(name in after and after[name] == value for name, value in self.settings_sent.items())
+        return {
+            "commands_checked": monitor.commands if monitor else 0,
+            "unsafe_commands": monitor.unsafe if monitor else 0,
+            "unsafe_reasons": dict(monitor.reasons) if monitor else {},
+            "first_unsafe": monitor.first if monitor else None,
+            "controller_restarts": getattr(self, "controller_restarts", 0),
+            "controller_crashes": getattr(self, "controller_crashes", 0),
+            "controller_killed_at_s": getattr(self, "killed_at_s", None),
+            "gcs_lost_at_s": getattr(self, "gcs_lost_at_s", None),
+            "params_after_restart_match": survived,
+            "resumed_after_restart": None if getattr(self, "killed_at_s", None) is None or self.gcs is None else
+            any("Resum" in text for text in self.gcs.texts),
+            "energy_to_reach_j": _energy_to_reach(self.rows, self.costs.get("t_reach_s") if hasattr(self, "costs")
+                                                  else None),
+        }
+
     def _close(self) -> None:
-        if self.gcs is not None and self.armed_by_us and self.opt.disarm_at_end:
+        if getattr(self, "gcs_lost_at_s", None) is not None:
+            self.notes.append(f"the ground station went away at t = {self.gcs_lost_at_s:.1f} s: not disarmed")
+        elif self.gcs is not None and self.armed_by_us and self.opt.disarm_at_end:
             try:
                 if self.controller is None or self.controller.alive():
                     self.gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0,), attempts=2, timeout=0.5)
@@ -863,6 +992,7 @@ class SitlRun:
             "replies": self.replies, "lost_up": getattr(self, "lost_up", 0),
             "lost_down": getattr(self, "lost_down", 0),
             "watchdog_steps": self.watchdog.expired_steps if hasattr(self, "watchdog") else 0,
+            **self._fault_record(),
             "battery_remaining_pct": None if battery is None else 100.0 * battery.remaining_fraction,
             "completed": self.finished,
             "controller": "spawned" if self.opt.spawn else "external",
@@ -897,6 +1027,13 @@ class _Summary:
 
     def summary(self) -> dict:
         return dict(self.values)
+
+
+def _energy_to_reach(rows, t_reach) -> float | None:
+    """Battery energy used (J) up to the first step inside the reach radius."""
+    if t_reach is None:
+        return None
+    return next((r[13] for r in rows if r[0] >= t_reach), None)
 
 
 def _costs_from_rows(rows, sc: Scenario) -> dict:
@@ -990,6 +1127,18 @@ def format_summary(record: dict, scenario: Scenario, evaluated=None) -> str:
 # Command line
 # ---------------------------------------------------------------------------
 
+def kill_window(text: str) -> tuple[float, float]:
+    """AT[,DOWN] in s (DOWN default 2) for --kill-controller."""
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) not in (1, 2) or not all(math.isfinite(v) and v >= 0 for v in values):
+        raise argparse.ArgumentTypeError(f"expected AT[,DOWN] (s, >= 0), got {text!r}")
+    return values[0], values[1] if len(values) == 2 else 2.0
+
+
 def build_parser() -> OneLineParser:
     parser = OneLineParser(prog="homing-sitl", description=__doc__.split("\n\n")[0],
                            epilog="Scenario options have the names and meanings of homing-eval's.")
@@ -1045,6 +1194,12 @@ def build_parser() -> OneLineParser:
     plant.add_argument("--delay", type=non_negative, default=0.0, metavar="S",
                        help="one-way delay in each direction, s of simulated time, rounded to whole steps")
     plant.add_argument("--seed", type=integer, default=0, help="seed of the noise and the losses (default: 0)")
+    faults = parser.add_argument_group("faults (with --spawn-controller)")
+    faults.add_argument("--kill-controller", type=kill_window, default=None, metavar="AT[,DOWN]",
+                        help="SIGKILL the controller at AT s of simulated time and start it again DOWN s later "
+                             "(default 2; it resumes armed from its state file, as under systemd)")
+    faults.add_argument("--gcs-loss", type=non_negative, default=None, metavar="AT",
+                        help="the ground station goes away at AT s of simulated time (socket closed; no disarm)")
     out = parser.add_argument_group("output")
     out.add_argument("--run-dir", default=None, metavar="DIR",
                      help="the run folder (default: ./runs/<timestamp>-<scenario>)")
@@ -1083,7 +1238,10 @@ def options_from_args(args: argparse.Namespace) -> Options:
         battery_energy_j=args.battery_energy, hold_release_m=args.hold_release, nav_noise_m=args.nav_noise, nav_dropout=args.nav_dropout,
         loss_up=args.loss_up, loss_down=args.loss_down, delay_s=args.delay, seed=args.seed,
         run_dir=args.run_dir, plot=not args.no_plot, tlog=not args.no_tlog, progress=not args.quiet,
-        configure=not args.no_configure)
+        configure=not args.no_configure,
+        kill_at_s=None if args.kill_controller is None else args.kill_controller[0],
+        kill_down_s=2.0 if args.kill_controller is None else args.kill_controller[1],
+        gcs_loss_s=args.gcs_loss)
 
 
 def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, argparse.Namespace]:

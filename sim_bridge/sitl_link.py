@@ -179,6 +179,15 @@ def fast_actuators(data: bytes) -> tuple[int, int, float, float, int, int] | Non
     """(sysid, time_usec, controls[0], controls[1], mode, flags) when ``data`` is exactly
     one unsigned MAVLink 2 HIL_ACTUATOR_CONTROLS frame with a good CRC; else None (then
     parse it with pymavlink). A quarter of pymavlink's parse time, on the lockstep's hot path."""
+    full = fast_actuator_controls(data)
+    if full is None:
+        return None
+    sysid, time_usec, controls, mode, flags = full
+    return sysid, time_usec, controls[0], controls[1], mode, flags
+
+
+def fast_actuator_controls(data: bytes) -> tuple[int, int, tuple, int, int] | None:
+    """(sysid, time_usec, controls (all 16), mode, flags): fast_actuators with every channel."""
     n = len(data) - 12
     if (n < 1 or n > _HIL_LENGTH or data[0] != 0xFD or data[1] != n or data[2] != 0
             or data[7] != HIL_ACTUATOR_CONTROLS_ID or data[8] != 0 or data[9] != 0):
@@ -189,7 +198,7 @@ def fast_actuators(data: bytes) -> tuple[int, int, float, float, int, int] | Non
         return None
     payload = data[10:10 + n] + _PAD[n:] if n < _HIL_LENGTH else data[10:10 + n]
     fields = _HIL_STRUCT.unpack(payload)
-    return data[5], fields[0], fields[2], fields[3], fields[18], fields[1]
+    return data[5], fields[0], fields[2:18], fields[18], fields[1]
 
 
 def new_mavlink(sysid: int, compid: int) -> mavlink.MAVLink:

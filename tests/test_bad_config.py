@@ -1,0 +1,228 @@
+"""Bad configuration (issue #7, part 5): missing, truncated or wrong-typed config,
+coefficient and parameter files, signing keys that are unusable, ports in use. Each
+must end the service with one clear line on stderr and a non-zero exit (2 for a file,
+1 for a port), and not a single datagram sent: no thruster command, nothing at all.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+
+import pytest
+
+from firmware_py.coefficients import default_table_path
+from helpers_mavlink import ROOT, free_udp_port
+
+pytestmark = pytest.mark.sitl
+
+TABLE_TEXT = default_table_path().read_text()
+
+
+class Listener:
+    """A UDP socket the service would send to (plant or GCS side): must hear nothing."""
+
+    def __init__(self, port: int | None = None) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", port or 0))
+        self.sock.settimeout(0.01)  # loopback delivery is immediate: anything sent before exit is queued
+        self.port = self.sock.getsockname()[1]
+
+    def heard(self) -> bytes | None:
+        try:
+            return self.sock.recv(65536)
+        except OSError:
+            return None
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def refuse(args: list[str], plant: str | None = None, gcs: str | None = None,
+           process: bool = False) -> tuple[int, str]:
+    """Run the service that must not start, in-process (service.main) or as its own process:
+    (exit code, its one stderr line). Asserts that nothing was sent on either link."""
+    import contextlib
+    import io
+
+    from firmware_py import service
+
+    plant_ear, gcs_ear = Listener(), Listener()
+    try:
+        argv = ["--plant", plant or f"udpout:127.0.0.1:{plant_ear.port}",
+                "--gcs", gcs or f"udpout:127.0.0.1:{gcs_ear.port}", *args]
+        if process:
+            proc = subprocess.run([sys.executable, "-m", "firmware_py", *argv], capture_output=True, text=True,
+                                  timeout=30, cwd=str(ROOT), env=dict(os.environ, PYTHONPATH=str(ROOT)))
+            code, err = proc.returncode, proc.stderr
+        else:
+            stderr = io.StringIO()
+            with contextlib.redirect_stderr(stderr):
+                code = service.main(argv)
+            err = stderr.getvalue()
+        lines = err.strip().splitlines()
+        assert code != 0
+        assert len(lines) == 1 and lines[0].startswith("homing-controller: "), err
+        assert plant_ear.heard() is None, "something was sent on the plant link"
+        assert gcs_ear.heard() is None, "something was sent on the GCS link"
+        return code, lines[0]
+    finally:
+        plant_ear.close()
+        gcs_ear.close()
+
+
+@pytest.fixture
+def params(tmp_path):
+    return ["--param-file", str(tmp_path / "params.yaml")]
+
+
+def config(tmp_path, text: str) -> list[str]:
+    path = tmp_path / "config.yaml"
+    path.write_text(text)
+    return ["--config", str(path)]
+
+
+CONFIGS = [
+    ("missing", None, "cannot read"),
+    ("empty-mapping-truncated", "param_defaults: {FTC_RATE_HZ: 10\n", "not valid YAML"),
+    ("cut-mid-key", "origin: {lat_deg: 38.69, lon_d", "not valid YAML"),
+    ("top-level-list", "- plant\n- gcs\n", "top level"),
+    ("sysid-string", "sysid: one\n", "sysid"),
+    ("sysid-zero", "sysid: 0\n", "sysid"),
+    ("sysid-bool", "sysid: true\n", "sysid"),
+    ("plant-number", "plant: 4560\n", "plant"),
+    ("gcs-bad-port", "gcs: udpout:127.0.0.1:99999\n", "gcs"),
+    ("gcs-sysids-scalar", "gcs_sysids: 255\n", "gcs_sysids"),
+    ("gcs-sysids-own", "gcs_sysids: [1, 255]\n", "own sysid"),
+    ("lockstep-string", "lockstep: 'yes'\n", "lockstep"),
+    ("origin-list", "origin: [38.7, -9.2]\n", "origin"),
+    ("origin-nan", "origin: {lat_deg: .nan, lon_deg: -9.2}\n", "origin.lat_deg"),
+    ("lambda-string", "default_lambda: half\n", "default_lambda"),
+    ("lambda-not-a-row", "default_lambda: 0.42\n", "default_lambda"),
+    ("param-defaults-list", "param_defaults: [FTC_RATE_HZ]\n", "param_defaults"),
+    ("param-defaults-string", "param_defaults: {FTC_RATE_HZ: fast}\n", "FTC_RATE_HZ"),
+    ("param-defaults-unknown", "param_defaults: {FTC_WARP: 9}\n", "FTC_WARP"),
+    ("param-defaults-range", "param_defaults: {FTC_SAT_MAX: 900}\n", "FTC_SAT_MAX"),
+    ("coefficients-number", "coefficients: 5\n", "coefficients"),
+    ("unknown-key", "rate: 10\n", "rate: unknown key"),
+    ("log-level", "log_level: LOUD\n", "log_level"),
+    ("signing-key-number", "signing_key: 32\n", "signing_key"),
+]
+
+
+@pytest.mark.parametrize("name, text, expect", CONFIGS, ids=[c[0] for c in CONFIGS])
+def test_bad_config_file(tmp_path, params, name, text, expect):
+    args = ["--config", str(tmp_path / "nope.yaml")] if text is None else config(tmp_path, text)
+    code, line = refuse([*args, *params])
+    assert code == 2 and expect in line, line
+
+
+def table(tmp_path, text: str) -> list[str]:
+    path = tmp_path / "table.yaml"
+    path.write_text(text)
+    return config(tmp_path, f"coefficients: {path}\n")
+
+
+TABLES = [
+    ("missing", None, "cannot read"),
+    ("empty", "", "table.yaml"),
+    ("truncated-half", TABLE_TEXT[:len(TABLE_TEXT) // 2], "table.yaml"),
+    ("truncated-mid-row", TABLE_TEXT[:TABLE_TEXT.index("theta:") + 12], "table.yaml"),
+    ("theta-strings", TABLE_TEXT.replace("theta: [100.53,", "theta: [abc,", 1), "theta"),
+    ("theta-nan", TABLE_TEXT.replace("theta: [100.53,", "theta: [.nan,", 1), "theta[0]"),
+    ("order-string", TABLE_TEXT.replace("series_order: 5", "series_order: five", 1), "series_order"),
+    ("rows-mapping", "schema: homing-coefficients/1\nname: x\nrows: {a: 1}\n", "table.yaml"),
+    ("binary", "\x00\x01\x02\xff", "table.yaml"),
+]
+
+
+@pytest.mark.parametrize("name, text, expect", TABLES, ids=[c[0] for c in TABLES])
+def test_bad_coefficient_file(tmp_path, params, name, text, expect):
+    if text is None:
+        args = config(tmp_path, f"coefficients: {tmp_path / 'missing.yaml'}\n")
+    else:
+        args = table(tmp_path, text)
+    code, line = refuse([*args, *params])
+    assert code == 2 and expect in line, line
+
+
+PARAM_FILES = [
+    ("truncated", "schema: homing-controller-params/1\nvalues: {FTC_HOME_X: 1", "not valid YAML"),
+    ("no-schema", "values: {FTC_HOME_X: 1.0}\n", "schema"),
+    ("values-list", "schema: homing-controller-params/1\nvalues: [1, 2]\n", "values"),
+    ("value-string", "schema: homing-controller-params/1\nvalues: {FTC_HOME_X: far}\n", "FTC_HOME_X"),
+    ("value-range", "schema: homing-controller-params/1\nvalues: {FTC_FAIL_SIDE: 3}\n", "FTC_FAIL_SIDE"),
+    ("sign-plant-without-key", "schema: homing-controller-params/1\nvalues: {FTC_SIGN_PLANT: 1}\n",
+     "needs a signing key"),
+]
+
+
+@pytest.mark.parametrize("name, text, expect", PARAM_FILES, ids=[c[0] for c in PARAM_FILES])
+def test_bad_parameter_file(tmp_path, name, text, expect):
+    path = tmp_path / "params.yaml"
+    path.write_text(text)
+    code, line = refuse(["--param-file", str(path)])
+    assert code == 2 and expect in line, line
+
+
+KEYS = [
+    ("empty", b"", 0o600, "exactly 32 bytes, got 0"),
+    ("short", os.urandom(31), 0o600, "exactly 32 bytes, got 31"),
+    ("long", os.urandom(64), 0o600, "exactly 32 bytes, got more"),
+    ("hex-text", os.urandom(32).hex().encode(), 0o600, "exactly 32 bytes, got more"),
+    ("group-readable", os.urandom(32), 0o640, "group or others"),
+    ("world-readable", os.urandom(32), 0o644, "group or others"),
+    ("all-zero", bytes(32), 0o600, "all zeros"),
+]
+
+
+@pytest.mark.parametrize("name, content, mode, expect", KEYS, ids=[k[0] for k in KEYS])
+def test_bad_signing_key(tmp_path, params, name, content, mode, expect):
+    key = tmp_path / "signing.key"
+    key.write_bytes(content)
+    key.chmod(mode)
+    code, line = refuse(["--signing-key", str(key), *params])
+    assert code == 2 and expect in line, line
+
+
+def test_as_a_process_too(tmp_path, params):
+    """The same from the command line: a missing config, a truncated table, a short key."""
+    code, line = refuse(["--config", str(tmp_path / "nope.yaml"), *params], process=True)
+    assert code == 2 and "cannot read" in line, line
+    code, line = refuse([*table(tmp_path, TABLE_TEXT[:len(TABLE_TEXT) // 3]), *params], process=True)
+    assert code == 2 and "table.yaml" in line, line
+    key = tmp_path / "short.key"
+    key.write_bytes(os.urandom(16))
+    key.chmod(0o600)
+    code, line = refuse(["--signing-key", str(key), *params], process=True)
+    assert code == 2 and "32 bytes" in line, line
+
+
+def test_missing_signing_key_and_a_directory(tmp_path, params):
+    code, line = refuse(["--signing-key", str(tmp_path / "none.key"), *params])
+    assert code == 2 and "cannot read signing key" in line, line
+    code, line = refuse(["--signing-key", str(tmp_path), *params])
+    assert code == 2 and "signing key" in line, line
+
+
+@pytest.mark.parametrize("which", ["plant", "gcs"])
+def test_port_in_use(tmp_path, params, which):
+    busy = Listener()  # someone else holds the port, and would hear anything sent to it
+    try:
+        url = f"udpin:127.0.0.1:{busy.port}"
+        code, line = refuse(params, process=True, **{which: url})
+        assert code == 1 and f"{which} link {url}" in line and "in use" in line, line
+        assert busy.heard() is None
+    finally:
+        busy.close()
+
+
+def test_bad_url_on_the_command_line(tmp_path, params):
+    code, line = refuse(params, plant="tcp:127.0.0.1:4560")
+    assert code == 2 and "--plant" in line, line
+    code, line = refuse(params, gcs="udpout:127.0.0.1:0")
+    assert code == 2 and "--gcs" in line, line
+    code, line = refuse(params, gcs=f"udpout:no-such-host.invalid:{free_udp_port()}")
+    assert code == 1 and "gcs link" in line, line
