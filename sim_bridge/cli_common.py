@@ -84,6 +84,13 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, x0_required: bool = 
     parser.add_argument("--x0", type=initial_state, required=x0_required,
                         default=None if x0_required else NAMED_INITIAL_CONDITIONS["chi0w"],
                         help=f"initial state X,Y,PSI[,U,V,R] in m, rad, m/s, rad/s, or one of: {names}")
+    add_plant_arguments(parser)
+
+
+def add_plant_arguments(parser: argparse.ArgumentParser, reach_radius: bool = True) -> None:
+    """The plant and horizon options of homing-eval: --target, --duration, --dt,
+    --current, --failed-side, --reach-radius (unless ``reach_radius=False``) and
+    --integrator (also used by homing-design, which has its own --arrival-radius)."""
     parser.add_argument("--target", type=pair, default=(0.0, 0.0),
                         help="recovery point X,Y in m, local NED (default: 0,0)")
     parser.add_argument("--duration", type=positive, default=1600.0,
@@ -93,8 +100,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, x0_required: bool = 
                         help="constant current VX,VY in m/s, inertial north/east (default: 0,0)")
     parser.add_argument("--failed-side", choices=SIDES, default=STARBOARD,
                         help="the thruster that failed (default: starboard)")
-    parser.add_argument("--reach-radius", type=positive, default=1.5,
-                        help="radius in m for the time to reach (default: 1.5)")
+    if reach_radius:
+        parser.add_argument("--reach-radius", type=positive, default=1.5,
+                            help="radius in m for the time to reach (default: 1.5)")
     parser.add_argument("--integrator", choices=INTEGRATORS, default="euler",
                         help="euler (the paper's scheme) or rk4 (4 substeps) (default: euler)")
 
@@ -116,4 +124,4 @@ def law_from_args(args: argparse.Namespace):
     return FourierLaw(row.theta, table.lower, table.upper, args.failed_side), row.lam
 
 
-__all__ = ["add_scenario_arguments", "scenario_from_args", "law_from_args", "CoefficientFileError"]
+__all__ = ["add_scenario_arguments", "add_plant_arguments", "scenario_from_args", "law_from_args", "CoefficientFileError"]

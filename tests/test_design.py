@@ -1,0 +1,385 @@
+"""homing-design (sim_bridge.design): the cost, the sample, saturation, the
+constraint, reproducibility, checkpoint and resume, the output schema and the
+executors' equality. Small samples and short horizons: the whole file runs in
+well under a minute."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import coeffs
+from firmware_py.coefficients import load_table
+from firmware_py.law import PORT, FourierLaw, ReferenceLaw, fourier_series
+from sim_bridge import design as D
+from sim_bridge.design_executors import DaskExecutor, LocalExecutor, chunk_bounds, make_executor
+from sim_bridge.evaluator import Scenario, simulate, standardised
+
+pytest.importorskip("cma", reason="homing-design's default optimiser needs cma (extras 'design' and 'test')")
+
+TABLE = load_table(coeffs.PAPER_TABLE)
+EXECUTOR = LocalExecutor()  # in-process
+
+
+def small(**changes) -> D.DesignSettings:
+    """8 starts within 12 m, 250 s horizon: ~10 ms per generation."""
+    base = dict(lambdas=[0.5], samples=8, seed=3, initial_radius=12.0, duration=250.0, max_evals=60)
+    base.update(changes)
+    return D.DesignSettings(**base)
+
+
+def strip_times(results):
+    """The results without wall/CPU times (the only thing allowed to differ between runs)."""
+    out = []
+    for r in results:
+        r = {k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")}
+        r["history"] = [h[:5] for h in r["history"]]
+        out.append(r)
+    return out
+
+
+# --------------------------------------------------------------------------- the problem
+
+def test_sample_is_section_4_1_and_seeded():
+    x0 = D.monte_carlo_sample(500, seed=11, radius=100.0)
+    assert x0.shape == (500, 6)
+    assert np.all((x0[:, 0] >= 0) & (x0[:, 0] < 100.0)) and np.all(x0[:, 1] == 0.0)
+    assert np.all((x0[:, 2] >= 0) & (x0[:, 2] < 2 * math.pi)) and np.all(x0[:, 3:] == 0.0)
+    assert x0[:, 0].max() > 95 and x0[:, 2].max() > 6.0  # uniform, not a fixed pattern
+    np.testing.assert_array_equal(x0, D.monte_carlo_sample(500, seed=11))
+    rng = np.random.Generator(np.random.PCG64(11)).random((500, 2))  # the documented recipe
+    np.testing.assert_array_equal(x0[:, 0], 100.0 * rng[:, 0])
+    np.testing.assert_array_equal(x0[:, 2], 2 * math.pi * rng[:, 1])
+    assert not np.array_equal(x0, D.monte_carlo_sample(500, seed=12))
+    shifted = D.monte_carlo_sample(50, seed=11, target=(5.0, -7.0))
+    np.testing.assert_allclose(shifted[:, :2] - [5.0, -7.0], x0[:50, :2], atol=1e-12)
+    with_current = D.monte_carlo_sample(200, seed=11, current=(0.0, -0.05))
+    assert np.all(np.hypot(with_current[:, 0], with_current[:, 1]) < 100.0)
+    assert np.ptp(with_current[:, 1]) > 50  # the bearing is sampled too
+
+
+def test_reference_start_is_the_reference_law_projected():
+    theta = D.reference_start(5)
+    assert theta[0] == pytest.approx(90.0)  # b0 / 2 = a0 = 45
+    law = ReferenceLaw()
+    alpha = np.linspace(-3.0, 3.0, 601)
+    exact = np.array([law.command(1.0, 0.0, a, 0.0, 0.0) for a in alpha])
+    approx = np.array([fourier_series(a, theta) for a in alpha])
+    assert np.sqrt(np.mean((exact - approx) ** 2)) < 4.0  # a square wave of +-15 about 45, 5 harmonics
+    assert np.corrcoef(exact, approx)[0, 1] > 0.95
+    assert not np.allclose(theta, TABLE.row(0.5).theta, atol=5.0)  # owes nothing to Table B.8
+
+
+@pytest.mark.parametrize("lam, side", [(0.3, "starboard"), (0.85, PORT)])
+def test_cost_is_the_scalar_evaluators_j_tot_std(lam, side):
+    settings = small(lambdas=[lam], failed_side=side, samples=5)
+    x0 = settings.sample()
+    thetas = np.array([TABLE.row(lam).theta, D.reference_start(5), np.zeros(11)])
+    problem = D.Problem(lam, x0, settings.scenario(), -60.0, 60.0, penalty=1.0)
+    costs = D.evaluate_population(problem, thetas, EXECUTOR)
+    for p, theta in enumerate(thetas):
+        expected, failures = [], 0
+        for start in x0:
+            scenario = Scenario(x0=tuple(start), duration=250.0, reach_radius=3.0, failed_side=side)
+            run = simulate(FourierLaw(tuple(theta), -60.0, 60.0, side), scenario, lam)
+            assert run.j_tot_std == pytest.approx(standardised(run.j_ise, run.j_e, lam)["j_tot_std"])
+            expected.append(run.j_tot_std)
+            failures += run.t_reach_s is None
+        np.testing.assert_allclose(costs.j_tot[p], expected, rtol=1e-9)
+        assert costs.worst[p] == pytest.approx(max(expected), rel=1e-9)
+        assert costs.mean[p] == pytest.approx(np.mean(expected), rel=1e-9)
+        assert costs.failures[p] == failures
+        penalty = 0.0 if failures == 0 else 1.0 * (1 + failures / len(x0))
+        assert costs.penalised[p] == pytest.approx(max(expected) + penalty, rel=1e-12)
+    # theta = 0: the vehicle never moves, so only the starts already inside 3 m arrive
+    outside = int(np.sum(np.hypot(x0[:, 0], x0[:, 1]) >= 3.0))
+    assert costs.failures[2] == outside > 0
+
+
+def test_saturation_is_enforced():
+    settings = small(samples=4)
+    x0 = settings.sample()
+    huge = np.zeros(11)
+    huge[0] = 1e7
+    huge[1:] = 3e5  # h far outside [-60, 60] for almost every alpha
+    flat = np.zeros(11)
+    flat[0] = 120.0  # h = 60 everywhere
+    problem = D.Problem(0.5, x0, settings.scenario(), -60.0, 60.0)
+    a = D.evaluate_population(problem, np.array([huge, flat]), EXECUTOR)
+    # every command of the huge law is clipped to one of the limits, as the scalar law does
+    for start, j_ise, j_e in zip(x0, a.arrays.j_ise[0], a.arrays.j_e[0]):
+        run = simulate(FourierLaw(tuple(huge), -60.0, 60.0), Scenario(x0=tuple(start), duration=250.0))
+        assert (j_ise, j_e) == pytest.approx((run.j_ise, run.j_e), rel=1e-9)
+    # other limits: --sat-max 30 with h >= 30 everywhere is the constant 30 law
+    problem30 = D.Problem(0.5, x0, settings.scenario(), -60.0, 30.0)
+    b = D.evaluate_population(problem30, np.array([flat, [60.0] + [0.0] * 10]), EXECUTOR)
+    np.testing.assert_array_equal(b.arrays.j_e[0], b.arrays.j_e[1])
+    assert np.all(b.arrays.j_e[0] < a.arrays.j_e[1])  # 30 draws less power than 60
+    unclipped = D.Problem(0.5, x0, settings.scenario(), -1e9, 1e9)
+    c = D.evaluate_population(unclipped, huge[None, :], EXECUTOR)
+    assert np.all(c.arrays.j_e[0] > 100 * a.arrays.j_e[0])  # so the limits did something
+
+
+def test_an_infeasible_theta_is_never_the_best():
+    state = D.LambdaState(lam=0.5, optimiser=None, start={})
+    x0 = small(samples=3, initial_radius=12.0).sample()
+    x0[:, 0] = np.maximum(x0[:, 0], 5.0)  # all outside the arrival radius
+    problem = D.Problem(0.5, x0, small().scenario())
+    good = D.reference_start(5)
+    costs = D.evaluate_population(problem, np.array([np.zeros(11), good]), EXECUTOR)
+    assert costs.failures[0] == 3 and costs.failures[1] == 0
+    # even if the infeasible one had the lower raw worst case, the feasible one wins
+    rigged = dataclasses.replace(costs, penalised=np.array([0.0, costs.penalised[1]]))
+    state.offer(np.array([np.zeros(11), good]), rigged)
+    assert state.best_feasible and np.array_equal(state.best_theta, good)
+
+
+def test_optional_margins_tighten_the_constraint():
+    t_reach = np.array([np.nan, 10.0, 200.0, 50.0])
+    final = np.array([1.0, 1.0, 1.0, 5.0])
+    assert D.feasibility_failures(t_reach, final).tolist() == [True, False, False, False]
+    assert D.feasibility_failures(t_reach, final, latest_arrival=100.0).tolist() == [True, False, True, False]
+    assert D.feasibility_failures(t_reach, final, final_radius=3.0).tolist() == [True, False, False, True]
+    settings = small(samples=6, latest_arrival=150.0, final_radius=2.5, max_evals=45)
+    r = D.design(settings, EXECUTOR)[0]
+    assert r["feasible"] and r["failures"] == 0
+    assert r["max_t_reach_s"] <= 150.0 and r["max_final_distance_m"] < 2.5
+
+
+@pytest.mark.parametrize("optimiser, popsize", [("cmaes", None), ("ga", 12)])
+def test_max_coefficient_is_a_box_on_every_candidate(optimiser, popsize, monkeypatch):
+    asked = []
+    real = D.evaluate_population
+
+    def spy(problem, thetas, executor):
+        asked.append(np.array(thetas))
+        return real(problem, thetas, executor)
+
+    monkeypatch.setattr(D, "evaluate_population", spy)
+    r = D.design(small(max_coefficient=25.0, optimiser=optimiser, popsize=popsize, max_evals=60), EXECUTOR)[0]
+    everything = np.vstack(asked)
+    assert len(everything) == r["evaluations"] and np.abs(everything).max() <= 25.0
+    assert r["start"]["theta"][0] == 25.0  # the reference start's b0 = 90, clipped
+    assert np.abs(everything).max() > 20.0  # the box is used, not just respected
+
+
+def test_no_feasible_theta_writes_no_table(tmp_path, capsys):
+    out, report = tmp_path / "t.yaml", tmp_path / "r.json"
+    code = D.main(["--samples", "3", "--initial-radius", "12", "--duration", "100", "--arrival-radius", "0.001",
+                   "--max-evals", "12", "--output", str(out), "--report", str(report), "--quiet"])
+    assert code == 1 and not out.exists()
+    assert "no feasible theta" in capsys.readouterr().err
+    assert json.loads(report.read_text())["results"][0]["feasible"] is False
+
+
+# --------------------------------------------------------------------------- the loop
+
+@pytest.mark.parametrize("optimiser, popsize", [("cmaes", None), ("ga", 12)])
+def test_same_seed_same_result(optimiser, popsize):
+    settings = small(optimiser=optimiser, popsize=popsize)
+    first = D.design(dataclasses.replace(settings), EXECUTOR)
+    np.random.seed(12345)  # the caller's global stream must not matter
+    again = D.design(dataclasses.replace(settings), EXECUTOR)
+    assert strip_times(first) == strip_times(again)
+    other = D.design(dataclasses.replace(settings, seed=4), EXECUTOR)
+    assert other[0]["theta"] != first[0]["theta"]
+    r = first[0]
+    assert r["evaluations"] <= 60 and r["stop"] == "max-evals" and r["feasible"]
+    # the best is the start (evaluated first) or better, and is the history's last best
+    assert r["worst_j_tot_std"] <= r["history"][0][2]
+    assert r["history"][-1][2] == pytest.approx(r["worst_j_tot_std"], abs=0)
+
+
+@pytest.mark.parametrize("optimiser", ["cmaes", "ga"])
+def test_resume_after_an_interruption_gives_the_uninterrupted_result(tmp_path, optimiser):
+    settings = small(lambdas=[0.2, 0.7], optimiser=optimiser, popsize=10, max_evals=81)
+    reference = D.design(dataclasses.replace(settings), EXECUTOR)
+    checkpoint = tmp_path / "run.ckpt"
+    calls = []
+
+    def interrupt(state, costs, s):
+        calls.append(state.generations)
+        if state.lam == 0.7 and state.generations == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        D.design(dataclasses.replace(settings), EXECUTOR, str(checkpoint), progress=interrupt)
+    saved = D.load_checkpoint(checkpoint)
+    assert [r["lambda"] for r in saved["done"]] == [0.2] and saved["current"].generations == 3
+    np.random.seed(7)
+    resumed = D.design(D.DesignSettings(**saved["settings"]), EXECUTOR, str(checkpoint), resume=saved)
+    assert strip_times(resumed) == strip_times(reference)
+    finished = D.load_checkpoint(checkpoint)
+    assert finished["current"] is None and len(finished["done"]) == 2
+
+
+def test_resume_from_the_command_line_with_a_larger_budget(tmp_path):
+    checkpoint = tmp_path / "c.ckpt"
+    settings = small(max_evals=78)
+    longer = D.design(dataclasses.replace(settings), EXECUTOR)
+
+    def interrupt(state, costs, s):
+        if state.evaluations >= 34:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        D.design(dataclasses.replace(settings, max_evals=34), EXECUTOR, str(checkpoint), progress=interrupt)
+    assert D.load_checkpoint(checkpoint)["current"].evaluations == 34
+    report = tmp_path / "r.json"
+    assert D.main(["--resume", str(checkpoint), "--max-evals", "78", "--quiet", "--report", str(report)]) == 0
+    resumed = json.loads(report.read_text())["results"]
+    assert resumed[0]["evaluations"] == 78
+    assert resumed[0]["theta"] == longer[0]["theta"]
+    assert [h[:5] for h in resumed[0]["history"]] == [h[:5] for h in longer[0]["history"]]
+
+
+def test_cma_restarts_from_the_best_with_twice_the_population(monkeypatch):
+    def stop_after_two(self):  # as if cma's tolfun fired after 2 generations of each instance
+        return "cma:tolfun" if self.es.countiter >= 2 else None
+
+    monkeypatch.setattr(D.CMAES, "stop", stop_after_two)
+    r = D.design(small(max_evals=200, restarts=2), EXECUTOR)[0]
+    assert [x["popsize"] for x in r["restarts"]] == [22, 44]
+    assert [x["evaluations"] for x in r["restarts"]] == [1 + 2 * 11, 1 + 2 * 11 + 2 * 22]
+    assert r["stop"] == "cma:tolfun" and r["evaluations"] == 1 + 22 + 44 + 88
+    none = D.design(small(max_evals=200), EXECUTOR)[0]
+    assert none["restarts"] == [] and none["evaluations"] == 23
+
+
+def test_warm_start_begins_at_the_table_row_and_never_ends_worse():
+    settings = small(lambdas=[0.5, 0.62], warm_start=str(coeffs.PAPER_TABLE), max_evals=34)
+    results = D.design(settings, EXECUTOR)
+    for r, lam in zip(results, (0.5, 0.6)):  # 0.62 is not in the table: the nearest row
+        row = TABLE.row(lam)
+        assert r["start"]["kind"] == "warm" and r["start"]["lambda"] == lam
+        assert r["start"]["theta"] == list(row.theta)
+        start_cost = D.evaluate_theta(row.theta, r["lambda"], settings.sample(), settings, EXECUTOR)
+        assert r["history"][0][2] == pytest.approx(start_cost["worst_j_tot_std"], abs=0)
+        assert r["worst_j_tot_std"] <= start_cost["worst_j_tot_std"]
+
+
+def test_sweep_chains_from_the_previous_lambda():
+    results = D.design(small(lambdas=[0.3, 0.4], max_evals=23), EXECUTOR)
+    assert results[0]["start"]["kind"] == "cold"
+    assert results[1]["start"] == {**results[1]["start"], "kind": "chained", "lambda": 0.3}
+    assert results[1]["start"]["theta"] == results[0]["theta"]
+
+
+def test_progress_line_per_generation(capsys):
+    settings = small(max_evals=34, time_budget=60.0)
+    D.design(settings, EXECUTOR, progress=D.progress_printer())
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 + 3  # the start, then 3 generations of 11
+    for word in ("best", "median", "evals/s", "left"):
+        assert word in lines[-1]
+
+
+# --------------------------------------------------------------------------- output
+
+def test_output_table_loads_and_reproduces_its_costs(tmp_path):
+    out, report, plots = tmp_path / "designed.yaml", tmp_path / "report.json", tmp_path / "plots"
+    code = D.main(["--lambda", "0.2,0.8", "--samples", "6", "--seed", "5", "--initial-radius", "12",
+                   "--duration", "250", "--order", "3", "--sat-min", "-50", "--sat-max", "55",
+                   "--max-evals", "30", "--output", str(out), "--report", str(report), "--quiet",
+                   "--compare", str(coeffs.PAPER_TABLE), "--heldout", "10", "--plots", str(plots)])
+    assert code == 0
+    table = load_table(out)  # the service's loader
+    assert table.series_order == 3 and table.lambdas == (0.2, 0.8)
+    assert (table.lower, table.upper) == (-50.0, 55.0)
+    assert table.scenario["horizon_s"] == 250.0 and table.scenario["arrival_radius_m"] == 3.0
+    for key in ("source", "optimiser", "cost", "sample", "command", "date"):
+        assert key in table.provenance
+    rep = json.loads(report.read_text())
+    settings = D.DesignSettings(**rep["settings"])
+    for row, result in zip(table.rows, rep["results"]):
+        assert len(row.theta) == 7
+        prov = row.extra["provenance"]
+        for key in ("lambda", "seed", "sample_size", "optimiser", "worst_case_j_tot_std", "date", "scenario"):
+            assert key in prov
+        assert prov["seed"] == 5 and prov["sample_size"] == 6
+        again = D.evaluate_theta(row.theta, row.lam, settings.sample(), settings, EXECUTOR)
+        assert again["worst_j_tot_std"] == result["worst_j_tot_std"]  # exactly: theta round-trips
+        assert result["heldout"]["samples"] == 10 and result["compare"]["sample"]["samples"] == 6
+        assert result["failures"] == 0 and result["max_t_reach_s"] < 250.0
+    if importlib.util.find_spec("matplotlib") is not None:  # extra 'plot'
+        assert (plots / "pareto.png").stat().st_size > 10_000 and (plots / "actions.png").exists()
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--lambda", "0.5"], "budget"),
+    (["--lambda", "1.5", "--max-evals", "5"], "--lambda"),
+    (["--sat-min", "60", "--sat-max", "-60", "--max-evals", "5"], "--sat-min"),
+    (["--max-evals", "5", "--warm-start", "/no/such.yaml"], "/no/such.yaml"),
+    (["--max-evals", "0"], "--max-evals"),
+    (["--resume", "/no/such.ckpt"], "/no/such.ckpt"),
+    (["--max-evals", "5", "--failed-side", "bow"], "--failed-side"),
+])
+def test_bad_arguments_exit_2_with_one_line(args, fragment, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        D.main(args)
+    assert exit_info.value.code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0]
+
+
+# --------------------------------------------------------------------------- executors
+
+def test_chunks_cover_every_trajectory_once():
+    for count, chunks in ((0, 3), (1, 4), (10, 3), (1100, 2), (7, 7)):
+        bounds = chunk_bounds(count, chunks)
+        assert bounds[0][0] == 0 and bounds[-1][1] == count
+        assert all(a[1] == b[0] for a, b in zip(bounds, bounds[1:]))
+
+
+def _executor_inputs():
+    settings = small(samples=5)
+    thetas = np.array([TABLE.row(0.5).theta, D.reference_start(5), np.zeros(11)])
+    return thetas, settings.sample(), settings.scenario()
+
+
+def _assert_same(a, b):
+    for name in ("j_ise", "j_e", "t_reach_s", "final_distance_m"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))  # bit for bit (NaN == NaN)
+
+
+def test_local_processes_equal_in_process():
+    thetas, x0, scenario = _executor_inputs()
+    expected = EXECUTOR.map_costs(thetas, x0, scenario, -60.0, 60.0)
+    assert np.isnan(expected.t_reach_s[2]).any() and not np.isnan(expected.t_reach_s[0]).any()  # NaNs too
+    with LocalExecutor(workers=2) as pool:
+        _assert_same(pool.map_costs(thetas, x0, scenario, -60.0, 60.0), expected)
+
+
+def test_dask_local_cluster_equals_local():
+    pytest.importorskip("distributed", reason="dask[distributed] not installed (extra 'dask')")
+    thetas, x0, scenario = _executor_inputs()
+    expected = EXECUTOR.map_costs(thetas, x0, scenario, -60.0, 60.0)
+    settings = small(max_evals=34)
+    local_run = D.design(dataclasses.replace(settings), EXECUTOR)
+    with DaskExecutor(workers=2) as dask:  # a LocalCluster of 2 single-threaded processes
+        assert dask.workers == 2
+        _assert_same(dask.map_costs(thetas, x0, scenario, -60.0, 60.0), expected)
+        dask_run = D.design(dataclasses.replace(settings), dask)
+        with make_executor("dask", scheduler=dask.address) as by_address:  # --scheduler ADDRESS
+            _assert_same(by_address.map_costs(thetas, x0, scenario, -60.0, 60.0), expected)
+    assert strip_times(dask_run) == strip_times(local_run)
+
+
+def test_checkpoint_is_written_atomically(tmp_path, monkeypatch):
+    path = tmp_path / "x.ckpt"
+    D.save_checkpoint(path, {"format": D.CHECKPOINT_FORMAT, "n": 1})
+
+    def broken_dump(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pickle, "dump", broken_dump)
+    with pytest.raises(OSError):
+        D.save_checkpoint(path, {"format": D.CHECKPOINT_FORMAT, "n": 2})
+    monkeypatch.undo()
+    assert D.load_checkpoint(path)["n"] == 1  # the previous checkpoint survives
