@@ -171,18 +171,6 @@ def test_signing_key_must_be_a_regular_file_owned_by_us(tmp_path):
 
 # --- the real service -------------------------------------------------------------------
 
-@pytest.fixture
-def start(tmp_path):
-    services: list[Service] = []
-
-    def _start(*args: str, config: str | None = None, **kw) -> Service:
-        s = Service(tmp_path, list(args), config, **kw)
-        services.append(s)
-        return s
-
-    yield _start
-    for s in services:
-        s.close()
 
 
 def gcs_address(s: Service):

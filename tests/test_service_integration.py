@@ -22,7 +22,7 @@ import pytest
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import PORT, STARBOARD, FourierLaw
 from firmware_py.params import registry
-from helpers_mavlink import ROOT, Link, Service, as_sent, f32, free_udp_port, mavlink
+from helpers_mavlink import ROOT, Link, as_sent, f32, free_udp_port, mavlink
 
 pytestmark = pytest.mark.sitl
 
@@ -32,18 +32,6 @@ ACCEPTED, DENIED = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_DENIED
 REAL32, INT32 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32
 
 
-@pytest.fixture
-def start(tmp_path):
-    services: list[Service] = []
-
-    def _start(*args: str, config: str | None = None, **kw) -> Service:
-        s = Service(tmp_path, list(args), config, **kw)
-        services.append(s)
-        return s
-
-    yield _start
-    for s in services:
-        s.close()
 
 
 def law_command(x, y, psi, lam=0.5, side=STARBOARD, home=(0.0, 0.0)):
