@@ -213,13 +213,16 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_result(tmp_path, o
     saved = D.load_checkpoint(checkpoint)
     assert [r["lambda"] for r in saved["done"]] == [0.2] and saved["current"].generations == 3
     np.random.seed(7)
-    resumed = D.design(D.DesignSettings(**saved["settings"]), EXECUTOR, str(checkpoint), resume=saved)
+    seen = []
+    resumed = D.design(D.DesignSettings(**saved["settings"]), EXECUTOR, str(checkpoint), resume=saved,
+                       progress=lambda state, costs, s: seen.append((state.lam, state.generations)))
+    assert seen[0] == (0.7, 4)  # it continued: lambda 0.2 and 3 generations of 0.7 were not redone
     assert strip_times(resumed) == strip_times(reference)
     finished = D.load_checkpoint(checkpoint)
     assert finished["current"] is None and len(finished["done"]) == 2
 
 
-def test_resume_from_the_command_line_with_a_larger_budget(tmp_path):
+def test_resume_from_the_command_line_with_a_larger_budget(tmp_path, monkeypatch):
     checkpoint = tmp_path / "c.ckpt"
     settings = small(max_evals=78)
     longer = D.design(dataclasses.replace(settings), EXECUTOR)
@@ -232,7 +235,11 @@ def test_resume_from_the_command_line_with_a_larger_budget(tmp_path):
         D.design(dataclasses.replace(settings, max_evals=34), EXECUTOR, str(checkpoint), progress=interrupt)
     assert D.load_checkpoint(checkpoint)["current"].evaluations == 34
     report = tmp_path / "r.json"
+    calls = []
+    real = D.evaluate_population
+    monkeypatch.setattr(D, "evaluate_population", lambda *a: calls.append(len(a[1])) or real(*a))
     assert D.main(["--resume", str(checkpoint), "--max-evals", "78", "--quiet", "--report", str(report)]) == 0
+    assert calls == [11, 11, 11, 11]  # from 34 to 78 evaluations, nothing redone
     resumed = json.loads(report.read_text())["results"]
     assert resumed[0]["evaluations"] == 78
     assert resumed[0]["theta"] == longer[0]["theta"]
