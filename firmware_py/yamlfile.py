@@ -19,4 +19,5 @@ def read_yaml(path: str | Path, error: type[Exception]) -> Any:
     except yaml.YAMLError as failure:
         mark = getattr(failure, "problem_mark", None)
         at = f"line {mark.line + 1}" if mark is not None else "file"
-        raise error(f"{path}: {at}: not valid YAML ({getattr(failure, 'problem', None) or failure})") from None
+        what = " ".join(str(getattr(failure, "problem", None) or failure).split())  # PyYAML's text spans lines
+        raise error(f"{path}: {at}: not valid YAML ({what})") from None

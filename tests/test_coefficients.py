@@ -91,6 +91,11 @@ def test_unreadable_truncated_and_non_mapping_files(tmp_path):
         load_table(truncated)
     with pytest.raises(CoefficientFileError, match="top level"):
         load_table(write(tmp_path, "- 1\n- 2\n", "list.yaml"))
+    # PyYAML's reader error spans two lines; the message stays on one, naming the character
+    with pytest.raises(CoefficientFileError) as failure:
+        load_table(write(tmp_path, "schema: homing-coefficients/1\nname: \x07\n", "bell.yaml"))
+    message = str(failure.value)
+    assert "\n" not in message and "not valid YAML" in message and "#x0007" in message
 
 
 def test_extra_row_fields_are_kept():
