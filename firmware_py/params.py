@@ -132,11 +132,29 @@ class ParamStore:
 
 # --- persistence -----------------------------------------------------------
 
+#: write_atomic's temporaries: ``.tmp-<name>.<random>`` beside the file.
+TEMP_PREFIX = ".tmp-"
+
+
+def remove_stale_temporaries(path: str | Path) -> list[Path]:
+    """Delete what a write_atomic killed mid-write left beside ``path`` (the file
+    itself is intact: the rename never happened). Call before the first write."""
+    path = Path(path)
+    removed = []
+    for stale in path.parent.glob(f"{TEMP_PREFIX}{path.name}.*"):
+        try:
+            stale.unlink()
+            removed.append(stale)
+        except OSError:
+            pass
+    return removed
+
+
 def write_atomic(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically: temp file in the same folder, fsync, rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{path.name}.", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as stream:
             stream.write(text)

@@ -203,6 +203,9 @@ def prepare(args: argparse.Namespace):
     except ParamError as error:
         raise StartupError(str(error), 2) from None
     armed_path = state_file(config.param_file)
+    for path in (config.param_file, armed_path, signing_state_file(config.param_file)):
+        for stale in params_mod.remove_stale_temporaries(path):
+            log.info("%s: removed (left by an interrupted write)", stale)
 
     def persist_armed(armed: bool) -> None:
         params_mod.write_atomic(armed_path, f"armed: {'true' if armed else 'false'}\n")

@@ -136,3 +136,7 @@ def test_a_crash_while_writing_the_parameters_loses_nothing(tmp_path):
         assert values.get("FTC_FAIL_SIDE", 1) == (2 if i % 2 else 1)
         seen.add(i // 10_000)
     assert len(seen) >= 10  # most kills came after the run had written (and was rewriting) the file
+    # what the kills left beside it is what the service removes at start, and nothing else
+    left = {p.name for p in tmp_path.iterdir()} - {"params.yaml"}
+    removed = {p.name for p in params_mod.remove_stale_temporaries(path)}
+    assert removed == left and sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml"]

@@ -149,6 +149,20 @@ def test_write_atomic_replaces_whole_file(tmp_path):
     assert path.read_text() == "new\n" and os.listdir(tmp_path) == ["f.txt"]
 
 
+def test_stale_temporaries_of_an_interrupted_write_are_removed(tmp_path):
+    path = tmp_path / "params.yaml"
+    P.write_atomic(path, "kept\n")
+    stale = [tmp_path / f"{P.TEMP_PREFIX}params.yaml.{suffix}" for suffix in ("a1b2c3d4", "zz")]
+    for p in stale:
+        p.write_text("half a fi")
+    others = [tmp_path / "params.state.yaml", tmp_path / f"{P.TEMP_PREFIX}params.state.yaml.x1"]
+    for p in others:
+        p.write_text("x\n")
+    assert sorted(P.remove_stale_temporaries(path)) == sorted(stale)
+    assert path.read_text() == "kept\n" and all(p.exists() for p in others)  # another file's are its own
+    assert P.remove_stale_temporaries(path) == []
+
+
 # --- configuration --------------------------------------------------------
 
 def test_config_defaults(monkeypatch, tmp_path):

@@ -112,8 +112,12 @@ def test_parameter_list_set_reject_and_persistence_across_restart(start, tmp_pat
     assert s.gcs.wait("PARAM_VALUE").param_id == "FTC_HOME_Y"
     assert s.terminate() == 0
 
+    # a write killed mid-way leaves a temporary beside the file; the next start removes it
+    stale = s.param_file.with_name(f".tmp-{s.param_file.name}.k1ll3d")
+    stale.write_text("schema: homing-contr")
     s2 = start(param_file=s.param_file)
     s2.connect_gcs()
+    assert not stale.exists()
     assert s2.param("FTC_HOME_X").param_value == 12.5
     assert s2.param("FTC_FAIL_SIDE").param_value == 2
     assert s2.param("FTC_LAMBDA").param_value == f32(0.95)
