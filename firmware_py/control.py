@@ -117,8 +117,17 @@ class NavSample:
     r: float = 0.0
 
 
-def _finite_or_zero(value: float) -> float:
-    return value if math.isfinite(value) else 0.0
+#: Beyond these an unused field is a sensor or encoding fault, not a measurement: it is
+#: reported as unknown (0) rather than streamed on to the ground station. MEDUSA moves at
+#: about 1 m/s and turns at well under 1 rad/s; 11 km is the deepest sea.
+MAX_PLAUSIBLE_SPEED = 20.0  # m/s
+MAX_PLAUSIBLE_YAW_RATE = 10.0  # rad/s
+MAX_PLAUSIBLE_DEPTH = 11_000.0  # m
+
+
+def _finite_or_zero(value: float, limit: float = math.inf) -> float:
+    """Unknown (non-finite, or beyond a plausible ``limit``) -> 0."""
+    return value if math.isfinite(value) and abs(value) <= limit else 0.0
 
 
 def check_position(x: float, y: float) -> str | None:
@@ -151,8 +160,9 @@ def check_odometry(odo: Odometry) -> NavSample | str:
     if not 0.81 <= norm2 <= 1.21:  # |q| in [0.9, 1.1]
         return OUT_OF_RANGE
     # z and the velocities are not used by the law: unknown (NaN) is allowed.
-    return NavSample(odo.t, odo.x, odo.y, odo.psi, _finite_or_zero(odo.z),
-                     _finite_or_zero(odo.u), _finite_or_zero(odo.v), _finite_or_zero(odo.r))
+    return NavSample(odo.t, odo.x, odo.y, odo.psi, _finite_or_zero(odo.z, MAX_PLAUSIBLE_DEPTH),
+                     _finite_or_zero(odo.u, MAX_PLAUSIBLE_SPEED), _finite_or_zero(odo.v, MAX_PLAUSIBLE_SPEED),
+                     _finite_or_zero(odo.r, MAX_PLAUSIBLE_YAW_RATE))
 
 
 class SampleOrder:
@@ -189,14 +199,15 @@ class NavFuser:
         problem = check_position(x, y)
         if problem:
             return problem
-        self.position = (t, x, y, _finite_or_zero(z), _finite_or_zero(vx), _finite_or_zero(vy))
+        self.position = (t, x, y, _finite_or_zero(z, MAX_PLAUSIBLE_DEPTH), _finite_or_zero(vx, MAX_PLAUSIBLE_SPEED),
+                         _finite_or_zero(vy, MAX_PLAUSIBLE_SPEED))
         return self._fuse(timeout)
 
     def on_attitude(self, t: float, yaw: float, yawspeed: float, timeout: float) -> NavSample | str | None:
         problem = check_yaw(yaw)
         if problem:
             return problem
-        self.attitude = (t, yaw, _finite_or_zero(yawspeed))
+        self.attitude = (t, yaw, _finite_or_zero(yawspeed, MAX_PLAUSIBLE_YAW_RATE))
         return self._fuse(timeout)
 
     def _fuse(self, timeout: float) -> NavSample | str | None:

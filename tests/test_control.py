@@ -84,6 +84,15 @@ def test_check_odometry_accepts_unknown_unused_fields_as_zero():
     sample = C.check_odometry(odo(z=math.nan, u=math.nan, v=math.inf, r=math.nan, q=(0.0, 0.0, 0.0, 1.05)))
     assert isinstance(sample, C.NavSample)
     assert (sample.z, sample.u, sample.v, sample.r) == (0.0, 0.0, 0.0, 0.0) and sample.x == 30.0
+    # absurd values (a fuzzed ODOMETRY had vx = 400 m/s) are unknown too; plausible ones pass
+    absurd = C.check_odometry(odo(z=-2.0e4, u=400.0, v=-25.0, r=12.0))
+    assert (absurd.z, absurd.u, absurd.v, absurd.r) == (0.0, 0.0, 0.0, 0.0)
+    fine = C.check_odometry(odo(z=-50.0, u=1.5, v=-0.3, r=0.4))
+    assert (fine.z, fine.u, fine.v, fine.r) == (-50.0, 1.5, -0.3, 0.4)
+    fuser = C.NavFuser()
+    fuser.on_attitude(1.0, 0.5, 50.0, 0.5)
+    fused = fuser.on_position(1.0, 3.0, 4.0, 1.0e5, 300.0, 0.2, 0.5)
+    assert (fused.z, fused.r) == (0.0, 0.0) and fused.u == pytest.approx(0.2 * math.sin(0.5)) and fused.x == 3.0
 
 
 def test_sample_order():
