@@ -3,7 +3,8 @@
     nice -n 19 python benchmarks/design_runs.py cold      # lambda 0.05, 0.50, 0.95 from a cold start, <= 10 min each
     nice -n 19 python benchmarks/design_runs.py warm      # the same, warm-started from Table B.8's rows
     nice -n 19 python benchmarks/design_runs.py strict    # as cold, arriving by 1400 s and within 3 m at T_f
-    nice -n 19 python benchmarks/design_runs.py sweep     # 0.05 ... 0.95 (strict), warm from the strict rows
+    nice -n 19 python benchmarks/design_runs.py validated # as strict, growing the sample from 1000 validation starts
+    nice -n 19 python benchmarks/design_runs.py sweep     # 0.05 ... 0.95 (validated), warm from the validated rows
     python benchmarks/design_runs.py summary              # markdown tables from the reports
     python benchmarks/design_runs.py verify               # recheck coeffs/designed_*.yaml independently
     nice -n 19 python benchmarks/design_runs.py all
@@ -33,6 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DONE_LAMBDAS = "0.05,0.5,0.95"
 COMMON = ["--samples", "100", "--seed", "1", "--compare", "coeffs/table_b8.yaml", "--heldout", "1000",
           "--heldout-seed", "2", "--tol", "0"]
+VALIDATION = ["--validation", "1000", "--validation-seed", "3", "--augment", "5", "--validate-every", "20"]
 STRICT = ["--latest-arrival", "1400", "--final-radius", "3", "--max-coefficient", "120", "--restarts", "4"]
 
 
@@ -98,8 +100,19 @@ def step_strict(ns) -> int:
     return run(ns, "strict", args)
 
 
+def step_validated(ns) -> int:
+    """As strict, with scenario generation: every 20 generations and at convergence the incumbent is
+    checked on 1000 validation starts (seed 3, neither the sample nor the held-out starts); the starts
+    where the sample understates it join the design sample, 5 at a time."""
+    args = ["--lambda", DONE_LAMBDAS, "--no-chain", "--start", "reference", *COMMON, *STRICT, *VALIDATION,
+            "--max-evals", str(ns.cold_evals), "--time-budget", str(ns.cold_time),
+            "--output", "coeffs/designed_cmaes_n5_validated.yaml", "--name", "designed-cmaes-n5-validated"]
+    return run(ns, "validated", args)
+
+
 def step_sweep(ns) -> int:
-    args = ["--lambda", "sweep", "--warm-start", "coeffs/designed_cmaes_n5_cold_strict.yaml", *COMMON, *STRICT,
+    args = ["--lambda", "sweep", "--warm-start", "coeffs/designed_cmaes_n5_validated.yaml", *COMMON, *STRICT,
+            *VALIDATION,
             "--max-evals", str(ns.sweep_evals), "--time-budget", str(ns.sweep_time),
             "--output", "coeffs/designed_cmaes_n5.yaml", "--name", "designed-cmaes-n5",
             "--plots", "docs/design", "--predictions"]
@@ -113,7 +126,7 @@ def run(ns, name: str, args: list[str]) -> int:
 
 def summary(out: Path) -> str:
     lines = []
-    for name in ("cold", "warm", "strict", "sweep"):
+    for name in ("cold", "warm", "strict", "validated", "sweep"):
         path = out / f"{name}.json"
         if not path.exists():
             continue
@@ -131,17 +144,20 @@ def summary(out: Path) -> str:
             c = r.get("compare", {})
             cs, ch, cw = c.get("sample", {}), c.get("heldout", {}), c.get("chi0w", {})
             h = r.get("heldout", {})
+            base = r.get("sample", r)  # the 100 starts, without the validation starts the design added
             start = r["start"]["kind"] + ("" if "lambda" not in r["start"] else f" ({r['start']['lambda']:g})")
+            if r.get("added_starts"):
+                start += f", +{r['added_starts']} starts"
 
             def pair(a, b, fmt=".5f"):
                 return f"{a:{fmt}} / {b:{fmt}}" if a is not None and b is not None else "-"
             lines.append(
                 f"| {r['lambda']:.2f} | {start} | {r['evaluations']} | {r['wall_s']:.0f} | {r['stop']} | "
-                f"{pair(r['worst_j_tot_std'], cs.get('worst_j_tot_std'))} | "
+                f"{pair(base['worst_j_tot_std'], cs.get('worst_j_tot_std'))} | "
                 f"{pair(h.get('worst_j_tot_std'), ch.get('worst_j_tot_std'))} | "
                 f"{pair(h.get('mean_j_tot_std'), ch.get('mean_j_tot_std'))} | "
-                f"{r['failures']} / {h.get('failures', '-')} / {ch.get('failures', '-')} | "
-                f"{pair(r['max_t_reach_s'], cs.get('max_t_reach_s'), '.0f')} | "
+                f"{base['failures']} / {h.get('failures', '-')} / {ch.get('failures', '-')} | "
+                f"{pair(base['max_t_reach_s'], cs.get('max_t_reach_s'), '.0f')} | "
                 f"{pair(h.get('max_final_distance_m'), ch.get('max_final_distance_m'), '.2f')} | "
                 f"{pair(r['chi0w']['j_tot_std'], cw.get('j_tot_std'), '.4f')} |")
         lines.append("")
@@ -193,7 +209,7 @@ def verify(paths: list[str]) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("step", choices=("cold", "warm", "strict", "sweep", "summary", "verify", "all"))
+    parser.add_argument("step", choices=("cold", "warm", "strict", "validated", "sweep", "summary", "verify", "all"))
     parser.add_argument("--tables", nargs="*", default=None,
                         help="verify: tables to check (default: coeffs/designed_*.yaml)")
     parser.add_argument("--out", type=Path, default=Path("/tmp/homing-design-runs"))
@@ -209,7 +225,8 @@ def main(argv=None) -> int:
     if ns.step == "verify":
         print(verify(ns.tables or sorted(str(p) for p in (ROOT / "coeffs").glob("designed_*.yaml"))))
         return 0
-    steps = {"cold": step_cold, "warm": step_warm, "strict": step_strict, "sweep": step_sweep}
+    steps = {"cold": step_cold, "warm": step_warm, "strict": step_strict, "validated": step_validated,
+             "sweep": step_sweep}
     for name in (list(steps) if ns.step == "all" else [ns.step] if ns.step in steps else []):
         code = steps[name](ns)
         if code:

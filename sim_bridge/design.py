@@ -37,6 +37,15 @@ with the same lambda, else the nearest). In a sweep each lambda after the
 first starts from the previous lambda's result (Section 4.1), unless
 --no-chain.
 
+Validation (--validation N, off by default): the worst case over 100 starts
+understates the worst case over Omega. Every --validate-every generations, and
+before a lambda ends, the incumbent is evaluated on N fresh starts (round k of
+a validation sample seeded by --validation-seed and k); those where it breaks
+the constraint, then those costlier than the sample's worst case, join the
+design sample (--augment at a time), and the optimisation goes on over the
+grown sample: a cutting-plane (scenario generation) treatment of the min-max.
+The held-out starts of --heldout stay out of it.
+
 Checkpoint: after every generation the whole state (sample, settings,
 optimiser, finished lambdas) is written atomically to --checkpoint;
 ``--resume FILE`` continues where it stopped and ends with the same result as
@@ -103,6 +112,11 @@ def monte_carlo_sample(count: int, seed: int, radius: float = 100.0, target: Seq
     states[:, 1] = target[1] + distance * np.sin(bearing)
     states[:, 2] = 2.0 * math.pi * draws[:, 1]
     return states
+
+
+def validation_round_seed(seed: int, round_: int) -> int:
+    """The PCG64 seed of validation round ``round_`` (sim_bridge.design's validation)."""
+    return int(np.random.SeedSequence([seed, round_]).generate_state(1)[0])
 
 
 def reference_start(order: int, points: int = 4096) -> np.ndarray:
@@ -371,6 +385,10 @@ class DesignSettings:
     restarts: int = 0  # CMA-ES: when cma stops on its own, restart from the best with twice the population
     max_coefficient: float | None = None  # box |theta_k| <= this; None: unbounded
     backend: str = "auto"
+    validation: int = 0  # starts of each validation round (0: none); see validate_and_augment
+    validation_seed: int | None = None  # None: seed + 2 (seed + 1 is the held-out default)
+    augment: int = 5  # validation starts added to the design sample per round, at most
+    validate_every: int = 20  # generations between validations
 
     def validate(self) -> None:
         if not self.lambdas or not all(0.0 < lam < 1.0 for lam in self.lambdas):
@@ -389,6 +407,11 @@ class DesignSettings:
             raise ValueError(f"--latest-arrival must be in (0, T_f = {self.duration:g}], got {self.latest_arrival}")
         if self.max_evals is None and self.max_generations is None and self.time_budget is None:
             raise ValueError("give a budget: --max-evals, --max-generations and/or --time-budget")
+        if self.validation < 0 or self.augment < 1 or self.validate_every < 1:
+            raise ValueError(f"need --validation >= 0, --augment >= 1 and --validate-every >= 1, got "
+                             f"{self.validation}, {self.augment}, {self.validate_every}")
+        if self.validation and self.validation_seed_value() == self.seed:
+            raise ValueError(f"--validation-seed must differ from --seed ({self.seed})")
         self.scenario()  # validates the plant options
 
     def scenario(self) -> Scenario:
@@ -418,6 +441,14 @@ class DesignSettings:
     def sample(self) -> np.ndarray:
         return monte_carlo_sample(self.samples, self.seed, self.initial_radius, self.target, self.current)
 
+    def validation_seed_value(self) -> int:
+        return self.seed + 2 if self.validation_seed is None else self.validation_seed
+
+    def validation_sample(self, round_: int) -> np.ndarray:
+        """Round ``round_``'s fresh starts (each validation draws new ones: more of Omega is seen)."""
+        return monte_carlo_sample(self.validation, validation_round_seed(self.validation_seed_value(), round_),
+                                  self.initial_radius, self.target, self.current)
+
     def optimiser_seed(self, lam: float) -> int:
         """Per lambda, independent of its position in the list."""
         return int(np.random.SeedSequence([self.seed, int(round(lam * 1e6))]).generate_state(1)[0])
@@ -442,6 +473,17 @@ class LambdaState:
     last_generation_s: float = 0.0
     stop: str | None = None
     restarts: list = field(default_factory=list)  # [{evaluations, reason, popsize}]
+    added: list = field(default_factory=list)  # [round, index] of the validation starts now in the design sample
+    added_starts: np.ndarray | None = None  # (len(added), 6) those starts
+    validations: list = field(default_factory=list)  # one record per validation (see validate_and_augment)
+    tol_from: int = 0  # the tolerance window starts here in history (reset when the sample grows)
+
+    def rescore(self, theta: np.ndarray, costs: Costs) -> None:
+        """The incumbent on a changed sample: its new cost replaces the old, better or not."""
+        self.best_theta = np.array(theta, dtype=float)
+        self.best_penalised, self.best_feasible = float(costs.penalised[0]), bool(costs.failures[0] == 0)
+        a = costs.arrays
+        self.best_arrays = np.stack([a.j_ise[0], a.j_e[0], a.t_reach_s[0], a.final_distance_m[0]])
 
     def offer(self, thetas: np.ndarray, costs: Costs) -> None:
         """Keep the best: feasible beats infeasible, then the lower (penalised) cost."""
@@ -463,7 +505,7 @@ def _stop_reason(state: LambdaState, settings: DesignSettings) -> str | None:
     if settings.time_budget is not None and state.wall_s + state.last_generation_s > settings.time_budget:
         return "time-budget"
     k = settings.stall_generations
-    if settings.tol > 0 and k and len(state.history) > k:
+    if settings.tol > 0 and k and len(state.history) - state.tol_from > k:
         if state.history[-1 - k][2] - state.history[-1][2] < settings.tol:
             return f"tolerance ({settings.tol:g} over {k} generations)"
     return state.optimiser.stop()
@@ -536,17 +578,60 @@ def _new_state(settings: DesignSettings, lam: float, done: list[dict]) -> Lambda
     return state
 
 
-def _restart(state: LambdaState, settings: DesignSettings) -> None:
-    """IPOP-style: a fresh CMA-ES from the best theta, initial step again, twice the population."""
-    popsize = 2 * state.optimiser.popsize
-    state.restarts.append({"evaluations": state.evaluations, "reason": state.stop, "popsize": popsize})
+def _restart(state: LambdaState, settings: DesignSettings, double: bool = True) -> None:
+    """IPOP-style: a fresh CMA-ES from the best theta, initial step again, twice the population
+    (the same population when the restart is because the sample grew)."""
+    popsize = (2 if double else 1) * state.optimiser.popsize
+    state.restarts.append({"evaluations": state.evaluations, "reason": state.stop, "popsize": popsize,
+                           "sample_grew": not double})
     seed = settings.optimiser_seed(state.lam) + len(state.restarts)
     state.optimiser = make_optimiser(settings.optimiser, state.best_theta, state.start["sigma0"], seed, popsize,
                                      bound=settings.max_coefficient)
     state.stop = None
 
 
+#: Stops that end a lambda whatever a validation finds: the budget is spent.
+BUDGET_STOPS = ("max-evals", "max-generations", "time-budget")
+
+
+def design_sample(x0: np.ndarray, state: LambdaState) -> np.ndarray:
+    """The starts this lambda is optimised on: the Monte Carlo sample, then the validation starts added."""
+    if state.added_starts is None:
+        return x0
+    return np.concatenate([x0, state.added_starts])
+
+
+def validate_and_augment(state: LambdaState, settings: DesignSettings, problem: Problem, executor: Executor,
+                         allowed: bool = True) -> bool:
+    """Scenario generation for the min-max (22): the worst case over a finite sample
+    understates the worst case over Omega, and most where a set creeps in slowly.
+    Evaluate the incumbent on the next round of fresh validation starts; the starts where
+    it breaks the constraint, then those costlier than the sample's worst case
+    (costliest first), up to settings.augment of them, join the design sample.
+    Returns True if the sample grew (never when ``allowed`` is False: then it only records)."""
+    round_ = len(state.validations)
+    validation = settings.validation_sample(round_)
+    a = executor.map_costs(state.best_theta[None, :], validation, problem.scenario, problem.lower, problem.upper)
+    tot = j_tot_std(a.j_ise[0], a.j_e[0], state.lam)
+    broken = feasibility_failures(a.t_reach_s[0], a.final_distance_m[0], problem.latest_arrival,
+                                  problem.final_radius)
+    sample_worst = float(j_tot_std(state.best_arrays[0], state.best_arrays[1], state.lam).max())
+    understated = broken | (tot > sample_worst)
+    order = sorted((k for k in range(len(tot)) if understated[k]), key=lambda k: (not broken[k], -tot[k]))
+    chosen = [int(k) for k in order[:settings.augment]] if allowed else []
+    state.validations.append({
+        "round": round_, "generation": state.generations, "evaluations": state.evaluations, "samples": int(len(tot)),
+        "broken": int(broken.sum()), "above_sample_worst": int((tot > sample_worst).sum()),
+        "worst_j_tot_std": float(tot.max()), "sample_worst_j_tot_std": sample_worst, "added": chosen})
+    if chosen:
+        state.added.extend([round_, k] for k in chosen)
+        rows = validation[chosen]
+        state.added_starts = rows if state.added_starts is None else np.concatenate([state.added_starts, rows])
+    return bool(chosen)
+
+
 def _result_record(state: LambdaState, settings: DesignSettings, x0: np.ndarray) -> dict:
+    """``x0`` is the design sample the incumbent was scored on (design_sample)."""
     j_ise, j_e, t_reach, final = state.best_arrays
     tot = j_tot_std(j_ise, j_e, state.lam)
     k = int(np.argmax(tot))
@@ -564,6 +649,8 @@ def _result_record(state: LambdaState, settings: DesignSettings, x0: np.ndarray)
         "evaluations": state.evaluations, "generations": state.generations,
         "wall_s": round(state.wall_s, 3), "cpu_s": round(state.cpu_s, 3), "stop": state.stop,
         "start": state.start, "restarts": state.restarts, "history": state.history,
+        "design_samples": int(len(x0)), "added_starts": len(state.added), "added": [list(a) for a in state.added],
+        "validations": state.validations,
     }
 
 
@@ -584,13 +671,25 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
         return {"format": CHECKPOINT_FORMAT, "settings": dataclasses.asdict(settings), "x0": x0,
                 "done": done, "current": state, "meta": meta or {}}
 
+    def problem_for(state: LambdaState) -> Problem:
+        return Problem(state.lam, design_sample(x0, state), scenario, settings.lower, settings.upper,
+                       settings.penalty, settings.latest_arrival, settings.final_radius)
+
+    def grow(state: LambdaState, problem: Problem, allowed: bool = True) -> Problem:
+        """Validate; if the sample grew, the incumbent is scored again on it."""
+        if not validate_and_augment(state, settings, problem, executor, allowed):
+            return problem
+        problem = problem_for(state)
+        state.rescore(state.best_theta, evaluate_population(problem, state.best_theta, executor))
+        state.tol_from = len(state.history)
+        return problem
+
     for lam in settings.lambdas:
         if any(abs(r["lambda"] - lam) < 1e-12 for r in done):
             continue
         if state is None or abs(state.lam - lam) > 1e-12:
             state = _new_state(settings, lam, done)
-        problem = Problem(lam, x0, scenario, settings.lower, settings.upper, settings.penalty,
-                          settings.latest_arrival, settings.final_radius)
+        problem = problem_for(state)
         # wall and CPU time of the whole loop (ask, evaluation, tell, checkpoint, progress line)
         wall_mark, cpu_mark = time.perf_counter(), time.process_time()
         while True:
@@ -599,7 +698,17 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
                 tell = False
             else:
                 state.stop = _stop_reason(state, settings)
-                if state.stop and state.stop.startswith("cma:") and len(state.restarts) < settings.restarts:
+                if state.stop and settings.validation:
+                    # before a lambda ends, validate; if the optimiser had only converged (the budget
+                    # is not spent) and the sample grew, go on from the incumbent
+                    added = len(state.added)
+                    problem = grow(state, problem, allowed=state.stop not in BUDGET_STOPS)
+                    if len(state.added) > added:
+                        if state.stop.startswith("cma:"):  # a converged CMA-ES starts afresh
+                            _restart(state, settings, double=False)
+                        state.stop = _stop_reason(state, settings)
+                ipop = sum(1 for r in state.restarts if not r.get("sample_grew"))
+                if state.stop and state.stop.startswith("cma:") and ipop < settings.restarts:
                     _restart(state, settings)
                     state.stop = _stop_reason(state, settings)
                 if state.stop:
@@ -610,6 +719,8 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
                 state.optimiser.tell(thetas, costs.penalised)
             state.offer(thetas, costs)
             state.evaluations += len(thetas)
+            if settings.validation and tell and (state.generations + 1) % settings.validate_every == 0:
+                problem = grow(state, problem)
             now, cpu_now = time.perf_counter(), time.process_time()
             state.last_generation_s = now - wall_mark
             state.wall_s += state.last_generation_s
@@ -624,7 +735,7 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
                 save_checkpoint(checkpoint, snapshot())
             if progress is not None:
                 progress(state, costs, settings)
-        done.append(_result_record(state, settings, x0))
+        done.append(_result_record(state, settings, problem.x0))
         state = None
         if checkpoint:
             save_checkpoint(checkpoint, snapshot())
@@ -644,6 +755,8 @@ def progress_printer(stream=None) -> ProgressHook:
             lefts.append((settings.max_generations - state.generations) * state.wall_s / state.generations)
         left = f"{max(0.0, min(lefts)):.0f} s" if lefts else "?"
         flag = "" if state.best_feasible else " (infeasible)"
+        if settings.validation:
+            flag += f" on {costs.j_tot.shape[1]} starts"
         print(f"lambda {state.lam:.2f} gen {state.generations:4d} evals {state.evaluations:6d}  "
               f"best {state.best_penalised:.5f}{flag}  gen best {costs.penalised.min():.5f} "
               f"median {np.median(costs.penalised):.5f}  {rate:.1f} evals/s  left {left}",
@@ -693,6 +806,7 @@ def augment_report(results: list[dict], settings: DesignSettings, executor: Exec
     table = load_table(compare) if compare else None
     for r in results:
         r["chi0w"] = chi0w_record(r["theta"], r["lambda"], settings, executor)
+        r["sample"] = evaluate_theta(r["theta"], r["lambda"], x0, settings, executor)  # without added starts
         if held is not None:
             r["heldout"] = evaluate_theta(r["theta"], r["lambda"], held, settings, executor)
         if table is not None:
@@ -722,13 +836,17 @@ def table_document(results: list[dict], settings: DesignSettings, name: str, com
             "lambda": r["lambda"],
             "theta": [float(v) for v in r["theta"]],
             "provenance": {
-                "lambda": r["lambda"], "seed": settings.seed, "sample_size": settings.samples,
+                "lambda": r["lambda"], "seed": settings.seed, "sample_size": r.get("design_samples", settings.samples),
                 "optimiser": r["optimiser"], "optimiser_seed": r["optimiser_seed"],
                 "worst_case_j_tot_std": round(r["worst_j_tot_std"], 6),
                 "mean_j_tot_std": round(r["mean_j_tot_std"], 6),
                 "evaluations": r["evaluations"], "generations": r["generations"],
                 "wall_s": round(r["wall_s"], 1), "stop": r["stop"],
                 "start": {k: v for k, v in r["start"].items() if k != "theta"},
+                **({"validation": {"size": settings.validation, "seed": settings.validation_seed_value(),
+                                   "starts_added": r["added_starts"], "added": r["added"],
+                                   "broken_at_end": r["validations"][-1]["broken"] if r["validations"] else None}}
+                   if settings.validation else {}),
                 "date": today, "scenario": settings.scenario_record(),
             },
         })
@@ -961,6 +1079,13 @@ def build_parser() -> OneLineParser:
     b.add_argument("--restarts", type=int, default=None,
                    help="CMA-ES: up to this many restarts (from the best, twice the population) when cma's own "
                         "termination criteria fire before the budget is spent (default 0)")
+    v = parser.add_argument_group("validation (scenario generation)")
+    v.add_argument("--validation", type=int, default=0, metavar="N",
+                   help="check the incumbent on N fresh starts every --validate-every generations and before a "
+                        "lambda ends; starts where the sample understates it join the design sample (default 0: off)")
+    v.add_argument("--validation-seed", type=int, default=None, help="(default: seed + 2)")
+    v.add_argument("--augment", type=positive_int, default=5, help="starts added per validation, at most (default 5)")
+    v.add_argument("--validate-every", type=positive_int, default=20, help="generations (default 20)")
     b.add_argument("--checkpoint", default=None, help="write the state here after every generation")
     b.add_argument("--resume", metavar="CHECKPOINT", default=None,
                    help="continue a run (problem settings from the checkpoint; budget options may be given)")
@@ -998,7 +1123,8 @@ def settings_from_args(args: argparse.Namespace) -> DesignSettings:
         warm_start=args.warm_start, chain=args.chain, max_evals=args.max_evals,
         max_generations=args.max_generations, time_budget=args.time_budget,
         tol=1e-4 if args.tol is None else args.tol, stall_generations=args.stall_generations or 50,
-        restarts=args.restarts or 0,
+        restarts=args.restarts or 0, validation=args.validation, validation_seed=args.validation_seed,
+        augment=args.augment, validate_every=args.validate_every,
         backend=args.backend)
 
 
@@ -1023,6 +1149,9 @@ def main(argv: list[str] | None = None) -> int:
         settings.validate()
         if settings.warm_start:
             load_table(settings.warm_start)
+        heldout_seed = settings.seed + 1 if args.heldout_seed is None else args.heldout_seed
+        if args.heldout and settings.validation and heldout_seed == settings.validation_seed_value():
+            raise ValueError(f"--heldout-seed {heldout_seed} is the validation seed: those starts are not held out")
         if args.compare:
             load_table(args.compare)
         resolve_backend(settings.backend)
@@ -1078,7 +1207,7 @@ def main(argv: list[str] | None = None) -> int:
             print("homing-design: --plots needs matplotlib (extra 'plot')", file=sys.stderr)
     for r in results:
         line = (f"lambda {r['lambda']:.2f}: worst J_Tot(std) {r['worst_j_tot_std']:.5f}, mean "
-                f"{r['mean_j_tot_std']:.5f} over {settings.samples} starts; {r['evaluations']} evaluations, "
+                f"{r['mean_j_tot_std']:.5f} over {r['design_samples']} starts; {r['evaluations']} evaluations, "
                 f"{r['wall_s']:.0f} s, stop: {r['stop']}")
         if "compare" in r:
             line += f"; {Path(r['compare']['table']).name}: worst {r['compare']['sample']['worst_j_tot_std']:.5f}"
@@ -1087,4 +1216,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run the imported module, not this __main__ copy: the checkpoint pickles LambdaState and the
+    # optimisers by module name, and must load in `homing-design --resume` and in Python alike.
+    from sim_bridge import design as _design
+
+    sys.exit(_design.main())

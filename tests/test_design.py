@@ -246,6 +246,33 @@ def test_resume_from_the_command_line_with_a_larger_budget(tmp_path, monkeypatch
     assert [h[:5] for h in resumed[0]["history"]] == [h[:5] for h in longer[0]["history"]]
 
 
+def test_a_checkpoint_from_python_dash_m_resumes_anywhere(tmp_path):
+    """An interrupted python -m sim_bridge.design leaves a checkpoint that homing-design and
+    Python load (its state is pickled under sim_bridge.design, not __main__), and back."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    checkpoint = tmp_path / "m.ckpt"
+    args = ["--samples", "4", "--seed", "3", "--initial-radius", "12", "--duration", "250", "--quiet"]
+    proc = subprocess.Popen([sys.executable, "-m", "sim_bridge.design", *args, "--max-evals", "100000",
+                             "--checkpoint", str(checkpoint)], stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not checkpoint.exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(60) == 130 and "--resume" in proc.stderr.read()
+    proc.stderr.close()
+    saved = D.load_checkpoint(checkpoint)
+    assert type(saved["current"]) is D.LambdaState and saved["current"].evaluations >= 1
+    # and the other way: written here, finished by python -m
+    resumed = subprocess.run([sys.executable, "-m", "sim_bridge.design", "--resume", str(checkpoint), "--quiet",
+                              "--max-evals", str(saved["current"].evaluations + 22),
+                              "--report", str(tmp_path / "r.json")], capture_output=True, text=True, timeout=120)
+    assert resumed.returncode == 0, resumed.stderr
+    assert json.loads((tmp_path / "r.json").read_text())["results"][0]["evaluations"] > saved["current"].evaluations
+
+
 def test_cma_restarts_from_the_best_with_twice_the_population(monkeypatch):
     def stop_after_two(self):  # as if cma's tolfun fired after 2 generations of each instance
         return "cma:tolfun" if self.es.countiter >= 2 else None
@@ -287,6 +314,105 @@ def test_progress_line_per_generation(capsys):
         assert word in lines[-1]
 
 
+# --------------------------------------------------------------------------- validation (scenario generation)
+
+LATEST = 100.0  # s: a latest arrival that a few of the first validation round's starts miss
+
+
+def _incumbent(settings, theta, lam=0.5):
+    """A LambdaState whose incumbent is theta, scored on settings' sample."""
+    problem = D.Problem(lam, settings.sample(), settings.scenario(), settings.lower, settings.upper,
+                        settings.penalty, settings.latest_arrival, settings.final_radius)
+    state = D.LambdaState(lam=lam, optimiser=None, start={})
+    state.rescore(np.asarray(theta, float), D.evaluate_population(problem, theta, EXECUTOR))
+    return state, problem
+
+
+def _expected_choice(settings, theta, starts, sample_worst, lam=0.5):
+    """Independently: the broken starts, then those above the sample's worst case, costliest first."""
+    a = EXECUTOR.map_costs(np.atleast_2d(theta), starts, settings.scenario(), settings.lower, settings.upper)
+    tot = D.j_tot_std(a.j_ise[0], a.j_e[0], lam)
+    broken = ~(a.t_reach_s[0] <= settings.latest_arrival)
+    by_cost = list(np.argsort(-tot, kind="stable"))
+    return ([int(k) for k in by_cost if broken[k]] + [int(k) for k in by_cost if tot[k] > sample_worst
+                                                      and not broken[k]]), broken
+
+
+def test_validation_adds_the_broken_then_the_costliest_understated_starts():
+    settings = small(validation=60, augment=3, latest_arrival=LATEST)
+    theta = TABLE.row(0.5).theta
+    state, problem = _incumbent(settings, theta)
+    sample_worst = float(D.j_tot_std(state.best_arrays[0], state.best_arrays[1], 0.5).max())
+    round0, round1 = settings.validation_sample(0), settings.validation_sample(1)
+    assert not np.array_equal(round0, round1)  # every round draws fresh starts
+    expected, broken = _expected_choice(settings, theta, round0, sample_worst)
+    assert 0 < broken.sum() < 3 < len(expected)  # the case exercises both rules
+    assert D.validate_and_augment(state, settings, problem, EXECUTOR) is True
+    assert state.added == [[0, k] for k in expected[:3]]
+    np.testing.assert_array_equal(state.added_starts, round0[expected[:3]])
+    v = D.evaluate_theta(theta, 0.5, round0, settings, EXECUTOR)
+    record = state.validations[-1]
+    assert record["round"] == 0 and record["added"] == expected[:3]
+    assert record["broken"] == int(broken.sum()) == v["failures"]
+    assert record["sample_worst_j_tot_std"] == sample_worst and record["worst_j_tot_std"] == v["worst_j_tot_std"]
+    # the next round: the next fresh starts, the same rule; allowed=False only records
+    expected1, _ = _expected_choice(settings, theta, round1, sample_worst)
+    assert D.validate_and_augment(state, settings, problem, EXECUTOR) is bool(expected1)
+    assert state.added[3:] == [[1, k] for k in expected1[:3]]
+    assert D.validate_and_augment(state, settings, problem, EXECUTOR, allowed=False) is False
+    assert [v["round"] for v in state.validations] == [0, 1, 2] and state.validations[2]["added"] == []
+    assert len(state.added) == len(state.added_starts) == 3 + len(expected1[:3])
+
+
+def test_a_validated_design_is_scored_on_the_grown_sample_and_resumes(tmp_path):
+    settings = small(validation=60, validate_every=2, augment=3, max_evals=111)
+    reference = D.design(dataclasses.replace(settings), EXECUTOR)
+    r = reference[0]
+    added = [[v["round"], k] for v in r["validations"] for k in v["added"]]
+    assert added and added == r["added"] and len(added) == r["added_starts"]
+    assert r["design_samples"] == 8 + len(added)
+    grown = np.concatenate([settings.sample(), [settings.validation_sample(i)[k] for i, k in added]])
+    again = D.evaluate_theta(r["theta"], 0.5, grown, settings, EXECUTOR)
+    assert again["worst_j_tot_std"] == r["worst_j_tot_std"] and again["failures"] == r["failures"] == 0
+    # the last validation (when the budget ran out) only records
+    last = r["validations"][-1]
+    assert last["added"] == [] and last["generation"] == r["generations"]
+    assert [v["round"] for v in r["validations"]] == list(range(len(r["validations"])))
+    # on all the validation rounds together, the validated design breaks the constraint less often
+    # than the plain one on the same budget
+    plain = D.design(dataclasses.replace(settings, validation=0), EXECUTOR)[0]
+    assert plain["validations"] == [] and plain["design_samples"] == 8
+    seen = np.concatenate([settings.validation_sample(i) for i in range(len(r["validations"]))])
+    broken = [D.evaluate_theta(t, 0.5, seen, settings, EXECUTOR)["failures"] for t in (r["theta"], plain["theta"])]
+    assert broken[0] < broken[1]
+    # interrupted after the sample grew, it resumes to the same result
+    checkpoint = tmp_path / "v.ckpt"
+
+    def interrupt(state, costs, s):
+        if state.generations == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        D.design(dataclasses.replace(settings), EXECUTOR, str(checkpoint), progress=interrupt)
+    saved = D.load_checkpoint(checkpoint)
+    assert saved["current"].added
+    resumed = D.design(D.DesignSettings(**saved["settings"]), EXECUTOR, str(checkpoint), resume=saved)
+    assert strip_times(resumed) == strip_times(reference)
+
+
+def test_a_converged_cma_es_goes_on_when_the_sample_grows(monkeypatch):
+    def stop_after_two(self):
+        return "cma:tolfun" if self.es.countiter >= 2 else None
+
+    monkeypatch.setattr(D.CMAES, "stop", stop_after_two)
+    r = D.design(small(validation=60, validate_every=1000, augment=3, max_evals=300), EXECUTOR)[0]
+    grew = [x for x in r["restarts"] if x["sample_grew"]]
+    assert grew and all(x["popsize"] == 11 for x in grew)  # same population; --restarts 0 is not used up
+    assert not [x for x in r["restarts"] if not x["sample_grew"]]
+    assert r["stop"] == "cma:tolfun" and r["validations"][-1]["added"] == []
+    assert r["added_starts"] == sum(len(v["added"]) for v in r["validations"])
+
+
 # --------------------------------------------------------------------------- output
 
 def test_output_table_loads_and_reproduces_its_costs(tmp_path):
@@ -326,6 +452,9 @@ def test_output_table_loads_and_reproduces_its_costs(tmp_path):
     (["--max-evals", "0"], "--max-evals"),
     (["--resume", "/no/such.ckpt"], "/no/such.ckpt"),
     (["--max-evals", "5", "--failed-side", "bow"], "--failed-side"),
+    (["--max-evals", "5", "--validation", "-3"], "--validation"),
+    (["--max-evals", "5", "--validation", "10", "--validation-seed", "1"], "--validation-seed"),
+    (["--max-evals", "5", "--validation", "10", "--heldout", "10", "--heldout-seed", "3"], "not held out"),
 ])
 def test_bad_arguments_exit_2_with_one_line(args, fragment, capsys):
     with pytest.raises(SystemExit) as exit_info:
