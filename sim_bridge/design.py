@@ -594,6 +594,18 @@ def _restart(state: LambdaState, settings: DesignSettings, double: bool = True) 
 BUDGET_STOPS = ("max-evals", "max-generations", "time-budget")
 
 
+def generations_left(state: LambdaState, settings: DesignSettings) -> float:
+    """How many more generations the budget allows (time: at the last generation's pace)."""
+    left = [math.inf]
+    if settings.max_evals is not None:
+        left.append((settings.max_evals - state.evaluations) / state.optimiser.batch_size)
+    if settings.max_generations is not None:
+        left.append(settings.max_generations - state.generations)
+    if settings.time_budget is not None and state.last_generation_s > 0:
+        left.append((settings.time_budget - state.wall_s) / state.last_generation_s)
+    return min(left)
+
+
 def design_sample(x0: np.ndarray, state: LambdaState) -> np.ndarray:
     """The starts this lambda is optimised on: the Monte Carlo sample, then the validation starts added."""
     if state.added_starts is None:
@@ -676,7 +688,10 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
                        settings.penalty, settings.latest_arrival, settings.final_radius)
 
     def grow(state: LambdaState, problem: Problem, allowed: bool = True) -> Problem:
-        """Validate; if the sample grew, the incumbent is scored again on it."""
+        """Validate; if the sample grew, the incumbent is scored again on it. The sample grows only
+        while the budget leaves the optimiser 2 validation periods to answer (after that a new start
+        could leave it infeasible with no time to recover): later validations only record."""
+        allowed = allowed and generations_left(state, settings) >= 2 * settings.validate_every
         if not validate_and_augment(state, settings, problem, executor, allowed):
             return problem
         problem = problem_for(state)
@@ -699,8 +714,8 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
             else:
                 state.stop = _stop_reason(state, settings)
                 if state.stop and settings.validation:
-                    # before a lambda ends, validate; if the optimiser had only converged (the budget
-                    # is not spent) and the sample grew, go on from the incumbent
+                    # before a lambda ends, validate; if the optimiser had only converged (budget
+                    # left) and the sample grew, go on from the incumbent
                     added = len(state.added)
                     problem = grow(state, problem, allowed=state.stop not in BUDGET_STOPS)
                     if len(state.added) > added:

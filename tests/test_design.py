@@ -405,11 +405,17 @@ def test_a_converged_cma_es_goes_on_when_the_sample_grows(monkeypatch):
         return "cma:tolfun" if self.es.countiter >= 2 else None
 
     monkeypatch.setattr(D.CMAES, "stop", stop_after_two)
-    r = D.design(small(validation=60, validate_every=1000, augment=3, max_evals=300), EXECUTOR)[0]
+    settings = small(validation=60, validate_every=5, augment=3, max_evals=300)  # 27 generations of 11
+    r = D.design(settings, EXECUTOR)[0]
     grew = [x for x in r["restarts"] if x["sample_grew"]]
     assert grew and all(x["popsize"] == 11 for x in grew)  # same population; --restarts 0 is not used up
     assert not [x for x in r["restarts"] if not x["sample_grew"]]
     assert r["stop"] == "cma:tolfun" and r["validations"][-1]["added"] == []
+    # the sample grows only while 2 validation periods of budget are left
+    for v in r["validations"]:
+        if v["added"]:
+            assert (300 - v["evaluations"]) / 11 >= 10
+    assert r["evaluations"] < 300 - 11
     assert r["added_starts"] == sum(len(v["added"]) for v in r["validations"])
 
 
