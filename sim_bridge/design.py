@@ -697,6 +697,11 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
         problem = problem_for(state)
         state.rescore(state.best_theta, evaluate_population(problem, state.best_theta, executor))
         state.tol_from = len(state.history)
+        if not state.best_feasible:
+            # a converged search cannot climb out of infeasibility with its small step (the penalty
+            # counts broken starts, it has no slope): a fresh one from the incumbent, initial step
+            state.stop = "sample grew: incumbent infeasible"
+            _restart(state, settings, double=False)
         return problem
 
     for lam in settings.lambdas:
@@ -719,7 +724,7 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
                     added = len(state.added)
                     problem = grow(state, problem, allowed=state.stop not in BUDGET_STOPS)
                     if len(state.added) > added:
-                        if state.stop.startswith("cma:"):  # a converged CMA-ES starts afresh
+                        if state.stop and state.stop.startswith("cma:"):  # a converged CMA-ES starts afresh
                             _restart(state, settings, double=False)
                         state.stop = _stop_reason(state, settings)
                 ipop = sum(1 for r in state.restarts if not r.get("sample_grew"))

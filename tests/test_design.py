@@ -419,6 +419,17 @@ def test_a_converged_cma_es_goes_on_when_the_sample_grows(monkeypatch):
     assert r["added_starts"] == sum(len(v["added"]) for v in r["validations"])
 
 
+def test_a_start_that_leaves_the_incumbent_infeasible_restarts_the_search():
+    settings = small(validation=60, validate_every=2, augment=3, max_evals=200, latest_arrival=120.0)
+    r = D.design(settings, EXECUTOR)[0]
+    restarts = [x for x in r["restarts"] if x["reason"] == "sample grew: incumbent infeasible"]
+    assert restarts and all(x["popsize"] == 11 and x["sample_grew"] for x in restarts)
+    # each came right after a validation that added a start the incumbent breaks
+    grown_at = {v["evaluations"] for v in r["validations"] if v["added"] and v["broken"]}
+    assert {x["evaluations"] for x in restarts} <= grown_at
+    assert r["feasible"] and r["failures"] == 0 and r["added_starts"] >= 3
+
+
 # --------------------------------------------------------------------------- output
 
 def test_output_table_loads_and_reproduces_its_costs(tmp_path):
