@@ -1,4 +1,5 @@
-"""The long homing-design runs behind coeffs/designed_*.yaml and docs/design/*.png.
+"""The long homing-design runs behind coeffs/designed_*.yaml, docs/design/*.png and the
+acceptance records in docs/design/acceptance/ (cold and strict: kept, not shipped).
 
     nice -n 19 python benchmarks/design_runs.py cold      # lambda 0.05, 0.50, 0.95 from a cold start, <= 10 min each
     nice -n 19 python benchmarks/design_runs.py warm      # the same, warm-started from Table B.8's rows
@@ -7,6 +8,7 @@
     nice -n 19 python benchmarks/design_runs.py sweep     # 0.05 ... 0.95 (validated), warm from the validated rows
     python benchmarks/design_runs.py summary              # markdown tables from the reports
     python benchmarks/design_runs.py verify               # recheck coeffs/designed_*.yaml independently
+    python benchmarks/design_runs.py grid                 # worst case on a 100 x 360 grid of Omega
     nice -n 19 python benchmarks/design_runs.py all
 
 Every run is one ``homing-design`` process (python -m sim_bridge.design) on
@@ -80,7 +82,7 @@ def resume_args(args: list[str]) -> list[str]:
 def step_cold(ns) -> int:
     args = ["--lambda", DONE_LAMBDAS, "--no-chain", "--start", "reference", *COMMON,
             "--max-evals", str(ns.cold_evals), "--time-budget", str(ns.cold_time),
-            "--output", "coeffs/designed_cmaes_n5_cold.yaml", "--name", "designed-cmaes-n5-cold"]
+            "--output", "docs/design/acceptance/designed_cmaes_n5_cold.yaml", "--name", "designed-cmaes-n5-cold"]
     return run(ns, "cold", args)
 
 
@@ -96,7 +98,8 @@ def step_strict(ns) -> int:
     (and CMA-ES restarts when it converges before the budget)."""
     args = ["--lambda", DONE_LAMBDAS, "--no-chain", "--start", "reference", *COMMON, *STRICT,
             "--max-evals", str(ns.cold_evals), "--time-budget", str(ns.cold_time),
-            "--output", "coeffs/designed_cmaes_n5_cold_strict.yaml", "--name", "designed-cmaes-n5-cold-strict"]
+            "--output", "docs/design/acceptance/designed_cmaes_n5_cold_strict.yaml",
+            "--name", "designed-cmaes-n5-cold-strict"]
     return run(ns, "strict", args)
 
 
@@ -207,11 +210,44 @@ def verify(paths: list[str]) -> str:
     return "\n".join(lines)
 
 
+def grid(paths: list[str], lambdas: list[float], radii: int = 100, headings: int = 360) -> str:
+    """The worst case over Omega itself, not over a sample: every table's rows (and B.8's
+    row of the same lambda) on a grid of R0 = 1..100 m x psi0 = 0..359 deg (Omega is
+    two-dimensional: the problem is invariant under rotation about the point)."""
+    sys.path.insert(0, str(ROOT))
+    import numpy as np
+    from firmware_py.coefficients import load_table
+    from sim_bridge.batch import evaluate_batch
+    from sim_bridge.evaluator import Scenario
+
+    r, p = np.meshgrid(100.0 * np.arange(1, radii + 1) / radii, 2 * np.pi * np.arange(headings) / headings)
+    x0 = np.zeros((r.size, 6))
+    x0[:, 0], x0[:, 2] = r.ravel(), p.ravel()
+    scenario = Scenario(duration=1600.0, dt=0.1, reach_radius=3.0)
+    lines = [f"grid of {radii} x {headings} = {len(x0)} starts (R0 <= 100 m, every {360 / headings:g} deg)", "",
+             "| table | lambda | worst J_Tot(std) on the grid | mean | not within 3 m before T_f | arrive after 1400 s | "
+             "longest time to 3 m, s | not within 3 m at T_f | farthest at T_f, m |", "|---|---|---|---|---|---|---|---|---|"]
+    for path in paths:
+        table = load_table(path)
+        for row in table.rows:
+            if not any(abs(row.lam - lam) < 1e-9 for lam in lambdas):
+                continue
+            c = evaluate_batch(x0, row.theta, scenario, table.lower, table.upper)
+            tot, reach = c.j_tot_std(row.lam), c.t_reach_s
+            late = int(np.sum(~(reach <= 1400.0)))
+            lines.append(f"| {Path(path).name} | {row.lam:.2f} | {tot.max():.5f} | {tot.mean():.5f} | "
+                         f"{int(np.isnan(reach).sum())} | {late} | {np.nanmax(reach):.1f} | "
+                         f"{int(np.sum(~(c.final_distance_m < 3.0)))} | {c.final_distance_m.max():.3f} |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("step", choices=("cold", "warm", "strict", "validated", "sweep", "summary", "verify", "all"))
+    parser.add_argument("step", choices=("cold", "warm", "strict", "validated", "sweep", "summary", "verify", "grid",
+                                         "all"))
     parser.add_argument("--tables", nargs="*", default=None,
-                        help="verify: tables to check (default: coeffs/designed_*.yaml)")
+                        help="verify, grid: tables to check (default: coeffs/designed_*.yaml; grid adds B.8)")
+    parser.add_argument("--lambdas", default=DONE_LAMBDAS, help="grid: the rows to check (default 0.05,0.5,0.95)")
     parser.add_argument("--out", type=Path, default=Path("/tmp/homing-design-runs"))
     parser.add_argument("--workers", type=int, default=None, help="homing-design --workers (default: in-process)")
     parser.add_argument("--cold-evals", type=int, default=14000)
@@ -222,6 +258,11 @@ def main(argv=None) -> int:
     parser.add_argument("--sweep-time", type=float, default=120.0)
     ns = parser.parse_args(argv)
     ns.out = ns.out.resolve()
+    if ns.step == "grid":
+        print(grid(ns.tables or [str(ROOT / "coeffs" / "table_b8.yaml"),
+                                 *sorted(str(p) for p in (ROOT / "coeffs").glob("designed_*.yaml"))],
+                   [float(v) for v in ns.lambdas.split(",")]))
+        return 0
     if ns.step == "verify":
         print(verify(ns.tables or sorted(str(p) for p in (ROOT / "coeffs").glob("designed_*.yaml"))))
         return 0

@@ -1,5 +1,5 @@
 # Fourier-series coefficients of the homing law (23)-(26), N = 5, designed by
-# homing-design --lambda sweep --warm-start coeffs/designed_cmaes_n5_cold_strict.yaml --samples 100 --seed 1 --compare coeffs/table_b8.yaml --heldout 1000 --heldout-seed 2 --tol 0 --latest-arrival 1400 --final-radius 3 --max-coefficient 120 --restarts 4 --max-evals 2500 --time-budget 120.0 --output coeffs/designed_cmaes_n5.yaml --name designed-cmaes-n5 --plots docs/design --predictions --checkpoint /tmp/homing-design-runs/sweep.ckpt --report /tmp/homing-design-runs/sweep.json
+# homing-design --lambda sweep --warm-start coeffs/designed_cmaes_n5_validated.yaml --samples 100 --seed 1 --compare coeffs/table_b8.yaml --heldout 1000 --heldout-seed 2 --tol 0 --latest-arrival 1400 --final-radius 3 --max-coefficient 120 --restarts 4 --validation 1000 --validation-seed 3 --augment 5 --validate-every 20 --max-evals 1500 --time-budget 75.0 --output coeffs/designed_cmaes_n5.yaml --name designed-cmaes-n5 --plots docs/design --predictions --checkpoint /tmp/homing-design-runs/sweep.ckpt --report /tmp/homing-design-runs/sweep.json
 # theta = [b0, b1, c1, ..., bN, cN]; see each row's provenance.
 schema: homing-coefficients/1
 name: designed-cmaes-n5
@@ -12,11 +12,12 @@ provenance:
     120
   sample: {size: 100, seed: 1, generator: numpy PCG64, initial_radius_m: 100.0, law: 'chi0 = [R0 rand1, 0, 2 pi rand2, 0,
       0, 0] about the target'}
-  command: homing-design --lambda sweep --warm-start coeffs/designed_cmaes_n5_cold_strict.yaml --samples 100 --seed 1 --compare
+  command: homing-design --lambda sweep --warm-start coeffs/designed_cmaes_n5_validated.yaml --samples 100 --seed 1 --compare
     coeffs/table_b8.yaml --heldout 1000 --heldout-seed 2 --tol 0 --latest-arrival 1400 --final-radius 3 --max-coefficient
-    120 --restarts 4 --max-evals 2500 --time-budget 120.0 --output coeffs/designed_cmaes_n5.yaml --name designed-cmaes-n5
-    --plots docs/design --predictions --checkpoint /tmp/homing-design-runs/sweep.ckpt --report /tmp/homing-design-runs/sweep.json
-  date: '2026-12-13T07:04:31+00:00'
+    120 --restarts 4 --validation 1000 --validation-seed 3 --augment 5 --validate-every 20 --max-evals 1500 --time-budget
+    75.0 --output coeffs/designed_cmaes_n5.yaml --name designed-cmaes-n5 --plots docs/design --predictions --checkpoint /tmp/homing-design-runs/sweep.ckpt
+    --report /tmp/homing-design-runs/sweep.json
+  date: '2026-12-13T09:37:20+00:00'
 series_order: 5
 angle_convention: bearing_from_recovery_point
 saturation: {lower: -60.0, upper: 60.0}
@@ -34,22 +35,33 @@ scenario:
   max_coefficient: 120.0
 rows:
 - lambda: 0.05
-  theta: [119.99789045728008, 26.020125932262278, -31.721868528171186, -27.60244339206468, 7.148370157928308, 4.476637071451117,
-    18.847109594907558, 12.00328637690598, -8.93334201709169, -2.128817364181231, -9.14464172786021]
+  theta: [119.93808095436378, 29.609603550128554, -23.575952456494623, -22.84050299683045, 11.88967726910167, 1.8278388521035387,
+    16.013653871300914, 6.03654683273802, -13.95953166603364, -4.322730339568333, -11.452626871373816]
   provenance:
     lambda: 0.05
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 2226890640
-    worst_case_j_tot_std: 0.704678
-    mean_j_tot_std: 0.213005
-    evaluations: 2498
-    generations: 227
-    wall_s: 91.9
+    worst_case_j_tot_std: 0.760467
+    mean_j_tot_std: 0.237515
+    evaluations: 1497
+    generations: 136
+    wall_s: 48.8
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.05, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.05, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 517]
+      - [0, 275]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -64,27 +76,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 259.7, 531.6, 1079.9, 1637.1]
-    homing_power_w: 30.5992
-    wait_power_w: 29.7974
-    hold_power_w: 26.1929
+    reach_time_s: [0.0, 259.8, 531.7, 1079.7, 1637.0]
+    homing_power_w: 30.5991
+    wait_power_w: 28.7659
+    hold_power_w: 26.194
 - lambda: 0.1
-  theta: [119.91193773556111, 26.14116872332141, -30.39427317916432, -27.30400111020484, 8.929978059636579, 3.6941089368345215,
-    19.540722198859473, 9.83373111036985, -9.909027654190808, -3.4841370288615376, -10.155354491006214]
+  theta: [119.98769198598316, 30.063995078027645, -22.847800334680127, -23.139483271074823, 13.203777220299699, 0.3830628983118632,
+    17.68922384186239, 4.734594855068459, -13.478771880270488, -4.755088186454377, -11.966546597197418]
   provenance:
     lambda: 0.1
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 518213546
-    worst_case_j_tot_std: 0.714848
-    mean_j_tot_std: 0.24751
-    evaluations: 2498
-    generations: 227
-    wall_s: 112.0
+    worst_case_j_tot_std: 0.767275
+    mean_j_tot_std: 0.270167
+    evaluations: 1497
+    generations: 136
+    wall_s: 52.2
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.05, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.05, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 517]
+      - [0, 275]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -99,27 +122,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 260.3, 533.0, 1082.4, 1641.2]
-    homing_power_w: 30.5672
-    wait_power_w: 29.1476
-    hold_power_w: 26.1953
+    reach_time_s: [0.0, 262.9, 538.3, 1087.9, 1636.9]
+    homing_power_w: 30.4751
+    wait_power_w: 28.3406
+    hold_power_w: 26.1959
 - lambda: 0.15
-  theta: [119.99720933633492, 26.693388368982756, -29.36912651723091, -27.9524815163292, 10.575532718156984, 1.585655522373586,
-    21.6198337036476, 7.961185369221582, -9.099309383497145, -4.234504126479796, -10.594313357245772]
+  theta: [119.81621758539495, 30.491156790681952, -22.468411472674774, -22.01165896978081, 13.494501137564386, 0.654649411043555,
+    17.761961447314004, 3.4976279411257756, -13.671642266290101, -5.728879535408223, -12.253578837694278]
   provenance:
     lambda: 0.15
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 2107209330
-    worst_case_j_tot_std: 0.724612
-    mean_j_tot_std: 0.280878
-    evaluations: 2498
-    generations: 227
-    wall_s: 81.1
+    worst_case_j_tot_std: 0.773837
+    mean_j_tot_std: 0.302334
+    evaluations: 1497
+    generations: 136
+    wall_s: 48.9
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.05, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.05, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 517]
+      - [0, 275]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -134,27 +168,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 265.0, 527.9, 1082.7, 1637.0]
-    homing_power_w: 30.3789
-    wait_power_w: 28.5937
-    hold_power_w: 26.1937
+    reach_time_s: [0.0, 263.7, 539.9, 1091.0, 1641.6]
+    homing_power_w: 30.442
+    wait_power_w: 28.0578
+    hold_power_w: 26.1889
 - lambda: 0.2
-  theta: [119.99500403143338, 27.6941040438696, -26.965562005388257, -26.222736731316708, 12.517221184793256, 1.0956589395880942,
-    21.95864598867211, 5.237204863809605, -9.241920785092343, -5.8604295084327696, -10.67273393003571]
+  theta: [119.99910773820912, 30.548445981705044, -23.014192039322165, -23.552219635731678, 14.234706976767535, -1.0461792735525928,
+    20.540907944118636, 3.610489031831756, -12.231035772406988, -5.170787858771341, -12.742990174173283]
   provenance:
     lambda: 0.2
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 387778328
-    worst_case_j_tot_std: 0.733903
-    mean_j_tot_std: 0.313881
-    evaluations: 2498
-    generations: 227
-    wall_s: 79.6
+    worst_case_j_tot_std: 0.780101
+    mean_j_tot_std: 0.333777
+    evaluations: 1497
+    generations: 136
+    wall_s: 49.9
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.05, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.05, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -169,27 +214,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 265.4, 528.6, 1083.9, 1633.6]
-    homing_power_w: 30.3607
-    wait_power_w: 28.223
-    hold_power_w: 26.1913
+    reach_time_s: [0.0, 252.3, 533.1, 1088.2, 1648.0]
+    homing_power_w: 30.2824
+    wait_power_w: 27.7576
+    hold_power_w: 26.1939
 - lambda: 0.25
-  theta: [119.74373093246035, 32.00411438205502, -19.45947764127776, -21.405316281940472, 16.51442894988374, -1.84081121974949,
-    23.20295504145309, -0.38020527782193025, -6.5462463687833194, -7.994179968092872, -9.142833746305662]
+  theta: [119.97331142587483, 31.97543999675176, -20.92911052089736, -20.840567975370675, 14.853359831046157, -0.5705091245623779,
+    18.941299499645968, 1.4307123701162132, -13.75660728863872, -6.682565166273632, -13.279468821200881]
   provenance:
     lambda: 0.25
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 3618103840
-    worst_case_j_tot_std: 0.742946
-    mean_j_tot_std: 0.34586
-    evaluations: 2498
-    generations: 227
-    wall_s: 85.8
+    worst_case_j_tot_std: 0.786109
+    mean_j_tot_std: 0.365152
+    evaluations: 1497
+    generations: 136
+    wall_s: 50.4
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.05, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.05, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -204,27 +260,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 255.3, 534.3, 1085.5, 1646.6]
-    homing_power_w: 30.1714
-    wait_power_w: 27.8349
-    hold_power_w: 26.1925
+    reach_time_s: [0.0, 252.8, 534.1, 1090.1, 1634.9]
+    homing_power_w: 30.2668
+    wait_power_w: 27.5738
+    hold_power_w: 26.1935
 - lambda: 0.3
-  theta: [119.68518914153535, 40.99795597818388, -3.1867343031280573, -7.847412235035413, 25.390940741805537, -2.3434269938059815,
-    24.44876643249525, -9.36854305850367, -1.680244512571503, -12.041883943006605, -5.140292729487205]
+  theta: [119.99985978140074, 43.60332194023601, -0.9087659190354707, -7.006230145844883, 24.30985322206087, -7.829981866764608,
+    20.416475320509473, -13.99381849255821, -5.8808142176176315, -12.405506551494438, -7.393982117973498]
   provenance:
     lambda: 0.3
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 144171489
-    worst_case_j_tot_std: 0.751445
-    mean_j_tot_std: 0.377566
-    evaluations: 2498
-    generations: 227
-    wall_s: 85.7
+    worst_case_j_tot_std: 0.791834
+    mean_j_tot_std: 0.394959
+    evaluations: 1497
+    generations: 136
+    wall_s: 52.7
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.5, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.5, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -239,27 +306,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 256.3, 535.8, 1088.3, 1650.5]
-    homing_power_w: 30.1362
-    wait_power_w: 27.5068
-    hold_power_w: 26.0
+    reach_time_s: [0.0, 258.6, 540.7, 1092.8, 1644.0]
+    homing_power_w: 30.0538
+    wait_power_w: 27.1803
+    hold_power_w: 26.1916
 - lambda: 0.35
-  theta: [118.13915418003512, 42.94398044416615, -1.1566095982419422, -4.609197368304381, 25.077878139147334, -2.554987722145357,
-    24.466342919852266, -10.647541379222448, 0.4641655129924938, -12.266816033328409, -3.978109903328225]
+  theta: [119.8904459400499, 44.22001461283323, -0.19808801857448033, -6.796247411566428, 26.19241304460653, -7.435667079081488,
+    23.255199609436495, -12.423623569972175, -4.5147660125308375, -11.405343081007924, -7.652583409633864]
   provenance:
     lambda: 0.35
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 1285905314
-    worst_case_j_tot_std: 0.759817
-    mean_j_tot_std: 0.409124
-    evaluations: 2498
-    generations: 227
-    wall_s: 84.0
+    worst_case_j_tot_std: 0.797343
+    mean_j_tot_std: 0.425581
+    evaluations: 1497
+    generations: 136
+    wall_s: 49.5
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.5, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.5, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -274,27 +352,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 256.3, 547.4, 1091.4, 1649.9]
-    homing_power_w: 29.9351
-    wait_power_w: 27.3078
-    hold_power_w: 26.1898
+    reach_time_s: [0.0, 258.6, 536.3, 1094.6, 1658.1]
+    homing_power_w: 29.8704
+    wait_power_w: 27.0816
+    hold_power_w: 26.1916
 - lambda: 0.4
-  theta: [118.31741142916347, 44.86123175398312, 0.7942514231851647, -2.0356862263878828, 25.633845067938623, -2.75966630954904,
-    24.883992455337953, -12.031023850361393, 2.085518127531485, -12.725249442424664, -3.068856265886777]
+  theta: [119.35474170361924, 44.789359597407845, 0.42336645124319766, -6.217334165953897, 24.877549557216543, -9.13674702861136,
+    21.43047357552584, -14.471402936415984, -5.356754124938768, -12.033261310041704, -8.053649882510234]
   provenance:
     lambda: 0.4
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 3766378056
-    worst_case_j_tot_std: 0.767731
-    mean_j_tot_std: 0.440995
-    evaluations: 2498
-    generations: 227
-    wall_s: 79.4
+    worst_case_j_tot_std: 0.802397
+    mean_j_tot_std: 0.456293
+    evaluations: 1497
+    generations: 136
+    wall_s: 49.5
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.5, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.5, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -309,27 +398,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 262.1, 547.9, 1092.1, 1651.0]
-    homing_power_w: 29.9183
-    wait_power_w: 27.1879
-    hold_power_w: 26.188
+    reach_time_s: [0.0, 258.8, 536.5, 1095.0, 1658.8]
+    homing_power_w: 29.8631
+    wait_power_w: 27.0136
+    hold_power_w: 26.1843
 - lambda: 0.45
-  theta: [118.7488010010011, 47.22998565290596, 2.42344434743141, 0.3667739169780568, 26.901056183749116, -2.1289870715210193,
-    26.930739071894408, -11.375885539246338, 4.198769145043603, -12.100256727127615, -2.55552020952243]
+  theta: [118.72863669600115, 44.361007695062284, 0.6101735140620481, -7.465150487806591, 26.353337783444534, -9.466791211448939,
+    23.33787058156112, -12.770831937361521, -5.314705324344043, -10.670276687851276, -8.878350751711967]
   provenance:
     lambda: 0.45
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 2622753169
-    worst_case_j_tot_std: 0.775371
-    mean_j_tot_std: 0.472104
-    evaluations: 2498
-    generations: 227
-    wall_s: 76.1
+    worst_case_j_tot_std: 0.807353
+    mean_j_tot_std: 0.486775
+    evaluations: 1497
+    generations: 136
+    wall_s: 49.0
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.5, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.5, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -344,27 +444,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 263.1, 539.1, 1096.7, 1663.4]
-    homing_power_w: 29.7156
-    wait_power_w: 27.0525
-    hold_power_w: 26.1872
+    reach_time_s: [0.0, 264.9, 543.0, 1104.4, 1657.8]
+    homing_power_w: 29.6951
+    wait_power_w: 26.9887
+    hold_power_w: 26.0
 - lambda: 0.5
-  theta: [119.11995759913574, 48.32423220042224, -0.8910363460478936, -0.3227784449153391, 22.840774208620264, -3.925588341716261,
-    26.899499780165367, -10.93123270582788, 6.632264351901479, -10.989122131990717, -1.6849717649112645]
+  theta: [119.14010495704616, 45.23918403453159, 1.394771898349738, -6.751337689123241, 26.20860092937181, -10.167975481994388,
+    22.492331603260578, -13.954227305708542, -5.624511332986642, -11.15596891759243, -8.790164418768699]
   provenance:
     lambda: 0.5
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 1550885060
-    worst_case_j_tot_std: 0.78271
-    mean_j_tot_std: 0.503224
-    evaluations: 2498
-    generations: 227
-    wall_s: 76.1
+    worst_case_j_tot_std: 0.812006
+    mean_j_tot_std: 0.517631
+    evaluations: 1497
+    generations: 136
+    wall_s: 54.0
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.5, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.5, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -379,27 +490,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 269.7, 553.5, 1103.8, 1669.3]
-    homing_power_w: 29.4913
-    wait_power_w: 26.9742
-    hold_power_w: 26.1807
+    reach_time_s: [0.0, 264.8, 543.0, 1104.4, 1658.0]
+    homing_power_w: 29.694
+    wait_power_w: 26.9869
+    hold_power_w: 26.0
 - lambda: 0.55
-  theta: [119.75433963942473, 50.14811573030625, -1.1273909053252145, 1.9330087611099165, 20.208711678041478, -3.8672807401570086,
-    23.392588206709227, -12.117568625158318, 4.790402424950375, -11.553334358349682, -2.1042880080883353]
+  theta: [119.86651317048991, 45.05134155159456, 1.3158442990885322, -9.811348049642117, 27.482114881329643, -12.438045491235508,
+    24.010752412027383, -12.002257941027748, -7.3075724451226325, -8.832866587400547, -11.184448994347909]
   provenance:
     lambda: 0.55
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 2972321094
-    worst_case_j_tot_std: 0.789636
-    mean_j_tot_std: 0.534988
-    evaluations: 2498
-    generations: 227
-    wall_s: 75.1
+    worst_case_j_tot_std: 0.816455
+    mean_j_tot_std: 0.548211
+    evaluations: 1497
+    generations: 136
+    wall_s: 50.5
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.5, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.5, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -414,27 +536,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 269.9, 553.8, 1120.2, 1670.0]
-    homing_power_w: 29.4844
-    wait_power_w: 26.9444
-    hold_power_w: 26.0
+    reach_time_s: [0.0, 273.6, 558.1, 1106.3, 1674.9]
+    homing_power_w: 29.537
+    wait_power_w: 26.9929
+    hold_power_w: 26.188
 - lambda: 0.6
-  theta: [118.0122000574063, 51.114436761862535, 1.9656184791131706, 2.981097743974399, 22.581920691893917, -5.132766825958641,
-    26.3793930906479, -12.07792688145272, 8.645974728790488, -10.471275097186666, -0.3241298028206271]
+  theta: [119.98627050804052, 48.68308718539169, 1.8433042492802252, -3.2286291791771, 24.75995383594504, -8.951604616721909,
+    22.50667132334405, -12.20750300272163, -3.645239194462707, -9.653346730218008, -8.006255628535458]
   provenance:
     lambda: 0.6
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 1180579049
-    worst_case_j_tot_std: 0.796152
-    mean_j_tot_std: 0.566253
-    evaluations: 2498
-    generations: 227
-    wall_s: 75.3
+    worst_case_j_tot_std: 0.820648
+    mean_j_tot_std: 0.578677
+    evaluations: 1497
+    generations: 136
+    wall_s: 61.4
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.5, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.5, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -449,27 +582,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 260.9, 553.0, 1129.5, 1689.2]
-    homing_power_w: 29.2554
-    wait_power_w: 26.9352
-    hold_power_w: 26.1855
+    reach_time_s: [0.0, 272.7, 540.7, 1111.4, 1674.0]
+    homing_power_w: 29.4762
+    wait_power_w: 26.9801
+    hold_power_w: 26.1901
 - lambda: 0.65
-  theta: [111.11731477252823, 47.935801614304886, 1.367091004402131, 3.705228765297372, 20.17896197691785, -2.5476325329000353,
-    24.619909287506182, -8.354799240843462, 7.894756029903824, -8.33307524147144, -1.0925768384284626]
+  theta: [119.98267443549, 51.80146029743096, 3.9796867774438947, -2.0397356388052934, 24.209083157130134, -12.791942054253074,
+    21.494347020356646, -15.14131894773606, -2.078307232562998, -9.833168552424645, -6.715021971544669]
   provenance:
     lambda: 0.65
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 3069565173
-    worst_case_j_tot_std: 0.802237
-    mean_j_tot_std: 0.597335
-    evaluations: 2498
-    generations: 227
-    wall_s: 75.0
+    worst_case_j_tot_std: 0.824109
+    mean_j_tot_std: 0.608051
+    evaluations: 1497
+    generations: 136
+    wall_s: 52.4
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.5, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.5, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 517]
+      - [0, 275]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -484,27 +628,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 268.5, 563.9, 1141.6, 1702.0]
-    homing_power_w: 29.0244
-    wait_power_w: 26.9233
-    hold_power_w: 26.0
+    reach_time_s: [0.0, 270.0, 566.6, 1127.3, 1699.2]
+    homing_power_w: 29.0843
+    wait_power_w: 26.9694
+    hold_power_w: 26.1883
 - lambda: 0.7
-  theta: [117.6802649743606, 54.041367898303264, 0.9258257292417889, 5.5789207896735205, 20.577175344287653, -3.3597444990909837,
-    28.12786163865295, -7.322557794919574, 12.216280486932256, -6.800151068253427, 0.4239137827277434]
+  theta: [119.61182108835223, 50.458747101370264, 5.009766270596986, -4.510911561348538, 26.853325286530094, -14.671237881430661,
+    23.040652519314353, -15.037778839438833, -3.1920506677143816, -9.102734861528083, -7.727806785971681]
   provenance:
     lambda: 0.7
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 2731396231
-    worst_case_j_tot_std: 0.80762
-    mean_j_tot_std: 0.628123
-    evaluations: 2498
-    generations: 227
-    wall_s: 75.5
+    worst_case_j_tot_std: 0.827335
+    mean_j_tot_std: 0.638453
+    evaluations: 1497
+    generations: 136
+    wall_s: 55.4
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.5, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.5, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 826]
+      - [0, 9]
+      - [0, 623]
+      - [0, 275]
+      - [0, 517]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -519,27 +674,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 271.4, 564.3, 1154.5, 1727.1]
-    homing_power_w: 28.8157
-    wait_power_w: 26.9137
-    hold_power_w: 26.0
+    reach_time_s: [0.0, 271.0, 566.6, 1123.9, 1702.2]
+    homing_power_w: 29.1157
+    wait_power_w: 26.9305
+    hold_power_w: 26.1813
 - lambda: 0.75
-  theta: [90.55451766223331, 35.198855119289526, -6.852706649809732, -0.5207299008018413, 5.146808558084954, -2.7163841964813034,
-    10.78249091705171, -4.415831616088838, -0.12168767323062846, -4.737448696483172, -4.095930950817827]
+  theta: [119.12758136141794, 54.01123426493833, -12.718086532584293, -2.4349461457061286, 3.610729921838214, -15.491307256612558,
+    18.949523782247727, -12.298480766540168, 11.673011410289185, -5.7387242977543265, 1.660175469307274]
   provenance:
     lambda: 0.75
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 3581607807
-    worst_case_j_tot_std: 0.812692
-    mean_j_tot_std: 0.658527
-    evaluations: 2498
-    generations: 227
-    wall_s: 76.1
+    worst_case_j_tot_std: 0.829135
+    mean_j_tot_std: 0.666167
+    evaluations: 1497
+    generations: 136
+    wall_s: 50.0
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.95, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.95, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 9]
+      - [0, 826]
+      - [0, 623]
+      - [0, 275]
+      - [0, 20]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -554,27 +720,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 281.3, 579.1, 1174.4, 1746.6]
-    homing_power_w: 28.5765
-    wait_power_w: 26.887
+    reach_time_s: [0.0, 286.0, 586.9, 1170.4, 1764.2]
+    homing_power_w: 28.5096
+    wait_power_w: 26.8812
     hold_power_w: 26.0
 - lambda: 0.8
-  theta: [87.84129206590953, 36.130442156889075, -4.942262273391923, -0.3209821614926391, 5.615915980923056, -5.66514984723549,
-    12.041226584000414, -5.254614742684811, 3.2057087426063053, -3.688786141033131, -2.1864452933868805]
+  theta: [119.6563161391829, 56.042650215961196, -17.045912736112502, -2.38646485932372, -2.210732677884624, -17.837691816870258,
+    17.803123907284252, -12.514573149365894, 15.459064419448735, -4.810945761582069, 4.293610286223556]
   provenance:
     lambda: 0.8
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 153846339
-    worst_case_j_tot_std: 0.816199
-    mean_j_tot_std: 0.687795
-    evaluations: 2498
-    generations: 227
-    wall_s: 78.8
+    worst_case_j_tot_std: 0.830203
+    mean_j_tot_std: 0.694573
+    evaluations: 1497
+    generations: 136
+    wall_s: 51.4
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.95, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.95, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 9]
+      - [0, 826]
+      - [0, 623]
+      - [0, 275]
+      - [0, 20]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -589,27 +766,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 283.2, 599.1, 1216.2, 1829.7]
-    homing_power_w: 28.1464
-    wait_power_w: 26.8533
+    reach_time_s: [0.0, 281.3, 593.9, 1202.5, 1810.3]
+    homing_power_w: 28.2077
+    wait_power_w: 26.842
     hold_power_w: 26.0
 - lambda: 0.85
-  theta: [85.3972282109526, 38.124646763278264, -14.52678996681692, 3.712826071089031, -11.663134686031375, -3.2645548109130442,
-    -4.751665675680849, -3.5588030583120576, -6.683039664085994, -2.27358790138879, -5.403366367517237]
+  theta: [119.99889130513742, 59.95012258286744, -11.691079932944321, 1.5962523903577859, 1.5152376186912868, -17.966486234785208,
+    17.972792608444124, -15.346273580819393, 16.2866140385575, -6.555988131711467, 5.734723786757108]
   provenance:
     lambda: 0.85
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 1383969401
-    worst_case_j_tot_std: 0.817905
-    mean_j_tot_std: 0.715802
-    evaluations: 2498
-    generations: 227
-    wall_s: 81.1
+    worst_case_j_tot_std: 0.829572
+    mean_j_tot_std: 0.722195
+    evaluations: 1497
+    generations: 136
+    wall_s: 53.7
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.95, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.95, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 9]
+      - [0, 826]
+      - [0, 623]
+      - [0, 275]
+      - [0, 20]
+      broken_at_end: 1
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -624,27 +812,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 309.9, 639.2, 1298.1, 1959.7]
-    homing_power_w: 27.6243
-    wait_power_w: 26.7963
+    reach_time_s: [0.0, 300.3, 618.3, 1252.6, 1886.1]
+    homing_power_w: 27.8563
+    wait_power_w: 26.8274
     hold_power_w: 26.0
 - lambda: 0.9
-  theta: [64.09010453502754, 24.990017738365495, -6.038690778181093, -0.6651974893235985, -2.0344458121181033, -3.2228249824946724,
-    3.034491677602879, -1.2300175971276441, -0.5000407922682866, -0.5182442169540963, -2.5807593211664224]
+  theta: [119.48488054571015, 61.66781049601697, -15.204262148630782, -0.8079605115689861, -4.984099385076155, -23.969132126137914,
+    12.612464414019517, -17.054622355833683, 13.721678252361798, -4.6513261063717275, 4.737626492260178]
   provenance:
     lambda: 0.9
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 999720044
-    worst_case_j_tot_std: 0.816024
-    mean_j_tot_std: 0.742196
-    evaluations: 2498
-    generations: 227
-    wall_s: 80.8
+    worst_case_j_tot_std: 0.826307
+    mean_j_tot_std: 0.748628
+    evaluations: 1497
+    generations: 136
+    wall_s: 53.4
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.95, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.95, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 9]
+      - [0, 826]
+      - [0, 525]
+      - [0, 623]
+      - [0, 275]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -659,27 +858,38 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 365.0, 709.2, 1444.1, 2174.1]
-    homing_power_w: 27.0654
-    wait_power_w: 26.7298
+    reach_time_s: [0.0, 314.9, 670.7, 1357.3, 2021.4]
+    homing_power_w: 27.4293
+    wait_power_w: 26.7822
     hold_power_w: 26.0
 - lambda: 0.95
-  theta: [61.18361931593965, 23.26541843368601, -5.575801454973742, -0.6913908364920479, -1.4992028565300812, -2.6541928416314873,
-    2.8447726292549635, -0.5691117764082914, -0.5136237117188764, -0.33737375630062316, -2.259491427047914]
+  theta: [118.59154687375448, 64.5332056220849, -12.389163671594044, 5.3562997584363155, -4.41252736559353, -21.153598226967052,
+    11.552386103138282, -18.76079146718605, 16.10135326192606, -6.606013417156708, 8.075717032705699]
   provenance:
     lambda: 0.95
     seed: 1
-    sample_size: 100
+    sample_size: 105
     optimiser: CMA-ES (cma 4.6.0, popsize 11)
     optimiser_seed: 506943652
-    worst_case_j_tot_std: 0.809953
-    mean_j_tot_std: 0.769842
-    evaluations: 2498
-    generations: 227
-    wall_s: 77.1
+    worst_case_j_tot_std: 0.818978
+    mean_j_tot_std: 0.774869
+    evaluations: 1497
+    generations: 136
+    wall_s: 51.9
     stop: max-evals
-    start: {kind: warm, table: coeffs/designed_cmaes_n5_cold_strict.yaml, lambda: 0.95, sigma0: 2.0}
-    date: '2026-12-13T07:04:31+00:00'
+    start: {kind: warm, table: coeffs/designed_cmaes_n5_validated.yaml, lambda: 0.95, sigma0: 2.0}
+    validation:
+      size: 1000
+      seed: 3
+      starts_added: 5
+      added:
+      - [0, 9]
+      - [0, 826]
+      - [0, 275]
+      - [0, 525]
+      - [0, 20]
+      broken_at_end: 0
+    date: '2026-12-13T09:37:20+00:00'
     scenario:
       failed_side: starboard
       dt_s: 0.1
@@ -694,8 +904,8 @@ rows:
       max_coefficient: 120.0
   prediction:
     distances_m: [3.0, 25.0, 50.0, 100.0, 150.0]
-    reach_time_s: [0.0, 376.1, 727.4, 1476.5, 2227.8]
-    homing_power_w: 26.9655
-    wait_power_w: 26.7235
+    reach_time_s: [0.0, 335.8, 701.5, 1399.3, 2097.8]
+    homing_power_w: 27.265
+    wait_power_w: 26.7823
     hold_power_w: 26.0
 predictions: {method: sim_bridge.predictions.predict_row (see that module), arrival_radius_m: 3.0, computed: '2026-12-13'}
