@@ -78,7 +78,7 @@ import numpy as np
 
 from firmware_py.coefficients import ANGLE_CONVENTION, SCHEMA, CoefficientFileError, load_table
 from firmware_py.law import STARBOARD, ReferenceLaw, fourier_series, saturate
-from sim_bridge.cli_common import OneLineParser, add_plant_arguments, positive
+from sim_bridge.cli_common import OneLineParser, add_plant_arguments, finite, non_negative, positive, positive_int
 from sim_bridge.design_executors import CostArrays, Executor, make_executor, resolve_backend
 from sim_bridge.evaluator import CHI_0W, J_E_REF, J_ISE_REF, Scenario
 
@@ -1023,33 +1023,6 @@ def lambda_list(text: str) -> list[float]:
     if not all(0.0 < v < 1.0 for v in values):
         raise argparse.ArgumentTypeError(f"every lambda must be in (0, 1), got {text!r}")
     return values
-
-
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return value
-
-
-def finite(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return value
-
-
-def non_negative(text: str) -> float:
-    value = finite(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return value
 
 
 def build_parser() -> OneLineParser:

@@ -33,7 +33,6 @@ Any defect raises ScenarioFileError with one line naming the file and the key.
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -41,7 +40,7 @@ from typing import Any, Callable
 from firmware_py.yamlfile import read_yaml
 
 from firmware_py.law import SIDES
-from sim_bridge.cli_common import initial_state, lambda_choice, pair, positive
+from sim_bridge.cli_common import initial_state, lambda_choice, non_negative, pair, positive
 from sim_bridge.evaluator import INTEGRATORS, NAMED_INITIAL_CONDITIONS
 
 SCHEMA = "homing-sitl-scenario/1"
@@ -52,17 +51,6 @@ class ScenarioFileError(ValueError):
 
 
 # ---- option types shared by the command line and the files -----------------
-
-def non_negative(text: str) -> float:
-    """A finite number >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (value >= 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return value
-
 
 def probability(text: str) -> float:
     """A number in [0, 1)."""

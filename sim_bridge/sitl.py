@@ -43,10 +43,10 @@ from firmware_py.hold import HoldGate
 from firmware_py.law import PORT, STARBOARD
 from sim_bridge import medusa, runlog
 from sim_bridge.battery import DEFAULT_USABLE_ENERGY_J, Battery, BatteryParams
-from sim_bridge.cli_common import OneLineParser, add_scenario_arguments, law_from_args, positive, scenario_from_args
+from sim_bridge.cli_common import (OneLineParser, add_scenario_arguments, law_from_args, non_negative, positive,
+                                   scenario_from_args)
 from sim_bridge.evaluator import CHI_0W, Scenario, simulate, standardised
-from sim_bridge.scenarios import (ScenarioFileError, integer, non_negative, probability, resolve_scenario,
-                                  scenario_name, window)
+from sim_bridge.scenarios import ScenarioFileError, integer, probability, resolve_scenario, scenario_name, window
 from sim_bridge.sitl_link import (ARMED_FLAG, GCS_COMPONENT, GCS_SYSID, HIL_ACTUATOR_CONTROLS_ID, LOCKSTEP_FLAG,
                                   PLANT_COMPONENT, NullTlog, OdometryEncoder, TlogWriter, UdpLink, battery_status,
                                   fast_actuator_controls, free_udp_port, from_control, heartbeat, message_id,
