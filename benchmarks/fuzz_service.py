@@ -27,7 +27,7 @@ sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(Path(__file__).resolve().par
 
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 
-import test_fuzz  # noqa: E402  (tests/test_fuzz.py: strategies, the sweep, start_homing)
+import test_fuzz  # noqa: E402  (tests/test_fuzz.py: strategies, the sweep, play)
 from fuzz_harness import Harness  # noqa: E402
 from load_driver import run_load  # noqa: E402
 from machine import describe  # noqa: E402
@@ -49,16 +49,7 @@ def in_process(examples: int, workdir: Path) -> list[dict]:
                           suppress_health_check=list(HealthCheck))
                 @given(test_fuzz.steps(key))
                 def run(sequence):
-                    test_fuzz.start_homing(h, key)
-                    for where, data in sequence:
-                        h.all_streams_due()
-                        if where == "plant":
-                            h.plant(data)
-                        elif where == "gcs":
-                            h.gcs(data)
-                        else:
-                            h.tick(data)
-                    h.tick()
+                    test_fuzz.play(h, key, sequence)
 
                 run()
             except BaseException as failure:  # report it, and go on with the other configurations

@@ -63,6 +63,20 @@ def packed(mav, messages) -> bytes:
     return data
 
 
+def play(h: Harness, key: bytes | None, sequence) -> None:
+    """Arm afresh, then feed one drawn sequence of (plant | gcs | tick, data) steps."""
+    start_homing(h, key)
+    for where, data in sequence:
+        h.all_streams_due()  # whatever came in also goes out, in every stream
+        if where == "plant":
+            h.plant(data)
+        elif where == "gcs":
+            h.gcs(data)
+        else:
+            h.tick(data)
+    h.tick()
+
+
 def start_homing(h: Harness, key: bytes | None) -> None:
     """A fresh start, navigation, then ARM: the law runs on whatever comes next."""
     core = h.service.core
@@ -236,16 +250,7 @@ def test_hostile_sequences_never_crash_nor_command_anything_unsafe(harnesses, lo
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
     @given(steps(key))
     def run(sequence):
-        start_homing(h, key)
-        for where, data in sequence:
-            h.all_streams_due()  # whatever came in also goes out, in every stream
-            if where == "plant":
-                h.plant(data)
-            elif where == "gcs":
-                h.gcs(data)
-            else:
-                h.tick(data)
-        h.tick()
+        play(h, key, sequence)
 
     run()
     assert h.commands > EXAMPLES  # the checks saw commands
