@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT))
 
 from helpers_mavlink import Service, mavlink, quaternion  # noqa: E402
 from pymavlink.dialects.v20 import common as dialect  # noqa: E402
-from machine import one_line  # benchmarks/machine.py
+from machine import one_line, print_checks  # benchmarks/machine.py
 
 TARGETS = {"rss_mb": 60.0, "cpu_pct": 3.0, "jitter_p99_ms": 2.0, "latency_p99_ms": 1.0}
 
@@ -213,11 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"Machine: {machine()}; load average at the end: {open('/proc/loadavg').read().split()[:3]}")
     print(f"Command: {' '.join(['python', 'benchmarks/bench_controller.py', *(argv if argv is not None else sys.argv[1:])])}")
     print()
-    print("| Measure | Value | Target | Met |")
-    print("|---|---|---|---|")
-    for name, value, target, ok in rows:
-        print(f"| {name} | {value} | {target} | {'-' if ok is None else 'yes' if ok else 'NO'} |")
-    return 0 if all(ok is not False for *_, ok in rows) else 1
+    return print_checks(rows)
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(Path(__file__).resolve().parent)]
 
 from load_driver import run_load  # noqa: E402  (tests/load_driver.py)
-from machine import describe  # noqa: E402
+from machine import describe, print_checks  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -65,11 +65,7 @@ def main(argv=None) -> int:
     print(f"Command: python benchmarks/load_service.py {' '.join(argv if argv is not None else sys.argv[1:])}")
     print(f"Flood {r['duration_s']:.0f} s at {args.rate:.0f} datagrams/s on each link, loop {args.loop_hz} Hz")
     print()
-    print("| measure | value | target | met |")
-    print("|---|---|---|---|")
-    for name, value, target, ok in checks:
-        print(f"| {name} | {value} | {target} | {'-' if ok is None else 'yes' if ok else 'NO'} |")
-    return 0 if all(ok is not False for *_, ok in checks) else 1
+    return print_checks(checks)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""What machine a benchmark ran on, for the figures it prints (one place for all scripts)."""
+"""What machine a benchmark ran on, for the figures it prints, and the table of its
+checks against their targets (one place for all scripts)."""
 
 from __future__ import annotations
 
@@ -32,3 +33,13 @@ def describe() -> dict:
 def one_line() -> str:
     info = describe()
     return f"{info['cpu']}, {info['cores']} cores, {info['platform']}, Python {info['python']}"
+
+
+def print_checks(rows) -> int:
+    """Print (measure, value, target, met: bool | None) rows as a markdown table; the exit
+    status: 0 unless a target was missed (None = information only)."""
+    print("| measure | value | target | met |")
+    print("|---|---|---|---|")
+    for name, value, target, ok in rows:
+        print(f"| {name} | {value} | {target} | {'-' if ok is None else 'yes' if ok else 'NO'} |")
+    return 0 if all(ok is not False for *_, ok in rows) else 1
