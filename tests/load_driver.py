@@ -135,14 +135,11 @@ def run_load(workdir: Path, duration: float, rate: float, loop_hz: int = 20, see
         beats: list = []
 
         def pump(until: float) -> None:
+            """Everything queued now, then what arrives until ``until``. (pymavlink's
+            recv_match with timeout 0 returns before it reads, so it cannot drain.)"""
             beats.extend(m for m in s.gcs.drain() if m.get_type() == "HEARTBEAT")
-            while True:
-                remaining = until - time.monotonic()
-                msg = s.plant.recv(max(0.0, min(remaining, 0.01)))
-                if msg is not None and msg.get_type() == "HIL_ACTUATOR_CONTROLS":
-                    received.append((time.monotonic(), msg))
-                if remaining <= 0:
-                    return
+            received.extend(m for m in s.plant.drain(max(0.0, until - time.monotonic()))
+                            if m.get_type() == "HIL_ACTUATOR_CONTROLS")
 
         # warm up: navigation valid, homing
         for state in states[:4]:
@@ -188,12 +185,12 @@ def run_load(workdir: Path, duration: float, rate: float, loop_hz: int = 20, see
     # navigation used at the first step after it arrived
     late = []
     for index, (x, y, psi, a) in checks:
-        window = [m for _, m in received[index:index + 2]]
+        window = received[index:index + 2]
         if len(window) < 2 or abs(window[1].controls[0] * 100.0 - a) > 1e-4:
             late.append((index, a, [m.controls[0] * 100.0 for m in window]))
-    unsafe = sum(1 for _, m in received
+    unsafe = sum(1 for m in received
                  if unsafe_reasons(m.controls, bool(m.mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED), True, 1))
-    stamps = [m.time_usec for _, m in received]
+    stamps = [m.time_usec for m in received]
     jitter = per_tick_jitter(stamps, period)
     ordered = sorted(jitter)
     p99 = ordered[min(len(ordered) - 1, math.ceil(0.99 * len(ordered)) - 1)] if ordered else math.nan
