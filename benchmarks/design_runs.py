@@ -254,8 +254,8 @@ def main(argv=None) -> int:
     parser.add_argument("--cold-time", type=float, default=590.0)
     parser.add_argument("--warm-evals", type=int, default=6000)
     parser.add_argument("--warm-time", type=float, default=300.0)
-    parser.add_argument("--sweep-evals", type=int, default=2500)
-    parser.add_argument("--sweep-time", type=float, default=120.0)
+    parser.add_argument("--sweep-evals", type=int, default=1500)  # what made coeffs/designed_cmaes_n5.yaml
+    parser.add_argument("--sweep-time", type=float, default=75.0)
     ns = parser.parse_args(argv)
     ns.out = ns.out.resolve()
     if ns.step == "grid":
