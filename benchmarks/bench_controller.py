@@ -36,13 +36,9 @@ sys.path.insert(0, str(ROOT))
 
 from helpers_mavlink import Service, mavlink, quaternion  # noqa: E402
 from pymavlink.dialects.v20 import common as dialect  # noqa: E402
-from machine import one_line, print_checks  # benchmarks/machine.py
+from machine import print_checks, print_run  # benchmarks/machine.py
 
 TARGETS = {"rss_mb": 60.0, "cpu_pct": 3.0, "jitter_p99_ms": 2.0, "latency_p99_ms": 1.0}
-
-
-def machine() -> str:
-    return one_line()
 
 
 def proc_status(pid: int) -> dict[str, float]:
@@ -210,8 +206,7 @@ def main(argv: list[str] | None = None) -> int:
             (f"Loop jitter p99 / max, default scheduling ({other['ticks']} ticks, {other['overruns']:.0f} overruns)",
              f"{other['jitter_p99_ms']:.3f} / {other['jitter_max_ms']:.3f} ms", "(info)", None),
         ]
-    print(f"Machine: {machine()}; load average at the end: {open('/proc/loadavg').read().split()[:3]}")
-    print(f"Command: {' '.join(['python', 'benchmarks/bench_controller.py', *(argv if argv is not None else sys.argv[1:])])}")
+    print_run("bench_controller.py", argv, " at the end")
     print()
     return print_checks(rows)
 

@@ -37,7 +37,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from machine import describe  # noqa: E402
+from machine import describe, print_run  # noqa: E402
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT) + (os.pathsep + os.environ["PYTHONPATH"]
                                                 if os.environ.get("PYTHONPATH") else "")}
@@ -163,10 +163,7 @@ def main(argv=None) -> int:
         realtime = (rclean, summarise("navigation dropout, real time x2 (300 s mission)", "5 s at 90 s",
                                       [rdrop], rclean))
     info = describe()
-    print(f"Machine: {info['cpu']}, {info['usable_cores']} of {info['cores']} cores, {info['platform']}, "
-          f"Python {info['python']}; load average {info['load_average_1min']}; "
-          f"{time.perf_counter() - t0:.0f} s wall")
-    print(f"Command: python benchmarks/faults_sitl.py {' '.join(argv if argv is not None else sys.argv[1:])}")
+    print_run("faults_sitl.py", argv, f"; {time.perf_counter() - t0:.0f} s wall")
     print(f"Mission: homing-sitl --spawn-controller {' '.join(MISSION)} (lockstep, starboard failed, 1.5 m)")
     print()
     print(table(rows, clean))

@@ -30,7 +30,7 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 import test_fuzz  # noqa: E402  (tests/test_fuzz.py: strategies, the sweep, play)
 from fuzz_harness import Harness  # noqa: E402
 from load_driver import run_load  # noqa: E402
-from machine import describe  # noqa: E402
+from machine import print_run  # noqa: E402
 
 
 def in_process(examples: int, workdir: Path) -> list[dict]:
@@ -89,10 +89,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     rows = in_process(args.examples, workdir)
     process = run_load(workdir / "process", args.seconds, args.rate, 20, seed=11) if args.seconds > 0 else None
-    info = describe()
-    print(f"Machine: {info['cpu']}, {info['usable_cores']} of {info['cores']} cores, {info['platform']}, "
-          f"Python {info['python']}; load average {info['load_average_1min']}; {time.perf_counter() - t0:.0f} s wall")
-    print(f"Command: python benchmarks/fuzz_service.py {' '.join(argv if argv is not None else sys.argv[1:])}")
+    print_run("fuzz_service.py", argv, f"; {time.perf_counter() - t0:.0f} s wall")
     print()
     print("| input path | sweep datagrams | hypothesis examples | datagrams in all | thruster commands checked | "
           "exceptions | unsafe commands | CPU per datagram: median / p99.9 / worst |")

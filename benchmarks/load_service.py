@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(Path(__file__).resolve().parent)]
 
 from load_driver import run_load  # noqa: E402  (tests/load_driver.py)
-from machine import describe, print_checks  # noqa: E402
+from machine import print_checks, print_run  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -36,7 +36,6 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     r = run_load(Path(tempfile.mkdtemp(prefix="load-service-")), args.duration, args.rate, args.loop_hz, args.seed)
-    info = describe()
     growth = r["rss_end_kb"] - r["rss_start_kb"]
     checks = [
         ("flood sent, per link", f"{r['rate_sent_per_link']:.0f} datagrams/s ({r['sent_per_link']} each)",
@@ -60,9 +59,7 @@ def main(argv=None) -> int:
         ("service alive, exit status after SIGTERM", f"{r['alive']}, {r['exit_code']}", "True, 0",
          r["alive"] and r["exit_code"] == 0),
     ]
-    print(f"Machine: {info['cpu']}, {info['usable_cores']} of {info['cores']} cores, {info['platform']}, "
-          f"Python {info['python']}; load average {info['load_average_1min']}")
-    print(f"Command: python benchmarks/load_service.py {' '.join(argv if argv is not None else sys.argv[1:])}")
+    print_run("load_service.py", argv)
     print(f"Flood {r['duration_s']:.0f} s at {args.rate:.0f} datagrams/s on each link, loop {args.loop_hz} Hz")
     print()
     return print_checks(checks)

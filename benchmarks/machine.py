@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import platform
+import sys
 
 
 def cpu_model() -> str:
@@ -30,9 +31,13 @@ def describe() -> dict:
     }
 
 
-def one_line() -> str:
+def print_run(script: str, argv: list[str] | None, extra: str = "") -> None:
+    """The two lines above a benchmark's table: the machine (and its load now), and the
+    command that reproduces the run (``argv``: the script's arguments, None = sys.argv)."""
     info = describe()
-    return f"{info['cpu']}, {info['cores']} cores, {info['platform']}, Python {info['python']}"
+    print(f"Machine: {info['cpu']}, {info['usable_cores']} of {info['cores']} cores, {info['platform']}, "
+          f"Python {info['python']}; load average {info['load_average_1min']}{extra}")
+    print(f"Command: python benchmarks/{script} {' '.join(argv if argv is not None else sys.argv[1:])}".rstrip())
 
 
 def print_checks(rows) -> int:
