@@ -61,7 +61,12 @@ class Link:
         self.seen: list = []
 
     def recv(self, timeout: float):
-        return self.conn.recv_match(blocking=True, timeout=max(0.0, timeout))
+        """A message already queued, else the next within ``timeout`` s, else None. (pymavlink's
+        recv_match with a timeout checks the clock before it reads: with 0 it never reads.)"""
+        msg = self.conn.recv_match(blocking=False)
+        if msg is None and timeout > 0:
+            msg = self.conn.recv_match(blocking=True, timeout=timeout)
+        return msg
 
     def wait(self, mtype: str | tuple[str, ...], cond=None, timeout: float = 5.0):
         """The first message of ``mtype`` satisfying ``cond`` (AssertionError after ``timeout``)."""
@@ -90,15 +95,11 @@ class Link:
         out = []
         deadline = time.monotonic() + duration
         while True:
-            msg = self.conn.recv_match(blocking=False)
-            if msg is None:
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    return out
-                msg = self.recv(min(remaining, 0.05))
-                if msg is None:
-                    continue
-            out.append(msg)
+            msg = self.recv(min(deadline - time.monotonic(), 0.05))
+            if msg is not None:
+                out.append(msg)
+            elif time.monotonic() >= deadline:
+                return out
 
     def close(self) -> None:
         self.conn.close()

@@ -1,5 +1,5 @@
 """A flood on both links of the real homing-controller while it homes in real time
-(issue #7, part 3). Shared by tests/test_load.py (5 s, in CI) and
+(issue #7, part 3). Shared by tests/test_load.py (6 s, in CI) and
 benchmarks/load_service.py (minutes).
 
 * A separate process (fork) sends ``rate`` datagrams a second to the plant port and as
@@ -135,8 +135,7 @@ def run_load(workdir: Path, duration: float, rate: float, loop_hz: int = 20, see
         beats: list = []
 
         def pump(until: float) -> None:
-            """Everything queued now, then what arrives until ``until``. (pymavlink's
-            recv_match with timeout 0 returns before it reads, so it cannot drain.)"""
+            """Everything queued now, then what arrives until ``until``."""
             beats.extend(m for m in s.gcs.drain() if m.get_type() == "HEARTBEAT")
             received.extend(m for m in s.plant.drain(max(0.0, until - time.monotonic()))
                             if m.get_type() == "HIL_ACTUATOR_CONTROLS")
