@@ -16,6 +16,7 @@ from firmware_py.coefficients import CoefficientTable
 from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
 from firmware_py.params import FLOAT, ParamDef
 from firmware_py.policy import CoefficientBlend, CoefficientPolicy, Decision
+from firmware_py.side import Side
 
 PARAMS = (
     ParamDef("FTC_BATT_J", FLOAT, 0.0, 0.0, 1.0e9, "J",
@@ -47,15 +48,14 @@ class PolicySettings:
 
 
 class AdaptiveFourierLaw:
-    def __init__(self, table: CoefficientTable, failed_side: str, settings: PolicySettings = PolicySettings(),
+    def __init__(self, table: CoefficientTable, failed_side: Side | str, settings: PolicySettings = PolicySettings(),
                  initial_lambda: float | None = None, lower: float | None = None, upper: float | None = None):
         predictions = table.predictions
         if not predictions:
             raise ValueError(f"{table.path}: automatic lambda needs a prediction in every row "
                              "(python -m sim_bridge.predictions)")
-        side_angle(0.0, failed_side)
         self.table = table
-        self.failed_side = failed_side
+        self.failed_side = Side.parse(failed_side)
         self.lower = table.lower if lower is None else lower
         self.upper = table.upper if upper is None else upper
         self.settings = settings

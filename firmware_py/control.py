@@ -14,9 +14,10 @@ from typing import Mapping
 
 from firmware_py.adaptive import AdaptiveFourierLaw, PolicySettings
 from firmware_py.coefficients import CoefficientTable
-from firmware_py.law import PORT, STARBOARD, FourierLaw, active_side, relative_angle, thruster_pair
+from firmware_py.law import FourierLaw, relative_angle, thruster_pair
 from firmware_py.modes import DRIVING_MODES, Mode, hold_fixup
-from firmware_py.params import FLOAT, INT, ParamDef, ParamError
+from firmware_py.params import FLOAT, INT, ParamDef, ParamError, ParamStore
+from firmware_py.side import Side
 
 #: FTC_LAMBDA value meaning "chosen by the battery policy" (firmware_py.adaptive); a table
 #: without predictions flies the configured default_lambda instead.
@@ -31,7 +32,8 @@ PARAMS = (
              "Energy weight lambda: a row of the coefficient table, or -1 = automatic: the battery "
              "policy picks the row (the configured default_lambda if the table has no predictions)."),
     ParamDef("FTC_FAIL_SIDE", INT, 1, 1, 2, "",
-             "Failed stern thruster: 1 = starboard (drive port), 2 = port (drive starboard with h(-alpha))."),
+             "Failed stern thruster: 1 = starboard (drive port), 2 = port (drive starboard with h(-alpha)).",
+             enum=Side),
     ParamDef("FTC_HOME_X", FLOAT, 0.0, -POSITION_LIMIT, POSITION_LIMIT, "m",
              "Recovery point, north (local NED)."),
     ParamDef("FTC_HOME_Y", FLOAT, 0.0, -POSITION_LIMIT, POSITION_LIMIT, "m",
@@ -41,8 +43,6 @@ PARAMS = (
     ParamDef("FTC_SAT_MAX", FLOAT, 60.0, -100.0, 100.0, "%",
              "Upper saturation of the thruster command (must be > FTC_SAT_MIN)."),
 )
-
-FAIL_SIDES = {1: STARBOARD, 2: PORT}
 
 # Reasons for dropping input (the keys of the drop counters).
 NON_FINITE = "non_finite"
@@ -290,9 +290,9 @@ class LawSelector:
             return self.law.lam
         return self.default_lambda
 
-    def get(self, params: Mapping[str, float]) -> FourierLaw | AdaptiveFourierLaw:
+    def get(self, params: ParamStore) -> FourierLaw | AdaptiveFourierLaw:
         """The law; KeyError if the lambda has no row, ValueError for bad limits."""
-        side, lower, upper = FAIL_SIDES[int(params["FTC_FAIL_SIDE"])], params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]
+        side, lower, upper = params.enum("FTC_FAIL_SIDE"), params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]
         if self.automatic(params):
             key = ("auto", lower, upper, side, PolicySettings.from_params(params))
         else:
@@ -317,7 +317,7 @@ class LawSelector:
         law = self.law
         which = "automatic (battery policy)" if lam == "auto" else f"{lam:g}"
         return (f"Coefficients: lambda={which} ({self.table.name}), saturation [{lower:g}, {upper:g}], "
-                f"{law.failed_side} failed, driving {active_side(law.failed_side)}")
+                f"{law.failed_side} failed, driving {law.failed_side.other}")
 
 
 def control_step(now: float, mode: Mode, nav: NavSample | None, params: Mapping[str, float],

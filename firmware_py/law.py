@@ -19,12 +19,9 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-TWO_PI = 2.0 * math.pi
+from firmware_py.side import Side
 
-#: Side names, as used in configuration, CLIs and the coefficient tables.
-STARBOARD = "starboard"
-PORT = "port"
-SIDES = (STARBOARD, PORT)
+TWO_PI = 2.0 * math.pi
 
 #: Safe interval of eq. (17): 60 % of the propeller's maximum speed.
 DEFAULT_COMMAND_LIMITS = (-60.0, 60.0)
@@ -70,28 +67,15 @@ def saturate(value: float, lower: float, upper: float) -> float:
     return upper if value > upper else lower if value < lower else value
 
 
-def active_side(failed_side: str) -> str:
-    """The thruster that still works when ``failed_side`` has failed."""
-    if failed_side == STARBOARD:
-        return PORT
-    if failed_side == PORT:
-        return STARBOARD
-    raise ValueError(f"failed side must be one of {SIDES}, got {failed_side!r}")
-
-
-def side_angle(alpha: float, failed_side: str) -> float:
+def side_angle(alpha: float, failed_side: Side) -> float:
     """The angle the law is evaluated at: alpha, or -alpha for a failed port
     thruster (Section 2.2.1: the mirror image of the starboard-failed case)."""
-    if failed_side == STARBOARD:
-        return alpha
-    if failed_side == PORT:
-        return -alpha
-    raise ValueError(f"failed side must be one of {SIDES}, got {failed_side!r}")
+    return alpha if failed_side is Side.STARBOARD else -alpha
 
 
-def thruster_pair(command: float, failed_side: str) -> tuple[float, float]:
+def thruster_pair(command: float, failed_side: Side) -> tuple[float, float]:
     """(a_port, a_starboard) with ``command`` on the working thruster, 0 on the failed one."""
-    return (command, 0.0) if failed_side == STARBOARD else (0.0, command)
+    return (command, 0.0) if failed_side is Side.STARBOARD else (0.0, command)
 
 
 @dataclass(frozen=True)
@@ -101,16 +85,16 @@ class FourierLaw:
     theta: tuple[float, ...]
     lower: float = DEFAULT_COMMAND_LIMITS[0]
     upper: float = DEFAULT_COMMAND_LIMITS[1]
-    failed_side: str = STARBOARD
+    failed_side: Side = Side.STARBOARD
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "failed_side", Side.parse(self.failed_side))
         if len(self.theta) % 2 != 1:
             raise ValueError(f"theta needs 2N+1 numbers, got {len(self.theta)}")
         if not all(math.isfinite(c) for c in self.theta):
             raise ValueError("theta has a non-finite coefficient")
         if not (math.isfinite(self.lower) and math.isfinite(self.upper) and self.lower <= self.upper):
             raise ValueError(f"bad command limits [{self.lower}, {self.upper}]")
-        side_angle(0.0, self.failed_side)  # validates the side
 
     def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
         """The working thruster's command a in [lower, upper]."""
@@ -131,10 +115,10 @@ class ReferenceLaw:
     a0: float = 45.0
     delta_a: float = 15.0
     delta_psi: float = math.radians(-63.0)
-    failed_side: str = STARBOARD
+    failed_side: Side = Side.STARBOARD
 
     def __post_init__(self) -> None:
-        side_angle(0.0, self.failed_side)
+        object.__setattr__(self, "failed_side", Side.parse(self.failed_side))
 
     def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
         heading_error = side_angle(psi - math.atan2(y_r - y, x_r - x), self.failed_side)

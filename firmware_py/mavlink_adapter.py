@@ -443,10 +443,9 @@ class Plant:
             lower = upper = 0.0
         controls = self._controls
         # Only the working thruster may be non-zero: starboard failed -> port (channel 0).
-        if params["FTC_FAIL_SIDE"] == 1:
-            controls[0], controls[1] = _motor(out.a_port, lower, upper) * 0.01, 0.0
-        else:
-            controls[0], controls[1] = 0.0, _motor(out.a_stbd, lower, upper) * 0.01
+        working = params.enum("FTC_FAIL_SIDE").working_channel
+        command = out.a_port if working == 0 else out.a_stbd
+        controls[working], controls[1 - working] = _motor(command, lower, upper) * 0.01, 0.0
         mode = CUSTOM_MODE_FLAG | (ARMED_FLAG if armed else 0)
         flags = mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP if lockstep else 0
         self.link.mav.send(mavlink.MAVLink_hil_actuator_controls_message(time_usec, controls, mode, flags))
@@ -578,7 +577,7 @@ class GroundStation:
         values = [0.0] * 32
         values[0] = _motor(out.a_port, lower, upper) * 0.01
         values[1] = _motor(out.a_stbd, lower, upper) * 0.01
-        active = 0b01 if core.params["FTC_FAIL_SIDE"] == 1 else 0b10
+        active = 1 << core.params.enum("FTC_FAIL_SIDE").working_channel
         self.mav.actuator_output_status_send(to_usec(self.now), active, values)
 
     def send_home(self) -> None:

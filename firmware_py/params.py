@@ -15,6 +15,7 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from enum import IntEnum
 from typing import Any, Callable, Iterable, Mapping
 
 from firmware_py.yamlfile import read_yaml
@@ -39,12 +40,17 @@ class ParamDef:
     max: float
     unit: str
     description: str
+    #: For an enumerated INT parameter: its values are this enum's (translated once, by ParamStore.enum).
+    enum: type[IntEnum] | None = None
 
     def __post_init__(self) -> None:
         if not (0 < len(self.name) <= MAX_NAME_LENGTH) or not self.name.isascii():
             raise ValueError(f"bad parameter name {self.name!r}")
         if self.type not in (FLOAT, INT):
             raise ValueError(f"{self.name}: type must be {FLOAT!r} or {INT!r}")
+        if self.enum is not None and (self.type != INT or sorted(m.value for m in self.enum)
+                                      != list(range(int(self.min), int(self.max) + 1))):
+            raise ValueError(f"{self.name}: an enumerated parameter is an INT whose range is the enum's values")
         if self.check(self.default) is not None:
             raise ValueError(f"{self.name}: default {self.default!r} is invalid: {self.check(self.default)}")
 
@@ -102,6 +108,10 @@ class ParamStore:
 
     def __len__(self) -> int:
         return len(self.defs)
+
+    def enum(self, name: str) -> IntEnum:
+        """The value of an enumerated parameter as its enum member (e.g. FTC_FAIL_SIDE -> Side)."""
+        return self.by_name[name].enum(int(self.values[name]))  # type: ignore[misc]
 
     def _validated(self, base: dict[str, float], changes: Mapping[str, Any], what: str) -> dict[str, float]:
         candidate = dict(base)

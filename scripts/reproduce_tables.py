@@ -6,13 +6,8 @@
 from coeffs import PAPER_TABLE
 from firmware_py.coefficients import load_table
 from firmware_py.law import FourierLaw, ReferenceLaw
-from sim_bridge.evaluator import CHI_0W, Scenario, simulate
-
-TABLE_3 = {0.05: (0.741, 0.908, 0.750), 0.20: (0.743, 0.891, 0.772), 0.35: (0.746, 0.874, 0.791),
-           0.50: (0.754, 0.860, 0.807), 0.65: (0.764, 0.850, 0.820), 0.80: (0.803, 0.835, 0.829),
-           0.95: (0.867, 0.824, 0.826)}
-# Table 4 (J_ISE printed without the dT factor: REPRODUCTION.md §3), minutes, J_ISE, J_E
-TABLE_4 = {0.05: (18.48, 3.7879e7, 4.8772e4), 0.50: (18.58, 3.8534e7, 4.6202e4), 0.95: (21.33, 4.4293e7, 4.4303e4)}
+from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.paper import CHI_0W, J_E_REF, J_ISE_REF, TABLE_3, TABLE_4
 
 
 def main() -> None:
@@ -31,7 +26,7 @@ def main() -> None:
               f"| {e:.4e} / {r.j_e:.4e} |")
     r = simulate(ReferenceLaw(), scenario)
     print("\nTable 2, reference law (35)-(36): paper / ours\n")
-    print(f"| J_ISE(ref) (m^2 s) | J_E(ref) (J) |\n|---|---|\n| 5.1006e+06 / {r.j_ise:.4e} | 5.3712e+04 / {r.j_e:.4e} |")
+    print(f"| J_ISE(ref) (m^2 s) | J_E(ref) (J) |\n|---|---|\n| {J_ISE_REF:.4e} / {r.j_ise:.4e} | {J_E_REF:.4e} / {r.j_e:.4e} |")
 
 
 if __name__ == "__main__":

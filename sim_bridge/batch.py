@@ -41,8 +41,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from firmware_py.law import DEFAULT_COMMAND_LIMITS, STARBOARD
-from sim_bridge.evaluator import J_E_REF, J_ISE_REF, Scenario
+from firmware_py.law import DEFAULT_COMMAND_LIMITS
+from firmware_py.side import Side
+from sim_bridge.costs import j_tot_std
+from sim_bridge.evaluator import Scenario
+from sim_bridge.paper import J_E_REF, J_ISE_REF
 from sim_bridge.medusa import MedusaParams
 
 BACKENDS = ("auto", "numpy", "numba")
@@ -94,7 +97,7 @@ class PlantConstants(NamedTuple):
 def plant_constants(scenario: Scenario) -> PlantConstants:
     """The kernels' constants for this scenario (its params, target, side...)."""
     p: MedusaParams = scenario.params
-    port_working = scenario.failed_side == STARBOARD
+    port_working = scenario.failed_side is Side.STARBOARD
     rev_per_command = p.n_max / 100.0  # rev/s per command unit, eq. (4)
     omega_per_command = 2.0 * math.pi * rev_per_command  # rad/s, eq. (5)
     # Lift and drag as functions of 2 beta: sin(A - 2 beta), cos(B - 2 beta).
@@ -128,7 +131,7 @@ def plant_constants(scenario: Scenario) -> PlantConstants:
     )
 
 
-def law_polynomials(theta: np.ndarray, failed_side: str = STARBOARD) -> tuple[np.ndarray, np.ndarray]:
+def law_polynomials(theta: np.ndarray, failed_side: Side = Side.STARBOARD) -> tuple[np.ndarray, np.ndarray]:
     """Rewrite eq. (25) as h(alpha) = P(cos alpha) + sin alpha * Q(cos alpha).
 
     theta: (..., 2N+1) as (b0, b1, c1, ..., bN, cN). Returns the ascending
@@ -158,7 +161,7 @@ def law_polynomials(theta: np.ndarray, failed_side: str = STARBOARD) -> tuple[np
     for j in range(1, order + 1):
         poly_cos += theta[..., 2 * j - 1, None] * cheb_t[j]
         poly_sin += theta[..., 2 * j, None] * cheb_u[j - 1, :order]
-    if failed_side != STARBOARD:
+    if Side.parse(failed_side) is Side.PORT:
         poly_sin = -poly_sin
     return np.ascontiguousarray(poly_cos), np.ascontiguousarray(poly_sin)
 
@@ -184,8 +187,7 @@ class BatchResult:
 
     def j_tot_std(self, lam: float | np.ndarray) -> np.ndarray:
         """(1 - lam) J_ISE(std) + lam J_E(std); lam a scalar or (M,)."""
-        lam = np.asarray(lam, dtype=np.float64)
-        return (1.0 - lam) * self.j_ise_std + lam * self.j_e_std
+        return j_tot_std(self.j_ise, self.j_e, np.asarray(lam, dtype=np.float64))
 
     def __len__(self) -> int:
         return len(self.j_ise)
@@ -275,7 +277,7 @@ def evaluate_batch(
                        final_state=states, backend=backend)
 
 
-def _prepare(x0, theta, failed_side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _prepare(x0, theta, failed_side: Side) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validate and broadcast: a fresh (M, 6) state array (integrated in
     place) and the law polynomials, (M, N+1) and (M, N), or (1, .) if shared."""
     x0 = np.asarray(x0, dtype=np.float64)

@@ -8,8 +8,10 @@ import re
 
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
-from firmware_py.law import SIDES, STARBOARD, FourierLaw, ReferenceLaw
-from sim_bridge.evaluator import INTEGRATORS, NAMED_INITIAL_CONDITIONS, Scenario
+from firmware_py.law import FourierLaw, ReferenceLaw
+from firmware_py.side import SIDE_LABELS, Side
+from sim_bridge.evaluator import INTEGRATORS, Scenario
+from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
 
 LAWS = ("fourier", "reference")
 
@@ -90,6 +92,14 @@ def positive_int(text: str) -> int:
     return value
 
 
+def side_option(text: str) -> Side:
+    """starboard or port (the failed thruster)."""
+    try:
+        return Side.parse(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
 def lambda_choice(text: str) -> float | str:
     """A lambda of the table, or 'auto'."""
     if text.strip().lower() == "auto":
@@ -125,7 +135,8 @@ def add_plant_arguments(parser: argparse.ArgumentParser, reach_radius: bool = Tr
     parser.add_argument("--dt", type=positive, default=0.1, help="control period in s (default: 0.1)")
     parser.add_argument("--current", type=pair, default=(0.0, 0.0),
                         help="constant current VX,VY in m/s, inertial north/east (default: 0,0)")
-    parser.add_argument("--failed-side", choices=SIDES, default=STARBOARD,
+    parser.add_argument("--failed-side", type=side_option, default=Side.STARBOARD,
+                        metavar="{" + ",".join(SIDE_LABELS) + "}",
                         help="the thruster that failed (default: starboard)")
     if reach_radius:
         parser.add_argument("--reach-radius", type=positive, default=1.5,

@@ -77,10 +77,12 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from firmware_py.coefficients import ANGLE_CONVENTION, SCHEMA, CoefficientFileError, load_table
-from firmware_py.law import STARBOARD, ReferenceLaw, fourier_series, saturate
+from firmware_py.law import ReferenceLaw, fourier_series, saturate
+from firmware_py.side import Side
 from sim_bridge.cli_common import OneLineParser, add_plant_arguments, finite, non_negative, positive, positive_int
 from sim_bridge.design_executors import CostArrays, Executor, make_executor, resolve_backend
-from sim_bridge.evaluator import CHI_0W, J_E_REF, J_ISE_REF, Scenario
+from sim_bridge.evaluator import Scenario
+from sim_bridge.paper import CHI_0W, J_E_REF, J_ISE_REF
 
 PAPER_SWEEP = tuple(round(0.05 * k, 2) for k in range(1, 20))  # 0.05 ... 0.95
 OPTIMISERS = ("cmaes", "ga")
@@ -364,7 +366,7 @@ class DesignSettings:
     duration: float = 1600.0
     dt: float = 0.1
     current: tuple[float, float] = (0.0, 0.0)
-    failed_side: str = STARBOARD
+    failed_side: str = Side.STARBOARD.label  # a Side's label: the settings are a JSON record
     integrator: str = "euler"
     target: tuple[float, float] = (0.0, 0.0)
     arrival_radius: float = 3.0
@@ -416,11 +418,11 @@ class DesignSettings:
 
     def scenario(self) -> Scenario:
         return Scenario(x0=CHI_0W, target=tuple(self.target), duration=self.duration, dt=self.dt,
-                        current=tuple(self.current), failed_side=self.failed_side,
+                        current=tuple(self.current), failed_side=Side.parse(self.failed_side),
                         reach_radius=self.arrival_radius, integrator=self.integrator)
 
     def scenario_record(self) -> dict:
-        return {"failed_side": self.failed_side, "dt_s": self.dt, "horizon_s": self.duration,
+        return {"failed_side": Side.parse(self.failed_side).label, "dt_s": self.dt, "horizon_s": self.duration,
                 "initial_radius_m": self.initial_radius, "target": list(self.target),
                 "current_mps": list(self.current), "integrator": self.integrator,
                 "arrival_radius_m": self.arrival_radius, "latest_arrival_s": self.latest_arrival,
@@ -1109,7 +1111,7 @@ def settings_from_args(args: argparse.Namespace) -> DesignSettings:
     return DesignSettings(
         lambdas=args.lambdas or [0.5], samples=args.samples, seed=args.seed, initial_radius=args.initial_radius,
         order=args.order, lower=args.sat_min, upper=args.sat_max, duration=args.duration, dt=args.dt,
-        current=tuple(args.current), failed_side=args.failed_side, integrator=args.integrator,
+        current=tuple(args.current), failed_side=args.failed_side.label, integrator=args.integrator,
         target=tuple(args.target), arrival_radius=args.arrival_radius, latest_arrival=args.latest_arrival,
         final_radius=args.final_radius, max_coefficient=args.max_coefficient, penalty=args.penalty,
         optimiser=args.optimiser, popsize=args.popsize, sigma0=args.sigma0, start=args.start,

@@ -31,7 +31,7 @@ def result_record(result, scenario, law_name: str, lam) -> dict:
         "law": law_name, "lambda": lam,
         "scenario": {"x0": list(scenario.x0), "target": list(scenario.target), "duration_s": scenario.duration,
                      "dt_s": scenario.dt, "current_mps": list(scenario.current),
-                     "failed_side": scenario.failed_side, "reach_radius_m": scenario.reach_radius,
+                     "failed_side": scenario.failed_side.label, "reach_radius_m": scenario.reach_radius,
                      "integrator": scenario.integrator, "battery_energy_j": scenario.battery_energy_j},
     })
     return record

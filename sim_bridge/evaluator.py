@@ -14,29 +14,19 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from firmware_py.hold import HoldGate
-from firmware_py.law import STARBOARD, side_angle, thruster_pair
+from firmware_py.law import thruster_pair
+from firmware_py.side import Side
 from sim_bridge import medusa
 from sim_bridge.battery import Battery, BatteryParams
+from sim_bridge.costs import standardised
 from sim_bridge.medusa import DEFAULT_PARAMS, MedusaParams, State
-
-#: Table 2's standardising denominators (the reference law from chi_0w).
-J_ISE_REF = 5.1006e6  # m^2 s
-J_E_REF = 5.3712e4  # J
-
-#: Worst initial condition of Section 4.1 and the initial conditions of Table 5.
-CHI_0W: State = (70.26, 70.26, 5.14, 0.0, 0.0, 0.0)
-NAMED_INITIAL_CONDITIONS: dict[str, State] = {
-    "chi0w": CHI_0W,
-    "A": (-86.0, -19.0, math.pi / 2, 0.0, 0.0, 0.0),
-    "B": (-60.0, -55.0, math.pi / 2, 0.0, 0.0, 0.0),
-    "C": (-30.0, -75.0, math.pi / 2, 0.0, 0.0, 0.0),
-}
+from sim_bridge.paper import CHI_0W
 
 INTEGRATORS = ("euler", "rk4")
 
 
 class Law(Protocol):
-    failed_side: str
+    failed_side: Side
 
     def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float: ...
 
@@ -50,7 +40,7 @@ class Scenario:
     duration: float = 1600.0  # s, T_f
     dt: float = 0.1  # s, control and cost sampling period
     current: tuple[float, float] = (0.0, 0.0)  # m/s, inertial (north, east)
-    failed_side: str = STARBOARD
+    failed_side: Side = Side.STARBOARD
     reach_radius: float = 1.5  # m
     integrator: str = "euler"
     substeps: int = 4  # RK4 substeps per dt
@@ -58,6 +48,7 @@ class Scenario:
     params: MedusaParams = field(default=DEFAULT_PARAMS, repr=False)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "failed_side", Side.parse(self.failed_side))
         if len(self.x0) != 6 or not all(math.isfinite(v) for v in self.x0):
             raise ValueError(f"x0 must be 6 finite numbers, got {self.x0!r}")
         if not all(math.isfinite(v) for v in (*self.target, *self.current)):
@@ -74,7 +65,6 @@ class Scenario:
             raise ValueError(f"battery energy must be finite and > 0, got {self.battery_energy_j!r}")
         if self.substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {self.substeps!r}")
-        side_angle(0.0, self.failed_side)
 
     @property
     def steps(self) -> int:
@@ -92,13 +82,6 @@ class Scenario:
         """Electrical power (W) drawn at this state and command."""
         a_port, a_stbd = medusa.applied_commands(a_port, a_stbd, self.failed_side)
         return medusa.electrical_power(state, a_port, a_stbd, self.params)
-
-
-def standardised(j_ise: float, j_e: float, lam: float | None) -> dict[str, float | None]:
-    """J_ISE(std), J_E(std) and J_Tot(std) = (1 - lam) J_ISE(std) + lam J_E(std)."""
-    ise_std, e_std = j_ise / J_ISE_REF, j_e / J_E_REF
-    tot = None if lam is None else (1.0 - lam) * ise_std + lam * e_std
-    return {"j_ise_std": ise_std, "j_e_std": e_std, "j_tot_std": tot}
 
 
 @dataclass

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from firmware_py.law import PORT, STARBOARD, SIDES
+from firmware_py.side import Side
 
 State = tuple[float, float, float, float, float, float]
 
@@ -160,13 +160,9 @@ def electrical_power(state: State, a_port: float, a_stbd: float, p: MedusaParams
     return thruster_power(u, r, a_port, p) + thruster_power(u, -r, a_stbd, p) + p.P_hotel
 
 
-def applied_commands(a_port: float, a_stbd: float, failed_side: str) -> tuple[float, float]:
+def applied_commands(a_port: float, a_stbd: float, failed_side: Side) -> tuple[float, float]:
     """What the thrusters actually do: a failed thruster produces nothing."""
-    if failed_side == STARBOARD:
-        return a_port, 0.0
-    if failed_side == PORT:
-        return 0.0, a_stbd
-    raise ValueError(f"failed side must be one of {SIDES}, got {failed_side!r}")
+    return (a_port, 0.0) if failed_side is Side.STARBOARD else (0.0, a_stbd)
 
 
 def mirror_state(state: State) -> State:

@@ -39,9 +39,9 @@ from typing import Any, Callable
 
 from firmware_py.yamlfile import read_yaml
 
-from firmware_py.law import SIDES
-from sim_bridge.cli_common import initial_state, lambda_choice, non_negative, pair, positive
-from sim_bridge.evaluator import INTEGRATORS, NAMED_INITIAL_CONDITIONS
+from sim_bridge.cli_common import initial_state, lambda_choice, non_negative, pair, positive, side_option
+from sim_bridge.evaluator import INTEGRATORS
+from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
 
 SCHEMA = "homing-sitl-scenario/1"
 
@@ -90,7 +90,7 @@ FIELDS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "duration": ("duration", positive),
     "dt": ("dt", positive),
     "current": ("current", pair),
-    "failed_side": ("failed_side", choice(SIDES)),
+    "failed_side": ("failed_side", side_option),
     "integrator": ("integrator", choice(INTEGRATORS)),
     "reach_radius": ("reach_radius", positive),
     "law": ("law", choice(("fourier", "reference"))),

@@ -40,12 +40,14 @@ import yaml
 
 from firmware_py.coefficients import CoefficientFileError, default_table_path
 from firmware_py.hold import HoldGate
-from firmware_py.law import PORT, STARBOARD
+from firmware_py.side import Side
 from sim_bridge import medusa, runlog
 from sim_bridge.battery import DEFAULT_USABLE_ENERGY_J, Battery, BatteryParams
 from sim_bridge.cli_common import (OneLineParser, add_scenario_arguments, law_from_args, non_negative, positive,
                                    scenario_from_args)
-from sim_bridge.evaluator import CHI_0W, Scenario, simulate, standardised
+from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.paper import CHI_0W, TABLE_4
+from sim_bridge.costs import standardised
 from sim_bridge.scenarios import ScenarioFileError, integer, probability, resolve_scenario, scenario_name, window
 from sim_bridge.sitl_link import (ARMED_FLAG, GCS_COMPONENT, GCS_SYSID, HIL_ACTUATOR_CONTROLS_ID, LOCKSTEP_FLAG,
                                   PLANT_COMPONENT, NullTlog, OdometryEncoder, TlogWriter, UdpLink, battery_status,
@@ -62,11 +64,7 @@ PROGRESS_PERIOD_S = 0.5  # wall
 GCS_POLL_PERIOD_S = 0.05  # wall
 MAX_CONTROLLER_RATE_HZ = 50  # FTC_RATE_HZ's upper limit
 
-#: Table 4 of the paper, "Proposed" rows: lambda -> (time to reach in min, J_ISE as printed, J_E in J).
-#: The printed J_ISE is ten times eq. (20) (REPRODUCTION.md §3); the summary shows it /10.
-TABLE4 = {0.05: (18.48, 3.7879e7, 4.8772e4), 0.50: (18.58, 3.8534e7, 4.6202e4), 0.95: (21.33, 4.4293e7, 4.4303e4)}
 
-FAIL_SIDE_PARAM = {STARBOARD: 1, PORT: 2}
 #: default_lambda of the spawned controller's config with --lambda auto (FTC_LAMBDA = -1).
 DEFAULT_AUTO_START_LAMBDA = 0.5
 
@@ -174,8 +172,8 @@ class SafetyMonitor:
     non-zero with the armed flag clear; non-zero when the controller has had no navigation
     for longer than its timeout (``stale``, judged by the caller)."""
 
-    def __init__(self, failed_side: str, lower: float = -60.0, upper: float = 60.0):
-        self.active = 0 if failed_side == STARBOARD else 1  # channel of the working thruster
+    def __init__(self, failed_side: Side | str, lower: float = -60.0, upper: float = 60.0):
+        self.active = Side.parse(failed_side).working_channel
         self.lower, self.upper = lower - 1e-3, upper + 1e-3
         self.commands = 0
         self.unsafe = 0
@@ -605,7 +603,7 @@ class SitlRun:
             return
         real, integer_ = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32
         settings = [("FTC_LAMBDA", -1.0 if self.lam == "auto" else self.lam, real),
-                    ("FTC_FAIL_SIDE", FAIL_SIDE_PARAM[sc.failed_side], integer_), ("FTC_HOME_X", sc.target[0], real),
+                    ("FTC_FAIL_SIDE", int(sc.failed_side), integer_), ("FTC_HOME_X", sc.target[0], real),
                     ("FTC_HOME_Y", sc.target[1], real),
                     ("FTC_ARRIVE_R", sc.reach_radius, real), ("FTC_TF", sc.duration, real),
                     # what a ground station knows of the pack: its usable energy when full
@@ -1051,10 +1049,10 @@ def _costs_from_rows(rows, sc: Scenario) -> dict:
 def table4_row(scenario: Scenario, lam: float) -> tuple[float, float, float] | None:
     """The paper's Table 4 row comparable with this run, if any (chi0w, the paper's set-up)."""
     if (tuple(scenario.x0) != CHI_0W or tuple(scenario.target) != (0.0, 0.0) or scenario.duration != 1600.0
-            or scenario.dt != 0.1 or tuple(scenario.current) != (0.0, 0.0) or scenario.failed_side != STARBOARD
+            or scenario.dt != 0.1 or tuple(scenario.current) != (0.0, 0.0) or scenario.failed_side is not Side.STARBOARD
             or scenario.integrator != "euler"):
         return None
-    for key, row in TABLE4.items():
+    for key, row in TABLE_4.items():
         if abs(key - lam) < 1e-9:
             return row
     return None

@@ -25,7 +25,8 @@ import time
 from pathlib import Path
 
 from firmware_py.coefficients import default_table_path, load_table
-from firmware_py.law import STARBOARD, FourierLaw
+from firmware_py.law import FourierLaw
+from firmware_py.side import Side
 from helpers_mavlink import Service, as_sent, mavlink
 from helpers_reliability import (GCS_IRRELEVANT, PLANT_IRRELEVANT, RawSender, encoder, irrelevant_frames,
                                  junk_datagrams, odometry, pack, rss_kb, unsafe_reasons)
@@ -35,7 +36,7 @@ LAMBDA = 0.5
 
 
 def law(x: float, y: float, psi: float) -> float:
-    return FourierLaw(TABLE.row(LAMBDA).theta, -60.0, 60.0, STARBOARD).command(*as_sent(x, y, psi), 0.0, 0.0)
+    return FourierLaw(TABLE.row(LAMBDA).theta, -60.0, 60.0, Side.STARBOARD).command(*as_sent(x, y, psi), 0.0, 0.0)
 
 
 def nav_states(rng: random.Random, n: int) -> list[tuple[float, float, float, float]]:

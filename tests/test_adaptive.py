@@ -11,7 +11,8 @@ from firmware_py.adaptive import AdaptiveFourierLaw, PolicySettings
 from firmware_py.coefficients import load_table, parse_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
-from sim_bridge.evaluator import CHI_0W, Scenario, simulate
+from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.paper import CHI_0W
 
 TABLE = load_table(PAPER_TABLE)
 LOW = Scenario(x0=CHI_0W, battery_energy_j=46_000.0, reach_radius=3.0)

@@ -15,10 +15,13 @@ import pytest
 
 import coeffs
 from firmware_py.coefficients import load_table
-from firmware_py.law import PORT, STARBOARD, FourierLaw, fourier_series
+from firmware_py.law import FourierLaw, fourier_series
+from firmware_py.side import Side
 from sim_bridge.batch import (BACKENDS, BatchResult, evaluate_batch, law_polynomials, numba_available,
                               plant_constants)
-from sim_bridge.evaluator import CHI_0W, NAMED_INITIAL_CONDITIONS, Scenario, simulate, standardised
+from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.paper import CHI_0W, NAMED_INITIAL_CONDITIONS
+from sim_bridge.costs import standardised
 from sim_bridge.medusa import MedusaParams, mirror_state
 
 REL = 1e-9
@@ -99,12 +102,12 @@ def test_full_mission_port_failed_current_and_offset_target(backend):
     # Mirror images of the named starts, moved so the target is the recovery point.
     x0 = np.array([mirror_state(s) for s in NAMED_INITIAL_CONDITIONS.values()]) + [*target, 0, 0, 0, 0]
     x0 = np.vstack([x0, random_states(3, seed=3) + [*target, 0, 0, 0, 0]])
-    scenario = Scenario(target=target, current=(0.02, -0.015), failed_side=PORT)
+    scenario = Scenario(target=target, current=(0.02, -0.015), failed_side=Side.PORT)
     check(x0, THETAS[[0, 4, 9, 13, 18, 2, 7]], scenario, backend)
 
 
 @pytest.mark.parametrize("backend", NUMPY_AND_NUMBA)
-@pytest.mark.parametrize("failed_side", [STARBOARD, PORT])
+@pytest.mark.parametrize("failed_side", [Side.STARBOARD, Side.PORT])
 def test_rk4_with_substeps(backend, failed_side):
     scenario = Scenario(integrator="rk4", substeps=3, duration=300.0, current=(-0.01, 0.03),
                         target=(-5.0, 8.0), failed_side=failed_side)
@@ -205,7 +208,7 @@ def test_numba_equals_numpy():
     x0 = np.vstack([NAMED, random_states(12, seed=8)])
     theta = THETAS[np.random.default_rng(9).integers(0, len(THETAS), len(x0))]
     for scenario in (Scenario(duration=800.0),
-                     Scenario(duration=300.0, failed_side=PORT, current=(0.01, 0.02), target=(4.0, -3.0)),
+                     Scenario(duration=300.0, failed_side=Side.PORT, current=(0.01, 0.02), target=(4.0, -3.0)),
                      Scenario(duration=200.0, integrator="rk4")):
         fast = evaluate_batch(x0, theta, scenario, backend="numba")
         slow = evaluate_batch(x0, theta, scenario, backend="numpy", chunk_size=5)
@@ -228,13 +231,13 @@ def test_numba_missing_is_reported(monkeypatch):
 # --- the pieces ----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("order", [0, 1, 2, 5, 9])
-@pytest.mark.parametrize("failed_side", [STARBOARD, PORT])
+@pytest.mark.parametrize("failed_side", [Side.STARBOARD, Side.PORT])
 def test_law_polynomials_reproduce_the_fourier_series(order, failed_side):
     rng = np.random.default_rng(order)
     theta = rng.normal(0.0, 10.0, 2 * order + 1)
     poly_cos, poly_sin = law_polynomials(theta, failed_side)
     assert poly_cos.shape == (order + 1,) and poly_sin.shape == (order,)
-    sign = 1.0 if failed_side == STARBOARD else -1.0
+    sign = 1.0 if failed_side == Side.STARBOARD else -1.0
     for alpha in rng.uniform(-math.pi, math.pi, 50):
         cos_part = sum(coefficient * math.cos(alpha) ** k for k, coefficient in enumerate(poly_cos))
         sin_part = sum(coefficient * math.cos(alpha) ** k for k, coefficient in enumerate(poly_sin))
@@ -245,7 +248,7 @@ def test_law_polynomials_reproduce_the_fourier_series(order, failed_side):
 def test_plant_constants_follow_the_params_and_side():
     params = MedusaParams(L=0.4, l_y=0.2, K=5e-3, P_hotel=3.0)
     starboard = plant_constants(Scenario(params=params))
-    port = plant_constants(Scenario(params=params, failed_side=PORT))
+    port = plant_constants(Scenario(params=params, failed_side=Side.PORT))
     assert starboard.yaw_arm == 0.4 and port.yaw_arm == -0.4
     assert starboard.advance_yaw_gain == -0.2 and port.advance_yaw_gain == 0.2
     assert starboard.thrust_gain == 5e-3 and starboard.P_hotel == 3.0

@@ -12,7 +12,8 @@ from firmware_py import control as C
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import Controller
 from firmware_py.geo import DEFAULT_ORIGIN, Origin, to_geodetic, to_local
-from firmware_py.law import PORT, STARBOARD, FourierLaw
+from firmware_py.law import FourierLaw
+from firmware_py.side import Side
 from firmware_py.modes import Mode
 from firmware_py.params import ParamStore, registry
 
@@ -37,14 +38,14 @@ def core(**params) -> Controller:
     return c
 
 
-def expected(x, y, psi, lam=0.5, side=STARBOARD, home=(0.0, 0.0), lo=-60.0, hi=60.0):
+def expected(x, y, psi, lam=0.5, side=Side.STARBOARD, home=(0.0, 0.0), lo=-60.0, hi=60.0):
     a = FourierLaw(TABLE.row(lam).theta, lo, hi, side).command(x, y, psi, *home)
-    return (a, 0.0) if side == STARBOARD else (0.0, a)
+    return (a, 0.0) if side == Side.STARBOARD else (0.0, a)
 
 
 # --- control step ---------------------------------------------------------
 
-@pytest.mark.parametrize("side_param, side", [(1, STARBOARD), (2, PORT)])
+@pytest.mark.parametrize("side_param, side", [(1, Side.STARBOARD), (2, Side.PORT)])
 def test_control_step_is_the_fourier_law_on_the_working_thruster(side_param, side):
     rng = random.Random(1)
     params = {"FTC_HOME_X": 5.0, "FTC_HOME_Y": -3.0, "FTC_SAT_MIN": -60.0, "FTC_SAT_MAX": 60.0,
@@ -192,7 +193,7 @@ def test_parameter_changes_apply_to_the_next_step_and_announce_coefficients():
     c.take_events()
     assert c.set_param("FTC_FAIL_SIDE", 2.0) and c.set_param("FTC_LAMBDA", 0.95)
     out = c.step(0.1)
-    assert (out.a_port, out.a_stbd) == expected(30.0, -40.0, 0.7, 0.95, PORT)
+    assert (out.a_port, out.a_stbd) == expected(30.0, -40.0, 0.7, 0.95, Side.PORT)
     assert out.lam == 0.95
     assert any(t.text.startswith("Coefficients: lambda=0.95") for t in c.take_events())
     assert c.saved[-1]["FTC_LAMBDA"] == 0.95

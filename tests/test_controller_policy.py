@@ -16,7 +16,8 @@ from firmware_py.hold import HoldGate
 from firmware_py.modes import Mode
 from firmware_py.params import ParamStore, registry
 from sim_bridge.battery import Battery, BatteryParams
-from sim_bridge.evaluator import CHI_0W, Scenario, simulate
+from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.paper import CHI_0W
 
 TABLE = load_table(default_table_path())
 

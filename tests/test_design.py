@@ -16,10 +16,12 @@ import pytest
 
 import coeffs
 from firmware_py.coefficients import load_table
-from firmware_py.law import PORT, FourierLaw, ReferenceLaw, fourier_series
+from firmware_py.law import FourierLaw, ReferenceLaw, fourier_series
+from firmware_py.side import Side
 from sim_bridge import design as D
 from sim_bridge.design_executors import DaskExecutor, LocalExecutor, chunk_bounds, make_executor
-from sim_bridge.evaluator import Scenario, simulate, standardised
+from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.costs import standardised
 
 pytest.importorskip("cma", reason="homing-design's default optimiser needs cma (extras 'design' and 'test')")
 
@@ -76,7 +78,7 @@ def test_reference_start_is_the_reference_law_projected():
     assert not np.allclose(theta, TABLE.row(0.5).theta, atol=5.0)  # owes nothing to Table B.8
 
 
-@pytest.mark.parametrize("lam, side", [(0.3, "starboard"), (0.85, PORT)])
+@pytest.mark.parametrize("lam, side", [(0.3, "starboard"), (0.85, Side.PORT)])
 def test_cost_is_the_scalar_evaluators_j_tot_std(lam, side):
     settings = small(lambdas=[lam], failed_side=side, samples=5)
     x0 = settings.sample()

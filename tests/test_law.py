@@ -7,6 +7,7 @@ import pytest
 
 from firmware_py.law import (FourierLaw, ReferenceLaw, fourier_series, relative_angle, saturate,
                              side_angle, thruster_pair)
+from firmware_py.side import Side
 
 THETA_005 = (100.53, 29.09, -12.70, -8.38, 4.05, 3.68, 5.24, 3.48, -6.56, -2.62, -3.14)
 
@@ -80,9 +81,9 @@ def test_port_failed_law_is_the_mirror():
         x, y, psi = rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(-4, 4)
         # port-failed at the mirrored state (y -> -y, psi -> -psi) = starboard-failed at the state
         assert port.command(x, -y, -psi, 0.0, 0.0) == pytest.approx(star.command(x, y, psi, 0.0, 0.0), abs=1e-9)
-    assert side_angle(0.4, "port") == -0.4
-    assert thruster_pair(33.0, "starboard") == (33.0, 0.0)
-    assert thruster_pair(33.0, "port") == (0.0, 33.0)
+    assert side_angle(0.4, Side.PORT) == -0.4
+    assert thruster_pair(33.0, Side.STARBOARD) == (33.0, 0.0)
+    assert thruster_pair(33.0, Side.PORT) == (0.0, 33.0)
 
 
 def test_reference_law_switches_between_a0_plus_minus_delta():

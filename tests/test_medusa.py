@@ -5,8 +5,10 @@ import math
 import pytest
 
 from firmware_py.law import FourierLaw
+from firmware_py.side import Side
 from sim_bridge import medusa
-from sim_bridge.evaluator import CHI_0W, Scenario, simulate
+from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.paper import CHI_0W
 from sim_bridge.medusa import DEFAULT_PARAMS as P
 
 THETA_050 = (99.46, 29.25, -17.99, -9.78, 5.04, 2.62, 11.68, 2.10, -6.68, -3.43, -7.63)
@@ -27,8 +29,8 @@ def test_port_failed_run_is_the_mirror_of_starboard_failed():
 
 
 def test_failed_thruster_produces_nothing():
-    assert medusa.applied_commands(40.0, 50.0, "starboard") == (40.0, 0.0)
-    assert medusa.applied_commands(40.0, 50.0, "port") == (0.0, 50.0)
+    assert medusa.applied_commands(40.0, 50.0, Side.STARBOARD) == (40.0, 0.0)
+    assert medusa.applied_commands(40.0, 50.0, Side.PORT) == (0.0, 50.0)
     scenario = Scenario(failed_side="starboard")
     state = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     assert scenario.step(state, 0.0, 60.0) == state  # only the dead thruster commanded: nothing moves

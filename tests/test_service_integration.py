@@ -20,7 +20,8 @@ from pathlib import Path
 import pytest
 
 from firmware_py.coefficients import default_table_path, load_table
-from firmware_py.law import PORT, STARBOARD, FourierLaw
+from firmware_py.law import FourierLaw
+from firmware_py.side import Side
 from firmware_py.params import registry
 from helpers_mavlink import ROOT, Link, as_sent, f32, free_udp_port, mavlink
 
@@ -34,7 +35,7 @@ REAL32, INT32 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32
 
 
 
-def law_command(x, y, psi, lam=0.5, side=STARBOARD, home=(0.0, 0.0)):
+def law_command(x, y, psi, lam=0.5, side=Side.STARBOARD, home=(0.0, 0.0)):
     """The law's command, computed here independently, for the state as the service receives it."""
     return FourierLaw(TABLE.row(lam).theta, -60.0, 60.0, side).command(*as_sent(x, y, psi), *home)
 
@@ -229,7 +230,7 @@ def test_armed_lockstep_replies_are_the_law_for_the_sent_state(start):
     reply = s.controls()
     assert reply.time_usec == t
     assert reply.controls[0] == 0.0
-    assert same_f32(reply.controls[1], law_command(-30.0, 45.0, 1.0, side=PORT))
+    assert same_f32(reply.controls[1], law_command(-30.0, 45.0, 1.0, side=Side.PORT))
     # The drop counters are visible.
     assert s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT).result == ACCEPTED
     counters = {}

@@ -10,7 +10,8 @@ import pytest
 
 import coeffs
 from firmware_py.coefficients import load_table
-from firmware_py.law import STARBOARD, FourierLaw
+from firmware_py.law import FourierLaw
+from firmware_py.side import Side
 from sim_bridge.batch import evaluate_batch
 from sim_bridge.design import monte_carlo_sample, validation_round_seed
 from sim_bridge.evaluator import Scenario, simulate
@@ -26,7 +27,7 @@ def test_the_shipped_tables_are_the_paper_and_designed_ones():
 @pytest.mark.parametrize("path", TABLES, ids=lambda p: p.name)
 def test_every_row_reaches_home_from_chi0w_in_the_scalar_loop(path):
     table = load_table(path)
-    side = table.scenario.get("failed_side", STARBOARD)
+    side = table.scenario.get("failed_side", Side.STARBOARD)
     scenario = Scenario(reach_radius=3.0, failed_side=side)
     for row in table.rows:
         law = FourierLaw(row.theta, table.lower, table.upper, side)

@@ -14,12 +14,14 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw
+from firmware_py.side import Side
 from sim_bridge import runlog, sitl_link
 from sim_bridge.battery import Battery, BatteryParams
-from sim_bridge.evaluator import CHI_0W, Scenario, simulate
+from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.paper import CHI_0W, TABLE_4
 from sim_bridge.scenarios import (NAMED_SCENARIOS, ScenarioFileError, load_scenario_file, parse_scenario,
                                   resolve_scenario)
-from sim_bridge.sitl import (TABLE4, CommandWatchdog, DelayLine, Loss, NavSensor, format_summary, make_run,
+from sim_bridge.sitl import (CommandWatchdog, DelayLine, Loss, NavSensor, format_summary, make_run,
                              parse_args, table4_row)
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -310,7 +312,7 @@ def test_scenario_file_values_and_relative_coeffs(tmp_path):
     assert spec.name == "trial"
     assert spec.values["x0"] == (1.0, 2.0, 0.5, 0.0, 0.0, 0.0)
     assert spec.values["target"] == (3.0, 4.0) and spec.values["lam"] == 0.95
-    assert spec.values["failed_side"] == "port" and spec.values["nav_dropout"] == (100.0, 5.0)
+    assert spec.values["failed_side"] is Side.PORT and spec.values["nav_dropout"] == (100.0, 5.0)
     assert spec.values["coeffs"] == str((tmp_path / "tables" / "t.yaml").resolve())
     assert spec.values["seed"] == 4 and spec.values["loss_up"] == 0.1
 
@@ -369,8 +371,8 @@ def test_usage_errors_are_one_line(capsys):
 # --- summary -------------------------------------------------------------------
 
 def test_table4_row_only_for_the_papers_set_up():
-    assert table4_row(Scenario(), 0.05) == TABLE4[0.05]
-    assert table4_row(Scenario(), 0.5) == TABLE4[0.50]
+    assert table4_row(Scenario(), 0.05) == TABLE_4[0.05]
+    assert table4_row(Scenario(), 0.5) == TABLE_4[0.50]
     assert table4_row(Scenario(), 0.3) is None
     assert table4_row(Scenario(failed_side="port"), 0.05) is None
     assert table4_row(Scenario(duration=100.0), 0.05) is None
