@@ -27,15 +27,11 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from machine import describe  # benchmarks/machine.py
+from machine import describe, print_run  # benchmarks/machine.py
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_WALL_S = 5.0
 MISSION_S = 1600.0
-
-
-def machine() -> dict:
-    return describe()
 
 
 def one_run(run_dir: Path, timeout: float) -> dict:
@@ -62,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
 
-    info = machine()
+    info = describe()
     records = []
     with tempfile.TemporaryDirectory(prefix="bench-sitl-") as tmp:
         for k in range(args.runs):
@@ -91,9 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(result))
     else:
-        load = info["load_average"]
-        print(f"machine: {info['cpu']}, {info['usable_cores']} of {info['cores']} cores, Python {info['python']}, "
-              f"load average {', '.join(f'{x:.2f}' for x in load) if load else 'n/a'}")
+        print_run("bench_sitl.py", argv)
         print(f"1600 s lockstep mission over UDP (chi0w, lambda 0.05, {result['steps']} round trips), "
               f"{args.runs} runs with the real controller:")
         print("| run | mission wall time (s) | x real time | whole process (s) | replies missed |")

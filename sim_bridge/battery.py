@@ -23,10 +23,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
-from pymavlink.dialects.v20 import common as mavlink
+from enum import IntEnum
 
 DEFAULT_USABLE_ENERGY_J = 200e3
+
+
+class ChargeState(IntEnum):
+    """How full the pack is, in MAV_BATTERY_CHARGE_STATE's values (encoded by sitl_link)."""
+
+    OK = 1
+    LOW = 2
+    CRITICAL = 3
+    EMERGENCY = 4
 
 
 @dataclass(frozen=True)
@@ -57,7 +65,7 @@ class BatteryStatus:
     energy_used_j: float
     remaining_fraction: float
     time_remaining_s: float | None
-    charge_state: int  # MAV_BATTERY_CHARGE_STATE
+    charge_state: ChargeState
     depleted: bool
 
 
@@ -117,15 +125,15 @@ class Battery:
         self.elapsed_s = t_s + dt_s
         return power_w
 
-    def charge_state(self) -> int:
+    def charge_state(self) -> ChargeState:
         p, left = self.params, self.remaining_fraction - 1e-12  # at the threshold counts as below
         if left <= p.emergency_fraction:
-            return mavlink.MAV_BATTERY_CHARGE_STATE_EMERGENCY
+            return ChargeState.EMERGENCY
         if left <= p.critical_fraction:
-            return mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL
+            return ChargeState.CRITICAL
         if left <= p.low_fraction:
-            return mavlink.MAV_BATTERY_CHARGE_STATE_LOW
-        return mavlink.MAV_BATTERY_CHARGE_STATE_OK
+            return ChargeState.LOW
+        return ChargeState.OK
 
     def time_remaining(self) -> float | None:
         """s left at the mean power drawn so far; None before anything was drawn."""

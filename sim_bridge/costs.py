@@ -19,3 +19,26 @@ def standardised(j_ise: float, j_e: float, lam: float | None) -> dict[str, float
     return {"j_ise_std": j_ise / J_ISE_REF, "j_e_std": j_e / J_E_REF,
             "j_tot_std": None if lam is None else j_tot_std(j_ise, j_e, lam)}
 
+
+
+class CostSums:
+    """J_ISE (20) and J_E (21) summed at t_i = i dT, i = 0..n, and the first t_i
+    inside the reach radius, with the energy used up to then."""
+
+    __slots__ = ("dt", "reach2", "j_ise", "j_e", "t_reach_s", "energy_to_reach_j")
+
+    def __init__(self, dt: float, reach_radius: float) -> None:
+        self.dt = dt
+        self.reach2 = reach_radius ** 2
+        self.j_ise = 0.0  # m^2 s
+        self.j_e = 0.0  # J
+        self.t_reach_s: float | None = None
+        self.energy_to_reach_j: float | None = None
+
+    def add(self, t_s: float, distance2: float, power_w: float) -> None:
+        """One sample: squared distance (m^2) and electrical power (W) at t_s."""
+        self.j_ise += distance2 * self.dt
+        self.j_e += power_w * self.dt
+        if self.t_reach_s is None and distance2 < self.reach2:
+            self.t_reach_s = t_s
+            self.energy_to_reach_j = self.j_e

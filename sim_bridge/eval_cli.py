@@ -25,8 +25,9 @@ def build_parser() -> OneLineParser:
     return parser
 
 
-def result_record(result, scenario, law_name: str, lam) -> dict:
-    record = result.summary()
+def result_record(costs: dict, scenario, law_name: str, lam) -> dict:
+    """homing-eval's JSON record: the costs (Result.summary()'s keys) with the law and the scenario."""
+    record = dict(costs)
     record.update({
         "law": law_name, "lambda": lam,
         "scenario": {"x0": list(scenario.x0), "target": list(scenario.target), "duration_s": scenario.duration,
@@ -76,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(error))
     auto = lam == "auto"
     result = simulate(law, scenario, None if auto else lam, hold=hold)
-    record = result_record(result, scenario, args.law, lam)
+    record = result_record(result.summary(), scenario, args.law, lam)
     if auto:
         record["lambda_final"] = law.lam
         record["lambda_changes"] = [[t, value] for t, value in law.changes]

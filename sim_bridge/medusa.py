@@ -110,8 +110,9 @@ def derivatives(state: State, a_port: float, a_stbd: float, p: MedusaParams = DE
 def step_euler(state: State, a_port: float, a_stbd: float, dt: float, p: MedusaParams = DEFAULT_PARAMS,
                current: tuple[float, float] = (0.0, 0.0)) -> State:
     """chi_{i+1} = chi_i + dt f(chi_i, a_i), eq. (18)."""
-    d = derivatives(state, a_port, a_stbd, p, current)
-    return tuple(s + dt * ds for s, ds in zip(state, d))  # type: ignore[return-value]
+    x, y, psi, u, v, r = state
+    dx, dy, dpsi, du, dv, dr = derivatives(state, a_port, a_stbd, p, current)
+    return (x + dt * dx, y + dt * dy, psi + dt * dpsi, u + dt * du, v + dt * dv, r + dt * dr)
 
 
 def step_rk4(state: State, a_port: float, a_stbd: float, dt: float, p: MedusaParams = DEFAULT_PARAMS,

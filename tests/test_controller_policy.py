@@ -15,8 +15,8 @@ from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.hold import HoldGate
 from firmware_py.modes import Mode
 from firmware_py.params import ParamStore, registry
-from sim_bridge.battery import Battery, BatteryParams
-from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.evaluator import simulate
+from sim_bridge.plant import Plant, Scenario
 from sim_bridge.paper import CHI_0W
 
 TABLE = load_table(default_table_path())
@@ -36,21 +36,20 @@ def odometry(t, state):
 
 def fly(c: Controller, scenario: Scenario, report_battery=True):
     """Lockstep, in-process: the controller core against the plant and the SITL's battery."""
-    battery = Battery(BatteryParams(scenario.battery_energy_j))
-    state, events, statuses, lams = scenario.x0, [], set(), []
+    plant = Plant(scenario)
+    battery, events, statuses, lams = plant.battery, [], set(), []
     c.arm(0.0)
-    for i in range(scenario.steps + 1):
-        t = i * scenario.dt
+    while not plant.done:
+        t = plant.t_s
         if report_battery:
             c.on_battery(dict(voltage=15.8, current=1.8, remaining=battery.remaining_fraction,
                               energy_consumed=battery.energy_used_j, charge_consumed=None), t)
-        out = c.lockstep(odometry(t, state))
+        out = c.lockstep(odometry(t, plant.state))
         events += c.take_events()
         statuses.add(c.system_status)
         lams.append(out.lam)
-        a_port, a_stbd = (0.0, 0.0) if battery.depleted else (out.a_port, out.a_stbd)
-        battery.draw(scenario.power(state, a_port, a_stbd), scenario.dt, t)
-        state = scenario.step(state, a_port, a_stbd)
+        plant.command(out.a_port, out.a_stbd)
+        plant.step()
     return battery, events, statuses, lams
 
 

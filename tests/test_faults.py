@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 from firmware_py import params as params_mod
-from sim_bridge.sitl import SafetyMonitor
+from sim_bridge.sitl.safety_monitor import SafetyMonitor
 
 pytestmark = pytest.mark.sitl
 

@@ -7,7 +7,8 @@ import pytest
 from firmware_py.law import FourierLaw
 from firmware_py.side import Side
 from sim_bridge import medusa
-from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.evaluator import simulate
+from sim_bridge.plant import Plant, Scenario
 from sim_bridge.paper import CHI_0W
 from sim_bridge.medusa import DEFAULT_PARAMS as P
 
@@ -31,9 +32,11 @@ def test_port_failed_run_is_the_mirror_of_starboard_failed():
 def test_failed_thruster_produces_nothing():
     assert medusa.applied_commands(40.0, 50.0, Side.STARBOARD) == (40.0, 0.0)
     assert medusa.applied_commands(40.0, 50.0, Side.PORT) == (0.0, 50.0)
-    scenario = Scenario(failed_side="starboard")
     state = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    assert scenario.step(state, 0.0, 60.0) == state  # only the dead thruster commanded: nothing moves
+    plant = Plant(Scenario(x0=state, failed_side="starboard"))
+    plant.command(0.0, 60.0)
+    plant.step()
+    assert plant.state == state  # only the dead thruster commanded: nothing moves
 
 
 def test_port_thrust_pushes_forward_and_turns_clockwise():
@@ -44,10 +47,10 @@ def test_port_thrust_pushes_forward_and_turns_clockwise():
 
 
 def test_constant_current_carries_a_still_vehicle():
-    scenario = Scenario(x0=(0, 0, 0.7, 0, 0, 0), current=(0.03, -0.0596))
-    state = scenario.x0
+    plant = Plant(Scenario(x0=(0, 0, 0.7, 0, 0, 0), current=(0.03, -0.0596)))
     for _ in range(1000):  # 100 s, thruster off
-        state = scenario.step(state, 0.0, 0.0)
+        plant.step()
+    state = plant.state
     assert state[0] == pytest.approx(3.0) and state[1] == pytest.approx(-5.96)
     assert state[3:] == (0.0, 0.0, 0.0)
 

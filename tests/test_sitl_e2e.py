@@ -21,8 +21,8 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from sim_bridge import runlog
-from sim_bridge.sitl_link import free_udp_port
+from sim_bridge.sitl import runlog
+from sim_bridge.sitl.mavlink_io import free_udp_port
 
 pytestmark = pytest.mark.sitl
 

@@ -15,14 +15,17 @@ from pymavlink.dialects.v20 import common as mavlink
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw
 from firmware_py.side import Side
-from sim_bridge import runlog, sitl_link
+from sim_bridge.sitl import mavlink_io as sitl_link
+from sim_bridge.sitl import runlog
 from sim_bridge.battery import Battery, BatteryParams
-from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.evaluator import simulate
+from sim_bridge.plant import CommandWatchdog, Plant, Scenario
 from sim_bridge.paper import CHI_0W, TABLE_4
-from sim_bridge.scenarios import (NAMED_SCENARIOS, ScenarioFileError, load_scenario_file, parse_scenario,
-                                  resolve_scenario)
-from sim_bridge.sitl import (CommandWatchdog, DelayLine, Loss, NavSensor, format_summary, make_run,
-                             parse_args, table4_row)
+from sim_bridge.sitl.scenarios import (NAMED_SCENARIOS, ScenarioFileError, load_scenario_file, parse_scenario,
+                                       resolve_scenario)
+from sim_bridge.sitl.cli import make_run, parse_args
+from sim_bridge.sitl.impairments import DelayLine, Loss, NavSensor
+from sim_bridge.sitl.report import format_summary, table4_row
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -203,18 +206,14 @@ def test_battery_matches_homing_eval_exhaustion():
     scenario = Scenario(duration=400.0, battery_energy_j=8000.0)
     expected = simulate(law, scenario, 0.05)
     assert expected.battery_exhausted_s is not None
-    battery = Battery(BatteryParams(usable_energy_j=8000.0))
-    state, j_e = scenario.x0, 0.0
-    for i in range(scenario.steps + 1):
-        a = (0.0, 0.0) if battery.depleted else (law.command(state[0], state[1], state[2], 0.0, 0.0), 0.0)
-        p = battery.draw(scenario.power(state, *a), scenario.dt, i * scenario.dt)
-        if p == 0.0:
-            a = (0.0, 0.0)
-        j_e += p * scenario.dt
-        if i < scenario.steps:
-            state = scenario.step(state, *a)
+    plant = Plant(scenario, command_timeout_s=0.5)  # as the SITL runs it: with the driver's watchdog
+    j_e = 0.0
+    while not plant.done:  # the law's command every step, as over UDP in lockstep
+        state = plant.state
+        plant.command(law.command(state[0], state[1], state[2], 0.0, 0.0), 0.0)
+        j_e += plant.step().power_w * scenario.dt
     assert j_e == pytest.approx(expected.j_e, rel=1e-12)
-    assert battery.depleted_at_s == pytest.approx(expected.battery_exhausted_s)
+    assert plant.battery.depleted_at_s == pytest.approx(expected.battery_exhausted_s)
 
 
 def test_battery_rejects_nonsense():
@@ -406,8 +405,10 @@ def test_run_folder_csv_and_plot(tmp_path, monkeypatch):
     first = runlog.make_run_dir(None, "chi 0w/x")
     second = runlog.make_run_dir(None, "chi 0w/x")
     assert first != second and first.parent == Path("runs") and "chi_0w_x" in first.name
-    rows = [(0.1 * i, 10.0 - 0.01 * i, 0.0, 0.0, 0.1, 0.0, 0.0, 30.0, 0.0, 30.0, 0.0, 40.0, 10.0 - 0.01 * i,
-             4.0 * i, 100.0, 1) for i in range(50)]
+    rows = [runlog.Row(t_s=0.1 * i, x_m=10.0 - 0.01 * i, y_m=0.0, psi_rad=0.0, u_mps=0.1, v_mps=0.0, r_radps=0.0,
+                       a_port=30.0, a_stbd=0.0, power_w=40.0, cmd_port=30.0, cmd_stbd=0.0,
+                       distance_m=10.0 - 0.01 * i, energy_used_j=4.0 * i, battery_pct=100.0, reply=1)
+            for i in range(50)]
     runlog.write_csv(first / "states.csv", rows)
     back = runlog.read_csv(first / "states.csv")
     assert len(back) == 50 and list(back[0]) == list(runlog.CSV_COLUMNS)

@@ -14,6 +14,15 @@ import math
 import re
 import time
 from pathlib import Path
+from typing import NamedTuple
+
+from sim_bridge.plant import Sample
+
+
+#: One control period of the run: the plant's Sample (sim_bridge.plant) and whether the
+#: controller's command for it arrived (1/0).
+Row = NamedTuple("Row", [*((name, float) for name in Sample._fields), ("reply", int)])
+
 
 #: One CSV row per control period (SI units; commands are thruster references in [-100, 100]).
 CSV_COLUMNS = (
@@ -49,12 +58,13 @@ def make_run_dir(base: str | Path | None, scenario_name: str) -> Path:
     raise RuntimeError(f"cannot create a run folder under {root}")
 
 
-def write_csv(path: str | Path, rows: list[tuple]) -> None:
+def write_csv(path: str | Path, rows: list[Row]) -> None:
     with open(path, "w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream, lineterminator="\n")
         writer.writerow(CSV_COLUMNS)
         for row in rows:
-            writer.writerow([f"{v:.9g}" if isinstance(v, float) else v for v in row])
+            values = (getattr(row, name) for name in CSV_COLUMNS)
+            writer.writerow([f"{v:.9g}" if isinstance(v, float) else v for v in values])
 
 
 def read_csv(path: str | Path) -> list[dict[str, float]]:
@@ -85,7 +95,7 @@ def _emptiest_corner(us: list[float], vs: list[float], size: float = 0.38) -> tu
     return (best[0], best[1], size, size)
 
 
-def plot_run(path: str | Path, rows: list[tuple], target: tuple[float, float], reach_radius: float,
+def plot_run(path: str | Path, rows: list[Row], target: tuple[float, float], reach_radius: float,
              title: str = "") -> str | None:
     """x-y trajectory (recovery point, reach circle), distance and thruster commands
     against time. Returns the PNG's path, or None without matplotlib."""
@@ -95,12 +105,12 @@ def plot_run(path: str | Path, rows: list[tuple], target: tuple[float, float], r
         import matplotlib.pyplot as plt
     except ImportError:
         return None
-    t = [r[0] / 60.0 for r in rows]
-    xs = [r[1] for r in rows]
-    ys = [r[2] for r in rows]
-    dist = [r[12] for r in rows]
-    a_port = [r[9] for r in rows]
-    a_stbd = [r[10] for r in rows]
+    t = [r.t_s / 60.0 for r in rows]
+    xs = [r.x_m for r in rows]
+    ys = [r.y_m for r in rows]
+    dist = [r.distance_m for r in rows]
+    a_port = [r.a_port for r in rows]
+    a_stbd = [r.a_stbd for r in rows]
     fig = plt.figure(figsize=(11, 6.2), dpi=110)
     grid = fig.add_gridspec(2, 2, width_ratios=(1.05, 1.0))
     ax_xy = fig.add_subplot(grid[:, 0])
@@ -133,7 +143,7 @@ def plot_run(path: str | Path, rows: list[tuple], target: tuple[float, float], r
     ax_d = fig.add_subplot(grid[0, 1])
     ax_d.plot(t, dist, lw=0.9, color="tab:blue")
     ax_d.axhline(reach_radius, color="tab:red", lw=0.8, ls="--", label="reach radius")
-    reached = next((r[0] for r in rows if r[12] < reach_radius), None)
+    reached = next((r.t_s for r in rows if r.distance_m < reach_radius), None)
     if reached is not None:
         ax_d.axvline(reached / 60.0, color="tab:green", lw=0.8, ls=":", label=f"reached at {reached / 60:.2f} min")
     ax_d.set_ylabel("distance to the point (m)")

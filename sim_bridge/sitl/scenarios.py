@@ -40,7 +40,7 @@ from typing import Any, Callable
 from firmware_py.yamlfile import read_yaml
 
 from sim_bridge.cli_common import initial_state, lambda_choice, non_negative, pair, positive, side_option
-from sim_bridge.evaluator import INTEGRATORS
+from sim_bridge.plant import INTEGRATORS
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
 
 SCHEMA = "homing-sitl-scenario/1"

@@ -1,0 +1,202 @@
+"""homing-sitl's command line: options (with a scenario file's values as
+defaults), the run, the summary or JSON, exit codes."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import shlex
+import signal
+import sys
+
+from firmware_py.coefficients import CoefficientFileError
+from firmware_py.hold import HoldGate
+from sim_bridge.battery import DEFAULT_USABLE_ENERGY_J
+from sim_bridge.cli_common import (OneLineParser, add_scenario_arguments, law_from_args, non_negative, positive,
+                                   scenario_from_args)
+from sim_bridge.evaluator import simulate
+from sim_bridge.sitl.gcs_client import SetupError
+from sim_bridge.sitl.mavlink_io import parse_url
+from sim_bridge.sitl.report import format_summary
+from sim_bridge.sitl.run import (DEFAULT_COMMAND_TIMEOUT_S, DEFAULT_PLANT_URL, DEFAULT_REPLY_TIMEOUT_S,
+                                 DEFAULT_STARTUP_TIMEOUT_S, Options, SitlRun)
+from sim_bridge.sitl.scenarios import (ScenarioFileError, integer, probability, resolve_scenario, scenario_name,
+                                       window)
+
+
+def kill_window(text: str) -> tuple[float, float]:
+    """AT[,DOWN] in s (DOWN default 2) for --kill-controller."""
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) not in (1, 2) or not all(math.isfinite(v) and v >= 0 for v in values):
+        raise argparse.ArgumentTypeError(f"expected AT[,DOWN] (s, >= 0), got {text!r}")
+    return values[0], values[1] if len(values) == 2 else 2.0
+
+
+def build_parser() -> OneLineParser:
+    parser = OneLineParser(prog="homing-sitl",
+                           description="homing-sitl: the MEDUSA plant as a MAVLink endpoint for the real "
+                                       "homing-controller.",
+                           epilog="Scenario options have the names and meanings of homing-eval's.")
+    parser.add_argument("--scenario", metavar="FILE|NAME", default=None,
+                        help="a scenario YAML file, or a named scenario: chi0w, A, B, C (the paper's initial "
+                             "conditions, recovery point at 0,0); options given here win over the file")
+    add_scenario_arguments(parser, x0_required=False)
+    link = parser.add_argument_group("links")
+    link.add_argument("--plant", default=DEFAULT_PLANT_URL, metavar="URL",
+                      help=f"the controller's plant link (default: {DEFAULT_PLANT_URL}; ignored with "
+                           "--spawn-controller, which picks a free port)")
+    link.add_argument("--gcs", default=None, metavar="URL",
+                      help="a udpin: URL where the controller's GCS link sends to: the bridge then sets the "
+                           "parameters and arms it, as a ground station would (default: a free port with "
+                           "--spawn-controller, none otherwise)")
+    link.add_argument("--gcs-forward", default=None, metavar="URL",
+                      help="relay the controller's GCS traffic both ways to this URL, e.g. udpout:127.0.0.1:14550 "
+                           "for QGroundControl or MAVProxy")
+    link.add_argument("--spawn-controller", action="store_true",
+                      help="start homing-controller as a child process on free loopback ports and stop it at the end")
+    link.add_argument("--controller-cmd", default=None, metavar="CMD",
+                      help="the command that starts the controller (default: this Python's -m firmware_py)")
+    link.add_argument("--sysid", type=integer, default=1, help="the vehicle's MAVLink system id (default: 1)")
+    link.add_argument("--no-configure", action="store_true",
+                      help="with --gcs: only watch; do not set parameters nor arm")
+    timing = parser.add_argument_group("timing")
+    timing.add_argument("--realtime", action="store_true",
+                        help="run on the plant's own clock instead of lockstep")
+    timing.add_argument("--speed", type=positive, default=1.0, metavar="K",
+                        help="with --realtime: K times wall-clock (default: 1)")
+    timing.add_argument("--reply-timeout", type=positive, default=DEFAULT_REPLY_TIMEOUT_S, metavar="S",
+                        help=f"lockstep: wall-clock wait for a reply (default: {DEFAULT_REPLY_TIMEOUT_S:g} s)")
+    timing.add_argument("--command-timeout", type=positive, default=DEFAULT_COMMAND_TIMEOUT_S, metavar="S",
+                        help="the thruster driver's watchdog: thrust 0 when no command came for S s of "
+                             f"simulated time (default: {DEFAULT_COMMAND_TIMEOUT_S:g})")
+    timing.add_argument("--startup-timeout", type=positive, default=DEFAULT_STARTUP_TIMEOUT_S, metavar="S",
+                        help=f"wall-clock wait for the controller to be up and armed (default: "
+                             f"{DEFAULT_STARTUP_TIMEOUT_S:g} s)")
+    plant = parser.add_argument_group("plant and link impairments")
+    plant.add_argument("--battery-energy", type=positive, default=DEFAULT_USABLE_ENERGY_J, metavar="J",
+                       help=f"usable battery energy at start in J (default: {DEFAULT_USABLE_ENERGY_J:.0f})")
+    plant.add_argument("--hold-release", type=positive, default=None, metavar="M",
+                       help="hold mode, as homing-eval's: thruster off inside the reach radius, homing again "
+                            "beyond M m (sets FTC_HOLD_EN, FTC_HOLD_REL; default: off, the law keeps circling)")
+    plant.add_argument("--nav-noise", type=non_negative, default=0.0, metavar="SIGMA_M",
+                       help="white Gaussian noise on the reported x and y, 1-sigma in m (default: 0)")
+    plant.add_argument("--nav-dropout", type=window, default=None, metavar="START,DURATION",
+                       help="no ODOMETRY during this window of simulated time, in s")
+    plant.add_argument("--loss-up", type=probability, default=0.0, metavar="P",
+                       help="probability that a plant -> controller ODOMETRY is lost (default: 0)")
+    plant.add_argument("--loss-down", type=probability, default=0.0, metavar="P",
+                       help="probability that a controller -> plant HIL_ACTUATOR_CONTROLS is lost (default: 0)")
+    plant.add_argument("--delay", type=non_negative, default=0.0, metavar="S",
+                       help="one-way delay in each direction, s of simulated time, rounded to whole steps")
+    plant.add_argument("--seed", type=integer, default=0, help="seed of the noise and the losses (default: 0)")
+    faults = parser.add_argument_group("faults (with --spawn-controller)")
+    faults.add_argument("--kill-controller", type=kill_window, default=None, metavar="AT[,DOWN]",
+                        help="SIGKILL the controller at AT s of simulated time and start it again DOWN s later "
+                             "(default 2; it resumes armed from its state file, as under systemd)")
+    faults.add_argument("--gcs-loss", type=non_negative, default=None, metavar="AT",
+                        help="the ground station goes away at AT s of simulated time (socket closed; no disarm)")
+    out = parser.add_argument_group("output")
+    out.add_argument("--run-dir", default=None, metavar="DIR",
+                     help="the run folder (default: ./runs/<timestamp>-<scenario>)")
+    out.add_argument("--no-plot", action="store_true", help="do not draw trajectory.png")
+    out.add_argument("--no-tlog", action="store_true", help="do not write mavlink.tlog")
+    out.add_argument("--quiet", action="store_true", help="no progress lines")
+    out.add_argument("--json", action="store_true",
+                     help="print one JSON object: homing-eval --json's keys plus wall_s, steps, replies_missed, ...")
+    return parser
+
+
+def parse_args(argv: list[str] | None = None) -> tuple[argparse.Namespace, OneLineParser, str]:
+    """Parse the command line, with a --scenario file's values as defaults. Returns (args, parser, name)."""
+    parser = build_parser()
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--scenario", default=None)
+    known, _ = pre.parse_known_args(argv)
+    spec = None
+    if known.scenario is not None:
+        try:
+            spec = resolve_scenario(known.scenario)
+        except ScenarioFileError as error:
+            parser.error(str(error))
+        parser.set_defaults(**spec.values)
+    args = parser.parse_args(argv)
+    name = spec.name if spec is not None else scenario_name(args.x0, args.target)
+    return args, parser, name
+
+
+def options_from_args(args: argparse.Namespace) -> Options:
+    return Options(
+        plant_url=args.plant, gcs_url=args.gcs, gcs_forward=args.gcs_forward, spawn=args.spawn_controller,
+        controller_command=shlex.split(args.controller_cmd) if args.controller_cmd else None, sysid=args.sysid,
+        realtime=args.realtime, speed=args.speed, reply_timeout_s=args.reply_timeout,
+        command_timeout_s=args.command_timeout, startup_timeout_s=args.startup_timeout,
+        battery_energy_j=args.battery_energy, hold_release_m=args.hold_release, nav_noise_m=args.nav_noise, nav_dropout=args.nav_dropout,
+        loss_up=args.loss_up, loss_down=args.loss_down, delay_s=args.delay, seed=args.seed,
+        run_dir=args.run_dir, plot=not args.no_plot, tlog=not args.no_tlog, progress=not args.quiet,
+        configure=not args.no_configure,
+        kill_at_s=None if args.kill_controller is None else args.kill_controller[0],
+        kill_down_s=2.0 if args.kill_controller is None else args.kill_controller[1],
+        gcs_loss_s=args.gcs_loss)
+
+
+def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, argparse.Namespace]:
+    """A SitlRun from command-line arguments (also what the tests use)."""
+    args, parser, name = parse_args(argv)
+    if args.law != "fourier":
+        parser.error("homing-sitl flies the controller, whose law is the Fourier law (--law fourier); "
+                     "the reference law is homing-eval's")
+    for url in (args.plant, args.gcs, args.gcs_forward):
+        if url is not None:
+            try:
+                parse_url(url)
+            except ValueError as error:
+                parser.error(str(error))
+    try:
+        scenario = dataclasses.replace(scenario_from_args(args), battery_energy_j=args.battery_energy)
+        law, lam = law_from_args(args)
+        if args.hold_release is not None:
+            HoldGate(scenario.reach_radius, args.hold_release)  # validates the radii
+    except KeyError as error:
+        parser.error(error.args[0])
+    except (CoefficientFileError, ValueError) as error:
+        parser.error(str(error))
+    return SitlRun(scenario, lam, options_from_args(args), coeffs=args.coeffs, name=name, law=law,
+                   out=None if args.quiet else out), args
+
+
+def _interrupt(signum, _frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    run, args = make_run(argv)
+    for signum in (signal.SIGTERM, signal.SIGHUP):  # stop like Ctrl-C: outputs written, controller stopped
+        signal.signal(signum, _interrupt)
+    try:
+        record = run.run()
+    except SetupError as error:
+        print(f"homing-sitl: error: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("homing-sitl: interrupted before the mission started", file=sys.stderr)
+        return 130
+    if args.json:
+        print(json.dumps(record))
+    else:
+        evaluated = None
+        if run.law is not None and not run.interrupted:
+            hold = None if run.opt.hold_release_m is None else HoldGate(run.scenario.reach_radius,
+                                                                         run.opt.hold_release_m)
+            evaluated = simulate(run.law, run.scenario, None if run.lam == "auto" else run.lam, hold=hold)
+        print(format_summary(record, run.scenario, evaluated))
+    return 130 if run.interrupted else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

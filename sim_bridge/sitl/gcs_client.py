@@ -1,0 +1,181 @@
+"""The bridge's ground-station client: it configures and arms the controller over
+its GCS link as an operator's ground station would (PARAM_SET, COMMAND_LONG),
+watches it (HEARTBEAT, PARAM_VALUE, COMMAND_ACK, NAMED_VALUE_FLOAT,
+STATUSTEXT) and can relay the link both ways to a real ground station."""
+
+from __future__ import annotations
+
+import collections
+import time
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sim_bridge.sitl.mavlink_io import ARMED_FLAG, UdpLink, heartbeat, message_id, split_frames
+
+
+class SetupError(RuntimeError):
+    """The controller could not be started, configured or armed; one line."""
+
+
+class GcsClient:
+    """What a ground station does for a run: heartbeat, PARAM_SET, COMMAND_LONG arm/disarm,
+    and watching HEARTBEAT / NAMED_VALUE_FLOAT / STATUSTEXT. Optionally relays
+    the controller's GCS traffic both ways to another URL (QGroundControl, MAVProxy)."""
+
+    INTEREST = frozenset({mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_PARAM_VALUE,
+                          mavlink.MAVLINK_MSG_ID_COMMAND_ACK, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
+                          mavlink.MAVLINK_MSG_ID_STATUSTEXT})
+    GLOBAL_POSITION_INT = mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+    NAMED_VALUE_FLOAT = mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
+
+    def __init__(self, link: UdpLink, vehicle_sysid: int, forward: UdpLink | None = None, echo=None):
+        self.link = link
+        self.mav = link.mav
+        self.sysid = vehicle_sysid
+        self.forward = forward
+        self.echo = echo  # callable(str) for STATUSTEXT lines, or None
+        self.vehicle_heartbeats = 0
+        self.armed: bool | None = None
+        self.custom_mode: int | None = None
+        self.params: dict[str, float] = {}
+        self.param_updates: collections.Counter = collections.Counter()
+        self.acks: dict[int, tuple[int, int]] = {}  # command -> (result, count)
+        self.named: dict[str, float] = {}
+        self.lambda_changes: list[tuple[float, float]] = []  # (simulated s, FTC_LAMBDA) as reported
+        self.clock = lambda: 0.0  # the bridge's simulated time, for lambda_changes
+        self.texts: list[str] = []
+        self._chunks: dict[int, list[str]] = {}
+        self.positions = 0
+        self._next_heartbeat = 0.0
+        self._hb = heartbeat(self.mav, mavlink.MAV_TYPE_GCS)
+
+    def heartbeat(self, now: float | None = None) -> None:
+        now = time.perf_counter() if now is None else now
+        if now >= self._next_heartbeat:
+            self.link.send(heartbeat(self.mav, mavlink.MAV_TYPE_GCS))
+            self._next_heartbeat = now + 1.0
+
+    def poll(self, timeout: float = 0.0) -> int:
+        """Handle what is waiting (block up to ``timeout`` s for the first datagram)."""
+        count = 0
+        data = self.link.recv_datagram(timeout) if timeout > 0 else self.link.recv_datagram(0)
+        while data is not None:
+            count += 1
+            self._datagram(data)
+            data = self.link.recv_datagram(0)
+        if self.forward is not None:
+            self.forward.drain(self.link.send_datagram)
+        return count
+
+    def _datagram(self, data: bytes) -> None:
+        if self.forward is not None:
+            self.forward.send_datagram(data, log=False)
+        self.link.tlog.write_datagram(data)
+        interest = self.INTEREST
+        for frame in split_frames(data):
+            kind = message_id(frame)
+            if kind == self.GLOBAL_POSITION_INT:
+                self.positions += 1
+            elif kind == self.NAMED_VALUE_FLOAT and frame[18:28] != b"FTC_LAMBDA":
+                continue  # only the lambda in use is shown (name at payload offset 8, MAVLink 2)
+            elif kind in interest:
+                try:
+                    messages = self.mav.parse_buffer(frame) or []
+                except Exception:
+                    continue
+                for msg in messages:
+                    self._handle(msg)
+
+    def _handle(self, msg) -> None:
+        if msg.get_srcSystem() != self.sysid:
+            return
+        kind = msg.get_msgId()
+        if kind == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+            if msg.get_srcComponent() == 1:
+                self.vehicle_heartbeats += 1
+                self.armed = bool(msg.base_mode & ARMED_FLAG)
+                self.custom_mode = msg.custom_mode
+        elif kind == mavlink.MAVLINK_MSG_ID_PARAM_VALUE:
+            self.params[msg.param_id] = msg.param_value
+            self.param_updates[msg.param_id] += 1
+        elif kind == mavlink.MAVLINK_MSG_ID_COMMAND_ACK:
+            _, count = self.acks.get(msg.command, (None, 0))
+            self.acks[msg.command] = (msg.result, count + 1)
+        elif kind == mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
+            if msg.name == "FTC_LAMBDA" and self.named.get("FTC_LAMBDA") != msg.value:
+                self.lambda_changes.append((self.clock(), msg.value))
+            self.named[msg.name] = msg.value
+        elif kind == mavlink.MAVLINK_MSG_ID_STATUSTEXT:
+            text = self._statustext(msg)
+            if text is not None:
+                self.texts.append(text)
+                if self.echo is not None:
+                    self.echo(text)
+
+    def _statustext(self, msg) -> str | None:
+        """The whole text once complete: MAVLink 2 splits long ones in 50-byte chunks
+        sharing an id (chunk_seq 0, 1, ...; the last one is shorter than 50)."""
+        text = msg.text
+        chunk_id = getattr(msg, "id", 0)
+        if chunk_id == 0:
+            return text
+        parts = self._chunks.setdefault(chunk_id, [])
+        parts.append(text)
+        if len(text) < 50 or len(parts) > 40:
+            del self._chunks[chunk_id]
+            return "".join(parts)
+        return None
+
+    def _wait(self, done, timeout: float, alive=None) -> bool:
+        deadline = time.perf_counter() + timeout
+        while True:
+            if done():
+                return True
+            now = time.perf_counter()
+            if now >= deadline:
+                return False
+            if alive is not None and not alive():
+                return False
+            self.heartbeat(now)
+            self.poll(min(0.05, deadline - now))
+
+    def wait_heartbeat(self, timeout: float, alive=None) -> bool:
+        return self._wait(lambda: self.vehicle_heartbeats > 0, timeout, alive)
+
+    def set_param(self, name: str, value: float, param_type: int, attempts: int = 4,
+                  timeout: float = 1.0) -> float:
+        """PARAM_SET and wait for the PARAM_VALUE echo; SetupError if refused or unanswered."""
+        for attempt in range(attempts):
+            seen = self.param_updates[name]
+            self.link.send(mavlink.MAVLink_param_set_message(
+                self.sysid, 1, name.encode("ascii"), float(value), param_type).pack(self.mav))
+            if self._wait(lambda: self.param_updates[name] > seen, timeout):
+                got = self.params[name]
+                if abs(got - value) <= 1e-6 * max(1.0, abs(value)):
+                    return got
+                why = f"; it said: {self.texts[-1]}" if self.texts else ""
+                raise SetupError(f"the controller kept {name} = {got:g} instead of {value:g}{why}")
+        raise SetupError(f"no PARAM_VALUE for {name} after {attempts} PARAM_SET")
+
+    def command(self, command: int, params: tuple, attempts: int = 4, timeout: float = 1.0) -> int:
+        """COMMAND_LONG to the controller; returns the COMMAND_ACK result."""
+        for confirmation in range(attempts):
+            _, seen = self.acks.get(command, (None, 0))
+            p = list(params) + [0.0] * (7 - len(params))
+            self.link.send(mavlink.MAVLink_command_long_message(
+                self.sysid, 1, command, confirmation, *p).pack(self.mav))
+            if self._wait(lambda: self.acks.get(command, (None, 0))[1] > seen, timeout):
+                return self.acks[command][0]
+        raise SetupError(f"no COMMAND_ACK for command {command} after {attempts} tries")
+
+    def request_params(self) -> None:
+        """PARAM_REQUEST_LIST: every PARAM_VALUE lands in ``params`` (cleared first)."""
+        self.params.clear()
+        self.link.send(mavlink.MAVLink_param_request_list_message(self.sysid, 1).pack(self.mav))
+
+    def arm(self, arm: bool = True) -> None:
+        result = self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0 if arm else 0.0,))
+        if result != mavlink.MAV_RESULT_ACCEPTED:
+            name = mavlink.enums["MAV_RESULT"][result].name if result in mavlink.enums["MAV_RESULT"] else result
+            why = f"; it said: {self.texts[-1]}" if self.texts else ""
+            raise SetupError(f"the controller refused to {'arm' if arm else 'disarm'} ({name}){why}")

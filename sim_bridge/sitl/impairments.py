@@ -1,0 +1,112 @@
+"""What the SITL does to the links between the plant and the controller: the
+navigation sensor (position noise, dropouts), packet loss each way and a fixed
+delay each way, all on simulated time and deterministic per seed."""
+
+from __future__ import annotations
+
+import collections
+import random
+from typing import Callable
+
+
+class NavSensor:
+    """The navigation solution the plant reports: the true state plus white
+    Gaussian position noise (sigma in m, each axis), nothing during the dropout
+    window [start, start + duration) of simulated time. Deterministic per seed."""
+
+    def __init__(self, noise_m: float = 0.0, dropout: tuple[float, float] | None = None, seed: int = 0):
+        self.noise_m = noise_m
+        self.dropout = dropout
+        self.rng = random.Random(f"{seed}:nav")
+
+    def measure(self, t_s: float, state) -> tuple | None:
+        if self.dropout is not None and self.dropout[0] <= t_s < self.dropout[0] + self.dropout[1]:
+            return None
+        x, y, psi, u, v, r = state
+        if self.noise_m > 0.0:
+            x += self.rng.gauss(0.0, self.noise_m)
+            y += self.rng.gauss(0.0, self.noise_m)
+        return (x, y, psi, u, v, r)
+
+
+class Loss:
+    """Bernoulli packet loss with probability p, deterministic per seed and direction."""
+
+    def __init__(self, p: float, seed: int, direction: str):
+        self.p = p
+        self.rng = random.Random(f"{seed}:{direction}")
+        self.lost = 0
+
+    def drop(self) -> bool:
+        if self.p > 0.0 and self.rng.random() < self.p:
+            self.lost += 1
+            return True
+        return False
+
+
+class DelayLine:
+    """A fixed delay of ``steps`` control periods (FIFO)."""
+
+    def __init__(self, steps: int):
+        self.steps = steps
+        self.queue: collections.deque = collections.deque()
+
+    def push(self, step: int, item) -> None:
+        self.queue.append((step + self.steps, item))
+
+    def due(self, step: int) -> list:
+        out = []
+        queue = self.queue
+        while queue and queue[0][0] <= step:
+            out.append(queue.popleft()[1])
+        return out
+
+
+Command = tuple[float, float]  # (a_port, a_stbd), thruster references
+
+
+class LinkImpairments:
+    """Both directions of the plant link as the SITL degrades them. Steps are the
+    plant's control periods i; the delay is a whole number of them."""
+
+    def __init__(self, nav_noise_m: float = 0.0, nav_dropout: tuple[float, float] | None = None,
+                 loss_up: float = 0.0, loss_down: float = 0.0, delay_steps: int = 0, seed: int = 0):
+        self.sensor = NavSensor(nav_noise_m, nav_dropout, seed)
+        self.loss_up, self.loss_down = Loss(loss_up, seed, "up"), Loss(loss_down, seed, "down")
+        self.delay_steps = delay_steps
+        self.uplink, self.downlink = DelayLine(delay_steps), DelayLine(delay_steps)
+
+    def navigation(self, step: int, t_us: int, t_s: float, state) -> tuple[int, tuple] | None:
+        """(time_usec, measured state) of the navigation sample that reaches the
+        controller at this step; None when nothing does (dropout, loss)."""
+        measurement = self.sensor.measure(t_s, state)
+        sample = None if measurement is None else (t_us, measurement)
+        if self.delay_steps:
+            self.uplink.push(step, sample)
+            due = self.uplink.due(step)
+            sample = due[0] if due else None
+        if sample is None or self.loss_up.drop():
+            return None
+        return sample
+
+    def command_lost(self) -> bool:
+        """Whether the command the controller just sent is lost on the way."""
+        return self.loss_down.drop()
+
+    def deliver(self, step: int, command: Command, to_driver: Callable[[float, float], None]) -> None:
+        """A command that was not lost: to the thruster driver now, or after the delay."""
+        if self.delay_steps:
+            self.downlink.push(step, command)
+        else:
+            to_driver(*command)
+
+    def deliver_due(self, step: int, to_driver: Callable[[float, float], None]) -> None:
+        """Delayed commands whose time has come, to the thruster driver."""
+        if self.delay_steps:
+            for command in self.downlink.due(step):
+                to_driver(*command)
+
+    @property
+    def lost(self) -> tuple[int, int]:
+        """(plant -> controller, controller -> plant) packets lost so far."""
+        return self.loss_up.lost, self.loss_down.lost
