@@ -17,6 +17,7 @@ controller kept (parameters, armed state).
 
     PYTHONPATH=. python benchmarks/faults_sitl.py            # ~3 min on 2 cores
     PYTHONPATH=. python benchmarks/faults_sitl.py --quick    # 1 seed, fewer points
+    PYTHONPATH=. python benchmarks/faults_sitl.py --smoke    # the clean run and one fault (~10 s; a test runs it)
     ... --realtime                                           # also real time x2, short mission
 
 Prints a markdown table (the README's "Reliability" table) and writes --json FILE.
@@ -138,6 +139,7 @@ def table(rows: list[dict], clean: dict) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="1 seed and 1 point per fault")
+    parser.add_argument("--smoke", action="store_true", help="the clean run and the first fault only, 1 seed")
     parser.add_argument("--realtime", action="store_true",
                         help="also: real time x2 on a 300 s mission, clean and with a 5 s dropout (~5 min)")
     parser.add_argument("--json", default=None, metavar="FILE", help="write every run's summary here")
@@ -150,7 +152,7 @@ def main(argv=None) -> int:
         print(f"the clean run failed: {clean.get('error', 'did not reach')}", file=sys.stderr)
         return 1
     rows = []
-    for k, (fault, amount, runs) in enumerate(faults(args.quick)):
+    for k, (fault, amount, runs) in enumerate(faults(args.quick or args.smoke)[:1 if args.smoke else None]):
         records = [run(workdir, f"f{k}-{j}", a) for j, a in enumerate(runs)]
         rows.append(summarise(fault, amount, records, clean))
         print(f"{fault}: {rows[-1]['reached']}/{rows[-1]['runs']} reached, unsafe {rows[-1]['unsafe']}, "

@@ -1,10 +1,22 @@
-"""Fixtures shared by the tests that start the real homing-controller process."""
+"""Fixtures shared by the tests that start the real homing-controller process, and
+the ``slow`` marker on the modules that run real processes or full missions
+(``python -m pytest -m "not slow"`` is the quick inner loop; CI runs everything)."""
 
 from __future__ import annotations
 
 import pytest
 
 from helpers_mavlink import Service
+
+#: Modules whose every test starts the real controller or SITL processes (or the benchmarks).
+SLOW_MODULES = frozenset({"test_sitl_e2e", "test_sitl_battery_e2e", "test_faults", "test_fuzz", "test_security",
+                          "test_service_integration", "test_load", "test_benchmarks"})
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if item.module.__name__ in SLOW_MODULES or item.get_closest_marker("sitl"):
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture

@@ -83,6 +83,7 @@ def check(x0, theta, scenario, backend, lower=-60.0, upper=60.0, **kwargs) -> Ba
 
 # --- equality with the scalar evaluator ---------------------------------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", NUMPY_AND_NUMBA)
 def test_full_mission_named_and_random_states_many_table_rows(backend):
     """22 trajectories over the full 1600 s: chi0w, A, B, C with three rows each,
@@ -96,6 +97,7 @@ def test_full_mission_named_and_random_states_many_table_rows(backend):
     assert np.isfinite(batch.t_reach_s).sum() >= 12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", NUMPY_AND_NUMBA)
 def test_full_mission_port_failed_current_and_offset_target(backend):
     target = (25.0, -40.0)
@@ -106,6 +108,7 @@ def test_full_mission_port_failed_current_and_offset_target(backend):
     check(x0, THETAS[[0, 4, 9, 13, 18, 2, 7]], scenario, backend)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", NUMPY_AND_NUMBA)
 @pytest.mark.parametrize("failed_side", [Side.STARBOARD, Side.PORT])
 def test_rk4_with_substeps(backend, failed_side):
@@ -203,6 +206,7 @@ def test_standardised_costs_match_the_evaluator():
                                 for k, lam in enumerate((0.05, 0.5))], rtol=1e-15)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not numba_available(), reason="numba not installed")
 def test_numba_equals_numpy():
     x0 = np.vstack([NAMED, random_states(12, seed=8)])

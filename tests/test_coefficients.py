@@ -104,8 +104,36 @@ def test_extra_row_fields_are_kept():
     assert table.row(0.05).extra["provenance"] == {"seed": 7}
 
 
-def test_installed_package_carries_the_table(tmp_path):
-    """From outside the source tree, the installed package (pip install .) has the YAML."""
+@pytest.mark.slow
+def test_the_wheel_carries_every_module_and_table(tmp_path):
+    """What `pip install .` installs (a wheel built from this tree) holds every module of the
+    three packages and every shipped table: checked on the wheel itself, so it holds under
+    an editable install (`pip install -e .`) too."""
+    import subprocess
+    import sys
+    import zipfile
+    from pathlib import Path
+
+    import shutil
+
+    root = Path(__file__).resolve().parent.parent
+    # Built from a clean copy: setuptools reuses a build/ folder it finds in the tree, which would hide a module
+    # the package list misses.
+    source = tmp_path / "source"
+    shutil.copytree(root, source, ignore=shutil.ignore_patterns(".git", ".venv", "build", "*.egg-info", "runs",
+                                                                "__pycache__", ".pytest_cache", ".benchmarks"))
+    proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--wheel-dir",
+                           str(tmp_path / "wheel"), str(source)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    (wheel,) = (tmp_path / "wheel").glob("*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    expected = {path.relative_to(root).as_posix() for package in ("firmware_py", "sim_bridge", "coeffs")
+                for path in (root / package).rglob("*") if path.suffix in (".py", ".yaml") and "__pycache__" not in path.parts}
+    assert expected and expected <= names, sorted(expected - names)
+
+
+def test_the_table_loads_from_outside_the_source_tree(tmp_path):
+    """The default table is found from the package, not from the working folder."""
     import os
     import subprocess
     import sys
@@ -116,8 +144,8 @@ def test_installed_package_carries_the_table(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
                           timeout=60)
     if proc.returncode != 0 and "No module named" in proc.stderr:
-        pytest.skip("the package is not installed in this environment (CI installs it with pip install .)")
+        pytest.skip("the package is not installed in this environment (pip install . or pip install -e .)")
     assert proc.returncode == 0, proc.stderr
     path, counts = proc.stdout.split()[0], proc.stdout.split()[1:]
-    assert "site-packages" in path or "dist-packages" in path
+    assert path.endswith("coeffs/table_b8.yaml") and not path.startswith(str(tmp_path))
     assert counts == ["19", "19"]

@@ -24,6 +24,7 @@ def test_the_shipped_tables_are_the_paper_and_designed_ones():
     assert coeffs.PAPER_TABLE in TABLES and DESIGNED
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", TABLES, ids=lambda p: p.name)
 def test_every_row_reaches_home_from_chi0w_in_the_scalar_loop(path):
     table = load_table(path)
@@ -39,6 +40,7 @@ def test_every_row_reaches_home_from_chi0w_in_the_scalar_loop(path):
             assert result.final_distance_m < final_radius, (path.name, row.lam)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", DESIGNED, ids=lambda p: p.name)
 def test_designed_rows_carry_provenance_that_reproduces(path):
     table = load_table(path)
