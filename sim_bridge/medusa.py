@@ -1,9 +1,10 @@
 """MEDUSA-class AUV at the surface: 3-DOF dynamics (eqs. 1-13) and the thruster
 power model (eqs. 27-34, as corrected in REPRODUCTION.md §2).
 
-One file for the vehicle, as in Fossen's PythonVehicleSimulator: every
-parameter lives in ``MedusaParams`` with its unit beside it, and the model is a
-plain function of (state, commands, params), python-control style.
+One file for the vehicle's equations, as in Fossen's PythonVehicleSimulator; its
+parameters are a ``MedusaParams`` (sim_bridge.vehicle) read from a vehicle file
+with the unit beside each, and the model is a plain function of (state,
+commands, params), python-control style.
 
 State chi = (x, y, psi, u, v, r): x, y in m (local NED, x north, y east), psi
 in rad (yaw from north), u, v in m/s (body surge, sway), r in rad/s.
@@ -19,65 +20,15 @@ batch work is ``sim_bridge.batch`` and is tested equal to this one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 from firmware_py.side import Side
+from sim_bridge.vehicle import PAPER, MedusaParams
 
 State = tuple[float, float, float, float, float, float]
 
 
-@dataclass(frozen=True)
-class MedusaParams:
-    """Table 2 of the paper (vehicle model and Häusler's energy model)."""
-
-    # Hydrodynamic damping, eqs. (11)-(13); negative by convention.
-    X_u: float = -0.2  # kg/s
-    X_uu: float = -25.0  # kg/m       (X_|u|)
-    Y_v: float = -55.1  # kg/s
-    Y_vv: float = -101.3  # kg/m      (Y_|v|)
-    N_r: float = -4.14  # kg m^2/s
-    N_rr: float = -6.23  # kg m^2     (N_|r|)
-    # Thrust F = K |a| a, eqs. (6)-(7), and lever arm of each stern thruster.
-    K: float = 3.6e-3  # N (per command unit squared)
-    L: float = 0.25  # m
-    # Mass and inertia with added mass, eqs. (8)-(10).
-    m_u: float = 37.0  # kg
-    m_v: float = 47.0  # kg
-    m_r: float = 4.64  # kg m^2
-    # Thruster power model, eqs. (27)-(34) (Häusler 2015, L-model).
-    R_a: float = 0.66  # ohm, armature resistance
-    K_e: float = 0.259022  # V s/rev: electrical constant, multiplies n in rev/s (REPRODUCTION.md §2)
-    K_t: float = 0.259022  # N m/A, torque constant
-    P_hotel: float = 26.0  # W, computers and payload (P_p)
-    b_friction: float = 1e-6  # N m s, viscous friction of the propeller shaft
-    n_max: float = 71.6  # rev/s at command 100
-    rho: float = 1023.0  # kg/m^3, sea water
-    d_p: float = 0.076  # m, propeller diameter (R_p = d_p / 2)
-    l_y: float = 0.15  # m, lateral offset of the propeller from the centre of mass
-    k1: float = 0.7  # -, blade-section radius fraction
-    k2: float = 1.35  # -, pitch ratio: zeta = atan(k2 / pi)
-    C_L_max: float = 0.5749  # -
-    C_D_max: float = 1.0383  # -
-    C_D_min: float = 0.0273  # -
-    o_L: float = math.radians(-1.6157)  # rad, lift offset angle (alpha_L)
-    o_D: float = math.radians(1.9309)  # rad, drag offset angle (alpha_D)
-
-    # Derived once (not constructor arguments).
-    m_uv: float = field(init=False)  # kg, m_u - m_v
-    zeta: float = field(init=False)  # rad, propeller pitch angle, eq. (34)
-    torque_factor: float = field(init=False)  # kg/m: rho/2 * pi R_p^2 d_p
-
-    def __post_init__(self) -> None:
-        for name, value in self.__dict__.items():
-            if not math.isfinite(value):
-                raise ValueError(f"MedusaParams.{name} must be finite, got {value!r}")
-        object.__setattr__(self, "m_uv", self.m_u - self.m_v)
-        object.__setattr__(self, "zeta", math.atan(self.k2 / math.pi))
-        radius = 0.5 * self.d_p
-        object.__setattr__(self, "torque_factor", 0.5 * self.rho * math.pi * radius * radius * self.d_p)
-
-
-DEFAULT_PARAMS = MedusaParams()
+#: The paper's Table 2 (sim_bridge/vehicles/paper.yaml): every function's default.
+DEFAULT_PARAMS = PAPER.params
 
 
 def thrust(command: float, p: MedusaParams = DEFAULT_PARAMS) -> float:

@@ -3,7 +3,9 @@ command and the water, stepped once per control period dT.
 
 A :class:`Plant` holds the vehicle state (sim_bridge.medusa), the thruster
 driver (it holds the last command it received and cuts it to 0 when its
-watchdog expires; the failed thruster produces nothing), the battery (when the
+watchdog expires; the failed thruster produces nothing), the thrusters'
+dynamics (sim_bridge.actuator: delay, dead zone, rate limit, lag; the power
+model runs on the propeller's speed, not the command), the battery (when the
 scenario has one: once it is empty the thrusters and the hotel load stop) and
 the paper's cost sums (sim_bridge.costs). Its step samples the electrical power
 and the costs at t_i = i dT and integrates the state to t_{i+1}; the last
@@ -23,10 +25,12 @@ from typing import NamedTuple
 
 from firmware_py.side import Side
 from sim_bridge import medusa
+from sim_bridge.actuator import Thruster
 from sim_bridge.battery import Battery, BatteryParams
 from sim_bridge.costs import CostSums
-from sim_bridge.medusa import DEFAULT_PARAMS, MedusaParams, State
+from sim_bridge.medusa import State
 from sim_bridge.paper import CHI_0W
+from sim_bridge.vehicle import PAPER, ActuatorParams, MedusaParams, Vehicle
 
 INTEGRATORS = ("euler", "rk4")
 
@@ -45,7 +49,14 @@ class Scenario:
     integrator: str = "euler"
     substeps: int = 4  # RK4 substeps per dt
     battery_energy_j: float | None = None  # usable energy at start; None: unlimited
-    params: MedusaParams = field(default=DEFAULT_PARAMS, repr=False)
+    params: MedusaParams = field(default=PAPER.params, repr=False)  # the vehicle model (Table 2 by default)
+    actuator: ActuatorParams = PAPER.actuator  # the thrusters' dynamics (ideal by default)
+    vehicle: str = PAPER.name  # the vehicle file the two come from, for records
+
+    @classmethod
+    def for_vehicle(cls, vehicle: Vehicle, **settings) -> "Scenario":
+        """A scenario flying ``vehicle`` (its model, thrusters and name)."""
+        return cls(params=vehicle.params, actuator=vehicle.actuator, vehicle=vehicle.name, **settings)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "failed_side", Side.parse(self.failed_side))
@@ -164,6 +175,9 @@ class Plant:
         self._params = scenario.params
         self._current = scenario.current
         self._rk4_substeps = scenario.substeps if scenario.integrator == "rk4" else 0
+        h = scenario.dt / max(1, self._rk4_substeps)  # the integration step
+        self.thrusters = None if scenario.actuator.ideal else \
+            (Thruster(scenario.actuator, h), Thruster(scenario.actuator, h))  # port, starboard
 
     # -- where the vehicle is now (t_i) ------------------------------------------
 
@@ -207,17 +221,24 @@ class Plant:
         i = self.index
         t_s, t_us = i * self.dt, i * self.dt_us
         state = self.state
-        watchdog, battery = self.watchdog, self.battery
+        watchdog, battery, thrusters = self.watchdog, self.battery, self.thrusters
         cmd_port, cmd_stbd = watchdog.command(t_us)
         if battery is not None and battery.depleted:
-            a_port = a_stbd = 0.0
+            drive_port = drive_stbd = 0.0
         else:
-            a_port, a_stbd = medusa.applied_commands(cmd_port, cmd_stbd, self._failed)
-        p_el = medusa.electrical_power(state, a_port, a_stbd, self._params)
+            drive_port, drive_stbd = medusa.applied_commands(cmd_port, cmd_stbd, self._failed)
+        if thrusters is None:  # the paper's ideal thrusters: the propellers follow the drive at once
+            a_port, a_stbd = drive_port, drive_stbd
+            p_el = medusa.electrical_power(state, a_port, a_stbd, self._params)
+        else:  # the propellers' mean speeds over the first integration step; a driver that is off draws nothing
+            on_port, a_port = thrusters[0].step(drive_port)
+            on_stbd, a_stbd = thrusters[1].step(drive_stbd)
+            p_el = medusa.electrical_power(state, a_port if on_port != 0.0 else 0.0,
+                                           a_stbd if on_stbd != 0.0 else 0.0, self._params)
         if battery is not None:  # what the pack delivers: all, what is left, or nothing once empty
             p_el = battery.draw(p_el, self.dt, t_s)
             if p_el == 0.0:  # empty: thrusters and hotel load stop
-                a_port = a_stbd = 0.0
+                a_port = a_stbd = drive_port = drive_stbd = 0.0
         x, y = state[0], state[1]
         dist2 = (x - self.x_r) ** 2 + (y - self.y_r) ** 2
         costs = self.costs
@@ -232,13 +253,26 @@ class Plant:
             sample = Sample(t_s, *state, a_port, a_stbd, p_el, watchdog.a_port if live else 0.0,
                             watchdog.a_stbd if live else 0.0, math.sqrt(dist2), used, left)
         if i < self.n:
-            if self._rk4_substeps:
-                self.state = medusa.step_rk4(state, a_port, a_stbd, self.dt, self._params, self._current,
-                                             self._rk4_substeps)
-            else:
-                self.state = medusa.step_euler(state, a_port, a_stbd, self.dt, self._params, self._current)
+            self.state = self._integrate(state, a_port, a_stbd, drive_port, drive_stbd)
         self.index = i + 1
         return sample
+
+    def _integrate(self, state: State, a_port: float, a_stbd: float, drive_port: float,
+                   drive_stbd: float) -> State:
+        """The state one control period on: thrust from the propellers' speeds a_*, the
+        drives held (with thruster dynamics, every integration step moves the propellers on)."""
+        params, current, substeps = self._params, self._current, self._rk4_substeps
+        if not substeps:
+            return medusa.step_euler(state, a_port, a_stbd, self.dt, params, current)
+        thrusters = self.thrusters
+        if thrusters is None:
+            return medusa.step_rk4(state, a_port, a_stbd, self.dt, params, current, substeps)
+        h = self.dt / substeps
+        for k in range(substeps):
+            if k:
+                a_port, a_stbd = thrusters[0].step(drive_port)[1], thrusters[1].step(drive_stbd)[1]
+            state = medusa.step_rk4(state, a_port, a_stbd, h, params, current, 1)
+        return state
 
     # -- the outcome -----------------------------------------------------------
 

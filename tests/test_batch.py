@@ -22,7 +22,7 @@ from sim_bridge.batch import (BACKENDS, BatchResult, evaluate_batch, law_polynom
 from sim_bridge.evaluator import Scenario, simulate
 from sim_bridge.paper import CHI_0W, NAMED_INITIAL_CONDITIONS
 from sim_bridge.costs import standardised
-from sim_bridge.medusa import MedusaParams, mirror_state
+from sim_bridge.medusa import DEFAULT_PARAMS, mirror_state
 
 REL = 1e-9
 TABLE = load_table(coeffs.PAPER_TABLE)
@@ -120,7 +120,8 @@ def test_rk4_with_substeps(backend, failed_side):
 @pytest.mark.parametrize("backend", NUMPY_AND_NUMBA)
 def test_other_params_series_orders_and_limits(backend):
     """Params come from the scenario; any N; asymmetric limits."""
-    params = MedusaParams(K=4.2e-3, L=0.3, m_u=40.0, X_uu=-20.0, l_y=0.2, P_hotel=11.0, n_max=60.0, R_a=0.5)
+    params = dataclasses.replace(DEFAULT_PARAMS, K=4.2e-3, L=0.3, m_u=40.0, X_uu=-20.0, l_y=0.2, P_hotel=11.0,
+                                 n_max=60.0, R_a=0.5)
     scenario = Scenario(duration=200.0, params=params, reach_radius=20.0)
     rng = np.random.default_rng(5)
     x0 = random_states(3, seed=5, radius=40.0)
@@ -250,7 +251,7 @@ def test_law_polynomials_reproduce_the_fourier_series(order, failed_side):
 
 
 def test_plant_constants_follow_the_params_and_side():
-    params = MedusaParams(L=0.4, l_y=0.2, K=5e-3, P_hotel=3.0)
+    params = dataclasses.replace(DEFAULT_PARAMS, L=0.4, l_y=0.2, K=5e-3, P_hotel=3.0)
     starboard = plant_constants(Scenario(params=params))
     port = plant_constants(Scenario(params=params, failed_side=Side.PORT))
     assert starboard.yaw_arm == 0.4 and port.yaw_arm == -0.4

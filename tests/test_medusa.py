@@ -1,5 +1,6 @@
 """The MEDUSA plant and the thruster power model."""
 
+import dataclasses
 import math
 
 import pytest
@@ -106,5 +107,5 @@ def test_power_model_magnitude_matches_the_paper_at_the_worst_case():
 
 def test_params_reject_non_finite_values():
     with pytest.raises(ValueError, match="MedusaParams.K"):
-        medusa.MedusaParams(K=float("nan"))
+        dataclasses.replace(P, K=float("nan"))
     assert P.m_uv == P.m_u - P.m_v
