@@ -80,9 +80,10 @@ from firmware_py.coefficients import ANGLE_CONVENTION, SCHEMA, CoefficientFileEr
 from firmware_py.law import ReferenceLaw, fourier_series, saturate
 from firmware_py.side import Side
 from sim_bridge.cli_common import OneLineParser, add_plant_arguments, finite, non_negative, positive, positive_int
+from sim_bridge.costs import j_tot_std, standardised
 from sim_bridge.design_executors import CostArrays, Executor, make_executor, resolve_backend
 from sim_bridge.evaluator import Scenario
-from sim_bridge.paper import CHI_0W, J_E_REF, J_ISE_REF
+from sim_bridge.paper import CHI_0W
 
 PAPER_SWEEP = tuple(round(0.05 * k, 2) for k in range(1, 20))  # 0.05 ... 0.95
 OPTIMISERS = ("cmaes", "ga")
@@ -173,11 +174,6 @@ class Costs:
     mean: np.ndarray  # (P,)
     failures: np.ndarray  # (P,) starts that break the constraint (see feasibility_failures)
     penalised: np.ndarray  # (P,) what the optimiser minimises
-
-
-def j_tot_std(j_ise: np.ndarray, j_e: np.ndarray, lam: float) -> np.ndarray:
-    """(1 - lam) J_ISE / J_ISE(ref) + lam J_E / J_E(ref), elementwise."""
-    return (1.0 - lam) * (j_ise / J_ISE_REF) + lam * (j_e / J_E_REF)
 
 
 def evaluate_population(problem: Problem, thetas: np.ndarray, executor: Executor) -> Costs:
@@ -646,19 +642,10 @@ def validate_and_augment(state: LambdaState, settings: DesignSettings, problem: 
 
 def _result_record(state: LambdaState, settings: DesignSettings, x0: np.ndarray) -> dict:
     """``x0`` is the design sample the incumbent was scored on (design_sample)."""
-    j_ise, j_e, t_reach, final = state.best_arrays
-    tot = j_tot_std(j_ise, j_e, state.lam)
-    k = int(np.argmax(tot))
     return {
         "lambda": state.lam, "theta": [float(v) for v in state.best_theta],
         "feasible": state.best_feasible,
-        "worst_j_tot_std": float(tot[k]), "mean_j_tot_std": float(tot.mean()),
-        "worst_start": [float(v) for v in x0[k]],
-        "worst_j_ise_std": float(j_ise[k] / J_ISE_REF), "worst_j_e_std": float(j_e[k] / J_E_REF),
-        "mean_j_ise_std": float(np.mean(j_ise) / J_ISE_REF), "mean_j_e_std": float(np.mean(j_e) / J_E_REF),
-        "failures": settings.failures(t_reach, final), "never_arrived": int(np.isnan(t_reach).sum()),
-        "max_t_reach_s": None if np.isnan(t_reach).any() else float(np.max(t_reach)),
-        "max_final_distance_m": float(np.max(final)),
+        **costs_over_starts(state.lam, x0, *state.best_arrays, settings),
         "optimiser": state.optimiser.describe(), "optimiser_seed": settings.optimiser_seed(state.lam),
         "evaluations": state.evaluations, "generations": state.generations,
         "wall_s": round(state.wall_s, 3), "cpu_s": round(state.cpu_s, 3), "stop": state.stop,
@@ -791,18 +778,25 @@ def progress_printer(stream=None) -> ProgressHook:
 def evaluate_theta(theta: Sequence[float], lam: float, x0: np.ndarray, settings: DesignSettings,
                    executor: Executor) -> dict:
     """Worst and mean J_Tot(std) (and its parts) of one theta over some starts."""
-    scenario = settings.scenario()
-    a = executor.map_costs(np.atleast_2d(theta), x0, scenario, settings.lower, settings.upper)
-    tot = j_tot_std(a.j_ise[0], a.j_e[0], lam)
-    reach = a.t_reach_s[0]
+    a = executor.map_costs(np.atleast_2d(theta), x0, settings.scenario(), settings.lower, settings.upper)
+    return {"samples": int(len(x0)),
+            **costs_over_starts(lam, x0, a.j_ise[0], a.j_e[0], a.t_reach_s[0], a.final_distance_m[0], settings)}
+
+
+def costs_over_starts(lam: float, x0: np.ndarray, j_ise: np.ndarray, j_e: np.ndarray, t_reach: np.ndarray,
+                      final_distance: np.ndarray, settings: DesignSettings) -> dict:
+    """One theta's costs from the starts x0 (M, 6), each (M,): the worst and mean J_Tot(std) and their
+    parts, the worst start, the constraint's failures, the latest arrival and the largest final distance."""
+    tot = j_tot_std(j_ise, j_e, lam)
     k = int(np.argmax(tot))
-    return {"samples": int(len(x0)), "worst_j_tot_std": float(tot[k]), "mean_j_tot_std": float(tot.mean()),
+    worst, mean = standardised(j_ise[k], j_e[k], lam), standardised(np.mean(j_ise), np.mean(j_e), lam)
+    return {"worst_j_tot_std": float(tot[k]), "mean_j_tot_std": float(tot.mean()),
             "worst_start": [float(v) for v in x0[k]],
-            "worst_j_ise_std": float(a.j_ise[0, k] / J_ISE_REF), "worst_j_e_std": float(a.j_e[0, k] / J_E_REF),
-            "mean_j_ise_std": float(a.j_ise[0].mean() / J_ISE_REF), "mean_j_e_std": float(a.j_e[0].mean() / J_E_REF),
-            "failures": settings.failures(reach, a.final_distance_m[0]), "never_arrived": int(np.isnan(reach).sum()),
-            "max_t_reach_s": None if np.isnan(reach).any() else float(reach.max()),
-            "max_final_distance_m": float(a.final_distance_m[0].max())}
+            "worst_j_ise_std": float(worst["j_ise_std"]), "worst_j_e_std": float(worst["j_e_std"]),
+            "mean_j_ise_std": float(mean["j_ise_std"]), "mean_j_e_std": float(mean["j_e_std"]),
+            "failures": settings.failures(t_reach, final_distance), "never_arrived": int(np.isnan(t_reach).sum()),
+            "max_t_reach_s": None if np.isnan(t_reach).any() else float(np.max(t_reach)),
+            "max_final_distance_m": float(np.max(final_distance))}
 
 
 def chi0w_record(theta: Sequence[float], lam: float, settings: DesignSettings, executor: Executor) -> dict:
@@ -810,11 +804,10 @@ def chi0w_record(theta: Sequence[float], lam: float, settings: DesignSettings, e
     start = np.array(CHI_0W, dtype=float)
     start[:2] += settings.target
     a = executor.map_costs(np.atleast_2d(theta), start[None, :], settings.scenario(), settings.lower, settings.upper)
-    ise, e = float(a.j_ise[0, 0] / J_ISE_REF), float(a.j_e[0, 0] / J_E_REF)
+    std = {key: float(value) for key, value in standardised(a.j_ise[0, 0], a.j_e[0, 0], lam).items()}
     t = float(a.t_reach_s[0, 0])
-    return {"j_ise_std": ise, "j_e_std": e, "j_tot_std": (1 - lam) * ise + lam * e,
-            "if_ise": 100 * (1 - ise), "if_e": 100 * (1 - e), "if_tot": 100 * (1 - ((1 - lam) * ise + lam * e)),
-            "t_reach_s": None if math.isnan(t) else t}
+    return {**std, "if_ise": 100 * (1 - std["j_ise_std"]), "if_e": 100 * (1 - std["j_e_std"]),
+            "if_tot": 100 * (1 - std["j_tot_std"]), "t_reach_s": None if math.isnan(t) else t}
 
 
 def augment_report(results: list[dict], settings: DesignSettings, executor: Executor, heldout: int = 0,

@@ -21,7 +21,7 @@ from firmware_py.side import Side
 from sim_bridge import design as D
 from sim_bridge.design_executors import DaskExecutor, LocalExecutor, chunk_bounds, make_executor
 from sim_bridge.evaluator import Scenario, simulate
-from sim_bridge.costs import standardised
+from sim_bridge.costs import j_tot_std, standardised
 
 pytest.importorskip("cma", reason="homing-design's default optimiser needs cma (extras 'design' and 'test')")
 
@@ -333,7 +333,7 @@ def _incumbent(settings, theta, lam=0.5):
 def _expected_choice(settings, theta, starts, sample_worst, lam=0.5):
     """Independently: the broken starts, then those above the sample's worst case, costliest first."""
     a = EXECUTOR.map_costs(np.atleast_2d(theta), starts, settings.scenario(), settings.lower, settings.upper)
-    tot = D.j_tot_std(a.j_ise[0], a.j_e[0], lam)
+    tot = j_tot_std(a.j_ise[0], a.j_e[0], lam)
     broken = ~(a.t_reach_s[0] <= settings.latest_arrival)
     by_cost = list(np.argsort(-tot, kind="stable"))
     return ([int(k) for k in by_cost if broken[k]] + [int(k) for k in by_cost if tot[k] > sample_worst
@@ -344,7 +344,7 @@ def test_validation_adds_the_broken_then_the_costliest_understated_starts():
     settings = small(validation=60, augment=3, latest_arrival=LATEST)
     theta = TABLE.row(0.5).theta
     state, problem = _incumbent(settings, theta)
-    sample_worst = float(D.j_tot_std(state.best_arrays[0], state.best_arrays[1], 0.5).max())
+    sample_worst = float(j_tot_std(state.best_arrays[0], state.best_arrays[1], 0.5).max())
     round0, round1 = settings.validation_sample(0), settings.validation_sample(1)
     assert not np.array_equal(round0, round1)  # every round draws fresh starts
     expected, broken = _expected_choice(settings, theta, round0, sample_worst)
