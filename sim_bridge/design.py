@@ -63,6 +63,7 @@ import argparse
 import contextlib
 import dataclasses
 import datetime
+import io
 import json
 import math
 import os
@@ -76,14 +77,16 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from firmware_py.coefficients import ANGLE_CONVENTION, SCHEMA, CoefficientFileError, load_table
+from firmware_py.coefficients import ANGLE_CONVENTION, SCHEMA, load_table
 from firmware_py.law import ReferenceLaw, fourier_series, saturate
+from firmware_py.params import write_atomic, write_atomic_bytes
 from firmware_py.side import Side
 from sim_bridge.cli_common import OneLineParser, add_plant_arguments, finite, non_negative, positive, positive_int
 from sim_bridge.costs import j_tot_std, standardised
 from sim_bridge.design_executors import CostArrays, Executor, make_executor, resolve_backend
 from sim_bridge.evaluator import Scenario
 from sim_bridge.paper import CHI_0W
+from sim_bridge.table_writer import write_table
 
 PAPER_SWEEP = tuple(round(0.05 * k, 2) for k in range(1, 20))  # 0.05 ... 0.95
 OPTIMISERS = ("cmaes", "ga")
@@ -512,19 +515,10 @@ def _stop_reason(state: LambdaState, settings: DesignSettings) -> str | None:
 # --------------------------------------------------------------------------- checkpoint
 
 def save_checkpoint(path: str | os.PathLike, payload: dict) -> None:
-    """Atomically: a temporary file beside it, then os.replace."""
-    path = os.fspath(path)
-    tmp = f"{path}.tmp{os.getpid()}"
-    try:
-        with open(tmp, "wb") as stream:
-            pickle.dump(payload, stream, protocol=pickle.HIGHEST_PROTOCOL)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    """Atomically (firmware_py.params.write_atomic_bytes): a failure leaves the previous checkpoint."""
+    buffer = io.BytesIO()
+    pickle.dump(payload, buffer, protocol=pickle.HIGHEST_PROTOCOL)
+    write_atomic_bytes(path, buffer.getvalue())
 
 
 def load_checkpoint(path: str | os.PathLike) -> dict:
@@ -887,21 +881,6 @@ def table_document(results: list[dict], settings: DesignSettings, name: str, com
     }
 
 
-def write_table(path: str, document: dict, header: str = "") -> None:
-    """YAML, atomically, and only if it loads with firmware_py.coefficients."""
-    import yaml
-    text = header + yaml.safe_dump(document, sort_keys=False, default_flow_style=None, width=120)
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as stream:
-        stream.write(text)
-    try:
-        load_table(tmp)
-    except CoefficientFileError:
-        os.unlink(tmp)
-        raise
-    os.replace(tmp, path)
-
-
 def add_predictions(document: dict, arrival_radius: float) -> list[str]:
     """sim_bridge.predictions' battery-policy block per row; returns the rows it could not do."""
     from sim_bridge.predictions import predict_row, prediction_record
@@ -918,13 +897,6 @@ def add_predictions(document: dict, arrival_radius: float) -> list[str]:
                                "arrival_radius_m": arrival_radius,
                                "computed": datetime.date.today().isoformat()}
     return missing
-
-
-def write_json(path: str, payload: dict) -> None:
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as stream:
-        json.dump(payload, stream, indent=1)
-    os.replace(tmp, path)
 
 
 def control_action(theta: Sequence[float], alpha: np.ndarray, lower: float, upper: float) -> np.ndarray:
@@ -1172,7 +1144,7 @@ def main(argv: list[str] | None = None) -> int:
               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
               **extra, "results": results}
     if args.report:
-        write_json(args.report, report)
+        write_atomic(args.report, json.dumps(report, indent=1))
     if infeasible:
         print(f"homing-design: no feasible theta found for lambda {', '.join(f'{x:g}' for x in infeasible)} "
               f"({settings.constraint_text()}); no table written",

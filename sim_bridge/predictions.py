@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import math
-import os
 import sys
 
 import yaml
@@ -27,6 +26,7 @@ from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
 from firmware_py.policy import SetPrediction
 from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.table_writer import write_table
 
 DISTANCES_M = (25.0, 50.0, 100.0, 150.0)
 HEADINGS = 8
@@ -118,13 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         "computed": datetime.date.today().isoformat(),
         "command": f"python -m sim_bridge.predictions {args.table}",
     }
-    text = leading_comments(args.table) + yaml.safe_dump(document, sort_keys=False, default_flow_style=None, width=120)
-    output = args.output or args.table
-    tmp = output + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as stream:
-        stream.write(text)
-    load_table(tmp)  # never replace a table with one that does not load
-    os.replace(tmp, output)
+    write_table(args.output or args.table, document, leading_comments(args.table))  # only a table that loads
     return 0
 
 

@@ -538,3 +538,13 @@ def test_checkpoint_is_written_atomically(tmp_path, monkeypatch):
         D.save_checkpoint(path, {"format": D.CHECKPOINT_FORMAT, "n": 2})
     monkeypatch.undo()
     assert D.load_checkpoint(path)["n"] == 1  # the previous checkpoint survives
+
+
+def test_a_table_that_does_not_load_is_never_written(tmp_path):
+    from firmware_py.coefficients import CoefficientFileError
+    from sim_bridge.table_writer import write_table
+    path = tmp_path / "t.yaml"
+    path.write_text("kept\n")
+    with pytest.raises(CoefficientFileError, match="t.yaml"):
+        write_table(path, {"schema": "homing-coefficients/1", "rows": []})
+    assert path.read_text() == "kept\n" and [p.name for p in tmp_path.iterdir()] == ["t.yaml"]  # no temporaries
