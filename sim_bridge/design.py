@@ -570,16 +570,37 @@ def _new_state(settings: DesignSettings, lam: float, done: list[dict]) -> Lambda
     return state
 
 
-def _restart(state: LambdaState, settings: DesignSettings, double: bool = True) -> None:
+def _restart(state: LambdaState, settings: DesignSettings, reason: str, sample_grew: bool = False) -> None:
     """IPOP-style: a fresh CMA-ES from the best theta, initial step again, twice the population
     (the same population when the restart is because the sample grew)."""
-    popsize = (2 if double else 1) * state.optimiser.popsize
-    state.restarts.append({"evaluations": state.evaluations, "reason": state.stop, "popsize": popsize,
-                           "sample_grew": not double})
+    popsize = (1 if sample_grew else 2) * state.optimiser.popsize
+    state.restarts.append({"evaluations": state.evaluations, "reason": reason, "popsize": popsize,
+                           "sample_grew": sample_grew})
     seed = settings.optimiser_seed(state.lam) + len(state.restarts)
     state.optimiser = make_optimiser(settings.optimiser, state.best_theta, state.start["sigma0"], seed, popsize,
                                      bound=settings.max_coefficient)
-    state.stop = None
+
+
+def _converged(stop: str | None) -> bool:
+    """cma's own termination criteria fired (not the budget, not the tolerance)."""
+    return stop is not None and stop.startswith("cma:")
+
+
+#: validate(state, stop): validate the incumbent, True if the design sample grew (see design()).
+Validator = Callable[[LambdaState, str | None], bool]
+
+
+def stop_or_go_on(state: LambdaState, settings: DesignSettings, validate: Validator) -> str | None:
+    """Why this lambda ends now, or None to go on. Before it ends, a validation (if any) may grow the
+    sample, and the search goes on over it unless the budget is spent; a CMA-ES that converged on its
+    own restarts with twice the population while settings.restarts allows."""
+    stop = _stop_reason(state, settings)
+    if stop and settings.validation and validate(state, stop):
+        stop = _stop_reason(state, settings)
+    if _converged(stop) and sum(1 for r in state.restarts if not r.get("sample_grew")) < settings.restarts:
+        _restart(state, settings, stop)
+        stop = _stop_reason(state, settings)
+    return stop
 
 
 #: Stops that end a lambda whatever a validation finds: the budget is spent.
@@ -670,29 +691,29 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
         return Problem(state.lam, design_sample(x0, state), scenario, settings.lower, settings.upper,
                        settings.penalty, settings.latest_arrival, settings.final_radius)
 
-    def grow(state: LambdaState, problem: Problem, allowed: bool = True) -> Problem:
-        """Validate; if the sample grew, the incumbent is scored again on it. The sample grows only
-        while the budget leaves the optimiser 2 validation periods to answer (after that a new start
-        could leave it infeasible with no time to recover): later validations only record."""
-        allowed = allowed and generations_left(state, settings) >= 2 * settings.validate_every
-        if not validate_and_augment(state, settings, problem, executor, allowed):
-            return problem
-        problem = problem_for(state)
-        state.rescore(state.best_theta, evaluate_population(problem, state.best_theta, executor))
+    def validate(state: LambdaState, stop: str | None = None) -> bool:
+        """Validate (validate_and_augment); True if the sample grew. It grows only while the budget leaves
+        the optimiser 2 validation periods to answer (after that a new start could leave it infeasible with
+        no time to recover), and not once the budget is spent (``stop``): those validations only record.
+        If it grew, the incumbent is scored again on it, and a search that cannot go on starts afresh from
+        it with the same population: an incumbent now infeasible (a converged search cannot climb out with
+        its small step: the penalty counts broken starts, it has no slope), or a CMA-ES that had converged."""
+        allowed = stop not in BUDGET_STOPS and generations_left(state, settings) >= 2 * settings.validate_every
+        if not validate_and_augment(state, settings, problem_for(state), executor, allowed):
+            return False
+        state.rescore(state.best_theta, evaluate_population(problem_for(state), state.best_theta, executor))
         state.tol_from = len(state.history)
         if not state.best_feasible:
-            # a converged search cannot climb out of infeasibility with its small step (the penalty
-            # counts broken starts, it has no slope): a fresh one from the incumbent, initial step
-            state.stop = "sample grew: incumbent infeasible"
-            _restart(state, settings, double=False)
-        return problem
+            _restart(state, settings, "sample grew: incumbent infeasible", sample_grew=True)
+        elif _converged(stop):
+            _restart(state, settings, stop, sample_grew=True)
+        return True
 
     for lam in settings.lambdas:
         if any(abs(r["lambda"] - lam) < 1e-12 for r in done):
             continue
         if state is None or abs(state.lam - lam) > 1e-12:
             state = _new_state(settings, lam, done)
-        problem = problem_for(state)
         # wall and CPU time of the whole loop (ask, evaluation, tell, checkpoint, progress line)
         wall_mark, cpu_mark = time.perf_counter(), time.process_time()
         while True:
@@ -700,30 +721,17 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
                 thetas = np.array([state.start["theta"]])  # the start itself is the first incumbent
                 tell = False
             else:
-                state.stop = _stop_reason(state, settings)
-                if state.stop and settings.validation:
-                    # before a lambda ends, validate; if the optimiser had only converged (budget
-                    # left) and the sample grew, go on from the incumbent
-                    added = len(state.added)
-                    problem = grow(state, problem, allowed=state.stop not in BUDGET_STOPS)
-                    if len(state.added) > added:
-                        if state.stop and state.stop.startswith("cma:"):  # a converged CMA-ES starts afresh
-                            _restart(state, settings, double=False)
-                        state.stop = _stop_reason(state, settings)
-                ipop = sum(1 for r in state.restarts if not r.get("sample_grew"))
-                if state.stop and state.stop.startswith("cma:") and ipop < settings.restarts:
-                    _restart(state, settings)
-                    state.stop = _stop_reason(state, settings)
+                state.stop = stop_or_go_on(state, settings, validate)
                 if state.stop:
                     break
                 thetas, tell = state.optimiser.ask(), True
-            costs = evaluate_population(problem, thetas, executor)
+            costs = evaluate_population(problem_for(state), thetas, executor)
             if tell:
                 state.optimiser.tell(thetas, costs.penalised)
             state.offer(thetas, costs)
             state.evaluations += len(thetas)
             if settings.validation and tell and (state.generations + 1) % settings.validate_every == 0:
-                problem = grow(state, problem)
+                validate(state)
             now, cpu_now = time.perf_counter(), time.process_time()
             state.last_generation_s = now - wall_mark
             state.wall_s += state.last_generation_s
@@ -738,7 +746,7 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
                 save_checkpoint(checkpoint, snapshot())
             if progress is not None:
                 progress(state, costs, settings)
-        done.append(_result_record(state, settings, problem.x0))
+        done.append(_result_record(state, settings, design_sample(x0, state)))
         state = None
         if checkpoint:
             save_checkpoint(checkpoint, snapshot())
