@@ -19,7 +19,8 @@ from firmware_py.coefficients import load_table
 from firmware_py.law import FourierLaw, ReferenceLaw, fourier_series
 from firmware_py.side import Side
 from sim_bridge import design as D
-from sim_bridge.design_executors import DaskExecutor, LocalExecutor, chunk_bounds, make_executor
+from sim_bridge.design import loop as design_loop
+from sim_bridge.design.executors import DaskExecutor, LocalExecutor, chunk_bounds, make_executor
 from sim_bridge.evaluator import Scenario, simulate
 from sim_bridge.costs import j_tot_std, standardised
 
@@ -34,6 +35,14 @@ def small(**changes) -> D.DesignSettings:
     base = dict(lambdas=[0.5], samples=8, seed=3, initial_radius=12.0, duration=250.0, max_evals=60)
     base.update(changes)
     return D.DesignSettings(**base)
+
+
+def stop_after(generations):
+    """A progress hook that interrupts a run (as Ctrl-C would) once a lambda has this many generations."""
+    def interrupt(state, costs, s):
+        if state.generations == generations:
+            raise KeyboardInterrupt
+    return interrupt
 
 
 def strip_times(results):
@@ -163,7 +172,7 @@ def test_max_coefficient_is_a_box_on_every_candidate(optimiser, popsize, monkeyp
         asked.append(np.array(thetas))
         return real(problem, thetas, executor)
 
-    monkeypatch.setattr(D, "evaluate_population", spy)
+    monkeypatch.setattr(design_loop, "evaluate_population", spy)
     r = D.design(small(max_coefficient=25.0, optimiser=optimiser, popsize=popsize, max_evals=60), EXECUTOR)[0]
     everything = np.vstack(asked)
     assert len(everything) == r["evaluations"] and np.abs(everything).max() <= 25.0
@@ -239,7 +248,7 @@ def test_resume_from_the_command_line_with_a_larger_budget(tmp_path, monkeypatch
     report = tmp_path / "r.json"
     calls = []
     real = D.evaluate_population
-    monkeypatch.setattr(D, "evaluate_population", lambda *a: calls.append(len(a[1])) or real(*a))
+    monkeypatch.setattr(design_loop, "evaluate_population", lambda *a: calls.append(len(a[1])) or real(*a))
     assert D.main(["--resume", str(checkpoint), "--max-evals", "78", "--quiet", "--report", str(report)]) == 0
     assert calls == [11, 11, 11, 11]  # from 34 to 78 evaluations, nothing redone
     resumed = json.loads(report.read_text())["results"]
@@ -389,13 +398,8 @@ def test_a_validated_design_is_scored_on_the_grown_sample_and_resumes(tmp_path):
     assert broken[0] < broken[1]
     # interrupted after the sample grew, it resumes to the same result
     checkpoint = tmp_path / "v.ckpt"
-
-    def interrupt(state, costs, s):
-        if state.generations == 5:
-            raise KeyboardInterrupt
-
     with pytest.raises(KeyboardInterrupt):
-        D.design(dataclasses.replace(settings), EXECUTOR, str(checkpoint), progress=interrupt)
+        D.design(dataclasses.replace(settings), EXECUTOR, str(checkpoint), progress=stop_after(5))
     saved = D.load_checkpoint(checkpoint)
     assert saved["current"].added
     resumed = D.design(D.DesignSettings(**saved["settings"]), EXECUTOR, str(checkpoint), resume=saved)
@@ -548,3 +552,23 @@ def test_a_table_that_does_not_load_is_never_written(tmp_path):
     with pytest.raises(CoefficientFileError, match="t.yaml"):
         write_table(path, {"schema": "homing-coefficients/1", "rows": []})
     assert path.read_text() == "kept\n" and [p.name for p in tmp_path.iterdir()] == ["t.yaml"]  # no temporaries
+
+
+@pytest.mark.parametrize("optimiser", ["cmaes", "ga"])
+def test_a_checkpoint_from_before_the_package_split_resumes(tmp_path, optimiser):
+    """sim_bridge/design.py (one module) pickled its classes as sim_bridge.design.<name>: still loadable."""
+    from sim_bridge.design.checkpoint import MOVED_CLASSES
+    settings = small(optimiser=optimiser, popsize=10, max_evals=81)
+    checkpoint = tmp_path / "new.ckpt"
+    with pytest.raises(KeyboardInterrupt):
+        D.design(dataclasses.replace(settings), EXECUTOR, str(checkpoint), progress=stop_after(3))
+    data = pickle.dumps(D.load_checkpoint(checkpoint), protocol=2)  # protocol 2: classes as "c<module>\n<name>\n"
+    for (old_module, name), (module, _) in MOVED_CLASSES.items():
+        data = data.replace(f"c{module}\n{name}\n".encode(), f"c{old_module}\n{name}\n".encode())
+    assert b"csim_bridge.design." not in data and b"csim_bridge.design\nLambdaState\n" in data
+    old = tmp_path / "old.ckpt"
+    old.write_bytes(data)
+    saved = D.load_checkpoint(old)
+    assert type(saved["current"]) is D.LambdaState and saved["current"].generations == 3
+    resumed = D.design(D.DesignSettings(**saved["settings"]), EXECUTOR, resume=saved)
+    assert strip_times(resumed) == strip_times(D.design(dataclasses.replace(settings), EXECUTOR))
