@@ -33,6 +33,8 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import print_run  # noqa: E402  (benchmarks/machine.py)
 DONE_LAMBDAS = "0.05,0.5,0.95"
 COMMON = ["--samples", "100", "--seed", "1", "--compare", "coeffs/table_b8.yaml", "--heldout", "1000",
           "--heldout-seed", "2", "--tol", "0"]
@@ -248,6 +250,8 @@ def main(argv=None) -> int:
     parser.add_argument("--tables", nargs="*", default=None,
                         help="verify, grid: tables to check (default: coeffs/designed_*.yaml; grid adds B.8)")
     parser.add_argument("--lambdas", default=DONE_LAMBDAS, help="grid: the rows to check (default 0.05,0.5,0.95)")
+    parser.add_argument("--radii", type=int, default=100, help="grid: start distances, 1..100 m (default 100)")
+    parser.add_argument("--headings", type=int, default=360, help="grid: initial headings (default 360)")
     parser.add_argument("--out", type=Path, default=Path("/tmp/homing-design-runs"))
     parser.add_argument("--workers", type=int, default=None, help="homing-design --workers (default: in-process)")
     parser.add_argument("--cold-evals", type=int, default=14000)
@@ -258,10 +262,11 @@ def main(argv=None) -> int:
     parser.add_argument("--sweep-time", type=float, default=75.0)
     ns = parser.parse_args(argv)
     ns.out = ns.out.resolve()
+    print_run("design_runs.py", argv)
     if ns.step == "grid":
         print(grid(ns.tables or [str(ROOT / "coeffs" / "table_b8.yaml"),
                                  *sorted(str(p) for p in (ROOT / "coeffs").glob("designed_*.yaml"))],
-                   [float(v) for v in ns.lambdas.split(",")]))
+                   [float(v) for v in ns.lambdas.split(",")], ns.radii, ns.headings))
         return 0
     if ns.step == "verify":
         print(verify(ns.tables or sorted(str(p) for p in (ROOT / "coeffs").glob("designed_*.yaml"))))

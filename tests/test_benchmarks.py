@@ -22,6 +22,8 @@ SMOKE = {
     "faults_sitl.py": ["--smoke"],
     "fuzz_service.py": ["--examples", "10", "--seconds", "2", "--rate", "500"],
     "load_service.py": ["--duration", "3", "--rate", "1000"],
+    "bench_design.py": ["throughput", "--quick"],
+    "design_runs.py": ["grid", "--radii", "2", "--headings", "4", "--lambdas", "0.5"],
 }
 HELPERS = {"machine.py"}  # imported by the scripts, not run
 

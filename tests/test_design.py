@@ -257,6 +257,7 @@ def test_resume_from_the_command_line_with_a_larger_budget(tmp_path, monkeypatch
     assert [h[:5] for h in resumed[0]["history"]] == [h[:5] for h in longer[0]["history"]]
 
 
+@pytest.mark.slow
 def test_a_checkpoint_from_python_dash_m_resumes_anywhere(tmp_path):
     """An interrupted python -m sim_bridge.design leaves a checkpoint that homing-design and
     Python load (its state is pickled under sim_bridge.design, not __main__), and back."""
@@ -507,6 +508,7 @@ def _assert_same(a, b):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))  # bit for bit (NaN == NaN)
 
 
+@pytest.mark.slow
 def test_local_processes_equal_in_process():
     thetas, x0, scenario = _executor_inputs()
     expected = EXECUTOR.map_costs(thetas, x0, scenario, -60.0, 60.0)
@@ -515,6 +517,7 @@ def test_local_processes_equal_in_process():
         _assert_same(pool.map_costs(thetas, x0, scenario, -60.0, 60.0), expected)
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_equals_local():
     pytest.importorskip("distributed", reason="dask[distributed] not installed (extra 'dask')")
     thetas, x0, scenario = _executor_inputs()
