@@ -1,7 +1,7 @@
 """Onboard parameters: declarations, validation, persistence (pure Python).
 
 Each module declares the parameters it uses next to its code (PX4 style) as a
-tuple ``PARAMS`` of :class:`ParamDef`; :func:`registry` collects them. A
+tuple ``PARAMS`` of :class:`ParamDef`; ``firmware_py.param_registry`` collects them. A
 :class:`ParamStore` holds the values, validates every change (type, range,
 cross-parameter checks) and can be saved to / loaded from a YAML file
 atomically. Nothing here knows MAVLink: the adapter maps ``"float"``/``"int"``
@@ -74,17 +74,6 @@ class ParamDef:
 #: return a corrected mapping (e.g. a lambda snapped to its table row); raises
 #: ParamError to reject.
 Fixup = Callable[[dict[str, float]], dict[str, float]]
-
-
-def registry() -> tuple[ParamDef, ...]:
-    """Every parameter of the controller, in PARAM_VALUE index order."""
-    from firmware_py import adaptive, config, control, modes, timing
-
-    defs = (*control.PARAMS, *modes.PARAMS, *adaptive.PARAMS, *timing.PARAMS, *config.PARAMS)
-    names = [d.name for d in defs]
-    if len(set(names)) != len(names):
-        raise RuntimeError(f"duplicate parameter declarations in {names}")
-    return defs
 
 
 class ParamStore:

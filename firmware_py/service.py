@@ -43,6 +43,7 @@ from firmware_py.config import ConfigError, build, signing_state_file, state_fil
 from firmware_py.control import MALFORMED, UNEXPECTED_SYSTEM, param_fixups
 from firmware_py.controller import COUNTER_NAMES, Controller
 from firmware_py.modes import Mode
+from firmware_py.param_registry import registry
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.timing import FixedRate
 
@@ -194,7 +195,7 @@ def prepare(args: argparse.Namespace):
         except ValueError as error:
             raise StartupError(str(error), 2) from None
     try:
-        store = ParamStore(params_mod.registry(), [*param_fixups(table), signing_fixup(key is not None)],
+        store = ParamStore(registry(), [*param_fixups(table), signing_fixup(key is not None)],
                            config.param_defaults)
     except ParamError as error:
         raise StartupError(f"{args.config or 'config'}: param_defaults: {error}", 2) from None

@@ -15,7 +15,8 @@ from firmware_py.geo import DEFAULT_ORIGIN, Origin, to_geodetic, to_local
 from firmware_py.law import FourierLaw
 from firmware_py.side import Side
 from firmware_py.modes import Mode
-from firmware_py.params import ParamStore, registry
+from firmware_py.param_registry import registry
+from firmware_py.params import ParamStore
 
 TABLE = load_table(default_table_path())
 

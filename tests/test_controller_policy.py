@@ -14,7 +14,8 @@ from firmware_py.controller import Controller
 from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.hold import HoldGate
 from firmware_py.modes import Mode
-from firmware_py.params import ParamStore, registry
+from firmware_py.param_registry import registry
+from firmware_py.params import ParamStore
 from sim_bridge.battery import Battery, BatteryParams
 from sim_bridge.evaluator import Scenario, simulate
 from sim_bridge.paper import CHI_0W

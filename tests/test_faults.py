@@ -105,7 +105,8 @@ def test_safety_monitor_flags_each_unsafe_command():
 WRITER = """
 import itertools, sys
 from firmware_py import params
-store = params.ParamStore(params.registry())
+from firmware_py.param_registry import registry
+store = params.ParamStore(registry())
 print("ready", flush=True)
 for i in itertools.count(int(sys.argv[2])):
     store.update({"FTC_HOME_X": 1000.0 + i, "FTC_HOME_Y": -1000.0 - i, "FTC_FAIL_SIDE": 2 if i % 2 else 1})

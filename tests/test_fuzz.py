@@ -26,7 +26,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from firmware_py.params import registry as param_defs
+from firmware_py.param_registry import registry as param_defs
 from fuzz_harness import (F32_SPECIAL, FIELDS, GCS_KINDS, PLANT_KINDS, SPECIAL, Harness, Unsafe, build,
                           field_overrides, valid)
 from helpers_reliability import encoder, mavlink, odometry, pack

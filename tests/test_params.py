@@ -14,6 +14,7 @@ from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.config import DEFAULT_GCS_SYSIDS, ConfigError, build, parse_udp_url, read, state_file
 from firmware_py.control import param_fixups
 from firmware_py.geo import DEFAULT_ORIGIN
+from firmware_py.param_registry import registry
 
 TABLE = load_table(default_table_path())
 REQUIRED = {"FTC_LAMBDA", "FTC_FAIL_SIDE", "FTC_HOME_X", "FTC_HOME_Y", "FTC_SAT_MIN", "FTC_SAT_MAX",
@@ -25,11 +26,11 @@ def f32(x: float) -> float:
 
 
 def store(**defaults) -> P.ParamStore:
-    return P.ParamStore(P.registry(), param_fixups(TABLE), defaults)
+    return P.ParamStore(registry(), param_fixups(TABLE), defaults)
 
 
 def test_registry_declares_every_parameter_once_with_metadata():
-    defs = P.registry()
+    defs = registry()
     names = [d.name for d in defs]
     assert REQUIRED <= set(names)
     assert len(names) == len(set(names))

@@ -360,7 +360,7 @@ def test_signed_but_not_allowed_system_is_still_refused(start, tmp_path):
 def test_no_amplification_param_list_and_status_text_are_rate_limited(tmp_path):
     """A burst of PARAM_REQUEST_LIST gets one list; a burst of rejected PARAM_SETs gets at most
     EVENT_BURST texts, then one line saying how many were held back."""
-    from firmware_py.params import registry as param_defs
+    from firmware_py.param_registry import registry as param_defs
     from firmware_py.service import EVENT_BURST
     from fuzz_harness import Harness
 

@@ -22,7 +22,7 @@ import pytest
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw
 from firmware_py.side import Side
-from firmware_py.params import registry
+from firmware_py.param_registry import registry
 from helpers_mavlink import ROOT, Link, as_sent, f32, free_udp_port, mavlink
 
 pytestmark = pytest.mark.sitl

@@ -1,0 +1,20 @@
+"""Every parameter of the controller, in PARAM_VALUE index order: the ``PARAMS`` that
+the modules declare next to their code, collected in one tuple.
+
+It imports the declaring modules (so ``firmware_py.params``, the parameter library they
+all use, imports none of them).
+"""
+
+from __future__ import annotations
+
+from firmware_py import adaptive, config, control, modes, timing
+from firmware_py.params import ParamDef
+
+
+def registry() -> tuple[ParamDef, ...]:
+    """Every parameter of the controller, in PARAM_VALUE index order."""
+    defs = (*control.PARAMS, *modes.PARAMS, *adaptive.PARAMS, *timing.PARAMS, *config.PARAMS)
+    names = [d.name for d in defs]
+    if len(set(names)) != len(names):
+        raise RuntimeError(f"duplicate parameter declarations in {names}")
+    return defs
