@@ -8,43 +8,10 @@ command has no step. Pure: time and battery readings are passed in.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from typing import Mapping
-
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
-from firmware_py.params import FLOAT, ParamDef
-from firmware_py.policy import CoefficientBlend, CoefficientPolicy, Decision
+from firmware_py.policy import CoefficientBlend, CoefficientPolicy, Decision, PolicySettings
 from firmware_py.side import Side
-
-PARAMS = (
-    ParamDef("FTC_BATT_J", FLOAT, 0.0, 0.0, 1.0e9, "J",
-             "Usable battery energy when full (the policy's capacity); 0 = unknown: automatic lambda "
-             "then keeps the default set."),
-    ParamDef("FTC_RESERVE_J", FLOAT, 2000.0, 0.0, 1.0e9, "J",
-             "Energy the battery policy keeps in reserve at the pickup horizon."),
-    ParamDef("FTC_POL_HYST", FLOAT, 500.0, 0.0, 1.0e9, "J",
-             "Margin a faster coefficient set needs over its predicted need before the policy takes it."),
-    ParamDef("FTC_POL_DWELL", FLOAT, 30.0, 0.0, 3600.0, "s",
-             "Minimum time between two changes of the coefficient set."),
-    ParamDef("FTC_BLEND_S", FLOAT, 5.0, 0.0, 120.0, "s",
-             "Time over which the coefficients move from one set to the next (no step in the command)."),
-)
-
-
-@dataclass(frozen=True)
-class PolicySettings:
-    reserve_j: float = 2000.0  # J kept in the battery at T_f
-    hysteresis_j: float = 500.0  # J of margin a faster set needs before it is taken
-    min_dwell_s: float = 30.0  # s between two changes
-    blend_s: float = 5.0  # s to move theta from one set to the next
-    period_s: float = 1.0  # s between two policy decisions
-
-    @classmethod
-    def from_params(cls, params: Mapping[str, float]) -> "PolicySettings":
-        return cls(reserve_j=params["FTC_RESERVE_J"], hysteresis_j=params["FTC_POL_HYST"],
-                   min_dwell_s=params["FTC_POL_DWELL"], blend_s=params["FTC_BLEND_S"])
 
 
 class AdaptiveFourierLaw:
@@ -59,8 +26,7 @@ class AdaptiveFourierLaw:
         self.lower = table.lower if lower is None else lower
         self.upper = table.upper if upper is None else upper
         self.settings = settings
-        self.policy = CoefficientPolicy(predictions, settings.reserve_j, settings.hysteresis_j,
-                                        settings.min_dwell_s, initial_lambda)
+        self.policy = CoefficientPolicy(predictions, settings, initial_lambda)
         self.blend = CoefficientBlend(table.row(self.policy.current.lam).theta, settings.blend_s)
         self.theta = self.blend.theta(0.0)
         self.last_decision: Decision | None = None

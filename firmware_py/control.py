@@ -12,11 +12,12 @@ import math
 from dataclasses import dataclass
 from typing import Mapping
 
-from firmware_py.adaptive import AdaptiveFourierLaw, PolicySettings
+from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.law import FourierLaw, relative_angle, thruster_pair
 from firmware_py.modes import DRIVING_MODES, Mode, hold_fixup
 from firmware_py.params import FLOAT, INT, ParamDef, ParamError, ParamStore
+from firmware_py.policy import PolicySettings
 from firmware_py.side import Side
 
 #: FTC_LAMBDA value meaning "chosen by the battery policy" (firmware_py.adaptive); a table

@@ -16,7 +16,8 @@ If none fits, the most economical set, flagged as not fitting. Hysteresis (a
 faster set must fit with a margin) and a minimum dwell keep it from flapping.
 ``CoefficientBlend`` moves theta linearly from the old set to the new one over
 a few seconds, so a change never puts a step into the thruster command (the
-unsaturated law is linear in theta).
+unsaturated law is linear in theta). The policy's parameters are declared here
+(``PARAMS``); their defaults are the defaults of ``PolicySettings``.
 """
 
 from __future__ import annotations
@@ -24,7 +25,40 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Mapping, Sequence
+
+from firmware_py.params import FLOAT, ParamDef
+
+PARAMS = (
+    ParamDef("FTC_BATT_J", FLOAT, 0.0, 0.0, 1.0e9, "J",
+             "Usable battery energy when full (the policy's capacity); 0 = unknown: automatic lambda "
+             "then keeps the default set."),
+    ParamDef("FTC_RESERVE_J", FLOAT, 2000.0, 0.0, 1.0e9, "J",
+             "Energy the battery policy keeps in reserve at the pickup horizon."),
+    ParamDef("FTC_POL_HYST", FLOAT, 500.0, 0.0, 1.0e9, "J",
+             "Margin a faster coefficient set needs over its predicted need before the policy takes it."),
+    ParamDef("FTC_POL_DWELL", FLOAT, 30.0, 0.0, 3600.0, "s",
+             "Minimum time between two changes of the coefficient set."),
+    ParamDef("FTC_BLEND_S", FLOAT, 5.0, 0.0, 120.0, "s",
+             "Time over which the coefficients move from one set to the next (no step in the command)."),
+)
+_DEFAULTS = {d.name: d.default for d in PARAMS}
+
+
+@dataclass(frozen=True)
+class PolicySettings:
+    """How the policy decides and blends; the defaults are its parameters' (PARAMS), the one source."""
+
+    reserve_j: float = _DEFAULTS["FTC_RESERVE_J"]  # J kept in the battery at T_f
+    hysteresis_j: float = _DEFAULTS["FTC_POL_HYST"]  # J of margin a faster set needs before it is taken
+    min_dwell_s: float = _DEFAULTS["FTC_POL_DWELL"]  # s between two changes
+    blend_s: float = _DEFAULTS["FTC_BLEND_S"]  # s to move theta from one set to the next
+    period_s: float = 1.0  # s between two policy decisions (not a parameter)
+
+    @classmethod
+    def from_params(cls, params: Mapping[str, float]) -> "PolicySettings":
+        return cls(reserve_j=params["FTC_RESERVE_J"], hysteresis_j=params["FTC_POL_HYST"],
+                   min_dwell_s=params["FTC_POL_DWELL"], blend_s=params["FTC_BLEND_S"])
 
 
 @dataclass(frozen=True)
@@ -99,10 +133,11 @@ class Decision:
 class CoefficientPolicy:
     """Chooses lambda from energy, distance and time left; call about once a second."""
 
-    def __init__(self, predictions: Sequence[SetPrediction], reserve_j: float = 2000.0,
-                 hysteresis_j: float = 500.0, min_dwell_s: float = 30.0, initial_lambda: float | None = None):
+    def __init__(self, predictions: Sequence[SetPrediction], settings: PolicySettings = PolicySettings(),
+                 initial_lambda: float | None = None):
         if not predictions:
             raise ValueError("the policy needs at least one coefficient set with predictions")
+        reserve_j, hysteresis_j, min_dwell_s = settings.reserve_j, settings.hysteresis_j, settings.min_dwell_s
         if not all(math.isfinite(v) and v >= 0 for v in (reserve_j, hysteresis_j, min_dwell_s)):
             raise ValueError("reserve, hysteresis and dwell must be finite and >= 0")
         self.predictions = tuple(predictions)
@@ -166,7 +201,7 @@ class CoefficientPolicy:
 class CoefficientBlend:
     """Linear blend of theta from one set to another over ``duration_s``."""
 
-    def __init__(self, theta: Sequence[float], duration_s: float = 5.0):
+    def __init__(self, theta: Sequence[float], duration_s: float):
         if not (math.isfinite(duration_s) and duration_s >= 0):
             raise ValueError(f"blend duration must be finite and >= 0, got {duration_s!r}")
         self.duration_s = duration_s

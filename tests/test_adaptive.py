@@ -7,10 +7,11 @@ import sys
 import pytest
 
 from coeffs import PAPER_TABLE
-from firmware_py.adaptive import AdaptiveFourierLaw, PolicySettings
+from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import load_table, parse_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
+from firmware_py.policy import PolicySettings
 from sim_bridge.evaluator import Scenario, simulate
 from sim_bridge.paper import CHI_0W
 

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from firmware_py.law import fourier_series
-from firmware_py.policy import CoefficientBlend, CoefficientPolicy, SetPrediction, usable_energy
+from firmware_py.policy import CoefficientBlend, CoefficientPolicy, PolicySettings, SetPrediction, usable_energy
 
 DIST = (0.0, 50.0, 100.0)
 # Fast and hungry, medium, slow and frugal: reach times (s) from 0/50/100 m and powers (W).
@@ -19,9 +19,9 @@ def need(p, d, t_left, hold=False):
     return p.energy_needed(d, t_left, hold)[1]
 
 
-def policy(**kw):
+def policy(initial_lambda=None, **kw):
     kw = {"reserve_j": 1000.0, "hysteresis_j": 300.0, "min_dwell_s": 20.0, **kw}
-    return CoefficientPolicy(SETS, **kw)
+    return CoefficientPolicy(SETS, PolicySettings(**kw), initial_lambda)
 
 
 def test_prediction_interpolates_and_extrapolates():
@@ -173,3 +173,24 @@ def test_the_nothing_fits_verdict_does_not_flap_on_a_stepping_battery_figure():
     # back above the need, but not by the margin: still short, no "fits again" every other second
     assert [p.update(1.0 + k, e, 100.0, 1600.0).fits for k, e in enumerate(wobble)] == [False] * 10
     assert p.update(20.0, edge + 350.0, 100.0, 1600.0).fits is True
+
+
+def test_the_policy_defaults_are_its_parameters_defaults():
+    """One source: the ParamDefs. A default written again in PolicySettings, CoefficientPolicy,
+    CoefficientBlend or AdaptiveFourierLaw that drifts from them fails here."""
+    from coeffs import PAPER_TABLE
+    from firmware_py.adaptive import AdaptiveFourierLaw
+    from firmware_py.coefficients import load_table
+    from firmware_py.param_registry import registry
+    from firmware_py.params import ParamStore
+
+    declared = PolicySettings.from_params(ParamStore(registry()))
+    assert PolicySettings() == declared
+    assert (declared.reserve_j, declared.hysteresis_j, declared.min_dwell_s, declared.blend_s) == \
+        (2000.0, 500.0, 30.0, 5.0)  # as README's parameter table says
+    default_policy = CoefficientPolicy(SETS)
+    assert (default_policy.reserve_j, default_policy.hysteresis_j, default_policy.min_dwell_s) == \
+        (declared.reserve_j, declared.hysteresis_j, declared.min_dwell_s)
+    law = AdaptiveFourierLaw(load_table(PAPER_TABLE), "starboard")
+    assert law.settings == declared and law.blend.duration_s == declared.blend_s
+    assert law.policy.reserve_j == declared.reserve_j
