@@ -1,6 +1,6 @@
 """The control step and input validation (pure; SI units; time injected).
 
-Input arrives here already converted to SI by the adapter. Whatever is not
+Input arrives here already converted to SI by firmware_py.mavlink. Whatever is not
 finite, out of range or in an unexpected frame is rejected with a reason and
 never reaches the law. The control step evaluates the saturated Fourier law of
 ``firmware_py.law`` for the active mode.
@@ -89,7 +89,7 @@ def param_fixups(table: CoefficientTable):
 
 @dataclass(slots=True)
 class Odometry:
-    """ODOMETRY as the adapter hands it over (SI; psi already from q)."""
+    """ODOMETRY as firmware_py.mavlink hands it over (SI; psi already from q)."""
 
     t: float  # s, source clock (time_usec / 1e6)
     frame: str

@@ -2,7 +2,7 @@
 
 Pure: no sockets, no clock (every method takes ``now``, seconds on the
 controller clock), no file I/O (persistence is injected as callbacks). The
-service feeds it SI input from the adapter and sends what it computes.
+service feeds it SI input from firmware_py.mavlink and sends what it computes.
 
 Command methods return a MAV_RESULT name without the prefix (ACCEPTED,
 TEMPORARILY_REJECTED, DENIED, FAILED); what an operator must hear about is

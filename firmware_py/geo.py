@@ -1,7 +1,8 @@
 """Local NED <-> geodetic, flat earth (local tangent plane at the origin). Pure.
 
 Good to centimetres within a few kilometres of the origin, which is the scale
-of a homing mission. Angles in degrees here; degE7 belongs to the adapter.
+of a homing mission. Angles in degrees here; degE7 belongs to
+firmware_py.mavlink.units.
 """
 
 from __future__ import annotations

@@ -54,7 +54,7 @@ class Mode(IntEnum):
     FAULT = 5
 
 
-#: system_status of each mode (the adapter maps these names to MAV_STATE).
+#: system_status of each mode (firmware_py.mavlink.identity maps these names to MAV_STATE).
 MODE_STATUS = {
     Mode.STANDBY: "STANDBY",
     Mode.HOMING: "ACTIVE",

@@ -4,7 +4,7 @@ Each module declares the parameters it uses next to its code (PX4 style) as a
 tuple ``PARAMS`` of :class:`ParamDef`; ``firmware_py.param_registry`` collects them. A
 :class:`ParamStore` holds the values, validates every change (type, range,
 cross-parameter checks) and can be saved to / loaded from a YAML file
-atomically. Nothing here knows MAVLink: the adapter maps ``"float"``/``"int"``
+atomically. Nothing here knows MAVLink: firmware_py.mavlink maps ``"float"``/``"int"``
 to MAV_PARAM_TYPE_REAL32/INT32 (C-cast encoding).
 """
 

@@ -1,5 +1,6 @@
 """The onboard homing-controller service: wires config, parameters, the pure
-controller core and the MAVLink adapter; runs the real-time or lockstep loop.
+controller core and the MAVLink links (firmware_py.mavlink); runs the real-time or
+lockstep loop.
 
     homing-controller [--plant URL] [--gcs URL] [--config FILE] [--lockstep]
                       [--sysid N] [--signing-key FILE] [--param-file FILE]
@@ -7,8 +8,8 @@ controller core and the MAVLink adapter; runs the real-time or lockstep loop.
 Exit codes: 0 after SIGTERM/SIGINT (a last zero command is sent first), 2 for
 an invalid config, coefficient, parameter or key file, 1 for other start-up
 failures (e.g. a port in use); always with one line on stderr. Nothing is ever
-sent before everything has validated. This module does not import numpy (nor
-pymavlink's mavutil).
+sent before everything has validated. This module does not import numpy, nor
+pymavlink (only firmware_py.mavlink does).
 
 Hostile input: each message is handled on its own; an exception while handling
 one (never expected: see tests/test_fuzz.py) is logged, counted and survived,
@@ -62,7 +63,6 @@ EVENT_BURST, EVENT_RATE = 20, 5.0
 ALWAYS_SENT = frozenset({"EMERGENCY", "ALERT", "CRITICAL"})
 #: Lockstep: time (s) spent at most on ground-station traffic between two plant polls.
 LOCKSTEP_GCS_BUDGET = 0.002
-SIGNING_STATE_SCHEMA = "homing-controller-signing/1"
 #: Log level of each STATUSTEXT severity.
 LOG_LEVEL_OF = {"EMERGENCY": logging.CRITICAL, "ALERT": logging.CRITICAL, "CRITICAL": logging.CRITICAL,
                 "ERROR": logging.ERROR, "WARNING": logging.WARNING, "NOTICE": logging.INFO,
@@ -138,43 +138,6 @@ def signing_fixup(have_key: bool):
     return fixup
 
 
-def read_signing_state(path: Path) -> tuple[int, dict[str, dict]]:
-    """(timestamp, {link name: {(link_id, sysid, compid): timestamp}}) of the signed streams
-    persisted by save_signing_state; (0, {}) if there is none or it is unreadable (logged)."""
-    try:
-        with open(path, encoding="utf-8") as stream:
-            document = yaml.safe_load(stream)
-    except FileNotFoundError:
-        return 0, {}
-    except (OSError, yaml.YAMLError) as error:
-        log.warning("%s: unreadable signing state (%s): replays are checked from the clock only", path, error)
-        return 0, {}
-    try:
-        if not isinstance(document, dict) or document.get("schema") != SIGNING_STATE_SCHEMA:
-            raise ValueError("schema")
-        timestamp = int(document.get("timestamp", 0))
-        links = {}
-        for name in ("gcs", "plant"):
-            streams = {}
-            for key, value in (document.get(name) or {}).items():
-                link_id, sysid, compid = (int(part) for part in str(key).split("/"))
-                streams[(link_id, sysid, compid)] = int(value)
-            links[name] = streams
-    except (TypeError, ValueError, AttributeError):
-        log.warning("%s: bad signing state: replays are checked from the clock only", path)
-        return 0, {}
-    return timestamp, links
-
-
-def signing_state_text(timestamp: int, links: dict[str, dict]) -> str:
-    lines = ["# homing-controller: last timestamps of signed MAVLink streams (replay protection).",
-             f"schema: {SIGNING_STATE_SCHEMA}", f"timestamp: {timestamp}"]
-    for name, streams in links.items():
-        lines.append(f"{name}:" if streams else f"{name}: {{}}")
-        lines += [f"  {a}/{b}/{c}: {value}" for (a, b, c), value in sorted(streams.items())]
-    return "\n".join(lines) + "\n"
-
-
 def prepare(args: argparse.Namespace):
     """Validate everything (config, coefficients, parameters, key); no socket is opened."""
     try:
@@ -189,7 +152,7 @@ def prepare(args: argparse.Namespace):
         raise StartupError(str(error), 2) from None
     key = None
     if config.signing_key is not None:
-        from firmware_py.mavlink_adapter import load_signing_key
+        from firmware_py.mavlink.signing import load_signing_key
         try:
             key = load_signing_key(str(config.signing_key))
         except ValueError as error:
@@ -229,9 +192,11 @@ def prepare(args: argparse.Namespace):
 
 class Service:
     def __init__(self, config, core: Controller, key: bytes | None) -> None:
-        from firmware_py import mavlink_adapter as adapter
+        from firmware_py.mavlink.ground_station import GroundStation
+        from firmware_py.mavlink.link import UdpLink
+        from firmware_py.mavlink.plant import PLANT_MESSAGES, Plant
+        from firmware_py.mavlink.signing import allow_unsigned, plant_allow_unsigned, read_signing_state
 
-        self.adapter = adapter
         self.config = config
         self.core = core
         self.key = key
@@ -240,9 +205,9 @@ class Service:
         gcs_link = plant_link = None
         try:
             what = f"gcs link {config.gcs}"
-            gcs_link = adapter.UdpLink(config.gcs, config.sysid, "gcs", adapter.GroundStation.MESSAGES)
+            gcs_link = UdpLink(config.gcs, config.sysid, "gcs", GroundStation.MESSAGES)
             what = f"plant link {config.plant}"
-            plant_link = adapter.UdpLink(config.plant, config.sysid, "plant", adapter.PLANT_MESSAGES)
+            plant_link = UdpLink(config.plant, config.sysid, "plant", PLANT_MESSAGES)
         except OSError as error:
             if gcs_link is not None:
                 gcs_link.close()
@@ -254,14 +219,14 @@ class Service:
         self.next_signing_save = SIGNING_SAVE_PERIOD
         if key is not None:
             timestamp, streams = read_signing_state(self.signing_path)
-            gcs_link.enable_signing(key, adapter.allow_unsigned, timestamp=timestamp, streams=streams.get("gcs"))
+            gcs_link.enable_signing(key, allow_unsigned, timestamp=timestamp, streams=streams.get("gcs"))
             params = core.params
-            plant_link.enable_signing(key, adapter.plant_allow_unsigned(lambda: params["FTC_SIGN_PLANT"] == 1),
+            plant_link.enable_signing(key, plant_allow_unsigned(lambda: params["FTC_SIGN_PLANT"] == 1),
                                       sign_outgoing=params["FTC_SIGN_PLANT"] == 1, timestamp=timestamp,
                                       streams=streams.get("plant"))
         self.plant_link, self.gcs_link = plant_link, gcs_link
-        self.plant = adapter.Plant(plant_link, core, config.sysid)
-        self.gcs = adapter.GroundStation(gcs_link, core, config.sysid, config.gcs_sysids, config.origin, self.stats)
+        self.plant = Plant(plant_link, core, config.sysid)
+        self.gcs = GroundStation(gcs_link, core, config.sysid, config.gcs_sysids, config.origin, self.stats)
         self.wake_r, self.wake_w = socket.socketpair()
         for s in (self.wake_r, self.wake_w):
             s.setblocking(False)
@@ -318,9 +283,8 @@ class Service:
         """Heartbeats, the statistics log line, the security report and the signing state on
         the wall clock; returns the next due time."""
         if wall >= self.next_heartbeat:
-            mode, armed, status = self.core.modes.mode, self.core.modes.armed, self.core.system_status
-            self.adapter.heartbeat(self.gcs_link, mode, armed, status)
-            self.adapter.heartbeat(self.plant_link, mode, armed, status)
+            self.gcs.send_heartbeat()
+            self.plant.send_heartbeat()
             self.next_heartbeat = max(self.next_heartbeat + HEARTBEAT_PERIOD, wall)
             for link in (self.gcs_link, self.plant_link):
                 link.tick_signing_clock()
@@ -338,10 +302,10 @@ class Service:
         return min(self.next_heartbeat, self.next_stats_log, self.next_security_report, self.next_signing_save)
 
     def _security_counts(self) -> dict[str, int]:
-        counts = {reason: 0 for reason in self.gcs_link.sig_rejects}
+        counts: dict[str, int] = {}
         for link in (self.gcs_link, self.plant_link):
-            for reason, n in link.sig_rejects.items():
-                counts[reason] += n
+            for reason, n in link.signature_rejects().items():
+                counts[reason] = counts.get(reason, 0) + n
         counts["system"] = self.core.drops[UNEXPECTED_SYSTEM]
         return counts
 
@@ -365,11 +329,10 @@ class Service:
         if not self.signing_dirty or self.key is None:
             return
         self.signing_dirty = False
-        timestamp, streams = self.gcs_link.signing_state()
-        plant_timestamp, plant_streams = self.plant_link.signing_state()
-        text = signing_state_text(max(timestamp, plant_timestamp), {"gcs": streams, "plant": plant_streams})
+        from firmware_py.mavlink.signing import write_signing_state
+
         try:
-            params_mod.write_atomic(self.signing_path, text)
+            write_signing_state(self.signing_path, (self.gcs_link, self.plant_link))
         except OSError as error:
             log.error("%s: signing state not saved: %s", self.signing_path, error.strerror or error)
 
@@ -399,14 +362,14 @@ class Service:
             self.gcs.on_message(msg, addr, now)
         except Exception:
             self._handler_failed(f"a {type(msg).__name__} from the ground station")
-        if msg._header.msgId in self.adapter.SIGNED_ONLY and self.gcs_link.signed(msg):
+        if self.gcs_link.signed_command(msg):
             self.signing_dirty = True
 
     def drain_gcs(self, now: float, deadline: float | None = None) -> None:
         for msg, addr in self.gcs_link.receive(deadline, self.wall):
             self.on_gcs_message(msg, addr, now)
         if self.key is not None:
-            self.plant_link.mav.signing.sign_outgoing = self.core.params["FTC_SIGN_PLANT"] == 1
+            self.plant_link.sign_output(self.core.params["FTC_SIGN_PLANT"] == 1)
             self.save_signing_state()  # if a signed command was accepted: at once, so it stays a replay
         self.flush_events()
 
@@ -426,7 +389,7 @@ class Service:
         except Exception:
             self._handler_failed("a lockstep step")
             out = self._zero_output(odo.t)
-        self.plant.send_controls(out, core.modes.armed, time_usec, True, core.params)
+        self.plant.reply(out, core.modes.armed, time_usec, core.params)
         try:
             self.gcs.telemetry(out.t)
         except Exception:
@@ -455,7 +418,7 @@ class Service:
         except Exception:
             self._handler_failed("a control step")
             out = self._zero_output(now)
-        self.plant.send_controls(out, core.modes.armed, self.adapter.to_usec(now), False, core.params)
+        self.plant.send_controls(out, core.modes.armed, now, core.params)
         try:
             self.gcs.telemetry(now)
         except Exception:
@@ -551,7 +514,7 @@ class Service:
     def shutdown(self) -> None:
         reason = self.stop or "error"
         clock = self.core.clock if self.config.lockstep else self.wall()
-        self.plant.send_zero(self.adapter.to_usec(clock or 0.0))
+        self.plant.send_zero(clock or 0.0)
         text = f"homing-controller stopping ({reason}): thrusters 0"
         self.gcs.statustext("NOTICE", text)
         log.info("%s", text)

@@ -1,7 +1,7 @@
 """The stern thrusters by side, and what follows from which one failed (pure).
 
 One enum for the failed side, everywhere: the law (mirror), the parameter
-FTC_FAIL_SIDE (its values are the enum's), the MAVLink adapter (the working
+FTC_FAIL_SIDE (its values are the enum's), the MAVLink links (the working
 thruster's HIL_ACTUATOR_CONTROLS channel and ACTUATOR_OUTPUT_STATUS bit), the
 plant and the batch kernels (mirror). Text ("starboard", "port") appears only
 where people type or read it: command lines, YAML files, JSON records and

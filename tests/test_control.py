@@ -273,17 +273,17 @@ def test_geo_round_trip_and_scale():
 # --- conversions at the MAVLink boundary (no sockets) ---------------------------
 
 def test_adapter_conversions():
-    from firmware_py import mavlink_adapter as A
+    from firmware_py.mavlink import units as A
 
     for psi in (-3.0, -1.0, 0.0, 0.5, 2.0, 3.1):
         q = (math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2))
         assert A.yaw_from_quaternion(*q) == pytest.approx(psi)
         assert A.yaw_from_quaternion(*(1.05 * v for v in q)) == pytest.approx(psi)  # scale-free
     assert math.isnan(A.yaw_from_quaternion(math.nan, 0, 0, 0))
-    assert A._motor(math.nan, -60, 60) == 0.0 and A._motor(math.inf, -60, 60) == 0.0
-    assert A._motor(75.0, -60, 60) == 60.0 and A._motor(-75.0, -60, 60) == -60.0
-    assert A._motor(0.0, 10.0, 60.0) == 0.0  # zero is always allowed: the safe command
-    assert A._motor(150.0, -100.0, 200.0) == 100.0
+    assert A.thrust_percent(math.nan, -60, 60) == 0.0 and A.thrust_percent(math.inf, -60, 60) == 0.0
+    assert A.thrust_percent(75.0, -60, 60) == 60.0 and A.thrust_percent(-75.0, -60, 60) == -60.0
+    assert A.thrust_percent(0.0, 10.0, 60.0) == 0.0  # zero is always allowed: the safe command
+    assert A.thrust_percent(150.0, -100.0, 200.0) == 100.0
     assert (A.deg_e7(38.6936), A.to_mm(-1.2345)) == (386936000, -1234)
 
     class Battery:
@@ -305,6 +305,6 @@ def test_service_modules_do_not_import_numpy():
     import sys
 
     code = ("import sys; sys.modules['numpy'] = None\n"
-            "import firmware_py.service, firmware_py.mavlink_adapter\n"
+            "import firmware_py.service, firmware_py.mavlink.ground_station, firmware_py.mavlink.plant\n"
             "assert 'pymavlink.mavutil' not in sys.modules\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

@@ -2,7 +2,7 @@
 (and, with FTC_SIGN_PLANT = 1, on the plant link), replay rejection across restarts, the
 ground-station allow-list without a key, and the key file's checks.
 
-The first half drives the adapter in-process (fast, exact); the second the real service
+The first half drives the MAVLink links in-process (fast, exact); the second the real service
 process over loopback UDP.
 """
 
@@ -15,7 +15,10 @@ import time
 
 import pytest
 
-from firmware_py import mavlink_adapter as adapter
+from firmware_py.mavlink.ground_station import GroundStation
+from firmware_py.mavlink.link import UdpLink
+from firmware_py.mavlink.plant import PLANT_MESSAGES
+from firmware_py.mavlink.signing import allow_unsigned, load_signing_key
 from firmware_py.control import MALFORMED, UNSIGNED
 from helpers_mavlink import ROOT, Service, free_udp_port
 from helpers_reliability import (RawSender, counters, encoder, forge_signature, key_file, mavlink, odometry, pack,
@@ -26,14 +29,14 @@ REAL32, INT32 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32
 KEY = bytes(range(1, 33))
 
 
-# --- the adapter in-process -------------------------------------------------------------
+# --- the links in-process ----------------------------------------------------------------
 
 @pytest.fixture
 def gcs_link():
-    link = adapter.UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "gcs", adapter.GroundStation.MESSAGES)
+    link = UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "gcs", GroundStation.MESSAGES)
     drops = []
     link.on_drop = drops.append
-    link.enable_signing(KEY, adapter.allow_unsigned)
+    link.enable_signing(KEY, allow_unsigned)
     link.drops = drops
     yield link
     link.close()
@@ -98,20 +101,20 @@ def test_a_new_stream_more_than_a_minute_old_is_a_replay(gcs_link):
 def test_persisted_stream_timestamps_make_old_frames_replays_after_a_restart():
     gcs = encoder(key=KEY)
     recorded = arm_frame(gcs)
-    link = adapter.UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "gcs", adapter.GroundStation.MESSAGES)
-    link.enable_signing(KEY, adapter.allow_unsigned)
+    link = UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "gcs", GroundStation.MESSAGES)
+    link.enable_signing(KEY, allow_unsigned)
     assert len(link.decode(recorded)) == 1
     timestamp, streams = link.signing_state()
     link.close()
-    fresh = adapter.UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "gcs", adapter.GroundStation.MESSAGES)
+    fresh = UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "gcs", GroundStation.MESSAGES)
     try:
-        fresh.enable_signing(KEY, adapter.allow_unsigned)  # no state: the recorded frame is < 60 s old
+        fresh.enable_signing(KEY, allow_unsigned)  # no state: the recorded frame is < 60 s old
         assert len(fresh.decode(recorded)) == 1
     finally:
         fresh.close()
-    restarted = adapter.UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "gcs", adapter.GroundStation.MESSAGES)
+    restarted = UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "gcs", GroundStation.MESSAGES)
     try:
-        restarted.enable_signing(KEY, adapter.allow_unsigned, timestamp=timestamp, streams=streams)
+        restarted.enable_signing(KEY, allow_unsigned, timestamp=timestamp, streams=streams)
         assert restarted.decode(recorded) == []
         assert len(restarted.decode(arm_frame(gcs))) == 1
     finally:
@@ -121,7 +124,7 @@ def test_persisted_stream_timestamps_make_old_frames_replays_after_a_restart():
 def test_each_datagram_is_decoded_on_its_own():
     """A truncated frame must not swallow the next datagram's frame (a byte-stream parser keeps
     the partial frame and eats what follows: 2 bytes, b'\\xfd\\xff', cost the next ODOMETRY)."""
-    link = adapter.UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "plant", adapter.PLANT_MESSAGES)
+    link = UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "plant", PLANT_MESSAGES)
     drops = []
     link.on_drop = drops.append
     try:
@@ -152,21 +155,21 @@ def test_signing_key_file_checks(tmp_path, content, mode, expect):
     path = tmp_path / "key"
     key_file(path, content, mode)
     with pytest.raises(ValueError, match=expect):
-        adapter.load_signing_key(str(path))
+        load_signing_key(str(path))
 
 
 def test_signing_key_must_be_a_regular_file_owned_by_us(tmp_path):
     with pytest.raises(ValueError, match="cannot read"):
-        adapter.load_signing_key(str(tmp_path / "missing"))
+        load_signing_key(str(tmp_path / "missing"))
     with pytest.raises(ValueError, match="not a regular file|cannot read"):
-        adapter.load_signing_key(str(tmp_path))
+        load_signing_key(str(tmp_path))
     path = tmp_path / "key"
     key_file(path)
-    assert len(adapter.load_signing_key(str(path))) == 32
+    assert len(load_signing_key(str(path))) == 32
     if os.geteuid() == 0:
         os.chown(path, 12345, -1)
         with pytest.raises(ValueError, match="owned by uid 12345"):
-            adapter.load_signing_key(str(path))
+            load_signing_key(str(path))
 
 
 # --- the real service -------------------------------------------------------------------

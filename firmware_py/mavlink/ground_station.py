@@ -1,0 +1,358 @@
+"""The ground-station link's protocols: parameters, commands, telemetry streams and
+STATUSTEXT, for the ground stations allowed to command us."""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+from firmware_py import __version__
+from firmware_py.control import MALFORMED, UNEXPECTED_SYSTEM
+from firmware_py.geo import Origin, to_geodetic
+from firmware_py.mavlink.dialect import mavlink
+from firmware_py.mavlink.identity import COMPONENT_ID, CUSTOM_MODE_FLAG, send_heartbeat
+from firmware_py.mavlink.link import UdpLink
+from firmware_py.mavlink.units import (
+    INT32_MAX, UINT16_MAX, clamp_int, current_ca, deg_e7, from_deg_e7, from_usec, heading_cdeg, interval_usec,
+    percent, permille, thrust_fraction, to_boot_ms, to_cm_s, to_mm, to_ms, to_usec, voltage_mv,
+)
+from firmware_py.modes import Mode
+from firmware_py.params import FLOAT, INT
+from firmware_py.timing import Every
+
+SEVERITY = {name: getattr(mavlink, f"MAV_SEVERITY_{name}") for name in
+            ("EMERGENCY", "ALERT", "CRITICAL", "ERROR", "WARNING", "NOTICE", "INFO", "DEBUG")}
+PARAM_TYPES = {FLOAT: mavlink.MAV_PARAM_TYPE_REAL32, INT: mavlink.MAV_PARAM_TYPE_INT32}
+CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
+GLOBAL_FRAMES = frozenset({
+    mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT,
+    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+})
+#: PARAM_REQUEST_LIST answered at most this often (s, wall clock): it is an amplifier (1 in, N out).
+PARAM_LIST_MIN_INTERVAL = 1.0
+#: HEARTBEAT's interval (s): 1 Hz on the wall clock, not a stream of ours.
+HEARTBEAT_INTERVAL = 1.0
+
+
+class GroundStation:
+    """Parameter and command protocols, status text and telemetry on the GCS link."""
+
+    #: Telemetry streams: message id -> default interval (s) on the controller clock.
+    DEFAULT_INTERVALS = {
+        mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+        mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.2,
+        mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 0.5,
+        mavlink.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 0.5,
+        mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: 2.0,
+        mavlink.MAVLINK_MSG_ID_HOME_POSITION: 5.0,
+        mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: 10.0,
+    }
+
+    def __init__(self, link: UdpLink, core, sysid: int, gcs_sysids, origin: Origin, stats) -> None:
+        self.link = link
+        self.mav = link.mav
+        self.core = core
+        self.sysid = sysid
+        self.gcs_sysids = frozenset(gcs_sysids)
+        self.origin = origin
+        self.stats = stats  # object with jitter_p99, jitter_max (s), overruns, load (0..1)
+        self.streams = {msg_id: Every(period) for msg_id, period in self.DEFAULT_INTERVALS.items()}
+        self.senders = {
+            mavlink.MAVLINK_MSG_ID_HEARTBEAT: self.send_heartbeat,
+            mavlink.MAVLINK_MSG_ID_SYS_STATUS: self.send_sys_status,
+            mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: self.send_global_position,
+            mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: self.send_named_floats,
+            mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: self.send_counters,
+            mavlink.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: self.send_actuator_status,
+            mavlink.MAVLINK_MSG_ID_HOME_POSITION: self.send_home,
+            mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: self.send_origin,
+            mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self.send_version,
+        }
+        self.text_id = 0
+        self.now = 0.0
+        self.home_sent: tuple[float, float] | None = None
+        self.param_list_sent: float | None = None  # when PARAM_REQUEST_LIST was last answered (monotonic)
+
+    # -- telemetry -----------------------------------------------------------
+
+    def telemetry(self, now: float) -> None:
+        """Send whatever stream is due at ``now`` (controller clock); cheap when nothing is."""
+        self.now = now
+        for msg_id, every in self.streams.items():
+            if every.due(now):
+                self.senders[msg_id]()
+
+    def boot_ms(self) -> int:
+        return to_boot_ms(self.now)
+
+    def send_heartbeat(self) -> None:
+        core = self.core
+        send_heartbeat(self.mav, core.modes.mode, core.modes.armed, core.system_status)
+
+    def send_sys_status(self) -> None:
+        core = self.core
+        nav = mavlink.MAV_SYS_STATUS_AHRS
+        control = mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+        motors = mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+        battery = mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+        present = nav | control | motors | (battery if core.battery_time is not None else 0)
+        fault = core.modes.mode == Mode.FAULT
+        health = ((nav if core.modes.nav_valid(self.now) else 0)
+                  | (0 if fault else control | motors)
+                  | (battery if core.battery_fresh(self.now) else 0))
+        b = core.battery
+        malformed = min(core.drops[MALFORMED], UINT16_MAX)
+        self.mav.sys_status_send(present, present, health, permille(self.stats.load), voltage_mv(b.voltage),
+                                 current_ca(b.current), percent(b.remaining), 0, malformed, 0, 0, 0, 0)
+
+    def send_global_position(self) -> None:
+        core = self.core
+        nav = core.nav
+        if nav is None or not core.modes.nav_valid(self.now):
+            return  # no position is better than a stale one presented as current
+        lat, lon = to_geodetic(nav.x, nav.y, self.origin)
+        c, s = math.cos(nav.psi), math.sin(nav.psi)
+        vn, ve = c * nav.u - s * nav.v, s * nav.u + c * nav.v
+        self.mav.global_position_int_send(
+            self.boot_ms(), deg_e7(lat), deg_e7(lon), to_mm(self.origin.alt_m - nav.z), to_mm(-nav.z),
+            to_cm_s(vn), to_cm_s(ve), 0, heading_cdeg(nav.psi))
+
+    def send_named_floats(self) -> None:
+        out = self.core.output
+        t = self.boot_ms()
+        send = self.mav.named_value_float_send
+        if out.alpha is not None:
+            send(t, b"FTC_ALPHA", out.alpha)
+            send(t, b"FTC_DIST", out.distance)
+        send(t, b"FTC_LAMBDA", out.lam)
+
+    def send_counters(self) -> None:
+        t = self.boot_ms()
+        send = self.mav.named_value_int_send
+        for name, value in self.core.counter_values():
+            send(t, name.encode(), min(value, INT32_MAX))
+        send(t, b"FTC_OVRUN", min(self.stats.overruns, INT32_MAX))
+        self.mav.named_value_float_send(t, b"FTC_JIT99", to_ms(self.stats.jitter_p99))
+        self.mav.named_value_float_send(t, b"FTC_JITMX", to_ms(self.stats.jitter_max))
+
+    def send_actuator_status(self) -> None:
+        core = self.core
+        out = core.output
+        lower, upper = core.params["FTC_SAT_MIN"], core.params["FTC_SAT_MAX"]
+        values = [0.0] * 32
+        values[0] = thrust_fraction(out.a_port, lower, upper)
+        values[1] = thrust_fraction(out.a_stbd, lower, upper)
+        active = 1 << core.params.enum("FTC_FAIL_SIDE").working_channel
+        self.mav.actuator_output_status_send(to_usec(self.now), active, values)
+
+    def send_home(self) -> None:
+        x, y = self.core.params["FTC_HOME_X"], self.core.params["FTC_HOME_Y"]
+        lat, lon = to_geodetic(x, y, self.origin)
+        self.mav.home_position_send(deg_e7(lat), deg_e7(lon), to_mm(self.origin.alt_m), x, y, 0.0,
+                                    [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, to_usec(self.now))
+        self.home_sent = (x, y)
+
+    def send_origin(self) -> None:
+        o = self.origin
+        self.mav.gps_global_origin_send(deg_e7(o.lat_deg), deg_e7(o.lon_deg), to_mm(o.alt_m), to_usec(self.now))
+
+    def send_version(self) -> None:
+        major, minor, patch = (int(p) for p in (__version__.split(".") + ["0", "0"])[:3])
+        version = (major << 24) | (minor << 16) | (patch << 8) | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
+        self.mav.autopilot_version_send(CAPABILITIES, version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
+                                        0, 0, self.sysid)
+
+    def statustext(self, severity: str, text: str) -> None:
+        """STATUSTEXT, split into 50-character chunks (MAVLink 2 id/chunk_seq) if longer."""
+        data = text.encode("ascii", "replace")
+        level = SEVERITY.get(severity, mavlink.MAV_SEVERITY_INFO)
+        if len(data) <= 50:
+            self.mav.statustext_send(level, data)
+            return
+        self.text_id = self.text_id % 65535 + 1
+        chunks = [data[i:i + 50] for i in range(0, len(data), 50)]
+        if len(chunks[-1]) == 50:
+            chunks.append(b"")  # the final chunk must be terminated
+        for seq, chunk in enumerate(chunks):
+            self.mav.statustext_send(level, chunk, self.text_id, seq)
+
+    # -- requests from the ground station -------------------------------------
+
+    def for_us(self, target_system: int, target_component: int) -> bool:
+        return target_system in (0, self.sysid) and target_component in (0, COMPONENT_ID)
+
+    def on_message(self, msg, addr, now: float) -> None:
+        header = msg._header
+        if header.srcSystem not in self.gcs_sysids:
+            self.core.drop(UNEXPECTED_SYSTEM)
+            return
+        if not self.link.signing or msg._signed:  # with signing, only a signed message moves our replies
+            self.link.learn_peer(addr)
+        self.now = now
+        handler = self.handlers.get(header.msgId)
+        if handler is not None:
+            handler(self, msg)
+            params = self.core.params
+            if (params["FTC_HOME_X"], params["FTC_HOME_Y"]) != self.home_sent:
+                self.send_home()  # a new recovery point is on the map at once
+
+    def _param_value(self, index: int) -> None:
+        store = self.core.params
+        d = store.defs[index]
+        self.mav.param_value_send(d.name.encode(), float(store.values[d.name]), PARAM_TYPES[d.type],
+                                  len(store.defs), index)
+
+    def on_param_request_list(self, msg) -> None:
+        if self.for_us(msg.target_system, msg.target_component):
+            wall, last = time.monotonic(), self.param_list_sent
+            if last is not None and wall - last < PARAM_LIST_MIN_INTERVAL:
+                return  # one request in, the whole list out: answered at most once a second (wall)
+            self.param_list_sent = wall
+            for index in range(len(self.core.params.defs)):
+                self._param_value(index)
+
+    def on_param_request_read(self, msg) -> None:
+        if not self.for_us(msg.target_system, msg.target_component):
+            return
+        store = self.core.params
+        if msg.param_index >= 0:
+            if msg.param_index < len(store.defs):
+                self._param_value(msg.param_index)
+        elif msg.param_id in store.index:
+            self._param_value(store.index[msg.param_id])
+
+    def on_param_set(self, msg) -> None:
+        if not self.for_us(msg.target_system, msg.target_component):
+            return
+        store = self.core.params
+        name = msg.param_id
+        if name not in store.index:
+            self.core.emit("WARNING", f"PARAM_SET: unknown parameter {name}")
+            return
+        d = store.by_name[name]
+        if msg.param_type != PARAM_TYPES[d.type]:
+            self.core.emit("WARNING", f"PARAM_SET {name}={msg.param_value:g} rejected: "
+                                      f"type {msg.param_type}, expected {PARAM_TYPES[d.type]}")
+        else:
+            self.core.set_param(name, msg.param_value)  # C-cast encoding: the float is the value
+        self._param_value(store.index[name])
+
+    def _ack(self, msg, result: str) -> None:
+        header = msg._header
+        self.mav.command_ack_send(msg.command, getattr(mavlink, f"MAV_RESULT_{result}"), 0, 0,
+                                  header.srcSystem, header.srcComponent)
+
+    def on_command_long(self, msg) -> None:
+        if self.for_us(msg.target_system, msg.target_component):
+            self._command(msg, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6,
+                                msg.param7), None)
+
+    def on_command_int(self, msg) -> None:
+        if self.for_us(msg.target_system, msg.target_component):
+            self._command(msg, (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z),
+                          msg.frame)
+
+    def _command(self, msg, p, frame: int | None) -> None:
+        core, now, cmd = self.core, self.now, msg.command
+        after: Callable[[], None] | None = None
+        if cmd == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
+            result = (core.arm(now) if p[0] == 1.0 else core.disarm(now) if p[0] == 0.0 else "DENIED")
+        elif cmd == mavlink.MAV_CMD_DO_SET_MODE:
+            if not clamp_int(p[0], 0, 255) & CUSTOM_MODE_FLAG:
+                core.emit("WARNING", "DO_SET_MODE: only custom modes (1 STANDBY, 2 HOMING)")
+                result = "DENIED"
+            else:
+                result = core.set_mode(clamp_int(p[1], -INT32_MAX, INT32_MAX, -1), now)
+        elif cmd == mavlink.MAV_CMD_DO_SET_HOME:
+            if p[0] == 1.0:
+                result = core.set_home_here(now)
+            elif frame is None:
+                result = core.set_home_global(p[4], p[5])
+            elif frame in GLOBAL_FRAMES:
+                result = core.set_home_global(from_deg_e7(p[4]), from_deg_e7(p[5]))
+            else:
+                core.emit("WARNING", f"DO_SET_HOME: frame {frame} is not a global frame")
+                result = "DENIED"
+        elif cmd in (mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES):
+            if cmd == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+                msg_id = mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+            else:
+                msg_id = clamp_int(p[0], -1, INT32_MAX, -1)
+            after = self.senders.get(msg_id)
+            result = "ACCEPTED" if after is not None else "DENIED"
+        elif cmd == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+            result = self._set_interval(p[0], p[1])
+        elif cmd == mavlink.MAV_CMD_GET_MESSAGE_INTERVAL:
+            msg_id = clamp_int(p[0], -1, INT32_MAX, -1)
+            every = self.streams.get(msg_id)
+            result = "ACCEPTED" if every is not None or msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT else "DENIED"
+            if result == "ACCEPTED":
+                interval = interval_usec(HEARTBEAT_INTERVAL if every is None else every.period)
+                after = lambda: self.mav.message_interval_send(msg_id, interval)  # noqa: E731
+        else:
+            result = "UNSUPPORTED"
+        self._ack(msg, result)
+        if after is not None:
+            after()
+
+    def _set_interval(self, msg_id: float, interval_us: float) -> str:
+        if not (math.isfinite(msg_id) and math.isfinite(interval_us)):
+            return "DENIED"
+        every = self.streams.get(int(msg_id))
+        if every is None or interval_us < -1 or interval_us > INT32_MAX:  # MESSAGE_INTERVAL is int32 us
+            return "DENIED"
+        if interval_us == -1:
+            every.period = 0.0
+        elif interval_us == 0:
+            every.period = self.DEFAULT_INTERVALS[int(msg_id)]
+        else:
+            every.period = from_usec(interval_us)
+        every.reset()
+        return "ACCEPTED"
+
+    def on_set_position_target_local_ned(self, msg) -> None:
+        if not self.for_us(msg.target_system, msg.target_component):
+            return
+        if msg.coordinate_frame != mavlink.MAV_FRAME_LOCAL_NED:
+            self.core.emit("WARNING", f"SET_POSITION_TARGET_LOCAL_NED: frame {msg.coordinate_frame} is not LOCAL_NED")
+            return
+        if msg.type_mask & (mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE):
+            self.core.emit("WARNING", "SET_POSITION_TARGET_LOCAL_NED: x/y ignored by type_mask")
+            return
+        self.core.set_home(msg.x, msg.y)
+
+    def on_mission_request_list(self, msg) -> None:
+        if self.for_us(msg.target_system, msg.target_component):
+            h = msg._header
+            self.mav.mission_count_send(h.srcSystem, h.srcComponent, 0, msg.mission_type)
+
+    def on_mission_count(self, msg) -> None:
+        if self.for_us(msg.target_system, msg.target_component):
+            h = msg._header
+            self.mav.mission_ack_send(h.srcSystem, h.srcComponent, mavlink.MAV_MISSION_UNSUPPORTED,
+                                      msg.mission_type)
+
+    def on_mission_clear_all(self, msg) -> None:
+        if self.for_us(msg.target_system, msg.target_component):
+            h = msg._header
+            self.mav.mission_ack_send(h.srcSystem, h.srcComponent, mavlink.MAV_MISSION_ACCEPTED,
+                                      msg.mission_type)
+
+    handlers = {
+        mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: on_param_request_list,
+        mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ: on_param_request_read,
+        mavlink.MAVLINK_MSG_ID_PARAM_SET: on_param_set,
+        mavlink.MAVLINK_MSG_ID_COMMAND_LONG: on_command_long,
+        mavlink.MAVLINK_MSG_ID_COMMAND_INT: on_command_int,
+        mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: on_set_position_target_local_ned,
+        mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: on_mission_request_list,
+        mavlink.MAVLINK_MSG_ID_MISSION_COUNT: on_mission_count,
+        mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: on_mission_clear_all,
+    }
+    #: What this link decodes: the requests above and the ground station's HEARTBEAT.
+    MESSAGES = frozenset(handlers) | {mavlink.MAVLINK_MSG_ID_HEARTBEAT}

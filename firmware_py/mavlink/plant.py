@@ -1,0 +1,86 @@
+"""The plant link's protocol: navigation and battery input from the vehicle's system
+(converted to SI), HIL_ACTUATOR_CONTROLS out (checked and clamped right before encoding)."""
+
+from __future__ import annotations
+
+from firmware_py.control import UNEXPECTED_SYSTEM
+from firmware_py.mavlink.dialect import mavlink
+from firmware_py.mavlink.identity import COMPONENT_ID, mode_flags, send_heartbeat
+from firmware_py.mavlink.link import UdpLink
+from firmware_py.mavlink.units import battery_si, from_ms, odometry_si, thrust_fraction, to_usec
+from firmware_py.modes import DRIVING_MODES
+
+#: Messages the plant link acts on; every other message id is skipped before it is decoded.
+PLANT_MESSAGES = frozenset({
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_ODOMETRY, mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_BATTERY_STATUS,
+})
+
+
+class Plant:
+    """Plant side: navigation/battery in, HIL_ACTUATOR_CONTROLS out."""
+
+    def __init__(self, link: UdpLink, core, vehicle_sysid: int) -> None:
+        self.link = link
+        self.core = core
+        self.sysid = vehicle_sysid
+        self._controls = [0.0] * 16
+
+    def accept(self, msg, addr) -> bool:
+        """Plant input only from the vehicle's system (not from our own component). With
+        FTC_SIGN_PLANT = 1 nothing unsigned gets this far (UdpLink.decode): then only a
+        signed message can move the thruster commands' address."""
+        header = msg._header
+        if header.srcSystem != self.sysid or header.srcComponent == COMPONENT_ID:
+            self.core.drop(UNEXPECTED_SYSTEM)
+            return False
+        self.link.learn_peer(addr)
+        return True
+
+    def on_message(self, msg, addr, now: float):
+        """Handle one message; an ODOMETRY is returned (not handled) as (Odometry, time_usec)."""
+        msg_id = msg._header.msgId
+        if msg_id == mavlink.MAVLINK_MSG_ID_ODOMETRY:
+            if self.accept(msg, addr):
+                return odometry_si(msg), msg.time_usec
+        elif msg_id == mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            if self.accept(msg, addr):
+                self.core.on_local_position(from_ms(msg.time_boot_ms), msg.x, msg.y, msg.z, msg.vx, msg.vy, now)
+        elif msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE:
+            if self.accept(msg, addr):
+                self.core.on_attitude(from_ms(msg.time_boot_ms), msg.yaw, msg.yawspeed, now)
+        elif msg_id == mavlink.MAVLINK_MSG_ID_BATTERY_STATUS:
+            if self.accept(msg, addr):
+                self.core.on_battery(battery_si(msg), now)
+        elif msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+            self.accept(msg, addr)
+        return None
+
+    def send_heartbeat(self) -> None:
+        core = self.core
+        send_heartbeat(self.link.mav, core.modes.mode, core.modes.armed, core.system_status)
+
+    def send_controls(self, out, armed: bool, now: float, params) -> None:
+        """The real-time command of a step at ``now`` (s, controller clock)."""
+        self._send_controls(out, armed, to_usec(now), 0, params)
+
+    def reply(self, out, armed: bool, time_usec: int, params) -> None:
+        """Lockstep: the one reply to the ODOMETRY of ``time_usec`` (echoed as it came)."""
+        self._send_controls(out, armed, time_usec, mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP, params)
+
+    def _send_controls(self, out, armed: bool, time_usec: int, flags: int, params) -> None:
+        lower, upper = params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]
+        if not armed or out.mode not in DRIVING_MODES:  # 0 in every other mode, whatever out says
+            lower = upper = 0.0
+        controls = self._controls
+        # Only the working thruster may be non-zero: starboard failed -> port (channel 0).
+        working = params.enum("FTC_FAIL_SIDE").working_channel
+        command = out.a_port if working == 0 else out.a_stbd
+        controls[working], controls[1 - working] = thrust_fraction(command, lower, upper), 0.0
+        self.link.mav.send(mavlink.MAVLink_hil_actuator_controls_message(time_usec, controls, mode_flags(armed),
+                                                                         flags))
+
+    def send_zero(self, now: float) -> None:
+        """The final command at ``now`` (s): all zero, disarmed flags, not a lockstep reply."""
+        self.link.mav.send(mavlink.MAVLink_hil_actuator_controls_message(
+            to_usec(now), [0.0] * 16, mode_flags(False), 0))
