@@ -37,6 +37,9 @@ GLOBAL_FRAMES = frozenset({
 PARAM_LIST_MIN_INTERVAL = 1.0
 #: HEARTBEAT's interval (s): 1 Hz on the wall clock, not a stream of ours.
 HEARTBEAT_INTERVAL = 1.0
+#: What a command handler returns: the MAV_RESULT name (without the prefix) for the COMMAND_ACK,
+#: and what to send right after the ACK (None: nothing).
+CommandOutcome = tuple[str, Callable[[], None] | None]
 
 
 class GroundStation:
@@ -258,47 +261,57 @@ class GroundStation:
                           msg.frame)
 
     def _command(self, msg, p, frame: int | None) -> None:
-        core, now, cmd = self.core, self.now, msg.command
-        after: Callable[[], None] | None = None
-        if cmd == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
-            result = (core.arm(now) if p[0] == 1.0 else core.disarm(now) if p[0] == 0.0 else "DENIED")
-        elif cmd == mavlink.MAV_CMD_DO_SET_MODE:
-            if not clamp_int(p[0], 0, 255) & CUSTOM_MODE_FLAG:
-                core.emit("WARNING", "DO_SET_MODE: only custom modes (1 STANDBY, 2 HOMING)")
-                result = "DENIED"
-            else:
-                result = core.set_mode(clamp_int(p[1], -INT32_MAX, INT32_MAX, -1), now)
-        elif cmd == mavlink.MAV_CMD_DO_SET_HOME:
-            if p[0] == 1.0:
-                result = core.set_home_here(now)
-            elif frame is None:
-                result = core.set_home_global(p[4], p[5])
-            elif frame in GLOBAL_FRAMES:
-                result = core.set_home_global(from_deg_e7(p[4]), from_deg_e7(p[5]))
-            else:
-                core.emit("WARNING", f"DO_SET_HOME: frame {frame} is not a global frame")
-                result = "DENIED"
-        elif cmd in (mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES):
-            if cmd == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
-                msg_id = mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
-            else:
-                msg_id = clamp_int(p[0], -1, INT32_MAX, -1)
-            after = self.senders.get(msg_id)
-            result = "ACCEPTED" if after is not None else "DENIED"
-        elif cmd == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
-            result = self._set_interval(p[0], p[1])
-        elif cmd == mavlink.MAV_CMD_GET_MESSAGE_INTERVAL:
-            msg_id = clamp_int(p[0], -1, INT32_MAX, -1)
-            every = self.streams.get(msg_id)
-            result = "ACCEPTED" if every is not None or msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT else "DENIED"
-            if result == "ACCEPTED":
-                interval = interval_usec(HEARTBEAT_INTERVAL if every is None else every.period)
-                after = lambda: self.mav.message_interval_send(msg_id, interval)  # noqa: E731
-        else:
-            result = "UNSUPPORTED"
+        """COMMAND_LONG/INT (``p``: param1..7, ``frame``: COMMAND_INT's, None for COMMAND_LONG):
+        the handler's result is acknowledged, then what it asked to send goes out."""
+        handler = self.commands.get(msg.command)
+        result, after = ("UNSUPPORTED", None) if handler is None else handler(self, p, frame)
         self._ack(msg, result)
         if after is not None:
             after()
+
+    # Command handlers: (params, frame) -> (MAV_RESULT name, what to send after the ACK or None).
+
+    def cmd_arm_disarm(self, p, frame: int | None) -> CommandOutcome:
+        core, now = self.core, self.now
+        return (core.arm(now) if p[0] == 1.0 else core.disarm(now) if p[0] == 0.0 else "DENIED"), None
+
+    def cmd_set_mode(self, p, frame: int | None) -> CommandOutcome:
+        if not clamp_int(p[0], 0, 255) & CUSTOM_MODE_FLAG:
+            self.core.emit("WARNING", "DO_SET_MODE: only custom modes (1 STANDBY, 2 HOMING)")
+            return "DENIED", None
+        return self.core.set_mode(clamp_int(p[1], -INT32_MAX, INT32_MAX, -1), self.now), None
+
+    def cmd_set_home(self, p, frame: int | None) -> CommandOutcome:
+        core = self.core
+        if p[0] == 1.0:
+            return core.set_home_here(self.now), None
+        if frame is None:
+            return core.set_home_global(p[4], p[5]), None
+        if frame in GLOBAL_FRAMES:
+            return core.set_home_global(from_deg_e7(p[4]), from_deg_e7(p[5])), None
+        core.emit("WARNING", f"DO_SET_HOME: frame {frame} is not a global frame")
+        return "DENIED", None
+
+    def cmd_request_message(self, p, frame: int | None) -> CommandOutcome:
+        return self._send_on_request(clamp_int(p[0], -1, INT32_MAX, -1))
+
+    def cmd_request_capabilities(self, p, frame: int | None) -> CommandOutcome:
+        return self._send_on_request(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+
+    def _send_on_request(self, msg_id: int) -> CommandOutcome:
+        sender = self.senders.get(msg_id)
+        return ("ACCEPTED" if sender is not None else "DENIED"), sender
+
+    def cmd_set_message_interval(self, p, frame: int | None) -> CommandOutcome:
+        return self._set_interval(p[0], p[1]), None
+
+    def cmd_get_message_interval(self, p, frame: int | None) -> CommandOutcome:
+        msg_id = clamp_int(p[0], -1, INT32_MAX, -1)
+        every = self.streams.get(msg_id)
+        if every is None and msg_id != mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+            return "DENIED", None
+        interval = interval_usec(HEARTBEAT_INTERVAL if every is None else every.period)
+        return "ACCEPTED", lambda: self.mav.message_interval_send(msg_id, interval)
 
     def _set_interval(self, msg_id: float, interval_us: float) -> str:
         if not (math.isfinite(msg_id) and math.isfinite(interval_us)):
@@ -353,6 +366,16 @@ class GroundStation:
         mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: on_mission_request_list,
         mavlink.MAVLINK_MSG_ID_MISSION_COUNT: on_mission_count,
         mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: on_mission_clear_all,
+    }
+    #: COMMAND_LONG/INT handlers by MAV_CMD; any other command is UNSUPPORTED.
+    commands = {
+        mavlink.MAV_CMD_COMPONENT_ARM_DISARM: cmd_arm_disarm,
+        mavlink.MAV_CMD_DO_SET_MODE: cmd_set_mode,
+        mavlink.MAV_CMD_DO_SET_HOME: cmd_set_home,
+        mavlink.MAV_CMD_REQUEST_MESSAGE: cmd_request_message,
+        mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: cmd_request_capabilities,
+        mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: cmd_set_message_interval,
+        mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: cmd_get_message_interval,
     }
     #: What this link decodes: the requests above and the ground station's HEARTBEAT.
     MESSAGES = frozenset(handlers) | {mavlink.MAVLINK_MSG_ID_HEARTBEAT}
