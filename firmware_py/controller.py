@@ -15,12 +15,12 @@ import math
 from typing import Callable, Iterator
 
 from firmware_py.coefficients import CoefficientTable
-from firmware_py.control import (
-    BAD_FRAME, DROP_REASONS, MALFORMED, NON_FINITE, OUT_OF_RANGE, STALE, UNEXPECTED_SYSTEM, UNSIGNED, Battery,
-    ControlOutput, LawSelector, NavFuser, NavSample, Odometry, SampleOrder, check_battery, check_odometry,
-    control_step,
-)
+from firmware_py.control import ControlOutput, LawSelector, control_step
 from firmware_py.geo import Origin, to_local
+from firmware_py.inputs import (
+    BAD_FRAME, DROP_REASONS, MALFORMED, NON_FINITE, OUT_OF_RANGE, STALE, UNEXPECTED_SYSTEM, UNSIGNED, Attitude,
+    Battery, LocalPosition, NavFuser, NavSample, Odometry, SampleOrder, check_battery, check_odometry,
+)
 from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.policy import usable_energy
@@ -82,12 +82,18 @@ class Controller:
 
     # -- input -----------------------------------------------------------------
 
-    def _accept(self, sample: NavSample, now: float) -> None:
+    def on_input(self, item: Odometry | LocalPosition | Attitude | Battery, now: float) -> bool:
+        """Take one plant input (SI) at ``now``: validated, and counted if dropped. True if it
+        became the navigation sample (a valid ODOMETRY, or the half that completed a
+        LOCAL_POSITION_NED + ATTITUDE pair)."""
+        return self._INPUTS[type(item)](self, item, now)
+
+    def _accept(self, sample: NavSample, now: float) -> bool:
         self.nav = sample
         self.modes.on_nav(now)
+        return True
 
-    def on_odometry(self, odo: Odometry, now: float) -> bool:
-        """Validate an ODOMETRY; True if it became the navigation sample."""
+    def _on_odometry(self, odo: Odometry, now: float) -> bool:
         sample = check_odometry(odo)
         if isinstance(sample, str):
             self.drops[sample] += 1
@@ -98,26 +104,34 @@ class Controller:
             return False
         if order == "reset":
             self.emit("NOTICE", "Navigation time went back: source restarted")
-        self._accept(sample, now)
-        return True
+        return self._accept(sample, now)
 
-    def _fused(self, result: NavSample | str | None, now: float) -> None:
+    def _fused(self, result: NavSample | str | None, now: float) -> bool:
         if isinstance(result, str):
             self.drops[result] += 1
-        elif result is not None:
-            self._accept(result, now)
+            return False
+        return result is not None and self._accept(result, now)
 
-    def on_local_position(self, t: float, x: float, y: float, z: float, vx: float, vy: float, now: float) -> None:
-        self._fused(self.fuser.on_position(t, x, y, z, vx, vy, self.params["FTC_NAV_TOUT"]), now)
+    def _on_local_position(self, position: LocalPosition, now: float) -> bool:
+        fused = self.fuser.on_position(position.t, position.x, position.y, position.z, position.vx, position.vy,
+                                       self.params["FTC_NAV_TOUT"])
+        return self._fused(fused, now)
 
-    def on_attitude(self, t: float, yaw: float, yawspeed: float, now: float) -> None:
-        self._fused(self.fuser.on_attitude(t, yaw, yawspeed, self.params["FTC_NAV_TOUT"]), now)
+    def _on_attitude(self, attitude: Attitude, now: float) -> bool:
+        fused = self.fuser.on_attitude(attitude.t, attitude.yaw, attitude.yawspeed, self.params["FTC_NAV_TOUT"])
+        return self._fused(fused, now)
 
-    def on_battery(self, fields: dict, now: float) -> None:
-        battery, bad = check_battery(**fields)
+    def _on_battery(self, report: Battery, now: float) -> bool:
+        battery, bad = check_battery(report.voltage, report.current, report.remaining, report.energy_consumed,
+                                     report.charge_consumed)
         if bad:
             self.drops[OUT_OF_RANGE] += 1
         self.battery, self.battery_time = battery, now
+        return False
+
+    #: The handler of each input type (on_input).
+    _INPUTS = {Odometry: _on_odometry, LocalPosition: _on_local_position, Attitude: _on_attitude,
+               Battery: _on_battery}
 
     def battery_fresh(self, now: float) -> bool:
         return self.battery_time is not None and now - self.battery_time <= BATTERY_TIMEOUT
@@ -220,7 +234,7 @@ class Controller:
         have timed out: NAV_FAILSAFE)."""
         now = odo.t
         self.advance(now)
-        self.on_odometry(odo, now)
+        self.on_input(odo, now)
         return self.step(now)
 
     # -- commands --------------------------------------------------------------

@@ -41,8 +41,9 @@ from firmware_py import __version__
 from firmware_py import params as params_mod
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
 from firmware_py.config import ConfigError, build, signing_state_file, state_file
-from firmware_py.control import MALFORMED, UNEXPECTED_SYSTEM, param_fixups
+from firmware_py.control import param_fixups
 from firmware_py.controller import COUNTER_NAMES, Controller
+from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.param_registry import registry
 from firmware_py.params import ParamError, ParamStore
@@ -374,22 +375,25 @@ class Service:
         self.flush_events()
 
     def on_plant_lockstep(self, msg, addr) -> None:
-        """Lockstep: an ODOMETRY is one step, answered with exactly one command."""
+        """Lockstep: an ODOMETRY is one step, answered with exactly one command; other plant
+        input is taken at the current clock and answered with nothing."""
         core = self.core
         try:
-            odometry = self.plant.on_message(msg, addr, core.clock or 0.0)
+            item = self.plant.on_message(msg, addr)
+            if item is not None and not isinstance(item, Odometry):
+                core.on_input(item, core.clock or 0.0)
+                return
         except Exception:
             self._handler_failed(f"a {type(msg).__name__} from the plant")
             return
-        if odometry is None:
+        if item is None:
             return
-        odo, time_usec = odometry
         try:
-            out = core.lockstep(odo)
+            out = core.lockstep(item)
         except Exception:
             self._handler_failed("a lockstep step")
-            out = self._zero_output(odo.t)
-        self.plant.reply(out, core.modes.armed, time_usec, core.params)
+            out = self._zero_output(item.t)
+        self.plant.reply(out, core.modes.armed, core.params)
         try:
             self.gcs.telemetry(out.t)
         except Exception:
@@ -398,9 +402,9 @@ class Service:
 
     def on_plant_realtime(self, msg, addr, now: float) -> None:
         try:
-            odometry = self.plant.on_message(msg, addr, now)
-            if odometry is not None:
-                self.core.on_odometry(odometry[0], now)
+            item = self.plant.on_message(msg, addr)
+            if item is not None:
+                self.core.on_input(item, now)
         except Exception:
             self._handler_failed(f"a {type(msg).__name__} from the plant")
 

@@ -9,6 +9,7 @@ import random
 import pytest
 
 from firmware_py import control as C
+from firmware_py import inputs as I
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import Controller
 from firmware_py.geo import DEFAULT_ORIGIN, Origin, to_geodetic, to_local
@@ -26,7 +27,7 @@ def odo(t=1.0, x=30.0, y=-40.0, psi=0.7, frame="LOCAL_NED", child="BODY_FRD", q=
         q = (math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2))
     fields = dict(t=t, frame=frame, child_frame=child, x=x, y=y, z=0.5, q=q, psi=psi, u=0.3, v=0.01, r=0.02)
     fields.update(kw)
-    return C.Odometry(**fields)
+    return I.Odometry(**fields)
 
 
 def core(**params) -> Controller:
@@ -54,7 +55,7 @@ def test_control_step_is_the_fourier_law_on_the_working_thruster(side_param, sid
     law = FourierLaw(TABLE.row(0.3).theta, -60.0, 60.0, side)
     for _ in range(200):
         x, y, psi = rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(-7, 7)
-        out = C.control_step(0.0, Mode.HOMING, C.NavSample(0.0, x, y, psi), params, law, 0.3)
+        out = C.control_step(0.0, Mode.HOMING, I.NavSample(0.0, x, y, psi), params, law, 0.3)
         assert (out.a_port, out.a_stbd) == expected(x, y, psi, 0.3, side, (5.0, -3.0))
         assert out.distance == pytest.approx(math.hypot(x - 5.0, y + 3.0))
         assert -math.pi <= out.alpha <= math.pi
@@ -64,7 +65,7 @@ def test_control_step_is_the_fourier_law_on_the_working_thruster(side_param, sid
 def test_every_mode_but_homing_commands_zero(mode):
     params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
     law = FourierLaw(TABLE.row(0.5).theta)
-    out = C.control_step(0.0, mode, C.NavSample(0.0, 70.0, 70.0, 5.14), params, law, 0.5)
+    out = C.control_step(0.0, mode, I.NavSample(0.0, 70.0, 70.0, 5.14), params, law, 0.5)
     assert (out.a_port, out.a_stbd) == (0.0, 0.0) and out.distance == pytest.approx(70.0 * math.sqrt(2))
     out = C.control_step(0.0, Mode.HOMING, None, params, law, 0.5)
     assert (out.a_port, out.a_stbd, out.alpha, out.distance) == (0.0, 0.0, None, None)
@@ -73,54 +74,54 @@ def test_every_mode_but_homing_commands_zero(mode):
 # --- input validation -------------------------------------------------------
 
 @pytest.mark.parametrize("changes, reason", [
-    ({"frame": "20"}, C.BAD_FRAME), ({"child": "LOCAL_NED"}, C.BAD_FRAME),
-    ({"x": math.nan}, C.NON_FINITE), ({"y": math.inf}, C.NON_FINITE), ({"x": -1.0e6 - 1}, C.OUT_OF_RANGE),
-    ({"q": (math.nan, 0.0, 0.0, 0.0)}, C.NON_FINITE), ({"q": (0.0, 0.0, 0.0, 0.0)}, C.OUT_OF_RANGE),
-    ({"q": (1.2, 0.0, 0.0, 0.0)}, C.OUT_OF_RANGE), ({"psi": math.nan}, C.NON_FINITE),
+    ({"frame": "20"}, I.BAD_FRAME), ({"child": "LOCAL_NED"}, I.BAD_FRAME),
+    ({"x": math.nan}, I.NON_FINITE), ({"y": math.inf}, I.NON_FINITE), ({"x": -1.0e6 - 1}, I.OUT_OF_RANGE),
+    ({"q": (math.nan, 0.0, 0.0, 0.0)}, I.NON_FINITE), ({"q": (0.0, 0.0, 0.0, 0.0)}, I.OUT_OF_RANGE),
+    ({"q": (1.2, 0.0, 0.0, 0.0)}, I.OUT_OF_RANGE), ({"psi": math.nan}, I.NON_FINITE),
 ])
 def test_check_odometry_rejects_with_a_reason(changes, reason):
-    assert C.check_odometry(odo(**changes)) == reason
+    assert I.check_odometry(odo(**changes)) == reason
 
 
 def test_check_odometry_accepts_unknown_unused_fields_as_zero():
-    sample = C.check_odometry(odo(z=math.nan, u=math.nan, v=math.inf, r=math.nan, q=(0.0, 0.0, 0.0, 1.05)))
-    assert isinstance(sample, C.NavSample)
+    sample = I.check_odometry(odo(z=math.nan, u=math.nan, v=math.inf, r=math.nan, q=(0.0, 0.0, 0.0, 1.05)))
+    assert isinstance(sample, I.NavSample)
     assert (sample.z, sample.u, sample.v, sample.r) == (0.0, 0.0, 0.0, 0.0) and sample.x == 30.0
     # absurd values (a fuzzed ODOMETRY had vx = 400 m/s) are unknown too; plausible ones pass
-    absurd = C.check_odometry(odo(z=-2.0e4, u=400.0, v=-25.0, r=12.0))
+    absurd = I.check_odometry(odo(z=-2.0e4, u=400.0, v=-25.0, r=12.0))
     assert (absurd.z, absurd.u, absurd.v, absurd.r) == (0.0, 0.0, 0.0, 0.0)
-    fine = C.check_odometry(odo(z=-50.0, u=1.5, v=-0.3, r=0.4))
+    fine = I.check_odometry(odo(z=-50.0, u=1.5, v=-0.3, r=0.4))
     assert (fine.z, fine.u, fine.v, fine.r) == (-50.0, 1.5, -0.3, 0.4)
-    fuser = C.NavFuser()
+    fuser = I.NavFuser()
     fuser.on_attitude(1.0, 0.5, 50.0, 0.5)
     fused = fuser.on_position(1.0, 3.0, 4.0, 1.0e5, 300.0, 0.2, 0.5)
     assert (fused.z, fused.r) == (0.0, 0.0) and fused.u == pytest.approx(0.2 * math.sin(0.5)) and fused.x == 3.0
 
 
 def test_sample_order():
-    order = C.SampleOrder()
+    order = I.SampleOrder()
     assert [order.check(t, 1.0) for t in (1.0, 1.1, 1.1, 1.05, 1.2, 0.1, 0.2)] == \
-        ["ok", "ok", C.STALE, C.STALE, "ok", "reset", "ok"]
+        ["ok", "ok", I.STALE, I.STALE, "ok", "reset", "ok"]
 
 
 def test_nav_fuser_needs_both_halves_close_in_time():
-    fuser = C.NavFuser()
+    fuser = I.NavFuser()
     assert fuser.on_position(1.0, 10.0, 20.0, 0.0, 1.0, 0.0, 1.0) is None
     sample = fuser.on_attitude(1.2, math.pi / 2, 0.1, 1.0)
     assert (sample.x, sample.y, sample.psi, sample.t) == (10.0, 20.0, math.pi / 2, 1.2)
     assert sample.u == pytest.approx(0.0, abs=1e-12) and sample.v == pytest.approx(-1.0)  # north speed, heading east
-    assert fuser.on_attitude(3.0, 0.0, 0.0, 1.0) == C.STALE
-    assert fuser.on_attitude(3.0, math.nan, 0.0, 1.0) == C.NON_FINITE
-    assert fuser.on_attitude(3.0, 7.0, 0.0, 1.0) == C.OUT_OF_RANGE
-    assert fuser.on_position(3.0, math.nan, 0.0, 0.0, 0.0, 0.0, 1.0) == C.NON_FINITE
+    assert fuser.on_attitude(3.0, 0.0, 0.0, 1.0) == I.STALE
+    assert fuser.on_attitude(3.0, math.nan, 0.0, 1.0) == I.NON_FINITE
+    assert fuser.on_attitude(3.0, 7.0, 0.0, 1.0) == I.OUT_OF_RANGE
+    assert fuser.on_position(3.0, math.nan, 0.0, 0.0, 0.0, 0.0, 1.0) == I.NON_FINITE
 
 
 def test_check_battery():
-    b, bad = C.check_battery(15.2, 2.5, 0.8, 1.2e5, 3600.0)
+    b, bad = I.check_battery(15.2, 2.5, 0.8, 1.2e5, 3600.0)
     assert (b.voltage, b.current, b.remaining, b.energy_consumed, b.charge_consumed, bad) == \
         (15.2, 2.5, 0.8, 1.2e5, 3600.0, False)
-    b, bad = C.check_battery(math.nan, None, 1.5, -300.0, None)
-    assert b == C.Battery() and bad is True
+    b, bad = I.check_battery(math.nan, None, 1.5, -300.0, None)
+    assert b == I.Battery() and bad is True
 
 
 # --- the core: rejection, lockstep pairing, failsafe ----------------------------
@@ -128,10 +129,10 @@ def test_check_battery():
 def test_rejected_input_never_reaches_the_law_and_is_counted():
     c = core()
     c.arm(0.0)
-    assert c.on_odometry(odo(t=1.0, x=30.0, y=-40.0, psi=0.7), 0.0)
+    assert c.on_input(odo(t=1.0, x=30.0, y=-40.0, psi=0.7), 0.0)
     good = c.step(0.05)
     for bad in (odo(t=1.1, x=math.nan), odo(t=1.2, frame="9"), odo(t=1.3, x=5e6), odo(t=1.0, x=1.0)):
-        assert c.on_odometry(bad, 0.1) is False
+        assert c.on_input(bad, 0.1) is False
     out = c.step(0.1)
     assert (out.a_port, out.a_stbd) == (good.a_port, good.a_stbd) == expected(30.0, -40.0, 0.7)
     assert c.drops == {"non_finite": 1, "out_of_range": 1, "bad_frame": 1, "unexpected_system": 0,
@@ -177,19 +178,19 @@ def test_lockstep_clock_reset_is_a_new_run_not_a_stale_sample():
 
 def test_realtime_failsafe_and_recovery():
     c = core(FTC_NAV_TOUT=0.5)
-    c.on_odometry(odo(t=100.0), 0.0)
+    c.on_input(odo(t=100.0), 0.0)
     c.arm(0.0)
     assert c.step(0.4).mode == Mode.HOMING
     out = c.step(0.6)
     assert out.mode == Mode.NAV_FAILSAFE and (out.a_port, out.a_stbd) == (0.0, 0.0)
-    c.on_odometry(odo(t=101.0), 0.7)
+    c.on_input(odo(t=101.0), 0.7)
     assert c.step(0.7).mode == Mode.HOMING
 
 
 def test_parameter_changes_apply_to_the_next_step_and_announce_coefficients():
     c = core()
     c.arm(0.0)
-    c.on_odometry(odo(), 0.0)
+    c.on_input(odo(), 0.0)
     c.step(0.0)
     c.take_events()
     assert c.set_param("FTC_FAIL_SIDE", 2.0) and c.set_param("FTC_LAMBDA", 0.95)
@@ -230,7 +231,7 @@ def test_missing_row_while_armed_is_a_fault_with_zero_thrust():
     store = ParamStore(registry())
     c = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN)
     c.arm(0.0)
-    c.on_odometry(odo(), 0.0)
+    c.on_input(odo(), 0.0)
     assert c.step(0.0).mode == Mode.HOMING
     store.set("FTC_LAMBDA", 0.33)
     out = c.step(0.1)
@@ -253,7 +254,7 @@ def test_set_home_variants():
     assert c.set_home(12.0, -7.5) == "ACCEPTED" and (c.params["FTC_HOME_X"], c.params["FTC_HOME_Y"]) == (12.0, -7.5)
     assert c.set_home(math.nan, 0.0) == "DENIED" and c.params["FTC_HOME_X"] == 12.0
     assert c.set_home_here(0.0) == "TEMPORARILY_REJECTED"
-    c.on_odometry(odo(x=3.0, y=4.0), 0.0)
+    c.on_input(odo(x=3.0, y=4.0), 0.0)
     assert c.set_home_here(0.1) == "ACCEPTED" and (c.params["FTC_HOME_X"], c.params["FTC_HOME_Y"]) == (3.0, 4.0)
     lat, lon = to_geodetic(-25.0, 40.0, DEFAULT_ORIGIN)
     assert c.set_home_global(lat, lon) == "ACCEPTED"

@@ -8,6 +8,7 @@ import math
 import pytest
 
 from firmware_py import control as C
+from firmware_py import inputs as I
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import Controller
@@ -32,7 +33,7 @@ def core(**params) -> Controller:
 def odometry(t, state):
     x, y, psi, u, v, r = state
     q = (math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2))
-    return C.Odometry(t=t, frame="LOCAL_NED", child_frame="BODY_FRD", x=x, y=y, z=0.0, q=q, psi=psi, u=u, v=v, r=r)
+    return I.Odometry(t=t, frame="LOCAL_NED", child_frame="BODY_FRD", x=x, y=y, z=0.0, q=q, psi=psi, u=u, v=v, r=r)
 
 
 def fly(c: Controller, scenario: Scenario, report_battery=True):
@@ -43,8 +44,8 @@ def fly(c: Controller, scenario: Scenario, report_battery=True):
     for i in range(scenario.steps + 1):
         t = i * scenario.dt
         if report_battery:
-            c.on_battery(dict(voltage=15.8, current=1.8, remaining=battery.remaining_fraction,
-                              energy_consumed=battery.energy_used_j, charge_consumed=None), t)
+            c.on_input(I.Battery(voltage=15.8, current=1.8, remaining=battery.remaining_fraction,
+                                 energy_consumed=battery.energy_used_j, charge_consumed=None), t)
         out = c.lockstep(odometry(t, state))
         events += c.take_events()
         statuses.add(c.system_status)

@@ -15,11 +15,11 @@ import time
 
 import pytest
 
+from firmware_py.inputs import MALFORMED, UNSIGNED
 from firmware_py.mavlink.ground_station import GroundStation
 from firmware_py.mavlink.link import UdpLink
 from firmware_py.mavlink.plant import PLANT_MESSAGES
 from firmware_py.mavlink.signing import allow_unsigned, load_signing_key
-from firmware_py.control import MALFORMED, UNSIGNED
 from helpers_mavlink import ROOT, Service, free_udp_port
 from helpers_reliability import (RawSender, counters, encoder, forge_signature, key_file, mavlink, odometry, pack,
                                  signing_now)

@@ -8,8 +8,8 @@ import time
 from typing import Callable
 
 from firmware_py import __version__
-from firmware_py.control import MALFORMED, UNEXPECTED_SYSTEM
 from firmware_py.geo import Origin, to_geodetic
+from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.identity import COMPONENT_ID, CUSTOM_MODE_FLAG, send_heartbeat
 from firmware_py.mavlink.link import UdpLink

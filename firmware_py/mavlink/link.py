@@ -8,7 +8,7 @@ import time
 from typing import Callable, Iterator
 
 from firmware_py.config import parse_udp_url
-from firmware_py.control import MALFORMED, UNSIGNED
+from firmware_py.inputs import MALFORMED, UNSIGNED
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.identity import COMPONENT_ID
 from firmware_py.mavlink.signing import SIG_BAD, SIG_REPLAY, SIG_UNSIGNED, SIGNED_ONLY, SigningMAVLink, signing_now

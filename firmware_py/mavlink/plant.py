@@ -3,11 +3,13 @@
 
 from __future__ import annotations
 
-from firmware_py.control import UNEXPECTED_SYSTEM
+from firmware_py.inputs import UNEXPECTED_SYSTEM, Attitude, Battery, LocalPosition, Odometry
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.identity import COMPONENT_ID, mode_flags, send_heartbeat
 from firmware_py.mavlink.link import UdpLink
-from firmware_py.mavlink.units import battery_si, from_ms, odometry_si, thrust_fraction, to_usec
+from firmware_py.mavlink.units import (
+    attitude_si, battery_report_si, local_position_si, odometry_si, thrust_fraction, to_usec,
+)
 from firmware_py.modes import DRIVING_MODES
 
 #: Messages the plant link acts on; every other message id is skipped before it is decoded.
@@ -15,6 +17,13 @@ PLANT_MESSAGES = frozenset({
     mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_ODOMETRY, mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
     mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_BATTERY_STATUS,
 })
+#: The conversion of each input message to its one SI input (firmware_py.inputs).
+PLANT_INPUTS = {
+    mavlink.MAVLINK_MSG_ID_ODOMETRY: odometry_si,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_si,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: attitude_si,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: battery_report_si,
+}
 
 
 class Plant:
@@ -25,6 +34,7 @@ class Plant:
         self.core = core
         self.sysid = vehicle_sysid
         self._controls = [0.0] * 16
+        self.odometry_time_usec = 0  # time_usec of the last accepted ODOMETRY
 
     def accept(self, msg, addr) -> bool:
         """Plant input only from the vehicle's system (not from our own component). With
@@ -37,24 +47,20 @@ class Plant:
         self.link.learn_peer(addr)
         return True
 
-    def on_message(self, msg, addr, now: float):
-        """Handle one message; an ODOMETRY is returned (not handled) as (Odometry, time_usec)."""
+    def on_message(self, msg, addr) -> Odometry | LocalPosition | Attitude | Battery | None:
+        """The SI input of one message, if it is accepted (None for a HEARTBEAT, which only
+        teaches the peer address, and for what is not accepted)."""
         msg_id = msg._header.msgId
+        to_si = PLANT_INPUTS.get(msg_id)
+        if to_si is None:
+            if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+                self.accept(msg, addr)
+            return None
+        if not self.accept(msg, addr):
+            return None
         if msg_id == mavlink.MAVLINK_MSG_ID_ODOMETRY:
-            if self.accept(msg, addr):
-                return odometry_si(msg), msg.time_usec
-        elif msg_id == mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
-            if self.accept(msg, addr):
-                self.core.on_local_position(from_ms(msg.time_boot_ms), msg.x, msg.y, msg.z, msg.vx, msg.vy, now)
-        elif msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE:
-            if self.accept(msg, addr):
-                self.core.on_attitude(from_ms(msg.time_boot_ms), msg.yaw, msg.yawspeed, now)
-        elif msg_id == mavlink.MAVLINK_MSG_ID_BATTERY_STATUS:
-            if self.accept(msg, addr):
-                self.core.on_battery(battery_si(msg), now)
-        elif msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
-            self.accept(msg, addr)
-        return None
+            self.odometry_time_usec = msg.time_usec  # echoed by the lockstep reply
+        return to_si(msg)
 
     def send_heartbeat(self) -> None:
         core = self.core
@@ -64,9 +70,10 @@ class Plant:
         """The real-time command of a step at ``now`` (s, controller clock)."""
         self._send_controls(out, armed, to_usec(now), 0, params)
 
-    def reply(self, out, armed: bool, time_usec: int, params) -> None:
-        """Lockstep: the one reply to the ODOMETRY of ``time_usec`` (echoed as it came)."""
-        self._send_controls(out, armed, time_usec, mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP, params)
+    def reply(self, out, armed: bool, params) -> None:
+        """Lockstep: the one reply to the last accepted ODOMETRY (its time_usec echoed as it came)."""
+        self._send_controls(out, armed, self.odometry_time_usec, mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP,
+                            params)
 
     def _send_controls(self, out, armed: bool, time_usec: int, flags: int, params) -> None:
         lower, upper = params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from firmware_py.control import Odometry
+from firmware_py.inputs import Attitude, Battery, LocalPosition, Odometry
 from firmware_py.mavlink.dialect import mavlink
 
 UINT16_MAX = 65535  # also "unknown" in BATTERY_STATUS.voltages and SYS_STATUS.voltage_battery
@@ -59,8 +59,20 @@ def odometry_si(msg) -> Odometry:
     )
 
 
+def local_position_si(msg) -> LocalPosition:
+    return LocalPosition(from_ms(msg.time_boot_ms), msg.x, msg.y, msg.z, msg.vx, msg.vy)
+
+
+def attitude_si(msg) -> Attitude:
+    return Attitude(from_ms(msg.time_boot_ms), msg.yaw, msg.yawspeed)
+
+
+def battery_report_si(msg) -> Battery:
+    return Battery(**battery_si(msg))
+
+
 def battery_si(msg) -> dict[str, float | None]:
-    """BATTERY_STATUS -> SI keyword arguments of control.check_battery (None = unknown)."""
+    """BATTERY_STATUS -> the SI fields of an inputs.Battery (None = unknown)."""
     cells = [v for v in msg.voltages if v != UINT16_MAX]
     cells += [v for v in getattr(msg, "voltages_ext", ()) if v not in (0, UINT16_MAX)]
     return {
