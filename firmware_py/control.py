@@ -138,16 +138,38 @@ class LawSelector:
                 f"{law.failed_side} failed, driving {law.failed_side.other}")
 
 
-def control_step(now: float, mode: Mode, nav: NavSample | None, params: Mapping[str, float],
+@dataclass(frozen=True, slots=True)
+class Situation:
+    """Where the vehicle stands, computed once a step: the navigation sample in use, its
+    distance (m) to the recovery point and its relative angle alpha (rad, not mirrored);
+    all None without a sample. The mode machine, the battery policy and the control step
+    all take it."""
+
+    nav: NavSample | None
+    distance: float | None
+    alpha: float | None
+
+
+NO_SITUATION = Situation(None, None, None)
+
+
+def situation(nav: NavSample | None, params: Mapping[str, float]) -> Situation:
+    """The situation of ``nav`` relative to the recovery point (FTC_HOME_X, FTC_HOME_Y)."""
+    if nav is None:
+        return NO_SITUATION
+    xr, yr = params["FTC_HOME_X"], params["FTC_HOME_Y"]
+    return Situation(nav, math.hypot(nav.x - xr, nav.y - yr), relative_angle(nav.x, nav.y, nav.psi, xr, yr))
+
+
+def control_step(now: float, mode: Mode, here: Situation, params: Mapping[str, float],
                  law: FourierLaw, lam: float) -> ControlOutput:
     """Thruster commands for ``mode``: the law in HOMING, 0 in every other mode."""
-    xr, yr = params["FTC_HOME_X"], params["FTC_HOME_Y"]
+    nav = here.nav
     if nav is None:
         return ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
-    alpha = relative_angle(nav.x, nav.y, nav.psi, xr, yr)
-    distance = math.hypot(nav.x - xr, nav.y - yr)
     if mode in DRIVING_MODES:
-        a_port, a_stbd = thruster_pair(law.command(nav.x, nav.y, nav.psi, xr, yr), law.failed_side)
+        command = law.command(nav.x, nav.y, nav.psi, params["FTC_HOME_X"], params["FTC_HOME_Y"])
+        a_port, a_stbd = thruster_pair(command, law.failed_side)
     else:
         a_port = a_stbd = 0.0
-    return ControlOutput(now, mode, a_port, a_stbd, lam, alpha, distance)
+    return ControlOutput(now, mode, a_port, a_stbd, lam, here.alpha, here.distance)

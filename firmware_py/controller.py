@@ -15,7 +15,7 @@ import math
 from typing import Callable, Iterator
 
 from firmware_py.coefficients import CoefficientTable
-from firmware_py.control import ControlOutput, LawSelector, control_step
+from firmware_py.control import ControlOutput, LawSelector, Situation, control_step, situation
 from firmware_py.geo import Origin, to_local
 from firmware_py.inputs import (
     BAD_FRAME, DROP_REASONS, MALFORMED, NON_FINITE, OUT_OF_RANGE, STALE, UNEXPECTED_SYSTEM, UNSIGNED, Attitude,
@@ -145,8 +145,9 @@ class Controller:
             self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset")
         self.clock = now
 
-    def _refresh(self, now: float):
-        """Update the mode at ``now``; returns the law (None if it cannot be built)."""
+    def _refresh(self, now: float, here: Situation):
+        """Update the mode at ``now`` in the situation ``here``; returns the law (None if it
+        cannot be built)."""
         try:
             law = self.laws.get(self.params)
             if self.laws.take_change():
@@ -155,11 +156,7 @@ class Controller:
             law = None
             if self.modes.armed:
                 self.modes.set_fault(f"no usable law: {error}")
-        nav = self.nav
-        distance = None
-        if nav is not None:
-            distance = math.hypot(nav.x - self.params["FTC_HOME_X"], nav.y - self.params["FTC_HOME_Y"])
-        self.events.extend(self.modes.update(now, distance))
+        self.events.extend(self.modes.update(now, here.distance))
         return law
 
     # -- battery policy --------------------------------------------------------
@@ -170,13 +167,11 @@ class Controller:
             return None
         return usable_energy(self.battery.remaining, self.battery.energy_consumed, self.params["FTC_BATT_J"])
 
-    def _observe(self, law, now: float) -> None:
+    def _observe(self, law, now: float, here: Situation) -> None:
         """Feed the battery-driven law (FTC_LAMBDA = -1) while armed; announce what it decides."""
         if not (self.modes.armed and hasattr(law, "observe")):
             return
-        nav = self.nav
-        distance = math.inf if nav is None else math.hypot(nav.x - self.params["FTC_HOME_X"],
-                                                           nav.y - self.params["FTC_HOME_Y"])
+        distance = math.inf if here.distance is None else here.distance
         armed_at = self.modes.armed_at if self.modes.armed_at is not None else now
         time_left = self.params["FTC_TF"] - (now - armed_at)
         before = law.lam
@@ -206,16 +201,31 @@ class Controller:
     def step(self, now: float) -> ControlOutput:
         """One control step at ``now`` with the latest navigation sample."""
         self.advance(now)
-        law = self._refresh(now)
+        return self._step(now)
+
+    def lockstep(self, odo: Odometry) -> ControlOutput:
+        """Lockstep: the ODOMETRY's time is the clock; exactly one output per call,
+        from this sample if it is valid, else from the last valid one (which may
+        have timed out: NAV_FAILSAFE)."""
+        now = odo.t
+        self.advance(now)
+        self.on_input(odo, now)
+        return self._step(now)
+
+    def _step(self, now: float) -> ControlOutput:
+        """The step at ``now`` (the clock already there): the situation once, then the mode,
+        the battery policy and the law in it."""
+        here = situation(self.nav, self.params)
+        law = self._refresh(now, here)
         if law is not None:
-            self._observe(law, now)
+            self._observe(law, now, here)
         mode = self.modes.mode
         lam = self.laws.effective_lambda(self.params)
         if law is None:
             out = ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
         else:
             try:
-                out = control_step(now, mode, self.nav, self.params, law, lam)
+                out = control_step(now, mode, here, self.params, law, lam)
             except (ArithmeticError, ValueError) as error:  # never expected: input is validated
                 out = None
                 reason = f"control step failed: {error}"
@@ -227,15 +237,6 @@ class Controller:
                 out = ControlOutput(now, self.modes.mode, 0.0, 0.0, lam, None, None)
         self.output = out
         return out
-
-    def lockstep(self, odo: Odometry) -> ControlOutput:
-        """Lockstep: the ODOMETRY's time is the clock; exactly one output per call,
-        from this sample if it is valid, else from the last valid one (which may
-        have timed out: NAV_FAILSAFE)."""
-        now = odo.t
-        self.advance(now)
-        self.on_input(odo, now)
-        return self.step(now)
 
     # -- commands --------------------------------------------------------------
 
@@ -260,7 +261,7 @@ class Controller:
         else:
             self.emit("INFO", "Armed")
             self.persist_armed(True)
-        self._refresh(now)
+        self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
 
     def disarm(self, now: float) -> str:
@@ -270,7 +271,7 @@ class Controller:
         self.persist_armed(False)
         if was_armed:
             self.emit("INFO", "Disarmed")
-        self._refresh(now)
+        self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
 
     def set_mode(self, custom_mode: int, now: float) -> str:
