@@ -12,11 +12,6 @@ from firmware_py.mavlink.units import (
 )
 from firmware_py.modes import DRIVING_MODES
 
-#: Messages the plant link acts on; every other message id is skipped before it is decoded.
-PLANT_MESSAGES = frozenset({
-    mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_ODOMETRY, mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
-    mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_BATTERY_STATUS,
-})
 #: The conversion of each input message to its one SI input (firmware_py.inputs).
 PLANT_INPUTS = {
     mavlink.MAVLINK_MSG_ID_ODOMETRY: odometry_si,
@@ -24,6 +19,9 @@ PLANT_INPUTS = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE: attitude_si,
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: battery_report_si,
 }
+#: Messages the plant link acts on (the inputs and the vehicle's HEARTBEAT); every other
+#: message id is skipped before it is decoded.
+PLANT_MESSAGES = frozenset(PLANT_INPUTS) | {mavlink.MAVLINK_MSG_ID_HEARTBEAT}
 
 
 class Plant:
