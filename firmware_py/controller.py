@@ -2,7 +2,7 @@
 
 Pure: no sockets, no clock (every method takes ``now``, seconds on the
 controller clock), no file I/O (persistence is injected as callbacks). The
-service feeds it SI input from the adapter and sends what it computes.
+service feeds it SI input from firmware_py.mavlink and sends what it computes.
 
 Command methods return a MAV_RESULT name without the prefix (ACCEPTED,
 TEMPORARILY_REJECTED, DENIED, FAILED); what an operator must hear about is
@@ -15,12 +15,12 @@ import math
 from typing import Callable, Iterator
 
 from firmware_py.coefficients import CoefficientTable
-from firmware_py.control import (
-    BAD_FRAME, DROP_REASONS, MALFORMED, NON_FINITE, OUT_OF_RANGE, STALE, UNEXPECTED_SYSTEM, UNSIGNED, Battery,
-    ControlOutput, LawSelector, NavFuser, NavSample, Odometry, SampleOrder, check_battery, check_odometry,
-    control_step,
-)
+from firmware_py.control import ControlOutput, LawSelector, Situation, control_step, situation
 from firmware_py.geo import Origin, to_local
+from firmware_py.inputs import (
+    BAD_FRAME, DROP_REASONS, MALFORMED, NON_FINITE, OUT_OF_RANGE, STALE, UNEXPECTED_SYSTEM, UNSIGNED, Attitude,
+    Battery, LocalPosition, NavFuser, NavSample, Odometry, SampleOrder, check_battery, check_odometry,
+)
 from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.policy import usable_energy
@@ -82,12 +82,18 @@ class Controller:
 
     # -- input -----------------------------------------------------------------
 
-    def _accept(self, sample: NavSample, now: float) -> None:
+    def on_input(self, item: Odometry | LocalPosition | Attitude | Battery, now: float) -> bool:
+        """Take one plant input (SI) at ``now``: validated, and counted if dropped. True if it
+        became the navigation sample (a valid ODOMETRY, or the half that completed a
+        LOCAL_POSITION_NED + ATTITUDE pair)."""
+        return self._INPUTS[type(item)](self, item, now)
+
+    def _accept(self, sample: NavSample, now: float) -> bool:
         self.nav = sample
         self.modes.on_nav(now)
+        return True
 
-    def on_odometry(self, odo: Odometry, now: float) -> bool:
-        """Validate an ODOMETRY; True if it became the navigation sample."""
+    def _on_odometry(self, odo: Odometry, now: float) -> bool:
         sample = check_odometry(odo)
         if isinstance(sample, str):
             self.drops[sample] += 1
@@ -98,26 +104,34 @@ class Controller:
             return False
         if order == "reset":
             self.emit("NOTICE", "Navigation time went back: source restarted")
-        self._accept(sample, now)
-        return True
+        return self._accept(sample, now)
 
-    def _fused(self, result: NavSample | str | None, now: float) -> None:
+    def _fused(self, result: NavSample | str | None, now: float) -> bool:
         if isinstance(result, str):
             self.drops[result] += 1
-        elif result is not None:
-            self._accept(result, now)
+            return False
+        return result is not None and self._accept(result, now)
 
-    def on_local_position(self, t: float, x: float, y: float, z: float, vx: float, vy: float, now: float) -> None:
-        self._fused(self.fuser.on_position(t, x, y, z, vx, vy, self.params["FTC_NAV_TOUT"]), now)
+    def _on_local_position(self, position: LocalPosition, now: float) -> bool:
+        fused = self.fuser.on_position(position.t, position.x, position.y, position.z, position.vx, position.vy,
+                                       self.params["FTC_NAV_TOUT"])
+        return self._fused(fused, now)
 
-    def on_attitude(self, t: float, yaw: float, yawspeed: float, now: float) -> None:
-        self._fused(self.fuser.on_attitude(t, yaw, yawspeed, self.params["FTC_NAV_TOUT"]), now)
+    def _on_attitude(self, attitude: Attitude, now: float) -> bool:
+        fused = self.fuser.on_attitude(attitude.t, attitude.yaw, attitude.yawspeed, self.params["FTC_NAV_TOUT"])
+        return self._fused(fused, now)
 
-    def on_battery(self, fields: dict, now: float) -> None:
-        battery, bad = check_battery(**fields)
+    def _on_battery(self, report: Battery, now: float) -> bool:
+        battery, bad = check_battery(report.voltage, report.current, report.remaining, report.energy_consumed,
+                                     report.charge_consumed)
         if bad:
             self.drops[OUT_OF_RANGE] += 1
         self.battery, self.battery_time = battery, now
+        return False
+
+    #: The handler of each input type (on_input).
+    _INPUTS = {Odometry: _on_odometry, LocalPosition: _on_local_position, Attitude: _on_attitude,
+               Battery: _on_battery}
 
     def battery_fresh(self, now: float) -> bool:
         return self.battery_time is not None and now - self.battery_time <= BATTERY_TIMEOUT
@@ -131,8 +145,9 @@ class Controller:
             self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset")
         self.clock = now
 
-    def _refresh(self, now: float):
-        """Update the mode at ``now``; returns the law (None if it cannot be built)."""
+    def _refresh(self, now: float, here: Situation):
+        """Update the mode at ``now`` in the situation ``here``; returns the law (None if it
+        cannot be built)."""
         try:
             law = self.laws.get(self.params)
             if self.laws.take_change():
@@ -141,11 +156,7 @@ class Controller:
             law = None
             if self.modes.armed:
                 self.modes.set_fault(f"no usable law: {error}")
-        nav = self.nav
-        distance = None
-        if nav is not None:
-            distance = math.hypot(nav.x - self.params["FTC_HOME_X"], nav.y - self.params["FTC_HOME_Y"])
-        self.events.extend(self.modes.update(now, distance))
+        self.events.extend(self.modes.update(now, here.distance))
         return law
 
     # -- battery policy --------------------------------------------------------
@@ -156,13 +167,11 @@ class Controller:
             return None
         return usable_energy(self.battery.remaining, self.battery.energy_consumed, self.params["FTC_BATT_J"])
 
-    def _observe(self, law, now: float) -> None:
+    def _observe(self, law, now: float, here: Situation) -> None:
         """Feed the battery-driven law (FTC_LAMBDA = -1) while armed; announce what it decides."""
         if not (self.modes.armed and hasattr(law, "observe")):
             return
-        nav = self.nav
-        distance = math.inf if nav is None else math.hypot(nav.x - self.params["FTC_HOME_X"],
-                                                           nav.y - self.params["FTC_HOME_Y"])
+        distance = math.inf if here.distance is None else here.distance
         armed_at = self.modes.armed_at if self.modes.armed_at is not None else now
         time_left = self.params["FTC_TF"] - (now - armed_at)
         before = law.lam
@@ -192,16 +201,31 @@ class Controller:
     def step(self, now: float) -> ControlOutput:
         """One control step at ``now`` with the latest navigation sample."""
         self.advance(now)
-        law = self._refresh(now)
+        return self._step(now)
+
+    def lockstep(self, odo: Odometry) -> ControlOutput:
+        """Lockstep: the ODOMETRY's time is the clock; exactly one output per call,
+        from this sample if it is valid, else from the last valid one (which may
+        have timed out: NAV_FAILSAFE)."""
+        now = odo.t
+        self.advance(now)
+        self.on_input(odo, now)
+        return self._step(now)
+
+    def _step(self, now: float) -> ControlOutput:
+        """The step at ``now`` (the clock already there): the situation once, then the mode,
+        the battery policy and the law in it."""
+        here = situation(self.nav, self.params)
+        law = self._refresh(now, here)
         if law is not None:
-            self._observe(law, now)
+            self._observe(law, now, here)
         mode = self.modes.mode
         lam = self.laws.effective_lambda(self.params)
         if law is None:
             out = ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
         else:
             try:
-                out = control_step(now, mode, self.nav, self.params, law, lam)
+                out = control_step(now, mode, here, self.params, law, lam)
             except (ArithmeticError, ValueError) as error:  # never expected: input is validated
                 out = None
                 reason = f"control step failed: {error}"
@@ -213,15 +237,6 @@ class Controller:
                 out = ControlOutput(now, self.modes.mode, 0.0, 0.0, lam, None, None)
         self.output = out
         return out
-
-    def lockstep(self, odo: Odometry) -> ControlOutput:
-        """Lockstep: the ODOMETRY's time is the clock; exactly one output per call,
-        from this sample if it is valid, else from the last valid one (which may
-        have timed out: NAV_FAILSAFE)."""
-        now = odo.t
-        self.advance(now)
-        self.on_odometry(odo, now)
-        return self.step(now)
 
     # -- commands --------------------------------------------------------------
 
@@ -246,7 +261,7 @@ class Controller:
         else:
             self.emit("INFO", "Armed")
             self.persist_armed(True)
-        self._refresh(now)
+        self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
 
     def disarm(self, now: float) -> str:
@@ -256,7 +271,7 @@ class Controller:
         self.persist_armed(False)
         if was_armed:
             self.emit("INFO", "Disarmed")
-        self._refresh(now)
+        self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
 
     def set_mode(self, custom_mode: int, now: float) -> str:

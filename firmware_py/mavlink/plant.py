@@ -1,0 +1,91 @@
+"""The plant link's protocol: navigation and battery input from the vehicle's system
+(converted to SI), HIL_ACTUATOR_CONTROLS out (checked and clamped right before encoding)."""
+
+from __future__ import annotations
+
+from firmware_py.inputs import UNEXPECTED_SYSTEM, Attitude, Battery, LocalPosition, Odometry
+from firmware_py.mavlink.dialect import mavlink
+from firmware_py.mavlink.identity import COMPONENT_ID, mode_flags, send_heartbeat
+from firmware_py.mavlink.link import UdpLink
+from firmware_py.mavlink.units import (
+    attitude_si, battery_report_si, local_position_si, odometry_si, thrust_fraction, to_usec,
+)
+from firmware_py.modes import DRIVING_MODES
+
+#: The conversion of each input message to its one SI input (firmware_py.inputs).
+PLANT_INPUTS = {
+    mavlink.MAVLINK_MSG_ID_ODOMETRY: odometry_si,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_si,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: attitude_si,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: battery_report_si,
+}
+#: Messages the plant link acts on (the inputs and the vehicle's HEARTBEAT); every other
+#: message id is skipped before it is decoded.
+PLANT_MESSAGES = frozenset(PLANT_INPUTS) | {mavlink.MAVLINK_MSG_ID_HEARTBEAT}
+
+
+class Plant:
+    """Plant side: navigation/battery in, HIL_ACTUATOR_CONTROLS out."""
+
+    def __init__(self, link: UdpLink, core, vehicle_sysid: int) -> None:
+        self.link = link
+        self.core = core
+        self.sysid = vehicle_sysid
+        self._controls = [0.0] * 16
+        self.odometry_time_usec = 0  # time_usec of the last accepted ODOMETRY
+
+    def accept(self, msg, addr) -> bool:
+        """Plant input only from the vehicle's system (not from our own component). With
+        FTC_SIGN_PLANT = 1 nothing unsigned gets this far (UdpLink.decode): then only a
+        signed message can move the thruster commands' address."""
+        header = msg._header
+        if header.srcSystem != self.sysid or header.srcComponent == COMPONENT_ID:
+            self.core.drop(UNEXPECTED_SYSTEM)
+            return False
+        self.link.learn_peer(addr)
+        return True
+
+    def on_message(self, msg, addr) -> Odometry | LocalPosition | Attitude | Battery | None:
+        """The SI input of one message, if it is accepted (None for a HEARTBEAT, which only
+        teaches the peer address, and for what is not accepted)."""
+        msg_id = msg._header.msgId
+        to_si = PLANT_INPUTS.get(msg_id)
+        if to_si is None:
+            if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+                self.accept(msg, addr)
+            return None
+        if not self.accept(msg, addr):
+            return None
+        if msg_id == mavlink.MAVLINK_MSG_ID_ODOMETRY:
+            self.odometry_time_usec = msg.time_usec  # echoed by the lockstep reply
+        return to_si(msg)
+
+    def send_heartbeat(self) -> None:
+        core = self.core
+        send_heartbeat(self.link.mav, core.modes.mode, core.modes.armed, core.system_status)
+
+    def send_controls(self, out, armed: bool, now: float, params) -> None:
+        """The real-time command of a step at ``now`` (s, controller clock)."""
+        self._send_controls(out, armed, to_usec(now), 0, params)
+
+    def reply(self, out, armed: bool, params) -> None:
+        """Lockstep: the one reply to the last accepted ODOMETRY (its time_usec echoed as it came)."""
+        self._send_controls(out, armed, self.odometry_time_usec, mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP,
+                            params)
+
+    def _send_controls(self, out, armed: bool, time_usec: int, flags: int, params) -> None:
+        lower, upper = params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]
+        if not armed or out.mode not in DRIVING_MODES:  # 0 in every other mode, whatever out says
+            lower = upper = 0.0
+        controls = self._controls
+        # Only the working thruster may be non-zero: starboard failed -> port (channel 0).
+        working = params.enum("FTC_FAIL_SIDE").working_channel
+        command = out.a_port if working == 0 else out.a_stbd
+        controls[working], controls[1 - working] = thrust_fraction(command, lower, upper), 0.0
+        self.link.mav.send(mavlink.MAVLink_hil_actuator_controls_message(time_usec, controls, mode_flags(armed),
+                                                                         flags))
+
+    def send_zero(self, now: float) -> None:
+        """The final command at ``now`` (s): all zero, disarmed flags, not a lockstep reply."""
+        self.link.mav.send(mavlink.MAVLink_hil_actuator_controls_message(
+            to_usec(now), [0.0] * 16, mode_flags(False), 0))
