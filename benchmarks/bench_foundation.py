@@ -34,7 +34,8 @@ import coeffs  # noqa: E402
 from firmware_py.coefficients import load_table  # noqa: E402
 from firmware_py.law import FourierLaw  # noqa: E402
 from sim_bridge.batch import evaluate_batch, numba_available  # noqa: E402
-from sim_bridge.evaluator import Scenario, simulate  # noqa: E402
+from sim_bridge.evaluator import simulate  # noqa: E402
+from sim_bridge.plant import Scenario
 from machine import describe  # benchmarks/machine.py
 
 LAW_TARGET_US = 3.0

@@ -178,7 +178,7 @@ def verify(paths: list[str]) -> str:
     import numpy as np
     from firmware_py.coefficients import load_table
     from sim_bridge.batch import evaluate_batch
-    from sim_bridge.evaluator import Scenario
+    from sim_bridge.plant import Scenario
 
     def sample(count, seed):
         u = np.random.Generator(np.random.PCG64(seed)).random((count, 2))
@@ -220,7 +220,7 @@ def grid(paths: list[str], lambdas: list[float], radii: int = 100, headings: int
     import numpy as np
     from firmware_py.coefficients import load_table
     from sim_bridge.batch import evaluate_batch
-    from sim_bridge.evaluator import Scenario
+    from sim_bridge.plant import Scenario
 
     r, p = np.meshgrid(100.0 * np.arange(1, radii + 1) / radii, 2 * np.pi * np.arange(headings) / headings)
     x0 = np.zeros((r.size, 6))

@@ -44,7 +44,7 @@ import numpy as np
 from firmware_py.law import DEFAULT_COMMAND_LIMITS
 from firmware_py.side import Side
 from sim_bridge.costs import j_tot_std
-from sim_bridge.evaluator import Scenario
+from sim_bridge.plant import Scenario
 from sim_bridge.paper import J_E_REF, J_ISE_REF
 from sim_bridge.medusa import MedusaParams
 

@@ -10,7 +10,7 @@ from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
 from firmware_py.law import FourierLaw, ReferenceLaw
 from firmware_py.side import SIDE_LABELS, Side
-from sim_bridge.evaluator import INTEGRATORS, Scenario
+from sim_bridge.plant import INTEGRATORS, Scenario
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
 
 LAWS = ("fourier", "reference")

@@ -16,7 +16,7 @@ from firmware_py.law import thruster_pair
 from firmware_py.side import Side
 from sim_bridge.costs import standardised
 from sim_bridge.medusa import State
-from sim_bridge.plant import INTEGRATORS, Plant, Sample, Scenario  # noqa: F401 (Scenario: the loop's input)
+from sim_bridge.plant import Plant, Sample, Scenario
 
 
 class Law(Protocol):

@@ -25,7 +25,8 @@ from firmware_py.coefficients import CoefficientFileError, load_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
 from firmware_py.policy import SetPrediction
-from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.evaluator import simulate
+from sim_bridge.plant import Scenario
 from sim_bridge.table_writer import write_table
 
 DISTANCES_M = (25.0, 50.0, 100.0, 150.0)
@@ -51,14 +52,14 @@ def predict_row(theta, lower, upper, arrival_radius_m=3.0, release_radius_m=6.0,
                 raise RuntimeError(f"lambda {lam:g}: does not reach {arrival_radius_m} m from {d} m, "
                                    f"heading {psi:.2f} rad within {horizon:.0f} s")
             i_reach = int(round(run.t_reach_s / dt))
-            powers = [row[9] for row in run.trajectory]
+            powers = [sample.power_w for sample in run.trajectory]
             worst = max(worst, run.t_reach_s)
             homing_energy += sum(powers[:i_reach]) * dt
             homing_time += i_reach * dt
             window = int(WAIT_WINDOW_S / dt)
             wait_power.append(sum(powers[i_reach:i_reach + window]) / window)
             # waiting in hold mode from the state where it arrived
-            arrived = run.trajectory[i_reach][1:7]
+            arrived = run.trajectory[i_reach].state
             hold_run = simulate(law, Scenario(x0=arrived, duration=WAIT_WINDOW_S, dt=dt,
                                               reach_radius=arrival_radius_m),
                                 hold=HoldGate(arrival_radius_m, release_radius_m))

@@ -12,7 +12,8 @@ from firmware_py.coefficients import load_table, parse_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
 from firmware_py.policy import PolicySettings
-from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.evaluator import simulate
+from sim_bridge.plant import Scenario
 from sim_bridge.paper import CHI_0W
 
 TABLE = load_table(PAPER_TABLE)

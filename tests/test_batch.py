@@ -19,7 +19,8 @@ from firmware_py.law import FourierLaw, fourier_series
 from firmware_py.side import Side
 from sim_bridge.batch import (BACKENDS, BatchResult, evaluate_batch, law_polynomials, numba_available,
                               plant_constants)
-from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.evaluator import simulate
+from sim_bridge.plant import Scenario
 from sim_bridge.paper import CHI_0W, NAMED_INITIAL_CONDITIONS
 from sim_bridge.costs import standardised
 from sim_bridge.medusa import DEFAULT_PARAMS, mirror_state

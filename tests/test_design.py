@@ -21,7 +21,8 @@ from firmware_py.side import Side
 from sim_bridge import design as D
 from sim_bridge.design import loop as design_loop
 from sim_bridge.design.executors import DaskExecutor, LocalExecutor, chunk_bounds, make_executor
-from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.evaluator import simulate
+from sim_bridge.plant import Scenario
 from sim_bridge.costs import j_tot_std, standardised
 
 pytest.importorskip("cma", reason="homing-design's default optimiser needs cma (extras 'design' and 'test')")

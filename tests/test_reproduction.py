@@ -5,7 +5,8 @@ import pytest
 from coeffs import PAPER_TABLE
 from firmware_py.coefficients import load_table
 from firmware_py.law import FourierLaw, ReferenceLaw
-from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.evaluator import simulate
+from sim_bridge.plant import Scenario
 from sim_bridge.paper import CHI_0W
 
 TABLE = load_table(PAPER_TABLE)

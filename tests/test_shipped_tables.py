@@ -14,7 +14,8 @@ from firmware_py.law import FourierLaw
 from firmware_py.side import Side
 from sim_bridge.batch import evaluate_batch
 from sim_bridge.design import monte_carlo_sample, validation_round_seed
-from sim_bridge.evaluator import Scenario, simulate
+from sim_bridge.evaluator import simulate
+from sim_bridge.plant import Scenario
 
 TABLES = sorted(coeffs.DIRECTORY.glob("*.yaml"))
 DESIGNED = [p for p in TABLES if p.name.startswith("designed_")]

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim_bridge.batch import evaluate_batch, numba_available
-from sim_bridge.evaluator import Scenario
+from sim_bridge.plant import Scenario
 
 EXECUTORS = ("local", "dask")
 

@@ -12,7 +12,7 @@ import numpy as np
 from firmware_py.law import ReferenceLaw
 from sim_bridge.costs import j_tot_std
 from sim_bridge.design.executors import CostArrays, Executor
-from sim_bridge.evaluator import Scenario
+from sim_bridge.plant import Scenario
 
 
 def monte_carlo_sample(count: int, seed: int, radius: float = 100.0, target: Sequence[float] = (0.0, 0.0),

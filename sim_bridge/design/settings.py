@@ -10,7 +10,7 @@ import numpy as np
 from firmware_py.side import Side
 from sim_bridge.design.optimisers import OPTIMISERS
 from sim_bridge.design.problem import feasibility_failures, monte_carlo_sample, validation_round_seed
-from sim_bridge.evaluator import Scenario
+from sim_bridge.plant import Scenario
 from sim_bridge.paper import CHI_0W
 
 STARTS = ("reference", "zero")
