@@ -32,6 +32,8 @@ class FaultSchedule:
 
     def before_step(self, t_s: float) -> None:
         """Inject what is due at ``t_s``."""
+        if self.kill_at_s is None and self.gcs_loss_at_s is None:
+            return  # nothing scheduled (the lockstep's hot path)
         controller, gcs = self.controller, self.gcs
         if self.kill_at_s is not None:
             if self.killed_at_s is None and t_s >= self.kill_at_s:

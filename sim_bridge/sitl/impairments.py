@@ -75,10 +75,14 @@ class LinkImpairments:
         self.loss_up, self.loss_down = Loss(loss_up, seed, "up"), Loss(loss_down, seed, "down")
         self.delay_steps = delay_steps
         self.uplink, self.downlink = DelayLine(delay_steps), DelayLine(delay_steps)
+        #: Nothing to degrade: the navigation goes out as it is (the lockstep's hot path).
+        self.transparent = not (nav_noise_m or nav_dropout or loss_up or loss_down or delay_steps)
 
     def navigation(self, step: int, t_us: int, t_s: float, state) -> tuple[int, tuple] | None:
         """(time_usec, measured state) of the navigation sample that reaches the
         controller at this step; None when nothing does (dropout, loss)."""
+        if self.transparent:
+            return t_us, state
         measurement = self.sensor.measure(t_s, state)
         sample = None if measurement is None else (t_us, measurement)
         if self.delay_steps:
