@@ -35,6 +35,7 @@ from firmware_py.coefficients import load_table  # noqa: E402
 from firmware_py.law import FourierLaw  # noqa: E402
 from sim_bridge.batch import evaluate_batch, numba_available  # noqa: E402
 from sim_bridge.evaluator import simulate  # noqa: E402
+from sim_bridge.vehicle import load_vehicle  # noqa: E402
 from sim_bridge.plant import Scenario
 from machine import describe  # benchmarks/machine.py
 
@@ -91,12 +92,13 @@ def batch_inputs(count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return x0, thetas[np.arange(count) % len(thetas)]
 
 
-def bench_batch(backend: str, count: int, duration: float, repeats: int) -> dict:
+def bench_batch(backend: str, count: int, duration: float, repeats: int, vehicle=None) -> dict:
     """Median ns per trajectory-step (steps = duration / dt) and a scalar spot check."""
-    scenario = Scenario(duration=duration)
+    vehicle = vehicle or load_vehicle("paper")
+    scenario = Scenario.for_vehicle(vehicle, duration=duration)
     x0, theta = batch_inputs(count)
     start = time.perf_counter()
-    evaluate_batch(x0[:4], theta[:4], Scenario(duration=1.0), backend=backend)  # compile / warm up
+    evaluate_batch(x0[:4], theta[:4], Scenario.for_vehicle(vehicle, duration=1.0), backend=backend)  # warm up
     warm_up = time.perf_counter() - start
     times, result = [], None
     for _ in range(repeats):
@@ -106,7 +108,7 @@ def bench_batch(backend: str, count: int, duration: float, repeats: int) -> dict
     steps = count * scenario.steps
     worst = 0.0
     for k in range(min(3, count)):  # the numbers must be right, not just fast
-        ref = simulate(FourierLaw(tuple(theta[k])), Scenario(x0=tuple(x0[k]), duration=duration))
+        ref = simulate(FourierLaw(tuple(theta[k])), Scenario.for_vehicle(vehicle, x0=tuple(x0[k]), duration=duration))
         worst = max(worst, abs(result.j_ise[k] / ref.j_ise - 1.0), abs(result.j_e[k] / ref.j_e - 1.0))
         if (ref.t_reach_s is None) != bool(np.isnan(result.t_reach_s[k])) or (
                 ref.t_reach_s is not None and ref.t_reach_s != result.t_reach_s[k]):
@@ -124,6 +126,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, help="batch mission length in s (default 1600; quick 200)")
     parser.add_argument("--repeats", type=int, help="repeats per measurement (default 5 / 3 for the batch)")
     parser.add_argument("--backends", default="numpy,numba", help="comma-separated batch backends")
+    parser.add_argument("--vehicle", default="paper",
+                        help="the batch's vehicle (default paper; dsor has the thruster dynamics on)")
     parser.add_argument("--json", type=Path, help="also write the results to this file")
     args = parser.parse_args(argv)
 
@@ -145,9 +149,10 @@ def main(argv: list[str] | None = None) -> int:
         if backend == "numba" and not numba_available():
             rows.append(("evaluate_batch, numba", "not installed", f"≤ {BATCH_TARGET_NS:g} ns", None))
             continue
-        result = bench_batch(backend, count, duration, batch_repeats)
+        result = bench_batch(backend, count, duration, batch_repeats, load_vehicle(args.vehicle))
         batches.append(result)
-        rows.append((f"evaluate_batch, {backend}, {count:,} × {result['steps']:,} steps (with power)",
+        rows.append((f"evaluate_batch, {backend}, {count:,} × {result['steps']:,} steps (with power"
+                     + ("" if args.vehicle == "paper" else f", vehicle {args.vehicle}") + ")",
                      f"{result['ns_per_trajectory_step']:.1f} ns/trajectory-step "
                      f"({result['median_wall_s']:.2f} s; warm-up {result['warm_up_s']:.2f} s)",
                      f"≤ {BATCH_TARGET_NS:g} ns", result["ns_per_trajectory_step"] <= BATCH_TARGET_NS))

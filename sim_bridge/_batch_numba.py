@@ -36,9 +36,33 @@ def _derivatives_trig(cos_psi, sin_psi, u, v, r, force, c):
     return dx, dy, r, du, dv, dr
 
 
+@njit(cache=True, error_model="numpy")
+def _thruster_step(command, queue, head, reference, speed, delay_steps, dead_zone, max_change, decay, mean_gain, lag):
+    """sim_bridge.actuator.Thruster.step for one trajectory: (drive, mean speed, head, reference, speed)."""
+    if delay_steps > 0:
+        drive = queue[head]
+        queue[head] = command
+        head = (head + 1) % delay_steps
+    else:
+        drive = command
+    if -dead_zone < drive < dead_zone:
+        drive = 0.0
+    if max_change != math.inf:
+        change = drive - reference
+        if change > max_change:
+            drive = reference + max_change
+        elif change < -max_change:
+            drive = reference - max_change
+        reference = drive
+    if not lag:
+        return drive, drive, head, reference, speed
+    start = speed - drive
+    return drive, drive + start * mean_gain, head, reference, drive + start * decay
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, substeps,
-            ise_sum, power_sum, reach_step):
+            ise_sum, power_sum, reach_step, thrusters, delay_steps, dead_zone, max_change, decay, mean_gain, lag):
     count = states.shape[0]
     order = poly_cos.shape[1] - 1
     row_step = 0 if poly_cos.shape[0] == 1 else 1  # one shared law, or one per trajectory
@@ -52,6 +76,10 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
         ise = 0.0
         energy = 0.0
         first_reach = -1
+        queue = np.zeros(max(delay_steps, 1))  # the working thruster's last commands (sim_bridge.actuator)
+        head = 0
+        reference = 0.0
+        spin = 0.0  # the propeller's speed at the start of the step
         for i in range(n_steps + 1):
             dx = x - c.x_r
             dy = y - c.y_r
@@ -83,23 +111,28 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
                 command = 0.0
             else:
                 command = max(min(command, upper), lower)
+            propeller = command  # the ideal thruster: the propeller is the command
+            drive = command
+            if thrusters:  # the propeller over the first integration step
+                drive, propeller, head, reference, spin = _thruster_step(
+                    command, queue, head, reference, spin, delay_steps, dead_zone, max_change, decay, mean_gain, lag)
 
-            if command != 0.0:  # exactly 0: driver off, 0 W
+            if drive != 0.0:  # exactly 0: driver off, 0 W
                 adv = r * c.advance_yaw_gain + u
-                blade = command * c.blade_speed_per_command
+                blade = propeller * c.blade_speed_per_command
                 adv2 = adv * adv
                 blade2 = blade * blade
                 speed = math.sqrt(adv2 + blade2)
                 torque = ((adv * c.torque_p3 + blade * c.torque_p2q) * adv2
                           + (adv * c.torque_pq2 + blade * c.torque_q3) * blade2) / speed
-                amps = command * c.current_per_command + torque
-                power = (amps * c.R_a + command * c.emf_per_command) * amps
+                amps = propeller * c.current_per_command + torque
+                power = (amps * c.R_a + propeller * c.emf_per_command) * amps
                 if power > 0.0:  # no regeneration
                     energy += power
 
             if i == n_steps:
                 break
-            force = abs(command) * c.thrust_gain * command
+            force = abs(propeller) * c.thrust_gain * propeller
             if not use_rk4:
                 d = _derivatives_trig(cos_psi, sin_psi, u, v, r, force, c)
                 x = x + d[0] * dt
@@ -109,7 +142,12 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
                 v = v + d[4] * dt
                 r = r + d[5] * dt
             else:
-                for _ in range(substeps):
+                for sub in range(substeps):
+                    if thrusters and sub > 0:  # the propeller moves on at every substep
+                        drive, propeller, head, reference, spin = _thruster_step(
+                            command, queue, head, reference, spin, delay_steps, dead_zone, max_change, decay,
+                            mean_gain, lag)
+                        force = abs(propeller) * c.thrust_gain * propeller
                     k1 = _derivatives(psi, u, v, r, force, c)
                     k2 = _derivatives(psi + k1[2] * half_h, u + k1[3] * half_h, v + k1[4] * half_h,
                                       r + k1[5] * half_h, force, c)
@@ -131,9 +169,14 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
 
 def run(states: np.ndarray, poly_cos: np.ndarray, poly_sin: np.ndarray, constants, n_steps: int,
         lower: float, upper: float, use_rk4: bool, substeps: int,
-        ise_sum: np.ndarray, power_sum: np.ndarray, reach_step: np.ndarray) -> None:
-    """Integrate states (M, 6) in place; fill sum d^2, sum P and the first reach step."""
+        ise_sum: np.ndarray, power_sum: np.ndarray, reach_step: np.ndarray, actuator=None) -> None:
+    """Integrate states (M, 6) in place; fill sum d^2, sum P and the first reach step.
+    ``actuator``: sim_bridge.actuator.ActuatorConstants at the integration step, or None (ideal)."""
     if poly_sin.shape[1] == 0:  # N = 0: give numba a non-empty array to index
         poly_sin = np.zeros((poly_sin.shape[0], 1))
+    a = actuator
     _kernel(states, poly_cos, poly_sin, constants, int(n_steps), float(lower), float(upper),
-            bool(use_rk4), int(substeps), ise_sum, power_sum, reach_step)
+            bool(use_rk4), int(substeps), ise_sum, power_sum, reach_step, a is not None,
+            0 if a is None else int(a.delay_steps), 0.0 if a is None else float(a.dead_zone),
+            math.inf if a is None else float(a.max_change), 0.0 if a is None else float(a.decay),
+            0.0 if a is None else float(a.mean_gain), False if a is None else bool(a.lag))

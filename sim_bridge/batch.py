@@ -43,6 +43,7 @@ import numpy as np
 
 from firmware_py.law import DEFAULT_COMMAND_LIMITS
 from firmware_py.side import Side
+from sim_bridge.actuator import ActuatorConstants, actuator_constants
 from sim_bridge.costs import j_tot_std
 from sim_bridge.plant import Scenario
 from sim_bridge.paper import J_E_REF, J_ISE_REF
@@ -252,10 +253,13 @@ def evaluate_batch(
     reach_step = np.full(count, -1, dtype=np.int64)
     n_steps = scenario.steps
     use_rk4 = scenario.integrator == "rk4"
+    # The thrusters' dynamics at the integration step (None: the paper's ideal thruster).
+    actuator = None if scenario.actuator.ideal else \
+        actuator_constants(scenario.actuator, scenario.dt / (scenario.substeps if use_rk4 else 1))
     if backend == "numba":
         from sim_bridge import _batch_numba
         _batch_numba.run(states, poly_cos, poly_sin, constants, n_steps, lower, upper,
-                         use_rk4, scenario.substeps, ise_sum, power_sum, reach_step)
+                         use_rk4, scenario.substeps, ise_sum, power_sum, reach_step, actuator)
     elif count:
         shared = poly_cos.shape[0] == 1 and count > 1
         # Equal chunks of at most chunk_size (a short last chunk pays the per-call overhead).
@@ -266,7 +270,7 @@ def evaluate_batch(
             with np.errstate(divide="ignore", invalid="ignore"):  # once: it costs ~1 us per entry
                 _run_chunk_numpy(states[start:stop], poly_cos[rows], poly_sin[rows], constants, n_steps,
                                  lower, upper, use_rk4, scenario.substeps,
-                                 ise_sum[start:stop], power_sum[start:stop], reach_step[start:stop])
+                                 ise_sum[start:stop], power_sum[start:stop], reach_step[start:stop], actuator)
 
     dt = constants.dt
     # The hotel load is drawn at every one of the n + 1 samples.
@@ -304,7 +308,8 @@ def _prepare(x0, theta, failed_side: Side) -> tuple[np.ndarray, np.ndarray, np.n
 
 
 def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int, lower: float, upper: float,
-                     use_rk4: bool, substeps: int, ise_sum, power_sum, reach_step) -> None:
+                     use_rk4: bool, substeps: int, ise_sum, power_sum, reach_step,
+                     act: ActuatorConstants | None = None) -> None:
     """Integrate one chunk in place (states (m, 6) is overwritten with the final
     states) and accumulate sum_i d_i^2, sum_i P_i and the first reach step.
 
@@ -324,6 +329,10 @@ def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int
     state = np.ascontiguousarray(states.T)  # (6, m): rows x, y, psi, u, v, r
     deriv = np.empty_like(state)
     dx, dy, d2, dist, cos_psi, sin_psi, cos_alpha, sin_alpha, command, force, t1, t2, t3 = np.empty((13, m))
+    thrusters = None if act is None else _ThrusterArrays(act, m)
+    power_command = thrust_command = command  # the ideal thruster: the propeller is the command
+    if thrusters is not None:
+        power_command, thrust_command = np.empty((2, m))
     adv, blade, adv2, blade2, amps, power = np.empty((6, m))
     unreached = np.ones(m, dtype=bool)
     hit = np.empty(m, dtype=bool)
@@ -385,11 +394,13 @@ def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int
         np.maximum(command, lower, out=command)  # both propagate NaN...
         if np.isnan(command.min()):  # ...and saturate() turns NaN into 0 (thruster off)
             command[np.isnan(command)] = 0.0
+        if thrusters is not None:  # the propeller over the first integration step (sim_bridge.actuator)
+            thrusters.step(command, power_command, thrust_command)
 
         # Working thruster's electrical power (W), eqs. (27)-(34).
         mul(r, c.advance_yaw_gain, out=adv)
         add(adv, u, out=adv)  # p = u - l_y r (port) or u + l_y r (starboard)
-        mul(command, c.blade_speed_per_command, out=blade)  # q
+        mul(power_command, c.blade_speed_per_command, out=blade)  # q
         mul(adv, adv, out=adv2)
         mul(blade, blade, out=blade2)
         add(adv2, blade2, out=t3)
@@ -404,30 +415,83 @@ def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int
         mul(t2, blade2, out=t2)  # q^2 (k1 p + k0 q)
         add(t1, t2, out=t1)
         div(t1, t3, out=t1)  # torque / K_t (A); 0/0 only where the command is 0 (patched)
-        mul(command, c.current_per_command, out=amps)
+        mul(power_command, c.current_per_command, out=amps)
         add(amps, t1, out=amps)  # I
         mul(amps, c.R_a, out=power)
-        mul(command, c.emf_per_command, out=t2)
+        mul(power_command, c.emf_per_command, out=t2)
         add(power, t2, out=power)
         mul(power, amps, out=power)  # I (R_a I + K_e n)
         np.fmax(power, 0.0, out=power)  # no regeneration (and NaN -> 0, as `power > 0` does)
-        if not command.all():  # command exactly 0: driver off, 0 W
-            power[command == 0.0] = 0.0
+        if not power_command.all():  # command exactly 0: driver off, 0 W
+            power[power_command == 0.0] = 0.0
         add(power_sum, power, out=power_sum)
 
         if i == n_steps:
             break
         # Thrust F = K |a| a, eqs. (6)-(7), held over the control period.
-        np.abs(command, out=force)
-        mul(force, c.thrust_gain, out=force)
-        mul(force, command, out=force)
-        if use_rk4:
+        _thrust(thrust_command, c.thrust_gain, force)
+        if use_rk4 and thrusters is not None:  # the propeller moves on at every substep
+            for k in range(substeps):
+                if k:
+                    thrusters.step(command, power_command, thrust_command)
+                    _thrust(thrust_command, c.thrust_gain, force)
+                _rk4_numpy(state, force, c, h, 1, k1, k2, k3, k4, stage, cos_psi, sin_psi, t1)
+        elif use_rk4:
             _rk4_numpy(state, force, c, h, substeps, k1, k2, k3, k4, stage, cos_psi, sin_psi, t1)
         else:
             _derivatives_numpy(state, force, c, deriv, cos_psi, sin_psi, t1)
             mul(deriv, c.dt, out=deriv)
             add(state, deriv, out=state)
     states[...] = state.T
+
+
+def _thrust(speed, gain: float, out) -> None:
+    """F = K |a| a (N), eqs. (6)-(7), of the propeller's speed a."""
+    np.abs(speed, out=out)
+    np.multiply(out, gain, out=out)
+    np.multiply(out, speed, out=out)
+
+
+class _ThrusterArrays:
+    """sim_bridge.actuator.Thruster for m trajectories at once (the working thruster; all step together)."""
+
+    def __init__(self, act: ActuatorConstants, m: int):
+        self.c = act
+        self.queue = np.zeros((act.delay_steps, m))  # the last delay_steps commands, oldest at self.head
+        self.head = 0
+        self.reference = np.zeros(m)  # after the rate limit
+        self.speed = np.zeros(m)  # the propeller's, at the start of the step
+        self.drive = np.empty(m)
+        self.scratch = np.empty(m)
+
+    def step(self, command, power_out, mean_out) -> None:
+        """One integration step for ``command`` (not changed): mean_out, the propeller's mean speed
+        over the step (it drives the thrust); power_out, the same where the driver is on, else 0."""
+        c, drive = self.c, self.drive
+        if c.delay_steps:
+            np.copyto(drive, self.queue[self.head])
+            self.queue[self.head] = command
+            self.head = (self.head + 1) % c.delay_steps
+        else:
+            np.copyto(drive, command)
+        if c.dead_zone > 0.0:
+            drive[np.abs(drive) < c.dead_zone] = 0.0
+        if c.max_change != math.inf:
+            change = np.subtract(drive, self.reference, out=self.scratch)
+            up, down = change > c.max_change, change < -c.max_change
+            drive[up] = self.reference[up] + c.max_change
+            drive[down] = self.reference[down] - c.max_change
+            np.copyto(self.reference, drive)
+        if c.lag:
+            start = np.subtract(self.speed, drive, out=self.scratch)  # s_k - c
+            np.multiply(start, c.mean_gain, out=mean_out)
+            np.add(drive, mean_out, out=mean_out)
+            np.multiply(start, c.decay, out=self.speed)
+            np.add(drive, self.speed, out=self.speed)
+        else:
+            np.copyto(mean_out, drive)
+        np.copyto(power_out, mean_out)
+        power_out[drive == 0.0] = 0.0
 
 
 def _patch_zero_distance(psi, dx, dy, d2, cos_alpha, sin_alpha) -> None:

@@ -12,6 +12,7 @@ from firmware_py.law import FourierLaw, ReferenceLaw
 from firmware_py.side import SIDE_LABELS, Side
 from sim_bridge.plant import INTEGRATORS, Scenario
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
+from sim_bridge.vehicle import DEFAULT_VEHICLE, load_vehicle, packaged_vehicles
 
 LAWS = ("fourier", "reference")
 
@@ -143,12 +144,17 @@ def add_plant_arguments(parser: argparse.ArgumentParser, reach_radius: bool = Tr
                             help="radius in m for the time to reach (default: 1.5)")
     parser.add_argument("--integrator", choices=INTEGRATORS, default="euler",
                         help="euler (the paper's scheme) or rk4 (4 substeps) (default: euler)")
+    parser.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME|FILE",
+                        help=f"vehicle file, or a packaged vehicle: {', '.join(packaged_vehicles())} "
+                             f"(default: {DEFAULT_VEHICLE}, the paper's Table 2 with ideal thrusters)")
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
-    return Scenario(x0=tuple(args.x0), target=args.target, duration=args.duration, dt=args.dt,
-                    current=args.current, failed_side=args.failed_side, reach_radius=args.reach_radius,
-                    integrator=args.integrator)
+    """The scenario of the command line; VehicleFileError / ValueError (one line) if it is not valid."""
+    return Scenario.for_vehicle(load_vehicle(args.vehicle), x0=tuple(args.x0), target=args.target,
+                                duration=args.duration, dt=args.dt, current=args.current,
+                                failed_side=args.failed_side, reach_radius=args.reach_radius,
+                                integrator=args.integrator)
 
 
 def law_from_args(args: argparse.Namespace):

@@ -33,7 +33,8 @@ def result_record(costs: dict, scenario, law_name: str, lam) -> dict:
         "scenario": {"x0": list(scenario.x0), "target": list(scenario.target), "duration_s": scenario.duration,
                      "dt_s": scenario.dt, "current_mps": list(scenario.current),
                      "failed_side": scenario.failed_side.label, "reach_radius_m": scenario.reach_radius,
-                     "integrator": scenario.integrator, "battery_energy_j": scenario.battery_energy_j},
+                     "integrator": scenario.integrator, "battery_energy_j": scenario.battery_energy_j,
+                     "vehicle": scenario.vehicle},
     })
     return record
 

@@ -24,6 +24,7 @@ from sim_bridge.plant import Scenario
 from sim_bridge.paper import CHI_0W, NAMED_INITIAL_CONDITIONS
 from sim_bridge.costs import standardised
 from sim_bridge.medusa import DEFAULT_PARAMS, mirror_state
+from sim_bridge.vehicle import ActuatorParams
 
 REL = 1e-9
 TABLE = load_table(coeffs.PAPER_TABLE)
@@ -290,3 +291,26 @@ def test_bad_options_raise():
     with pytest.raises(ValueError, match="Scenario"):
         evaluate_batch(NAMED, THETAS[0], {"duration": 1.0})
     assert BACKENDS == ("auto", "numpy", "numba")
+
+
+DSOR_LIKE = ActuatorParams(lag_pole_rad_s=7.2115, delay_s=0.345, dead_zone=8.6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backend", NUMPY_AND_NUMBA)
+@pytest.mark.parametrize("integrator, side, actuator", [
+    ("euler", Side.STARBOARD, DSOR_LIKE),
+    ("rk4", Side.PORT, DSOR_LIKE),
+    ("euler", Side.PORT, dataclasses.replace(DSOR_LIKE, rate_limit_per_s=40.0)),
+    ("rk4", Side.STARBOARD, dataclasses.replace(DSOR_LIKE, rate_limit_per_s=40.0, delay_s=0.0)),
+])
+def test_thruster_dynamics_equal_the_scalar_plant(backend, integrator, side, actuator):
+    """Every actuator term on (delay, dead zone, lag, rate limit), a current and an offset target:
+    the batch kernels are the scalar plant's copies to 1e-9, including reach times."""
+    scenario = Scenario(duration=700.0, integrator=integrator, failed_side=side, current=(0.012, -0.02),
+                        target=(3.0, -4.0), reach_radius=3.0, actuator=actuator)
+    x0 = random_states(6, seed=11, radius=40.0)
+    theta = THETAS[[0, 9, 18, 4, 12, 7]]
+    batch = evaluate_batch(x0, theta, scenario, backend=backend, chunk_size=4)
+    assert_matches_scalar(batch, scalar_results(x0, theta, scenario))
+    assert not np.isnan(batch.t_reach_s).all()  # some arrive: the comparison covers the reach times too

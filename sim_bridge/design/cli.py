@@ -152,6 +152,7 @@ def settings_from_args(args: argparse.Namespace) -> DesignSettings:
         lambdas=args.lambdas or [0.5], samples=args.samples, seed=args.seed, initial_radius=args.initial_radius,
         order=args.order, lower=args.sat_min, upper=args.sat_max, duration=args.duration, dt=args.dt,
         current=tuple(args.current), failed_side=args.failed_side.label, integrator=args.integrator,
+        vehicle=args.vehicle,
         target=tuple(args.target), arrival_radius=args.arrival_radius, latest_arrival=args.latest_arrival,
         final_radius=args.final_radius, max_coefficient=args.max_coefficient, penalty=args.penalty,
         optimiser=args.optimiser, popsize=args.popsize, sigma0=args.sigma0, start=args.start,

@@ -12,6 +12,7 @@ from sim_bridge.design.optimisers import OPTIMISERS
 from sim_bridge.design.problem import feasibility_failures, monte_carlo_sample, validation_round_seed
 from sim_bridge.plant import Scenario
 from sim_bridge.paper import CHI_0W
+from sim_bridge.vehicle import load_vehicle
 
 STARTS = ("reference", "zero")
 #: Budget settings that may change on --resume; everything else comes from the checkpoint.
@@ -34,6 +35,7 @@ class DesignSettings:
     current: tuple[float, float] = (0.0, 0.0)
     failed_side: str = Side.STARBOARD.label  # a Side's label: the settings are a JSON record
     integrator: str = "euler"
+    vehicle: str = "paper"  # a packaged vehicle's name or a vehicle file (sim_bridge.vehicle)
     target: tuple[float, float] = (0.0, 0.0)
     arrival_radius: float = 3.0
     latest_arrival: float | None = None  # s, None: T_f
@@ -83,16 +85,18 @@ class DesignSettings:
         self.scenario()  # validates the plant options
 
     def scenario(self) -> Scenario:
-        return Scenario(x0=CHI_0W, target=tuple(self.target), duration=self.duration, dt=self.dt,
-                        current=tuple(self.current), failed_side=Side.parse(self.failed_side),
-                        reach_radius=self.arrival_radius, integrator=self.integrator)
+        return Scenario.for_vehicle(load_vehicle(self.vehicle), x0=CHI_0W, target=tuple(self.target),
+                                    duration=self.duration, dt=self.dt, current=tuple(self.current),
+                                    failed_side=Side.parse(self.failed_side), reach_radius=self.arrival_radius,
+                                    integrator=self.integrator)
 
     def scenario_record(self) -> dict:
         return {"failed_side": Side.parse(self.failed_side).label, "dt_s": self.dt, "horizon_s": self.duration,
                 "initial_radius_m": self.initial_radius, "target": list(self.target),
                 "current_mps": list(self.current), "integrator": self.integrator,
                 "arrival_radius_m": self.arrival_radius, "latest_arrival_s": self.latest_arrival,
-                "final_radius_m": self.final_radius, "max_coefficient": self.max_coefficient}
+                "final_radius_m": self.final_radius, "max_coefficient": self.max_coefficient,
+                "vehicle": self.vehicle}
 
     def constraint_text(self) -> str:
         text = f"within {self.arrival_radius:g} m of the point by t = {self.latest_arrival or self.duration:g} s"

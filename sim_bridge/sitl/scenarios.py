@@ -18,6 +18,7 @@ optional; options given on the command line win over the file. Example::
     reach_radius: 1.5                   # m
     lambda: 0.5
     coeffs: ../coeffs/table_b8.yaml     # relative to this file
+    vehicle: dsor                       # a packaged vehicle (paper, dsor) or a vehicle file
     battery_energy: 46000               # J usable at the start
     nav_noise: 0.0                      # m, 1-sigma position noise
     nav_dropout: [600, 20]              # s: start, duration
@@ -41,6 +42,7 @@ from firmware_py.yamlfile import read_yaml
 
 from sim_bridge.cli_common import initial_state, lambda_choice, non_negative, pair, positive, side_option
 from sim_bridge.plant import INTEGRATORS
+from sim_bridge.vehicle import packaged_vehicles
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
 
 SCHEMA = "homing-sitl-scenario/1"
@@ -96,6 +98,7 @@ FIELDS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "law": ("law", choice(("fourier", "reference"))),
     "lambda": ("lam", lambda_choice),
     "coeffs": ("coeffs", str),
+    "vehicle": ("vehicle", str),
     "battery_energy": ("battery_energy", positive),
     "hold_release": ("hold_release", positive),
     "nav_noise": ("nav_noise", non_negative),
@@ -107,6 +110,8 @@ FIELDS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "seed": ("seed", integer),
 }
 TEXT_FIELDS = ("schema", "name", "description")
+#: Settings that name a file (a vehicle may also be a packaged vehicle's name).
+FILE_FIELDS = ("coeffs", "vehicle")
 
 
 @dataclass(frozen=True)
@@ -162,8 +167,9 @@ def parse_scenario(document: Any, path: str = "<memory>") -> ScenarioSpec:
             value = convert(text)
         except argparse.ArgumentTypeError as error:
             raise ScenarioFileError(f"{path}: {key}: {error}") from None
-        if key == "coeffs" and path not in ("<memory>",):
-            value = str((Path(path).parent / value).resolve()) if not Path(value).is_absolute() else value
+        if key in FILE_FIELDS and path != "<memory>" and not Path(value).is_absolute() \
+                and (key == "coeffs" or value not in packaged_vehicles()):
+            value = str((Path(path).parent / value).resolve())  # a file named relative to the scenario file
         values[dest] = value
     name = document.get("name", Path(path).stem if path != "<memory>" else "scenario")
     if not isinstance(name, str) or not name.strip():
