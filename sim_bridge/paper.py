@@ -35,3 +35,11 @@ TABLE_3 = {0.05: (0.741, 0.908, 0.750), 0.20: (0.743, 0.891, 0.772), 0.35: (0.74
 #: Table 4, "Proposed" rows: lambda -> (time to reach in min, J_ISE as printed in m^2 s, J_E in J).
 #: The printed J_ISE is ten times eq. (20) (REPRODUCTION.md §3).
 TABLE_4 = {0.05: (18.48, 3.7879e7, 4.8772e4), 0.50: (18.58, 3.8534e7, 4.6202e4), 0.95: (21.33, 4.4293e7, 4.4303e4)}
+
+#: Table 6 (DSOR-ISR's simulator, Section 4.4.1): start -> law -> (time to reach in min, energy in J).
+#: Laws: "reference" (35)-(36) and the Fourier law with Table B.8's rows for lambda 0.05, 0.50, 0.95.
+TABLE_6 = {
+    "A": {"reference": (17.87, 5.1327e4), 0.05: (14.57, 4.8558e4), 0.50: (14.60, 4.5299e4), 0.95: (17.87, 4.3858e4)},
+    "B": {"reference": (16.10, 5.0728e4), 0.05: (12.97, 4.8443e4), 0.50: (13.05, 4.4990e4), 0.95: (15.83, 4.3687e4)},
+    "C": {"reference": (15.70, 5.0653e4), 0.05: (12.42, 4.8194e4), 0.50: (12.73, 4.4981e4), 0.95: (15.62, 4.3548e4)},
+}
