@@ -232,6 +232,8 @@ def evaluate_batch(
     scenario = Scenario() if scenario is None else scenario
     if not isinstance(scenario, Scenario):
         raise ValueError(f"scenario must be a sim_bridge.evaluator.Scenario, got {type(scenario).__name__}")
+    if scenario.current_variation is not None:
+        raise ValueError("the batch evaluator takes a constant current; a varying one runs in sim_bridge.plant")
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:

@@ -11,6 +11,7 @@ from firmware_py.coefficients import CoefficientFileError, default_table_path, l
 from firmware_py.law import FourierLaw, ReferenceLaw
 from firmware_py.side import SIDE_LABELS, Side
 from sim_bridge.plant import INTEGRATORS, Scenario
+from sim_bridge.current import CurrentVariation
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
 from sim_bridge.vehicle import DEFAULT_VEHICLE, load_vehicle, packaged_vehicles
 
@@ -101,6 +102,18 @@ def side_option(text: str) -> Side:
         raise argparse.ArgumentTypeError(str(error)) from None
 
 
+def current_variation(text: str) -> CurrentVariation:
+    """SIGMA_MPS,SIGMA_DEG,TAU_S[,SEED] of a Gauss-Markov current."""
+    values = _floats(text, (3, 4))
+    seed = values[3] if len(values) == 4 else 0.0
+    if seed != int(seed):
+        raise argparse.ArgumentTypeError(f"the seed must be an integer, got {text!r}")
+    try:
+        return CurrentVariation(values[0], math.radians(values[1]), values[2], int(seed))
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
 def lambda_choice(text: str) -> float | str:
     """A lambda of the table, or 'auto'."""
     if text.strip().lower() == "auto":
@@ -123,6 +136,11 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, x0_required: bool = 
                         default=None if x0_required else NAMED_INITIAL_CONDITIONS["chi0w"],
                         help=f"initial state X,Y,PSI[,U,V,R] in m, rad, m/s, rad/s, or one of: {names}")
     add_plant_arguments(parser)
+    parser.add_argument("--current-variation", type=current_variation, default=None,
+                        metavar="SIGMA_MPS,SIGMA_DEG,TAU_S[,SEED]",
+                        help="slow random variation of the current about --current: Gauss-Markov magnitude "
+                             "(sigma in m/s) and direction (sigma in deg), correlation time in s, seed (default 0); "
+                             "default: constant")
 
 
 def add_plant_arguments(parser: argparse.ArgumentParser, reach_radius: bool = True) -> None:
@@ -153,6 +171,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """The scenario of the command line; VehicleFileError / ValueError (one line) if it is not valid."""
     return Scenario.for_vehicle(load_vehicle(args.vehicle), x0=tuple(args.x0), target=args.target,
                                 duration=args.duration, dt=args.dt, current=args.current,
+                                current_variation=getattr(args, "current_variation", None),
                                 failed_side=args.failed_side, reach_radius=args.reach_radius,
                                 integrator=args.integrator)
 

@@ -34,7 +34,9 @@ def result_record(costs: dict, scenario, law_name: str, lam) -> dict:
                      "dt_s": scenario.dt, "current_mps": list(scenario.current),
                      "failed_side": scenario.failed_side.label, "reach_radius_m": scenario.reach_radius,
                      "integrator": scenario.integrator, "battery_energy_j": scenario.battery_energy_j,
-                     "vehicle": scenario.vehicle},
+                     "vehicle": scenario.vehicle,
+                     "current_variation": None if scenario.current_variation is None else
+                     dataclasses.asdict(scenario.current_variation)},
     })
     return record
 

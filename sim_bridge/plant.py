@@ -28,6 +28,7 @@ from sim_bridge import medusa
 from sim_bridge.actuator import Thruster
 from sim_bridge.battery import Battery, BatteryParams
 from sim_bridge.costs import CostSums
+from sim_bridge.current import CurrentModel, CurrentVariation
 from sim_bridge.medusa import State
 from sim_bridge.paper import CHI_0W
 from sim_bridge.vehicle import PAPER, ActuatorParams, MedusaParams, Vehicle
@@ -43,7 +44,8 @@ class Scenario:
     target: tuple[float, float] = (0.0, 0.0)  # m, local NED
     duration: float = 1600.0  # s, T_f
     dt: float = 0.1  # s, control and cost sampling period
-    current: tuple[float, float] = (0.0, 0.0)  # m/s, inertial (north, east)
+    current: tuple[float, float] = (0.0, 0.0)  # m/s, inertial (north, east): constant, or the mean
+    current_variation: CurrentVariation | None = None  # slow Gauss-Markov variation about it (None: constant)
     failed_side: Side = Side.STARBOARD
     reach_radius: float = 1.5  # m
     integrator: str = "euler"
@@ -108,6 +110,8 @@ class Sample(NamedTuple):
     distance_m: float  # to the recovery point
     energy_used_j: float  # battery energy used so far (J_E when there is no battery)
     battery_pct: float  # % of the usable energy left (100 without a battery)
+    current_n_mps: float  # the sea's current over the period, north
+    current_e_mps: float  # and east
 
     @property
     def state(self) -> medusa.State:
@@ -173,7 +177,7 @@ class Plant:
         self.costs = CostSums(scenario.dt, scenario.reach_radius)
         self._failed = scenario.failed_side
         self._params = scenario.params
-        self._current = scenario.current
+        self.current = CurrentModel(scenario.current, scenario.current_variation, scenario.dt)
         self._rk4_substeps = scenario.substeps if scenario.integrator == "rk4" else 0
         h = scenario.dt / max(1, self._rk4_substeps)  # the integration step
         self.thrusters = None if scenario.actuator.ideal else \
@@ -222,6 +226,7 @@ class Plant:
         t_s, t_us = i * self.dt, i * self.dt_us
         state = self.state
         watchdog, battery, thrusters = self.watchdog, self.battery, self.thrusters
+        current = self.current.next()
         cmd_port, cmd_stbd = watchdog.command(t_us)
         if battery is not None and battery.depleted:
             drive_port = drive_stbd = 0.0
@@ -251,17 +256,17 @@ class Plant:
             else:
                 used, left = battery.energy_used_j, 100.0 * battery.remaining_fraction
             sample = Sample(t_s, *state, a_port, a_stbd, p_el, watchdog.a_port if live else 0.0,
-                            watchdog.a_stbd if live else 0.0, math.sqrt(dist2), used, left)
+                            watchdog.a_stbd if live else 0.0, math.sqrt(dist2), used, left, *current)
         if i < self.n:
-            self.state = self._integrate(state, a_port, a_stbd, drive_port, drive_stbd)
+            self.state = self._integrate(state, current, a_port, a_stbd, drive_port, drive_stbd)
         self.index = i + 1
         return sample
 
-    def _integrate(self, state: State, a_port: float, a_stbd: float, drive_port: float,
-                   drive_stbd: float) -> State:
-        """The state one control period on: thrust from the propellers' speeds a_*, the
-        drives held (with thruster dynamics, every integration step moves the propellers on)."""
-        params, current, substeps = self._params, self._current, self._rk4_substeps
+    def _integrate(self, state: State, current: tuple[float, float], a_port: float, a_stbd: float,
+                   drive_port: float, drive_stbd: float) -> State:
+        """The state one control period on in ``current``: thrust from the propellers' speeds a_*,
+        the drives held (with thruster dynamics, every integration step moves the propellers on)."""
+        params, substeps = self._params, self._rk4_substeps
         if not substeps:
             return medusa.step_euler(state, a_port, a_stbd, self.dt, params, current)
         thrusters = self.thrusters

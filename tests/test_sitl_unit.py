@@ -407,7 +407,8 @@ def test_run_folder_csv_and_plot(tmp_path, monkeypatch):
     assert first != second and first.parent == Path("runs") and "chi_0w_x" in first.name
     rows = [runlog.Row(t_s=0.1 * i, x_m=10.0 - 0.01 * i, y_m=0.0, psi_rad=0.0, u_mps=0.1, v_mps=0.0, r_radps=0.0,
                        a_port=30.0, a_stbd=0.0, power_w=40.0, cmd_port=30.0, cmd_stbd=0.0,
-                       distance_m=10.0 - 0.01 * i, energy_used_j=4.0 * i, battery_pct=100.0, reply=1)
+                       distance_m=10.0 - 0.01 * i, energy_used_j=4.0 * i, battery_pct=100.0, current_n_mps=0.0,
+                       current_e_mps=-0.05, reply=1)
             for i in range(50)]
     runlog.write_csv(first / "states.csv", rows)
     back = runlog.read_csv(first / "states.csv")

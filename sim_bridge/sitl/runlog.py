@@ -30,6 +30,7 @@ CSV_COLUMNS = (
     "cmd_port", "cmd_stbd",  # the last command the plant holds (received, not yet timed out)
     "a_port", "a_stbd",  # what the thrusters were driven with (watchdog, failed side, battery applied)
     "power_w", "distance_m", "energy_used_j", "battery_pct",
+    "current_n_mps", "current_e_mps",  # the sea's current (the truth; the controller is never told)
     "reply",  # 1 when this step's lockstep reply (or, in real time, any command) arrived
 )
 

@@ -12,7 +12,8 @@ optional; options given on the command line win over the file. Example::
     target: [0.0, 0.0]                  # m, local NED
     duration: 1600                      # s
     dt: 0.1                             # s
-    current: [0.0, -0.0596]             # m/s, north/east
+    current: [0.0, -0.0596]             # m/s, north/east (constant, or the mean)
+    current_variation: [0.01, 20, 300]  # Gauss-Markov: sigma m/s, sigma deg, tau s[, seed]
     failed_side: starboard              # or port
     integrator: euler                   # or rk4
     reach_radius: 1.5                   # m
@@ -40,7 +41,8 @@ from typing import Any, Callable
 
 from firmware_py.yamlfile import read_yaml
 
-from sim_bridge.cli_common import initial_state, lambda_choice, non_negative, pair, positive, side_option
+from sim_bridge.cli_common import (current_variation, initial_state, lambda_choice, non_negative, pair, positive,
+                                   side_option)
 from sim_bridge.plant import INTEGRATORS
 from sim_bridge.vehicle import packaged_vehicles
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
@@ -92,6 +94,7 @@ FIELDS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "duration": ("duration", positive),
     "dt": ("dt", positive),
     "current": ("current", pair),
+    "current_variation": ("current_variation", current_variation),
     "failed_side": ("failed_side", side_option),
     "integrator": ("integrator", choice(INTEGRATORS)),
     "reach_radius": ("reach_radius", positive),
