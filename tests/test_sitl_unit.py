@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import socket
+import statistics
 import threading
 from pathlib import Path
 
@@ -24,7 +25,8 @@ from sim_bridge.paper import CHI_0W, TABLE_4
 from sim_bridge.sitl.scenarios import (NAMED_SCENARIOS, ScenarioFileError, load_scenario_file, parse_scenario,
                                        resolve_scenario)
 from sim_bridge.sitl.cli import make_run, parse_args
-from sim_bridge.sitl.impairments import DelayLine, Loss, NavSensor
+from sim_bridge.sensors import SensorSpec
+from sim_bridge.sitl.impairments import DelayLine, LinkImpairments, Loss
 from sim_bridge.sitl.report import format_summary, table4_row
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -250,19 +252,24 @@ def test_watchdog_steps_at_dt():
 
 # --- navigation and link impairments ------------------------------------------------
 
-def test_nav_sensor_noise_dropout_and_determinism():
+def test_nav_noise_dropout_and_determinism():
     state = (10.0, -5.0, 1.0, 0.3, 0.0, 0.1)
-    assert NavSensor().measure(3.0, state) == state
-    a, b = NavSensor(0.5, seed=7), NavSensor(0.5, seed=7)
-    samples = [a.measure(0.1 * i, state) for i in range(200)]
-    assert samples == [b.measure(0.1 * i, state) for i in range(200)]
-    assert samples != [NavSensor(0.5, seed=8).measure(0.1 * i, state) for i in range(200)]
+
+    def links(noise=0.0, dropout=None, seed=0):
+        return LinkImpairments(SensorSpec(fix_noise_m=noise), 0.1, dropout, seed=seed)
+
+    assert links().navigation(30, 3_000_000, 3.0, state) == (3_000_000, state)
+    a, b = links(0.5, seed=7), links(0.5, seed=7)
+    samples = [a.navigation(i, i * 100_000, 0.1 * i, state)[1] for i in range(200)]
+    assert samples == [b.navigation(i, i * 100_000, 0.1 * i, state)[1] for i in range(200)]
+    assert samples != [links(0.5, seed=8).navigation(i, i * 100_000, 0.1 * i, state)[1] for i in range(200)]
     dx = [s[0] - 10.0 for s in samples]
     assert abs(sum(dx) / len(dx)) < 0.15 and 0.35 < math.sqrt(sum(d * d for d in dx) / len(dx)) < 0.65
     assert all(s[2:] == state[2:] for s in samples)  # heading and velocities untouched
-    gap = NavSensor(dropout=(10.0, 2.0))
-    assert gap.measure(9.9, state) is not None and gap.measure(10.0, state) is None
-    assert gap.measure(11.9, state) is None and gap.measure(12.0, state) is not None
+    gap = links(dropout=(10.0, 2.0))
+    assert gap.navigation(99, 9_900_000, 9.9, state) is not None and gap.navigation(100, 10_000_000, 10.0, state) is None
+    assert gap.navigation(119, 11_900_000, 11.9, state) is None
+    assert gap.navigation(120, 12_000_000, 12.0, state) is not None
 
 
 def test_loss_is_deterministic_and_about_p():
@@ -436,6 +443,7 @@ class Responder(threading.Thread):
         self.mav = sitl_link.new_mavlink(1, 1)
         self.seen_battery = 0
         self.odometry_times: list[float] = []
+        self.odometry: list = []  # the messages as they came
 
     def run(self):
         while not self.stop:
@@ -450,6 +458,7 @@ class Responder(threading.Thread):
                     continue
                 t = msg.time_usec * 1e-6
                 self.odometry_times.append(t)
+                self.odometry.append(msg)
                 if self.silent[0] is not None and self.silent[0] <= t < self.silent[1]:
                     continue
                 reply = mavlink.MAVLink_hil_actuator_controls_message(
@@ -556,3 +565,34 @@ def test_delay_shifts_commands_by_whole_steps(tmp_path):
     # the first measurement reaches the controller at 0.3 s, its command the plant at 0.6 s
     assert first_thrust == pytest.approx(0.6)
     assert min(t for t in responder.odometry_times if t > 0) == pytest.approx(0.0 + 0.1)
+
+
+def test_the_sensors_as_the_controller_receives_them(tmp_path):
+    """--sensors acoustic, over the real plant link: a fix a second (5 % lost), each 1 s late
+    with 3 m of noise, NaN position between fixes; heading 1 deg off with 0.051 rad of noise;
+    water-relative velocities with 0.01 m/s of noise. Judged against the truth in states.csv."""
+    responder = Responder()
+    responder.start()
+    try:
+        run, _ = make_run(["--plant", f"udpout:127.0.0.1:{responder.port}", "--x0", "60,0,0", "--duration", "600",
+                           "--lambda", "0.05", "--sensors", "acoustic", "--seed", "2", "--reply-timeout", "0.05",
+                           "--run-dir", str(tmp_path / "run"), "--no-plot", "--quiet"], out=None)
+        run.run()
+    finally:
+        responder.stop = True
+        responder.join(2)
+    truth = {round(r["t_s"], 1): r for r in runlog.read_csv(tmp_path / "run" / "states.csv")}
+    mission = [m for m in responder.odometry if m.time_usec > 0]  # t > 0: after the priming messages (t = 0)
+    assert len(mission) == 6000  # one message per step, whether or not a fix arrived
+    fixes = [m for m in mission if math.isfinite(m.x)]
+    assert all(math.isnan(m.y) for m in mission if not math.isfinite(m.x))
+    assert 0.92 * 599 < len(fixes) < 0.98 * 599  # 1 Hz, 5 % lost
+    errors = [m.x - truth[round(m.time_usec * 1e-6 - 1.0, 1)]["x_m"] for m in fixes]  # where it was 1 s before
+    inliers = [e for e in errors if abs(e) < 15.0]  # 2 % are 25 m outliers
+    assert statistics.pstdev(inliers) == pytest.approx(3.0, rel=0.15) and abs(statistics.fmean(inliers)) < 0.5
+    heading = [math.remainder(sitl_link.quaternion_to_yaw(m.q) - truth[round(m.time_usec * 1e-6, 1)]["psi_rad"],
+                              2 * math.pi) for m in mission]
+    assert statistics.fmean(heading) == pytest.approx(math.radians(1.0), abs=0.004)
+    assert statistics.pstdev(heading) == pytest.approx(0.051, rel=0.1)
+    surge = [m.vx - truth[round(m.time_usec * 1e-6, 1)]["u_mps"] for m in mission]
+    assert statistics.pstdev(surge) == pytest.approx(0.01, rel=0.1)

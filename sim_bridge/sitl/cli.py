@@ -22,8 +22,17 @@ from sim_bridge.sitl.mavlink_io import parse_url
 from sim_bridge.sitl.report import format_summary
 from sim_bridge.sitl.run import (DEFAULT_COMMAND_TIMEOUT_S, DEFAULT_PLANT_URL, DEFAULT_REPLY_TIMEOUT_S,
                                  DEFAULT_STARTUP_TIMEOUT_S, Options, SitlRun)
+from sim_bridge.sensors import SENSOR_PRESETS, sensor_spec
 from sim_bridge.sitl.scenarios import (ScenarioFileError, integer, probability, resolve_scenario, scenario_name,
                                        window)
+
+
+def sensor_preset(text: str):
+    """A sensor preset's name (sim_bridge.sensors.SENSOR_PRESETS)."""
+    try:
+        return sensor_spec(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def kill_window(text: str) -> tuple[float, float]:
@@ -84,8 +93,12 @@ def build_parser() -> OneLineParser:
     plant.add_argument("--hold-release", type=positive, default=None, metavar="M",
                        help="hold mode, as homing-eval's: thruster off inside the reach radius, homing again "
                             "beyond M m (sets FTC_HOLD_EN, FTC_HOLD_REL; default: off, the law keeps circling)")
+    plant.add_argument("--sensors", type=sensor_preset, default=SENSOR_PRESETS["ideal"], metavar="PRESET",
+                       help="the navigation sensors: " + ", ".join(SENSOR_PRESETS) + " (default: ideal, the "
+                            "truth at every step; a scenario file can give the settings one by one)")
     plant.add_argument("--nav-noise", type=non_negative, default=0.0, metavar="SIGMA_M",
-                       help="white Gaussian noise on the reported x and y, 1-sigma in m (default: 0)")
+                       help="white Gaussian noise on each position fix's x and y, 1-sigma in m (default: the "
+                            "sensors'; with ideal sensors a fix comes at every step)")
     plant.add_argument("--nav-dropout", type=window, default=None, metavar="START,DURATION",
                        help="no ODOMETRY during this window of simulated time, in s")
     plant.add_argument("--loss-up", type=probability, default=0.0, metavar="P",
@@ -136,7 +149,9 @@ def options_from_args(args: argparse.Namespace) -> Options:
         controller_command=shlex.split(args.controller_cmd) if args.controller_cmd else None, sysid=args.sysid,
         realtime=args.realtime, speed=args.speed, reply_timeout_s=args.reply_timeout,
         command_timeout_s=args.command_timeout, startup_timeout_s=args.startup_timeout,
-        battery_energy_j=args.battery_energy, hold_release_m=args.hold_release, nav_noise_m=args.nav_noise, nav_dropout=args.nav_dropout,
+        battery_energy_j=args.battery_energy, hold_release_m=args.hold_release,
+        sensors=dataclasses.replace(args.sensors, fix_noise_m=args.nav_noise) if args.nav_noise else args.sensors,
+        nav_dropout=args.nav_dropout,
         loss_up=args.loss_up, loss_down=args.loss_down, delay_s=args.delay, seed=args.seed,
         run_dir=args.run_dir, plot=not args.no_plot, tlog=not args.no_tlog, progress=not args.quiet,
         configure=not args.no_configure,

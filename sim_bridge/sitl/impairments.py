@@ -1,6 +1,7 @@
 """What the SITL does to the links between the plant and the controller: the
-navigation sensor (position noise, dropouts), packet loss each way and a fixed
-delay each way, all on simulated time and deterministic per seed."""
+navigation sensors (sim_bridge.sensors: fix rate, noise, latency, outliers, heading
+and velocity errors), navigation dropouts, packet loss each way and a fixed delay
+each way, all on simulated time and deterministic per seed."""
 
 from __future__ import annotations
 
@@ -8,25 +9,7 @@ import collections
 import random
 from typing import Callable
 
-
-class NavSensor:
-    """The navigation solution the plant reports: the true state plus white
-    Gaussian position noise (sigma in m, each axis), nothing during the dropout
-    window [start, start + duration) of simulated time. Deterministic per seed."""
-
-    def __init__(self, noise_m: float = 0.0, dropout: tuple[float, float] | None = None, seed: int = 0):
-        self.noise_m = noise_m
-        self.dropout = dropout
-        self.rng = random.Random(f"{seed}:nav")
-
-    def measure(self, t_s: float, state) -> tuple | None:
-        if self.dropout is not None and self.dropout[0] <= t_s < self.dropout[0] + self.dropout[1]:
-            return None
-        x, y, psi, u, v, r = state
-        if self.noise_m > 0.0:
-            x += self.rng.gauss(0.0, self.noise_m)
-            y += self.rng.gauss(0.0, self.noise_m)
-        return (x, y, psi, u, v, r)
+from sim_bridge.sensors import NavigationSensors, SensorSpec
 
 
 class Loss:
@@ -69,22 +52,28 @@ class LinkImpairments:
     """Both directions of the plant link as the SITL degrades them. Steps are the
     plant's control periods i; the delay is a whole number of them."""
 
-    def __init__(self, nav_noise_m: float = 0.0, nav_dropout: tuple[float, float] | None = None,
-                 loss_up: float = 0.0, loss_down: float = 0.0, delay_steps: int = 0, seed: int = 0):
-        self.sensor = NavSensor(nav_noise_m, nav_dropout, seed)
+    def __init__(self, sensors: SensorSpec = SensorSpec(), dt: float = 0.1,
+                 nav_dropout: tuple[float, float] | None = None, loss_up: float = 0.0, loss_down: float = 0.0,
+                 delay_steps: int = 0, seed: int = 0):
+        self.sensors = NavigationSensors(sensors, dt, seed)
+        self.dropout = nav_dropout  # (start, duration) s: no navigation message at all
         self.loss_up, self.loss_down = Loss(loss_up, seed, "up"), Loss(loss_down, seed, "down")
         self.delay_steps = delay_steps
         self.uplink, self.downlink = DelayLine(delay_steps), DelayLine(delay_steps)
         #: Nothing to degrade: the navigation goes out as it is (the lockstep's hot path).
-        self.transparent = not (nav_noise_m or nav_dropout or loss_up or loss_down or delay_steps)
+        self.transparent = not (nav_dropout or loss_up or loss_down or delay_steps) and sensors.ideal
 
     def navigation(self, step: int, t_us: int, t_s: float, state) -> tuple[int, tuple] | None:
-        """(time_usec, measured state) of the navigation sample that reaches the
-        controller at this step; None when nothing does (dropout, loss)."""
+        """(time_usec, measured state) of the navigation message that reaches the
+        controller at this step (x, y NaN without a new fix); None when none does
+        (a dropout, a lost packet)."""
         if self.transparent:
             return t_us, state
-        measurement = self.sensor.measure(t_s, state)
-        sample = None if measurement is None else (t_us, measurement)
+        dropout = self.dropout
+        if dropout is not None and dropout[0] <= t_s < dropout[0] + dropout[1]:
+            sample = None
+        else:
+            sample = (t_us, self.sensors.measure(step, state))
         if self.delay_steps:
             self.uplink.push(step, sample)
             due = self.uplink.due(step)

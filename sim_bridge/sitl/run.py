@@ -50,6 +50,7 @@ from sim_bridge.sitl.mavlink_io import (ARMED_FLAG, GCS_COMPONENT, GCS_SYSID, HI
 from sim_bridge.sitl.report import progress_line
 from sim_bridge.sitl.safety_monitor import SafetyMonitor
 from sim_bridge.sitl.transport import CommandReceiver
+from sim_bridge.sensors import SensorSpec
 
 DEFAULT_PLANT_URL = "udpout:127.0.0.1:4560"
 DEFAULT_REPLY_TIMEOUT_S = 0.25  # wall
@@ -80,7 +81,7 @@ class Options:
     startup_timeout_s: float = DEFAULT_STARTUP_TIMEOUT_S  # wall
     battery_energy_j: float = DEFAULT_USABLE_ENERGY_J
     hold_release_m: float | None = None  # hold mode's release radius; None: the law keeps circling
-    nav_noise_m: float = 0.0
+    sensors: SensorSpec = SensorSpec()  # the navigation sensors (sim_bridge.sensors); ideal: the truth
     nav_dropout: tuple[float, float] | None = None
     loss_up: float = 0.0
     loss_down: float = 0.0
@@ -114,7 +115,7 @@ class SitlRun:
         self.law = law
         self.out = out
         self.plant = Plant(self.scenario, command_timeout_s=opt.command_timeout_s)
-        self.links = LinkImpairments(opt.nav_noise_m, opt.nav_dropout, opt.loss_up, opt.loss_down,
+        self.links = LinkImpairments(opt.sensors, self.scenario.dt, opt.nav_dropout, opt.loss_up, opt.loss_down,
                                      int(round(opt.delay_s / self.scenario.dt)), opt.seed)
         self.monitor = SafetyMonitor(scenario.failed_side, getattr(law, "lower", -60.0), getattr(law, "upper", 60.0))
         self.t_s = 0.0

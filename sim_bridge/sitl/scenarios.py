@@ -21,7 +21,9 @@ optional; options given on the command line win over the file. Example::
     coeffs: ../coeffs/table_b8.yaml     # relative to this file
     vehicle: dsor                       # a packaged vehicle (paper, dsor) or a vehicle file
     battery_energy: 46000               # J usable at the start
-    nav_noise: 0.0                      # m, 1-sigma position noise
+    nav_noise: 0.0                      # m, 1-sigma position noise (on the fixes of the sensors below)
+    sensors: acoustic                   # a preset (ideal, dsor, gnss, acoustic) or a mapping:
+                                        #   {preset: acoustic, fix_noise_m: 5, fix_rate_hz: 0.5, ...}
     nav_dropout: [600, 20]              # s: start, duration
     loss_up: 0.0                        # probability, plant -> controller
     loss_down: 0.0                      # probability, controller -> plant
@@ -44,6 +46,7 @@ from firmware_py.yamlfile import read_yaml
 from sim_bridge.cli_common import (current_variation, initial_state, lambda_choice, non_negative, pair, positive,
                                    side_option)
 from sim_bridge.plant import INTEGRATORS
+from sim_bridge.sensors import sensor_spec
 from sim_bridge.vehicle import packaged_vehicles
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
 
@@ -105,6 +108,7 @@ FIELDS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "battery_energy": ("battery_energy", positive),
     "hold_release": ("hold_release", positive),
     "nav_noise": ("nav_noise", non_negative),
+    "sensors": ("sensors", sensor_spec),
     "nav_dropout": ("nav_dropout", window),
     "loss_up": ("loss_up", probability),
     "loss_down": ("loss_down", probability),
@@ -162,8 +166,13 @@ def parse_scenario(document: Any, path: str = "<memory>") -> ScenarioSpec:
     if "schema" in document and document["schema"] != SCHEMA:
         raise ScenarioFileError(f"{path}: schema: expected {SCHEMA!r}, got {document['schema']!r}")
     values: dict[str, Any] = {}
+    if "sensors" in document:  # a preset's name, or a mapping of sim_bridge.sensors.SensorSpec fields
+        try:
+            values["sensors"] = sensor_spec(document["sensors"])
+        except (ValueError, TypeError) as error:
+            raise ScenarioFileError(f"{path}: sensors: {error}") from None
     for key, (dest, convert) in FIELDS.items():
-        if key not in document:
+        if key not in document or key == "sensors":
             continue
         text = _as_option_text(document[key], path, key)
         try:
