@@ -8,15 +8,18 @@ tests run this; the SITL runs the same plant with the law in another process.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
 from firmware_py.hold import HoldGate
 from firmware_py.law import thruster_pair
+from firmware_py.navigation import NavigationSettings, PositionEstimator
 from firmware_py.side import Side
 from sim_bridge.costs import standardised
 from sim_bridge.medusa import State
 from sim_bridge.plant import Plant, Sample, Scenario
+from sim_bridge.sensors import NavigationSensors, SensorSpec
 
 
 class Law(Protocol):
@@ -46,13 +49,20 @@ class Result:
 
 
 def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: bool = False,
-             hold: HoldGate | None = None) -> Result:
+             hold: HoldGate | None = None, sensors: SensorSpec | None = None,
+             navigation: NavigationSettings | None = None, seed: int = 0) -> Result:
     """Run the closed loop from scenario.x0 and accumulate the paper's costs.
 
     With ``hold`` the thruster is off while the gate holds (firmware_py.hold).
     With a battery (scenario.battery_energy_j) the thruster and the hotel load
     stop when it runs out; J_E counts what was drawn. A law with ``observe``
     (firmware_py.adaptive) is fed the energy left, the distance and the time left.
+
+    With ``sensors`` (sim_bridge.sensors, seeded by ``seed``) the law flies on what the
+    controller gets, not on the truth: heading and velocities as measured, the position
+    from firmware_py.navigation's estimator (``navigation``: its settings, the
+    controller's defaults if None) on the fixes; without a valid position the thruster
+    is off, as in the controller's NAV_FAILSAFE. The costs are always the truth's.
     """
     if law.failed_side != scenario.failed_side:
         raise ValueError(f"law is for a failed {law.failed_side} thruster, scenario has {scenario.failed_side}")
@@ -62,14 +72,24 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     plant = Plant(scenario)
     trajectory: list[Sample] | None = [] if record else None
     to_thrusters, step, battery = plant.command, plant.step, plant.battery
-    for _ in range(scenario.steps + 1):
+    measure = None if sensors is None or sensors.ideal else NavigationSensors(sensors, scenario.dt, seed).measure
+    estimator = PositionEstimator(navigation or NavigationSettings())
+    for i in range(scenario.steps + 1):
         x, y, psi = plant.state[0], plant.state[1], plant.state[2]
+        known = True
+        if measure is not None:  # the controller's view: measured heading and velocities, estimated position
+            fix_x, fix_y, psi, u, v, _ = measure(i, plant.state)
+            fix = None if fix_x != fix_x else (fix_x, fix_y)
+            position = estimator.update(plant.t_s, fix, psi, u, v)
+            known = position is not None
+            if known:
+                x, y = position
         if observe is not None or hold is not None:
-            distance = plant.distance
+            distance = math.hypot(x - x_r, y - y_r) if measure is not None else plant.distance
             if observe is not None:
                 t_s = plant.t_s
-                observe(t_s, plant.energy_left_j, distance, horizon - t_s, hold is not None)
-        if (battery is not None and battery.depleted) or (hold is not None and hold.update(distance)):
+                observe(t_s, plant.energy_left_j, distance if known else math.inf, horizon - t_s, hold is not None)
+        if (battery is not None and battery.depleted) or not known or (hold is not None and hold.update(distance)):
             to_thrusters(0.0, 0.0)
         else:
             to_thrusters(*thruster_pair(command(x, y, psi, x_r, y_r), failed))
