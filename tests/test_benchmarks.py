@@ -24,6 +24,7 @@ SMOKE = {
     "load_service.py": ["--duration", "3", "--rate", "1000"],
     "bench_design.py": ["throughput", "--quick"],
     "design_runs.py": ["grid", "--radii", "2", "--headings", "4", "--lambdas", "0.5"],
+    "sea_world.py": ["--smoke"],
 }
 HELPERS = {"machine.py"}  # imported by the scripts, not run
 
