@@ -34,11 +34,11 @@ TARGET_WALL_S = 5.0
 MISSION_S = 1600.0
 
 
-def one_run(run_dir: Path, timeout: float) -> dict:
+def one_run(run_dir: Path, timeout: float, extra: list[str]) -> dict:
     env = {**os.environ, "PYTHONPATH": str(ROOT) + (os.pathsep + os.environ["PYTHONPATH"]
                                                     if os.environ.get("PYTHONPATH") else "")}
     argv = [sys.executable, "-m", "sim_bridge", "--spawn-controller", "--x0", "chi0w", "--lambda", "0.05",
-            "--duration", str(MISSION_S), "--run-dir", str(run_dir), "--no-plot", "--quiet", "--json"]
+            "--duration", str(MISSION_S), "--run-dir", str(run_dir), "--no-plot", "--quiet", "--json", *extra]
     start = time.perf_counter()
     proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout, env=env, cwd=ROOT)
     process_s = time.perf_counter() - start
@@ -56,6 +56,9 @@ def main(argv: list[str] | None = None) -> int:
                         help=f"wall-time target for the mission in s (default: {TARGET_WALL_S:g})")
     parser.add_argument("--timeout", type=float, default=120.0, help="per-run timeout in s (default: 120)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--sensors", default=None, metavar="PRESET",
+                        help="homing-sitl --sensors (default: ideal); e.g. acoustic for the full sensor model")
+    parser.add_argument("--vehicle", default=None, help="homing-sitl --vehicle (default: paper)")
     args = parser.parse_args(argv)
 
     info = describe()
@@ -63,7 +66,9 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="bench-sitl-") as tmp:
         for k in range(args.runs):
             try:
-                records.append(one_run(Path(tmp) / f"run{k}", args.timeout))
+                extra = [*(["--sensors", args.sensors] if args.sensors else []),
+                         *(["--vehicle", args.vehicle] if args.vehicle else [])]
+                records.append(one_run(Path(tmp) / f"run{k}", args.timeout, extra))
             except (RuntimeError, subprocess.TimeoutExpired) as error:
                 print(f"bench_sitl: run {k + 1} failed: {error}", file=sys.stderr)
                 return 2
@@ -88,8 +93,9 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(result))
     else:
         print_run("bench_sitl.py", argv)
-        print(f"1600 s lockstep mission over UDP (chi0w, lambda 0.05, {result['steps']} round trips), "
-              f"{args.runs} runs with the real controller:")
+        print(f"1600 s lockstep mission over UDP (chi0w, lambda 0.05, {result['steps']} round trips, "
+              f"vehicle {args.vehicle or 'paper'}, sensors {args.sensors or 'ideal'}), {args.runs} runs with the "
+              "real controller:")
         print("| run | mission wall time (s) | x real time | whole process (s) | replies missed |")
         print("|---|---|---|---|---|")
         for k, r in enumerate(records):

@@ -67,23 +67,26 @@ class PositionEstimator:
         self.rejected_in_a_row = 0
         self.fixes = self.rejected = 0
         self.moved_x = self.moved_y = 0.0  # dead-reckoned displacement since the start (never corrected)
+        self._motion: tuple[float, float, float] | None = None  # (psi, u, v) of the last sample, held until now
         self._track: collections.deque = collections.deque()  # (t, moved_x, moved_y), for the latency
 
     def update(self, t: float, fix: tuple[float, float] | None, psi: float, u: float, v: float) -> tuple[float, float] | None:
         """The position estimate at ``t`` after this sample (fix: (x, y) or None); None while
         there is no valid position (never had one, or the last fix is older than the timeout)."""
         s = self.settings
-        if self.t is not None and s.propagate:
+        if self.t is not None and s.propagate and self._motion is not None:
             dt = t - self.t
-            if 0.0 < dt <= MAX_PROPAGATION_STEP_S:
-                c, sn = math.cos(psi), math.sin(psi)
-                dx, dy = dt * (u * c - v * sn), dt * (u * sn + v * c)
+            if 0.0 < dt <= MAX_PROPAGATION_STEP_S:  # the last sample's motion held since (as the plant's Euler step)
+                last_psi, last_u, last_v = self._motion
+                c, sn = math.cos(last_psi), math.sin(last_psi)
+                dx, dy = dt * (last_u * c - last_v * sn), dt * (last_u * sn + last_v * c)
                 self.moved_x += dx
                 self.moved_y += dy
                 if self.have_position:
                     self.x += dx
                     self.y += dy
         self.t = t
+        self._motion = (psi, u, v)
         if s.fix_latency_s > 0.0 and s.propagate:
             track = self._track
             track.append((t, self.moved_x, self.moved_y))

@@ -31,8 +31,8 @@ def test_propagates_between_fixes_or_keeps_the_last_one():
 
 def test_dead_reckoning_follows_heading_and_sway():
     nav = PositionEstimator()
-    nav.update(0.0, (0.0, 0.0), math.pi / 2, 1.0, 0.0)  # heading east
-    assert nav.update(1.0, None, math.pi / 2, 1.0, 0.2) == pytest.approx((-0.2, 1.0))  # sway to starboard = south
+    nav.update(0.0, (0.0, 0.0), math.pi / 2, 1.0, 0.2)  # heading east, swaying to starboard (south)
+    assert nav.update(1.0, None, 0.0, 0.0, 0.0) == pytest.approx((-0.2, 1.0))  # that motion, held for the second
 
 
 def test_no_position_before_the_first_fix_and_after_the_timeout():
