@@ -5,7 +5,7 @@ tuple ``PARAMS`` of :class:`ParamDef`; ``firmware_py.param_registry`` collects t
 :class:`ParamStore` holds the values, validates every change (type, range,
 cross-parameter checks) and can be saved to / loaded from a YAML file
 atomically. Nothing here knows MAVLink: firmware_py.mavlink maps ``"float"``/``"int"``
-to MAV_PARAM_TYPE_REAL32/INT32 (C-cast encoding).
+to the wire (every parameter REAL32 there; integer values stay integral).
 """
 
 from __future__ import annotations

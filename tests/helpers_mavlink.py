@@ -56,7 +56,7 @@ class Link:
 
     def __init__(self, url: str, sysid: int, compid: int) -> None:
         self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=compid,
-                                               dialect="common")
+                                               dialect="development")
         self.mav = self.conn.mav
         self.seen: list = []
 

@@ -26,6 +26,8 @@ from pathlib import Path
 
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw
+from firmware_py.mavlink.identity import CUSTOM_MODE
+from firmware_py.modes import Mode
 from firmware_py.side import Side
 from helpers_mavlink import Service, as_sent, mavlink
 from helpers_reliability import (GCS_IRRELEVANT, PLANT_IRRELEVANT, RawSender, encoder, irrelevant_frames,
@@ -205,6 +207,6 @@ def run_load(workdir: Path, duration: float, rate: float, loop_hz: int = 20, see
         "overruns": ints.get("FTC_OVRUN"), "gaps": gaps(stamps, period), "drops": {k: v for k, v in ints.items() if k.startswith("DROP")},
         "rss_start_kb": rss_start, "rss_end_kb": rss_end, "alive": alive, "exit_code": exit_code,
         "heartbeats": len(heartbeats), "armed_homing": bool(heartbeats) and all(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-                                                 and m.custom_mode == 2 for m in heartbeats),
+                                                 and m.custom_mode == CUSTOM_MODE[Mode.HOMING] for m in heartbeats),
         "stdout_tail": stdout.strip().splitlines()[-1] if stdout.strip() else "",
     }

@@ -21,6 +21,8 @@ import pytest
 
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw
+from firmware_py.mavlink.identity import CUSTOM_MODE
+from firmware_py.modes import Mode
 from firmware_py.side import Side
 from firmware_py.param_registry import registry
 from helpers_mavlink import ROOT, Link, as_sent, f32, free_udp_port, mavlink
@@ -31,6 +33,9 @@ TABLE = load_table(default_table_path())
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 ACCEPTED, DENIED = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_DENIED
 REAL32, INT32 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32
+STANDBY, HOMING, NAV_FAILSAFE, HOLD = (CUSTOM_MODE[m] for m in (Mode.STANDBY, Mode.HOMING, Mode.NAV_FAILSAFE,
+                                                                 Mode.HOLD))
+CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 
 
 
@@ -58,7 +63,7 @@ def test_heartbeat_identity_on_both_links_and_autopilot_version(start):
     assert (hb.get_srcSystem(), hb.get_srcComponent()) == (1, mavlink.MAV_COMP_ID_AUTOPILOT1)
     assert (hb.type, hb.autopilot) == (mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC)
     assert hb.base_mode == mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED  # not armed
-    assert (hb.custom_mode, hb.system_status) == (1, mavlink.MAV_STATE_STANDBY)
+    assert (hb.custom_mode, hb.system_status) == (STANDBY, mavlink.MAV_STATE_STANDBY)
 
     s.plant.mav.heartbeat_send(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
     phb = s.plant.wait("HEARTBEAT", timeout=3.0)
@@ -97,17 +102,36 @@ def test_parameter_list_set_reject_and_persistence_across_restart(start, tmp_pat
     for d in defs:
         m = values[d.name]
         assert m.param_count == len(defs)
-        assert m.param_type == (REAL32 if d.type == "float" else INT32)
+        assert m.param_type == REAL32  # integers too: the one type every ground station reads alike
         assert m.param_value == f32(d.default)
 
     assert s.set_param("FTC_HOME_X", 12.5, REAL32).param_value == 12.5
-    assert s.set_param("FTC_FAIL_SIDE", 2, INT32).param_value == 2
-    # out of range, not a table row, wrong type: rejected with the unchanged value and a STATUSTEXT
-    assert s.set_param("FTC_RATE_HZ", 500, INT32).param_value == 10
-    assert "FTC_RATE_HZ" in s.gcs.wait("STATUSTEXT", lambda m: "FTC_RATE_HZ" in m.text).text
-    assert s.set_param("FTC_LAMBDA", 0.33, REAL32).param_value == -1.0
-    s.gcs.wait("STATUSTEXT", lambda m: "FTC_LAMBDA" in m.text)
-    assert s.set_param("FTC_FAIL_SIDE", 1.0, REAL32).param_value == 2
+    assert s.set_param("FTC_FAIL_SIDE", 2, INT32).param_value == 2  # INT32, C cast: still taken
+    assert s.set_param("FTC_HOLD_EN", 0, REAL32).param_value == 0  # what MAVProxy and pymavlink send
+    assert s.set_param("FTC_HOLD_EN", 1.0, REAL32).param_value == 1
+
+    def rejected(name, value, ptype, error):
+        """A rejected PARAM_SET: PARAM_ERROR first (MAVSDK ends its request on it), then the
+        unchanged PARAM_VALUE (for clients that wait on that), and a STATUSTEXT naming it."""
+        old = s.param(name).param_value
+        s.gcs.mav.param_set_send(1, 1, name.encode(), value, ptype)
+        reply = s.gcs.wait(("PARAM_ERROR", "PARAM_VALUE"), lambda m: m.param_id == name)
+        assert reply.get_type() == "PARAM_ERROR" and reply.error == error
+        assert (reply.target_system, reply.target_component) == (255, 190)
+        assert s.gcs.wait("PARAM_VALUE", lambda m: m.param_id == name).param_value == old
+        s.gcs.wait("STATUSTEXT", lambda m: name in m.text)
+
+    out_of_range = mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE
+    rejected("FTC_RATE_HZ", 500, REAL32, out_of_range)  # out of range
+    rejected("FTC_HOLD_EN", 0.5, REAL32, out_of_range)  # not an integer
+    rejected("FTC_LAMBDA", 0.33, REAL32, out_of_range)  # not a table row
+    rejected("FTC_HOME_X", 1.0, INT32, 7)  # INT32 for a float: MAV_PARAM_ERROR_TYPE_MISMATCH
+    rejected("FTC_FAIL_SIDE", 1.0, mavlink.MAV_PARAM_TYPE_UINT8, 7)
+    assert s.param("FTC_FAIL_SIDE").param_value == 2
+    s.gcs.mav.param_set_send(1, 1, b"FTC_NOPE", 1.0, REAL32)
+    assert s.gcs.wait("PARAM_ERROR").error == mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST
+    s.gcs.mav.param_request_read_send(1, 1, b"FTC_NOPE", -1)
+    assert s.gcs.wait("PARAM_ERROR", lambda m: m.param_id == "FTC_NOPE").error == mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST
     assert s.set_param("FTC_LAMBDA", 0.95, REAL32).param_value == f32(0.95)
     s.gcs.mav.param_request_read_send(1, 1, b"", values["FTC_HOME_Y"].param_index)
     assert s.gcs.wait("PARAM_VALUE").param_id == "FTC_HOME_Y"
@@ -137,19 +161,24 @@ def test_every_listed_command_is_acknowledged_with_the_right_result(start):
     s.gcs.mav.srcSystem = 255
     # Addressed to another system: ignored.
     s.gcs.mav.command_long_send(42, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
-    ack = s.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2)
+    ack = s.command(mavlink.MAV_CMD_DO_SET_MODE, CUSTOM, HOMING)
     assert ack.result == DENIED  # HOMING while disarmed: arm first
     assert "arm first" in s.gcs.wait("STATUSTEXT", lambda m: "arm" in m.text).text
-    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, 0, 2).result == DENIED  # not a custom mode
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, 0, HOMING).result == DENIED  # not a custom mode
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, CUSTOM, 2).result == DENIED  # the old number: not a mode now
 
     assert s.command(ARM, 1).result == ACCEPTED
     hb = s.gcs.wait("HEARTBEAT", lambda m: m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-    assert (hb.custom_mode, hb.system_status) == (3, mavlink.MAV_STATE_CRITICAL)  # armed, no navigation yet
-    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2).result == ACCEPTED
-    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4).result == DENIED
+    assert (hb.custom_mode, hb.system_status) == (NAV_FAILSAFE, mavlink.MAV_STATE_CRITICAL)  # no navigation yet
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, CUSTOM, HOMING).result == ACCEPTED
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, CUSTOM, 4, 5).result == ACCEPTED  # MAVSDK's PX4 split: AUTO/RTL
+    assert s.command(mavlink.MAV_CMD_DO_SET_STANDARD_MODE, mavlink.MAV_STANDARD_MODE_SAFE_RECOVERY).result == ACCEPTED
+    assert s.command(mavlink.MAV_CMD_DO_SET_STANDARD_MODE, mavlink.MAV_STANDARD_MODE_POSITION_HOLD).result == DENIED
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, CUSTOM, HOLD).result == DENIED
     assert s.command(ARM, 7).result == DENIED
-    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1).result == ACCEPTED
-    s.gcs.wait("HEARTBEAT", lambda m: not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and m.custom_mode == 1)
+    assert s.command(mavlink.MAV_CMD_DO_SET_MODE, CUSTOM, STANDBY).result == ACCEPTED
+    s.gcs.wait("HEARTBEAT", lambda m: not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+               and m.custom_mode == STANDBY)
     assert s.command(ARM, 1, use_int=True).result == ACCEPTED
     assert s.command(ARM, 0).result == ACCEPTED
 
@@ -266,12 +295,12 @@ def test_stale_navigation_failsafe_and_recovery_in_real_time(start):
     assert expected != 0.0
     controls, gcs = pump(1.2, True)
     assert controls and same_f32(controls[-1].controls[0], expected) and controls[-1].flags == 0
-    assert heartbeats(gcs)[-1] == (2, mavlink.MAV_STATE_ACTIVE)
+    assert heartbeats(gcs)[-1] == (HOMING, mavlink.MAV_STATE_ACTIVE)
 
     controls, gcs = pump(1.2, False)  # navigation goes stale
     assert controls[-1].controls[0] == 0.0 and controls[-1].mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
     assert sum(1 for m in controls if m.controls[0] != 0.0) <= 8  # 0.3 s at 20 Hz, plus scheduling slack
-    assert heartbeats(gcs)[-1] == (3, mavlink.MAV_STATE_CRITICAL)
+    assert heartbeats(gcs)[-1] == (NAV_FAILSAFE, mavlink.MAV_STATE_CRITICAL)
     assert any(m.get_type() == "STATUSTEXT" and m.severity == mavlink.MAV_SEVERITY_CRITICAL
                and "NAV_FAILSAFE" in m.text for m in gcs)
     status = [m for m in gcs if m.get_type() == "SYS_STATUS"][-1]
@@ -280,7 +309,7 @@ def test_stale_navigation_failsafe_and_recovery_in_real_time(start):
 
     controls, gcs = pump(1.2, True)  # navigation returns: homing resumes by itself
     assert same_f32(controls[-1].controls[0], expected)
-    assert heartbeats(gcs)[-1] == (2, mavlink.MAV_STATE_ACTIVE)
+    assert heartbeats(gcs)[-1] == (HOMING, mavlink.MAV_STATE_ACTIVE)
     assert any(m.get_type() == "STATUSTEXT" and "resumed" in m.text for m in gcs)
     status = [m for m in gcs if m.get_type() == "SYS_STATUS"][-1]
     assert status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_AHRS
@@ -355,7 +384,7 @@ def test_sigterm_sends_a_last_zero_command_and_a_restart_resumes(start):
     # The persisted armed state survives SIGTERM: a restart resumes homing ...
     s2 = start(param_file=s.param_file)
     hb = s2.gcs.wait("HEARTBEAT", timeout=10.0)
-    assert hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == 3
+    assert hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == NAV_FAILSAFE
     s2.gcs.saw("STATUSTEXT", lambda m: "Resuming" in m.text)
     # ... an explicit disarm does not.
     assert s2.command(ARM, 0).result == ACCEPTED

@@ -1,5 +1,5 @@
-"""The ground-station link's protocols: parameters, commands, telemetry streams and
-STATUSTEXT, for the ground stations allowed to command us."""
+"""The ground-station link's protocols: parameters, commands, modes (custom and standard),
+telemetry streams and STATUSTEXT, for the ground stations allowed to command us."""
 
 from __future__ import annotations
 
@@ -10,24 +10,47 @@ from typing import Callable
 from firmware_py import __version__
 from firmware_py.geo import Origin, to_geodetic
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM
+from firmware_py.law import wrap_angle
 from firmware_py.mavlink.dialect import mavlink
-from firmware_py.mavlink.identity import COMPONENT_ID, CUSTOM_MODE_FLAG, send_heartbeat
+from firmware_py.mavlink.identity import (
+    AVAILABLE, COMPONENT_ID, CUSTOM_MODE, CUSTOM_MODE_FLAG, SELECTABLE, STANDARD_MODE, requested_mode, send_heartbeat,
+)
 from firmware_py.mavlink.link import UdpLink
 from firmware_py.mavlink.units import (
-    INT32_MAX, UINT16_MAX, clamp_int, current_ca, deg_e7, from_deg_e7, from_usec, heading_cdeg, interval_usec,
-    percent, permille, thrust_fraction, to_boot_ms, to_cm_s, to_mm, to_ms, to_usec, voltage_mv,
+    INT16_MAX, INT32_MAX, UINT16_MAX, charge_mah, clamp_int, current_ca, deg_e7, energy_hj, from_deg_e7, from_usec,
+    heading_cdeg, interval_usec, percent, permille, thrust_fraction, to_boot_ms, to_cm_s, to_mm, to_ms, to_usec,
+    voltage_mv,
 )
 from firmware_py.modes import Mode
-from firmware_py.params import FLOAT, INT
+from firmware_py.params import INT
 from firmware_py.timing import Every
 
 SEVERITY = {name: getattr(mavlink, f"MAV_SEVERITY_{name}") for name in
             ("EMERGENCY", "ALERT", "CRITICAL", "ERROR", "WARNING", "NOTICE", "INFO", "DEBUG")}
-PARAM_TYPES = {FLOAT: mavlink.MAV_PARAM_TYPE_REAL32, INT: mavlink.MAV_PARAM_TYPE_INT32}
+#: Every parameter is REAL32 on the wire, integer ones too (their values are integral): with
+#: MAV_AUTOPILOT_GENERIC, MAVSDK and QGroundControl decode an INT32 PARAM_VALUE bytewise and
+#: pymavlink/MAVProxy by C cast, so only REAL32 reads the same everywhere. A PARAM_SET may say
+#: REAL32, or INT32 (C cast, as AUTOPILOT_VERSION states) for an integer parameter.
+WIRE_PARAM_TYPE = mavlink.MAV_PARAM_TYPE_REAL32
+#: MAV_PARAM_ERROR_TYPE_MISMATCH (7) of current common.xml; pymavlink 2.4.50 stops at READ_ONLY (5).
+PARAM_ERROR_TYPE_MISMATCH = getattr(mavlink, "MAV_PARAM_ERROR_TYPE_MISMATCH", 7)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
                 | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE  # counts of 0: QGC asks only if these are set
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
+#: PROTOCOL_VERSION: MAVLink 2 only (x100), from the first frame.
+MAVLINK_VERSION = 200
+#: SYS_STATUS bits. The navigation system's estimate stands for the sensors a ground station
+#: checks: AHRS, the inertial sensors (gyro, accelerometer, compass), the local position
+#: (VISION_POSITION: an external estimate) and the global position (GPS: GLOBAL_POSITION_INT,
+#: from the local position and the origin; there is no GPS receiver). PREARM_CHECK: an arm
+#: would be accepted. GEOFENCE: no fence, never breached (healthy, not present).
+NAV_SENSORS = (mavlink.MAV_SYS_STATUS_AHRS | mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
+               | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
+               | mavlink.MAV_SYS_STATUS_SENSOR_VISION_POSITION | mavlink.MAV_SYS_STATUS_SENSOR_GPS)
+CONTROL_SENSORS = mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
 GLOBAL_FRAMES = frozenset({
     mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT,
     mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
@@ -54,6 +77,9 @@ class GroundStation:
         mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: 2.0,
         mavlink.MAVLINK_MSG_ID_HOME_POSITION: 5.0,
         mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: 10.0,
+        mavlink.MAVLINK_MSG_ID_ATTITUDE: 0.2,
+        mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
+        mavlink.MAVLINK_MSG_ID_CURRENT_MODE: 1.0,  # and at every mode change
     }
 
     def __init__(self, link: UdpLink, core, sysid: int, gcs_sysids, origin: Origin, stats) -> None:
@@ -75,10 +101,15 @@ class GroundStation:
             mavlink.MAVLINK_MSG_ID_HOME_POSITION: self.send_home,
             mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: self.send_origin,
             mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self.send_version,
+            mavlink.MAVLINK_MSG_ID_ATTITUDE: self.send_attitude,
+            mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: self.send_battery,
+            mavlink.MAVLINK_MSG_ID_CURRENT_MODE: self.send_current_mode,
+            mavlink.MAVLINK_MSG_ID_PROTOCOL_VERSION: self.send_protocol_version,
         }
         self.text_id = 0
         self.now = 0.0
         self.home_sent: tuple[float, float] | None = None
+        self.mode_sent: Mode | None = None  # the mode of the last CURRENT_MODE
         self.param_list_sent: float | None = None  # when PARAM_REQUEST_LIST was last answered (monotonic)
 
     # -- telemetry -----------------------------------------------------------
@@ -89,6 +120,8 @@ class GroundStation:
         for msg_id, every in self.streams.items():
             if every.due(now):
                 self.senders[msg_id]()
+        if self.core.modes.mode != self.mode_sent:
+            self.send_current_mode()  # the standard modes protocol: at once on a change
 
     def boot_ms(self) -> int:
         return to_boot_ms(self.now)
@@ -99,19 +132,55 @@ class GroundStation:
 
     def send_sys_status(self) -> None:
         core = self.core
-        nav = mavlink.MAV_SYS_STATUS_AHRS
-        control = mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
-        motors = mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
         battery = mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
-        present = nav | control | motors | (battery if core.battery_time is not None else 0)
+        prearm = mavlink.MAV_SYS_STATUS_PREARM_CHECK
+        present = NAV_SENSORS | CONTROL_SENSORS | prearm | (battery if core.battery_time is not None else 0)
         fault = core.modes.mode == Mode.FAULT
-        health = ((nav if core.modes.nav_valid(self.now) else 0)
-                  | (0 if fault else control | motors)
-                  | (battery if core.battery_fresh(self.now) else 0))
+        health = ((NAV_SENSORS if core.modes.nav_valid(self.now) else 0)
+                  | (0 if fault else CONTROL_SENSORS)
+                  | (battery if core.battery_fresh(self.now) else 0)
+                  | (prearm if core.preflight() is None else 0)
+                  | mavlink.MAV_SYS_STATUS_GEOFENCE)
         b = core.battery
         malformed = min(core.drops[MALFORMED], UINT16_MAX)
         self.mav.sys_status_send(present, present, health, permille(self.stats.load), voltage_mv(b.voltage),
                                  current_ca(b.current), percent(b.remaining), 0, malformed, 0, 0, 0, 0)
+
+    def send_attitude(self) -> None:
+        """ATTITUDE from the navigation sample (roll and pitch 0: the plant is planar, 3 DOF)."""
+        core = self.core
+        nav = core.nav
+        if nav is None or not core.modes.nav_valid(self.now):
+            return  # as GLOBAL_POSITION_INT: nothing rather than a stale attitude
+        self.mav.attitude_send(self.boot_ms(), 0.0, 0.0, wrap_angle(nav.psi), 0.0, 0.0, nav.r)
+
+    def send_battery(self) -> None:
+        """BATTERY_STATUS as the plant link reported it (once it has; unknown fields as the spec says)."""
+        core = self.core
+        if core.battery_time is None:
+            return
+        b = core.battery
+        self.mav.battery_status_send(
+            0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_UNKNOWN, INT16_MAX,
+            [voltage_mv(b.voltage)] + [UINT16_MAX] * 9, current_ca(b.current), charge_mah(b.charge_consumed),
+            energy_hj(b.energy_consumed), percent(b.remaining))
+
+    def send_current_mode(self) -> None:
+        mode = self.core.modes.mode
+        self.mav.current_mode_send(STANDARD_MODE[mode], CUSTOM_MODE[mode], 0)
+        self.mode_sent = mode
+
+    def send_available_modes(self, index: int) -> None:
+        """AVAILABLE_MODES: the mode at ``index`` (1-based), or every mode for 0."""
+        for i, mode in enumerate(AVAILABLE, 1):
+            if index in (0, i):
+                properties = 0 if mode in SELECTABLE else mavlink.MAV_MODE_PROPERTY_NOT_USER_SELECTABLE
+                self.mav.available_modes_send(len(AVAILABLE), i, STANDARD_MODE[mode], CUSTOM_MODE[mode], properties,
+                                              mode.name.encode())
+
+    def send_protocol_version(self) -> None:
+        self.mav.send(mavlink.MAVLink_protocol_version_message(MAVLINK_VERSION, MAVLINK_VERSION, MAVLINK_VERSION,
+                                                               [0] * 8, [0] * 8))
 
     def send_global_position(self) -> None:
         core = self.core
@@ -165,10 +234,13 @@ class GroundStation:
         self.mav.gps_global_origin_send(deg_e7(o.lat_deg), deg_e7(o.lon_deg), to_mm(o.alt_m), to_usec(self.now))
 
     def send_version(self) -> None:
+        """AUTOPILOT_VERSION, and the same as a line of text (MAVProxy's ``version`` prints
+        no AUTOPILOT_VERSION, only what the vehicle says)."""
         major, minor, patch = (int(p) for p in (__version__.split(".") + ["0", "0"])[:3])
         version = (major << 24) | (minor << 16) | (patch << 8) | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
         self.mav.autopilot_version_send(CAPABILITIES, version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
                                         0, 0, self.sysid)
+        self.core.emit("INFO", f"homing-controller {__version__}, MAVLink 2, sysid {self.sysid}")
 
     def statustext(self, severity: str, text: str) -> None:
         """STATUSTEXT, split into 50-character chunks (MAVLink 2 id/chunk_seq) if longer."""
@@ -207,8 +279,14 @@ class GroundStation:
     def _param_value(self, index: int) -> None:
         store = self.core.params
         d = store.defs[index]
-        self.mav.param_value_send(d.name.encode(), float(store.values[d.name]), PARAM_TYPES[d.type],
+        self.mav.param_value_send(d.name.encode(), float(store.values[d.name]), WIRE_PARAM_TYPE,
                                   len(store.defs), index)
+
+    def _param_error(self, msg, index: int, error: int) -> None:
+        """PARAM_ERROR to the requester: a client that knows it (MAVSDK) ends its request at once."""
+        h = msg._header
+        self.mav.param_error_send(h.srcSystem, h.srcComponent, msg.param_id.encode("ascii", "replace")[:16],
+                                  index, error)
 
     def on_param_request_list(self, msg) -> None:
         if self.for_us(msg.target_system, msg.target_component):
@@ -226,8 +304,12 @@ class GroundStation:
         if msg.param_index >= 0:
             if msg.param_index < len(store.defs):
                 self._param_value(msg.param_index)
+            else:
+                self._param_error(msg, msg.param_index, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
         elif msg.param_id in store.index:
             self._param_value(store.index[msg.param_id])
+        else:
+            self._param_error(msg, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
 
     def on_param_set(self, msg) -> None:
         if not self.for_us(msg.target_system, msg.target_component):
@@ -236,14 +318,17 @@ class GroundStation:
         name = msg.param_id
         if name not in store.index:
             self.core.emit("WARNING", f"PARAM_SET: unknown parameter {name}")
+            self._param_error(msg, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST)
             return
-        d = store.by_name[name]
-        if msg.param_type != PARAM_TYPES[d.type]:
+        d, index = store.by_name[name], store.index[name]
+        types = (WIRE_PARAM_TYPE, mavlink.MAV_PARAM_TYPE_INT32) if d.type == INT else (WIRE_PARAM_TYPE,)
+        if msg.param_type not in types:
             self.core.emit("WARNING", f"PARAM_SET {name}={msg.param_value:g} rejected: "
-                                      f"type {msg.param_type}, expected {PARAM_TYPES[d.type]}")
-        else:
-            self.core.set_param(name, msg.param_value)  # C-cast encoding: the float is the value
-        self._param_value(store.index[name])
+                                      f"type {msg.param_type}, expected {WIRE_PARAM_TYPE} (REAL32)")
+            self._param_error(msg, index, PARAM_ERROR_TYPE_MISMATCH)
+        elif not self.core.set_param(name, msg.param_value):  # C cast: the float is the value
+            self._param_error(msg, index, mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE)
+        self._param_value(index)  # after PARAM_ERROR: the value in force, for clients that wait on it
 
     def _ack(self, msg, result: str) -> None:
         header = msg._header
@@ -277,9 +362,24 @@ class GroundStation:
 
     def cmd_set_mode(self, p, frame: int | None) -> CommandOutcome:
         if not clamp_int(p[0], 0, 255) & CUSTOM_MODE_FLAG:
-            self.core.emit("WARNING", "DO_SET_MODE: only custom modes (1 STANDBY, 2 HOMING)")
+            self.core.emit("WARNING", f"DO_SET_MODE: only custom modes ({CUSTOM_MODE[Mode.STANDBY]} STANDBY, "
+                                      f"{CUSTOM_MODE[Mode.HOMING]} HOMING)")
             return "DENIED", None
-        return self.core.set_mode(clamp_int(p[1], -INT32_MAX, INT32_MAX, -1), self.now), None
+        mode = requested_mode(p[1], p[2])
+        if mode is None:
+            self.core.emit("WARNING", f"DO_SET_MODE: unknown custom mode {p[1]:g}")
+            return "DENIED", None
+        return self.core.set_mode(int(mode), self.now), None
+
+    def cmd_set_standard_mode(self, p, frame: int | None) -> CommandOutcome:
+        """MAV_CMD_DO_SET_STANDARD_MODE: SAFE_RECOVERY is HOMING; no other standard mode is ours."""
+        wanted = clamp_int(p[0], -1, 255, -1)
+        for mode in SELECTABLE:
+            if STANDARD_MODE[mode] == wanted and wanted != mavlink.MAV_STANDARD_MODE_NON_STANDARD:
+                return self.core.set_mode(int(mode), self.now), None
+        self.core.emit("WARNING", f"DO_SET_STANDARD_MODE: standard mode {p[0]:g} is not supported "
+                                  f"({mavlink.MAV_STANDARD_MODE_SAFE_RECOVERY} SAFE_RECOVERY = HOMING)")
+        return "DENIED", None
 
     def cmd_set_home(self, p, frame: int | None) -> CommandOutcome:
         core = self.core
@@ -293,7 +393,16 @@ class GroundStation:
         return "DENIED", None
 
     def cmd_request_message(self, p, frame: int | None) -> CommandOutcome:
-        return self._send_on_request(clamp_int(p[0], -1, INT32_MAX, -1))
+        msg_id = clamp_int(p[0], -1, INT32_MAX, -1)
+        if msg_id == mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES:  # param2: the mode index, 0 = all
+            index = clamp_int(p[1], -1, INT32_MAX, -1) if math.isfinite(p[1]) else 0
+            if not 0 <= index <= len(AVAILABLE):
+                return "DENIED", None
+            return "ACCEPTED", lambda: self.send_available_modes(index)
+        return self._send_on_request(msg_id)
+
+    def cmd_request_protocol_version(self, p, frame: int | None) -> CommandOutcome:
+        return "ACCEPTED", self.send_protocol_version
 
     def cmd_request_capabilities(self, p, frame: int | None) -> CommandOutcome:
         return self._send_on_request(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
@@ -371,6 +480,8 @@ class GroundStation:
     commands = {
         mavlink.MAV_CMD_COMPONENT_ARM_DISARM: cmd_arm_disarm,
         mavlink.MAV_CMD_DO_SET_MODE: cmd_set_mode,
+        mavlink.MAV_CMD_DO_SET_STANDARD_MODE: cmd_set_standard_mode,
+        mavlink.MAV_CMD_REQUEST_PROTOCOL_VERSION: cmd_request_protocol_version,
         mavlink.MAV_CMD_DO_SET_HOME: cmd_set_home,
         mavlink.MAV_CMD_REQUEST_MESSAGE: cmd_request_message,
         mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: cmd_request_capabilities,

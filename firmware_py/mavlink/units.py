@@ -3,7 +3,8 @@ value to its wire field.
 
 In: q -> yaw (rad), us and ms -> s, degE7 -> deg, BATTERY_STATUS's mV, cA, %, hJ, mAh
 -> V, A, fraction, J, C. Out: s -> us and ms, deg -> degE7, m -> mm, m/s -> cm/s,
-rad -> cdeg, V -> mV, A -> cA, fraction -> % and d%, thruster command % -> [-1, 1].
+rad -> cdeg, V -> mV, A -> cA, C -> mAh, J -> hJ, fraction -> % and d%, thruster
+command % -> [-1, 1].
 """
 
 from __future__ import annotations
@@ -131,6 +132,16 @@ def voltage_mv(volts: float | None) -> int:
 def current_ca(amps: float | None) -> int:
     """A -> cA (-1: unknown)."""
     return -1 if amps is None else clamp_int(amps * 100.0, -INT16_MAX, INT16_MAX, -1)
+
+
+def charge_mah(coulombs: float | None) -> int:
+    """C -> mAh (int32; -1: unknown)."""
+    return -1 if coulombs is None else clamp_int(coulombs / 3.6, 0, INT32_MAX, -1)
+
+
+def energy_hj(joules: float | None) -> int:
+    """J -> hJ (int32; -1: unknown)."""
+    return -1 if joules is None else clamp_int(joules / 100.0, 0, INT32_MAX, -1)
 
 
 def percent(fraction: float | None) -> int:
