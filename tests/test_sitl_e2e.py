@@ -148,7 +148,7 @@ def test_port_failed_homes_too(tmp_path):
     assert record["j_ise"] == pytest.approx(expected["j_ise"], rel=5e-3)
     assert record["j_e"] == pytest.approx(expected["j_e"], rel=5e-3)
     rows = runlog.read_csv(Path(record["run_dir"]) / "states.csv")
-    assert all(r["a_port"] == 0.0 for r in rows) and max(r["a_stbd"] for r in rows) > 30.0
+    assert all(r["a_port_pct"] == 0.0 for r in rows) and max(r["a_stbd_pct"] for r in rows) > 30.0
 
 
 class Controller:
@@ -290,7 +290,7 @@ def test_killed_controller_zero_thrust_then_restarted_controller_takes_it_home(t
     # the outage: the longest stretch of steps without a reply (the controller was dead)
     stretches, current = [], []
     for r in rows:
-        if r["reply"] == 0:
+        if r["reply_flag"] == 0:
             current.append(r)
         elif current:
             stretches.append(current)
@@ -302,10 +302,10 @@ def test_killed_controller_zero_thrust_then_restarted_controller_takes_it_home(t
     last_command_t = start - 0.1
     held = [r for r in outage if r["t_s"] - last_command_t <= 0.5 + 1e-9]
     cut = [r for r in outage if r["t_s"] - last_command_t > 0.5 + 1e-9 and r["t_s"] < start + 5.0]
-    assert len(held) == 5 and all(r["a_port"] > 0.0 for r in held)
-    assert len(cut) >= 3 and all(r["a_port"] == 0.0 and r["power_w"] == pytest.approx(26.0) for r in cut)
+    assert len(held) == 5 and all(r["a_port_pct"] > 0.0 for r in held)
+    assert len(cut) >= 3 and all(r["a_port_pct"] == 0.0 and r["power_w"] == pytest.approx(26.0) for r in cut)
     # the restarted controller took it home
     after = [r for r in rows if r["t_s"] > cut[-1]["t_s"]]
-    assert sum(r["reply"] for r in after) > 0.9 * len(after)
+    assert sum(r["reply_flag"] for r in after) > 0.9 * len(after)
     assert record["t_reach_s"] is not None and record["t_reach_s"] > killed_at
     assert record["final_distance_m"] < 3.0

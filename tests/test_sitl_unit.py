@@ -4,6 +4,7 @@ tiny in-process responder on loopback (not the real controller: that is test_sit
 
 from __future__ import annotations
 
+import json
 import math
 import socket
 import threading
@@ -405,17 +406,29 @@ def test_run_folder_csv_and_plot(tmp_path, monkeypatch):
     first = runlog.make_run_dir(None, "chi 0w/x")
     second = runlog.make_run_dir(None, "chi 0w/x")
     assert first != second and first.parent == Path("runs") and "chi_0w_x" in first.name
-    rows = [runlog.Row(t_s=0.1 * i, x_m=10.0 - 0.01 * i, y_m=0.0, psi_rad=0.0, u_mps=0.1, v_mps=0.0, r_radps=0.0,
-                       a_port=30.0, a_stbd=0.0, power_w=40.0, cmd_port=30.0, cmd_stbd=0.0,
+    rows = [runlog.Row(t_s=0.1 * i, x_m=10.0 - 0.01 * i, y_m=0.0, psi_rad=0.3 * i, u_mps=0.1, v_mps=0.0,
+                       r_radps=0.0, a_port=30.0, a_stbd=0.0, power_w=40.0, cmd_port=30.0, cmd_stbd=0.0,
                        distance_m=10.0 - 0.01 * i, energy_used_j=4.0 * i, battery_pct=100.0, reply=1)
             for i in range(50)]
     runlog.write_csv(first / "states.csv", rows)
     back = runlog.read_csv(first / "states.csv")
-    assert len(back) == 50 and list(back[0]) == list(runlog.CSV_COLUMNS)
-    assert back[10]["x_m"] == pytest.approx(9.9) and back[10]["reply"] == 1.0
+    header = list(back[0])
+    assert len(back) == 50 and len(header) == len(runlog.CSV_COLUMNS)
+    units = ("_s", "_m", "_rad", "_mps", "_radps", "_pct", "_w", "_j", "_flag")
+    assert all(name.endswith(units) for name in header), header  # every column says its unit
+    assert back[10]["x_m"] == pytest.approx(9.9) and back[10]["reply_flag"] == 1.0
+    assert back[10]["a_port_pct"] == 30.0 and back[10]["cmd_port_pct"] == 30.0
+    assert all(-math.pi <= r["psi_rad"] <= math.pi for r in back)  # wrapped (the rows go to 14.7 rad)
+    assert back[49]["psi_rad"] == pytest.approx(math.remainder(14.7, 2 * math.pi))
     pytest.importorskip("matplotlib")
+    from matplotlib.figure import Figure
+    labels = []
+    save = Figure.savefig
+    monkeypatch.setattr(Figure, "savefig", lambda fig, *a, **k: (labels.extend(ax.get_ylabel() for ax in fig.axes),
+                                                                   save(fig, *a, **k))[1])
     png = runlog.plot_run(first / "p.png", rows, (0.0, 0.0), 1.5, "t")
     assert png and Path(png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "thruster command (% of full thrust)" in labels
 
 
 # --- the lockstep loop against a scripted responder (no controller) -------------------
@@ -424,8 +437,9 @@ class Responder(threading.Thread):
     """Answers ODOMETRY with HIL_ACTUATOR_CONTROLS (armed, lockstep) carrying a
     constant 40 on the port thruster, except in a silent window of simulated time."""
 
-    def __init__(self, silent=(None, None)):
+    def __init__(self, silent=(None, None), disarmed=(None, None)):
         super().__init__(daemon=True)
+        self.disarmed = disarmed  # a window of simulated time in which it answers 0, disarmed
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(0.05)
@@ -451,8 +465,10 @@ class Responder(threading.Thread):
                 self.odometry_times.append(t)
                 if self.silent[0] is not None and self.silent[0] <= t < self.silent[1]:
                     continue
+                off = self.disarmed[0] is not None and self.disarmed[0] <= t < self.disarmed[1]
                 reply = mavlink.MAVLink_hil_actuator_controls_message(
-                    msg.time_usec, [0.4] + [0.0] * 15, sitl_link.ARMED_FLAG, sitl_link.LOCKSTEP_FLAG)
+                    msg.time_usec, [0.0 if off else 0.4] + [0.0] * 15, 0 if off else sitl_link.ARMED_FLAG,
+                    sitl_link.LOCKSTEP_FLAG)
                 self.sock.sendto(reply.pack(self.mav), peer)
 
 
@@ -472,12 +488,12 @@ def test_lockstep_loop_watchdog_and_missed_replies(tmp_path):
     assert record["replies_missed"] == 20  # t = 5.0 .. 6.9 s
     rows = runlog.read_csv(tmp_path / "run" / "states.csv")
     by_t = {round(r["t_s"], 1): r for r in rows}
-    assert by_t[4.9]["a_port"] == pytest.approx(40.0) and by_t[4.9]["reply"] == 1
-    assert by_t[5.0]["reply"] == 0 and by_t[5.0]["a_port"] == pytest.approx(40.0)  # held
-    assert by_t[5.4]["a_port"] == pytest.approx(40.0)  # 0.5 s after the last command: still held
-    assert by_t[5.5]["a_port"] == 0.0 and by_t[6.9]["a_port"] == 0.0  # the watchdog cut it
-    assert by_t[7.0]["a_port"] == pytest.approx(40.0)  # the controller is back
-    assert all(r["a_stbd"] == 0.0 for r in rows)  # the failed thruster never turns
+    assert by_t[4.9]["a_port_pct"] == pytest.approx(40.0) and by_t[4.9]["reply_flag"] == 1
+    assert by_t[5.0]["reply_flag"] == 0 and by_t[5.0]["a_port_pct"] == pytest.approx(40.0)  # held
+    assert by_t[5.4]["a_port_pct"] == pytest.approx(40.0)  # 0.5 s after the last command: still held
+    assert by_t[5.5]["a_port_pct"] == 0.0 and by_t[6.9]["a_port_pct"] == 0.0  # the watchdog cut it
+    assert by_t[7.0]["a_port_pct"] == pytest.approx(40.0)  # the controller is back
+    assert all(r["a_stbd_pct"] == 0.0 for r in rows)  # the failed thruster never turns
     assert record["watchdog_steps"] == 15
     assert responder.seen_battery >= 10  # 1 Hz of simulated time
     assert record["energy_left_j"] == pytest.approx(46000.0 - record["j_e"])
@@ -520,8 +536,8 @@ def test_parse_scenario_in_memory():
         parse_scenario({"target": "north"})
 
 
-def _impaired_run(tmp_path, name, extra):
-    responder = Responder()
+def _impaired_run(tmp_path, name, extra, responder=None):
+    responder = responder or Responder()
     responder.start()
     try:
         run, _ = make_run(["--plant", f"udpout:127.0.0.1:{responder.port}", "--x0", "10,0,0", "--duration", "10",
@@ -542,16 +558,41 @@ def test_impairments_are_deterministic_and_never_stall_the_lockstep(tmp_path):
     assert first["lost_up"] > 5 and first["lost_down"] > 5
     assert (first["lost_up"], first["lost_down"], first["j_e"]) == (second["lost_up"], second["lost_down"],
                                                                     second["j_e"])
-    assert [r["a_port"] for r in rows] == [r["a_port"] for r in rows_again]
+    assert [r["a_port_pct"] for r in rows] == [r["a_port_pct"] for r in rows_again]
     sent = [t for t in responder.odometry_times if t > 0]  # the priming messages carry t = 0
     assert sent and not any(2.0 <= t < 3.0 for t in sent)  # the dropout
-    assert all(r["a_port"] == 0.0 for r in rows if 2.6 <= r["t_s"] < 3.0)  # watchdog during the dropout
+    assert all(r["a_port_pct"] == 0.0 for r in rows if 2.6 <= r["t_s"] < 3.0)  # watchdog during the dropout
 
 
 def test_delay_shifts_commands_by_whole_steps(tmp_path):
     record, rows, responder = _impaired_run(tmp_path, "d", ["--delay", "0.3"])
     assert record["replies_missed"] == 0
-    first_thrust = min(r["t_s"] for r in rows if r["a_port"] > 0.0)
+    first_thrust = min(r["t_s"] for r in rows if r["a_port_pct"] > 0.0)
     # the first measurement reaches the controller at 0.3 s, its command the plant at 0.6 s
     assert first_thrust == pytest.approx(0.6)
     assert min(t for t in responder.odometry_times if t > 0) == pytest.approx(0.0 + 0.1)
+
+
+def test_a_disarm_during_the_run_is_noted_in_the_summary(tmp_path):
+    record, rows, _ = _impaired_run(tmp_path, "x", [], Responder(disarmed=(3.0, 4.0)))
+    assert record["disarmed_at_s"] == [pytest.approx(3.0)]
+    assert any("disarmed during the run at t = 3.0 s" in note for note in record["notes"]), record["notes"]
+    summary = json.loads((tmp_path / "x" / "summary.json").read_text())
+    assert summary["disarmed_at_s"] == record["disarmed_at_s"] and summary["notes"] == record["notes"]
+    quiet, _, _ = _impaired_run(tmp_path, "y", [])
+    assert quiet["disarmed_at_s"] == [] and not any("disarmed" in note for note in quiet["notes"])
+
+
+def test_speed_needs_realtime_and_realtime_is_relayed_to_14550_by_default(capsys):
+    with pytest.raises(SystemExit) as stop:
+        make_run(["--speed", "10"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--speed needs --realtime" in err
+    for argv, forward in ((["--spawn-controller", "--realtime"], "udpout:127.0.0.1:14550"),
+                          (["--spawn-controller", "--realtime", "--speed", "5"], "udpout:127.0.0.1:14550"),
+                          (["--spawn-controller"], None),
+                          (["--spawn-controller", "--realtime", "--gcs-forward", "off"], None),
+                          (["--spawn-controller", "--gcs-forward", "udpout:127.0.0.1:9"], "udpout:127.0.0.1:9")):
+        run, _ = make_run(argv, out=None)
+        assert run.opt.gcs_forward == forward, argv

@@ -20,8 +20,8 @@ from sim_bridge.evaluator import simulate
 from sim_bridge.sitl.gcs_client import SetupError
 from sim_bridge.sitl.mavlink_io import parse_url
 from sim_bridge.sitl.report import format_summary
-from sim_bridge.sitl.run import (DEFAULT_COMMAND_TIMEOUT_S, DEFAULT_PLANT_URL, DEFAULT_REPLY_TIMEOUT_S,
-                                 DEFAULT_STARTUP_TIMEOUT_S, Options, SitlRun)
+from sim_bridge.sitl.run import (DEFAULT_COMMAND_TIMEOUT_S, DEFAULT_GCS_FORWARD, DEFAULT_PLANT_URL,
+                                 DEFAULT_REPLY_TIMEOUT_S, DEFAULT_STARTUP_TIMEOUT_S, Options, SitlRun)
 from sim_bridge.sitl.scenarios import (ScenarioFileError, integer, probability, resolve_scenario, scenario_name,
                                        window)
 
@@ -55,9 +55,10 @@ def build_parser() -> OneLineParser:
                       help="a udpin: URL where the controller's GCS link sends to: the bridge then sets the "
                            "parameters and arms it, as a ground station would (default: a free port with "
                            "--spawn-controller, none otherwise)")
-    link.add_argument("--gcs-forward", default=None, metavar="URL",
-                      help="relay the controller's GCS traffic both ways to this URL, e.g. udpout:127.0.0.1:14550 "
-                           "for QGroundControl or MAVProxy")
+    link.add_argument("--gcs-forward", default=None, metavar="URL|off",
+                      help="relay the controller's GCS traffic both ways to this URL, for QGroundControl, MAVProxy "
+                           f"or MAVSDK (default with --realtime: {DEFAULT_GCS_FORWARD}, where they listen; none in "
+                           "lockstep; 'off': none)")
     link.add_argument("--spawn-controller", action="store_true",
                       help="start homing-controller as a child process on free loopback ports and stop it at the end")
     link.add_argument("--controller-cmd", default=None, metavar="CMD",
@@ -68,7 +69,7 @@ def build_parser() -> OneLineParser:
     timing = parser.add_argument_group("timing")
     timing.add_argument("--realtime", action="store_true",
                         help="run on the plant's own clock instead of lockstep")
-    timing.add_argument("--speed", type=positive, default=1.0, metavar="K",
+    timing.add_argument("--speed", type=positive, default=None, metavar="K",
                         help="with --realtime: K times wall-clock (default: 1)")
     timing.add_argument("--reply-timeout", type=positive, default=DEFAULT_REPLY_TIMEOUT_S, metavar="S",
                         help=f"lockstep: wall-clock wait for a reply (default: {DEFAULT_REPLY_TIMEOUT_S:g} s)")
@@ -130,11 +131,21 @@ def parse_args(argv: list[str] | None = None) -> tuple[argparse.Namespace, OneLi
     return args, parser, name
 
 
+def gcs_forward(args: argparse.Namespace) -> str | None:
+    """Where the controller's GCS traffic is relayed: --gcs-forward; by default, in real time
+    (which a person can watch), to the port ground stations listen on; 'off': nowhere."""
+    if args.gcs_forward == "off":
+        return None
+    if args.gcs_forward is None and args.realtime and (args.spawn_controller or args.gcs is not None):
+        return DEFAULT_GCS_FORWARD
+    return args.gcs_forward
+
+
 def options_from_args(args: argparse.Namespace) -> Options:
     return Options(
-        plant_url=args.plant, gcs_url=args.gcs, gcs_forward=args.gcs_forward, spawn=args.spawn_controller,
+        plant_url=args.plant, gcs_url=args.gcs, gcs_forward=gcs_forward(args), spawn=args.spawn_controller,
         controller_command=shlex.split(args.controller_cmd) if args.controller_cmd else None, sysid=args.sysid,
-        realtime=args.realtime, speed=args.speed, reply_timeout_s=args.reply_timeout,
+        realtime=args.realtime, speed=1.0 if args.speed is None else args.speed, reply_timeout_s=args.reply_timeout,
         command_timeout_s=args.command_timeout, startup_timeout_s=args.startup_timeout,
         battery_energy_j=args.battery_energy, hold_release_m=args.hold_release, nav_noise_m=args.nav_noise, nav_dropout=args.nav_dropout,
         loss_up=args.loss_up, loss_down=args.loss_down, delay_s=args.delay, seed=args.seed,
@@ -151,8 +162,10 @@ def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, ar
     if args.law != "fourier":
         parser.error("homing-sitl flies the controller, whose law is the Fourier law (--law fourier); "
                      "the reference law is homing-eval's")
+    if args.speed is not None and not args.realtime:
+        parser.error("--speed needs --realtime (a lockstep run goes as fast as the controller answers)")
     for url in (args.plant, args.gcs, args.gcs_forward):
-        if url is not None:
+        if url is not None and url != "off":
             try:
                 parse_url(url)
             except ValueError as error:

@@ -52,6 +52,9 @@ from sim_bridge.sitl.safety_monitor import SafetyMonitor
 from sim_bridge.sitl.transport import CommandReceiver
 
 DEFAULT_PLANT_URL = "udpout:127.0.0.1:4560"
+#: Where a real-time run relays the controller's GCS link by default: QGroundControl, MAVProxy
+#: (--master=udpin:127.0.0.1:14550) and MAVSDK (udpin://0.0.0.0:14550) listen there.
+DEFAULT_GCS_FORWARD = "udpout:127.0.0.1:14550"
 DEFAULT_REPLY_TIMEOUT_S = 0.25  # wall
 DEFAULT_COMMAND_TIMEOUT_S = 0.5  # simulated
 DEFAULT_STARTUP_TIMEOUT_S = 30.0  # wall
@@ -177,6 +180,9 @@ class SitlRun:
             forward = UdpLink(opt.gcs_forward, new_mavlink(GCS_SYSID, GCS_COMPONENT)) if opt.gcs_forward else None
             echo = (lambda text: self.say(f"controller: {text}")) if opt.progress else None
             self.gcs = GcsClient(self.gcs_link, opt.sysid, forward, echo)
+            if forward is not None:
+                self.say(f"the controller's ground-station link is relayed to {opt.gcs_forward} "
+                         "(QGroundControl, MAVProxy and MAVSDK listen on UDP 14550)")
             self.gcs.clock = lambda: self.t_s
         if opt.spawn:
             rate = None
@@ -402,6 +408,7 @@ class SitlRun:
             "unsafe_commands": monitor.unsafe,
             "unsafe_reasons": dict(monitor.reasons),
             "first_unsafe": monitor.first,
+            "disarmed_at_s": list(monitor.disarmed_at),
             "controller_restarts": faults.restarts,
             "controller_crashes": faults.crashes,
             "controller_killed_at_s": faults.killed_at_s,
@@ -474,6 +481,10 @@ class SitlRun:
             if plot is None:
                 self.notes.append("no plot: matplotlib is not installed (pip install 'auv-ftc-homing[plot]')")
         record["plot"] = plot
+        if self.monitor.disarmed_at:
+            times = ", ".join(f"{t:.1f}" for t in self.monitor.disarmed_at)
+            self.notes.append(f"the controller was disarmed during the run at t = {times} s (not by homing-sitl): "
+                              "thrust 0 from then on until it was armed again")
         record["notes"] = list(self.notes) + self.faults.notes
         runlog.write_summary(self.run_dir / runlog.SUMMARY_NAME, record)
         self.record = record

@@ -24,7 +24,8 @@ from sim_bridge.plant import Sample
 Row = NamedTuple("Row", [*((name, float) for name in Sample._fields), ("reply", int)])
 
 
-#: One CSV row per control period (SI units; commands are thruster references in [-100, 100]).
+#: One CSV row per control period (SI units; commands are thruster references in [-100, 100],
+#: % of full thrust); each header names its unit (CSV_HEADER), psi is wrapped to [-pi, pi].
 CSV_COLUMNS = (
     "t_s", "x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps",
     "cmd_port", "cmd_stbd",  # the last command the plant holds (received, not yet timed out)
@@ -32,6 +33,9 @@ CSV_COLUMNS = (
     "power_w", "distance_m", "energy_used_j", "battery_pct",
     "reply",  # 1 when this step's lockstep reply (or, in real time, any command) arrived
 )
+#: The CSV header of the Row fields whose names carry no unit.
+CSV_HEADER = {"cmd_port": "cmd_port_pct", "cmd_stbd": "cmd_stbd_pct", "a_port": "a_port_pct",
+              "a_stbd": "a_stbd_pct", "reply": "reply_flag"}
 
 TLOG_NAME = "mavlink.tlog"
 CSV_NAME = "states.csv"
@@ -61,9 +65,10 @@ def make_run_dir(base: str | Path | None, scenario_name: str) -> Path:
 def write_csv(path: str | Path, rows: list[Row]) -> None:
     with open(path, "w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(CSV_COLUMNS)
+        writer.writerow([CSV_HEADER.get(name, name) for name in CSV_COLUMNS])
         for row in rows:
-            values = (getattr(row, name) for name in CSV_COLUMNS)
+            values = (math.remainder(row.psi_rad, 2.0 * math.pi) if name == "psi_rad" else getattr(row, name)
+                      for name in CSV_COLUMNS)
             writer.writerow([f"{v:.9g}" if isinstance(v, float) else v for v in values])
 
 
@@ -153,7 +158,7 @@ def plot_run(path: str | Path, rows: list[Row], target: tuple[float, float], rea
     ax_a.plot(t, a_port, lw=0.6, color="tab:orange", label="port")
     ax_a.plot(t, a_stbd, lw=0.6, color="tab:purple", label="starboard")
     ax_a.set_xlabel("time (min)")
-    ax_a.set_ylabel("thruster command")
+    ax_a.set_ylabel("thruster command (% of full thrust)")
     ax_a.grid(True, alpha=0.3)
     ax_a.legend(loc="upper right", fontsize=8)
     if title:

@@ -1,5 +1,6 @@
 """The plant's judge of every thruster command it receives (homing-sitl --json's
-``unsafe_commands``): what a controller must never send, whatever happens."""
+``unsafe_commands``): what a controller must never send, whatever happens; and when its
+armed flag went off (``disarmed_at_s``)."""
 
 from __future__ import annotations
 
@@ -24,10 +25,16 @@ class SafetyMonitor:
         self.unsafe = 0
         self.reasons: collections.Counter = collections.Counter()
         self.first: tuple | None = None  # (t_s, controls[:2], reasons) of the first unsafe one
+        self.armed: bool | None = None  # the armed flag of the last command
+        self.disarmed_at: list[float] = []  # t_s of every command whose armed flag went off
 
     def check(self, t_s: float, controls, mode: int, stale: bool = False) -> bool:
         """True if the command is safe; counts it otherwise."""
         self.commands += 1
+        armed = bool(mode & ARMED_FLAG)
+        if self.armed and not armed:
+            self.disarmed_at.append(t_s)
+        self.armed = armed
         active = self.active
         a = controls[active]
         reasons = []
