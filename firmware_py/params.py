@@ -181,6 +181,20 @@ def write_atomic_bytes(path: str | Path, data: bytes) -> None:
         pass
 
 
+def check_writable(path: str | Path) -> None:
+    """ParamError (one line) unless write_atomic can write ``path``: its folder exists or can be
+    made, and a file can be created in it. Run at start, so a bad place refuses to start
+    instead of failing every later save."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{path.name}.", dir=path.parent)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as error:
+        raise ParamError(f"{path}: the parameter file cannot be written there: {error.strerror or error}") from None
+
+
 def save(store: ParamStore, path: str | Path) -> None:
     """Persist the values that differ from the defaults in force (PX4 style), so a
     default changed later (in the config's param_defaults or in a new version)

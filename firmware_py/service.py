@@ -165,6 +165,7 @@ def prepare(args: argparse.Namespace):
         raise StartupError(f"{args.config or 'config'}: param_defaults: {error}", 2) from None
     try:
         params_mod.load_into(store, config.param_file)
+        params_mod.check_writable(config.param_file)
     except ParamError as error:
         raise StartupError(str(error), 2) from None
     armed_path = state_file(config.param_file)

@@ -429,6 +429,7 @@ def test_invalid_files_refuse_to_start_with_one_line_and_no_command(tmp_path):
     assert "default_lambda" in _run_expecting_failure(tmp_path, ["--config", str(cfg), *params], 2)
 
     (tmp_path / "p.yaml").write_text("schema: homing-controller-params/1\nvalues: {FTC_SAT_MAX: 900}\n")
+    assert "cannot be written" in _run_expecting_failure(tmp_path, ["--param-file", "/proc/nope/params.yaml"], 2)
     assert "FTC_SAT_MAX" in _run_expecting_failure(tmp_path, params, 2)
 
     key = tmp_path / "key.bin"
