@@ -10,6 +10,7 @@ import importlib.util
 import json
 import math
 import pickle
+import sys
 
 import numpy as np
 import pytest
@@ -475,7 +476,8 @@ def test_output_table_loads_and_reproduces_its_costs(tmp_path):
     (["--sat-min", "60", "--sat-max", "-60", "--max-evals", "5"], "--sat-min"),
     (["--max-evals", "5", "--warm-start", "/no/such.yaml"], "/no/such.yaml"),
     (["--max-evals", "0"], "--max-evals"),
-    (["--resume", "/no/such.ckpt"], "/no/such.ckpt"),
+    (["--resume", "/no/such.ckpt"], "/no/such.ckpt: No such file or directory"),
+    (["--max-evals", "40", "--optimiser", "ga", "--popsize", "50"], "--max-evals 40 is less than"),
     (["--max-evals", "5", "--failed-side", "bow"], "--failed-side"),
     (["--max-evals", "5", "--validation", "-3"], "--validation"),
     (["--max-evals", "5", "--validation", "10", "--validation-seed", "1"], "--validation-seed"),
@@ -486,7 +488,28 @@ def test_bad_arguments_exit_2_with_one_line(args, fragment, capsys):
         D.main(args)
     assert exit_info.value.code == 2
     lines = capsys.readouterr().err.strip().splitlines()
-    assert len(lines) == 1 and fragment in lines[0]
+    assert len(lines) == 1 and fragment in lines[0] and "Errno" not in lines[0]
+
+
+def test_without_cma_one_line_names_the_extra_to_install(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "cma", None)  # as after pip install ".[plot]": no cma
+    with pytest.raises(SystemExit) as exit_info:
+        D.main(["--lambda", "0.5", "--max-evals", "5"])
+    assert exit_info.value.code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "pip install 'auv-ftc-homing[design]'" in lines[0] and "--optimiser ga" in lines[0]
+
+
+def test_ga_keeps_a_small_evaluation_budget_and_says_where_it_wrote(tmp_path, capsys):
+    report, table = tmp_path / "r.json", tmp_path / "t.yaml"
+    code = D.main(["--lambda", "0.5", "--optimiser", "ga", "--max-evals", "40", "--samples", "3", "--duration", "300",
+                   "--initial-radius", "12", "--quiet", "--report", str(report), "--output", str(table)])
+    assert code == 0
+    (result,) = json.loads(report.read_text())["results"]
+    assert (result["evaluations"], result["stop"]) == (40, "max-evals")  # the start + a population of 39
+    err = capsys.readouterr().err
+    assert f"wrote the report {report}" in err and f"wrote the coefficient table {table}" in err
+    assert table.exists()
 
 
 # --------------------------------------------------------------------------- executors

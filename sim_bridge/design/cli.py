@@ -53,6 +53,15 @@ def progress_printer(stream=None) -> ProgressHook:
     return show
 
 
+def require_cma() -> None:
+    """ImportError (one line naming the extra) if the default optimiser's package is missing."""
+    try:
+        import cma  # noqa: F401
+    except ImportError:
+        raise ImportError("the cmaes optimiser needs the package cma: pip install 'auv-ftc-homing[design]' "
+                          "(or use --optimiser ga)") from None
+
+
 def lambda_list(text: str) -> list[float]:
     """'sweep' (0.05..0.95 step 0.05) or comma-separated lambdas."""
     if text.strip().lower() == "sweep":
@@ -190,7 +199,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.compare:
             load_table(args.compare)
         resolve_backend(settings.backend)
-    except (OSError, ValueError, KeyError, pickle.UnpicklingError) as error:
+        if settings.optimiser == "cmaes":
+            require_cma()
+    except OSError as error:  # e.g. --resume of a file that is not there: its name and why, not an errno
+        parser.error(f"{error.filename}: {error.strerror}" if error.filename and error.strerror else str(error))
+    except (ValueError, KeyError, pickle.UnpicklingError, ImportError) as error:
         parser.error(str(error).splitlines()[0] if str(error) else repr(error))
     try:
         executor = make_executor(args.executor, args.workers, args.scheduler, settings.backend)
@@ -220,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
               **extra, "results": results}
     if args.report:
         write_atomic(args.report, json.dumps(report, indent=1))
+        print(f"homing-design: wrote the report {args.report}", file=sys.stderr)
     if infeasible:
         print(f"homing-design: no feasible theta found for lambda {', '.join(f'{x:g}' for x in infeasible)} "
               f"({settings.constraint_text()}); no table written",
@@ -233,6 +247,10 @@ def main(argv: list[str] | None = None) -> int:
         header = (f"# Fourier-series coefficients of the homing law (23)-(26), N = {settings.order}, designed by\n"
                   f"# {command}\n# theta = [b0, b1, c1, ..., bN, cN]; see each row's provenance.\n")
         write_table(args.output, document, header)
+        print(f"homing-design: wrote the coefficient table {args.output}", file=sys.stderr)
+    elif not args.quiet:
+        print("homing-design: no --output: the table was not written (the rows are in the lines below)",
+              file=sys.stderr)
     if args.plots:
         try:
             for path in plot_figures(results, settings, args.plots):

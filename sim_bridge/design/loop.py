@@ -106,13 +106,13 @@ def _new_state(settings: DesignSettings, lam: float, done: list[dict]) -> Lambda
         x0 = np.clip(x0, -settings.max_coefficient, settings.max_coefficient)
     sigma0 = settings.sigma0 or (10.0 if start["kind"] == "cold" else 2.0)
     start["sigma0"] = sigma0
+    popsize = settings.population()
     hint = 1000
     if settings.max_generations:
         hint = settings.max_generations
     elif settings.max_evals and settings.optimiser == "ga":
-        pop = settings.popsize or 200
-        hint = max(1, settings.max_evals // pop)
-    optimiser = make_optimiser(settings.optimiser, x0, sigma0, settings.optimiser_seed(lam), settings.popsize, hint,
+        hint = max(1, settings.max_evals // popsize)
+    optimiser = make_optimiser(settings.optimiser, x0, sigma0, settings.optimiser_seed(lam), popsize, hint,
                                settings.max_coefficient)
     state = LambdaState(lam=lam, optimiser=optimiser, start=start)
     state.start["theta"] = [float(v) for v in x0]

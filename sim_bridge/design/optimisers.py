@@ -9,6 +9,8 @@ import math
 import numpy as np
 
 OPTIMISERS = ("cmaes", "ga")
+#: The GA's default population (the paper's) and the smallest it works with.
+GA_POPULATION, MIN_GA_POPULATION = 200, 4
 
 
 @contextlib.contextmanager
@@ -93,8 +95,8 @@ class ElitistGA:
     def __init__(self, x0: np.ndarray, sigma0: float, seed: int, popsize: int | None = None,
                  elite_fraction: float = 0.05, crossover_fraction: float = 0.8, tournament: int = 2,
                  generations_hint: int = 1000, bound: float | None = None):
-        self.popsize = int(popsize or 200)
-        if self.popsize < 4:
+        self.popsize = int(popsize or GA_POPULATION)
+        if self.popsize < MIN_GA_POPULATION:
             raise ValueError("the GA needs a population of at least 4")
         self.elite = max(1, int(round(elite_fraction * self.popsize)))
         self.crossover_fraction = crossover_fraction

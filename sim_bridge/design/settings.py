@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from firmware_py.side import Side
-from sim_bridge.design.optimisers import OPTIMISERS
+from sim_bridge.design.optimisers import GA_POPULATION, MIN_GA_POPULATION, OPTIMISERS
 from sim_bridge.design.problem import feasibility_failures, monte_carlo_sample, validation_round_seed
 from sim_bridge.plant import Scenario
 from sim_bridge.paper import CHI_0W
@@ -75,12 +75,26 @@ class DesignSettings:
             raise ValueError(f"--latest-arrival must be in (0, T_f = {self.duration:g}], got {self.latest_arrival}")
         if self.max_evals is None and self.max_generations is None and self.time_budget is None:
             raise ValueError("give a budget: --max-evals, --max-generations and/or --time-budget")
+        population = self.population()
+        if self.max_evals is not None and population is not None and self.max_evals < population + 1:
+            raise ValueError(f"--max-evals {self.max_evals} is less than the start and one generation "
+                             f"({population + 1} evaluations)")
         if self.validation < 0 or self.augment < 1 or self.validate_every < 1:
             raise ValueError(f"need --validation >= 0, --augment >= 1 and --validate-every >= 1, got "
                              f"{self.validation}, {self.augment}, {self.validate_every}")
         if self.validation and self.validation_seed_value() == self.seed:
             raise ValueError(f"--validation-seed must differ from --seed ({self.seed})")
         self.scenario()  # validates the plant options
+
+    def population(self) -> int | None:
+        """The population: --popsize; for the GA without one, 200 (the paper's) or, if --max-evals
+        is smaller, what fits in it after the start's evaluation (a budget is never overrun by a
+        first generation that cannot fit). None: cma's default."""
+        if self.popsize or self.optimiser != "ga":
+            return self.popsize
+        if self.max_evals is not None:
+            return max(MIN_GA_POPULATION, min(GA_POPULATION, self.max_evals - 1))
+        return GA_POPULATION
 
     def scenario(self) -> Scenario:
         return Scenario(x0=CHI_0W, target=tuple(self.target), duration=self.duration, dt=self.dt,
