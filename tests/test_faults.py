@@ -77,7 +77,7 @@ def test_fault_still_reaches_the_point_safely(tmp_path, clean, fault):
         assert r["resumed_after_restart"] is True
         rows = (Path(r["run_dir"]) / "states.csv").read_text().splitlines()
         header = rows[0].split(",")
-        port = header.index("a_port")
+        port = header.index("a_port_pct")
         assert all(float(line.split(",")[port]) == 0.0 for line in rows[1:])  # the failed side, before and after
     if fault == "gcs-gone":
         assert r["gcs_lost_at_s"] == pytest.approx(30.0)

@@ -49,7 +49,8 @@ def test_qgroundcontrol_connect_sequence_finds_everything_it_waits_on(start):
 
     # a Vehicle is created: PROTOCOL_VERSION (max_version >= 200 enables QGC's fence and rally managers)
     assert s.command(mavlink.MAV_CMD_REQUEST_PROTOCOL_VERSION, 1).result == ACCEPTED
-    version, min_version, max_version = protocol_version(s.gcs.wait("UNKNOWN_300", timeout=3.0).get_msgbuf())
+    reply = s.gcs.wait(("UNKNOWN_300", "PROTOCOL_VERSION"), timeout=3.0)  # no dialect here knows it
+    version, min_version, max_version = protocol_version(reply.get_msgbuf())
     assert version == 200 and max_version >= 200 and min_version <= 200
     # 1. AUTOPILOT_VERSION: capabilities decide what QGC asks for next
     request(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)

@@ -1,6 +1,7 @@
 """pymavlink's generated MAVLink 2 dialect, imported once for the package: ``development``
-(``common`` plus the standard modes protocol: AVAILABLE_MODES, CURRENT_MODE), with
-PROTOCOL_VERSION (#300), which no dialect of pymavlink 2.4.50 defines, added to it.
+(``common`` plus the standard modes protocol: AVAILABLE_MODES, CURRENT_MODE), and
+PROTOCOL_VERSION (#300), which no dialect of pymavlink 2.4.50 defines, beside it (only sent,
+so pymavlink's own tables are left as they are).
 
 MAVLINK20 is set before pymavlink is imported, so every frame, the first one too, is
 MAVLink 2. ``mavutil`` is not imported: it pulls in numpy through mavextra, and the
@@ -55,8 +56,4 @@ class MAVLink_protocol_version_message(mavlink.MAVLink_message):
             *self.library_version_hash), force_mavlink1=force_mavlink1)
 
 
-mavlink.MAVLINK_MSG_ID_PROTOCOL_VERSION = MAVLINK_MSG_ID_PROTOCOL_VERSION
-mavlink.MAVLink_protocol_version_message = MAVLink_protocol_version_message
-mavlink.mavlink_map.setdefault(MAVLINK_MSG_ID_PROTOCOL_VERSION, MAVLink_protocol_version_message)
-
-__all__ = ["mavlink"]
+__all__ = ["mavlink", "MAVLINK_MSG_ID_PROTOCOL_VERSION", "MAVLink_protocol_version_message"]

@@ -11,7 +11,7 @@ from firmware_py import __version__
 from firmware_py.geo import Origin, to_geodetic
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM
 from firmware_py.law import wrap_angle
-from firmware_py.mavlink.dialect import mavlink
+from firmware_py.mavlink.dialect import MAVLINK_MSG_ID_PROTOCOL_VERSION, MAVLink_protocol_version_message, mavlink
 from firmware_py.mavlink.identity import (
     AVAILABLE, COMPONENT_ID, CUSTOM_MODE, CUSTOM_MODE_FLAG, SELECTABLE, STANDARD_MODE, requested_mode, send_heartbeat,
 )
@@ -104,7 +104,7 @@ class GroundStation:
             mavlink.MAVLINK_MSG_ID_ATTITUDE: self.send_attitude,
             mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: self.send_battery,
             mavlink.MAVLINK_MSG_ID_CURRENT_MODE: self.send_current_mode,
-            mavlink.MAVLINK_MSG_ID_PROTOCOL_VERSION: self.send_protocol_version,
+            MAVLINK_MSG_ID_PROTOCOL_VERSION: self.send_protocol_version,
         }
         self.text_id = 0
         self.now = 0.0
@@ -179,8 +179,8 @@ class GroundStation:
                                               mode.name.encode())
 
     def send_protocol_version(self) -> None:
-        self.mav.send(mavlink.MAVLink_protocol_version_message(MAVLINK_VERSION, MAVLINK_VERSION, MAVLINK_VERSION,
-                                                               [0] * 8, [0] * 8))
+        self.mav.send(MAVLink_protocol_version_message(MAVLINK_VERSION, MAVLINK_VERSION, MAVLINK_VERSION, [0] * 8,
+                                                       [0] * 8))
 
     def send_global_position(self) -> None:
         core = self.core
