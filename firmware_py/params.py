@@ -5,7 +5,7 @@ tuple ``PARAMS`` of :class:`ParamDef`; ``firmware_py.param_registry`` collects t
 :class:`ParamStore` holds the values, validates every change (type, range,
 cross-parameter checks) and can be saved to / loaded from a YAML file
 atomically. Nothing here knows MAVLink: firmware_py.mavlink maps ``"float"``/``"int"``
-to MAV_PARAM_TYPE_REAL32/INT32 (C-cast encoding).
+to the wire (every parameter REAL32 there; integer values stay integral).
 """
 
 from __future__ import annotations
@@ -179,6 +179,20 @@ def write_atomic_bytes(path: str | Path, data: bytes) -> None:
             os.close(dir_fd)
     except OSError:
         pass
+
+
+def check_writable(path: str | Path) -> None:
+    """ParamError (one line) unless write_atomic can write ``path``: its folder exists or can be
+    made, and a file can be created in it. Run at start, so a bad place refuses to start
+    instead of failing every later save."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{path.name}.", dir=path.parent)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as error:
+        raise ParamError(f"{path}: the parameter file cannot be written there: {error.strerror or error}") from None
 
 
 def save(store: ParamStore, path: str | Path) -> None:
