@@ -62,7 +62,7 @@ def _thruster_step(command, queue, head, reference, speed, delay_steps, dead_zon
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, substeps,
-            ise_sum, power_sum, reach_step, thrusters, delay_steps, dead_zone, max_change, decay, mean_gain, lag):
+            ise_sum, power_sum, reach_step, reach_power, thrusters, delay_steps, dead_zone, max_change, decay, mean_gain, lag):
     count = states.shape[0]
     order = poly_cos.shape[1] - 1
     row_step = 0 if poly_cos.shape[0] == 1 else 1  # one shared law, or one per trajectory
@@ -76,6 +76,7 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
         ise = 0.0
         energy = 0.0
         first_reach = -1
+        energy_at_reach = math.nan
         queue = np.zeros(max(delay_steps, 1))  # the working thruster's last commands (sim_bridge.actuator)
         head = 0
         reference = 0.0
@@ -129,6 +130,8 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
                 power = (amps * c.R_a + propeller * c.emf_per_command) * amps
                 if power > 0.0:  # no regeneration
                     energy += power
+            if first_reach == i:
+                energy_at_reach = energy  # the thrusters' sum up to and with the step of arrival
 
             if i == n_steps:
                 break
@@ -165,18 +168,20 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
         ise_sum[m] = ise
         power_sum[m] = energy
         reach_step[m] = first_reach
+        reach_power[m] = energy_at_reach
 
 
 def run(states: np.ndarray, poly_cos: np.ndarray, poly_sin: np.ndarray, constants, n_steps: int,
         lower: float, upper: float, use_rk4: bool, substeps: int,
-        ise_sum: np.ndarray, power_sum: np.ndarray, reach_step: np.ndarray, actuator=None) -> None:
+        ise_sum: np.ndarray, power_sum: np.ndarray, reach_step: np.ndarray, reach_power: np.ndarray,
+        actuator=None) -> None:
     """Integrate states (M, 6) in place; fill sum d^2, sum P and the first reach step.
     ``actuator``: sim_bridge.actuator.ActuatorConstants at the integration step, or None (ideal)."""
     if poly_sin.shape[1] == 0:  # N = 0: give numba a non-empty array to index
         poly_sin = np.zeros((poly_sin.shape[0], 1))
     a = actuator
     _kernel(states, poly_cos, poly_sin, constants, int(n_steps), float(lower), float(upper),
-            bool(use_rk4), int(substeps), ise_sum, power_sum, reach_step, a is not None,
+            bool(use_rk4), int(substeps), ise_sum, power_sum, reach_step, reach_power, a is not None,
             0 if a is None else int(a.delay_steps), 0.0 if a is None else float(a.dead_zone),
             math.inf if a is None else float(a.max_change), 0.0 if a is None else float(a.decay),
             0.0 if a is None else float(a.mean_gain), False if a is None else bool(a.lag))

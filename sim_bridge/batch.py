@@ -177,6 +177,7 @@ class BatchResult:
     final_distance_m: np.ndarray  # m
     final_state: np.ndarray  # (x, y, psi, u, v, r) after the last step
     backend: str  # "numpy" or "numba": what actually ran
+    energy_to_reach_j: np.ndarray | None = None  # J drawn up to and with the sample of arrival; NaN if never
 
     @property
     def j_ise_std(self) -> np.ndarray:
@@ -253,6 +254,7 @@ def evaluate_batch(
     ise_sum = np.zeros(count)
     power_sum = np.zeros(count)
     reach_step = np.full(count, -1, dtype=np.int64)
+    reach_power = np.full(count, np.nan)  # the thrusters' power summed up to the step of arrival
     n_steps = scenario.steps
     use_rk4 = scenario.integrator == "rk4"
     # The thrusters' dynamics at the integration step (None: the paper's ideal thruster).
@@ -261,7 +263,7 @@ def evaluate_batch(
     if backend == "numba":
         from sim_bridge import _batch_numba
         _batch_numba.run(states, poly_cos, poly_sin, constants, n_steps, lower, upper,
-                         use_rk4, scenario.substeps, ise_sum, power_sum, reach_step, actuator)
+                         use_rk4, scenario.substeps, ise_sum, power_sum, reach_step, reach_power, actuator)
     elif count:
         shared = poly_cos.shape[0] == 1 and count > 1
         # Equal chunks of at most chunk_size (a short last chunk pays the per-call overhead).
@@ -272,15 +274,17 @@ def evaluate_batch(
             with np.errstate(divide="ignore", invalid="ignore"):  # once: it costs ~1 us per entry
                 _run_chunk_numpy(states[start:stop], poly_cos[rows], poly_sin[rows], constants, n_steps,
                                  lower, upper, use_rk4, scenario.substeps,
-                                 ise_sum[start:stop], power_sum[start:stop], reach_step[start:stop], actuator)
+                                 ise_sum[start:stop], power_sum[start:stop], reach_step[start:stop],
+                                 reach_power[start:stop], actuator)
 
     dt = constants.dt
     # The hotel load is drawn at every one of the n + 1 samples.
     j_e = (power_sum + (n_steps + 1) * constants.P_hotel) * dt
     t_reach = np.where(reach_step >= 0, reach_step.astype(np.float64) * dt, np.nan)
+    energy_to_reach = np.where(reach_step >= 0, (reach_power + (reach_step + 1) * constants.P_hotel) * dt, np.nan)
     final_distance = np.hypot(states[:, 0] - constants.x_r, states[:, 1] - constants.y_r)
     return BatchResult(j_ise=ise_sum * dt, j_e=j_e, t_reach_s=t_reach, final_distance_m=final_distance,
-                       final_state=states, backend=backend)
+                       final_state=states, backend=backend, energy_to_reach_j=energy_to_reach)
 
 
 def _prepare(x0, theta, failed_side: Side) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -310,7 +314,7 @@ def _prepare(x0, theta, failed_side: Side) -> tuple[np.ndarray, np.ndarray, np.n
 
 
 def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int, lower: float, upper: float,
-                     use_rk4: bool, substeps: int, ise_sum, power_sum, reach_step,
+                     use_rk4: bool, substeps: int, ise_sum, power_sum, reach_step, reach_power,
                      act: ActuatorConstants | None = None) -> None:
     """Integrate one chunk in place (states (m, 6) is overwritten with the final
     states) and accumulate sum_i d_i^2, sum_i P_i and the first reach step.
@@ -353,6 +357,7 @@ def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int
         add(d2, t1, out=d2)
         add(ise_sum, d2, out=ise_sum)
         d2_min = d2.min()  # NaN if any is NaN
+        newly = None
         if n_unreached and not d2_min >= c.reach2:
             np.less(d2, c.reach2, out=hit)
             np.logical_and(hit, unreached, out=hit)
@@ -427,6 +432,8 @@ def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int
         if not power_command.all():  # command exactly 0: driver off, 0 W
             power[power_command == 0.0] = 0.0
         add(power_sum, power, out=power_sum)
+        if newly is not None:
+            reach_power[newly] = power_sum[newly]
 
         if i == n_steps:
             break

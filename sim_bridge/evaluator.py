@@ -40,6 +40,7 @@ class Result:
     final_state: State
     battery_exhausted_s: float | None = None  # when the battery ran out (None: never)
     energy_left_j: float | None = None  # None with an unlimited battery
+    energy_to_reach_j: float | None = None  # J drawn up to and with the first sample inside the reach radius
     trajectory: list[Sample] | None = None  # one per sample t_i (record=True)
 
     def summary(self) -> dict:
@@ -100,4 +101,4 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     return Result(j_ise=out["j_ise"], j_e=out["j_e"], **standardised(out["j_ise"], out["j_e"], lam),
                   t_reach_s=out["t_reach_s"], final_distance_m=out["final_distance_m"], final_state=plant.state,
                   battery_exhausted_s=out["battery_exhausted_s"], energy_left_j=out["energy_left_j"],
-                  trajectory=trajectory)
+                  energy_to_reach_j=out["energy_to_reach_j"], trajectory=trajectory)

@@ -72,6 +72,10 @@ def assert_matches_scalar(batch: BatchResult, scalar: list) -> None:
         else:
             assert batch.t_reach_s[k] == ref.t_reach_s, where
         assert batch.final_distance_m[k] == pytest.approx(ref.final_distance_m, rel=REL, abs=1e-9), where
+        if ref.energy_to_reach_j is None:
+            assert math.isnan(batch.energy_to_reach_j[k]), where
+        else:
+            assert batch.energy_to_reach_j[k] == pytest.approx(ref.energy_to_reach_j, rel=REL), where
         np.testing.assert_allclose(batch.final_state[k], ref.final_state, rtol=1e-8, atol=1e-9, err_msg=where)
 
 

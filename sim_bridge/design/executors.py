@@ -45,6 +45,7 @@ class CostArrays:
     j_e: np.ndarray  # J, eq. (21)
     t_reach_s: np.ndarray  # s, first t_i inside the scenario's reach radius; NaN if never
     final_distance_m: np.ndarray  # m, at T_f
+    energy_to_reach_j: np.ndarray  # J drawn up to and with the sample of arrival; NaN if never
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -84,20 +85,20 @@ _KERNEL_LOCK = threading.Lock()  # numba's default threading layer is not safe f
 
 def evaluate_chunk(x0: np.ndarray, thetas: np.ndarray, scenario: Scenario, lower: float, upper: float,
                    backend: str, numba_threads: int | None = None) -> np.ndarray:
-    """evaluate_batch on one chunk (one theta per trajectory) -> (4, m) float array
-    (j_ise, j_e, t_reach_s, final_distance_m). Runs in workers too: top-level."""
+    """evaluate_batch on one chunk (one theta per trajectory) -> (5, m) float array
+    (j_ise, j_e, t_reach_s, final_distance_m, energy_to_reach_j). Runs in workers too: top-level."""
     with _KERNEL_LOCK:
         if numba_threads and backend == "numba":
             import numba
             numba.set_num_threads(max(1, min(int(numba_threads), numba.config.NUMBA_NUM_THREADS)))
         result = evaluate_batch(x0, thetas, scenario, lower, upper, backend=backend)
-    return np.stack([result.j_ise, result.j_e, result.t_reach_s, result.final_distance_m])
+    return np.stack([result.j_ise, result.j_e, result.t_reach_s, result.final_distance_m, result.energy_to_reach_j])
 
 
 def _assemble(parts: list[np.ndarray], candidates: int, states: int) -> CostArrays:
-    flat = np.concatenate(parts, axis=1) if parts else np.zeros((4, 0))
-    j_ise, j_e, t_reach, final = (a.reshape(candidates, states) for a in flat)
-    return CostArrays(j_ise, j_e, t_reach, final)
+    flat = np.concatenate(parts, axis=1) if parts else np.zeros((5, 0))
+    j_ise, j_e, t_reach, final, to_reach = (a.reshape(candidates, states) for a in flat)
+    return CostArrays(j_ise, j_e, t_reach, final, to_reach)
 
 
 class Executor:
