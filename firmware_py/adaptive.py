@@ -31,6 +31,7 @@ class AdaptiveFourierLaw:
         self.theta = self.blend.theta(0.0)
         self.last_decision: Decision | None = None
         self.changes: list[tuple[float, float]] = []  # (time s, lambda) of every change
+        self.coasting = False  # the policy's verdict: thruster off, the current carries it closest
         self._next_decision_s = float("-inf")
 
     @property
@@ -38,12 +39,15 @@ class AdaptiveFourierLaw:
         return self.policy.current.lam
 
     def observe(self, now_s: float, energy_left_j: float | None, distance_m: float, time_left_s: float,
-                hold: bool = False) -> Decision | None:
-        """Feed the latest readings; returns the policy's decision when one was taken now."""
+                hold: bool = False, current: tuple[float, float] | None = None) -> Decision | None:
+        """Feed the latest readings (``current``: the estimate along and across the line of sight,
+        firmware_py.current_estimate.in_line_of_sight; None: unknown); returns the policy's
+        decision when one was taken now."""
         decision = None
         if now_s >= self._next_decision_s:
             self._next_decision_s = now_s + self.settings.period_s
-            decision = self.policy.update(now_s, energy_left_j, distance_m, time_left_s, hold)
+            decision = self.policy.update(now_s, energy_left_j, distance_m, time_left_s, hold, current)
+            self.coasting = self.policy.coasting
             if decision.changed:
                 theta = self.table.row(decision.lam).theta
                 if self.last_decision is None:  # nothing flown yet: start on the chosen set
@@ -56,5 +60,7 @@ class AdaptiveFourierLaw:
         return decision
 
     def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
+        if self.coasting:
+            return 0.0
         alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), self.failed_side)
         return saturate(fourier_series(alpha, self.theta), self.lower, self.upper)

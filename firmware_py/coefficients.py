@@ -13,8 +13,18 @@ Schema ``homing-coefficients/1`` (YAML)::
       - lambda: 0.05                         # unique, 0 < lambda < 1
         theta: [b0, b1, c1, ..., bN, cN]     # 2N + 1 finite numbers
         prediction: {distances_m: [...], reach_time_s: [...],   # optional, for the battery policy
-                     homing_power_w: W, wait_power_w: W, hold_power_w: W}
+                     homing_power_w: W, wait_power_w: W, hold_power_w: W,
+                     current: {...}}         # schema 2 only: the same under a current (below)
         ...                                  # other per-row extras kept as-is
+
+Schema ``homing-coefficients/2`` is schema 1 with the predictions under a current
+(firmware_py.current_prediction) in each prediction block::
+
+        current: {distances_m: [R_f, d1, ...], along_mps: [...], across_mps: [...],
+                  reach_time_s: [[[...]]], reach_energy_j: [[[...]]],   # [distance][along][across]; null: never
+                  hold_speeds_mps: [...], hold_power_w: [...]}
+
+Both schemas load; a schema-1 table flies as before (still-water predictions only).
 
 Any defect raises CoefficientFileError with one line naming the file, the row
 and the field.
@@ -27,10 +37,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from firmware_py.current_prediction import CurrentEnvelope
 from firmware_py.policy import SetPrediction
 from firmware_py.yamlfile import read_yaml
 
 SCHEMA = "homing-coefficients/1"
+#: Schema 1 plus the predictions under a current (sim_bridge.predictions writes it).
+SCHEMA_WITH_CURRENT = "homing-coefficients/2"
+SCHEMAS = (SCHEMA, SCHEMA_WITH_CURRENT)
 ANGLE_CONVENTION = "bearing_from_recovery_point"
 #: Two lambdas closer than this are the same row.
 LAMBDA_TOLERANCE = 1e-9
@@ -94,11 +108,63 @@ def _number(value: Any) -> float | None:
 PREDICTION_FIELDS = ("distances_m", "reach_time_s", "homing_power_w", "wait_power_w", "hold_power_w")
 
 
-def _prediction(path: str, where: str, lam: float, raw: Any) -> SetPrediction:
+def _grid(path: str, where: str, raw: Any, shape: tuple[int, int, int]) -> tuple:
+    """A [distance][along][across] grid of numbers >= 0, null = never (inf)."""
+    ok = isinstance(raw, list) and len(raw) == shape[0] and all(
+        isinstance(p, list) and len(p) == shape[1] and all(isinstance(r, list) and len(r) == shape[2] for r in p)
+        for p in raw)
+    if not ok:
+        raise _fail(path, where, f"expected a {shape[0]} x {shape[1]} x {shape[2]} grid (distance, along, across)")
+    out = []
+    for plane in raw:
+        rows = []
+        for row in plane:
+            values = []
+            for item in row:
+                number = math.inf if item is None else _number(item)
+                if number is None or number < 0:
+                    raise _fail(path, where, f"expected numbers >= 0 or null (never), got {item!r}")
+                values.append(number)
+            rows.append(tuple(values))
+        out.append(tuple(rows))
+    return tuple(out)
+
+
+CURRENT_AXES = ("distances_m", "along_mps", "across_mps", "hold_speeds_mps", "hold_power_w")
+
+
+def _current(path: str, where: str, raw: Any) -> CurrentEnvelope:
+    where = f"{where}.current"
+    if not isinstance(raw, dict):
+        raise _fail(path, where, "expected a mapping")
+    values: dict[str, Any] = {}
+    for key in (*CURRENT_AXES, "reach_time_s", "reach_energy_j"):
+        if key not in raw:
+            raise _fail(path, f"{where}.{key}", "required field is missing")
+    for key in CURRENT_AXES:
+        item = raw[key]
+        numbers = [_number(v) for v in item] if isinstance(item, list) else [None]
+        if any(v is None for v in numbers):
+            raise _fail(path, f"{where}.{key}", f"expected a list of finite numbers, got {item!r}")
+        values[key] = tuple(numbers)
+    shape = (len(values["distances_m"]), len(values["along_mps"]), len(values["across_mps"]))
+    for key in ("reach_time_s", "reach_energy_j"):
+        values[key] = _grid(path, f"{where}.{key}", raw[key], shape)
+    try:
+        return CurrentEnvelope(**values)
+    except ValueError as error:
+        raise _fail(path, where, str(error)) from None
+
+
+def _prediction(path: str, where: str, lam: float, raw: Any, schema: str) -> SetPrediction:
     where = f"{where}.prediction"
     if not isinstance(raw, dict):
         raise _fail(path, where, "expected a mapping")
     values: dict[str, Any] = {}
+    if "current" in raw:
+        if schema != SCHEMA_WITH_CURRENT:
+            raise _fail(path, f"{where}.current", f"needs schema {SCHEMA_WITH_CURRENT!r} (the file says {schema!r})")
+        values["current"] = _current(path, where, raw["current"])
     for key in PREDICTION_FIELDS:
         if key not in raw:
             raise _fail(path, f"{where}.{key}", "required field is missing")
@@ -126,8 +192,8 @@ def parse_table(document: Any, path: str = "<memory>") -> CoefficientTable:
     for key in ("schema", "provenance", "series_order", "angle_convention", "saturation", "rows"):
         if key not in document:
             raise _fail(path, key, "required field is missing")
-    if document["schema"] != SCHEMA:
-        raise _fail(path, "schema", f"expected {SCHEMA!r}, got {document['schema']!r}")
+    if document["schema"] not in SCHEMAS:
+        raise _fail(path, "schema", f"expected one of {', '.join(map(repr, SCHEMAS))}, got {document['schema']!r}")
     if not isinstance(document["provenance"], dict) or not document["provenance"]:
         raise _fail(path, "provenance", "expected a non-empty mapping")
     order = document["series_order"]
@@ -176,7 +242,8 @@ def parse_table(document: Any, path: str = "<memory>") -> CoefficientTable:
                 raise _fail(path, f"{where}.theta[{k}]", f"expected a finite number, got {item!r}")
             values.append(number)
         extra = {key: value for key, value in raw.items() if key not in ("lambda", "theta", "prediction")}
-        prediction = _prediction(path, where, lam, raw["prediction"]) if "prediction" in raw else None
+        prediction = _prediction(path, where, lam, raw["prediction"], document["schema"]) if "prediction" in raw \
+            else None
         rows.append(CoefficientRow(lam, tuple(values), extra, prediction))
 
     return CoefficientTable(

@@ -23,6 +23,7 @@ from firmware_py.inputs import (
 )
 from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.params import ParamError, ParamStore
+from firmware_py.current_estimate import in_line_of_sight
 from firmware_py.policy import usable_energy
 
 #: NAMED_VALUE_INT names of the drop counters (at most 10 characters).
@@ -62,6 +63,8 @@ class Controller:
         self.fuser = NavFuser()
         self.clock: float | None = None
         self.energy_critical = False  # the battery policy found no set that fits
+        self.current_estimate = None  # firmware_py.current_estimate.CurrentEstimate, once there is one
+        self.outlook = None  # the battery policy's last decision (what it expects), for telemetry
         self.output = ControlOutput(0.0, Mode.STANDBY, 0.0, 0.0, self.laws.effective_lambda(params), None, None)
 
     # -- events and counters ---------------------------------------------------
@@ -174,21 +177,41 @@ class Controller:
         distance = math.inf if here.distance is None else here.distance
         armed_at = self.modes.armed_at if self.modes.armed_at is not None else now
         time_left = self.params["FTC_TF"] - (now - armed_at)
-        before = law.lam
-        decision = law.observe(now, self.energy_left(now), distance, time_left, bool(self.params["FTC_HOLD_EN"]))
+        before, coasting = law.lam, law.coasting
+        decision = law.observe(now, self.energy_left(now), distance, time_left, bool(self.params["FTC_HOLD_EN"]),
+                               self.current_in_line_of_sight(here))
         if decision is None:
             return
-        if decision.changed and law.lam != before:
-            self.emit("INFO", f"Battery policy: lambda {before:g} -> {law.lam:g} ({decision.reason}; "
-                              f"need {decision.predicted_need_j / 1000:.1f} kJ, "
-                              f"reach in {decision.predicted_reach_s:.0f} s)")
+        self.outlook = decision
+        if decision.changed and (law.lam != before or law.coasting != coasting):
+            what = "coasting (thruster off)" if law.coasting else f"lambda {law.lam:g}"
+            was = "coasting" if coasting else f"lambda {before:g}"
+            self.emit("INFO", f"Battery policy: {was} -> {what} ({decision.reason}; {self._outlook_text(decision)})")
         if decision.fits is False and not self.energy_critical:
             self.emit("CRITICAL", f"Battery policy: no coefficient set fits the energy left; "
-                                  f"flying the most economical (lambda {law.lam:g})")
+                                  f"{'coasting' if law.coasting else f'flying lambda {law.lam:g}'}: "
+                                  f"{self._outlook_text(decision)}")
         elif decision.fits and self.energy_critical:
             self.emit("NOTICE", f"Battery policy: lambda {law.lam:g} fits the energy left again")
         if decision.fits is not None:
             self.energy_critical = decision.fits is False
+
+    @staticmethod
+    def _outlook_text(decision) -> str:
+        """What the policy expects: arrival (time, energy left) or where it ends at T_f."""
+        if decision.arrival_energy_j is not None and decision.predicted_reach_s is not None:
+            return (f"arrival in {decision.predicted_reach_s:.0f} s with {decision.arrival_energy_j / 1000:.1f} kJ "
+                    f"left, need {decision.predicted_need_j / 1000:.1f} kJ to T_f")
+        final = decision.predicted_final_m
+        return "no prediction" if final is None else f"{final:.0f} m from the point at T_f"
+
+    def current_in_line_of_sight(self, here: Situation) -> tuple[float, float] | None:
+        """The current estimate as the policy wants it (along, across the line of sight); None if unknown."""
+        estimate = self.current_estimate
+        nav = here.nav
+        if estimate is None or nav is None:
+            return None
+        return in_line_of_sight(estimate, nav.x, nav.y, self.params["FTC_HOME_X"], self.params["FTC_HOME_Y"])
 
     @property
     def system_status(self) -> str:

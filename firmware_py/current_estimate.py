@@ -184,3 +184,24 @@ class CurrentEstimator:
     def estimate(self) -> CurrentEstimate:
         last = self.last
         return CurrentEstimate(last.north_mps, last.east_mps, last.sigma_mps, last.fixes, self.velocities_known)
+
+
+#: An estimate less certain than this (1-sigma, m/s) is no estimate: the policy then plans on still water.
+MAX_USABLE_SIGMA_MPS = 0.03
+
+
+def in_line_of_sight(estimate: CurrentEstimate, x: float, y: float, x_r: float, y_r: float) -> tuple[float, float] | None:
+    """The current's components (along, across) the line of sight from the vehicle at (x, y) to the
+    point (x_r, y_r): along positive towards the point, across positive to its right; made pessimistic
+    by one sigma against the vehicle (along reduced, across grown). None if the estimate is not usable."""
+    if not (estimate.sigma_mps <= MAX_USABLE_SIGMA_MPS) or not estimate.velocities_known and estimate.fixes == 0:
+        return None
+    dx, dy = x_r - x, y_r - y
+    d = math.hypot(dx, dy)
+    if not d > 0.0:
+        return None
+    ex, ey = dx / d, dy / d
+    along = estimate.north_mps * ex + estimate.east_mps * ey
+    across = -estimate.north_mps * ey + estimate.east_mps * ex
+    sigma = estimate.sigma_mps
+    return along - sigma, across + math.copysign(sigma, across)

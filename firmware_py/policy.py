@@ -3,19 +3,25 @@
 Section 5 of the paper asks for "a function ... based on the amount of energy
 available in the batteries" that picks the weighting factor lambda and its
 coefficients. This module is that function. It never runs the plant model: each
-coefficient set carries an offline prediction (``SetPrediction``) of how long
-it takes to reach the arrival radius from a given distance and what it draws
-while homing and while waiting.
+coefficient set carries an offline prediction (``SetPrediction``) of how long it
+takes and what it draws to reach the arrival radius from a given distance, in
+still water or (tables of schema 2) under a current given by its components along
+and across the line of sight, and what it draws while waiting.
 
-The choice: the fastest set whose predicted need -- reach the point, then wait
-there until the pickup horizon T_f -- fits in the usable energy less a reserve.
-"Fastest" is the set designed with the least weight on energy (smallest
-lambda): the predicted reach times of neighbouring rows differ by a few seconds
-either way, and ranking by them would swap sets for no real gain.
-If none fits, the most economical set, flagged as not fitting. Hysteresis (a
-faster set must fit with a margin) and a minimum dwell keep it from flapping.
-``CoefficientBlend`` moves theta linearly from the old set to the new one over
-a few seconds, so a change never puts a step into the thruster command (the
+The objective is the pickup: be at the point at T_f. With energy enough, the
+fastest set whose predicted need -- reach the point, then wait there until T_f --
+fits in the usable energy less a reserve: the set designed with the least weight
+on energy (smallest lambda) among those predicted to arrive by T_f (the predicted
+reach times of neighbouring rows differ by a few seconds either way, and ranking
+by them would swap sets for no real gain), else the quickest to arrive. When no
+set fits, the policy does not give up: it predicts where each set leaves the
+vehicle at T_f with the energy there is (home, then hold until the battery is
+empty and drift; or run dry on the way and drift) and where coasting (thruster off
+from now, carried by the current) leaves it, and takes the closest, flagged as not
+fitting. Hysteresis (a faster set must fit with a margin; a switch to or from
+coasting must gain a margin of distance) and a minimum dwell keep it from flapping.
+``CoefficientBlend`` moves theta linearly from the old set to the new one over a
+few seconds, so a change never puts a step into the thruster command (the
 unsaturated law is linear in theta). The policy's parameters are declared here
 (``PARAMS``); their defaults are the defaults of ``PolicySettings``.
 """
@@ -27,6 +33,7 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
+from firmware_py.current_prediction import CurrentEnvelope
 from firmware_py.params import FLOAT, ParamDef
 
 PARAMS = (
@@ -71,6 +78,7 @@ class SetPrediction:
     homing_power_w: float  # mean electrical power while homing, hotel load included
     wait_power_w: float  # mean power while waiting at the point with the law running (circling)
     hold_power_w: float  # mean power while waiting in hold mode (thruster off, re-homing on drift)
+    current: CurrentEnvelope | None = None  # the same under a current (tables of schema 2); None: still water only
 
     def __post_init__(self) -> None:
         d, t = self.distances_m, self.reach_time_s
@@ -86,7 +94,7 @@ class SetPrediction:
                 raise ValueError(f"lambda {self.lam:g}: {name} must be finite and >= 0, got {value!r}")
 
     def time_to_reach(self, distance_m: float) -> float:
-        """Predicted time (s) to the arrival radius: linear in the grid, extended
+        """Predicted time (s) to the arrival radius in still water: linear in the grid, extended
         beyond its end with the slope of its last segment."""
         d, t = self.distances_m, self.reach_time_s
         if distance_m <= d[0]:
@@ -95,12 +103,61 @@ class SetPrediction:
         slope = (t[k] - t[k - 1]) / (d[k] - d[k - 1])
         return t[k - 1] + slope * (distance_m - d[k - 1])
 
-    def energy_needed(self, distance_m: float, time_left_s: float, hold: bool) -> tuple[float, float]:
-        """(time to reach, energy in J to reach and then wait until T_f)."""
-        reach = self.time_to_reach(distance_m)
-        homing = min(reach, max(time_left_s, 0.0))
-        waiting = max(time_left_s - reach, 0.0)
-        return reach, homing * self.homing_power_w + waiting * (self.hold_power_w if hold else self.wait_power_w)
+    def reach(self, distance_m: float, current: tuple[float, float] | None = None) -> tuple[float, float]:
+        """(time in s, energy in J) to reach the arrival radius; ``current``: (along, across) the
+        line of sight in m/s, used when the set has predictions under current. inf: never."""
+        if current is not None and self.current is not None:
+            return self.current.reach(distance_m, *current)
+        time = self.time_to_reach(distance_m)
+        return time, time * self.homing_power_w
+
+    def waiting_power(self, hold: bool, current: tuple[float, float] | None = None) -> float:
+        """Mean power (W) while waiting at the point: in hold mode (under a current if known) or circling."""
+        if not hold:
+            return self.wait_power_w
+        if current is not None and self.current is not None:
+            return self.current.hold_power(math.hypot(*current))
+        return self.hold_power_w
+
+    def energy_needed(self, distance_m: float, time_left_s: float, hold: bool,
+                      current: tuple[float, float] | None = None) -> tuple[float, float]:
+        """(time to reach, energy in J to reach and then wait until T_f; if it cannot arrive
+        by T_f, the part of the way there is time for)."""
+        reach, energy = self.reach(distance_m, current)
+        time_left_s = max(time_left_s, 0.0)
+        if reach == math.inf:
+            return reach, math.inf
+        if reach >= time_left_s:
+            return reach, energy * time_left_s / reach if reach > 0 else 0.0
+        return reach, energy + (time_left_s - reach) * self.waiting_power(hold, current)
+
+    def distance_at_horizon(self, distance_m: float, time_left_s: float, energy_j: float, hold: bool,
+                            current: tuple[float, float] | None = None) -> float:
+        """Where flying this set leaves the vehicle at T_f (m from the point) with ``energy_j``:
+        homing at its predicted pace until it arrives, runs dry or T_f comes; then waiting at the
+        point until the battery is empty; from then on carried by the current."""
+        along, across = current or (0.0, 0.0)
+        reach, energy = self.reach(distance_m, current)
+        time_left_s = max(time_left_s, 0.0)
+        if reach == math.inf or energy == math.inf:  # it makes no headway: as good as coasting
+            return coasting_distance(distance_m, time_left_s, current)
+        rate = energy / reach if reach > 0 else 0.0
+        homing = min(reach, time_left_s, energy_j / rate if rate > 0 else math.inf)
+        if homing >= reach:  # there, with energy_j - energy left to wait on
+            power = self.waiting_power(hold, current)
+            empty_at = reach + max(energy_j - energy, 0.0) / power if power > 0 else math.inf
+            drift = max(time_left_s - empty_at, 0.0)
+            return math.hypot(along * drift, across * drift)
+        remaining = distance_m * (1.0 - homing / reach)
+        drift = time_left_s - homing
+        return math.hypot(remaining - along * drift, across * drift)
+
+
+def coasting_distance(distance_m: float, time_left_s: float, current: tuple[float, float] | None) -> float:
+    """Where the current carries a vehicle with its thruster off from now, at T_f (m from the point)."""
+    along, across = current or (0.0, 0.0)
+    time_left_s = max(time_left_s, 0.0)
+    return math.hypot(distance_m - along * time_left_s, across * time_left_s)
 
 
 def usable_energy(remaining_fraction: float | None, energy_consumed_j: float | None,
@@ -125,13 +182,22 @@ class Decision:
     lam: float
     fits: bool | None  # None: energy unknown, the choice is the held/default one
     predicted_need_j: float | None
-    predicted_reach_s: float | None
+    predicted_reach_s: float | None  # from now (inf: never)
     changed: bool
     reason: str
+    coast: bool = False  # thruster off: the current carries the vehicle closer than any set would
+    predicted_final_m: float | None = None  # predicted distance to the point at T_f (0: there)
+    arrival_energy_j: float | None = None  # predicted energy left on arrival (None: does not arrive)
+
+
+#: A switch to or from coasting must bring the predicted distance at T_f this much (m) closer.
+COAST_MARGIN_M = 2.0
 
 
 class CoefficientPolicy:
-    """Chooses lambda from energy, distance and time left; call about once a second."""
+    """Chooses lambda (or coasting) from energy, distance, time left and the current; call about once
+    a second. ``current``: the estimate's components (along, across) the line of sight in m/s, or None
+    (unknown: still-water predictions)."""
 
     def __init__(self, predictions: Sequence[SetPrediction], settings: PolicySettings = PolicySettings(),
                  initial_lambda: float | None = None):
@@ -147,6 +213,7 @@ class CoefficientPolicy:
         economical = min(self.predictions, key=lambda p: (p.homing_power_w, -p.lam))
         start = initial_lambda if initial_lambda is not None else economical.lam
         self.current = self._by_lambda(start)
+        self.coasting = False
         self.last_change_s: float | None = None
         self.short = False  # the last verdict was "no set fits"
 
@@ -157,45 +224,65 @@ class CoefficientPolicy:
         raise KeyError(f"no prediction for lambda={lam:g}")
 
     def update(self, now_s: float, energy_left_j: float | None, distance_m: float, time_left_s: float,
-               hold: bool = False) -> Decision:
-        current = self.current
+               hold: bool = False, current: tuple[float, float] | None = None) -> Decision:
+        chosen = self.current
         if energy_left_j is None or not math.isfinite(energy_left_j) or energy_left_j < 0 \
                 or not math.isfinite(distance_m) or not math.isfinite(time_left_s):
-            return Decision(current.lam, None, None, None, False, "energy unknown: keeping the current set")
+            return Decision(chosen.lam, None, None, None, False, "energy unknown: keeping the current set",
+                            self.coasting)
         budget = energy_left_j - self.reserve_j
-        needs = {p.lam: p.energy_needed(distance_m, time_left_s, hold) for p in self.predictions}
-        current_reach, current_need = needs[current.lam]
+        needs = {p.lam: p.energy_needed(distance_m, time_left_s, hold, current) for p in self.predictions}
+
         # The current set fits as it is, another must fit with the hysteresis margin; after a
         # "nothing fits" even the current one needs the margin, so the verdict does not flap
         # while the battery figure steps down and the predicted need slides under it.
         def margin(p: SetPrediction) -> float:
-            return self.hysteresis_j if (p is not current or self.short) else 0.0
+            return self.hysteresis_j if (p is not chosen or self.short or self.coasting) else 0.0
 
         fitting = [p for p in self.predictions if needs[p.lam][1] + margin(p) <= budget]
+        coast = False
         if fitting:
-            choice, fits = min(fitting, key=lambda p: p.lam), True  # the fastest by design: least weight on energy
-        else:  # nothing fits: the set that needs least, and say so
-            # ties (identical rows) go to the larger lambda: the more economical by design
-            choice = min(self.predictions, key=lambda p: (needs[p.lam][1], needs[p.lam][0], -p.lam))
+            fits = True
+            on_time = [p for p in fitting if needs[p.lam][0] <= time_left_s]
+            choice = min(on_time, key=lambda p: p.lam) if on_time else min(fitting, key=lambda p: (needs[p.lam][0], p.lam))
+        else:  # nothing fits: where does each set, or coasting, leave it at T_f?
             fits = False
+            final = {p.lam: p.distance_at_horizon(distance_m, time_left_s, energy_left_j, hold, current)
+                     for p in self.predictions}
+            # Within COAST_MARGIN_M of the closest, the one that needs least (the most margin on a
+            # prediction that may be wrong); ties (identical rows) go to the larger lambda.
+            best = min(final.values())
+            close = [p for p in self.predictions if final[p.lam] <= best + COAST_MARGIN_M]
+            choice = min(close, key=lambda p: (needs[p.lam][1], -p.lam))
+            drifting = coasting_distance(distance_m, time_left_s, current)
+            coast = drifting + (0.0 if self.coasting else COAST_MARGIN_M) < best + (COAST_MARGIN_M if self.coasting else 0.0)
 
         in_dwell = self.last_change_s is not None and now_s - self.last_change_s < self.min_dwell_s
-        if choice is not current and in_dwell:
-            return Decision(current.lam, current_need + margin(current) <= budget, current_need, current_reach,
-                            False, "dwell: change deferred")
+        changed = choice is not chosen or coast != self.coasting
+        if changed and in_dwell:
+            reach, need = needs[chosen.lam]
+            return Decision(chosen.lam, need + margin(chosen) <= budget, need, reach, False, "dwell: change deferred",
+                            self.coasting)
         self.short = not fits
-        changed = choice is not current
         if changed:
-            self.current = choice
+            self.current, self.coasting = choice, coast
             self.last_change_s = now_s
         reach, need = needs[choice.lam]
-        if not fits:
-            reason = "no set fits the energy left: most economical set"
-        elif changed:
-            reason = "faster set fits" if reach < current_reach else "current set no longer fits"
+        arrival = None  # energy left on arrival, if it is predicted to arrive by T_f
+        if reach <= time_left_s and math.isfinite(reach) and choice.reach(distance_m, current)[1] <= energy_left_j:
+            arrival = energy_left_j - choice.reach(distance_m, current)[1]
+        if coast:
+            final_m = coasting_distance(distance_m, time_left_s, current)
+            reason = "no set fits the energy left: coasting, the current carries it closest"
+        elif not fits:
+            final_m = choice.distance_at_horizon(distance_m, time_left_s, energy_left_j, hold, current)
+            reason = "no set fits the energy left: the set that ends closest at T_f"
         else:
-            reason = "keeping the current set"
-        return Decision(choice.lam, fits, need, reach, changed, reason)
+            final_m = 0.0 if reach <= time_left_s else choice.distance_at_horizon(
+                distance_m, time_left_s, energy_left_j, hold, current)
+            reason = ("faster set fits" if reach < needs[chosen.lam][0] else "current set no longer fits") \
+                if changed else "keeping the current set"
+        return Decision(choice.lam, fits, need, reach, changed, reason, coast, final_m, arrival)
 
 
 class CoefficientBlend:

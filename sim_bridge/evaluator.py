@@ -14,6 +14,7 @@ from typing import Protocol
 
 from firmware_py.hold import HoldGate
 from firmware_py.law import thruster_pair
+from firmware_py.current_estimate import CurrentEstimator, in_line_of_sight
 from firmware_py.navigation import NavigationSettings, PositionEstimator
 from firmware_py.side import Side
 from sim_bridge.costs import standardised
@@ -75,9 +76,12 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     to_thrusters, step, battery = plant.command, plant.step, plant.battery
     measure = None if sensors is None or sensors.ideal else NavigationSensors(sensors, scenario.dt, seed).measure
     estimator = PositionEstimator(navigation or NavigationSettings())
+    currents = CurrentEstimator() if observe is not None else None  # the controller's own estimate of the sea
+    current = None
     for i in range(scenario.steps + 1):
-        x, y, psi = plant.state[0], plant.state[1], plant.state[2]
+        x, y, psi, u, v = plant.state[0], plant.state[1], plant.state[2], plant.state[3], plant.state[4]
         known = True
+        fix = (x, y)
         if measure is not None:  # the controller's view: measured heading and velocities, estimated position
             fix_x, fix_y, psi, u, v, _ = measure(i, plant.state)
             fix = None if fix_x != fix_x else (fix_x, fix_y)
@@ -85,11 +89,15 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
             known = position is not None
             if known:
                 x, y = position
+        if currents is not None:
+            estimate = currents.update(plant.t_s, fix, psi, u, v)
+            current = in_line_of_sight(estimate, x, y, x_r, y_r) if known else None
         if observe is not None or hold is not None:
             distance = math.hypot(x - x_r, y - y_r) if measure is not None else plant.distance
             if observe is not None:
                 t_s = plant.t_s
-                observe(t_s, plant.energy_left_j, distance if known else math.inf, horizon - t_s, hold is not None)
+                observe(t_s, plant.energy_left_j, distance if known else math.inf, horizon - t_s, hold is not None,
+                        current)
         if (battery is not None and battery.depleted) or not known or (hold is not None and hold.update(distance)):
             to_thrusters(0.0, 0.0)
         else:

@@ -18,6 +18,7 @@ from sim_bridge.paper import CHI_0W
 
 TABLE = load_table(PAPER_TABLE)
 LOW = Scenario(x0=CHI_0W, battery_energy_j=46_000.0, reach_radius=3.0)
+MID = Scenario(x0=CHI_0W, battery_energy_j=49_000.0, reach_radius=3.0)  # the policy changes sets on the way
 
 
 def test_fixed_fast_set_runs_the_battery_out_on_46_kj():
@@ -31,7 +32,8 @@ def test_auto_reaches_keeps_energy_and_is_no_slower_than_the_economical_set():
     economical = simulate(FourierLaw(TABLE.row(0.95).theta), LOW)
     assert result.battery_exhausted_s is None and result.energy_left_j > 0.0
     assert result.t_reach_s is not None and result.t_reach_s <= economical.t_reach_s
-    assert len(auto.changes) >= 1
+    decision = auto.last_decision  # with the reserve nothing fits, but it expects to be there at T_f
+    assert decision.fits is False and decision.predicted_final_m == 0.0
 
 
 def test_ample_energy_keeps_the_fastest_set_all_the_way():
@@ -44,7 +46,7 @@ def test_ample_energy_keeps_the_fastest_set_all_the_way():
 
 def largest_step_after_changes(blend_s):
     auto = AdaptiveFourierLaw(TABLE, "starboard", PolicySettings(blend_s=blend_s, min_dwell_s=0.0))
-    rows = simulate(auto, LOW, record=True).trajectory
+    rows = simulate(auto, MID, record=True).trajectory
     changes = [t for t, _ in auto.changes if 0.0 < t < 1590.0]  # mid-mission changes
     assert changes
     return max(abs(rows[i + 1][7] - rows[i][7])
@@ -67,7 +69,7 @@ def test_auto_needs_predictions():
 
 def test_homing_eval_lambda_auto_json():
     proc = subprocess.run([sys.executable, "-m", "sim_bridge.eval_cli", "--x0", "chi0w", "--lambda", "auto",
-                           "--battery-energy", "46000", "--reach-radius", "3", "--hold-release", "6", "--json"],
+                           "--battery-energy", "48000", "--reach-radius", "3", "--hold-release", "6", "--json"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     record = json.loads(proc.stdout)

@@ -79,13 +79,19 @@ def test_unknown_energy_keeps_the_default_set_without_pretending():
         assert statuses == {"ACTIVE"}
 
 
-def test_nothing_fits_flies_the_economical_set_and_says_critical():
+def test_nothing_fits_flies_the_set_that_ends_closest_and_says_critical():
     scenario = Scenario(x0=CHI_0W, duration=60.0, battery_energy_j=20_000.0)
     c = core(FTC_LAMBDA=-1.0, FTC_BATT_J=20_000.0)
     _, events, statuses, lams = fly(c, scenario)
-    assert lams[-1] == 0.95 and "CRITICAL" in statuses
-    assert any(e.severity == "CRITICAL" and "no coefficient set fits" in e.text for e in events)
-    assert c.modes.mode == Mode.HOMING  # still homing: the most economical set is the best it can do
+    assert "CRITICAL" in statuses
+    critical = [e.text for e in events if e.severity == "CRITICAL" and "no coefficient set fits" in e.text]
+    assert critical and "m from the point at T_f" in critical[0]  # what it expects, said
+    law = c.laws.law  # its first choice, at t = 0: 99.4 m out, 20 kJ, 1600 s to T_f
+    finals = {p.lam: p.distance_at_horizon(math.hypot(*CHI_0W[:2]), 1600.0, 20_000.0, True)
+              for p in law.policy.predictions}
+    first = law.changes[0][1]
+    assert finals[first] <= min(finals.values()) + 2.0 < finals[0.95]  # not the most economical: it ends short
+    assert c.modes.mode == Mode.HOMING  # still homing: closing in is the best it can do
     c.disarm(61.0)
     assert c.system_status == "STANDBY"
 

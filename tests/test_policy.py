@@ -56,9 +56,16 @@ def test_reserve_is_respected():
     assert policy(reserve_j=1000.0, hysteresis_j=0.0).update(0.0, e, 100.0, 1600.0).lam != 0.05
 
 
-def test_nothing_fits_falls_back_to_the_most_economical_and_says_so():
-    d = policy(initial_lambda=0.05).update(0.0, 30_000.0, 100.0, 1600.0)
-    assert d.lam == 0.95 and d.fits is False and "economical" in d.reason
+def test_nothing_fits_takes_the_set_that_ends_closest_at_t_f_and_says_so():
+    """30 kJ from 100 m over 1600 s: no set can reach and wait (the hotel load alone is 41.6 kJ).
+    Each runs dry on the way; the middle one gets farthest before it does."""
+    p = policy(initial_lambda=0.95)
+    d = p.update(0.0, 30_000.0, 100.0, 1600.0)
+    finals = {q.lam: q.distance_at_horizon(100.0, 1600.0, 30_000.0, False) for q in p.predictions}
+    assert d.fits is False and "closest" in d.reason and not d.coast
+    assert d.predicted_final_m == min(finals.values()) == finals[d.lam]
+    assert d.lam == 0.50 and finals[0.50] < finals[0.95]  # the most economical set would end farther out
+    assert d.arrival_energy_j is None  # it does not arrive
 
 
 def test_hysteresis_a_faster_set_must_fit_with_a_margin():
@@ -137,10 +144,18 @@ def test_predictions_are_generated_loaded_and_validated(tmp_path):
     document["rows"] = document["rows"][:1] + document["rows"][-1:]  # 0.05 and 0.95
     path = tmp_path / "two.yaml"
     path.write_text("# header kept\n" + yaml.safe_dump(document, sort_keys=False))
-    assert predictions.main([str(path), "--distances", "10,30", "--headings", "2"]) == 0
+    assert predictions.main([str(path), "--distances", "10,30", "--headings", "2", "--currents", "-1,0,1",
+                             "--horizon", "2500"]) == 0
     assert path.read_text().startswith("# header kept\n")
     table = load_table(path)
     fast, slow = table.predictions
+    for p in (fast, slow):  # under current: a head current (along < 0) slows it, a following one speeds it up
+        e = p.current
+        assert e.distances_m == (3.0, 10.0, 30.0) and e.along_mps == pytest.approx((-0.0662, 0.0, 0.0662))
+        head, still, follow = (e.reach(30.0, a, 0.0)[0] for a in e.along_mps)
+        assert still == pytest.approx(p.reach_time_s[2]) and head > still > follow
+        assert e.reach(30.0, 0.0, 0.0)[1] > e.reach(10.0, 0.0, 0.0)[1] > 0.0
+        assert e.hold_power(0.0) == pytest.approx(p.hold_power_w) and e.hold_power(0.0662) >= e.hold_power(0.0)
     for p in (fast, slow):
         assert p.distances_m == (3.0, 10.0, 30.0)
         assert p.reach_time_s[0] == 0.0 < p.reach_time_s[1] < p.reach_time_s[2]

@@ -19,7 +19,7 @@ from firmware_py.coefficients import load_table
 from firmware_py.params import write_atomic
 from sim_bridge.cli_common import OneLineParser, add_plant_arguments, finite, non_negative, positive, positive_int
 from sim_bridge.design.checkpoint import load_checkpoint
-from sim_bridge.design.executors import make_executor, resolve_backend
+from sim_bridge.design.executors import add_executor_arguments, make_executor, resolve_backend
 from sim_bridge.design.loop import LambdaState, ProgressHook, design
 from sim_bridge.design.optimisers import OPTIMISERS
 from sim_bridge.design.plots import plot_figures
@@ -133,13 +133,7 @@ def build_parser() -> OneLineParser:
     b.add_argument("--checkpoint", default=None, help="write the state here after every generation")
     b.add_argument("--resume", metavar="CHECKPOINT", default=None,
                    help="continue a run (problem settings from the checkpoint; budget options may be given)")
-    x = parser.add_argument_group("execution")
-    x.add_argument("--executor", choices=("local", "dask"), default="local", help="(default local)")
-    x.add_argument("--workers", type=positive_int, default=None,
-                   help="local: processes (default 1: in-process, numba threads on every core); "
-                        "dask: LocalCluster workers")
-    x.add_argument("--scheduler", default=None, help="Dask scheduler address (implies --executor dask)")
-    x.add_argument("--backend", choices=("auto", "numba", "numpy"), default="auto", help="(default auto)")
+    add_executor_arguments(parser)
     w = parser.add_argument_group("output")
     w.add_argument("--output", default=None, help="coefficient YAML to write")
     w.add_argument("--name", default=None, help="table name (default: designed-<optimiser>-n<N>)")
