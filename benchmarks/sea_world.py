@@ -37,7 +37,7 @@ from sim_bridge.plant import Scenario  # noqa: E402
 from sim_bridge.sensors import SENSOR_PRESETS  # noqa: E402
 from sim_bridge.vehicle import load_vehicle  # noqa: E402
 
-TABLES = ("table_b8.yaml", "designed_cmaes_n5.yaml", "designed_cmaes_n5_validated.yaml")
+TABLES = ("table_b8.yaml", "designed_cmaes_n5.yaml", "designed_cmaes_n5_validated.yaml", "designed_cmaes_n5_dsor.yaml")
 LAMBDAS = (0.05, 0.50, 0.95)
 ARRIVAL_M = 3.0
 V_F = 0.0662  # m/s, the paper's v_f (Section 4.4.2)

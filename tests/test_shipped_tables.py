@@ -15,6 +15,7 @@ from firmware_py.side import Side
 from sim_bridge.batch import evaluate_batch
 from sim_bridge.design import monte_carlo_sample, validation_round_seed
 from sim_bridge.evaluator import simulate
+from sim_bridge.vehicle import load_vehicle
 from sim_bridge.plant import Scenario
 
 TABLES = sorted(coeffs.DIRECTORY.glob("*.yaml"))
@@ -25,12 +26,20 @@ def test_the_shipped_tables_are_the_paper_and_designed_ones():
     assert coeffs.PAPER_TABLE in TABLES and DESIGNED
 
 
+def designed_world(table) -> dict:
+    """The vehicle and current a table was designed for (the paper's: Table 2, still water)."""
+    record = table.scenario
+    return {"params": load_vehicle(record.get("vehicle", "paper")).params,
+            "actuator": load_vehicle(record.get("vehicle", "paper")).actuator,
+            "vehicle": record.get("vehicle", "paper"), "current": tuple(record.get("current_mps", (0.0, 0.0)))}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("path", TABLES, ids=lambda p: p.name)
 def test_every_row_reaches_home_from_chi0w_in_the_scalar_loop(path):
     table = load_table(path)
     side = table.scenario.get("failed_side", Side.STARBOARD)
-    scenario = Scenario(reach_radius=3.0, failed_side=side)
+    scenario = Scenario(reach_radius=3.0, failed_side=side, **designed_world(table))
     for row in table.rows:
         law = FourierLaw(row.theta, table.lower, table.upper, side)
         result = simulate(law, scenario, row.lam)
@@ -47,9 +56,11 @@ def test_designed_rows_carry_provenance_that_reproduces(path):
     table = load_table(path)
     scenario_record = table.scenario
     scenario = Scenario(duration=scenario_record["horizon_s"], dt=scenario_record["dt_s"],
-                        reach_radius=scenario_record["arrival_radius_m"], failed_side=scenario_record["failed_side"])
+                        reach_radius=scenario_record["arrival_radius_m"], failed_side=scenario_record["failed_side"],
+                        **designed_world(table))
+    current = scenario.current
     sample = monte_carlo_sample(table.provenance["sample"]["size"], table.provenance["sample"]["seed"],
-                                table.provenance["sample"]["initial_radius_m"])
+                                table.provenance["sample"]["initial_radius_m"], current=current)
     for row in table.rows:
         prov = row.extra["provenance"]
         for key in ("lambda", "seed", "sample_size", "optimiser", "worst_case_j_tot_std", "date", "scenario"):
@@ -60,7 +71,7 @@ def test_designed_rows_carry_provenance_that_reproduces(path):
             v = prov["validation"]
             radius = table.provenance["sample"]["initial_radius_m"]
             starts = np.concatenate([sample, [monte_carlo_sample(v["size"], validation_round_seed(v["seed"], i),
-                                                                 radius)[k] for i, k in v["added"]]])
+                                                                 radius, current=current)[k] for i, k in v["added"]]])
             assert len(v["added"]) == v["starts_added"]
         assert prov["sample_size"] == len(starts)
         costs = evaluate_batch(starts, row.theta, scenario, table.lower, table.upper)
