@@ -18,7 +18,7 @@ from sim_bridge.paper import CHI_0W
 
 TABLE = load_table(PAPER_TABLE)
 LOW = Scenario(x0=CHI_0W, battery_energy_j=46_000.0, reach_radius=3.0)
-MID = Scenario(x0=CHI_0W, battery_energy_j=49_000.0, reach_radius=3.0)  # the policy changes sets on the way
+MID = Scenario(x0=CHI_0W, battery_energy_j=50_000.0, reach_radius=3.0)  # the policy changes sets on the way
 
 
 def test_fixed_fast_set_runs_the_battery_out_on_46_kj():
