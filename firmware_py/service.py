@@ -35,8 +35,6 @@ import time
 from pathlib import Path
 from types import SimpleNamespace
 
-import yaml
-
 from firmware_py import __version__
 from firmware_py import params as params_mod
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
@@ -48,6 +46,7 @@ from firmware_py.modes import Mode
 from firmware_py.param_registry import registry
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.timing import FixedRate
+from firmware_py.yamlfile import read_yaml
 
 log = logging.getLogger("homing-controller")
 
@@ -115,12 +114,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 def read_armed_state(path: Path) -> bool:
     """The persisted armed flag; a missing or unreadable file means disarmed."""
     try:
-        with open(path, encoding="utf-8") as stream:
-            document = yaml.safe_load(stream)
-    except FileNotFoundError:
-        return False
-    except (OSError, yaml.YAMLError) as error:
-        log.warning("%s: unreadable armed state (%s): starting disarmed", path, error)
+        document = read_yaml(path, ValueError, missing={"armed": False})
+    except ValueError as error:
+        log.warning("unreadable armed state: %s: starting disarmed", error)
         return False
     if not isinstance(document, dict) or not isinstance(document.get("armed"), bool):
         log.warning("%s: bad armed state: starting disarmed", path)

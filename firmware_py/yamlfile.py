@@ -1,21 +1,92 @@
-"""Reading a YAML file with one-line errors (no numpy). Used by every file loader:
-coefficient tables, the service config, SITL scenarios."""
+"""Reading the files the programs are handed (configs, parameter and state files,
+coefficient tables, SITL scenarios, signing keys) so that no file can hang, crash or
+exhaust the reader, with one-line errors (no numpy).
+
+A file is read only if it is a regular file: it is opened non-blocking, so a FIFO
+(whose open() would wait for a writer for ever) or a device is refused at once. At most
+MAX_FILE_BYTES are read. YAML must be UTF-8 and may not use aliases (``*name``): a few
+hundred bytes of nested aliases expand to gigabytes (a "billion laughs"), and nothing
+here needs them.
+"""
 
 from __future__ import annotations
 
+import os
+import stat
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+#: The largest file read (bytes). The largest shipped table is ~30 kB.
+MAX_FILE_BYTES = 8 * 1024 * 1024
+#: What a file that is not a regular file is, by its type (for the message).
+FILE_KINDS = ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISDIR, "a directory"), (stat.S_ISCHR, "a character device"),
+              (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+#: read_yaml(..., missing=...) without a value for a missing file: it is an error.
+MUST_EXIST = object()
 
-def read_yaml(path: str | Path, error: type[Exception]) -> Any:
-    """The parsed document; ``error("<path>: <where>: <what>")`` when it cannot be read or parsed."""
+
+class UnusableFile(OSError):
+    """A file that is there but must not be read (not a regular file, too large);
+    ``strerror`` says why."""
+
+    def __init__(self, why: str) -> None:
+        super().__init__(0, why)
+
+
+def read_regular(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> tuple[bytes, os.stat_result]:
+    """(content, status) of a regular file: at most ``max_bytes`` + 1 bytes, so a caller can
+    tell a file that is too long. OSError if it cannot be opened or read; UnusableFile
+    (an OSError) if it is not a regular file. Never blocks on a FIFO."""
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
     try:
-        with open(path, encoding="utf-8") as stream:
-            return yaml.safe_load(stream)
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            kind = next((name for test, name in FILE_KINDS if test(info.st_mode)), "a special file")
+            raise UnusableFile(f"not a regular file ({kind})")
+        chunks, size = [], 0
+        while size <= max_bytes:
+            chunk = os.read(fd, min(1 << 20, max_bytes + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+        return b"".join(chunks), info
+    finally:
+        os.close(fd)
+
+
+class NoAliasLoader(yaml.SafeLoader):
+    """PyYAML's SafeLoader that refuses aliases (anchors alone are harmless)."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            raise yaml.composer.ComposerError(None, None, "aliases (*name) are not allowed",
+                                              self.peek_event().start_mark)
+        return super().compose_node(parent, index)
+
+
+def read_yaml(path: str | Path, error: type[Exception], missing: Any = MUST_EXIST) -> Any:
+    """The parsed document; ``error("<path>: <where>: <what>")`` when it cannot be read or
+    parsed. ``missing``: what a file that does not exist gives (by default it is an error)."""
+    try:
+        data, _ = read_regular(path)
+    except FileNotFoundError as failure:
+        if missing is not MUST_EXIST:
+            return missing
+        raise error(f"{path}: cannot read: {failure.strerror or failure}") from None
     except OSError as failure:
         raise error(f"{path}: cannot read: {failure.strerror or failure}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise error(f"{path}: cannot read: larger than {MAX_FILE_BYTES} bytes")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as failure:
+        line = data.count(b"\n", 0, failure.start) + 1
+        raise error(f"{path}: line {line}: not UTF-8 text (byte {data[failure.start]:#04x})") from None
+    try:
+        return yaml.load(text, Loader=NoAliasLoader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as failure:
         mark = getattr(failure, "problem_mark", None)
         at = f"line {mark.line + 1}" if mark is not None else "file"

@@ -41,9 +41,10 @@ class Listener:
 
 
 def refuse(args: list[str], plant: str | None = None, gcs: str | None = None,
-           process: bool = False) -> tuple[int, str]:
-    """Run the service that must not start, in-process (service.main) or as its own process:
-    (exit code, its one stderr line). Asserts that nothing was sent on either link."""
+           process: bool = False, timeout: float = 30.0) -> tuple[int, str]:
+    """Run the service that must not start, in-process (service.main) or as its own process
+    (that must be done within ``timeout`` s): (exit code, its one stderr line). Asserts that
+    nothing was sent on either link."""
     import contextlib
     import io
 
@@ -55,7 +56,7 @@ def refuse(args: list[str], plant: str | None = None, gcs: str | None = None,
                 "--gcs", gcs or f"udpout:127.0.0.1:{gcs_ear.port}", *args]
         if process:
             proc = subprocess.run([sys.executable, "-m", "firmware_py", *argv], capture_output=True, text=True,
-                                  timeout=30, cwd=str(ROOT), env=dict(os.environ, PYTHONPATH=str(ROOT)))
+                                  timeout=timeout, cwd=str(ROOT), env=dict(os.environ, PYTHONPATH=str(ROOT)))
             code, err = proc.returncode, proc.stderr
         else:
             stderr = io.StringIO()
@@ -226,3 +227,58 @@ def test_bad_url_on_the_command_line(tmp_path, params):
     assert code == 2 and "--gcs" in line, line
     code, line = refuse(params, gcs=f"udpout:no-such-host.invalid:{free_udp_port()}")
     assert code == 1 and "gcs link" in line, line
+
+
+# --- hostile files (issue #15, items 5, 6 and 12) ------------------------------------------
+
+#: A few hundred bytes of nested YAML aliases that expand to 9**9 integers (a "billion laughs")
+#: under a key the config knows, so that a validator that prints the value expands it.
+LAUGHS = ("gcs_sysids: [&a [1,1,1,1,1,1,1,1,1], &b [*a,*a,*a,*a,*a,*a,*a,*a,*a], "
+          "&c [*b,*b,*b,*b,*b,*b,*b,*b,*b], &d [*c,*c,*c,*c,*c,*c,*c,*c,*c], "
+          "&e [*d,*d,*d,*d,*d,*d,*d,*d,*d], &f [*e,*e,*e,*e,*e,*e,*e,*e,*e], "
+          "&g [*f,*f,*f,*f,*f,*f,*f,*f,*f], &h [*g,*g,*g,*g,*g,*g,*g,*g,*g], "
+          "&i [*h,*h,*h,*h,*h,*h,*h,*h,*h]]\n")
+
+
+@pytest.mark.parametrize("which", ["config", "param-file", "signing-key", "coefficients"])
+def test_a_fifo_is_refused_at_once_not_waited_on(tmp_path, which):
+    """open() of a FIFO blocks until a writer comes: the start must not hang on one."""
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    args = {"config": ["--config", str(fifo)], "param-file": ["--param-file", str(fifo)],
+            "signing-key": ["--signing-key", str(fifo)],
+            "coefficients": config(tmp_path, f"coefficients: {fifo}\n")}[which]
+    if which != "param-file":
+        args += ["--param-file", str(tmp_path / "params.yaml")]
+    code, line = refuse(args, process=True, timeout=10)
+    assert code == 2 and str(fifo) in line and "not a regular file (a FIFO)" in line, line
+
+
+def test_a_yaml_bomb_is_refused_fast_without_expanding_it(tmp_path, params):
+    assert len(LAUGHS) < 450
+    code, line = refuse([*config(tmp_path, LAUGHS), *params], process=True, timeout=10)
+    assert code == 2 and "config.yaml" in line and "aliases" in line, line
+    assert len(line) < 300, line[:300]  # the message names the problem; it does not print the document
+
+
+def test_a_yaml_bomb_in_the_parameter_file_is_refused_too(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("schema: homing-controller-params/1\nvalues: {FTC_HOME_X: &x 1.0, FTC_HOME_Y: *x}\n")
+    code, line = refuse(["--param-file", str(path)])
+    assert code == 2 and str(path) in line and "aliases" in line, line
+
+
+def test_a_config_that_is_not_utf8_names_the_file(tmp_path, params):
+    path = tmp_path / "config.yaml"
+    path.write_bytes(b"log_level: INFO\norigin: {lat_deg: 38.7, lon_deg: -9.2}  # Pedrou\xe7os\n")
+    code, line = refuse(["--config", str(path), *params])
+    assert code == 2 and str(path) in line and "UTF-8" in line, line
+
+
+def test_a_file_too_large_to_be_a_config_is_refused(tmp_path, params):
+    from firmware_py.yamlfile import MAX_FILE_BYTES
+
+    path = tmp_path / "config.yaml"
+    path.write_text("# padding\n" * (MAX_FILE_BYTES // 10 + 1))
+    code, line = refuse(["--config", str(path), *params])
+    assert code == 2 and str(path) in line and "larger than" in line, line

@@ -8,15 +8,13 @@ import hashlib
 import hmac
 import logging
 import os
-import stat
 import time
 from pathlib import Path
 from typing import Callable, Iterable
 
-import yaml
-
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.params import write_atomic
+from firmware_py.yamlfile import read_regular, read_yaml
 
 log = logging.getLogger("homing-controller")
 
@@ -36,6 +34,7 @@ SIGNING_TIMESTAMP_MAX = (1 << 48) - 1
 #: Why a frame was refused by the signature check (keys of UdpLink.sig_rejects).
 SIG_UNSIGNED, SIG_BAD, SIG_REPLAY = "unsigned", "bad", "replayed"
 SIGNING_STATE_SCHEMA = "homing-controller-signing/1"
+MISSING = object()  # read_signing_state: no file
 
 
 class SigningMAVLink(mavlink.MAVLink):
@@ -100,13 +99,9 @@ def load_signing_key(path: str) -> bytes:
     """The 32-byte secret of a key file; ValueError (one line) if unusable: not a regular
     file, not owned by the service's user, accessible by group or others, not 32 bytes."""
     try:
-        with open(path, "rb") as stream:
-            info = os.fstat(stream.fileno())
-            key = stream.read(33) if stat.S_ISREG(info.st_mode) else b""
+        key, info = read_regular(path, 32)  # a FIFO or a device is refused, never waited on
     except OSError as error:
         raise ValueError(f"{path}: cannot read signing key: {error.strerror or error}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise ValueError(f"{path}: signing key is not a regular file")
     if info.st_uid != os.geteuid():
         raise ValueError(f"{path}: signing key is owned by uid {info.st_uid}, not by the service's user "
                          f"(uid {os.geteuid()})")
@@ -126,12 +121,11 @@ def read_signing_state(path: Path) -> tuple[int, dict[str, dict]]:
     """(timestamp, {link name: {(link_id, sysid, compid): timestamp}}) of the signed streams
     persisted by write_signing_state; (0, {}) if there is none or it is unreadable (logged)."""
     try:
-        with open(path, encoding="utf-8") as stream:
-            document = yaml.safe_load(stream)
-    except FileNotFoundError:
+        document = read_yaml(path, ValueError, missing=MISSING)
+    except ValueError as error:
+        log.warning("unreadable signing state: %s: replays are checked from the clock only", error)
         return 0, {}
-    except (OSError, yaml.YAMLError) as error:
-        log.warning("%s: unreadable signing state (%s): replays are checked from the clock only", path, error)
+    if document is MISSING:
         return 0, {}
     try:
         if not isinstance(document, dict) or document.get("schema") != SIGNING_STATE_SCHEMA:
