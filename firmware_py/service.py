@@ -215,12 +215,14 @@ class Service:
         self.signing_dirty = False
         self.next_signing_save = SIGNING_SAVE_PERIOD
         if key is not None:
-            timestamp, streams = read_signing_state(self.signing_path)
-            gcs_link.enable_signing(key, allow_unsigned, timestamp=timestamp, streams=streams.get("gcs"))
+            state = read_signing_state(self.signing_path)
+            if state.problem is not None:  # our own file: never a reason not to start, but said
+                core.emit("WARNING", f"Signing state {state.problem}: replays are judged by the clock alone")
+            gcs_link.enable_signing(key, allow_unsigned, timestamp=state.timestamp, streams=state.links.get("gcs"))
             params = core.params
             plant_link.enable_signing(key, plant_allow_unsigned(lambda: params["FTC_SIGN_PLANT"] == 1),
-                                      sign_outgoing=params["FTC_SIGN_PLANT"] == 1, timestamp=timestamp,
-                                      streams=streams.get("plant"))
+                                      sign_outgoing=params["FTC_SIGN_PLANT"] == 1, timestamp=state.timestamp,
+                                      streams=state.links.get("plant"))
         self.plant_link, self.gcs_link = plant_link, gcs_link
         self.plant = Plant(plant_link, core, config.sysid)
         self.gcs = GroundStation(gcs_link, core, config.sysid, config.gcs_sysids, config.origin, self.stats)
@@ -341,9 +343,10 @@ class Service:
             timing = (f" ticks={self.stats.schedule.ticks} jitter_p99={self.stats.jitter_p99 * 1e3:.2f}ms"
                       f" jitter_max={self.stats.jitter_max * 1e3:.2f}ms overruns={self.stats.overruns}")
         sig = self._security_counts()
-        log.info("stats: mode=%s armed=%s %s sig_unsigned=%d sig_bad=%d sig_replayed=%d ignored=%d "
+        log.info("stats: mode=%s armed=%s %s sig_unsigned=%d sig_bad=%d sig_replayed=%d sig_future=%d ignored=%d "
                  "handler_errors=%d%s", core.modes.mode.name, core.modes.armed, drops, sig["unsigned"], sig["bad"],
-                 sig["replayed"], self.gcs_link.ignored + self.plant_link.ignored, self.handler_errors, timing)
+                 sig["replayed"], sig["future"], self.gcs_link.ignored + self.plant_link.ignored, self.handler_errors,
+                 timing)
 
     def _handler_failed(self, what: str) -> None:
         """A bug met by one input: counted, logged (the first few with a traceback), survived."""

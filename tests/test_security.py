@@ -53,7 +53,7 @@ def test_signed_command_accepted_once_replay_and_older_rejected(gcs_link):
     assert gcs_link.decode(first) == []  # the same frame again: a replay
     assert [m.command for m in gcs_link.decode(second)] == [ARM]
     assert gcs_link.decode(first) == []  # an older one after a newer: a replay too
-    assert gcs_link.sig_rejects == {"unsigned": 0, "bad": 0, "replayed": 2}
+    assert gcs_link.sig_rejects == {"unsigned": 0, "bad": 0, "replayed": 2, "future": 0}
     assert gcs_link.drops == [UNSIGNED, UNSIGNED]
 
 
@@ -66,7 +66,7 @@ def test_unsigned_and_badly_signed_commands_rejected_reads_and_heartbeat_pass(gc
     read = gcs_link.decode(pack(plain, mavlink.MAVLink_param_request_read_message(1, 1, b"FTC_HOME_X", -1)))
     beat = gcs_link.decode(pack(plain, mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)))
     assert len(read) == 1 and len(beat) == 1 and not gcs_link.signed(read[0])
-    assert gcs_link.sig_rejects == {"unsigned": 2, "bad": 1, "replayed": 0}
+    assert gcs_link.sig_rejects == {"unsigned": 2, "bad": 1, "replayed": 0, "future": 0}
 
 
 def test_a_forged_frame_cannot_lock_the_real_ground_station_out(gcs_link):
@@ -78,6 +78,24 @@ def test_a_forged_frame_cannot_lock_the_real_ground_station_out(gcs_link):
     assert gcs_link.decode(forged) == []
     assert gcs_link.sig_rejects["bad"] == 1
     assert [m.get_signed() for m in gcs_link.decode(arm_frame(gcs))] == [True]
+
+
+def test_a_validly_signed_far_future_frame_is_refused_and_locks_nobody_out(gcs_link):
+    """Issue #15, item 7: one frame signed with the key but stamped 2^48 - 50 (a ground station with
+    a wrong clock, or a key holder) must not become the stream's last timestamp (every later frame
+    a "replay", persisted), nor our own signing clock (our timestamps would wrap to 0)."""
+    for stamp in ((1 << 48) - 50, (1 << 48) - 2, signing_now() + 301 * 100_000):
+        future = encoder(255, 190, key=KEY, timestamp=stamp)
+        assert gcs_link.decode(arm_frame(future)) == []
+    assert gcs_link.sig_rejects == {"unsigned": 0, "bad": 0, "replayed": 0, "future": 3}
+    assert gcs_link.mav.signing.stream_timestamps == {}
+    assert abs(gcs_link.mav.signing.timestamp - signing_now()) < 10 * 100_000
+    # the same stream with a true clock, and another one, are obeyed; a few minutes ahead is no offence
+    assert len(gcs_link.decode(arm_frame(encoder(255, 190, key=KEY)))) == 1
+    assert len(gcs_link.decode(arm_frame(encoder(254, 190, key=KEY, timestamp=signing_now() + 240 * 100_000)))) == 1
+    # and what we send is stamped from our clock, not from 2^48 (which wraps to 0 on the wire)
+    frame = gcs_link.mav.heartbeat_encode(6, 8, 0, 0, 0).pack(gcs_link.mav)
+    assert abs(int.from_bytes(frame[-12:-6], "little") - signing_now()) < 300 * 100_000
 
 
 def test_forged_frames_add_no_streams(gcs_link):

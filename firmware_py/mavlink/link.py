@@ -11,7 +11,8 @@ from firmware_py.config import parse_udp_url
 from firmware_py.inputs import MALFORMED, UNSIGNED
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.identity import COMPONENT_ID
-from firmware_py.mavlink.signing import SIG_BAD, SIG_REPLAY, SIG_UNSIGNED, SIGNED_ONLY, SigningMAVLink, signing_now
+from firmware_py.mavlink.signing import (SIG_BAD, SIG_FUTURE, SIG_REPLAY, SIG_UNSIGNED, SIGNED_ONLY, SigningMAVLink,
+                                         signing_now)
 
 MAX_DATAGRAM = 65535
 
@@ -78,8 +79,8 @@ class UdpLink:
         self.send_errors = 0
         self.ignored = 0  # well-formed frames of messages this link does not act on
         self.signing = False
-        #: Frames refused by the signature check, by reason (unsigned, bad, replayed).
-        self.sig_rejects = {SIG_UNSIGNED: 0, SIG_BAD: 0, SIG_REPLAY: 0}
+        #: Frames refused by the signature check, by reason (unsigned, bad, replayed, from the future).
+        self.sig_rejects = {SIG_UNSIGNED: 0, SIG_BAD: 0, SIG_REPLAY: 0, SIG_FUTURE: 0}
         #: Called with a drop reason for undecodable data and rejected signatures.
         self.on_drop: Callable[[str], None] = lambda reason: None
 
@@ -177,7 +178,7 @@ class UdpLink:
         self.mav.signing.sign_outgoing = sign
 
     def signature_rejects(self) -> dict[str, int]:
-        """Frames refused by the signature check so far, by reason (unsigned, bad, replayed)."""
+        """Frames refused by the signature check so far, by reason (unsigned, bad, replayed, future)."""
         return dict(self.sig_rejects)
 
     def tick_signing_clock(self, wall: float | None = None) -> None:

@@ -6,17 +6,14 @@ from __future__ import annotations
 
 import hashlib
 import hmac
-import logging
 import os
 import time
 from pathlib import Path
-from typing import Callable, Iterable
+from typing import Callable, Iterable, NamedTuple
 
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.params import write_atomic
 from firmware_py.yamlfile import read_regular, read_yaml
-
-log = logging.getLogger("homing-controller")
 
 #: Messages that need a valid signature when signing is on (commands and writes).
 SIGNED_ONLY = frozenset({
@@ -28,11 +25,16 @@ SIGNED_ONLY = frozenset({
 SIGNING_EPOCH = 1420070400
 #: A new signed stream is accepted if its timestamp is at most this far (10 us units) behind ours.
 SIGNING_NEW_STREAM_WINDOW = 6_000_000  # 60 s, as pymavlink and the MAVLink signing spec
+#: A signed frame whose timestamp is more than this (10 us units) ahead of our wall clock is refused,
+#: however good its signature: accepting it would make every later frame of its stream a "replay"
+#: (its timestamp persists), and our own timestamps, which follow the highest seen, would wrap past
+#: 2^48 to 0. The vehicle's clock must therefore be within 5 minutes of the ground station's.
+SIGNING_FUTURE_WINDOW = 30_000_000  # 300 s
 #: Signed streams remembered per link (only a key holder can add one).
 MAX_SIGNED_STREAMS = 64
 SIGNING_TIMESTAMP_MAX = (1 << 48) - 1
 #: Why a frame was refused by the signature check (keys of UdpLink.sig_rejects).
-SIG_UNSIGNED, SIG_BAD, SIG_REPLAY = "unsigned", "bad", "replayed"
+SIG_UNSIGNED, SIG_BAD, SIG_REPLAY, SIG_FUTURE = "unsigned", "bad", "replayed", "future"
 SIGNING_STATE_SCHEMA = "homing-controller-signing/1"
 MISSING = object()  # read_signing_state: no file
 
@@ -46,7 +48,8 @@ class SigningMAVLink(mavlink.MAVLink):
     any sender can add streams without bound. Here the signature is verified
     first (in constant time); only then is the timestamp compared with the
     stream's last one (equal or older: a replay) or, for a new stream, with
-    our own clock (more than 60 s behind: a replay), and recorded.
+    our own clock (more than 60 s behind: a replay), and recorded. A timestamp
+    more than 5 minutes ahead of our wall clock is refused (SIG_FUTURE).
     """
 
     def __init__(self, file, srcSystem: int = 0, srcComponent: int = 0) -> None:
@@ -61,6 +64,9 @@ class SigningMAVLink(mavlink.MAVLink):
             return False
         low, high = self.mav_sign_unpacker.unpack(msgbuf[-12:-6])
         timestamp = low | (high << 32)
+        if timestamp > signing_now() + SIGNING_FUTURE_WINDOW:
+            self.sig_failure = SIG_FUTURE
+            return False
         key = (msgbuf[-13], srcSystem, srcComponent)
         streams = signing.stream_timestamps
         last = streams.get(key)
@@ -117,31 +123,68 @@ def load_signing_key(path: str) -> bytes:
 
 # --- the persisted signing state ---------------------------------------------------------
 
-def read_signing_state(path: Path) -> tuple[int, dict[str, dict]]:
-    """(timestamp, {link name: {(link_id, sysid, compid): timestamp}}) of the signed streams
-    persisted by write_signing_state; (0, {}) if there is none or it is unreadable (logged)."""
+class SigningState(NamedTuple):
+    """What read_signing_state found: our timestamp, {link name: {(link_id, sysid, compid):
+    timestamp}}, and what was wrong with the file (None if nothing was)."""
+
+    timestamp: int
+    links: dict[str, dict]
+    problem: str | None = None
+
+
+def _timestamp(value: object) -> int:
+    """A persisted signing timestamp: an integer in [0, 2^48 - 1], else ValueError."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= SIGNING_TIMESTAMP_MAX:
+        raise ValueError(f"timestamp {value!r} is not an integer in [0, 2^48 - 1]")
+    return value
+
+
+def _stream_key(text: object) -> tuple[int, int, int]:
+    """LINK/SYSID/COMPID, each 0..255, else ValueError."""
+    parts = str(text).split("/")
+    if len(parts) != 3 or not all(part.isdigit() and int(part) <= 255 for part in parts):
+        raise ValueError(f"stream {str(text)[:40]!r} is not LINK/SYSID/COMPID")
+    return int(parts[0]), int(parts[1]), int(parts[2])
+
+
+def read_signing_state(path: Path, wall: float | None = None) -> SigningState:
+    """The signing state persisted by write_signing_state. Whatever is wrong with the file
+    (unreadable, damaged, a timestamp that does not fit) never raises: the state is then
+    empty (replays are judged by the clock alone) and ``problem`` says why. A timestamp more
+    than SIGNING_FUTURE_WINDOW ahead of the clock (``wall``, s since 1970; now by default) is
+    dropped: it would lock its stream out, and make our own timestamps wrap."""
     try:
         document = read_yaml(path, ValueError, missing=MISSING)
     except ValueError as error:
-        log.warning("unreadable signing state: %s: replays are checked from the clock only", error)
-        return 0, {}
+        return SigningState(0, {}, f"unreadable ({error})")
     if document is MISSING:
-        return 0, {}
+        return SigningState(0, {})
+    latest = signing_now(wall) + SIGNING_FUTURE_WINDOW
+    dropped = 0
     try:
         if not isinstance(document, dict) or document.get("schema") != SIGNING_STATE_SCHEMA:
-            raise ValueError("schema")
-        timestamp = int(document.get("timestamp", 0))
+            raise ValueError(f"schema is not {SIGNING_STATE_SCHEMA}")
+        timestamp = _timestamp(document.get("timestamp", 0))
+        if timestamp > latest:
+            timestamp, dropped = 0, 1
         links = {}
         for name in ("gcs", "plant"):
+            entries = document.get(name) or {}
+            if not isinstance(entries, dict):
+                raise ValueError(f"{name} is not a mapping")
             streams = {}
-            for key, value in (document.get(name) or {}).items():
-                link_id, sysid, compid = (int(part) for part in str(key).split("/"))
-                streams[(link_id, sysid, compid)] = int(value)
+            for key, value in entries.items():
+                stamp = _timestamp(value)
+                if stamp > latest:
+                    dropped += 1
+                    continue
+                streams[_stream_key(key)] = stamp
             links[name] = streams
-    except (TypeError, ValueError, AttributeError):
-        log.warning("%s: bad signing state: replays are checked from the clock only", path)
-        return 0, {}
-    return timestamp, links
+    except ValueError as error:
+        return SigningState(0, {}, f"damaged ({path}: {error})")
+    if dropped:
+        return SigningState(timestamp, links, f"{path}: {dropped} timestamp(s) from the future dropped")
+    return SigningState(timestamp, links)
 
 
 def signing_state_text(timestamp: int, links: dict[str, dict]) -> str:

@@ -1,0 +1,104 @@
+"""The files the service keeps next to its parameter file (issue #15, items 4, 5, 6 and 11),
+damaged or replaced by something hostile: the signing state with timestamps that do not fit
+(.inf, 2^64, far in the future), a FIFO, a YAML bomb, a symlinked parameter file.
+
+These files are the service's own, so a damaged one never stops the start (under systemd's
+Restart=always that would be a crash loop): the real process starts at once, takes the safe
+default (disarmed; replays judged by the clock alone), logs it and tells the ground station.
+A symlinked parameter file is written through to its target.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import pytest
+
+from helpers_mavlink import mavlink
+from helpers_reliability import key_file, signing_now
+
+from test_bad_config import LAUGHS
+
+INT32, REAL32 = mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_REAL32
+#: A start must be this quick whatever the files hold (it is ~0.5 s).
+START_TIMEOUT = 10.0
+
+
+def signing_state(tmp_path, text: str):
+    key_file(tmp_path / "signing.key")
+    (tmp_path / "params.signing.yaml").write_text(text)
+    return ["--signing-key", str(tmp_path / "signing.key")]
+
+
+def started_and_said(s, *needles: str) -> str:
+    """The service started (a HEARTBEAT), stops cleanly, and its log holds ``needles``."""
+    s.connect_gcs(timeout=START_TIMEOUT)
+    texts = [m.text for m in s.gcs.seen + s.gcs.drain(1.5) if m.get_type() == "STATUSTEXT"]
+    assert s.terminate() == 0
+    for needle in needles:
+        assert needle in s.stdout, s.stdout
+    assert "Traceback" not in s.stdout + s.stderr
+    return "\n".join(texts)
+
+
+DAMAGED_SIGNING_STATES = {
+    "timestamp-inf": "schema: homing-controller-signing/1\ntimestamp: .inf\ngcs: {}\nplant: {}\n",
+    "timestamp-2^64": "schema: homing-controller-signing/1\ntimestamp: 18446744073709551616\ngcs: {}\nplant: {}\n",
+    "stream-2^64": "schema: homing-controller-signing/1\ntimestamp: 1\ngcs:\n  0/255/190: 18446744073709551616\n",
+    "stream-negative": "schema: homing-controller-signing/1\ntimestamp: 1\ngcs:\n  0/255/190: -5\n",
+    "stream-key-garbage": "schema: homing-controller-signing/1\ntimestamp: 1\ngcs:\n  nonsense: 5\n",
+    "bomb": LAUGHS.replace("gcs_sysids", "gcs"),
+    "not-utf8": "schema: homing-controller-signing/1\ntimestamp: 1\n# \udcff\n",
+}
+
+
+@pytest.mark.parametrize("case", list(DAMAGED_SIGNING_STATES))
+def test_a_damaged_signing_state_is_logged_and_the_service_starts(start, tmp_path, case):
+    text = DAMAGED_SIGNING_STATES[case]
+    path = tmp_path / "params.signing.yaml"
+    args = signing_state(tmp_path, "")
+    path.write_bytes(text.encode("utf-8", "surrogateescape"))
+    said = started_and_said(start(*args), "WARNING Signing state")
+    assert "Signing state" in said, said  # the ground station is told too
+
+
+def test_signing_state_from_the_far_future_is_dropped_not_obeyed(start, tmp_path):
+    """A stream timestamp near 2^48 persisted (by the frame of item 7, or by hand) would lock that
+    ground station out for ever: it is dropped, and the signed ground station is obeyed."""
+    key = key_file(tmp_path / "signing.key")
+    (tmp_path / "params.signing.yaml").write_text(
+        f"schema: homing-controller-signing/1\ntimestamp: {(1 << 48) - 2}\ngcs:\n  0/255/190: {(1 << 48) - 50}\n")
+    s = start("--signing-key", str(tmp_path / "signing.key"))
+    s.connect_gcs(timeout=START_TIMEOUT)
+    s.gcs.conn.setup_signing(key, sign_outgoing=True)
+    ack = s.arm()
+    assert ack.get_signed() is True  # our own signatures did not wrap to 0: a signing GCS takes them
+    stamp = int.from_bytes(ack.get_msgbuf()[-12:-6], "little")
+    assert abs(stamp - signing_now()) < 60 * 100_000
+    assert s.terminate() == 0
+    assert "from the future" in s.stdout
+
+
+@pytest.mark.parametrize("which", ["params.state.yaml", "params.signing.yaml"])
+def test_a_fifo_in_place_of_a_state_file_does_not_hang_the_start(start, tmp_path, which):
+    args = signing_state(tmp_path, "") if which == "params.signing.yaml" else []
+    path = tmp_path / which
+    path.unlink(missing_ok=True)
+    os.mkfifo(path)
+    s = start(*args)
+    hb = s.connect_gcs(timeout=START_TIMEOUT)
+    assert not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert s.terminate() == 0
+    assert "not a regular file (a FIFO)" in s.stdout
+
+
+def test_a_yaml_bomb_in_the_armed_state_starts_disarmed_at_once(start, tmp_path):
+    (tmp_path / "params.state.yaml").write_text(LAUGHS.replace("gcs_sysids", "armed"))
+    t0 = time.monotonic()
+    s = start()
+    hb = s.connect_gcs(timeout=START_TIMEOUT)
+    assert time.monotonic() - t0 < START_TIMEOUT
+    assert not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert s.terminate() == 0
+    assert "aliases" in s.stdout and "starting disarmed" in s.stdout
