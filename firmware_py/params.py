@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
+import secrets
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from enum import IntEnum
@@ -135,10 +136,17 @@ class ParamStore:
 TEMP_PREFIX = ".tmp-"
 
 
+def _written_file(path: str | Path) -> Path:
+    """Where a write to ``path`` lands: a symlink is written through, so its target is replaced
+    (and the link kept), not the link itself."""
+    path = Path(path)
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
 def remove_stale_temporaries(path: str | Path) -> list[Path]:
     """Delete what a write_atomic killed mid-write left beside ``path`` (the file
     itself is intact: the rename never happened). Call before the first write."""
-    path = Path(path)
+    path = _written_file(path)
     removed = []
     for stale in path.parent.glob(f"{TEMP_PREFIX}{path.name}.*"):
         try:
@@ -149,18 +157,38 @@ def remove_stale_temporaries(path: str | Path) -> list[Path]:
     return removed
 
 
-def write_atomic(path: str | Path, text: str) -> None:
+def write_atomic(path: str | Path, text: str, private: bool = False) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically, as write_atomic_bytes."""
-    write_atomic_bytes(path, text.encode("utf-8"))
+    write_atomic_bytes(path, text.encode("utf-8"), private)
 
 
-def write_atomic_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically: temp file in the same folder, fsync, rename."""
-    path = Path(path)
+def _create_temporary(path: Path, mode: int) -> tuple[int, Path]:
+    """A new, empty temporary beside ``path`` (open for writing), created with ``mode`` less the umask."""
+    while True:
+        tmp = path.with_name(f"{TEMP_PREFIX}{path.name}.{secrets.token_hex(4)}")
+        try:
+            return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, mode), tmp
+        except FileExistsError:
+            continue
+
+
+def write_atomic_bytes(path: str | Path, data: bytes, private: bool = False) -> None:
+    """Write ``data`` to ``path`` atomically: temp file in the same folder, fsync, rename.
+
+    A symlink is written through to its target. The file keeps the mode of the one it
+    replaces; a new file gets the umask's mode (0666 less the umask), or 0600 if ``private``.
+    """
+    path = _written_file(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{path.name}.", dir=path.parent)
+    try:
+        keep = stat.S_IMODE(os.stat(path).st_mode)
+    except FileNotFoundError:
+        keep = None
+    fd, tmp = _create_temporary(path, 0o600 if private else 0o666)
     try:
         with os.fdopen(fd, "wb") as stream:
+            if keep is not None:
+                os.fchmod(stream.fileno(), keep)
             stream.write(data)
             stream.flush()
             os.fsync(stream.fileno())

@@ -102,3 +102,24 @@ def test_a_yaml_bomb_in_the_armed_state_starts_disarmed_at_once(start, tmp_path)
     assert not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
     assert s.terminate() == 0
     assert "aliases" in s.stdout and "starting disarmed" in s.stdout
+def test_a_symlinked_parameter_file_is_written_through_to_its_target(start, tmp_path):
+    target_dir = tmp_path / "real"
+    target_dir.mkdir()
+    target = target_dir / "params.yaml"
+    target.write_text("schema: homing-controller-params/1\nvalues: {FTC_HOME_X: 4.0}\n")
+    target.chmod(0o640)
+    link = tmp_path / "params.yaml"
+    link.symlink_to(target)
+    s = start(param_file=link)
+    s.connect_gcs(timeout=START_TIMEOUT)
+    assert s.param("FTC_HOME_X").param_value == 4.0
+    assert s.set_param("FTC_HOME_Y", -7.0, REAL32).param_value == -7.0
+    assert s.terminate() == 0
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    assert "FTC_HOME_Y: -7.0" in target.read_text() and "FTC_HOME_X: 4.0" in target.read_text()
+    assert target.stat().st_mode & 0o777 == 0o640  # its mode kept
+    assert sorted(p.name for p in target_dir.iterdir()) == ["params.yaml"]  # no temporary left
+    s2 = start(param_file=link)
+    s2.connect_gcs(timeout=START_TIMEOUT)
+    assert s2.param("FTC_HOME_Y").param_value == -7.0
+    assert s2.terminate() == 0

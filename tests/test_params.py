@@ -150,6 +150,47 @@ def test_write_atomic_replaces_whole_file(tmp_path):
     assert path.read_text() == "new\n" and os.listdir(tmp_path) == ["f.txt"]
 
 
+def mode_of(path) -> int:
+    return path.stat().st_mode & 0o777
+
+
+def test_write_atomic_keeps_the_mode_it_replaces_and_gives_new_files_the_umasks(tmp_path):
+    """mkstemp's temporaries are 0600: renamed into place, every table and parameter file the
+    tools wrote became private, and a file made readable for others lost it at the next write."""
+    umask = os.umask(0o022)
+    try:
+        path = tmp_path / "table.yaml"
+        P.write_atomic(path, "a\n")
+        assert mode_of(path) == 0o644
+        path.chmod(0o664)
+        P.write_atomic(path, "b\n")
+        assert mode_of(path) == 0o664 and path.read_text() == "b\n"
+        private = tmp_path / "params.signing.yaml"
+        P.write_atomic(private, "c\n", private=True)
+        assert mode_of(private) == 0o600
+        os.umask(0o077)
+        P.write_atomic(tmp_path / "tight.yaml", "d\n")
+        assert mode_of(tmp_path / "tight.yaml") == 0o600
+    finally:
+        os.umask(umask)
+
+
+def test_write_atomic_writes_through_a_symlink(tmp_path):
+    """The link stays a link and its target gets the new content (a symlinked parameter file was
+    replaced by a regular file at the first save, and its target never updated)."""
+    target = tmp_path / "real" / "params.yaml"
+    target.parent.mkdir()
+    target.write_text("old\n")
+    link = tmp_path / "params.yaml"
+    link.symlink_to(target)
+    P.write_atomic(link, "new\n")
+    assert link.is_symlink() and target.read_text() == "new\n"
+    assert os.listdir(tmp_path / "real") == ["params.yaml"]
+    stale = target.with_name(f"{P.TEMP_PREFIX}params.yaml.k1ll3d")
+    stale.write_text("half")
+    assert P.remove_stale_temporaries(link) == [stale]
+
+
 def test_stale_temporaries_of_an_interrupted_write_are_removed(tmp_path):
     path = tmp_path / "params.yaml"
     P.write_atomic(path, "kept\n")

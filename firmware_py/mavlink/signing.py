@@ -203,4 +203,4 @@ def write_signing_state(path: Path, links: Iterable) -> None:
     for link in links:
         link_timestamp, streams[link.name] = link.signing_state()
         timestamp = max(timestamp, link_timestamp)
-    write_atomic(path, signing_state_text(timestamp, streams))
+    write_atomic(path, signing_state_text(timestamp, streams), private=True)
