@@ -46,13 +46,16 @@ def _no_op(*_args) -> None:
 class Controller:
     def __init__(self, params: ParamStore, table: CoefficientTable, default_lambda: float,
                  origin: Origin, *, persist_params: Callable[[ParamStore], None] = _no_op,
-                 persist_armed: Callable[[bool], None] = _no_op) -> None:
+                 persist_armed: Callable[[bool], None] = _no_op, saved_armed: bool | None = None) -> None:
         self.params = params
         self.modes = ModeMachine(params)
         self.laws = LawSelector(table, default_lambda)
         self.origin = origin
         self.persist_params = persist_params
         self.persist_armed = persist_armed
+        #: What the persisted armed state says, as far as we know (None: unknown): it is written
+        #: only when it would change.
+        self.saved_armed = saved_armed
         self.nav: NavSample | None = None
         self.battery = Battery()
         self.battery_time: float | None = None
@@ -260,7 +263,7 @@ class Controller:
             self.emit("NOTICE", "Resuming homing after a restart (was armed)")
         else:
             self.emit("INFO", "Armed")
-            self.persist_armed(True)
+            self._save_armed(True)
         self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
 
@@ -268,11 +271,16 @@ class Controller:
         was_armed = self.modes.armed
         self.modes.disarm(now)
         self.energy_critical = False
-        self.persist_armed(False)
+        if self.saved_armed is not False:
+            self._save_armed(False)
         if was_armed:
             self.emit("INFO", "Disarmed")
         self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
+
+    def _save_armed(self, armed: bool) -> None:
+        self.persist_armed(armed)
+        self.saved_armed = armed
 
     def set_mode(self, custom_mode: int, now: float) -> str:
         if custom_mode == Mode.STANDBY:
@@ -292,7 +300,11 @@ class Controller:
         return "DENIED"
 
     def _store(self, changes: dict[str, float]) -> None:
+        """Validate and apply ``changes``; persisted only if a value changed."""
+        before = self.params.values
         self.params.update(changes)
+        if self.params.values == before:
+            return
         try:
             self.persist_params(self.params)
         except OSError as error:

@@ -111,16 +111,17 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def read_armed_state(path: Path) -> bool:
-    """The persisted armed flag; a missing or unreadable file means disarmed."""
+def read_armed_state(path: Path) -> bool | None:
+    """The persisted armed flag: False for a missing file, None for an unreadable or bad one
+    (logged; the service starts disarmed)."""
     try:
         document = read_yaml(path, ValueError, missing={"armed": False})
     except ValueError as error:
         log.warning("unreadable armed state: %s: starting disarmed", error)
-        return False
+        return None
     if not isinstance(document, dict) or not isinstance(document.get("armed"), bool):
         log.warning("%s: bad armed state: starting disarmed", path)
-        return False
+        return None
     return document["armed"]
 
 
@@ -177,13 +178,14 @@ def prepare(args: argparse.Namespace):
         except OSError as error:
             log.error("%s: armed state not saved: %s", armed_path, error.strerror or error)
 
+    saved_armed = read_armed_state(armed_path)
     try:
         core = Controller(store, table, config.default_lambda, config.origin,
                           persist_params=lambda s: params_mod.save(s, config.param_file),
-                          persist_armed=persist_armed_logged)
+                          persist_armed=persist_armed_logged, saved_armed=saved_armed)
     except ValueError as error:
         raise StartupError(f"{args.config or 'config'}: default_lambda: {error}", 2) from None
-    resume = bool(store["FTC_RESUME"]) and read_armed_state(armed_path)
+    resume = bool(store["FTC_RESUME"]) and saved_armed is True
     return config, core, key, resume
 
 

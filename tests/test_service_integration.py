@@ -126,6 +126,40 @@ def test_parameter_list_set_reject_and_persistence_across_restart(start, tmp_pat
     assert s2.terminate() == 0
 
 
+def test_nothing_is_written_when_nothing_changes(start):
+    """Issue #15, item 10: every PARAM_SET rewrote and fsynced the parameter file, and every DISARM
+    the state file, even when nothing changed (5,000 no-op sets: 5,006 writes)."""
+    s = start()
+    s.connect_gcs()
+    state = s.param_file.with_name("params.state.yaml")
+
+    def stamp(path):
+        info = path.stat()
+        return info.st_ino, info.st_mtime_ns
+
+    assert s.set_param("FTC_HOME_X", 12.5, REAL32).param_value == 12.5  # a change: written
+    written = stamp(s.param_file)
+    for _ in range(20):
+        assert s.set_param("FTC_HOME_X", 12.5, REAL32).param_value == 12.5
+        assert s.set_param("FTC_RATE_HZ", 10, INT32).param_value == 10  # its default, never stored
+    s.gcs.mav.set_position_target_local_ned_send(0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0b110111111000,
+                                                  12.5, 0.0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    for _ in range(5):
+        assert s.command(ARM, 0).result == ACCEPTED  # a disarmed vehicle disarmed again
+    assert s.param("FTC_HOME_Y").param_value == 0.0
+    assert stamp(s.param_file) == written
+    assert not state.exists()  # no file says "disarmed" as well as a file that says so
+    assert s.set_param("FTC_HOME_X", 13.0, REAL32).param_value == 13.0
+    assert stamp(s.param_file) != written and "13.0" in s.param_file.read_text()
+    s.arm()
+    armed = stamp(state)
+    assert s.command(ARM, 1).result == ACCEPTED
+    assert stamp(state) == armed  # armed again: nothing new to say
+    assert s.command(ARM, 0).result == ACCEPTED
+    assert "armed: false" in state.read_text()
+    assert s.terminate() == 0
+
+
 # --- commands -----------------------------------------------------------------
 
 def test_every_listed_command_is_acknowledged_with_the_right_result(start):
