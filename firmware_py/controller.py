@@ -56,6 +56,8 @@ class Controller:
         #: What the persisted armed state says, as far as we know (None: unknown): it is written
         #: only when it would change.
         self.saved_armed = saved_armed
+        #: The last save of the armed state failed: it is retried (retry_saving_armed).
+        self.armed_unsaved = False
         self.nav: NavSample | None = None
         self.battery = Battery()
         self.battery_time: float | None = None
@@ -267,6 +269,21 @@ class Controller:
         self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
 
+    def resume(self, now: float) -> bool:
+        """After an unexpected restart whose persisted state is armed: resume homing, but only
+        if that state can still be written, since a disarm that cannot be saved would come back
+        armed after the next restart. The state is written again first; if it cannot be, the
+        controller stays disarmed (CRITICAL) and keeps trying to save that. True if resumed."""
+        try:
+            self.persist_armed(True)
+        except OSError as error:
+            self.emit("CRITICAL", f"Not resuming homing: the armed state cannot be saved "
+                                  f"({error.strerror or error})")
+            self.saved_armed, self.armed_unsaved = None, True
+            return False
+        self.saved_armed = True
+        return self.arm(now, resume=True) == "ACCEPTED"
+
     def disarm(self, now: float) -> str:
         was_armed = self.modes.armed
         self.modes.disarm(now)
@@ -278,9 +295,31 @@ class Controller:
         self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
 
-    def _save_armed(self, armed: bool) -> None:
-        self.persist_armed(armed)
+    def _save_armed(self, armed: bool, retry: bool = False) -> None:
+        """Persist the armed state. If it cannot be, the operator is told (a disarm that is not
+        saved is CRITICAL: a restart must not find the vehicle armed) and it is retried
+        (retry_saving_armed) until it is."""
+        try:
+            self.persist_armed(armed)
+        except OSError as error:
+            if not retry:
+                why = error.strerror or error
+                if armed:
+                    self.emit("WARNING", f"Armed state not saved ({why}): a restart will not resume")
+                else:
+                    self.emit("CRITICAL", f"Disarm NOT saved ({why}): retrying every second")
+            self.saved_armed, self.armed_unsaved = None, True
+            return
         self.saved_armed = armed
+        if self.armed_unsaved:
+            self.armed_unsaved = False
+            self.emit("NOTICE", f"Armed state saved now ({'armed' if armed else 'disarmed'})")
+
+    def retry_saving_armed(self) -> None:
+        """Try again to save the armed state if the last attempt failed (the service calls this
+        every second)."""
+        if self.armed_unsaved:
+            self._save_armed(self.modes.armed, retry=True)
 
     def set_mode(self, custom_mode: int, now: float) -> str:
         if custom_mode == Mode.STANDBY:

@@ -170,19 +170,27 @@ def prepare(args: argparse.Namespace):
             log.info("%s: removed (left by an interrupted write)", stale)
 
     def persist_armed(armed: bool) -> None:
-        params_mod.write_atomic(armed_path, f"armed: {'true' if armed else 'false'}\n")
-
-    def persist_armed_logged(armed: bool) -> None:
+        """Write the armed state; OSError if it is not saved. A disarm that cannot be written
+        removes the file instead (no file means disarmed, and a full disk can still unlink)."""
         try:
-            persist_armed(armed)
-        except OSError as error:
-            log.error("%s: armed state not saved: %s", armed_path, error.strerror or error)
+            params_mod.write_atomic(armed_path, f"armed: {'true' if armed else 'false'}\n")
+        except OSError as failure:
+            if armed:
+                raise
+            try:
+                os.unlink(armed_path)
+            except FileNotFoundError:
+                pass
+            except OSError:
+                raise failure from None
+            log.warning("%s: disarm not written (%s): the file is removed instead, which means disarmed",
+                        armed_path, failure.strerror or failure)
 
     saved_armed = read_armed_state(armed_path)
     try:
         core = Controller(store, table, config.default_lambda, config.origin,
                           persist_params=lambda s: params_mod.save(s, config.param_file),
-                          persist_armed=persist_armed_logged, saved_armed=saved_armed)
+                          persist_armed=persist_armed, saved_armed=saved_armed)
     except ValueError as error:
         raise StartupError(f"{args.config or 'config'}: default_lambda: {error}", 2) from None
     resume = bool(store["FTC_RESUME"]) and saved_armed is True
@@ -289,6 +297,8 @@ class Service:
             self.next_heartbeat = max(self.next_heartbeat + HEARTBEAT_PERIOD, wall)
             for link in (self.gcs_link, self.plant_link):
                 link.tick_signing_clock()
+            self.core.retry_saving_armed()  # a disarm not saved yet (a read-only or full disk)
+            self.flush_events()
         if wall >= self.next_stats_log:
             self.log_stats()
             self.next_stats_log += STATS_LOG_PERIOD
@@ -502,7 +512,7 @@ class Service:
                  config.sysid, config.plant, config.gcs, mode, config.param_file, signing)
         core.emit("INFO", f"homing-controller {__version__} up ({mode})")
         if resume:
-            core.arm(0.0, resume=True)
+            core.resume(0.0)
         self.flush_events()
         # Everything loaded so far lives as long as the process: keep it out of the
         # cyclic GC, whose full passes over it (~5 ms) would show up as loop jitter.

@@ -219,6 +219,46 @@ def test_arm_disarm_and_persisted_state():
     assert c.arm(2.0, resume=True) == "ACCEPTED" and c.armed_log == [True, False]  # resume does not rewrite
 
 
+def test_a_disarm_that_cannot_be_saved_is_critical_retried_and_a_resume_needs_a_writable_state():
+    """Issue #15, item 2 (the pure part; the real process on a read-only file system is in
+    tests/test_hostile_state_files.py)."""
+    c = core()
+    disk = {"writable": True, "says": None}
+
+    def persist(armed: bool) -> None:
+        if not disk["writable"]:
+            raise OSError(30, "Read-only file system")
+        disk["says"] = armed
+
+    c.persist_armed = persist
+    assert c.arm(0.0) == "ACCEPTED" and disk["says"] is True
+    c.take_events()
+    disk["writable"] = False
+    assert c.disarm(1.0) == "ACCEPTED" and not c.modes.armed  # the disarm itself always takes effect
+    critical = [e for e in c.take_events() if e.severity == "CRITICAL"]
+    assert [e.text for e in critical] == ["Disarm NOT saved (Read-only file system): retrying every second"]
+    c.retry_saving_armed()
+    assert c.take_events() == [] and disk["says"] is True  # still failing: said once, not every second
+    disk["writable"] = True
+    c.retry_saving_armed()
+    assert disk["says"] is False and [e.text for e in c.take_events()] == ["Armed state saved now (disarmed)"]
+    c.retry_saving_armed()
+    assert c.take_events() == []
+    # A restart whose state says armed resumes only if that state can still be written.
+    restarted = core()
+    restarted.persist_armed = persist
+    disk.update(writable=False, says=True)
+    assert restarted.resume(0.0) is False and not restarted.modes.armed
+    assert restarted.take_events()[-1].severity == "CRITICAL"
+    disk["writable"] = True
+    restarted.retry_saving_armed()
+    assert disk["says"] is False  # what the controller does (disarmed) is what the file says now
+    again = core()
+    again.persist_armed = persist
+    disk["says"] = True
+    assert again.resume(0.0) is True and again.modes.armed
+
+
 def test_arming_is_denied_without_a_coefficient_row():
     store = ParamStore(registry())  # no fixups: the core must defend itself
     store.set("FTC_LAMBDA", 0.33)

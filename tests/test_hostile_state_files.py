@@ -1,6 +1,8 @@
-"""The files the service keeps next to its parameter file (issue #15, items 4, 5, 6 and 11),
+"""The files the service keeps next to its parameter file (issue #15, items 2, 4, 5, 6 and 11),
 damaged or replaced by something hostile: the signing state with timestamps that do not fit
-(.inf, 2^64, far in the future), a FIFO, a YAML bomb, a symlinked parameter file.
+(.inf, 2^64, far in the future), a FIFO, a YAML bomb, a symlinked parameter file; and the file
+system under them gone read-only or full while the vehicle is armed (a real tmpfs, mounted
+here: root only, skipped elsewhere).
 
 These files are the service's own, so a damaged one never stops the start (under systemd's
 Restart=always that would be a crash loop): the real process starts at once, takes the safe
@@ -11,6 +13,8 @@ A symlinked parameter file is written through to its target.
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
 import time
 
 import pytest
@@ -21,6 +25,8 @@ from helpers_reliability import key_file, signing_now
 from test_bad_config import LAUGHS
 
 INT32, REAL32 = mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_REAL32
+ARM, ACCEPTED = mavlink.MAV_CMD_COMPONENT_ARM_DISARM, mavlink.MAV_RESULT_ACCEPTED
+ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 #: A start must be this quick whatever the files hold (it is ~0.5 s).
 START_TIMEOUT = 10.0
 
@@ -123,3 +129,101 @@ def test_a_symlinked_parameter_file_is_written_through_to_its_target(start, tmp_
     s2.connect_gcs(timeout=START_TIMEOUT)
     assert s2.param("FTC_HOME_Y").param_value == -7.0
     assert s2.terminate() == 0
+
+
+
+# --- the state file system read-only or full (item 2) ----------------------------------------
+
+class Tmpfs:
+    """A small tmpfs mounted for one test, remountable read-only."""
+
+    def __init__(self, path, size: str = "256k") -> None:
+        self.path = path
+        path.mkdir()
+        done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "homing-test", str(path)],
+                              capture_output=True, text=True)
+        if done.returncode != 0:
+            pytest.skip(f"cannot mount a tmpfs here (needs root): {done.stderr.strip()}")
+
+    def remount(self, option: str) -> None:
+        subprocess.run(["mount", "-o", f"remount,{option}", str(self.path)], check=True)
+
+    def fill(self) -> None:
+        fd = os.open(self.path / "filler", os.O_WRONLY | os.O_CREAT)
+        try:
+            while os.write(fd, bytes(4096)):
+                pass
+        except OSError:  # ENOSPC: full
+            pass
+        finally:
+            os.close(fd)
+
+    def close(self) -> None:
+        subprocess.run(["umount", "-l", str(self.path)], capture_output=True)
+
+
+@pytest.fixture
+def state_fs(tmp_path):
+    fs = Tmpfs(tmp_path / "state")
+    yield fs
+    fs.close()
+
+
+def armed_on(s) -> bool:
+    return bool(s.gcs.wait("HEARTBEAT", timeout=3.0).base_mode & ARMED_FLAG)
+
+
+def armed_with_state_on(start, fs):
+    """The service with its files on ``fs``, armed (the state file says so): (service, state file)."""
+    s = start(param_file=fs.path / "params.yaml")
+    s.connect_gcs()
+    s.arm()
+    state = fs.path / "params.state.yaml"
+    assert state.read_text() == "armed: true\n"
+    return s, state
+
+
+def killed_and_restarted(start, s):
+    """SIGKILL (no clean-up at all), then a new service on the same files, connected."""
+    s.proc.send_signal(signal.SIGKILL)
+    s.proc.wait(10)
+    s2 = start(param_file=s.param_file)
+    s2.connect_gcs()
+    return s2
+
+
+def test_a_disarm_on_a_read_only_file_system_is_said_and_never_comes_back_armed(start, state_fs):
+    """Arm; the state file system goes read-only; DISARM: it was ACCEPTED, the GCS saw only
+    "Disarmed" and the file still said armed, so after a SIGKILL the restart resumed HOMING."""
+    s, state = armed_with_state_on(start, state_fs)
+    state_fs.remount("ro")
+    assert s.command(ARM, 0).result == ACCEPTED
+    said = s.gcs.wait("STATUSTEXT", lambda m: m.text.startswith("Disarm NOT saved"))
+    assert said.severity == mavlink.MAV_SEVERITY_CRITICAL  # a severity that is never rate limited
+    assert not armed_on(s)
+    s2 = killed_and_restarted(start, s)
+    assert state.read_text() == "armed: true\n"  # nothing could change it
+    assert not armed_on(s2)
+    said = s2.gcs.saw("STATUSTEXT", lambda m: m.text.startswith("Not resuming"))
+    assert said.severity == mavlink.MAV_SEVERITY_CRITICAL
+    # Writable again: what the controller does (disarmed) is saved within about a second.
+    state_fs.remount("rw")
+    s2.gcs.wait("STATUSTEXT", lambda m: m.text == "Armed state saved now (disarmed)", timeout=5.0)
+    assert state.read_text() == "armed: false\n"
+    assert s2.terminate() == 0
+    assert "CRITICAL Not resuming homing: the armed state cannot be saved (Read-only file system)" in s2.stdout
+    assert "CRITICAL Disarm NOT saved (Read-only file system)" in s.stdout
+
+
+def test_a_disarm_on_a_full_file_system_removes_the_armed_state(start, state_fs):
+    """A full disk cannot take the new file, but it can still unlink the old one: no file is disarmed."""
+    s, state = armed_with_state_on(start, state_fs)
+    state_fs.fill()
+    assert s.command(ARM, 0).result == ACCEPTED
+    assert not armed_on(s)
+    assert not state.exists()
+    s2 = killed_and_restarted(start, s)
+    assert not armed_on(s2)
+    assert not any(m.get_type() == "STATUSTEXT" and "Resuming" in m.text for m in s2.gcs.seen)
+    assert s2.terminate() == 0
+    assert "the file is removed instead, which means disarmed" in s.stdout
