@@ -35,6 +35,8 @@ COUNTER_NAMES = {
     STALE: "DROP_STL",
     MALFORMED: "DROP_BAD",
 }
+#: What a navigation source whose time went back by more than FTC_NAV_TOUT is taken for.
+SOURCE_RESTARTED = "Navigation time went back: source restarted"
 #: BATTERY_STATUS older than this (s) is reported unhealthy.
 BATTERY_TIMEOUT = 10.0
 
@@ -108,10 +110,12 @@ class Controller:
             self.drops[STALE] += 1
             return False
         if order == "reset":
-            self.emit("NOTICE", "Navigation time went back: source restarted")
+            self.emit("NOTICE", SOURCE_RESTARTED)
         return self._accept(sample, now)
 
     def _fused(self, result: NavSample | str | None, now: float) -> bool:
+        if self.fuser.restarted:
+            self.emit("NOTICE", SOURCE_RESTARTED)
         if isinstance(result, str):
             self.drops[result] += 1
             return False

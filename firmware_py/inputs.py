@@ -156,15 +156,29 @@ class SampleOrder:
 
 class NavFuser:
     """LOCAL_POSITION_NED + ATTITUDE -> NavSample when both are within the
-    navigation timeout of each other (on the source's time_boot_ms clock)."""
+    navigation timeout of each other (on the source's time_boot_ms clock).
+
+    Each half must be newer than the last one of its kind (SampleOrder): a source that
+    re-sends the same time_boot_ms, or whose time goes back, is stale, as for ODOMETRY,
+    so a frozen source times out to NAV_FAILSAFE instead of being fresh for ever.
+    """
 
     def __init__(self) -> None:
         self.position: tuple[float, float, float, float, float, float] | None = None  # t, x, y, z, vx, vy
         self.attitude: tuple[float, float, float] | None = None  # t, yaw, yawspeed
+        self.position_order, self.attitude_order = SampleOrder(), SampleOrder()
+        #: The last half came from a restarted source (its time went back by more than the timeout).
+        self.restarted = False
+
+    def _stale(self, order: SampleOrder, t: float, other: tuple | None, timeout: float) -> str | None:
+        verdict = order.check(t, timeout)
+        # One restart of the source is one notice: for the first of its halves to go back.
+        self.restarted = verdict == "reset" and (other is None or other[0] - t > timeout)
+        return STALE if verdict == STALE else None
 
     def on_position(self, t: float, x: float, y: float, z: float, vx: float, vy: float,
                     timeout: float) -> NavSample | str | None:
-        problem = check_position(x, y)
+        problem = check_position(x, y) or self._stale(self.position_order, t, self.attitude, timeout)
         if problem:
             return problem
         self.position = (t, x, y, _finite_or_zero(z, MAX_PLAUSIBLE_DEPTH), _finite_or_zero(vx, MAX_PLAUSIBLE_SPEED),
@@ -172,7 +186,7 @@ class NavFuser:
         return self._fuse(timeout)
 
     def on_attitude(self, t: float, yaw: float, yawspeed: float, timeout: float) -> NavSample | str | None:
-        problem = check_yaw(yaw)
+        problem = check_yaw(yaw) or self._stale(self.attitude_order, t, self.position, timeout)
         if problem:
             return problem
         self.attitude = (t, yaw, _finite_or_zero(yawspeed, MAX_PLAUSIBLE_YAW_RATE))

@@ -116,6 +116,32 @@ def test_nav_fuser_needs_both_halves_close_in_time():
     assert fuser.on_position(3.0, math.nan, 0.0, 0.0, 0.0, 0.0, 1.0) == I.NON_FINITE
 
 
+def test_a_frozen_or_reordered_local_position_source_is_stale_and_times_out():
+    """Issue #15, item 3: LOCAL_POSITION_NED + ATTITUDE re-sent with the same time_boot_ms (or going
+    back) kept the navigation fresh, and HOMING on, for ever; ODOMETRY was already checked."""
+    c = core(FTC_NAV_TOUT=0.5)
+    c.arm(0.0)
+
+    def pair(t_source: float, now: float) -> bool:
+        c.on_input(I.LocalPosition(t_source, 30.0, -40.0, 0.0, 0.2, 0.0), now)
+        return c.on_input(I.Attitude(t_source, 0.7, 0.0), now)
+
+    assert pair(1.0, 0.0) and c.step(0.0).mode == Mode.HOMING
+    stale = c.drops[I.STALE]
+    for k in range(1, 11):  # frozen: the same time_boot_ms, again and again
+        assert not pair(1.0, 0.1 * k)
+    assert c.drops[I.STALE] == stale + 20
+    out = c.step(1.0)
+    assert out.mode == Mode.NAV_FAILSAFE and (out.a_port, out.a_stbd) == (0.0, 0.0)
+    assert not pair(0.8, 1.1)  # back by less than the timeout: a late packet
+    assert c.step(1.1).mode == Mode.NAV_FAILSAFE
+    assert pair(1.1, 1.2) and c.step(1.2).mode == Mode.HOMING  # newer: fresh again
+    c.take_events()
+    assert pair(0.2, 1.3) and c.step(1.3).mode == Mode.HOMING  # back by more: a restarted source
+    assert [e.text for e in c.take_events()] == ["Navigation time went back: source restarted"]
+    assert not pair(0.2, 1.4)  # and it is judged from there on
+
+
 def test_check_battery():
     b, bad = I.check_battery(15.2, 2.5, 0.8, 1.2e5, 3600.0)
     assert (b.voltage, b.current, b.remaining, b.energy_consumed, b.charge_consumed, bad) == \

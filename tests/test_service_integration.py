@@ -371,6 +371,42 @@ def test_local_position_and_attitude_battery_and_ground_station_telemetry(start)
     assert s.terminate() == 0
 
 
+def test_a_frozen_local_position_source_goes_to_nav_failsafe(start):
+    """Issue #15, item 3, the real process in real time: a LOCAL_POSITION_NED + ATTITUDE source that
+    keeps re-sending one time_boot_ms (a frozen navigation filter) or goes back in time."""
+    s = start(config="param_defaults: {FTC_NAV_TOUT: 0.3, FTC_RATE_HZ: 20}\n")
+    s.connect_gcs()
+    s.arm()
+
+    def feed(duration: float, boot_ms) -> list:
+        controls, gcs = [], []
+        end = time.monotonic() + duration
+        while time.monotonic() < end:
+            t = boot_ms()
+            s.plant.mav.local_position_ned_send(t, 40.0, 25.0, 0.0, 0.5, 0.0, 0.0)
+            s.plant.mav.attitude_send(t, 0.0, 0.0, -2.0, 0.0, 0.0, 0.02)
+            controls += [m for m in s.plant.drain(0.05) if m.get_type() == "HIL_ACTUATOR_CONTROLS"]
+            gcs += s.gcs.drain()
+        return controls, gcs
+
+    clock = iter(range(50, 10**6, 50))
+    controls, _ = feed(0.8, lambda: next(clock))
+    assert controls[-1].controls[0] != 0.0  # homing
+    frozen = next(clock)
+    controls, gcs = feed(1.2, lambda: frozen)
+    assert controls[-1].controls[0] == 0.0 and controls[-1].mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert sum(1 for m in controls if m.controls[0] != 0.0) <= 8  # 0.3 s at 20 Hz, plus scheduling slack
+    assert [m.custom_mode for m in gcs if m.get_type() == "HEARTBEAT"][-1] == 3  # NAV_FAILSAFE
+    back = iter(range(frozen - 10, 0, -10))  # going back, by less than the timeout each time
+    controls, _ = feed(0.6, lambda: next(back))
+    assert all(m.controls[0] == 0.0 for m in controls)
+    controls, _ = feed(0.8, lambda: next(clock))  # a live source again: homing resumes
+    assert controls[-1].controls[0] != 0.0
+    assert s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT).result == ACCEPTED
+    assert s.gcs.wait("NAMED_VALUE_INT", lambda m: m.name == "DROP_STL").value >= 30
+    assert s.terminate() == 0
+
+
 def test_sigterm_sends_a_last_zero_command_and_a_restart_resumes(start):
     s = start()
     s.connect_gcs()
