@@ -73,8 +73,9 @@ class Controller:
 
     # -- events and counters ---------------------------------------------------
 
-    def emit(self, severity: str, text: str) -> None:
-        self.events.append(Event(severity, text))
+    def emit(self, severity: str, text: str, audit: bool = False) -> None:
+        """Queue an event; ``audit``: something that took effect (never held back, see Event)."""
+        self.events.append(Event(severity, text, audit))
 
     def take_events(self) -> list[Event]:
         events, self.events = self.events, []
@@ -110,12 +111,12 @@ class Controller:
             self.drops[STALE] += 1
             return False
         if order == "reset":
-            self.emit("NOTICE", SOURCE_RESTARTED)
+            self.emit("NOTICE", SOURCE_RESTARTED, audit=True)
         return self._accept(sample, now)
 
     def _fused(self, result: NavSample | str | None, now: float) -> bool:
         if self.fuser.restarted:
-            self.emit("NOTICE", SOURCE_RESTARTED)
+            self.emit("NOTICE", SOURCE_RESTARTED, audit=True)
         if isinstance(result, str):
             self.drops[result] += 1
             return False
@@ -151,7 +152,8 @@ class Controller:
         """Move the clock to ``now``; a jump back beyond the nav timeout is a clock reset."""
         if self.clock is not None and now < self.clock - self.params["FTC_NAV_TOUT"]:
             self.modes.clock_reset(now)
-            self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset")
+            self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset",
+                      audit=True)
         self.clock = now
 
     def _refresh(self, now: float, here: Situation):
@@ -160,7 +162,7 @@ class Controller:
         try:
             law = self.laws.get(self.params)
             if self.laws.take_change():
-                self.emit("INFO", self.laws.describe())
+                self.emit("INFO", self.laws.describe(), audit=True)
         except (KeyError, ValueError) as error:
             law = None
             if self.modes.armed:
@@ -190,12 +192,12 @@ class Controller:
         if decision.changed and law.lam != before:
             self.emit("INFO", f"Battery policy: lambda {before:g} -> {law.lam:g} ({decision.reason}; "
                               f"need {decision.predicted_need_j / 1000:.1f} kJ, "
-                              f"reach in {decision.predicted_reach_s:.0f} s)")
+                              f"reach in {decision.predicted_reach_s:.0f} s)", audit=True)
         if decision.fits is False and not self.energy_critical:
             self.emit("CRITICAL", f"Battery policy: no coefficient set fits the energy left; "
                                   f"flying the most economical (lambda {law.lam:g})")
         elif decision.fits and self.energy_critical:
-            self.emit("NOTICE", f"Battery policy: lambda {law.lam:g} fits the energy left again")
+            self.emit("NOTICE", f"Battery policy: lambda {law.lam:g} fits the energy left again", audit=True)
         if decision.fits is not None:
             self.energy_critical = decision.fits is False
 
@@ -266,9 +268,9 @@ class Controller:
             return "DENIED"
         self.modes.arm(now)
         if resume:
-            self.emit("NOTICE", "Resuming homing after a restart (was armed)")
+            self.emit("NOTICE", "Resuming homing after a restart (was armed)", audit=True)
         else:
-            self.emit("INFO", "Armed")
+            self.emit("INFO", "Armed", audit=True)
             self._save_armed(True)
         self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
@@ -295,7 +297,7 @@ class Controller:
         if self.saved_armed is not False:
             self._save_armed(False)
         if was_armed:
-            self.emit("INFO", "Disarmed")
+            self.emit("INFO", "Disarmed", audit=True)
         self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
 
@@ -309,7 +311,7 @@ class Controller:
             if not retry:
                 why = error.strerror or error
                 if armed:
-                    self.emit("WARNING", f"Armed state not saved ({why}): a restart will not resume")
+                    self.emit("WARNING", f"Armed state not saved ({why}): a restart will not resume", audit=True)
                 else:
                     self.emit("CRITICAL", f"Disarm NOT saved ({why}): retrying every second")
             self.saved_armed, self.armed_unsaved = None, True
@@ -317,7 +319,7 @@ class Controller:
         self.saved_armed = armed
         if self.armed_unsaved:
             self.armed_unsaved = False
-            self.emit("NOTICE", f"Armed state saved now ({'armed' if armed else 'disarmed'})")
+            self.emit("NOTICE", f"Armed state saved now ({'armed' if armed else 'disarmed'})", audit=True)
 
     def retry_saving_armed(self) -> None:
         """Try again to save the armed state if the last attempt failed (the service calls this
@@ -351,7 +353,7 @@ class Controller:
         try:
             self.persist_params(self.params)
         except OSError as error:
-            self.emit("ERROR", f"Parameters not saved: {error.strerror or error}")
+            self.emit("ERROR", f"Parameters not saved: {error.strerror or error}", audit=True)
 
     def set_param(self, name: str, value: float) -> bool:
         """Validate and apply a parameter change (persisted); False if rejected."""
@@ -363,7 +365,7 @@ class Controller:
             return False
         new = self.params[name]
         if new != old:
-            self.emit("INFO", f"Parameter {name} = {new:g}")
+            self.emit("INFO", f"Parameter {name} = {new:g}", audit=True)
         return True
 
     def set_home(self, x: float, y: float) -> str:
@@ -373,7 +375,8 @@ class Controller:
         except ParamError as error:
             self.emit("WARNING", f"Recovery point rejected: {error}")
             return "DENIED"
-        self.emit("INFO", f"Recovery point x={self.params['FTC_HOME_X']:.1f} m, y={self.params['FTC_HOME_Y']:.1f} m")
+        self.emit("INFO", f"Recovery point x={self.params['FTC_HOME_X']:.1f} m, y={self.params['FTC_HOME_Y']:.1f} m",
+                  audit=True)
         return "ACCEPTED"
 
     def set_home_here(self, now: float) -> str:

@@ -75,16 +75,32 @@ def hold_fixup(values: dict[str, float]) -> dict[str, float]:
     return values
 
 
+def printable(text: str) -> str:
+    """``text`` with every character outside printable ASCII written as its escape (a newline as
+    \\n, ESC as \\x1b): text from the wire (a parameter name) can neither forge a log line nor
+    garble a STATUSTEXT."""
+    if text.isascii() and text.isprintable():
+        return text
+    return "".join(c if " " <= c <= "~" else c.encode("unicode_escape").decode("ascii") for c in text)
+
+
 @dataclass(frozen=True)
 class Event:
     """Something an operator must hear about (STATUSTEXT + one log line).
 
     severity is a MAV_SEVERITY name without the prefix: EMERGENCY, ALERT,
-    CRITICAL, ERROR, WARNING, NOTICE, INFO, DEBUG.
+    CRITICAL, ERROR, WARNING, NOTICE, INFO, DEBUG. ``audit``: something that took
+    effect (a mode, the arming, a parameter or the recovery point changed); these are
+    never held back by a rate limit, unlike the complaints about rejected input, which
+    a flood of requests can multiply. The text is made printable (see printable()).
     """
 
     severity: str
     text: str
+    audit: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "text", printable(self.text))
 
 
 class ModeMachine:
@@ -175,25 +191,30 @@ class ModeMachine:
 
         if self.armed and nav_ok and distance is not None and not self.arrived and distance <= radius:
             self.arrived = True
-            events.append(Event("INFO", f"Arrived within {radius:g} m of the recovery point"))
+            events.append(Event("INFO", f"Arrived within {radius:g} m of the recovery point", True))
         if (self.armed and self.armed_at is not None and not self.horizon_passed
                 and now - self.armed_at >= self.params["FTC_TF"]):
             self.horizon_passed = True
-            events.append(Event("NOTICE", f"Pickup horizon T_f={self.params['FTC_TF']:g} s has passed"))
+            events.append(Event("NOTICE", f"Pickup horizon T_f={self.params['FTC_TF']:g} s has passed", True))
         return events
 
     def _describe(self, old: Mode, new: Mode, now: float) -> Event:
+        """The event of a mode change (audit: it took effect)."""
+        severity, text = self._change(old, new, now)
+        return Event(severity, text, True)
+
+    def _change(self, old: Mode, new: Mode, now: float) -> tuple[str, str]:
         if new == Mode.STANDBY:
-            return Event("INFO", "Mode STANDBY: disarmed, thrusters 0")
+            return ("INFO", "Mode STANDBY: disarmed, thrusters 0")
         if new == Mode.FAULT:
-            return Event("EMERGENCY", f"Mode FAULT: thrusters 0: {self.fault}")
+            return ("EMERGENCY", f"Mode FAULT: thrusters 0: {self.fault}")
         if new == Mode.NAV_FAILSAFE:
             if self.last_nav is None:
-                return Event("CRITICAL", "Mode NAV_FAILSAFE: thrusters 0 until navigation is valid")
-            return Event("CRITICAL", f"Mode NAV_FAILSAFE: no valid navigation for "
-                                     f"{now - self.last_nav:.1f} s, thrusters 0")
+                return ("CRITICAL", "Mode NAV_FAILSAFE: thrusters 0 until navigation is valid")
+            return ("CRITICAL", f"Mode NAV_FAILSAFE: no valid navigation for {now - self.last_nav:.1f} s, "
+                                "thrusters 0")
         if new == Mode.HOLD:
-            return Event("INFO", f"Mode HOLD: within {self.params['FTC_ARRIVE_R']:g} m, thrusters 0")
+            return ("INFO", f"Mode HOLD: within {self.params['FTC_ARRIVE_R']:g} m, thrusters 0")
         if old == Mode.NAV_FAILSAFE:
-            return Event("NOTICE", "Mode HOMING: navigation is back, homing resumed")
-        return Event("INFO", "Mode HOMING: homing to the recovery point")
+            return ("NOTICE", "Mode HOMING: navigation is back, homing resumed")
+        return ("INFO", "Mode HOMING: homing to the recovery point")

@@ -45,7 +45,7 @@ from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.param_registry import registry
 from firmware_py.params import ParamError, ParamStore
-from firmware_py.timing import FixedRate
+from firmware_py.timing import FixedRate, TokenBucket
 from firmware_py.yamlfile import read_yaml
 
 log = logging.getLogger("homing-controller")
@@ -57,9 +57,13 @@ STATS_LOG_PERIOD = 60.0
 SECURITY_REPORT_PERIOD = 10.0
 #: Signed plant streams are persisted at most this often (s, wall); signed commands at once.
 SIGNING_SAVE_PERIOD = 10.0
-#: STATUSTEXT rate limit: a burst of EVENT_BURST, then EVENT_RATE per second (wall); CRITICAL and
-#: worse always pass. What is held back is counted and reported when the budget allows.
+#: STATUSTEXT rate limit: a burst of EVENT_BURST, then EVENT_RATE per second (wall). Its log lines
+#: have a budget of their own, LOG_BURST then LOG_RATE per second, so the radio's limit never costs
+#: the journal a line it has room for. Events that took effect (Event.audit: a mode, the arming, a
+#: parameter changed) and CRITICAL or worse always pass both; what is held back is counted and
+#: reported (a STATUSTEXT, a log line) as soon as the budget allows, within a second.
 EVENT_BURST, EVENT_RATE = 20, 5.0
+LOG_BURST, LOG_RATE = 100, 20.0
 ALWAYS_SENT = frozenset({"EMERGENCY", "ALERT", "CRITICAL"})
 #: Lockstep: time (s) spent at most on ground-station traffic between two plant polls.
 LOCKSTEP_GCS_BUDGET = 0.002
@@ -227,7 +231,8 @@ class Service:
         if key is not None:
             state = read_signing_state(self.signing_path)
             if state.problem is not None:  # our own file: never a reason not to start, but said
-                core.emit("WARNING", f"Signing state {state.problem}: replays are judged by the clock alone")
+                core.emit("WARNING", f"Signing state {state.problem}: replays are judged by the clock alone",
+                          audit=True)
             gcs_link.enable_signing(key, allow_unsigned, timestamp=state.timestamp, streams=state.links.get("gcs"))
             params = core.params
             plant_link.enable_signing(key, plant_allow_unsigned(lambda: params["FTC_SIGN_PLANT"] == 1),
@@ -247,9 +252,8 @@ class Service:
         self.reported = self._security_counts()
         #: Exceptions caught while handling one input message or step (never expected; see the fuzz tests).
         self.handler_errors = 0
-        self.event_budget = float(EVENT_BURST)
-        self.event_time = 0.0
-        self.events_held = 0
+        self.text_budget = TokenBucket(EVENT_BURST, EVENT_RATE)
+        self.log_budget = TokenBucket(LOG_BURST, LOG_RATE)
 
     # -- plumbing ----------------------------------------------------------------
 
@@ -266,27 +270,21 @@ class Service:
 
     def flush_events(self) -> None:
         """Events to the log and as STATUSTEXT, rate limited (a flood of rejected requests
-        must not become a flood of text on the link and in the journal)."""
-        if not self.core.events:
-            return
+        must not become a flood of text on the link and in the journal); what took effect,
+        and CRITICAL or worse, always goes out. Then what was held back, counted."""
         wall = self.wall()
-        self.event_budget = min(float(EVENT_BURST), self.event_budget + (wall - self.event_time) * EVENT_RATE)
-        self.event_time = wall
         for event in self.core.take_events():
-            if event.severity not in ALWAYS_SENT:
-                if self.event_budget < 1.0:
-                    self.events_held += 1
-                    continue
-                self.event_budget -= 1.0
-            self._send_event(event.severity, event.text)
-        if self.events_held and self.event_budget >= 1.0:
-            self.event_budget -= 1.0
-            held, self.events_held = self.events_held, 0
-            self._send_event("WARNING", f"{held} status messages suppressed (rate limit)")
-
-    def _send_event(self, severity: str, text: str) -> None:
-        log.log(LOG_LEVEL_OF.get(severity, logging.INFO), "%s", text)
-        self.gcs.statustext(severity, text)
+            always = event.audit or event.severity in ALWAYS_SENT
+            if always or self.log_budget.take(wall):
+                log.log(LOG_LEVEL_OF.get(event.severity, logging.INFO), "%s", event.text)
+            if always or self.text_budget.take(wall):
+                self.gcs.statustext(event.severity, event.text)
+        held = self.log_budget.take_held(wall)
+        if held:
+            log.warning("%d log lines about rejected input suppressed (rate limit)", held)
+        held = self.text_budget.take_held(wall)
+        if held:
+            self.gcs.statustext("WARNING", f"{held} status messages suppressed (rate limit)")
 
     def wall_tasks(self, wall: float) -> float:
         """Heartbeats, the statistics log line, the security report and the signing state on
@@ -510,7 +508,7 @@ class Service:
             "GCS commands" + (" and plant input" if core.params["FTC_SIGN_PLANT"] == 1 else ""))
         log.info("homing-controller %s: sysid %d, plant %s, gcs %s, %s, params %s, signing %s", __version__,
                  config.sysid, config.plant, config.gcs, mode, config.param_file, signing)
-        core.emit("INFO", f"homing-controller {__version__} up ({mode})")
+        core.emit("INFO", f"homing-controller {__version__} up ({mode})", audit=True)
         if resume:
             core.resume(0.0)
         self.flush_events()

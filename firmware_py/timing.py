@@ -1,5 +1,5 @@
 """Loop timing with the clock injected (pure): fixed-rate schedule with deadline
-monitoring, jitter statistics, and rate limiters for telemetry."""
+monitoring, jitter statistics, and rate limiters for telemetry and for text."""
 
 from __future__ import annotations
 
@@ -41,6 +41,45 @@ class Every:
 
     def reset(self) -> None:
         self.next = None
+
+
+class TokenBucket:
+    """At most ``burst`` at once, then ``rate`` a second, on an injected clock; what it
+    refused is counted (``held``) until taken with take_held()."""
+
+    __slots__ = ("burst", "rate", "tokens", "time", "held")
+
+    def __init__(self, burst: float, rate: float) -> None:
+        self.burst, self.rate = float(burst), float(rate)
+        self.tokens = self.burst
+        self.time: float | None = None
+        self.held = 0
+
+    def _refill(self, now: float) -> None:
+        if self.time is not None and now > self.time:
+            self.tokens = min(self.burst, self.tokens + (now - self.time) * self.rate)
+        self.time = now if self.time is None else max(self.time, now)
+
+    def take(self, now: float) -> bool:
+        """True (and a token spent) if one is available at ``now``; else the refusal is counted."""
+        self._refill(now)
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        self.held += 1
+        return False
+
+    def take_held(self, now: float) -> int:
+        """How many were refused since the last call, once a token is available to say so (0
+        otherwise, or if none were)."""
+        if not self.held:
+            return 0
+        self._refill(now)
+        if self.tokens < 1.0:
+            return 0
+        self.tokens -= 1.0
+        held, self.held = self.held, 0
+        return held
 
 
 class JitterStats:

@@ -402,7 +402,7 @@ def test_no_amplification_param_list_and_status_text_are_rate_limited(tmp_path):
             h.gcs(pack(gcs, mavlink.MAVLink_param_set_message(1, 1, b"FTC_NOPE", 1.0, REAL32)))
         texts = sent("STATUSTEXT")
         assert EVENT_BURST <= len(texts) <= EVENT_BURST + 2, len(texts)
-        h.service.event_time -= 2.0  # two seconds later the budget has refilled a little
+        h.service.text_budget.time -= 2.0  # two seconds later the budget has refilled a little
         h.gcs(pack(gcs, mavlink.MAVLink_param_set_message(1, 1, b"FTC_NOPE", 1.0, REAL32)))
         assert any("suppressed (rate limit)" in m.text for m in sent("STATUSTEXT"))
     finally:

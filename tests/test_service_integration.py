@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import random
+import re
 import signal
 import socket
 import subprocess
@@ -158,6 +159,51 @@ def test_nothing_is_written_when_nothing_changes(start):
     assert s.command(ARM, 0).result == ACCEPTED
     assert "armed: false" in state.read_text()
     assert s.terminate() == 0
+
+
+# --- log and status text -------------------------------------------------------
+
+LOG_LINE = re.compile(r"^\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3} (DEBUG|INFO|WARNING|ERROR|CRITICAL) ")
+
+
+def test_what_took_effect_is_logged_and_said_even_after_a_flood_of_rejected_requests(start):
+    """Issue #15, item 8: after a flood of unknown-name PARAM_SETs the STATUSTEXT rate limit also
+    dropped the log lines: a real FTC_HOME_X change, ARM and DISARM took effect with no log line,
+    no STATUSTEXT, and no "suppressed" count either."""
+    s = start()
+    s.connect_gcs()
+    for i in range(300):
+        s.gcs.mav.param_set_send(1, 1, f"FTC_NOPE{i}".encode(), 1.0, REAL32)
+    time.sleep(0.3)
+    assert s.set_param("FTC_HOME_X", 5.0, REAL32).param_value == 5.0
+    s.arm()
+    assert s.command(ARM, 0).result == ACCEPTED
+    said = [m for m in s.gcs.drain(2.5) + s.gcs.seen if m.get_type() == "STATUSTEXT"]
+    texts = [m.text for m in said]
+    assert {"Parameter FTC_HOME_X = 5", "Armed", "Disarmed"} <= set(texts), texts
+    assert any(t.endswith("status messages suppressed (rate limit)") for t in texts), texts
+    assert s.terminate() == 0
+    log = s.stdout
+    for line in ("INFO Parameter FTC_HOME_X = 5", "INFO Armed", "INFO Disarmed", "unknown parameter FTC_NOPE0",
+                 "log lines about rejected input suppressed (rate limit)"):
+        assert line in log, line
+    assert log.count("unknown parameter FTC_NOPE") >= 100  # the log's own budget, larger than the radio's
+
+
+def test_text_from_the_wire_cannot_forge_a_log_line(start):
+    """Issue #15, item 9: PARAM_SET names with a newline printed stand-alone "INFO Armed" and
+    "CRITICAL pwn" lines into the log."""
+    s = start()
+    s.connect_gcs()
+    for name in (b"A\nINFO Armed", b"B\r\nCRITICAL pwn", b"C\x1b[2J\x07"):
+        s.gcs.mav.param_set_send(1, 1, name, 1.0, REAL32)
+    said = s.gcs.wait("STATUSTEXT", lambda m: "pwn" in m.text)
+    assert said.text == "PARAM_SET: unknown parameter B\\r\\nCRITICAL pwn"
+    s.gcs.wait("STATUSTEXT", lambda m: "x1b" in m.text)
+    assert s.terminate() == 0
+    lines = s.stdout.splitlines()
+    assert lines and all(LOG_LINE.match(line) for line in lines), [x for x in lines if not LOG_LINE.match(x)]
+    assert "unknown parameter A\\nINFO Armed" in s.stdout and "\x1b" not in s.stdout
 
 
 # --- commands -----------------------------------------------------------------
