@@ -13,8 +13,10 @@ pymavlink (only firmware_py.mavlink does).
 
 Hostile input: each message is handled on its own; an exception while handling
 one (never expected: see tests/test_fuzz.py) is logged, counted and survived,
-and a failed step commands 0. Between ticks input is read only until the next
-tick is due, so a flood cannot delay the loop. Rejected input (no valid
+and a failed step commands 0. Input is handled in slices of INPUT_SLICE per link,
+between ticks only until the next tick is due, with the deadline checked before each
+message (its replies included), so a flood of any traffic, accepted requests too,
+cannot delay the loop. Rejected input (no valid
 signature, unknown system) is reported by STATUSTEXT at most every 10 s, and
 STATUSTEXT itself is rate limited. With a signing key, the last timestamps of
 the signed streams persist next to the parameter file (params.signing.yaml),
@@ -65,8 +67,11 @@ SIGNING_SAVE_PERIOD = 10.0
 EVENT_BURST, EVENT_RATE = 20, 5.0
 LOG_BURST, LOG_RATE = 100, 20.0
 ALWAYS_SENT = frozenset({"EMERGENCY", "ALERT", "CRITICAL"})
-#: Lockstep: time (s) spent at most on ground-station traffic between two plant polls.
-LOCKSTEP_GCS_BUDGET = 0.002
+#: Time (s, wall) spent at most on one link's input at one go while the other link or the next
+#: step waits: checked before each message, so it bounds the handling too (the replies a flood of
+#: accepted requests asks for). Real time: per slice between ticks and in the tick; lockstep: on the
+#: GCS link between two plant polls.
+INPUT_SLICE = 0.002
 #: Log level of each STATUSTEXT severity.
 LOG_LEVEL_OF = {"EMERGENCY": logging.CRITICAL, "ALERT": logging.CRITICAL, "CRITICAL": logging.CRITICAL,
                 "ERROR": logging.ERROR, "WARNING": logging.WARNING, "NOTICE": logging.INFO,
@@ -422,10 +427,10 @@ class Service:
             self.on_plant_realtime(msg, addr, now)
 
     def tick(self, now: float) -> None:
-        """One real-time step: the latest input, the law, one command, telemetry."""
+        """One real-time step: the latest plant input, the law, one command, telemetry; then
+        ground-station input, for a slice (it is served between ticks too, as it comes)."""
         core = self.core
-        self.drain_plant(now)
-        self.drain_gcs(now)
+        self.drain_plant(now, self.wall() + INPUT_SLICE)
         try:
             out = core.step(now)
         except Exception:
@@ -436,7 +441,7 @@ class Service:
             self.gcs.telemetry(now)
         except Exception:
             self._handler_failed("telemetry")
-        self.flush_events()
+        self.drain_gcs(now, self.wall() + INPUT_SLICE)
 
     @staticmethod
     def _zero_output(now: float):
@@ -457,14 +462,15 @@ class Service:
         plant_sock, gcs_sock = self.plant_link.sock, self.gcs_link.sock
         receive, on_plant = self.plant_link.receive, self.on_plant_lockstep
         next_wall = 0.0
+        gcs_pending = self.gcs_link.pending
         while self.stop is None:
-            timeout = max(0.0, next_wall - self.wall())
+            timeout = 0.0 if gcs_pending else max(0.0, next_wall - self.wall())
             ready, _, _ = select.select(self.fds, [], [], timeout)
             if plant_sock in ready:
                 for msg, addr in receive():
                     on_plant(msg, addr)
-            if gcs_sock in ready:  # bounded: a flood on the GCS link must not hold up the plant's replies
-                self.drain_gcs(core.clock or 0.0, self.wall() + LOCKSTEP_GCS_BUDGET)
+            if gcs_sock in ready or gcs_pending:  # a flood on the GCS link must not hold up the plant's replies
+                self.drain_gcs(core.clock or 0.0, self.wall() + INPUT_SLICE)
             if self.wake_r in ready:
                 self.drain_wake()
             next_wall = self.wall_tasks(self.wall())
@@ -475,19 +481,22 @@ class Service:
         clock = self.wall
         schedule = FixedRate(1.0 / params["FTC_RATE_HZ"], clock())
         self.stats.schedule = schedule
+        plant_pending, gcs_pending = self.plant_link.pending, self.gcs_link.pending
         next_wall = 0.0
         while self.stop is None:
             now = clock()
             wait = schedule.wait_time(now)
             if wait > 0.0:
-                ready, _, _ = select.select(self.fds, [], [], min(wait, max(0.0, next_wall - now)))
+                timeout = 0.0 if plant_pending or gcs_pending else min(wait, max(0.0, next_wall - now))
+                ready, _, _ = select.select(self.fds, [], [], timeout)
                 now = clock()
-                # Input between ticks is handled as it comes, but never past the next tick's
-                # start: under a flood the loop keeps its rate (what is left waits for the tick).
-                if plant_sock in ready:
-                    self.drain_plant(now, schedule.next)
-                if gcs_sock in ready:
-                    self.drain_gcs(now, schedule.next)
+                # Input between ticks is handled as it comes, a slice of each link in turn and never
+                # past the next tick's start: under a flood of either, the loop keeps its rate and the
+                # other link its turn (what is left waits).
+                if plant_sock in ready or plant_pending:
+                    self.drain_plant(now, min(schedule.next, now + INPUT_SLICE))
+                if gcs_sock in ready or gcs_pending:
+                    self.drain_gcs(now, min(schedule.next, clock() + INPUT_SLICE))
                 if self.wake_r in ready:
                     self.drain_wake()
                 if now >= next_wall:

@@ -71,10 +71,9 @@ def hostile_gcs(rng: random.Random, n: int) -> list[bytes]:
     return junk_datagrams(rng, n, good, irrelevant)
 
 
-def _flood(plant_addr, gcs_addr, rate: float, duration: float, seed: int, counts) -> None:
-    """In the child process: ``rate`` datagrams/s to each address for ``duration`` s."""
-    rng = random.Random(seed)
-    plant_data, gcs_data = hostile_plant(rng, 4096), hostile_gcs(rng, 4096)
+def _flood(streams, rate: float, duration: float, counts) -> None:
+    """In the child process: ``rate`` datagrams/s to each (address, datagrams) of ``streams``
+    for ``duration`` s, cycling through its datagrams."""
     sender = RawSender()
     t0 = time.perf_counter()
     sent = 0
@@ -85,14 +84,22 @@ def _flood(plant_addr, gcs_addr, rate: float, duration: float, seed: int, counts
         due = int(rate * elapsed)
         burst = min(due - sent, 64)
         for _ in range(burst):
-            i = sent & 4095
-            sender.send(plant_data[i], plant_addr)
-            sender.send(gcs_data[i], gcs_addr)
+            for addr, datagrams in streams:
+                sender.send(datagrams[sent % len(datagrams)], addr)
             sent += 1
         if burst < 64:
             time.sleep(0.0005)
     counts[0], counts[1], counts[2] = sent, sender.errors, time.perf_counter() - t0
     sender.close()
+
+
+def start_flood(streams, rate: float, duration: float):
+    """The flooding child process, started: (process, counts [sent per stream, send errors, seconds])."""
+    context = multiprocessing.get_context("fork")
+    counts = context.Array("d", 3)
+    flooder = context.Process(target=_flood, args=(streams, rate, duration, counts), daemon=True)
+    flooder.start()
+    return flooder, counts
 
 
 def per_tick_jitter(stamps_us: list[int], period: float) -> list[float]:
@@ -147,12 +154,12 @@ def run_load(workdir: Path, duration: float, rate: float, loop_hz: int = 20, see
             pump(time.monotonic() + nav_every)
         s.gcs.drain()
         beats.clear()
-        counts = multiprocessing.get_context("fork").Array("d", 3)
-        flooder = multiprocessing.get_context("fork").Process(
-            target=_flood, args=(("127.0.0.1", s.plant_port), gcs_addr, rate, duration, seed, counts), daemon=True)
+        flood_rng = random.Random(seed)
+        streams = [(("127.0.0.1", s.plant_port), hostile_plant(flood_rng, 4096)),
+                   (gcs_addr, hostile_gcs(flood_rng, 4096))]
         received.clear()
         t_start = time.monotonic()
-        flooder.start()
+        flooder, counts = start_flood(streams, rate, duration)
         rss_start = None
         checks = []  # (index of the first HIL after sending, state)
         next_nav = t_start
@@ -207,4 +214,73 @@ def run_load(workdir: Path, duration: float, rate: float, loop_hz: int = 20, see
         "heartbeats": len(heartbeats), "armed_homing": bool(heartbeats) and all(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
                                                  and m.custom_mode == 2 for m in heartbeats),
         "stdout_tail": stdout.strip().splitlines()[-1] if stdout.strip() else "",
+    }
+
+
+# --- a flood of accepted ground-station traffic (issue #15, item 1) -------------------------------
+
+#: What an allowed ground station (system 255, no key) floods with: requests that are all accepted
+#: and answered. A no-op PARAM_SET (FTC_HOME_X to the 0 it is) costs a PARAM_VALUE; a
+#: REQUEST_MESSAGE(AUTOPILOT_VERSION) costs a COMMAND_ACK and an AUTOPILOT_VERSION.
+ACCEPTED_FLOODS = {
+    "param_set": lambda: mavlink.MAVLink_param_set_message(1, 1, b"FTC_HOME_X", 0.0, mavlink.MAV_PARAM_TYPE_REAL32),
+    "request_message": lambda: mavlink.MAVLink_command_long_message(
+        1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0),
+}
+
+
+def run_accepted_flood(workdir: Path, kind: str, rate: float, duration: float, loop_hz: int = 10,
+                       launcher: list[str] | None = None) -> dict:
+    """The real service homing in real time at ``loop_hz`` while an allowed ground station floods
+    its GCS socket with ``kind`` (ACCEPTED_FLOODS) at ``rate`` datagrams/s for ``duration`` s.
+    Counts the HIL_ACTUATOR_CONTROLS that came during the flood (from 0.2 s after it started) and
+    the longest gap between two of them, on the service's own clock (their time_usec)."""
+    config = f"param_defaults: {{FTC_RATE_HZ: {loop_hz}, FTC_LAMBDA: {LAMBDA}, FTC_HOLD_EN: 0, FTC_NAV_TOUT: 2.0}}\n"
+    s = Service(workdir, [], config=config, launcher=launcher or [sys.executable, "-m", "firmware_py"])
+    try:
+        s.connect_gcs()
+        (gcs_addr,) = s.gcs.conn.clients
+        s.arm()
+        gcs = encoder(255, 190)
+        datagrams = [pack(gcs, ACCEPTED_FLOODS[kind]()) for _ in range(256)]
+        arrivals: list[tuple[float, object]] = []
+        next_nav = 0.0
+
+        def fly(until: float) -> None:
+            """Navigation at 10 Hz (the vehicle homes: non-zero commands), commands stamped on arrival."""
+            nonlocal next_nav
+            while (now := time.monotonic()) < until:
+                if now >= next_nav:
+                    s.send_odometry(60.0, -40.0, 1.0)
+                    next_nav = now + 0.1
+                msg = s.plant.recv(min(0.02, max(0.0, until - now)))
+                if msg is not None and msg.get_type() == "HIL_ACTUATOR_CONTROLS":
+                    arrivals.append((time.monotonic(), msg))
+                s.gcs.conn.recv_match(blocking=False)  # keep the replies from piling up unread
+
+        fly(time.monotonic() + 1.0)  # homing
+        t_start = time.monotonic()
+        flooder, counts = start_flood([(gcs_addr, datagrams)], rate, duration)
+        fly(t_start + duration)
+        flooder.join(10)
+        t_end = time.monotonic()
+        fly(t_end + 0.5)
+        alive = s.proc.poll() is None
+        exit_code = s.terminate()
+    finally:
+        s.close()
+    window = [m for t, m in arrivals if t_start + 0.2 <= t <= t_end]
+    stamps = [m.time_usec for m in window]
+    sent, send_errors, flood_s = counts[:]
+    longest = max((b - a for a, b in zip(stamps, stamps[1:])), default=None)
+    seconds = t_end - (t_start + 0.2)
+    return {
+        "kind": kind, "rate_requested": rate, "rate_sent": sent / flood_s if flood_s else 0.0, "sent": int(sent),
+        "send_errors": int(send_errors), "loop_hz": loop_hz, "window_s": seconds, "commands": len(window),
+        "commands_expected": seconds * loop_hz, "commands_per_s": len(window) / seconds,
+        "longest_gap_s": None if longest is None else longest * 1e-6,
+        "homing": bool(window) and all(m.controls[0] != 0.0 for m in window[-3:]),
+        "unsafe": sum(1 for m in window if unsafe_reasons(m.controls, bool(m.mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
+                                                          True, 1)),
+        "alive": alive, "exit_code": exit_code,
     }

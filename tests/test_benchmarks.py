@@ -22,6 +22,7 @@ SMOKE = {
     "faults_sitl.py": ["--smoke"],
     "fuzz_service.py": ["--examples", "10", "--seconds", "2", "--rate", "500"],
     "load_service.py": ["--duration", "3", "--rate", "1000"],
+    "accepted_flood.py": ["--duration", "2", "--scale", "0.1"],
     "bench_design.py": ["throughput", "--quick"],
     "design_runs.py": ["grid", "--radii", "2", "--headings", "4", "--lambdas", "0.5"],
 }

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import pytest
 
-from load_driver import run_load
+from load_driver import run_accepted_flood, run_load
 
 pytestmark = pytest.mark.sitl
 
@@ -49,3 +49,16 @@ def test_a_flood_on_both_links_while_homing(tmp_path):
     assert r["armed_homing"], r
     # memory flat: VmRSS from 1 s into the flood to its end
     assert r["rss_end_kb"] - r["rss_start_kb"] <= 512, r
+
+
+@pytest.mark.parametrize("kind, rate", [("param_set", 2_000), ("request_message", 30_000)])
+def test_a_flood_of_accepted_ground_station_traffic_holds_the_command_rate(tmp_path, kind, rate):
+    """Issue #15, item 1: an allowed ground station's no-op PARAM_SETs at 2000/s stopped every
+    thruster command for 5.2 s; REQUEST_MESSAGE(AUTOPILOT_VERSION) at ~30,000/s let 7 of 50 through,
+    with a 1.8 s gap. The loop (10 Hz) must keep its rate. The long run: benchmarks/accepted_flood.py."""
+    r = run_accepted_flood(tmp_path, kind, rate, duration=4.0)
+    assert r["rate_sent"] >= 0.5 * rate, r  # the test did flood it (a shared machine may send a little less)
+    assert r["alive"] and r["exit_code"] == 0, r
+    assert r["commands"] >= 0.9 * r["commands_expected"], r
+    assert r["longest_gap_s"] <= 0.3, r  # three periods: a host stall, never the flood
+    assert r["homing"] and r["unsafe"] == 0, r

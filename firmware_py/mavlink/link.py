@@ -3,6 +3,7 @@ does not act on skipped undecoded), frames out, and the link's signing state."""
 
 from __future__ import annotations
 
+import collections
 import socket
 import time
 from typing import Callable, Iterator
@@ -78,6 +79,8 @@ class UdpLink:
         self.mav.robust_parsing = True
         self.send_errors = 0
         self.ignored = 0  # well-formed frames of messages this link does not act on
+        #: Messages received but not handled yet (a receive() deadline came in the middle of a datagram).
+        self.pending: collections.deque = collections.deque()
         self.signing = False
         #: Frames refused by the signature check, by reason (unsigned, bad, replayed, from the future).
         self.sig_rejects = {SIG_UNSIGNED: 0, SIG_BAD: 0, SIG_REPLAY: 0, SIG_FUTURE: 0}
@@ -134,21 +137,31 @@ class UdpLink:
 
     def receive(self, deadline: float | None = None,
                 clock: Callable[[], float] = time.monotonic) -> Iterator[tuple[object, tuple[str, int]]]:
-        """Every message waiting on the socket (non-blocking), with its sender address;
-        with ``deadline`` (on ``clock``), it stops reading once that has passed."""
-        sock = self.sock
-        decode = self.decode
+        """Every message waiting on the socket (non-blocking), with its sender address.
+
+        With ``deadline`` (on ``clock``) it stops once that has passed, checked before each
+        message, so the time taken also bounds the work the caller does per message (its
+        replies, a parameter write): what a datagram holds beyond the deadline waits in
+        ``pending`` and comes first the next time.
+        """
+        sock, decode, pending = self.sock, self.decode, self.pending
         while True:
             if deadline is not None and clock() >= deadline:
                 return
+            if pending:
+                yield pending.popleft()
+                continue
             try:
                 data, addr = sock.recvfrom(MAX_DATAGRAM)
             except (BlockingIOError, InterruptedError):
                 return
             except OSError:  # e.g. an ICMP error reported late; try again on the next poll
                 return
-            for msg in decode(data):
-                yield msg, addr
+            messages = decode(data)
+            if len(messages) == 1:  # the usual datagram: one frame
+                yield messages[0], addr
+            else:
+                pending.extend((msg, addr) for msg in messages)
 
     def enable_signing(self, key: bytes, allow_unsigned: Callable[[object, int], bool],
                        sign_outgoing: bool = True, streams: dict | None = None, timestamp: int = 0) -> None:
