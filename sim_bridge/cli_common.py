@@ -10,7 +10,7 @@ from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
 from firmware_py.law import FourierLaw, ReferenceLaw
 from firmware_py.side import SIDE_LABELS, Side
-from sim_bridge.plant import INTEGRATORS, Scenario
+from sim_bridge.plant import INTEGRATORS, MAGNITUDE_LIMIT, Scenario
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
 
 LAWS = ("fourier", "reference")
@@ -35,8 +35,8 @@ def _floats(text: str, counts: tuple[int, ...]) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
     if len(values) not in counts:
         raise argparse.ArgumentTypeError(f"expected {' or '.join(map(str, counts))} numbers, got {text!r}")
-    if not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"numbers must be finite, got {text!r}")
+    if not all(math.isfinite(v) and abs(v) <= MAGNITUDE_LIMIT for v in values):
+        raise argparse.ArgumentTypeError(f"numbers must be finite, of magnitude <= {MAGNITUDE_LIMIT:g}, got {text!r}")
     return values
 
 
@@ -55,13 +55,13 @@ def pair(text: str) -> tuple[float, float]:
 
 
 def finite(text: str) -> float:
-    """A finite number."""
+    """A finite number of magnitude at most MAGNITUDE_LIMIT (1e300 would overflow the physics)."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    if not (math.isfinite(value) and abs(value) <= MAGNITUDE_LIMIT):
+        raise argparse.ArgumentTypeError(f"expected a finite number of magnitude <= {MAGNITUDE_LIMIT:g}, got {text!r}")
     return value
 
 

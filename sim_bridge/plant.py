@@ -33,6 +33,17 @@ from sim_bridge.paper import CHI_0W
 from sim_bridge.vehicle import PAPER, ActuatorParams, MedusaParams, Vehicle
 
 INTEGRATORS = ("euler", "rk4")
+#: No setting of a run is larger in magnitude (m, s, m/s, J): beyond it the physics overflow
+#: (OverflowError from a square) and the float32 of the wire cannot hold the state.
+MAGNITUDE_LIMIT = 1e9
+#: The shortest control period (s): the plant's clock counts whole microseconds, so a shorter dt
+#: rounds by more than 0.05 % (4e-7 s rounded to 0 us: every sample at t = 0, all dropped as stale).
+MIN_DT = 1e-3
+
+
+def _within(values, limit: float = MAGNITUDE_LIMIT) -> bool:
+    """Every value finite and at most ``limit`` in magnitude."""
+    return all(math.isfinite(v) and abs(v) <= limit for v in values)
 
 
 @dataclass(frozen=True)
@@ -60,20 +71,23 @@ class Scenario:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "failed_side", Side.parse(self.failed_side))
-        if len(self.x0) != 6 or not all(math.isfinite(v) for v in self.x0):
-            raise ValueError(f"x0 must be 6 finite numbers, got {self.x0!r}")
-        if not all(math.isfinite(v) for v in (*self.target, *self.current)):
-            raise ValueError("target and current must be finite")
-        if not (self.dt > 0 and math.isfinite(self.dt)):
-            raise ValueError(f"dt must be > 0, got {self.dt!r}")
-        if not (self.duration >= 0 and math.isfinite(self.duration)):
-            raise ValueError(f"duration must be >= 0, got {self.duration!r}")
-        if not self.reach_radius > 0:
-            raise ValueError(f"reach radius must be > 0, got {self.reach_radius!r}")
+        if len(self.x0) != 6 or not _within(self.x0):
+            raise ValueError(f"x0 must be 6 finite numbers of magnitude <= {MAGNITUDE_LIMIT:g}, got {self.x0!r}")
+        for name in ("target", "current"):
+            if not _within(getattr(self, name)):
+                raise ValueError(f"{name} must be finite, of magnitude <= {MAGNITUDE_LIMIT:g}, "
+                                 f"got {getattr(self, name)!r}")
+        if not (MIN_DT <= self.dt <= MAGNITUDE_LIMIT):
+            raise ValueError(f"dt must be in [{MIN_DT:g}, {MAGNITUDE_LIMIT:g}] s (the plant's clock counts whole "
+                             f"microseconds), got {self.dt!r}")
+        if not (0 <= self.duration <= MAGNITUDE_LIMIT):
+            raise ValueError(f"duration must be in [0, {MAGNITUDE_LIMIT:g}] s, got {self.duration!r}")
+        if not (0 < self.reach_radius <= MAGNITUDE_LIMIT):
+            raise ValueError(f"reach radius must be in (0, {MAGNITUDE_LIMIT:g}] m, got {self.reach_radius!r}")
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
-        if self.battery_energy_j is not None and not (self.battery_energy_j > 0 and math.isfinite(self.battery_energy_j)):
-            raise ValueError(f"battery energy must be finite and > 0, got {self.battery_energy_j!r}")
+        if self.battery_energy_j is not None and not 0 < self.battery_energy_j <= MAGNITUDE_LIMIT:
+            raise ValueError(f"battery energy must be in (0, {MAGNITUDE_LIMIT:g}] J, got {self.battery_energy_j!r}")
         if self.substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {self.substeps!r}")
 

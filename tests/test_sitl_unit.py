@@ -367,6 +367,50 @@ def test_usage_errors_are_one_line(capsys):
         assert err.count("\n") == 1 and "homing-sitl: error:" in err
 
 
+@pytest.mark.parametrize("argv, field", [
+    (["--dt", "4e-7"], "dt must be in [0.001"),  # time_usec rounded to 0: every sample stale, 60 % commanded
+    (["--current", "1e300,1e300"], "--current"),
+    (["--nav-noise", "1e300"], "--nav-noise"),
+    (["--x0", "1e39,0,0"], "--x0"),
+    (["--target", "0,-1e12"], "--target"),
+    (["--duration", "1e300"], "--duration"),
+    (["--battery-energy", "1e300"], "--battery-energy"),
+])
+def test_values_the_plant_cannot_fly_are_one_line_each(capsys, argv, field):
+    """Issue #15, item 12: these ran (--dt 4e-7: 191,453 samples dropped as stale while the report
+    said replies_missed 0) or ended in an OverflowError traceback."""
+    with pytest.raises(SystemExit) as stop:
+        make_run(["--x0", "10,0,0", *argv] if argv[0] != "--x0" else argv)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("homing-sitl: error:") and field in err, err
+
+
+@pytest.mark.parametrize("text, field", [
+    ("reach_radius: 1e300\n", "reach_radius"),
+    ("x0: [1.0e+39, 0, 0]\n", "x0"),
+    ("dt: 4.0e-7\n", "dt must be in"),
+])
+def test_a_scenario_file_the_plant_cannot_fly_is_one_line(tmp_path, capsys, text, field):
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    with pytest.raises(SystemExit) as stop:
+        make_run(["--scenario", str(path)])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and field in err, err
+
+
+def test_a_scenario_file_that_is_not_utf8_names_the_file(tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    path.write_bytes(b"name: Doca de Pedrou\xe7os\nx0: A\n")
+    with pytest.raises(SystemExit) as stop:
+        make_run(["--scenario", str(path)])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(path) in err and "UTF-8" in err, err
+
+
 # --- summary -------------------------------------------------------------------
 
 def test_table4_row_only_for_the_papers_set_up():
