@@ -89,7 +89,7 @@ class LawSelector:
     def __init__(self, table: CoefficientTable, default_lambda: float) -> None:
         lam = table_lambda(table, default_lambda)
         if lam is None:
-            raise ValueError(f"default_lambda {default_lambda:g} is not a row of {table.path}")
+            raise ValueError(f"default_lambda {default_lambda!r} is not a row of {table.path}")
         self.table = table
         self.default_lambda = lam
         self.key: tuple | None = None

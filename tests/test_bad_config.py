@@ -102,6 +102,7 @@ CONFIGS = [
     ("origin-nan", "origin: {lat_deg: .nan, lon_deg: -9.2}\n", "origin.lat_deg"),
     ("lambda-string", "default_lambda: half\n", "default_lambda"),
     ("lambda-not-a-row", "default_lambda: 0.42\n", "default_lambda"),
+    ("lambda-nearly-1", "default_lambda: 0.9999999\n", "default_lambda 0.9999999 is not a row"),  # was "1"
     ("param-defaults-list", "param_defaults: [FTC_RATE_HZ]\n", "param_defaults"),
     ("param-defaults-string", "param_defaults: {FTC_RATE_HZ: fast}\n", "FTC_RATE_HZ"),
     ("param-defaults-unknown", "param_defaults: {FTC_WARP: 9}\n", "FTC_WARP"),

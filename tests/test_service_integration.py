@@ -275,6 +275,27 @@ def test_every_listed_command_is_acknowledged_with_the_right_result(start):
     assert s.terminate() == 0
 
 
+def test_message_interval_and_request_take_only_what_they_mean(start):
+    """Issue #15, item 13: SET_MESSAGE_INTERVAL -0.5 us was taken as "off" (only -1 is), and a message
+    id of 33.5 was truncated to 33 on set but rounded to 34 on get."""
+    s = start("--lockstep")
+    s.connect_gcs()
+    gpi = mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT  # 33
+    for p1, p2 in ((gpi, -0.5), (gpi, 2.5), (gpi, -2), (gpi + 0.5, 100000), (-1, 100000)):
+        assert s.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, p1, p2).result == DENIED, (p1, p2)
+    assert s.command(mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, gpi + 0.5).result == DENIED
+    assert s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION + 0.5).result == DENIED
+    assert s.command(mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, gpi).result == ACCEPTED
+    assert s.gcs.wait("MESSAGE_INTERVAL").interval_us == 200000  # untouched by what was DENIED
+    assert s.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, gpi, 250000).result == ACCEPTED
+    assert s.command(mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, gpi).result == ACCEPTED
+    assert s.gcs.wait("MESSAGE_INTERVAL", lambda m: m.message_id == gpi).interval_us == 250000
+    assert s.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, gpi, -1).result == ACCEPTED
+    assert s.command(mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, gpi).result == ACCEPTED
+    assert s.gcs.wait("MESSAGE_INTERVAL", lambda m: m.message_id == gpi).interval_us == -1
+    assert s.terminate() == 0
+
+
 # --- control -------------------------------------------------------------------
 
 def test_armed_lockstep_replies_are_the_law_for_the_sent_state(start):

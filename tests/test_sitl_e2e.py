@@ -309,3 +309,14 @@ def test_killed_controller_zero_thrust_then_restarted_controller_takes_it_home(t
     assert sum(r["reply"] for r in after) > 0.9 * len(after)
     assert record["t_reach_s"] is not None and record["t_reach_s"] > killed_at
     assert record["final_distance_m"] < 3.0
+
+
+def test_a_refused_setting_is_explained_by_what_the_controller_said_about_it(tmp_path):
+    """Issue #15, item 13: the error quoted the controller's last STATUSTEXT, whatever it was about
+    ("controller kept FTC_TF = 1600 ...; it said: Parameter FTC_ARRIVE_R = 1.5")."""
+    proc = subprocess.run([sys.executable, "-m", "sim_bridge", "--spawn-controller", "--x0", "10,0,0",
+                           "--duration", "2000000", "--run-dir", str(tmp_path / "run"), "--no-plot", "--quiet"],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT, env=ENV)
+    assert proc.returncode == 1, proc.stderr
+    line = proc.stderr.strip().splitlines()[-1]
+    assert "kept FTC_TF = 1600 instead of 2e+06; it said: FTC_TF=2e+06 rejected" in line, line

@@ -42,6 +42,14 @@ HEARTBEAT_INTERVAL = 1.0
 CommandOutcome = tuple[str, Callable[[], None] | None]
 
 
+def message_id(value: float) -> int | None:
+    """A command's message-id parameter (a float): the id if it is a whole number in
+    [0, 2^24), else None (33.5 is no message, not 33 nor 34)."""
+    if not (math.isfinite(value) and value == int(value) and 0 <= value < 1 << 24):
+        return None
+    return int(value)
+
+
 class GroundStation:
     """Parameter and command protocols, status text and telemetry on the GCS link."""
 
@@ -293,12 +301,12 @@ class GroundStation:
         return "DENIED", None
 
     def cmd_request_message(self, p, frame: int | None) -> CommandOutcome:
-        return self._send_on_request(clamp_int(p[0], -1, INT32_MAX, -1))
+        return self._send_on_request(message_id(p[0]))
 
     def cmd_request_capabilities(self, p, frame: int | None) -> CommandOutcome:
         return self._send_on_request(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
 
-    def _send_on_request(self, msg_id: int) -> CommandOutcome:
+    def _send_on_request(self, msg_id: int | None) -> CommandOutcome:
         sender = self.senders.get(msg_id)
         return ("ACCEPTED" if sender is not None else "DENIED"), sender
 
@@ -306,7 +314,7 @@ class GroundStation:
         return self._set_interval(p[0], p[1]), None
 
     def cmd_get_message_interval(self, p, frame: int | None) -> CommandOutcome:
-        msg_id = clamp_int(p[0], -1, INT32_MAX, -1)
+        msg_id = message_id(p[0])
         every = self.streams.get(msg_id)
         if every is None and msg_id != mavlink.MAVLINK_MSG_ID_HEARTBEAT:
             return "DENIED", None
@@ -314,15 +322,17 @@ class GroundStation:
         return "ACCEPTED", lambda: self.mav.message_interval_send(msg_id, interval)
 
     def _set_interval(self, msg_id: float, interval_us: float) -> str:
-        if not (math.isfinite(msg_id) and math.isfinite(interval_us)):
-            return "DENIED"
-        every = self.streams.get(int(msg_id))
-        if every is None or interval_us < -1 or interval_us > INT32_MAX:  # MESSAGE_INTERVAL is int32 us
+        """p1 = a message id, p2 = -1 (off), 0 (default) or a whole number of us (MESSAGE_INTERVAL's
+        int32); anything else (-0.5, 33.5) is DENIED, not rounded into something."""
+        stream = message_id(msg_id)
+        every = self.streams.get(stream)
+        if every is None or not (math.isfinite(interval_us) and interval_us == int(interval_us)
+                                 and -1 <= interval_us <= INT32_MAX):
             return "DENIED"
         if interval_us == -1:
             every.period = 0.0
         elif interval_us == 0:
-            every.period = self.DEFAULT_INTERVALS[int(msg_id)]
+            every.period = self.DEFAULT_INTERVALS[stream]
         else:
             every.period = from_usec(interval_us)
         every.reset()

@@ -142,9 +142,19 @@ class GcsClient:
     def wait_heartbeat(self, timeout: float, alive=None) -> bool:
         return self._wait(lambda: self.vehicle_heartbeats > 0, timeout, alive)
 
+    def _said_since(self, start: int, about: str | None = None, wait: float = 0.5) -> str:
+        """"; it said: <text>" for the latest STATUSTEXT since ``texts[start]`` (mentioning ``about``),
+        waiting up to ``wait`` s for it (it follows the reply it explains); "" if there is none."""
+        def said() -> list[str]:
+            return [text for text in self.texts[start:] if about is None or about in text]
+
+        self._wait(lambda: bool(said()), wait)
+        return f"; it said: {said()[-1]}" if said() else ""
+
     def set_param(self, name: str, value: float, param_type: int, attempts: int = 4,
                   timeout: float = 1.0) -> float:
         """PARAM_SET and wait for the PARAM_VALUE echo; SetupError if refused or unanswered."""
+        start = len(self.texts)
         for attempt in range(attempts):
             seen = self.param_updates[name]
             self.link.send(mavlink.MAVLink_param_set_message(
@@ -153,8 +163,8 @@ class GcsClient:
                 got = self.params[name]
                 if abs(got - value) <= 1e-6 * max(1.0, abs(value)):
                     return got
-                why = f"; it said: {self.texts[-1]}" if self.texts else ""
-                raise SetupError(f"the controller kept {name} = {got:g} instead of {value:g}{why}")
+                raise SetupError(f"the controller kept {name} = {got:g} instead of {value:g}"
+                                 f"{self._said_since(start, name)}")
         raise SetupError(f"no PARAM_VALUE for {name} after {attempts} PARAM_SET")
 
     def command(self, command: int, params: tuple, attempts: int = 4, timeout: float = 1.0) -> int:
@@ -174,8 +184,9 @@ class GcsClient:
         self.link.send(mavlink.MAVLink_param_request_list_message(self.sysid, 1).pack(self.mav))
 
     def arm(self, arm: bool = True) -> None:
+        start = len(self.texts)
         result = self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0 if arm else 0.0,))
         if result != mavlink.MAV_RESULT_ACCEPTED:
             name = mavlink.enums["MAV_RESULT"][result].name if result in mavlink.enums["MAV_RESULT"] else result
-            why = f"; it said: {self.texts[-1]}" if self.texts else ""
-            raise SetupError(f"the controller refused to {'arm' if arm else 'disarm'} ({name}){why}")
+            raise SetupError(f"the controller refused to {'arm' if arm else 'disarm'} ({name})"
+                             f"{self._said_since(start)}")
