@@ -14,6 +14,8 @@ Keys (all optional)::
     signing_key: PATH           # 32-byte MAVLink 2 signing secret (mode 0600, owned by us): commands,
                                 # parameter writes and recovery-point changes must be signed with it;
                                 # plant input too with the parameter FTC_SIGN_PLANT = 1
+    allow_unsigned_plant: false # true: run a plant link that is not on loopback without FTC_SIGN_PLANT
+                                # (anyone on that network who speaks as sysid then owns the thrusters)
     param_defaults: {FTC_RATE_HZ: 10, ...}   # defaults for parameters not in param_file
     log_level: INFO
 
@@ -23,8 +25,10 @@ with one line naming the file, the field and the value.
 
 from __future__ import annotations
 
+import ipaddress
 import math
 import os
+import socket
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,7 +50,7 @@ DEFAULT_GCS_SYSIDS = tuple(range(245, 256))
 DEFAULT_LAMBDA = 0.5
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 KEYS = ("coefficients", "param_file", "default_lambda", "origin", "sysid", "gcs_sysids", "plant", "gcs",
-        "lockstep", "signing_key", "param_defaults", "log_level")
+        "lockstep", "signing_key", "allow_unsigned_plant", "param_defaults", "log_level")
 
 
 class ConfigError(ValueError):
@@ -65,6 +69,20 @@ def parse_udp_url(url: str) -> tuple[str, str, int]:
     if kind not in modes or not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise ValueError(f"expected udpin:HOST:PORT, udpout:HOST:PORT or udp:HOST:PORT, got {url!r}")
     return modes[kind], host, int(port)
+
+
+def on_loopback(url: str) -> bool:
+    """Whether a UDP URL's host is a loopback address (127.0.0.0/8, ::1, or a name that resolves
+    to one); 0.0.0.0 (every interface) is not."""
+    host = parse_udp_url(url)[1].strip("[]")
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        pass
+    try:
+        return ipaddress.ip_address(socket.gethostbyname(host)).is_loopback
+    except OSError:
+        return False
 
 
 def default_param_file() -> Path:
@@ -100,6 +118,7 @@ class Config:
     gcs: str = DEFAULT_GCS
     lockstep: bool = False
     signing_key: Path | None = None
+    allow_unsigned_plant: bool = False
     param_defaults: dict[str, float] = field(default_factory=dict)
     log_level: str = "INFO"
 
@@ -169,7 +188,7 @@ def read(path: str | Path) -> dict[str, Any]:
             except ValueError as error:
                 raise fail(key, str(error)) from None
             out[key] = value
-        elif key == "lockstep":
+        elif key in ("lockstep", "allow_unsigned_plant"):
             if not isinstance(value, bool):
                 raise fail(key, f"expected true or false, got {value!r}")
             out[key] = value

@@ -40,7 +40,7 @@ from types import SimpleNamespace
 from firmware_py import __version__
 from firmware_py import params as params_mod
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
-from firmware_py.config import ConfigError, build, signing_state_file, state_file
+from firmware_py.config import ConfigError, build, on_loopback, signing_state_file, state_file
 from firmware_py.control import param_fixups
 from firmware_py.controller import COUNTER_NAMES, Controller
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
@@ -145,6 +145,20 @@ def signing_fixup(have_key: bool):
     return fixup
 
 
+def plant_link_fixup(exposed: bool):
+    """FTC_SIGN_PLANT = 0 needs the plant link on loopback (or allow_unsigned_plant): on another
+    interface, whoever speaks as our sysid would own the thruster commands."""
+
+    def fixup(values: dict[str, float]) -> dict[str, float]:
+        if exposed and values.get("FTC_SIGN_PLANT") != 1:
+            raise ParamError("FTC_SIGN_PLANT: 0 with the plant link off loopback: anyone there who speaks as the "
+                             "vehicle owns the thrusters; sign it (FTC_SIGN_PLANT 1 and a signing_key) or set "
+                             "allow_unsigned_plant: true")
+        return values
+
+    return fixup
+
+
 def prepare(args: argparse.Namespace):
     """Validate everything (config, coefficients, parameters, key); no socket is opened."""
     try:
@@ -164,8 +178,9 @@ def prepare(args: argparse.Namespace):
             key = load_signing_key(str(config.signing_key))
         except ValueError as error:
             raise StartupError(str(error), 2) from None
+    plant_fixup = plant_link_fixup(not (config.allow_unsigned_plant or on_loopback(config.plant)))
     try:
-        store = ParamStore(registry(), [*param_fixups(table), signing_fixup(key is not None)],
+        store = ParamStore(registry(), [*param_fixups(table), signing_fixup(key is not None), plant_fixup],
                            config.param_defaults)
     except ParamError as error:
         raise StartupError(f"{args.config or 'config'}: param_defaults: {error}", 2) from None
@@ -173,6 +188,10 @@ def prepare(args: argparse.Namespace):
         params_mod.load_into(store, config.param_file)
     except ParamError as error:
         raise StartupError(str(error), 2) from None
+    try:
+        plant_fixup(dict(store.values))
+    except ParamError as error:
+        raise StartupError(f"plant link {config.plant}: {error}", 2) from None
     armed_path = state_file(config.param_file)
     for path in (config.param_file, armed_path, signing_state_file(config.param_file)):
         for stale in params_mod.remove_stale_temporaries(path):

@@ -283,3 +283,37 @@ def test_a_file_too_large_to_be_a_config_is_refused(tmp_path, params):
     path.write_text("# padding\n" * (MAX_FILE_BYTES // 10 + 1))
     code, line = refuse(["--config", str(path), *params])
     assert code == 2 and str(path) in line and "larger than" in line, line
+
+
+# --- the plant link off loopback (issue #15, "known and documented") ---------------------------
+
+def test_an_unsigned_plant_link_off_loopback_is_refused(tmp_path, params):
+    """Without FTC_SIGN_PLANT whoever speaks as the vehicle's sysid owns the plant link (a second
+    process sending HEARTBEATs redirected every thruster command to itself): off loopback that is
+    anyone on the network, so it takes a signed link or an explicit allow_unsigned_plant."""
+    port = free_udp_port()
+    code, line = refuse(params, plant=f"udpin:0.0.0.0:{port}")
+    assert code == 2 and f"plant link udpin:0.0.0.0:{port}" in line and "allow_unsigned_plant" in line, line
+    key = tmp_path / "signing.key"
+    key.write_bytes(os.urandom(32))
+    key.chmod(0o600)
+    code, line = refuse([*params, "--signing-key", str(key)], plant=f"udpin:0.0.0.0:{port}")  # a key alone is not
+    assert code == 2 and "FTC_SIGN_PLANT" in line, line
+
+
+def test_a_plant_link_off_loopback_starts_signed_or_explicitly_allowed(tmp_path, params):
+    from firmware_py import service
+
+    plant = f"udpin:0.0.0.0:{free_udp_port()}"
+    key = tmp_path / "signing.key"
+    key.write_bytes(os.urandom(32))
+    key.chmod(0o600)
+    signed = config(tmp_path, "param_defaults: {FTC_SIGN_PLANT: 1}\n")
+    _, core, _, _ = service.prepare(service.parse_args(["--plant", plant, "--signing-key", str(key), *signed, *params]))
+    assert core.set_param("FTC_SIGN_PLANT", 0) is False  # nor can a PARAM_SET open it later
+    assert core.params["FTC_SIGN_PLANT"] == 1 and "allow_unsigned_plant" in core.take_events()[-1].text
+    allowed = config(tmp_path, "allow_unsigned_plant: true\n")
+    configuration, core, _, _ = service.prepare(service.parse_args(["--plant", plant, *allowed, *params]))
+    assert configuration.allow_unsigned_plant and core.params["FTC_SIGN_PLANT"] == 0
+    for url in ("udpin:127.0.0.1:4560", "udpin:127.8.9.1:4560", "udpout:localhost:4560"):
+        service.prepare(service.parse_args(["--plant", url, *params]))  # loopback: as before
