@@ -1,7 +1,10 @@
 # homing-controller configuration (copy to /etc/homing-controller/config.yaml).
 # Every key is optional; unknown keys are an error. Command-line flags override these.
 
-# Link to the vehicle side (navigation + battery in, HIL_ACTUATOR_CONTROLS out).
+# Link to the vehicle side (navigation + battery in, HIL_ACTUATOR_CONTROLS out). Off loopback it
+# must be signed (signing_key below and param_defaults FTC_SIGN_PLANT: 1): unsigned, whoever speaks
+# as our sysid there owns the thrusters, so the service refuses to start unless you say
+# allow_unsigned_plant: true (a private, trusted interface only).
 plant: udpin:127.0.0.1:4560
 # Ground-station link (QGroundControl / MAVProxy listen on 14550).
 gcs: udpout:127.0.0.1:14550
