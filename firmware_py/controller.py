@@ -36,6 +36,8 @@ COUNTER_NAMES = {
     STALE: "DROP_STL",
     MALFORMED: "DROP_BAD",
 }
+#: What a navigation source whose time went back by more than FTC_NAV_TOUT is taken for.
+SOURCE_RESTARTED = "Navigation time went back: source restarted"
 #: BATTERY_STATUS older than this (s) is reported unhealthy.
 BATTERY_TIMEOUT = 10.0
 
@@ -47,13 +49,18 @@ def _no_op(*_args) -> None:
 class Controller:
     def __init__(self, params: ParamStore, table: CoefficientTable, default_lambda: float,
                  origin: Origin, *, persist_params: Callable[[ParamStore], None] = _no_op,
-                 persist_armed: Callable[[bool], None] = _no_op) -> None:
+                 persist_armed: Callable[[bool], None] = _no_op, saved_armed: bool | None = None) -> None:
         self.params = params
         self.modes = ModeMachine(params)
         self.laws = LawSelector(table, default_lambda)
         self.origin = origin
         self.persist_params = persist_params
         self.persist_armed = persist_armed
+        #: What the persisted armed state says, as far as we know (None: unknown): it is written
+        #: only when it would change.
+        self.saved_armed = saved_armed
+        #: The last save of the armed state failed: it is retried (retry_saving_armed).
+        self.armed_unsaved = False
         self.nav: NavSample | None = None
         self.battery = Battery()
         self.battery_time: float | None = None
@@ -69,8 +76,9 @@ class Controller:
 
     # -- events and counters ---------------------------------------------------
 
-    def emit(self, severity: str, text: str) -> None:
-        self.events.append(Event(severity, text))
+    def emit(self, severity: str, text: str, audit: bool = False) -> None:
+        """Queue an event; ``audit``: something that took effect (never held back, see Event)."""
+        self.events.append(Event(severity, text, audit))
 
     def take_events(self) -> list[Event]:
         events, self.events = self.events, []
@@ -106,10 +114,12 @@ class Controller:
             self.drops[STALE] += 1
             return False
         if order == "reset":
-            self.emit("NOTICE", "Navigation time went back: source restarted")
+            self.emit("NOTICE", SOURCE_RESTARTED, audit=True)
         return self._accept(sample, now)
 
     def _fused(self, result: NavSample | str | None, now: float) -> bool:
+        if self.fuser.restarted:
+            self.emit("NOTICE", SOURCE_RESTARTED, audit=True)
         if isinstance(result, str):
             self.drops[result] += 1
             return False
@@ -145,7 +155,8 @@ class Controller:
         """Move the clock to ``now``; a jump back beyond the nav timeout is a clock reset."""
         if self.clock is not None and now < self.clock - self.params["FTC_NAV_TOUT"]:
             self.modes.clock_reset(now)
-            self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset")
+            self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset",
+                      audit=True)
         self.clock = now
 
     def _refresh(self, now: float, here: Situation):
@@ -154,7 +165,7 @@ class Controller:
         try:
             law = self.laws.get(self.params)
             if self.laws.take_change():
-                self.emit("INFO", self.laws.describe())
+                self.emit("INFO", self.laws.describe(), audit=True)
         except (KeyError, ValueError) as error:
             law = None
             if self.modes.armed:
@@ -186,13 +197,14 @@ class Controller:
         if decision.changed and (law.lam != before or law.coasting != coasting):
             what = "coasting (thruster off)" if law.coasting else f"lambda {law.lam:g}"
             was = "coasting" if coasting else f"lambda {before:g}"
-            self.emit("INFO", f"Battery policy: {was} -> {what} ({decision.reason}; {self._outlook_text(decision)})")
+            self.emit("INFO", f"Battery policy: {was} -> {what} ({decision.reason}; {self._outlook_text(decision)})",
+                      audit=True)
         if decision.fits is False and not self.energy_critical:
             self.emit("CRITICAL", f"Battery policy: no coefficient set fits the energy left; "
                                   f"{'coasting' if law.coasting else f'flying lambda {law.lam:g}'}: "
                                   f"{self._outlook_text(decision)}")
         elif decision.fits and self.energy_critical:
-            self.emit("NOTICE", f"Battery policy: lambda {law.lam:g} fits the energy left again")
+            self.emit("NOTICE", f"Battery policy: lambda {law.lam:g} fits the energy left again", audit=True)
         if decision.fits is not None:
             self.energy_critical = decision.fits is False
 
@@ -280,22 +292,64 @@ class Controller:
             return "DENIED"
         self.modes.arm(now)
         if resume:
-            self.emit("NOTICE", "Resuming homing after a restart (was armed)")
+            self.emit("NOTICE", "Resuming homing after a restart (was armed)", audit=True)
         else:
-            self.emit("INFO", "Armed")
-            self.persist_armed(True)
+            self.emit("INFO", "Armed", audit=True)
+            self._save_armed(True)
         self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
+
+    def resume(self, now: float) -> bool:
+        """After an unexpected restart whose persisted state is armed: resume homing, but only
+        if that state can still be written, since a disarm that cannot be saved would come back
+        armed after the next restart. The state is written again first; if it cannot be, the
+        controller stays disarmed (CRITICAL) and keeps trying to save that. True if resumed."""
+        try:
+            self.persist_armed(True)
+        except OSError as error:
+            self.emit("CRITICAL", f"Not resuming homing: the armed state cannot be saved "
+                                  f"({error.strerror or error})")
+            self.saved_armed, self.armed_unsaved = None, True
+            return False
+        self.saved_armed = True
+        return self.arm(now, resume=True) == "ACCEPTED"
 
     def disarm(self, now: float) -> str:
         was_armed = self.modes.armed
         self.modes.disarm(now)
         self.energy_critical = False
-        self.persist_armed(False)
+        if self.saved_armed is not False:
+            self._save_armed(False)
         if was_armed:
-            self.emit("INFO", "Disarmed")
+            self.emit("INFO", "Disarmed", audit=True)
         self._refresh(now, situation(self.nav, self.params))
         return "ACCEPTED"
+
+    def _save_armed(self, armed: bool, retry: bool = False) -> None:
+        """Persist the armed state. If it cannot be, the operator is told (a disarm that is not
+        saved is CRITICAL: a restart must not find the vehicle armed) and it is retried
+        (retry_saving_armed) until it is."""
+        try:
+            self.persist_armed(armed)
+        except OSError as error:
+            if not retry:
+                why = error.strerror or error
+                if armed:
+                    self.emit("WARNING", f"Armed state not saved ({why}): a restart will not resume", audit=True)
+                else:
+                    self.emit("CRITICAL", f"Disarm NOT saved ({why}): retrying every second")
+            self.saved_armed, self.armed_unsaved = None, True
+            return
+        self.saved_armed = armed
+        if self.armed_unsaved:
+            self.armed_unsaved = False
+            self.emit("NOTICE", f"Armed state saved now ({'armed' if armed else 'disarmed'})", audit=True)
+
+    def retry_saving_armed(self) -> None:
+        """Try again to save the armed state if the last attempt failed (the service calls this
+        every second)."""
+        if self.armed_unsaved:
+            self._save_armed(self.modes.armed, retry=True)
 
     def set_mode(self, custom_mode: int, now: float) -> str:
         if custom_mode == Mode.STANDBY:
@@ -315,11 +369,15 @@ class Controller:
         return "DENIED"
 
     def _store(self, changes: dict[str, float]) -> None:
+        """Validate and apply ``changes``; persisted only if a value changed."""
+        before = self.params.values
         self.params.update(changes)
+        if self.params.values == before:
+            return
         try:
             self.persist_params(self.params)
         except OSError as error:
-            self.emit("ERROR", f"Parameters not saved: {error.strerror or error}")
+            self.emit("ERROR", f"Parameters not saved: {error.strerror or error}", audit=True)
 
     def set_param(self, name: str, value: float) -> bool:
         """Validate and apply a parameter change (persisted); False if rejected."""
@@ -331,7 +389,7 @@ class Controller:
             return False
         new = self.params[name]
         if new != old:
-            self.emit("INFO", f"Parameter {name} = {new:g}")
+            self.emit("INFO", f"Parameter {name} = {new:g}", audit=True)
         return True
 
     def set_home(self, x: float, y: float) -> str:
@@ -341,7 +399,8 @@ class Controller:
         except ParamError as error:
             self.emit("WARNING", f"Recovery point rejected: {error}")
             return "DENIED"
-        self.emit("INFO", f"Recovery point x={self.params['FTC_HOME_X']:.1f} m, y={self.params['FTC_HOME_Y']:.1f} m")
+        self.emit("INFO", f"Recovery point x={self.params['FTC_HOME_X']:.1f} m, y={self.params['FTC_HOME_Y']:.1f} m",
+                  audit=True)
         return "ACCEPTED"
 
     def set_home_here(self, now: float) -> str:

@@ -13,8 +13,10 @@ pymavlink (only firmware_py.mavlink does).
 
 Hostile input: each message is handled on its own; an exception while handling
 one (never expected: see tests/test_fuzz.py) is logged, counted and survived,
-and a failed step commands 0. Between ticks input is read only until the next
-tick is due, so a flood cannot delay the loop. Rejected input (no valid
+and a failed step commands 0. Input is handled in slices of INPUT_SLICE per link,
+between ticks only until the next tick is due, with the deadline checked before each
+message (its replies included), so a flood of any traffic, accepted requests too,
+cannot delay the loop. Rejected input (no valid
 signature, unknown system) is reported by STATUSTEXT at most every 10 s, and
 STATUSTEXT itself is rate limited. With a signing key, the last timestamps of
 the signed streams persist next to the parameter file (params.signing.yaml),
@@ -35,19 +37,18 @@ import time
 from pathlib import Path
 from types import SimpleNamespace
 
-import yaml
-
 from firmware_py import __version__
 from firmware_py import params as params_mod
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
-from firmware_py.config import ConfigError, build, signing_state_file, state_file
+from firmware_py.config import ConfigError, build, on_loopback, signing_state_file, state_file
 from firmware_py.control import param_fixups
 from firmware_py.controller import COUNTER_NAMES, Controller
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.param_registry import registry
 from firmware_py.params import ParamError, ParamStore
-from firmware_py.timing import FixedRate
+from firmware_py.timing import FixedRate, TokenBucket
+from firmware_py.yamlfile import read_yaml
 
 log = logging.getLogger("homing-controller")
 
@@ -58,12 +59,19 @@ STATS_LOG_PERIOD = 60.0
 SECURITY_REPORT_PERIOD = 10.0
 #: Signed plant streams are persisted at most this often (s, wall); signed commands at once.
 SIGNING_SAVE_PERIOD = 10.0
-#: STATUSTEXT rate limit: a burst of EVENT_BURST, then EVENT_RATE per second (wall); CRITICAL and
-#: worse always pass. What is held back is counted and reported when the budget allows.
+#: STATUSTEXT rate limit: a burst of EVENT_BURST, then EVENT_RATE per second (wall). Its log lines
+#: have a budget of their own, LOG_BURST then LOG_RATE per second, so the radio's limit never costs
+#: the journal a line it has room for. Events that took effect (Event.audit: a mode, the arming, a
+#: parameter changed) and CRITICAL or worse always pass both; what is held back is counted and
+#: reported (a STATUSTEXT, a log line) as soon as the budget allows, within a second.
 EVENT_BURST, EVENT_RATE = 20, 5.0
+LOG_BURST, LOG_RATE = 100, 20.0
 ALWAYS_SENT = frozenset({"EMERGENCY", "ALERT", "CRITICAL"})
-#: Lockstep: time (s) spent at most on ground-station traffic between two plant polls.
-LOCKSTEP_GCS_BUDGET = 0.002
+#: Time (s, wall) spent at most on one link's input at one go while the other link or the next
+#: step waits: checked before each message, so it bounds the handling too (the replies a flood of
+#: accepted requests asks for). Real time: per slice between ticks and in the tick; lockstep: on the
+#: GCS link between two plant polls.
+INPUT_SLICE = 0.002
 #: Log level of each STATUSTEXT severity.
 LOG_LEVEL_OF = {"EMERGENCY": logging.CRITICAL, "ALERT": logging.CRITICAL, "CRITICAL": logging.CRITICAL,
                 "ERROR": logging.ERROR, "WARNING": logging.WARNING, "NOTICE": logging.INFO,
@@ -112,19 +120,17 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def read_armed_state(path: Path) -> bool:
-    """The persisted armed flag; a missing or unreadable file means disarmed."""
+def read_armed_state(path: Path) -> bool | None:
+    """The persisted armed flag: False for a missing file, None for an unreadable or bad one
+    (logged; the service starts disarmed)."""
     try:
-        with open(path, encoding="utf-8") as stream:
-            document = yaml.safe_load(stream)
-    except FileNotFoundError:
-        return False
-    except (OSError, yaml.YAMLError) as error:
-        log.warning("%s: unreadable armed state (%s): starting disarmed", path, error)
-        return False
+        document = read_yaml(path, ValueError, missing={"armed": False})
+    except ValueError as error:
+        log.warning("unreadable armed state: %s: starting disarmed", error)
+        return None
     if not isinstance(document, dict) or not isinstance(document.get("armed"), bool):
         log.warning("%s: bad armed state: starting disarmed", path)
-        return False
+        return None
     return document["armed"]
 
 
@@ -134,6 +140,20 @@ def signing_fixup(have_key: bool):
     def fixup(values: dict[str, float]) -> dict[str, float]:
         if values.get("FTC_SIGN_PLANT") == 1 and not have_key:
             raise ParamError("FTC_SIGN_PLANT: 1 needs a signing key (signing_key / --signing-key)")
+        return values
+
+    return fixup
+
+
+def plant_link_fixup(exposed: bool):
+    """FTC_SIGN_PLANT = 0 needs the plant link on loopback (or allow_unsigned_plant): on another
+    interface, whoever speaks as our sysid would own the thruster commands."""
+
+    def fixup(values: dict[str, float]) -> dict[str, float]:
+        if exposed and values.get("FTC_SIGN_PLANT") != 1:
+            raise ParamError("FTC_SIGN_PLANT: 0 with the plant link off loopback: anyone there who speaks as the "
+                             "vehicle owns the thrusters; sign it (FTC_SIGN_PLANT 1 and a signing_key) or set "
+                             "allow_unsigned_plant: true")
         return values
 
     return fixup
@@ -158,8 +178,9 @@ def prepare(args: argparse.Namespace):
             key = load_signing_key(str(config.signing_key))
         except ValueError as error:
             raise StartupError(str(error), 2) from None
+    plant_fixup = plant_link_fixup(not (config.allow_unsigned_plant or on_loopback(config.plant)))
     try:
-        store = ParamStore(registry(), [*param_fixups(table), signing_fixup(key is not None)],
+        store = ParamStore(registry(), [*param_fixups(table), signing_fixup(key is not None), plant_fixup],
                            config.param_defaults)
     except ParamError as error:
         raise StartupError(f"{args.config or 'config'}: param_defaults: {error}", 2) from None
@@ -168,27 +189,40 @@ def prepare(args: argparse.Namespace):
         params_mod.check_writable(config.param_file)
     except ParamError as error:
         raise StartupError(str(error), 2) from None
+    try:
+        plant_fixup(dict(store.values))
+    except ParamError as error:
+        raise StartupError(f"plant link {config.plant}: {error}", 2) from None
     armed_path = state_file(config.param_file)
     for path in (config.param_file, armed_path, signing_state_file(config.param_file)):
         for stale in params_mod.remove_stale_temporaries(path):
             log.info("%s: removed (left by an interrupted write)", stale)
 
     def persist_armed(armed: bool) -> None:
-        params_mod.write_atomic(armed_path, f"armed: {'true' if armed else 'false'}\n")
-
-    def persist_armed_logged(armed: bool) -> None:
+        """Write the armed state; OSError if it is not saved. A disarm that cannot be written
+        removes the file instead (no file means disarmed, and a full disk can still unlink)."""
         try:
-            persist_armed(armed)
-        except OSError as error:
-            log.error("%s: armed state not saved: %s", armed_path, error.strerror or error)
+            params_mod.write_atomic(armed_path, f"armed: {'true' if armed else 'false'}\n")
+        except OSError as failure:
+            if armed:
+                raise
+            try:
+                os.unlink(armed_path)
+            except FileNotFoundError:
+                pass
+            except OSError:
+                raise failure from None
+            log.warning("%s: disarm not written (%s): the file is removed instead, which means disarmed",
+                        armed_path, failure.strerror or failure)
 
+    saved_armed = read_armed_state(armed_path)
     try:
         core = Controller(store, table, config.default_lambda, config.origin,
                           persist_params=lambda s: params_mod.save(s, config.param_file),
-                          persist_armed=persist_armed_logged)
+                          persist_armed=persist_armed, saved_armed=saved_armed)
     except ValueError as error:
         raise StartupError(f"{args.config or 'config'}: default_lambda: {error}", 2) from None
-    resume = bool(store["FTC_RESUME"]) and read_armed_state(armed_path)
+    resume = bool(store["FTC_RESUME"]) and saved_armed is True
     return config, core, key, resume
 
 
@@ -220,12 +254,15 @@ class Service:
         self.signing_dirty = False
         self.next_signing_save = SIGNING_SAVE_PERIOD
         if key is not None:
-            timestamp, streams = read_signing_state(self.signing_path)
-            gcs_link.enable_signing(key, allow_unsigned, timestamp=timestamp, streams=streams.get("gcs"))
+            state = read_signing_state(self.signing_path)
+            if state.problem is not None:  # our own file: never a reason not to start, but said
+                core.emit("WARNING", f"Signing state {state.problem}: replays are judged by the clock alone",
+                          audit=True)
+            gcs_link.enable_signing(key, allow_unsigned, timestamp=state.timestamp, streams=state.links.get("gcs"))
             params = core.params
             plant_link.enable_signing(key, plant_allow_unsigned(lambda: params["FTC_SIGN_PLANT"] == 1),
-                                      sign_outgoing=params["FTC_SIGN_PLANT"] == 1, timestamp=timestamp,
-                                      streams=streams.get("plant"))
+                                      sign_outgoing=params["FTC_SIGN_PLANT"] == 1, timestamp=state.timestamp,
+                                      streams=state.links.get("plant"))
         self.plant_link, self.gcs_link = plant_link, gcs_link
         self.plant = Plant(plant_link, core, config.sysid)
         self.gcs = GroundStation(gcs_link, core, config.sysid, config.gcs_sysids, config.origin, self.stats)
@@ -240,9 +277,8 @@ class Service:
         self.reported = self._security_counts()
         #: Exceptions caught while handling one input message or step (never expected; see the fuzz tests).
         self.handler_errors = 0
-        self.event_budget = float(EVENT_BURST)
-        self.event_time = 0.0
-        self.events_held = 0
+        self.text_budget = TokenBucket(EVENT_BURST, EVENT_RATE)
+        self.log_budget = TokenBucket(LOG_BURST, LOG_RATE)
 
     # -- plumbing ----------------------------------------------------------------
 
@@ -259,27 +295,21 @@ class Service:
 
     def flush_events(self) -> None:
         """Events to the log and as STATUSTEXT, rate limited (a flood of rejected requests
-        must not become a flood of text on the link and in the journal)."""
-        if not self.core.events:
-            return
+        must not become a flood of text on the link and in the journal); what took effect,
+        and CRITICAL or worse, always goes out. Then what was held back, counted."""
         wall = self.wall()
-        self.event_budget = min(float(EVENT_BURST), self.event_budget + (wall - self.event_time) * EVENT_RATE)
-        self.event_time = wall
         for event in self.core.take_events():
-            if event.severity not in ALWAYS_SENT:
-                if self.event_budget < 1.0:
-                    self.events_held += 1
-                    continue
-                self.event_budget -= 1.0
-            self._send_event(event.severity, event.text)
-        if self.events_held and self.event_budget >= 1.0:
-            self.event_budget -= 1.0
-            held, self.events_held = self.events_held, 0
-            self._send_event("WARNING", f"{held} status messages suppressed (rate limit)")
-
-    def _send_event(self, severity: str, text: str) -> None:
-        log.log(LOG_LEVEL_OF.get(severity, logging.INFO), "%s", text)
-        self.gcs.statustext(severity, text)
+            always = event.audit or event.severity in ALWAYS_SENT
+            if always or self.log_budget.take(wall):
+                log.log(LOG_LEVEL_OF.get(event.severity, logging.INFO), "%s", event.text)
+            if always or self.text_budget.take(wall):
+                self.gcs.statustext(event.severity, event.text)
+        held = self.log_budget.take_held(wall)
+        if held:
+            log.warning("%d log lines about rejected input suppressed (rate limit)", held)
+        held = self.text_budget.take_held(wall)
+        if held:
+            self.gcs.statustext("WARNING", f"{held} status messages suppressed (rate limit)")
 
     def wall_tasks(self, wall: float) -> float:
         """Heartbeats, the statistics log line, the security report and the signing state on
@@ -290,6 +320,8 @@ class Service:
             self.next_heartbeat = max(self.next_heartbeat + HEARTBEAT_PERIOD, wall)
             for link in (self.gcs_link, self.plant_link):
                 link.tick_signing_clock()
+            self.core.retry_saving_armed()  # a disarm not saved yet (a read-only or full disk)
+            self.flush_events()
         if wall >= self.next_stats_log:
             self.log_stats()
             self.next_stats_log += STATS_LOG_PERIOD
@@ -346,9 +378,10 @@ class Service:
             timing = (f" ticks={self.stats.schedule.ticks} jitter_p99={self.stats.jitter_p99 * 1e3:.2f}ms"
                       f" jitter_max={self.stats.jitter_max * 1e3:.2f}ms overruns={self.stats.overruns}")
         sig = self._security_counts()
-        log.info("stats: mode=%s armed=%s %s sig_unsigned=%d sig_bad=%d sig_replayed=%d ignored=%d "
+        log.info("stats: mode=%s armed=%s %s sig_unsigned=%d sig_bad=%d sig_replayed=%d sig_future=%d ignored=%d "
                  "handler_errors=%d%s", core.modes.mode.name, core.modes.armed, drops, sig["unsigned"], sig["bad"],
-                 sig["replayed"], self.gcs_link.ignored + self.plant_link.ignored, self.handler_errors, timing)
+                 sig["replayed"], sig["future"], self.gcs_link.ignored + self.plant_link.ignored, self.handler_errors,
+                 timing)
 
     def _handler_failed(self, what: str) -> None:
         """A bug met by one input: counted, logged (the first few with a traceback), survived."""
@@ -414,10 +447,10 @@ class Service:
             self.on_plant_realtime(msg, addr, now)
 
     def tick(self, now: float) -> None:
-        """One real-time step: the latest input, the law, one command, telemetry."""
+        """One real-time step: the latest plant input, the law, one command, telemetry; then
+        ground-station input, for a slice (it is served between ticks too, as it comes)."""
         core = self.core
-        self.drain_plant(now)
-        self.drain_gcs(now)
+        self.drain_plant(now, self.wall() + INPUT_SLICE)
         try:
             out = core.step(now)
         except Exception:
@@ -428,7 +461,7 @@ class Service:
             self.gcs.telemetry(now)
         except Exception:
             self._handler_failed("telemetry")
-        self.flush_events()
+        self.drain_gcs(now, self.wall() + INPUT_SLICE)
 
     @staticmethod
     def _zero_output(now: float):
@@ -449,14 +482,15 @@ class Service:
         plant_sock, gcs_sock = self.plant_link.sock, self.gcs_link.sock
         receive, on_plant = self.plant_link.receive, self.on_plant_lockstep
         next_wall = 0.0
+        gcs_pending = self.gcs_link.pending
         while self.stop is None:
-            timeout = max(0.0, next_wall - self.wall())
+            timeout = 0.0 if gcs_pending else max(0.0, next_wall - self.wall())
             ready, _, _ = select.select(self.fds, [], [], timeout)
             if plant_sock in ready:
                 for msg, addr in receive():
                     on_plant(msg, addr)
-            if gcs_sock in ready:  # bounded: a flood on the GCS link must not hold up the plant's replies
-                self.drain_gcs(core.clock or 0.0, self.wall() + LOCKSTEP_GCS_BUDGET)
+            if gcs_sock in ready or gcs_pending:  # a flood on the GCS link must not hold up the plant's replies
+                self.drain_gcs(core.clock or 0.0, self.wall() + INPUT_SLICE)
             if self.wake_r in ready:
                 self.drain_wake()
             next_wall = self.wall_tasks(self.wall())
@@ -467,19 +501,22 @@ class Service:
         clock = self.wall
         schedule = FixedRate(1.0 / params["FTC_RATE_HZ"], clock())
         self.stats.schedule = schedule
+        plant_pending, gcs_pending = self.plant_link.pending, self.gcs_link.pending
         next_wall = 0.0
         while self.stop is None:
             now = clock()
             wait = schedule.wait_time(now)
             if wait > 0.0:
-                ready, _, _ = select.select(self.fds, [], [], min(wait, max(0.0, next_wall - now)))
+                timeout = 0.0 if plant_pending or gcs_pending else min(wait, max(0.0, next_wall - now))
+                ready, _, _ = select.select(self.fds, [], [], timeout)
                 now = clock()
-                # Input between ticks is handled as it comes, but never past the next tick's
-                # start: under a flood the loop keeps its rate (what is left waits for the tick).
-                if plant_sock in ready:
-                    self.drain_plant(now, schedule.next)
-                if gcs_sock in ready:
-                    self.drain_gcs(now, schedule.next)
+                # Input between ticks is handled as it comes, a slice of each link in turn and never
+                # past the next tick's start: under a flood of either, the loop keeps its rate and the
+                # other link its turn (what is left waits).
+                if plant_sock in ready or plant_pending:
+                    self.drain_plant(now, min(schedule.next, now + INPUT_SLICE))
+                if gcs_sock in ready or gcs_pending:
+                    self.drain_gcs(now, min(schedule.next, clock() + INPUT_SLICE))
                 if self.wake_r in ready:
                     self.drain_wake()
                 if now >= next_wall:
@@ -500,9 +537,9 @@ class Service:
             "GCS commands" + (" and plant input" if core.params["FTC_SIGN_PLANT"] == 1 else ""))
         log.info("homing-controller %s: sysid %d, plant %s, gcs %s, %s, params %s, signing %s", __version__,
                  config.sysid, config.plant, config.gcs, mode, config.param_file, signing)
-        core.emit("INFO", f"homing-controller {__version__} up ({mode})")
+        core.emit("INFO", f"homing-controller {__version__} up ({mode})", audit=True)
         if resume:
-            core.arm(0.0, resume=True)
+            core.resume(0.0)
         self.flush_events()
         # Everything loaded so far lives as long as the process: keep it out of the
         # cyclic GC, whose full passes over it (~5 ms) would show up as loop jitter.

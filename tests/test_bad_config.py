@@ -41,9 +41,10 @@ class Listener:
 
 
 def refuse(args: list[str], plant: str | None = None, gcs: str | None = None,
-           process: bool = False) -> tuple[int, str]:
-    """Run the service that must not start, in-process (service.main) or as its own process:
-    (exit code, its one stderr line). Asserts that nothing was sent on either link."""
+           process: bool = False, timeout: float = 30.0) -> tuple[int, str]:
+    """Run the service that must not start, in-process (service.main) or as its own process
+    (that must be done within ``timeout`` s): (exit code, its one stderr line). Asserts that
+    nothing was sent on either link."""
     import contextlib
     import io
 
@@ -55,7 +56,7 @@ def refuse(args: list[str], plant: str | None = None, gcs: str | None = None,
                 "--gcs", gcs or f"udpout:127.0.0.1:{gcs_ear.port}", *args]
         if process:
             proc = subprocess.run([sys.executable, "-m", "firmware_py", *argv], capture_output=True, text=True,
-                                  timeout=30, cwd=str(ROOT), env=dict(os.environ, PYTHONPATH=str(ROOT)))
+                                  timeout=timeout, cwd=str(ROOT), env=dict(os.environ, PYTHONPATH=str(ROOT)))
             code, err = proc.returncode, proc.stderr
         else:
             stderr = io.StringIO()
@@ -101,6 +102,7 @@ CONFIGS = [
     ("origin-nan", "origin: {lat_deg: .nan, lon_deg: -9.2}\n", "origin.lat_deg"),
     ("lambda-string", "default_lambda: half\n", "default_lambda"),
     ("lambda-not-a-row", "default_lambda: 0.42\n", "default_lambda"),
+    ("lambda-nearly-1", "default_lambda: 0.9999999\n", "default_lambda 0.9999999 is not a row"),  # was "1"
     ("param-defaults-list", "param_defaults: [FTC_RATE_HZ]\n", "param_defaults"),
     ("param-defaults-string", "param_defaults: {FTC_RATE_HZ: fast}\n", "FTC_RATE_HZ"),
     ("param-defaults-unknown", "param_defaults: {FTC_WARP: 9}\n", "FTC_WARP"),
@@ -226,3 +228,92 @@ def test_bad_url_on_the_command_line(tmp_path, params):
     assert code == 2 and "--gcs" in line, line
     code, line = refuse(params, gcs=f"udpout:no-such-host.invalid:{free_udp_port()}")
     assert code == 1 and "gcs link" in line, line
+
+
+# --- hostile files (issue #15, items 5, 6 and 12) ------------------------------------------
+
+#: A few hundred bytes of nested YAML aliases that expand to 9**9 integers (a "billion laughs")
+#: under a key the config knows, so that a validator that prints the value expands it.
+LAUGHS = ("gcs_sysids: [&a [1,1,1,1,1,1,1,1,1], &b [*a,*a,*a,*a,*a,*a,*a,*a,*a], "
+          "&c [*b,*b,*b,*b,*b,*b,*b,*b,*b], &d [*c,*c,*c,*c,*c,*c,*c,*c,*c], "
+          "&e [*d,*d,*d,*d,*d,*d,*d,*d,*d], &f [*e,*e,*e,*e,*e,*e,*e,*e,*e], "
+          "&g [*f,*f,*f,*f,*f,*f,*f,*f,*f], &h [*g,*g,*g,*g,*g,*g,*g,*g,*g], "
+          "&i [*h,*h,*h,*h,*h,*h,*h,*h,*h]]\n")
+
+
+@pytest.mark.parametrize("which", ["config", "param-file", "signing-key", "coefficients"])
+def test_a_fifo_is_refused_at_once_not_waited_on(tmp_path, which):
+    """open() of a FIFO blocks until a writer comes: the start must not hang on one."""
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    args = {"config": ["--config", str(fifo)], "param-file": ["--param-file", str(fifo)],
+            "signing-key": ["--signing-key", str(fifo)],
+            "coefficients": config(tmp_path, f"coefficients: {fifo}\n")}[which]
+    if which != "param-file":
+        args += ["--param-file", str(tmp_path / "params.yaml")]
+    code, line = refuse(args, process=True, timeout=10)
+    assert code == 2 and str(fifo) in line and "not a regular file (a FIFO)" in line, line
+
+
+def test_a_yaml_bomb_is_refused_fast_without_expanding_it(tmp_path, params):
+    assert len(LAUGHS) < 450
+    code, line = refuse([*config(tmp_path, LAUGHS), *params], process=True, timeout=10)
+    assert code == 2 and "config.yaml" in line and "aliases" in line, line
+    assert len(line) < 300, line[:300]  # the message names the problem; it does not print the document
+
+
+def test_a_yaml_bomb_in_the_parameter_file_is_refused_too(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("schema: homing-controller-params/1\nvalues: {FTC_HOME_X: &x 1.0, FTC_HOME_Y: *x}\n")
+    code, line = refuse(["--param-file", str(path)])
+    assert code == 2 and str(path) in line and "aliases" in line, line
+
+
+def test_a_config_that_is_not_utf8_names_the_file(tmp_path, params):
+    path = tmp_path / "config.yaml"
+    path.write_bytes(b"log_level: INFO\norigin: {lat_deg: 38.7, lon_deg: -9.2}  # Pedrou\xe7os\n")
+    code, line = refuse(["--config", str(path), *params])
+    assert code == 2 and str(path) in line and "UTF-8" in line, line
+
+
+def test_a_file_too_large_to_be_a_config_is_refused(tmp_path, params):
+    from firmware_py.yamlfile import MAX_FILE_BYTES
+
+    path = tmp_path / "config.yaml"
+    path.write_text("# padding\n" * (MAX_FILE_BYTES // 10 + 1))
+    code, line = refuse(["--config", str(path), *params])
+    assert code == 2 and str(path) in line and "larger than" in line, line
+
+
+# --- the plant link off loopback (issue #15, "known and documented") ---------------------------
+
+def test_an_unsigned_plant_link_off_loopback_is_refused(tmp_path, params):
+    """Without FTC_SIGN_PLANT whoever speaks as the vehicle's sysid owns the plant link (a second
+    process sending HEARTBEATs redirected every thruster command to itself): off loopback that is
+    anyone on the network, so it takes a signed link or an explicit allow_unsigned_plant."""
+    port = free_udp_port()
+    code, line = refuse(params, plant=f"udpin:0.0.0.0:{port}")
+    assert code == 2 and f"plant link udpin:0.0.0.0:{port}" in line and "allow_unsigned_plant" in line, line
+    key = tmp_path / "signing.key"
+    key.write_bytes(os.urandom(32))
+    key.chmod(0o600)
+    code, line = refuse([*params, "--signing-key", str(key)], plant=f"udpin:0.0.0.0:{port}")  # a key alone is not
+    assert code == 2 and "FTC_SIGN_PLANT" in line, line
+
+
+def test_a_plant_link_off_loopback_starts_signed_or_explicitly_allowed(tmp_path, params):
+    from firmware_py import service
+
+    plant = f"udpin:0.0.0.0:{free_udp_port()}"
+    key = tmp_path / "signing.key"
+    key.write_bytes(os.urandom(32))
+    key.chmod(0o600)
+    signed = config(tmp_path, "param_defaults: {FTC_SIGN_PLANT: 1}\n")
+    _, core, _, _ = service.prepare(service.parse_args(["--plant", plant, "--signing-key", str(key), *signed, *params]))
+    assert core.set_param("FTC_SIGN_PLANT", 0) is False  # nor can a PARAM_SET open it later
+    assert core.params["FTC_SIGN_PLANT"] == 1 and "allow_unsigned_plant" in core.take_events()[-1].text
+    allowed = config(tmp_path, "allow_unsigned_plant: true\n")
+    configuration, core, _, _ = service.prepare(service.parse_args(["--plant", plant, *allowed, *params]))
+    assert configuration.allow_unsigned_plant and core.params["FTC_SIGN_PLANT"] == 0
+    for url in ("udpin:127.0.0.1:4560", "udpin:127.8.9.1:4560", "udpout:localhost:4560"):
+        service.prepare(service.parse_args(["--plant", url, *params]))  # loopback: as before

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import random
+import re
 import signal
 import socket
 import subprocess
@@ -150,6 +151,85 @@ def test_parameter_list_set_reject_and_persistence_across_restart(start, tmp_pat
     assert s2.terminate() == 0
 
 
+def test_nothing_is_written_when_nothing_changes(start):
+    """Issue #15, item 10: every PARAM_SET rewrote and fsynced the parameter file, and every DISARM
+    the state file, even when nothing changed (5,000 no-op sets: 5,006 writes)."""
+    s = start()
+    s.connect_gcs()
+    state = s.param_file.with_name("params.state.yaml")
+
+    def stamp(path):
+        info = path.stat()
+        return info.st_ino, info.st_mtime_ns
+
+    assert s.set_param("FTC_HOME_X", 12.5, REAL32).param_value == 12.5  # a change: written
+    written = stamp(s.param_file)
+    for _ in range(20):
+        assert s.set_param("FTC_HOME_X", 12.5, REAL32).param_value == 12.5
+        assert s.set_param("FTC_RATE_HZ", 10, INT32).param_value == 10  # its default, never stored
+    s.gcs.mav.set_position_target_local_ned_send(0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0b110111111000,
+                                                  12.5, 0.0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    for _ in range(5):
+        assert s.command(ARM, 0).result == ACCEPTED  # a disarmed vehicle disarmed again
+    assert s.param("FTC_HOME_Y").param_value == 0.0
+    assert stamp(s.param_file) == written
+    assert not state.exists()  # no file says "disarmed" as well as a file that says so
+    assert s.set_param("FTC_HOME_X", 13.0, REAL32).param_value == 13.0
+    assert stamp(s.param_file) != written and "13.0" in s.param_file.read_text()
+    s.arm()
+    armed = stamp(state)
+    assert s.command(ARM, 1).result == ACCEPTED
+    assert stamp(state) == armed  # armed again: nothing new to say
+    assert s.command(ARM, 0).result == ACCEPTED
+    assert "armed: false" in state.read_text()
+    assert s.terminate() == 0
+
+
+# --- log and status text -------------------------------------------------------
+
+LOG_LINE = re.compile(r"^\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3} (DEBUG|INFO|WARNING|ERROR|CRITICAL) ")
+
+
+def test_what_took_effect_is_logged_and_said_even_after_a_flood_of_rejected_requests(start):
+    """Issue #15, item 8: after a flood of unknown-name PARAM_SETs the STATUSTEXT rate limit also
+    dropped the log lines: a real FTC_HOME_X change, ARM and DISARM took effect with no log line,
+    no STATUSTEXT, and no "suppressed" count either."""
+    s = start()
+    s.connect_gcs()
+    for i in range(300):
+        s.gcs.mav.param_set_send(1, 1, f"FTC_NOPE{i}".encode(), 1.0, REAL32)
+    time.sleep(0.3)
+    assert s.set_param("FTC_HOME_X", 5.0, REAL32).param_value == 5.0
+    s.arm()
+    assert s.command(ARM, 0).result == ACCEPTED
+    said = [m for m in s.gcs.drain(2.5) + s.gcs.seen if m.get_type() == "STATUSTEXT"]
+    texts = [m.text for m in said]
+    assert {"Parameter FTC_HOME_X = 5", "Armed", "Disarmed"} <= set(texts), texts
+    assert any(t.endswith("status messages suppressed (rate limit)") for t in texts), texts
+    assert s.terminate() == 0
+    log = s.stdout
+    for line in ("INFO Parameter FTC_HOME_X = 5", "INFO Armed", "INFO Disarmed", "unknown parameter FTC_NOPE0",
+                 "log lines about rejected input suppressed (rate limit)"):
+        assert line in log, line
+    assert log.count("unknown parameter FTC_NOPE") >= 100  # the log's own budget, larger than the radio's
+
+
+def test_text_from_the_wire_cannot_forge_a_log_line(start):
+    """Issue #15, item 9: PARAM_SET names with a newline printed stand-alone "INFO Armed" and
+    "CRITICAL pwn" lines into the log."""
+    s = start()
+    s.connect_gcs()
+    for name in (b"A\nINFO Armed", b"B\r\nCRITICAL pwn", b"C\x1b[2J\x07"):
+        s.gcs.mav.param_set_send(1, 1, name, 1.0, REAL32)
+    said = s.gcs.wait("STATUSTEXT", lambda m: "pwn" in m.text)
+    assert said.text == "PARAM_SET: unknown parameter B\\r\\nCRITICAL pwn"
+    s.gcs.wait("STATUSTEXT", lambda m: "x1b" in m.text)
+    assert s.terminate() == 0
+    lines = s.stdout.splitlines()
+    assert lines and all(LOG_LINE.match(line) for line in lines), [x for x in lines if not LOG_LINE.match(x)]
+    assert "unknown parameter A\\nINFO Armed" in s.stdout and "\x1b" not in s.stdout
+
+
 # --- commands -----------------------------------------------------------------
 
 def test_every_listed_command_is_acknowledged_with_the_right_result(start):
@@ -221,6 +301,27 @@ def test_every_listed_command_is_acknowledged_with_the_right_result(start):
     # Only the allowed ground station and our own address got answers.
     acks = [m for m in s.gcs.seen if m.get_type() == "COMMAND_ACK"]
     assert acks[0].command == mavlink.MAV_CMD_DO_SET_MODE
+    assert s.terminate() == 0
+
+
+def test_message_interval_and_request_take_only_what_they_mean(start):
+    """Issue #15, item 13: SET_MESSAGE_INTERVAL -0.5 us was taken as "off" (only -1 is), and a message
+    id of 33.5 was truncated to 33 on set but rounded to 34 on get."""
+    s = start("--lockstep")
+    s.connect_gcs()
+    gpi = mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT  # 33
+    for p1, p2 in ((gpi, -0.5), (gpi, 2.5), (gpi, -2), (gpi + 0.5, 100000), (-1, 100000)):
+        assert s.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, p1, p2).result == DENIED, (p1, p2)
+    assert s.command(mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, gpi + 0.5).result == DENIED
+    assert s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION + 0.5).result == DENIED
+    assert s.command(mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, gpi).result == ACCEPTED
+    assert s.gcs.wait("MESSAGE_INTERVAL").interval_us == 200000  # untouched by what was DENIED
+    assert s.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, gpi, 250000).result == ACCEPTED
+    assert s.command(mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, gpi).result == ACCEPTED
+    assert s.gcs.wait("MESSAGE_INTERVAL", lambda m: m.message_id == gpi).interval_us == 250000
+    assert s.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, gpi, -1).result == ACCEPTED
+    assert s.command(mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, gpi).result == ACCEPTED
+    assert s.gcs.wait("MESSAGE_INTERVAL", lambda m: m.message_id == gpi).interval_us == -1
     assert s.terminate() == 0
 
 
@@ -363,6 +464,42 @@ def test_local_position_and_attitude_battery_and_ground_station_telemetry(start)
     assert floats["FTC_ALPHA"] == pytest.approx(alpha, abs=1e-6)
     outputs = last("ACTUATOR_OUTPUT_STATUS")
     assert outputs.active == 0b01 and same_f32(outputs.actuator[0], expected) and outputs.actuator[1] == 0.0
+    assert s.terminate() == 0
+
+
+def test_a_frozen_local_position_source_goes_to_nav_failsafe(start):
+    """Issue #15, item 3, the real process in real time: a LOCAL_POSITION_NED + ATTITUDE source that
+    keeps re-sending one time_boot_ms (a frozen navigation filter) or goes back in time."""
+    s = start(config="param_defaults: {FTC_NAV_TOUT: 0.3, FTC_RATE_HZ: 20}\n")
+    s.connect_gcs()
+    s.arm()
+
+    def feed(duration: float, boot_ms) -> list:
+        controls, gcs = [], []
+        end = time.monotonic() + duration
+        while time.monotonic() < end:
+            t = boot_ms()
+            s.plant.mav.local_position_ned_send(t, 40.0, 25.0, 0.0, 0.5, 0.0, 0.0)
+            s.plant.mav.attitude_send(t, 0.0, 0.0, -2.0, 0.0, 0.0, 0.02)
+            controls += [m for m in s.plant.drain(0.05) if m.get_type() == "HIL_ACTUATOR_CONTROLS"]
+            gcs += s.gcs.drain()
+        return controls, gcs
+
+    clock = iter(range(50, 10**6, 50))
+    controls, _ = feed(0.8, lambda: next(clock))
+    assert controls[-1].controls[0] != 0.0  # homing
+    frozen = next(clock)
+    controls, gcs = feed(1.2, lambda: frozen)
+    assert controls[-1].controls[0] == 0.0 and controls[-1].mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert sum(1 for m in controls if m.controls[0] != 0.0) <= 8  # 0.3 s at 20 Hz, plus scheduling slack
+    assert [m.custom_mode for m in gcs if m.get_type() == "HEARTBEAT"][-1] == 3  # NAV_FAILSAFE
+    back = iter(range(frozen - 10, 0, -10))  # going back, by less than the timeout each time
+    controls, _ = feed(0.6, lambda: next(back))
+    assert all(m.controls[0] == 0.0 for m in controls)
+    controls, _ = feed(0.8, lambda: next(clock))  # a live source again: homing resumes
+    assert controls[-1].controls[0] != 0.0
+    assert s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT).result == ACCEPTED
+    assert s.gcs.wait("NAMED_VALUE_INT", lambda m: m.name == "DROP_STL").value >= 30
     assert s.terminate() == 0
 
 
