@@ -209,18 +209,25 @@ def write_atomic_bytes(path: str | Path, data: bytes, private: bool = False) -> 
         pass
 
 
-def check_writable(path: str | Path) -> None:
-    """ParamError (one line) unless write_atomic can write ``path``: its folder exists or can be
-    made, and a file can be created in it. Run at start, so a bad place refuses to start
-    instead of failing every later save."""
+def check_writable(path: str | Path) -> str | None:
+    """Whether write_atomic can write ``path``. A place that cannot hold the file at all (its
+    folder neither exists nor can be made: a configuration error) raises ParamError (one
+    line), so the start is refused instead of failing every later save. A folder that exists
+    but cannot be written now (a read-only or full file system) returns why: the service then
+    starts, says so, and does not resume homing (it could not remember a disarm)."""
     path = Path(path)
     try:
+        path = _written_file(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{path.name}.", dir=path.parent)
+    except OSError as error:
+        raise ParamError(f"{path}: the parameter file cannot be written there: {error.strerror or error}") from None
+    try:
+        fd, tmp = _create_temporary(path, 0o600)  # what write_atomic would do
         os.close(fd)
         os.unlink(tmp)
     except OSError as error:
-        raise ParamError(f"{path}: the parameter file cannot be written there: {error.strerror or error}") from None
+        return f"{path.parent}: cannot be written now: {error.strerror or error}"
+    return None
 
 
 def save(store: ParamStore, path: str | Path) -> None:

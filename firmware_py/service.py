@@ -186,9 +186,11 @@ def prepare(args: argparse.Namespace):
         raise StartupError(f"{args.config or 'config'}: param_defaults: {error}", 2) from None
     try:
         params_mod.load_into(store, config.param_file)
-        params_mod.check_writable(config.param_file)
+        unwritable = params_mod.check_writable(config.param_file)
     except ParamError as error:
         raise StartupError(str(error), 2) from None
+    if unwritable is not None:  # starts, says so; resuming needs the armed state to be saved first
+        log.critical("parameters and armed state cannot be saved: %s", unwritable)
     try:
         plant_fixup(dict(store.values))
     except ParamError as error:
