@@ -196,16 +196,19 @@ def test_what_took_effect_is_logged_and_said_even_after_a_flood_of_rejected_requ
     no STATUSTEXT, and no "suppressed" count either."""
     s = start()
     s.connect_gcs()
-    for i in range(300):
-        s.gcs.mav.param_set_send(1, 1, f"FTC_NOPE{i}".encode(), 1.0, REAL32)
-    time.sleep(0.3)
+    heard = []
+    for batch in range(10):  # read the replies (a PARAM_ERROR each) as they come: 300 unread
+        for i in range(30):  # datagrams overflow the test client's own socket buffer
+            s.gcs.mav.param_set_send(1, 1, f"FTC_NOPE{30 * batch + i}".encode(), 1.0, REAL32)
+        heard += s.gcs.drain(0.03)
+    heard += s.gcs.drain(0.3)
     assert s.set_param("FTC_HOME_X", 5.0, REAL32).param_value == 5.0
     s.arm()
     assert s.command(ARM, 0).result == ACCEPTED
-    said = [m for m in s.gcs.drain(2.5) + s.gcs.seen if m.get_type() == "STATUSTEXT"]
+    said = [m for m in heard + s.gcs.drain(2.5) + s.gcs.seen if m.get_type() == "STATUSTEXT"]
     texts = [m.text for m in said]
     assert {"Parameter FTC_HOME_X = 5", "Armed", "Disarmed"} <= set(texts), texts
-    assert any(t.endswith("status messages suppressed (rate limit)") for t in texts), texts
+    assert any(t.endswith("status messages suppressed (rate limit)") for t in texts), "\n".join(texts)
     assert s.terminate() == 0
     log = s.stdout
     for line in ("INFO Parameter FTC_HOME_X = 5", "INFO Armed", "INFO Disarmed", "unknown parameter FTC_NOPE0",
@@ -492,7 +495,7 @@ def test_a_frozen_local_position_source_goes_to_nav_failsafe(start):
     controls, gcs = feed(1.2, lambda: frozen)
     assert controls[-1].controls[0] == 0.0 and controls[-1].mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
     assert sum(1 for m in controls if m.controls[0] != 0.0) <= 8  # 0.3 s at 20 Hz, plus scheduling slack
-    assert [m.custom_mode for m in gcs if m.get_type() == "HEARTBEAT"][-1] == 3  # NAV_FAILSAFE
+    assert [m.custom_mode for m in gcs if m.get_type() == "HEARTBEAT"][-1] == NAV_FAILSAFE
     back = iter(range(frozen - 10, 0, -10))  # going back, by less than the timeout each time
     controls, _ = feed(0.6, lambda: next(back))
     assert all(m.controls[0] == 0.0 for m in controls)
