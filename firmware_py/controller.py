@@ -11,6 +11,7 @@ queued as :class:`~firmware_py.modes.Event` in ``events``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Callable, Iterator
 
@@ -23,7 +24,8 @@ from firmware_py.inputs import (
 )
 from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.params import ParamError, ParamStore
-from firmware_py.current_estimate import in_line_of_sight
+from firmware_py.current_estimate import CurrentEstimate, CurrentEstimator, in_line_of_sight
+from firmware_py.navigation import NavigationSettings, PositionEstimator
 from firmware_py.policy import usable_energy
 
 #: NAMED_VALUE_INT names of the drop counters (at most 10 characters).
@@ -70,7 +72,12 @@ class Controller:
         self.fuser = NavFuser()
         self.clock: float | None = None
         self.energy_critical = False  # the battery policy found no set that fits
-        self.current_estimate = None  # firmware_py.current_estimate.CurrentEstimate, once there is one
+        #: Where the vehicle is between position fixes (FTC_NAV_PROP, FTC_FIX_*), and the sea's
+        #: current from the same stream (FTC_CUR_TAU); their settings follow the parameters.
+        self.position_estimator = PositionEstimator(NavigationSettings.from_params(params))
+        self.current_estimator = CurrentEstimator(params["FTC_CUR_TAU"])
+        self._estimators_follow = params.values  # the parameter values their settings came from
+        self.current_estimate: CurrentEstimate | None = None  # the latest, once a sample came
         self.outlook = None  # the battery policy's last decision (what it expects), for telemetry
         self.output = ControlOutput(0.0, Mode.STANDBY, 0.0, 0.0, self.laws.effective_lambda(params), None, None)
 
@@ -99,10 +106,34 @@ class Controller:
         LOCAL_POSITION_NED + ATTITUDE pair)."""
         return self._INPUTS[type(item)](self, item, now)
 
-    def _accept(self, sample: NavSample, now: float) -> bool:
-        self.nav = sample
+    def _accept(self, measured: NavSample, now: float) -> bool:
+        """A valid sample (with or without a position fix) through the position and current
+        estimators; it becomes the navigation sample if there is a valid position."""
+        params = self.params
+        if params.values is not self._estimators_follow:  # a parameter changed (ParamStore replaces values)
+            self._estimators_follow = params.values
+            self.position_estimator.settings = NavigationSettings.from_params(params)
+            self.current_estimator.tau = params["FTC_CUR_TAU"]
+        fix = (measured.x, measured.y) if measured.has_fix else None
+        known = measured.velocities_known
+        self.current_estimate = self.current_estimator.update(measured.t, fix, measured.psi,
+                                                              measured.u if known else None,
+                                                              measured.v if known else None)
+        position = self.position_estimator.update(measured.t, fix, measured.psi, measured.u, measured.v)
+        if position is None:  # no fix for FTC_FIX_TOUT (or none yet): thruster off now, NAV_FAILSAFE
+            self.nav = None  # after FTC_NAV_TOUT (the heading stream is fine; where we are is not known)
+            return False
+        if fix != position:
+            measured = dataclasses.replace(measured, x=position[0], y=position[1])
+        self.nav = measured
         self.modes.on_nav(now)
         return True
+
+    def _source_restarted(self) -> None:
+        """The navigation source's time went back: what the estimators learnt is of another clock."""
+        self.emit("NOTICE", SOURCE_RESTARTED, audit=True)
+        self.position_estimator = PositionEstimator(self.position_estimator.settings)
+        self.current_estimator = CurrentEstimator(self.current_estimator.tau)
 
     def _on_odometry(self, odo: Odometry, now: float) -> bool:
         sample = check_odometry(odo)
@@ -114,12 +145,12 @@ class Controller:
             self.drops[STALE] += 1
             return False
         if order == "reset":
-            self.emit("NOTICE", SOURCE_RESTARTED, audit=True)
+            self._source_restarted()
         return self._accept(sample, now)
 
     def _fused(self, result: NavSample | str | None, now: float) -> bool:
         if self.fuser.restarted:
-            self.emit("NOTICE", SOURCE_RESTARTED, audit=True)
+            self._source_restarted()
         if isinstance(result, str):
             self.drops[result] += 1
             return False

@@ -52,7 +52,11 @@ class Odometry:
 
 @dataclass(frozen=True, slots=True)
 class NavSample:
-    """A validated navigation sample: the paper's x, y, psi (+ extras for telemetry)."""
+    """A validated navigation sample: the paper's x, y, psi (+ extras for telemetry).
+
+    As check_odometry returns it, x and y are both NaN when the sample carries no position
+    fix (heading and velocities only, between acoustic fixes); the controller's position
+    estimator fills them in, and only a sample with a position becomes ``Controller.nav``."""
 
     t: float  # s, source clock
     x: float
@@ -62,6 +66,11 @@ class NavSample:
     u: float = 0.0  # m/s; 0 if unknown
     v: float = 0.0
     r: float = 0.0
+    velocities_known: bool = True  # u and v were measured (False: they are the 0 of unknown)
+
+    @property
+    def has_fix(self) -> bool:
+        return self.x == self.x
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,9 +102,13 @@ MAX_PLAUSIBLE_YAW_RATE = 10.0  # rad/s
 MAX_PLAUSIBLE_DEPTH = 11_000.0  # m
 
 
+def _plausible(value: float, limit: float) -> bool:
+    return math.isfinite(value) and abs(value) <= limit
+
+
 def _finite_or_zero(value: float, limit: float = math.inf) -> float:
     """Unknown (non-finite, or beyond a plausible ``limit``) -> 0."""
-    return value if math.isfinite(value) and abs(value) <= limit else 0.0
+    return value if _plausible(value, limit) else 0.0
 
 
 def check_position(x: float, y: float) -> str | None:
@@ -118,7 +131,8 @@ def check_odometry(odo: Odometry) -> NavSample | str:
     """A NavSample, or the reason (a DROP_REASONS string) to drop the message."""
     if odo.frame != ODOMETRY_FRAME or odo.child_frame != ODOMETRY_CHILD_FRAME:
         return BAD_FRAME
-    problem = check_position(odo.x, odo.y)
+    no_fix = math.isnan(odo.x) and math.isnan(odo.y)  # a sample between position fixes
+    problem = None if no_fix else check_position(odo.x, odo.y)
     if problem:
         return problem
     w, qx, qy, qz = odo.q
@@ -128,9 +142,10 @@ def check_odometry(odo: Odometry) -> NavSample | str:
     if not 0.81 <= norm2 <= 1.21:  # |q| in [0.9, 1.1]
         return OUT_OF_RANGE
     # z and the velocities are not used by the law: unknown (NaN) is allowed.
-    return NavSample(odo.t, odo.x, odo.y, odo.psi, _finite_or_zero(odo.z, MAX_PLAUSIBLE_DEPTH),
-                     _finite_or_zero(odo.u, MAX_PLAUSIBLE_SPEED), _finite_or_zero(odo.v, MAX_PLAUSIBLE_SPEED),
-                     _finite_or_zero(odo.r, MAX_PLAUSIBLE_YAW_RATE))
+    u, v = _finite_or_zero(odo.u, MAX_PLAUSIBLE_SPEED), _finite_or_zero(odo.v, MAX_PLAUSIBLE_SPEED)
+    return NavSample(odo.t, odo.x, odo.y, odo.psi, _finite_or_zero(odo.z, MAX_PLAUSIBLE_DEPTH), u, v,
+                     _finite_or_zero(odo.r, MAX_PLAUSIBLE_YAW_RATE),
+                     _plausible(odo.u, MAX_PLAUSIBLE_SPEED) and _plausible(odo.v, MAX_PLAUSIBLE_SPEED))
 
 
 class SampleOrder:
@@ -164,7 +179,7 @@ class NavFuser:
     """
 
     def __init__(self) -> None:
-        self.position: tuple[float, float, float, float, float, float] | None = None  # t, x, y, z, vx, vy
+        self.position: tuple | None = None  # t, x, y, z, vx, vy, velocities known
         self.attitude: tuple[float, float, float] | None = None  # t, yaw, yawspeed
         self.position_order, self.attitude_order = SampleOrder(), SampleOrder()
         #: The last half came from a restarted source (its time went back by more than the timeout).
@@ -181,8 +196,9 @@ class NavFuser:
         problem = check_position(x, y) or self._stale(self.position_order, t, self.attitude, timeout)
         if problem:
             return problem
+        known = _plausible(vx, MAX_PLAUSIBLE_SPEED) and _plausible(vy, MAX_PLAUSIBLE_SPEED)
         self.position = (t, x, y, _finite_or_zero(z, MAX_PLAUSIBLE_DEPTH), _finite_or_zero(vx, MAX_PLAUSIBLE_SPEED),
-                         _finite_or_zero(vy, MAX_PLAUSIBLE_SPEED))
+                         _finite_or_zero(vy, MAX_PLAUSIBLE_SPEED), known)
         return self._fuse(timeout)
 
     def on_attitude(self, t: float, yaw: float, yawspeed: float, timeout: float) -> NavSample | str | None:
@@ -195,12 +211,12 @@ class NavFuser:
     def _fuse(self, timeout: float) -> NavSample | str | None:
         if self.position is None or self.attitude is None:
             return None
-        tp, x, y, z, vx, vy = self.position
+        tp, x, y, z, vx, vy, known = self.position
         ta, psi, r = self.attitude
         if abs(tp - ta) > timeout:
             return STALE
         c, s = math.cos(psi), math.sin(psi)
-        return NavSample(max(tp, ta), x, y, psi, z, c * vx + s * vy, -s * vx + c * vy, r)
+        return NavSample(max(tp, ta), x, y, psi, z, c * vx + s * vy, -s * vx + c * vy, r, known)
 
 
 @dataclass(frozen=True, slots=True)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import gc
 import logging
+import math
 import os
 import select
 import signal
@@ -379,11 +380,17 @@ class Service:
         if self.stats.schedule is not None:
             timing = (f" ticks={self.stats.schedule.ticks} jitter_p99={self.stats.jitter_p99 * 1e3:.2f}ms"
                       f" jitter_max={self.stats.jitter_max * 1e3:.2f}ms overruns={self.stats.overruns}")
+        nav = core.position_estimator
+        extra = timing + f" fixes={nav.fixes} fixes_rejected={nav.rejected}"
+        estimate = core.current_estimate
+        if estimate is not None and math.isfinite(estimate.sigma_mps):
+            extra += (f" current_n={estimate.north_mps:.3f} current_e={estimate.east_mps:.3f}"
+                      f" current_sd={estimate.sigma_mps:.3f}")
         sig = self._security_counts()
         log.info("stats: mode=%s armed=%s %s sig_unsigned=%d sig_bad=%d sig_replayed=%d sig_future=%d ignored=%d "
                  "handler_errors=%d%s", core.modes.mode.name, core.modes.armed, drops, sig["unsigned"], sig["bad"],
                  sig["replayed"], sig["future"], self.gcs_link.ignored + self.plant_link.ignored, self.handler_errors,
-                 timing)
+                 extra)
 
     def _handler_failed(self, what: str) -> None:
         """A bug met by one input: counted, logged (the first few with a traceback), survived."""

@@ -26,6 +26,7 @@ SMOKE = {
     "bench_design.py": ["throughput", "--quick"],
     "design_runs.py": ["grid", "--radii", "2", "--headings", "4", "--lambdas", "0.5"],
     "sea_world.py": ["--smoke"],
+    "pickup_grid.py": ["--quick", "--workers", "2"],
 }
 HELPERS = {"machine.py"}  # imported by the scripts, not run
 

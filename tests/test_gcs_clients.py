@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+from firmware_py.param_registry import registry
+
 pytestmark = pytest.mark.sitl
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -156,7 +158,7 @@ def test_mavproxy_watches_and_commands_a_realtime_run(tmp_path):
     try:
         console.expect(r"Detected vehicle 1:1", timeout=40)
         console.expect(r"modes of system 1: STANDBY, HOMING, NAV_FAILSAFE, HOLD, FAULT")
-        console.expect(r"Received 19 parameters", timeout=30)
+        console.expect(rf"Received {len(registry())} parameters", timeout=30)
         for _ in range(30):  # armed by the bridge: the mode by name, in the prompt
             if console.expect([r"HOMING> ", pexpect.TIMEOUT], timeout=1.0) == 0:
                 break

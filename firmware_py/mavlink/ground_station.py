@@ -210,6 +210,17 @@ class GroundStation:
             send(t, b"FTC_ALPHA", out.alpha)
             send(t, b"FTC_DIST", out.distance)
         send(t, b"FTC_LAMBDA", out.lam)
+        estimate = self.core.current_estimate
+        if estimate is not None and math.isfinite(estimate.sigma_mps):  # the sea's current, once it is known
+            send(t, b"FTC_CUR_N", estimate.north_mps)
+            send(t, b"FTC_CUR_E", estimate.east_mps)
+            send(t, b"FTC_CUR_SD", estimate.sigma_mps)
+        outlook = self.core.outlook  # what the battery policy expects (FTC_LAMBDA = -1, armed)
+        if outlook is not None:
+            for name, value in ((b"FTC_ETA", outlook.predicted_reach_s), (b"FTC_E_ARR", outlook.arrival_energy_j),
+                                (b"FTC_D_TF", outlook.predicted_final_m)):
+                if value is not None and math.isfinite(value):
+                    send(t, name, value)
 
     def send_counters(self) -> None:
         t = self.boot_ms()

@@ -13,6 +13,10 @@ from pymavlink.dialects.v20 import common as mavlink
 from sim_bridge.sitl.mavlink_io import ARMED_FLAG, UdpLink, heartbeat, message_id, split_frames
 
 
+#: How often (simulated s) the run record keeps the controller's current estimate.
+CURRENT_RECORD_PERIOD_S = 10.0
+
+
 class SetupError(RuntimeError):
     """The controller could not be started, configured or armed; one line."""
 
@@ -43,6 +47,9 @@ class GcsClient:
         self.named: dict[str, float] = {}
         self.lambda_changes: list[tuple[float, float]] = []  # (simulated s, FTC_LAMBDA) as reported
         self.clock = lambda: 0.0  # the bridge's simulated time, for lambda_changes
+        #: The controller's current estimate as it reports it: (simulated s, north, east, sigma m/s),
+        #: one every CURRENT_RECORD_PERIOD_S.
+        self.current_estimates: list[tuple[float, float, float, float]] = []
         self.texts: list[str] = []
         self._chunks: dict[int, list[str]] = {}
         self.positions = 0
@@ -76,8 +83,8 @@ class GcsClient:
             kind = message_id(frame)
             if kind == self.GLOBAL_POSITION_INT:
                 self.positions += 1
-            elif kind == self.NAMED_VALUE_FLOAT and frame[18:28] != b"FTC_LAMBDA":
-                continue  # only the lambda in use is shown (name at payload offset 8, MAVLink 2)
+            elif kind == self.NAMED_VALUE_FLOAT and frame[18:28] != b"FTC_LAMBDA" and frame[18:25] != b"FTC_CUR":
+                continue  # only the lambda in use and the current estimate (name at payload offset 8, MAVLink 2)
             elif kind in interest:
                 try:
                     messages = self.mav.parse_buffer(frame) or []
@@ -105,6 +112,10 @@ class GcsClient:
             if msg.name == "FTC_LAMBDA" and self.named.get("FTC_LAMBDA") != msg.value:
                 self.lambda_changes.append((self.clock(), msg.value))
             self.named[msg.name] = msg.value
+            if msg.name == "FTC_CUR_SD" and "FTC_CUR_N" in self.named and "FTC_CUR_E" in self.named:
+                now = self.clock()  # the three go out together, the sigma last
+                if not self.current_estimates or now >= self.current_estimates[-1][0] + CURRENT_RECORD_PERIOD_S:
+                    self.current_estimates.append((now, self.named["FTC_CUR_N"], self.named["FTC_CUR_E"], msg.value))
         elif kind == mavlink.MAVLINK_MSG_ID_STATUSTEXT:
             text = self._statustext(msg)
             if text is not None:

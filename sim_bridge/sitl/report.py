@@ -59,6 +59,12 @@ def format_summary(record: dict, scenario: Scenario, evaluated=None) -> str:
         lines.append(f"{key:<{width}}  " + "  ".join(f"{v:<{col[k]}}" for k, v in enumerate(values)))
     if record["lambda_changes"] and not isinstance(lam, float):
         lines.append("lambda changes: " + ", ".join(f"{v:g} at {t:.0f} s" for t, v in record["lambda_changes"]))
+    if record.get("current_estimates"):
+        t, north, east, sigma = record["current_estimates"][-1]
+        sea_n, sea_e = scenario.current
+        lines.append(f"the controller's current estimate at {t:.0f} s: north {north * 100:+.1f}, east {east * 100:+.1f} "
+                     f"cm/s (1-sigma {sigma * 100:.1f}); the sea's mean: north {sea_n * 100:+.1f}, east "
+                     f"{sea_e * 100:+.1f} cm/s")
     if paper is None and tuple(scenario.x0) == CHI_0W:
         lines.append("(Table 4 has rows for lambda = 0.05, 0.50 and 0.95 of the paper's set-up only)")
     factor = record["real_time_factor"]

@@ -467,6 +467,7 @@ class SitlRun:
             "controller": "spawned" if self.opt.spawn else "external",
             "lambda_final": None if self.gcs is None else self.gcs.named.get("FTC_LAMBDA"),
             "lambda_changes": [] if self.gcs is None else [list(c) for c in self.gcs.lambda_changes],
+            "current_estimates": [] if self.gcs is None else [list(c) for c in self.gcs.current_estimates],
             "scenario_name": self.name,
             "run_dir": str(self.run_dir),
             "tlog": None if self.tlog_path is None else str(self.tlog_path),

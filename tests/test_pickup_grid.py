@@ -1,0 +1,59 @@
+"""Issue #12's acceptance: the automatic choice never ends farther from the point at T_f than
+the best fixed set plus the hold release slack. The full grid (918 cases) is
+benchmarks/pickup_grid.py; here the cases the issue measured, and the grid's arithmetic."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from firmware_py.coefficients import default_table_path, load_table
+from sim_bridge import pickup_grid as G
+
+TABLE = load_table(default_table_path())
+HEAD = 0.9 * G.V_F
+
+
+@pytest.mark.parametrize("case", [
+    # The issue's table: auto had ended 32.4, 28.3, 12.6 and 7.3 m out.
+    G.Case("chi0w", 0.9, 45.0, G.current_vector(0.9, 45.0), 3621.0, 100.9e3),  # against the way home
+    G.Case("A", 0.9, 180.0, (-HEAD, 0.0), 3180.0, 88.5e3),
+    G.Case("chi0w", 0.0, 0.0, (0.0, 0.0), 1234.0, 30.7e3),
+    G.Case("B", 0.9, 0.0, (HEAD, 0.0), 782.0, 24.5e3),
+], ids=["chi0w-head", "A-minus-x", "chi0w-still", "B-plus-x"])
+def test_the_issues_cases_end_no_farther_than_the_best_fixed_set(case):
+    outcome = G.fly(case, TABLE)
+    assert outcome.passed, (outcome.auto_m, outcome.best_fixed_m, outcome.auto_lambdas)
+    assert len(outcome.fixed_m) == len(TABLE.rows)
+
+
+def test_a_head_current_with_a_short_battery_is_not_flown_on_the_most_economical_set():
+    """The second cause in the issue: against 0.9 v_f the 'economical' set is the slow one, and
+    the hotel load makes it the dearest; nothing fits, and the choice is not lambda 0.95."""
+    case = G.Case("chi0w", 0.9, 45.0, G.current_vector(0.9, 45.0), 3621.0, 100.9e3)
+    outcome = G.fly(case, TABLE)
+    assert 0.95 not in outcome.auto_lambdas[:1]
+    assert outcome.auto_m < outcome.fixed_m[0.95] - 10.0
+
+
+def test_the_cases_are_made_from_the_fixed_sets_arrivals():
+    arrivals = {0.05: (1000.0, 40_000.0), 0.5: (1200.0, 36_000.0), 0.95: (math.nan, math.nan)}
+    cases = G.cases_for("A", 0.5, 90.0, arrivals, hotel_w=26.0, horizon_factors=(1.1, 2.0), battery_factors=(0.8,))
+    assert [c.horizon_s for c in cases] == [1100.0, 2000.0]
+    # T_f 1100 s: only lambda 0.05 is there by then: 40 kJ + 26 W x 100 s; at 2000 s the cheaper of both.
+    assert cases[0].battery_j == pytest.approx(0.8 * (40_000.0 + 2_600.0), abs=0.1)
+    assert cases[1].battery_j == pytest.approx(0.8 * min(40_000.0 + 26_000.0, 36_000.0 + 20_800.0), abs=0.1)
+    assert cases[0].current == pytest.approx((0.0, 0.5 * G.V_F)) and cases[0].current[0] == pytest.approx(0.0)
+    assert G.cases_for("A", 0.5, 90.0, {0.5: (math.nan, math.nan)}, 26.0) == []
+
+
+def test_the_verdict_is_the_distance_beyond_the_best_fixed_set():
+    case = G.Case("A", 0.0, 0.0, (0.0, 0.0), 1000.0, 1.0)
+    near = G.Outcome(case, 9.0, {0.05: 3.5, 0.5: 20.0}, (0.5,))
+    far = G.Outcome(case, 9.6, {0.05: 3.5, 0.5: 20.0}, (0.5,))
+    assert near.passed and near.excess_m == pytest.approx(5.5)
+    assert not far.passed
+    summary = G.summary([near, far])
+    assert summary["failed"] == 1 and summary["auto_minus_best_fixed_m"]["max"] == pytest.approx(6.1)
+    assert summary["auto_closer_than_fixed"]["0.5"] == 2 and summary["auto_farther_than_fixed"]["0.05"] == 2
