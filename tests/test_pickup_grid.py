@@ -4,6 +4,7 @@ benchmarks/pickup_grid.py; here the cases the issue measured, and the grid's ari
 
 from __future__ import annotations
 
+import functools
 import math
 
 import pytest
@@ -13,17 +14,23 @@ from sim_bridge import pickup_grid as G
 
 TABLE = load_table(default_table_path())
 HEAD = 0.9 * G.V_F
+CHI0W_HEAD = G.Case("chi0w", 0.9, 45.0, G.current_vector(0.9, 45.0), 3621.0, 100.9e3)  # against the way home
+
+
+@functools.lru_cache(maxsize=None)
+def fly(case: G.Case) -> G.Outcome:
+    return G.fly(case, TABLE)
 
 
 @pytest.mark.parametrize("case", [
     # The issue's table: auto had ended 32.4, 28.3, 12.6 and 7.3 m out.
-    G.Case("chi0w", 0.9, 45.0, G.current_vector(0.9, 45.0), 3621.0, 100.9e3),  # against the way home
+    CHI0W_HEAD,
     G.Case("A", 0.9, 180.0, (-HEAD, 0.0), 3180.0, 88.5e3),
     G.Case("chi0w", 0.0, 0.0, (0.0, 0.0), 1234.0, 30.7e3),
     G.Case("B", 0.9, 0.0, (HEAD, 0.0), 782.0, 24.5e3),
 ], ids=["chi0w-head", "A-minus-x", "chi0w-still", "B-plus-x"])
 def test_the_issues_cases_end_no_farther_than_the_best_fixed_set(case):
-    outcome = G.fly(case, TABLE)
+    outcome = fly(case)
     assert outcome.passed, (outcome.auto_m, outcome.best_fixed_m, outcome.auto_lambdas)
     assert len(outcome.fixed_m) == len(TABLE.rows)
 
@@ -31,8 +38,7 @@ def test_the_issues_cases_end_no_farther_than_the_best_fixed_set(case):
 def test_a_head_current_with_a_short_battery_is_not_flown_on_the_most_economical_set():
     """The second cause in the issue: against 0.9 v_f the 'economical' set is the slow one, and
     the hotel load makes it the dearest; nothing fits, and the choice is not lambda 0.95."""
-    case = G.Case("chi0w", 0.9, 45.0, G.current_vector(0.9, 45.0), 3621.0, 100.9e3)
-    outcome = G.fly(case, TABLE)
+    outcome = fly(CHI0W_HEAD)
     assert 0.95 not in outcome.auto_lambdas[:1]
     assert outcome.auto_m < outcome.fixed_m[0.95] - 10.0
 
