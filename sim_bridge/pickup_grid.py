@@ -93,7 +93,8 @@ class Outcome:
 
 def current_vector(fraction: float, direction_deg: float) -> tuple[float, float]:
     speed, angle = fraction * V_F, math.radians(direction_deg)
-    return (speed * math.cos(angle), speed * math.sin(angle)) if speed else (0.0, 0.0)
+    # rounded so that 90 deg is due east, not 4e-18 m/s north of it
+    return (round(speed * math.cos(angle), 15) + 0.0, round(speed * math.sin(angle), 15) + 0.0)
 
 
 def reference_arrivals(table: CoefficientTable, vehicle: Vehicle, starts: dict[str, State],

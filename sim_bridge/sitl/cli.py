@@ -35,6 +35,33 @@ def sensor_preset(text: str):
         raise argparse.ArgumentTypeError(str(error)) from None
 
 
+#: Parameters homing-sitl sets from its own options (--param may not set them).
+MANAGED_PARAMS = {"FTC_LAMBDA": "--lambda", "FTC_FAIL_SIDE": "--failed-side", "FTC_HOME_X": "--target",
+                  "FTC_HOME_Y": "--target", "FTC_ARRIVE_R": "--reach-radius", "FTC_TF": "--duration",
+                  "FTC_BATT_J": "--battery-energy", "FTC_HOLD_REL": "--hold-release", "FTC_HOLD_EN": "--hold-release",
+                  "FTC_RATE_HZ": "the controller's config"}
+
+
+def controller_param(text: str) -> tuple[str, float]:
+    """NAME=VALUE for --param: a controller parameter (firmware_py.param_registry) and a valid value."""
+    from firmware_py.param_registry import registry
+
+    name, sep, value_text = text.partition("=")
+    defs = {d.name: d for d in registry()}
+    if not sep or name not in defs:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a controller parameter name, got {text!r}")
+    if name in MANAGED_PARAMS:
+        raise argparse.ArgumentTypeError(f"{name} is set from {MANAGED_PARAMS[name]}")
+    try:
+        value = float(value_text)
+    except ValueError:
+        value = value_text
+    problem = defs[name].check(value)
+    if problem:
+        raise argparse.ArgumentTypeError(f"{name}: {problem}")
+    return name, value
+
+
 def kill_window(text: str) -> tuple[float, float]:
     """AT[,DOWN] in s (DOWN default 2) for --kill-controller."""
     parts = text.split(",")
@@ -109,6 +136,9 @@ def build_parser() -> OneLineParser:
     plant.add_argument("--delay", type=non_negative, default=0.0, metavar="S",
                        help="one-way delay in each direction, s of simulated time, rounded to whole steps")
     plant.add_argument("--seed", type=integer, default=0, help="seed of the noise and the losses (default: 0)")
+    link.add_argument("--param", type=controller_param, action="append", default=[], metavar="NAME=VALUE",
+                      help="set this controller parameter over the GCS link before arming (repeatable; e.g. "
+                           "FTC_NAV_PROP=0, FTC_FIX_LAT=1)")
     faults = parser.add_argument_group("faults (with --spawn-controller)")
     faults.add_argument("--kill-controller", type=kill_window, default=None, metavar="AT[,DOWN]",
                         help="SIGKILL the controller at AT s of simulated time and start it again DOWN s later "
@@ -165,7 +195,7 @@ def options_from_args(args: argparse.Namespace) -> Options:
         nav_dropout=args.nav_dropout,
         loss_up=args.loss_up, loss_down=args.loss_down, delay_s=args.delay, seed=args.seed,
         run_dir=args.run_dir, plot=not args.no_plot, tlog=not args.no_tlog, progress=not args.quiet,
-        configure=not args.no_configure,
+        configure=not args.no_configure, controller_params=tuple(args.param),
         kill_at_s=None if args.kill_controller is None else args.kill_controller[0],
         kill_down_s=2.0 if args.kill_controller is None else args.kill_controller[1],
         gcs_loss_s=args.gcs_loss)

@@ -95,6 +95,7 @@ class Options:
     tlog: bool = True
     progress: bool = True
     configure: bool = True  # set parameters and arm over the GCS link when there is one
+    controller_params: tuple[tuple[str, float], ...] = ()  # more parameters to set (--param NAME=VALUE)
     disarm_at_end: bool = True
     kill_at_s: float | None = None  # SIGKILL the spawned controller at this simulated time ...
     kill_down_s: float = 2.0  # ... and start it again this much simulated time later
@@ -227,6 +228,7 @@ class SitlRun:
         settings.append(("FTC_HOLD_EN", 0 if hold is None else 1, integer_))
         if self.controller is not None and self.opt.realtime:
             settings.append(("FTC_RATE_HZ", self.controller.rate_hz, integer_))
+        settings += [(name, value, real) for name, value in self.opt.controller_params]
         for name, value, kind in settings:
             self.settings_sent[name] = gs.set_param(name, value, kind)  # the value as the controller holds it
         self._prime(state, armed=False)  # navigation first, as on the vehicle
