@@ -74,7 +74,9 @@ def realtime_run(workdir: Path, duration: float, rate: int, fifo: bool) -> dict[
     launcher = [sys.executable, "-m", "firmware_py"]
     if fifo:
         launcher = ["chrt", "-f", "20", *launcher]  # as deploy/homing-controller.service runs it
-    s = Service(workdir, [], config=f"param_defaults: {{FTC_RATE_HZ: {rate}}}\n", launcher=launcher)
+    # FTC_BATT_J and a BATTERY_STATUS a second: the battery policy decides, as on a mission
+    s = Service(workdir, [], config=f"param_defaults: {{FTC_RATE_HZ: {rate}, FTC_BATT_J: 100000}}\n",
+                launcher=launcher)
     try:
         s.connect_gcs()
         s.arm()
@@ -83,7 +85,7 @@ def realtime_run(workdir: Path, duration: float, rate: int, fifo: bool) -> dict[
         warmup_end = time.monotonic() + 2.0
         cpu0 = t0 = None
         replies = 0
-        next_send = time.monotonic()
+        next_send = next_battery = time.monotonic()
         end = warmup_end + duration
         while True:
             now = time.monotonic()
@@ -99,6 +101,9 @@ def realtime_run(workdir: Path, duration: float, rate: int, fifo: bool) -> dict[
                 y += u * math.sin(psi) * dt
                 s.send_odometry(x, y, psi)
                 next_send += dt
+                if now >= next_battery:  # 20 kJ (200 hJ) of the 100 kJ used, 80 % left
+                    s.plant.mav.battery_status_send(0, 0, 0, 2000, [15200] + [65535] * 9, 250, 1000, 200, 80)
+                    next_battery = now + 1.0
             for m in s.plant.drain(0.0):
                 if m.get_type() == "HIL_ACTUATOR_CONTROLS":
                     a_port = m.controls[0] * 100.0

@@ -9,7 +9,10 @@ if a target is missed (2 if a result disagrees with the scalar evaluator):
 * FourierLaw.command, one call: <= 3 us;
 * simulate(), one 1600 s mission (Euler, dt 0.1 s, chi_0w): <= 0.15 s;
 * evaluate_batch with the power model, per trajectory-step, for each backend
-  that is installed: <= 100 ns.
+  that is installed: <= 100 ns;
+* what the current-aware battery policy adds onboard per control step (the
+  position and current estimators on every sample, the policy deciding once a
+  second and blending theta every step), pure Python: <= 20 us.
 
 Timings on a shared, noisy machine: medians, not minima; the load average at
 the start is printed beside them.
@@ -31,17 +34,22 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
 import coeffs  # noqa: E402
+from firmware_py.adaptive import AdaptiveFourierLaw  # noqa: E402
 from firmware_py.coefficients import load_table  # noqa: E402
-from firmware_py.law import FourierLaw  # noqa: E402
+from firmware_py.current_estimate import CurrentEstimator, in_line_of_sight  # noqa: E402
+from firmware_py.law import FourierLaw, thruster_pair  # noqa: E402
+from firmware_py.navigation import PositionEstimator  # noqa: E402
 from sim_bridge.batch import evaluate_batch, numba_available  # noqa: E402
 from sim_bridge.evaluator import simulate  # noqa: E402
 from sim_bridge.vehicle import load_vehicle  # noqa: E402
-from sim_bridge.plant import Scenario
+from sim_bridge.plant import Plant, Scenario  # noqa: E402
+from sim_bridge.sensors import SENSOR_PRESETS, NavigationSensors  # noqa: E402
 from machine import describe  # benchmarks/machine.py
 
 LAW_TARGET_US = 3.0
 MISSION_TARGET_S = 0.15
 BATCH_TARGET_NS = 100.0
+ESTIMATION_TARGET_US = 20.0
 AGREEMENT = 1e-9  # relative, batch vs scalar, on the spot-checked trajectories
 
 
@@ -79,6 +87,37 @@ def bench_mission(repeats: int) -> float:
         simulate(law, scenario, 0.05)
         times.append(time.perf_counter() - start)
     return statistics.median(times)
+
+
+def bench_onboard_estimation(repeats: int) -> float:
+    """Median time per control step (us) of the estimators and the battery policy, as the
+    controller runs them, over the samples of a recorded 1600 s mission from chi_0w on GNSS
+    sensors (a fix every other step) in a 0.5 v_f current with a 60 kJ battery."""
+    table = load_table(coeffs.PAPER_TABLE)
+    scenario = Scenario(current=(0.02, -0.025), battery_energy_j=60e3, reach_radius=3.0)
+    plant, driver = Plant(scenario), FourierLaw(table.row(0.5).theta)
+    measure = NavigationSensors(SENSOR_PRESETS["gnss"], scenario.dt, 0).measure
+    samples = []
+    for step in range(scenario.steps + 1):
+        fix_x, fix_y, psi, u, v, _ = measure(step, plant.state)
+        samples.append((plant.t_s, None if fix_x != fix_x else (fix_x, fix_y), psi, u, v, plant.energy_left_j))
+        x, y, true_psi = plant.state[:3]
+        plant.command(*thruster_pair(driver.command(x, y, true_psi, 0.0, 0.0), scenario.failed_side))
+        plant.step()
+    times = []
+    for _ in range(repeats):
+        position, current = PositionEstimator(), CurrentEstimator()
+        law = AdaptiveFourierLaw(table, scenario.failed_side)
+        start = time.perf_counter()
+        for t, fix, psi, u, v, energy in samples:
+            here = position.update(t, fix, psi, u, v)
+            estimate = current.update(t, fix, psi, u, v)
+            if here is None:
+                continue
+            along_across = in_line_of_sight(estimate, here[0], here[1], 0.0, 0.0)
+            law.observe(t, energy, math.hypot(*here), 1600.0 - t, True, along_across)
+        times.append((time.perf_counter() - start) / len(samples))
+    return statistics.median(times) * 1e6
 
 
 def batch_inputs(count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -144,6 +183,9 @@ def main(argv: list[str] | None = None) -> int:
     mission_s = bench_mission(repeats)
     rows.append(("simulate(), one 1600 s mission (Euler, χ0w)", f"{mission_s:.3f} s", f"≤ {MISSION_TARGET_S:g} s",
                  mission_s <= MISSION_TARGET_S))
+    estimation_us = bench_onboard_estimation(repeats)
+    rows.append(("onboard estimation + battery policy, per control step (GNSS, 0.5 v_f, 60 kJ)",
+                 f"{estimation_us:.1f} µs", f"≤ {ESTIMATION_TARGET_US:g} µs", estimation_us <= ESTIMATION_TARGET_US))
     batches = []
     for backend in [b.strip() for b in args.backends.split(",") if b.strip()]:
         if backend == "numba" and not numba_available():
@@ -175,6 +217,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\nERROR: {b['backend']} disagrees with simulate(): relative error {b['worst_relative_error']:.3g}")
     if args.json:
         args.json.write_text(json.dumps({"machine": info, "law_us": law_us, "mission_s": mission_s,
+                                         "estimation_us": estimation_us,
                                          "batch": batches}, indent=2) + "\n", encoding="utf-8")
     if wrong:
         return 2

@@ -72,28 +72,25 @@ class CurrentEnvelope:
         return (self.along_mps[0] <= along_mps <= self.along_mps[-1]
                 and self.across_mps[0] <= across_mps <= self.across_mps[-1])
 
-    def _at(self, grid, k: int, along_mps: float, across_mps: float) -> float:
-        ka, wa = _cell(self.along_mps, along_mps, True)
-        kc, wc = _cell(self.across_mps, across_mps, True)
-        plane = grid[k]
+    @staticmethod
+    def _at(plane, ka: int, wa: float, kc: int, wc: float) -> float:
         low = _mix(plane[ka][kc], plane[ka][kc + 1], wc)
         high = _mix(plane[ka + 1][kc], plane[ka + 1][kc + 1], wc)
         return _mix(low, high, wa)
 
-    def _lookup(self, grid, distance_m: float, along_mps: float, across_mps: float) -> float:
-        d = self.distances_m
-        if distance_m <= d[0]:
-            return 0.0
-        k, w = _cell(d, distance_m, False)
-        a, b = self._at(grid, k, along_mps, across_mps), self._at(grid, k + 1, along_mps, across_mps)
-        if a == INF or b == INF:
-            return INF
-        return a + w * (b - a)
-
     def reach(self, distance_m: float, along_mps: float, across_mps: float) -> tuple[float, float]:
-        """(time in s, energy in J) to reach the arrival radius from ``distance_m``; INF: never."""
-        return (self._lookup(self.reach_time_s, distance_m, along_mps, across_mps),
-                self._lookup(self.reach_energy_j, distance_m, along_mps, across_mps))
+        """(time in s, energy in J) to reach the arrival radius from ``distance_m``; INF: never.
+        The cells are found once for both grids (the policy asks this of every set every second)."""
+        if distance_m <= self.distances_m[0]:
+            return 0.0, 0.0
+        k, w = _cell(self.distances_m, distance_m, False)
+        ka, wa = _cell(self.along_mps, along_mps, True)
+        kc, wc = _cell(self.across_mps, across_mps, True)
+        out = []
+        for grid in (self.reach_time_s, self.reach_energy_j):
+            a, b = self._at(grid[k], ka, wa, kc, wc), self._at(grid[k + 1], ka, wa, kc, wc)
+            out.append(INF if a == INF or b == INF else a + w * (b - a))
+        return out[0], out[1]
 
     def hold_power(self, speed_mps: float) -> float:
         """Mean power (W) while waiting in hold mode in a current of this speed (clamped to the grid)."""
