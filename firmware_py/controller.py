@@ -120,8 +120,10 @@ class Controller:
                                                               measured.u if known else None,
                                                               measured.v if known else None)
         position = self.position_estimator.update(measured.t, fix, measured.psi, measured.u, measured.v)
-        if position is None:  # no fix for FTC_FIX_TOUT (or none yet): thruster off now, NAV_FAILSAFE
-            self.nav = None  # after FTC_NAV_TOUT (the heading stream is fine; where we are is not known)
+        if position is None:  # no fix for FTC_FIX_TOUT (or none yet): where we are is not known,
+            if self.nav is not None:  # though the heading stream is fine: thruster off and NAV_FAILSAFE now
+                self.modes.nav_lost(f"no position fix for {params['FTC_FIX_TOUT']:g} s")
+            self.nav = None
             return False
         if fix != position:
             measured = dataclasses.replace(measured, x=position[0], y=position[1])
@@ -215,6 +217,7 @@ class Controller:
     def _observe(self, law, now: float, here: Situation) -> None:
         """Feed the battery-driven law (FTC_LAMBDA = -1) while armed; announce what it decides."""
         if not (self.modes.armed and hasattr(law, "observe")):
+            self.outlook = None  # a fixed set, or disarmed: no outlook to report
             return
         distance = math.inf if here.distance is None else here.distance
         armed_at = self.modes.armed_at if self.modes.armed_at is not None else now
@@ -349,6 +352,7 @@ class Controller:
         was_armed = self.modes.armed
         self.modes.disarm(now)
         self.energy_critical = False
+        self.outlook = None  # the policy expects nothing of a disarmed vehicle
         if self.saved_armed is not False:
             self._save_armed(False)
         if was_armed:

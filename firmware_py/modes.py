@@ -122,6 +122,8 @@ class ModeMachine:
         self.armed_at: float | None = None
         self.arrived = False
         self.horizon_passed = False
+        self.homed = False  # HOMING or HOLD was reached since arming (for what a NAV_FAILSAFE exit says)
+        self.nav_lost_why: str | None = None  # why navigation was declared lost before its timeout
 
     # -- inputs --------------------------------------------------------------
 
@@ -131,6 +133,7 @@ class ModeMachine:
             self.armed_at = now
             self.arrived = False
             self.horizon_passed = False
+            self.homed = False
 
     def disarm(self, now: float) -> None:
         self.armed = False
@@ -140,6 +143,14 @@ class ModeMachine:
     def on_nav(self, now: float) -> None:
         """A valid navigation sample arrived at ``now``."""
         self.last_nav = now
+        self.nav_lost_why = None
+
+    def nav_lost(self, why: str) -> None:
+        """Navigation is invalid now, before FTC_NAV_TOUT (e.g. no position fix for FTC_FIX_TOUT):
+        the next update is NAV_FAILSAFE, and says ``why``."""
+        if self.last_nav is not None:
+            self.last_nav = None
+            self.nav_lost_why = why
 
     def set_fault(self, reason: str) -> None:
         """The controller cannot command safely (latched until disarm)."""
@@ -188,6 +199,8 @@ class ModeMachine:
         if mode != self.mode:
             events.append(self._describe(self.mode, mode, now))
             self.mode = mode
+            if mode in (Mode.HOMING, Mode.HOLD):
+                self.homed = True
 
         if self.armed and nav_ok and distance is not None and not self.arrived and distance <= radius:
             self.arrived = True
@@ -209,12 +222,16 @@ class ModeMachine:
         if new == Mode.FAULT:
             return ("EMERGENCY", f"Mode FAULT: thrusters 0: {self.fault}")
         if new == Mode.NAV_FAILSAFE:
+            if self.nav_lost_why is not None:
+                return ("CRITICAL", f"Mode NAV_FAILSAFE: {self.nav_lost_why}, thrusters 0")
             if self.last_nav is None:
                 return ("CRITICAL", "Mode NAV_FAILSAFE: thrusters 0 until navigation is valid")
             return ("CRITICAL", f"Mode NAV_FAILSAFE: no valid navigation for {now - self.last_nav:.1f} s, "
                                 "thrusters 0")
         if new == Mode.HOLD:
             return ("INFO", f"Mode HOLD: within {self.params['FTC_ARRIVE_R']:g} m, thrusters 0")
-        if old == Mode.NAV_FAILSAFE:
+        if old == Mode.NAV_FAILSAFE and self.homed:
             return ("NOTICE", "Mode HOMING: navigation is back, homing resumed")
+        if old == Mode.NAV_FAILSAFE:
+            return ("INFO", "Mode HOMING: navigation valid, homing to the recovery point")
         return ("INFO", "Mode HOMING: homing to the recovery point")

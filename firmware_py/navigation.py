@@ -29,7 +29,7 @@ PARAMS = (
              "1: between position fixes, propagate the position with the vehicle's heading and velocities; "
              "0: keep the last fix."),
     ParamDef("FTC_FIX_TOUT", FLOAT, 5.0, 0.1, 600.0, "s",
-             "Position timeout: no accepted position fix for this long -> navigation invalid (NAV_FAILSAFE)."),
+             "Position timeout: no accepted position fix for this long -> thruster off and NAV_FAILSAFE at once."),
     ParamDef("FTC_FIX_LAT", FLOAT, 0.0, 0.0, 30.0, "s",
              "Latency of the position fixes: a fix is moved on by what the vehicle did since it was measured."),
     ParamDef("FTC_FIX_GATE", FLOAT, 0.0, 0.0, 1e4, "m",

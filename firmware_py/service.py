@@ -146,13 +146,18 @@ def signing_fixup(have_key: bool):
     return fixup
 
 
+class PlantLinkExposed(ParamError):
+    """FTC_SIGN_PLANT = 0 with the plant link off loopback (the plant link is at fault, not the file
+    that happens to set a parameter)."""
+
+
 def plant_link_fixup(exposed: bool):
     """FTC_SIGN_PLANT = 0 needs the plant link on loopback (or allow_unsigned_plant): on another
     interface, whoever speaks as our sysid would own the thruster commands."""
 
     def fixup(values: dict[str, float]) -> dict[str, float]:
         if exposed and values.get("FTC_SIGN_PLANT") != 1:
-            raise ParamError("FTC_SIGN_PLANT: 0 with the plant link off loopback: anyone there who speaks as the "
+            raise PlantLinkExposed("FTC_SIGN_PLANT: 0 with the plant link off loopback: anyone there who speaks as the "
                              "vehicle owns the thrusters; sign it (FTC_SIGN_PLANT 1 and a signing_key) or set "
                              "allow_unsigned_plant: true")
         return values
@@ -183,6 +188,8 @@ def prepare(args: argparse.Namespace):
     try:
         store = ParamStore(registry(), [*param_fixups(table), signing_fixup(key is not None), plant_fixup],
                            config.param_defaults)
+    except PlantLinkExposed as error:
+        raise StartupError(f"plant link {config.plant}: {error}", 2) from None
     except ParamError as error:
         raise StartupError(f"{args.config or 'config'}: param_defaults: {error}", 2) from None
     try:

@@ -299,6 +299,10 @@ def test_an_unsigned_plant_link_off_loopback_is_refused(tmp_path, params):
     key.chmod(0o600)
     code, line = refuse([*params, "--signing-key", str(key)], plant=f"udpin:0.0.0.0:{port}")  # a key alone is not
     assert code == 2 and "FTC_SIGN_PLANT" in line, line
+    config = tmp_path / "c.yaml"  # a config with param_defaults: still the plant link's fault, not the file's
+    config.write_text("param_defaults: {FTC_RATE_HZ: 20}\n")
+    code, line = refuse([*params, "--config", str(config)], plant=f"udpin:0.0.0.0:{port}")
+    assert code == 2 and line.startswith(f"homing-controller: plant link udpin:0.0.0.0:{port}"), line
 
 
 def test_a_plant_link_off_loopback_starts_signed_or_explicitly_allowed(tmp_path, params):

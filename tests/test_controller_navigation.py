@@ -72,17 +72,22 @@ def test_between_fixes_the_position_is_dead_reckoned_and_times_out_to_thruster_o
     c = core(FTC_LAMBDA=0.5, FTC_HOME_X=100.0, FTC_FIX_TOUT=2.0, FTC_NAV_TOUT=1.0)
     c.arm(0.0)
     assert c.lockstep(odometry(0.0, 0.0, 0.0, 0.0, u=0.5)).mode == Mode.HOMING
+    assert "Mode HOMING: navigation valid, homing to the recovery point" in [e.text for e in c.take_events()]
     for k in range(1, 21):  # 2 s of heading and velocity only: 0.5 m/s north
         out = c.lockstep(odometry(0.1 * k, NAN, NAN, 0.0, u=0.5))
         assert out.mode == Mode.HOMING and out.a_port != 0.0
         assert c.nav.x == pytest.approx(0.05 * k) and c.nav.y == 0.0
+    c.take_events()
     out = c.lockstep(odometry(2.1, NAN, NAN, 0.0, u=0.5))  # the last fix is older than FTC_FIX_TOUT
     assert (out.a_port, out.a_stbd) == (0.0, 0.0) and c.nav is None
+    assert out.mode == Mode.NAV_FAILSAFE  # at once, not FTC_NAV_TOUT later: the ground station sees it
+    assert [e.text for e in c.take_events()] == ["Mode NAV_FAILSAFE: no position fix for 2 s, thrusters 0"]
     for k in range(22, 33):
         out = c.lockstep(odometry(0.1 * k, NAN, NAN, 0.0, u=0.5))
     assert out.mode == Mode.NAV_FAILSAFE and (out.a_port, out.a_stbd) == (0.0, 0.0)
     out = c.lockstep(odometry(3.3, 2.0, 0.0, 0.0, u=0.5))  # a fix: homing again, from where the fix says
     assert out.mode == Mode.HOMING and (c.nav.x, c.nav.y) == (2.0, 0.0)
+    assert "navigation is back" in c.take_events()[0].text
     assert c.drops[I.NON_FINITE] == 0  # a sample without a fix is not a bad sample ...
     c.lockstep(odometry(3.4, NAN, 1.0, 0.0))
     assert c.drops[I.NON_FINITE] == 1  # ... but half a position is

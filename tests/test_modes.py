@@ -39,7 +39,19 @@ def test_arming_without_navigation_is_failsafe_until_navigation_arrives():
     assert m.mode == Mode.NAV_FAILSAFE and events[0].severity == "CRITICAL"
     m.on_nav(0.5)
     events = m.update(0.5, 40.0)
-    assert m.mode == Mode.HOMING and "resumed" in texts(events)[0]
+    assert m.mode == Mode.HOMING and texts(events)[0] == "Mode HOMING: navigation valid, homing to the recovery point"
+
+
+def test_navigation_declared_lost_is_failsafe_at_once_and_says_why():
+    m = ModeMachine(params(FTC_NAV_TOUT=1.0))
+    m.on_nav(0.0)
+    m.arm(0.0)
+    m.update(0.0, 40.0)
+    m.nav_lost("no position fix for 5 s")
+    events = m.update(0.1, 40.0)  # well inside FTC_NAV_TOUT
+    assert m.mode == Mode.NAV_FAILSAFE and texts(events) == ["Mode NAV_FAILSAFE: no position fix for 5 s, thrusters 0"]
+    m.on_nav(0.2)
+    assert "resumed" in texts(m.update(0.2, 40.0))[0]
 
 
 def test_failsafe_timing_is_exactly_the_timeout_and_recovery_is_automatic():
