@@ -7,7 +7,8 @@ Modes (HEARTBEAT.custom_mode):
 =====  ============  =========  ==============  ==========================================
  1      STANDBY       no         STANDBY         0
  2      HOMING        yes        ACTIVE          saturated Fourier law to the recovery point
- 3      NAV_FAILSAFE  yes        CRITICAL        0 (no valid navigation for FTC_NAV_TOUT)
+ 3      NAV_FAILSAFE  yes        CRITICAL        0 (no valid navigation for FTC_NAV_TOUT, or no
+                                                position fix for FTC_FIX_TOUT: ``nav_lost``)
  4      HOLD          yes        ACTIVE          0 inside FTC_ARRIVE_R (FTC_HOLD_EN=1, the default)
  5      FAULT         yes        EMERGENCY       0 (the controller cannot command safely)
 =====  ============  =========  ==============  ==========================================
