@@ -114,6 +114,11 @@ class Controller:
             self._estimators_follow = params.values
             self.position_estimator.settings = NavigationSettings.from_params(params)
             self.current_estimator.tau = params["FTC_CUR_TAU"]
+        last_t = self.position_estimator.t
+        if last_t is not None and measured.t < last_t:
+            # Each source's order is checked, but ODOMETRY and LOCAL_POSITION/ATTITUDE run on clocks of
+            # their own: a sample from the other one may be older than what the estimators hold.
+            self._source_restarted()
         fix = (measured.x, measured.y) if measured.has_fix else None
         known = measured.velocities_known
         self.current_estimate = self.current_estimator.update(measured.t, fix, measured.psi,

@@ -140,6 +140,8 @@ class CurrentEstimator:
                 self.water_y += dt * (last_u * s + last_v * c)
             elif dt > MAX_INTEGRATION_STEP_S:  # a gap: W cannot be carried across it; start the fit afresh
                 self._restart()
+        if self.t_fit is not None and t < self.t_fit:  # time went back: the fit is of another clock
+            self._restart()
         self._motion = (psi, u, v) if known else None
         if not known and self.velocities_known:
             self._restart()  # W is lost; what was learnt stays in self.last

@@ -136,3 +136,18 @@ def test_a_restarted_source_starts_the_estimators_afresh():
     assert SOURCE_RESTARTED in [e.text for e in c.take_events()]
     assert c.current_estimator.fixes == 0 and c.nav is None  # nothing learnt on the old clock holds
     assert c.position_estimator.have_position is False
+
+
+def test_a_sample_on_another_sources_older_clock_starts_the_estimators_afresh():
+    """Found by the fuzz test: ODOMETRY an hour in, then a LOCAL_POSITION_NED + ATTITUDE pair on
+    its own time_boot_ms clock (each source's order is fine): the current fit raised OverflowError."""
+    c = core(FTC_LAMBDA=0.5, FTC_CUR_TAU=5.0)
+    for k in range(50):
+        c.on_input(odometry(5000.0 + k, 0.1 * k, 0.0, 0.0, u=0.1), 0.1 * k)
+    assert c.current_estimator.fixes == 50
+    c.take_events()
+    c.on_input(I.LocalPosition(t=1.0, x=5.0, y=0.0, z=0.0, vx=0.1, vy=0.0), 5.1)
+    assert c.on_input(I.Attitude(t=1.0, yaw=0.0, yawspeed=0.0), 5.1)  # the pair is a sample, taken
+    assert SOURCE_RESTARTED in [e.text for e in c.take_events()]
+    assert c.current_estimator.fixes == 1 and c.position_estimator.fixes == 1
+    assert (c.nav.x, c.nav.y) == (5.0, 0.0)

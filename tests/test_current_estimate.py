@@ -96,3 +96,17 @@ def test_a_dropout_restarts_the_fit_and_it_converges_again():
 def test_still_water_is_zero():
     _, out = fly((0.0, 0.0), 300.0, SENSOR_PRESETS["ideal"])
     assert error(out[-1][1], (0.0, 0.0)) < 1e-6
+
+
+def test_a_fix_older_than_the_fit_starts_it_afresh_instead_of_overflowing():
+    """Found by the fuzz test: a sample an hour older than the last fix (another source's clock)
+    made the fit's decay exp(+t/tau) overflow. Now it restarts the fit, and it learns again."""
+    est = CurrentEstimator(time_constant_s=5.0)
+    for k in range(40):
+        est.update(5000.0 + k, (0.05 * k, 0.0), 0.0, 0.0, 0.0)  # still in the water, drifting north 5 cm/s
+    assert est.estimate().north_mps == pytest.approx(0.05, abs=1e-9)
+    est.update(1.0, (0.0, 0.0), 0.0, 0.0, 0.0)  # 5000 s back
+    assert est.north.s0 == pytest.approx(1.0)  # only the new fix is in the fit
+    for k in range(1, 40):
+        est.update(1.0 + k, (-0.02 * k, 0.0), 0.0, 0.0, 0.0)
+    assert est.estimate().north_mps == pytest.approx(-0.02, abs=1e-9)
