@@ -48,6 +48,7 @@ from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.param_registry import registry
 from firmware_py.params import ParamError, ParamStore
+from firmware_py.socket_wait import wait_readable
 from firmware_py.timing import FixedRate, TokenBucket
 from firmware_py.yamlfile import read_yaml
 
@@ -501,7 +502,7 @@ class Service:
         gcs_pending = self.gcs_link.pending
         while self.stop is None:
             timeout = 0.0 if gcs_pending else max(0.0, next_wall - self.wall())
-            ready, _, _ = select.select(self.fds, [], [], timeout)
+            ready = wait_readable(self.fds, timeout)  # polls briefly first: the plant's next sample is near
             if plant_sock in ready:
                 for msg, addr in receive():
                     on_plant(msg, addr)

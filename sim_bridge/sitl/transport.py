@@ -9,6 +9,7 @@ from __future__ import annotations
 import time
 from typing import Callable
 
+from firmware_py.socket_wait import wait_readable
 from sim_bridge.sitl.mavlink_io import HIL_ACTUATOR_CONTROLS_ID, UdpLink, fast_actuator_controls
 
 OnCommand = Callable[[int, tuple, int, int], None]
@@ -32,14 +33,16 @@ class CommandReceiver:
     def await_reply(self, expected_us: int, timeout_s: float, on_command: OnCommand) -> bool:
         """Lockstep: hand over commands until the one answering ``expected_us`` has come
         (True) or ``timeout_s`` of wall time has passed (False)."""
-        perf, recv = time.perf_counter, self.link.recv_datagram
+        perf, recv, sock = time.perf_counter, self.link.recv_datagram, [self.link.sock]
         deadline = perf() + timeout_s
         got = False
         while not got:
             remaining = deadline - perf()
             if remaining <= 0.0:
                 break
-            data = recv(remaining)
+            if not wait_readable(sock, remaining):  # polls briefly first: the reply is near
+                continue
+            data = recv(remaining)  # there: at once
             if data is None:
                 continue
             for stamp, controls, mode, flags in self._commands(data):
