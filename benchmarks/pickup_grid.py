@@ -51,15 +51,17 @@ def main(argv: list[str] | None = None) -> int:
     print_run("pickup_grid.py", argv, f"; {len(cases)} cases in {elapsed:.0f} s with {args.workers} workers")
     print(f"Table {Path(args.coeffs).name} ({len(table.rows)} sets), vehicle {vehicle.name}; hold 3 m / release 6 m")
     print()
+    slack = f"{G.SLACK_M:g} m"
     print("| distance at T_f, automatic minus | min | p10 | median | p90 | max | auto closer (> 0.5 m) "
-          "| auto farther (> 0.5 m) |")
-    print("|---|---|---|---|---|---|---|---|")
+          f"| auto farther (> 0.5 m) | cases beyond the best fixed set + {slack}: this set (auto: {summary['failed']}) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     q = summary["auto_minus_best_fixed_m"]
     print(f"| best fixed set (per case) | {q['min']:+.1f} | {q['p10']:+.1f} | {q['median']:+.1f} | {q['p90']:+.1f} "
-          f"| {q['max']:+.1f} | | |")
+          f"| {q['max']:+.1f} | | | |")
     for lam, q in summary["auto_minus_fixed_m"].items():
         print(f"| λ {lam} | {q['min']:+.1f} | {q['p10']:+.1f} | {q['median']:+.1f} | {q['p90']:+.1f} | {q['max']:+.1f} "
-              f"| {summary['auto_closer_than_fixed'][lam]} | {summary['auto_farther_than_fixed'][lam]} |")
+              f"| {summary['auto_closer_than_fixed'][lam]} | {summary['auto_farther_than_fixed'][lam]} "
+              f"| {summary['fixed_failed'][lam]} |")
     print()
     print(f"cases: {summary['cases']}, automatic farther than the best fixed set + {G.SLACK_M:g} m: {summary['failed']}")
     worst = sorted(outcomes, key=lambda o: o.excess_m, reverse=True)[:5]

@@ -193,6 +193,8 @@ def summary(outcomes: list[Outcome]) -> dict:
         "auto_closer_than_fixed": {f"{lam:g}": sum(o.auto_m < o.fixed_m[lam] - 0.5 for o in outcomes) for lam in lams},
         "auto_farther_than_fixed": {f"{lam:g}": sum(o.auto_m > o.fixed_m[lam] + 0.5 for o in outcomes)
                                     for lam in lams},
+        # the same bar for each fixed set: how often flying only it ends beyond the best of all + the slack
+        "fixed_failed": {f"{lam:g}": sum(o.fixed_m[lam] > o.best_fixed_m + SLACK_M for o in outcomes) for lam in lams},
     }
 
 

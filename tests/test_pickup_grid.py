@@ -63,3 +63,12 @@ def test_the_verdict_is_the_distance_beyond_the_best_fixed_set():
     summary = G.summary([near, far])
     assert summary["failed"] == 1 and summary["auto_minus_best_fixed_m"]["max"] == pytest.approx(6.1)
     assert summary["auto_closer_than_fixed"]["0.5"] == 2 and summary["auto_farther_than_fixed"]["0.05"] == 2
+
+
+def test_each_fixed_set_is_judged_by_the_same_bar():
+    """The README compares the automatic choice's failures with each fixed set's under the same bar."""
+    case = G.Case("A", 0.0, 0.0, (0.0, 0.0), 1000.0, 1.0)
+    outcomes = [G.Outcome(case, 4.0, {0.05: 3.0, 0.5: 9.5}, (0.5,)),  # 0.5 is 6.5 m beyond 0.05: fails
+                G.Outcome(case, 4.0, {0.05: 12.0, 0.5: 5.0}, (0.5,)),  # 0.05 fails
+                G.Outcome(case, 4.0, {0.05: 8.0, 0.5: 2.0}, (0.5,))]  # 6.0 beyond: passes (the slack is inclusive)
+    assert G.summary(outcomes)["fixed_failed"] == {"0.05": 1, "0.5": 1}
