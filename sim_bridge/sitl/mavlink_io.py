@@ -351,19 +351,15 @@ class UdpLink:
     def send(self, frame: bytes) -> bool:
         """Send one packed frame (and log it). False when there is nobody to send to."""
         self.tlog.write(frame)
-        if self.remote is None:
-            return False
-        try:
-            self.sock.sendto(frame, self.remote)
-        except OSError:
-            return False
-        self.bytes_out += len(frame)
-        return True
+        return self._sendto(frame)
 
     def send_datagram(self, data: bytes, log: bool = True) -> bool:
         """Send a datagram as it is (a relay); logged frame by frame unless ``log`` is False."""
         if log:
             self.tlog.write_datagram(data)
+        return self._sendto(data)
+
+    def _sendto(self, data: bytes) -> bool:
         if self.remote is None:
             return False
         try:
