@@ -16,6 +16,7 @@ import gc
 import logging
 import math
 import os
+import statistics
 import struct
 import time
 from pathlib import Path
@@ -71,6 +72,19 @@ class Harness:
     def reset_cpu(self) -> None:
         self.cpu.clear()
         self.worst_cpu, self.worst_input = 0.0, None
+
+    def replayed_worst_cpu(self, replays: int = 5) -> float:
+        """The median CPU time of the costliest input fed again ``replays`` times. A virtual
+        machine's stolen time is counted as the thread's CPU time, so one slow measurement can be
+        the host's; an input that is slow to handle is slow again (the checks run on the replays too)."""
+        where, data = self.worst_input
+        feed = {"plant": self.plant, "gcs": self.gcs, "tick": self.tick}[where]
+        times = []
+        for _ in range(replays):
+            before = len(self.cpu)
+            feed(data)
+            times.append(self.cpu[before])
+        return statistics.median(times)
 
     def cpu_percentile(self, q: float) -> float:
         ordered = sorted(self.cpu)

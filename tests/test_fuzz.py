@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -162,7 +163,36 @@ def test_every_field_at_its_extremes(harnesses, lockstep, key):
                 start_homing(h, key)
     assert cases > 2000
     assert h.cpu_percentile(99.9) < CPU_P999, f"p99.9 {h.cpu_percentile(99.9) * 1e3:.2f} ms of CPU per datagram"
-    assert h.worst_cpu < CPU_MAX, f"{h.worst_input} took {h.worst_cpu * 1e3:.2f} ms of CPU"
+    assert_worst_cpu_bounded(h)
+
+
+def assert_worst_cpu_bounded(h: Harness) -> None:
+    """The costliest input within CPU_MAX, or, if its one measurement was not, when fed again."""
+    if h.worst_cpu < CPU_MAX:
+        return
+    first, what = h.worst_cpu, h.worst_input
+    again = h.replayed_worst_cpu()
+    assert again < CPU_MAX, f"{what} took {first * 1e3:.2f} ms of CPU, and {again * 1e3:.2f} ms (median) again"
+
+
+def test_a_slow_input_fails_the_cpu_bound_when_fed_again_and_one_slow_measurement_does_not(harnesses, monkeypatch):
+    h = harnesses(False, None)
+    start_homing(h, None)
+    h.reset_cpu()
+    h.worst_cpu, h.worst_input = 0.2, ("tick", 0.1)  # one measurement the host stole time from
+    assert_worst_cpu_bounded(h)
+    real_tick = h.service.tick
+
+    def slow_tick(now):
+        end = time.thread_time() + 2 * CPU_MAX  # a handler that really burns CPU
+        while time.thread_time() < end:
+            pass
+        real_tick(now)
+
+    monkeypatch.setattr(h.service, "tick", slow_tick)
+    h.worst_cpu = 0.2
+    with pytest.raises(AssertionError, match="again"):
+        assert_worst_cpu_bounded(h)
 
 
 # --- hypothesis ----------------------------------------------------------------------------
@@ -255,7 +285,7 @@ def test_hostile_sequences_never_crash_nor_command_anything_unsafe(harnesses, lo
     run()
     assert h.commands > EXAMPLES  # the checks saw commands
     assert h.cpu_percentile(99.9) < CPU_P999, f"p99.9 {h.cpu_percentile(99.9) * 1e3:.2f} ms of CPU per datagram"
-    assert h.worst_cpu < CPU_MAX, f"{h.worst_input} took {h.worst_cpu * 1e3:.2f} ms of CPU"
+    assert_worst_cpu_bounded(h)
 
 
 def test_the_harness_catches_unsafe_commands(tmp_path):

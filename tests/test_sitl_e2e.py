@@ -136,7 +136,9 @@ def test_realtime_at_high_speed_reaches_the_point(tmp_path):
     assert record["t_reach_s"] is not None, record
     assert record["final_distance_m"] < 4.0
     assert record["wall_s"] == pytest.approx(210 / 20, rel=0.25)  # it kept to its own clock
-    assert record["watchdog_steps"] <= 20
+    # A controller off its rate starves the 0.5 s watchdog (25 ms wall here) for hundreds of the 2100
+    # steps; a stall of the shared host costs a few dozen (24 seen once in CI, 0-20 usually).
+    assert record["watchdog_steps"] <= 50
 
 
 def test_port_failed_homes_too(tmp_path):
