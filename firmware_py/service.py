@@ -1,5 +1,6 @@
 """The onboard homing-controller service: wires config, parameters, the pure
-controller core and the MAVLink links (firmware_py.mavlink); runs the real-time or
+controller core and the MAVLink links (firmware_py.mavlink), after firmware_py.startup has
+validated everything; runs the real-time or
 lockstep loop.
 
     homing-controller [--plant URL] [--gcs URL] [--config FILE] [--lockstep]
@@ -35,22 +36,16 @@ import signal
 import socket
 import sys
 import time
-from pathlib import Path
 from types import SimpleNamespace
 
 from firmware_py import __version__
-from firmware_py import params as params_mod
-from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
-from firmware_py.config import ConfigError, build, on_loopback, signing_state_file, state_file
-from firmware_py.control import param_fixups
+from firmware_py.config import signing_state_file
 from firmware_py.controller import COUNTER_NAMES, Controller
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
-from firmware_py.param_registry import registry
-from firmware_py.params import ParamError, ParamStore
 from firmware_py.socket_wait import wait_readable
+from firmware_py.startup import StartupError, prepare
 from firmware_py.timing import FixedRate, TokenBucket
-from firmware_py.yamlfile import read_yaml
 
 log = logging.getLogger("homing-controller")
 
@@ -78,12 +73,6 @@ INPUT_SLICE = 0.002
 LOG_LEVEL_OF = {"EMERGENCY": logging.CRITICAL, "ALERT": logging.CRITICAL, "CRITICAL": logging.CRITICAL,
                 "ERROR": logging.ERROR, "WARNING": logging.WARNING, "NOTICE": logging.INFO,
                 "INFO": logging.INFO, "DEBUG": logging.DEBUG}
-
-
-class StartupError(Exception):
-    def __init__(self, message: str, code: int) -> None:
-        super().__init__(message)
-        self.code = code
 
 
 class LoopStats:
@@ -120,121 +109,6 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--param-file", help="persisted parameters (overrides the config)")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     return parser.parse_args(argv)
-
-
-def read_armed_state(path: Path) -> bool | None:
-    """The persisted armed flag: False for a missing file, None for an unreadable or bad one
-    (logged; the service starts disarmed)."""
-    try:
-        document = read_yaml(path, ValueError, missing={"armed": False})
-    except ValueError as error:
-        log.warning("unreadable armed state: %s: starting disarmed", error)
-        return None
-    if not isinstance(document, dict) or not isinstance(document.get("armed"), bool):
-        log.warning("%s: bad armed state: starting disarmed", path)
-        return None
-    return document["armed"]
-
-
-def signing_fixup(have_key: bool):
-    """FTC_SIGN_PLANT = 1 needs a signing key."""
-
-    def fixup(values: dict[str, float]) -> dict[str, float]:
-        if values.get("FTC_SIGN_PLANT") == 1 and not have_key:
-            raise ParamError("FTC_SIGN_PLANT: 1 needs a signing key (signing_key / --signing-key)")
-        return values
-
-    return fixup
-
-
-class PlantLinkExposed(ParamError):
-    """FTC_SIGN_PLANT = 0 with the plant link off loopback (the plant link is at fault, not the file
-    that happens to set a parameter)."""
-
-
-def plant_link_fixup(exposed: bool):
-    """FTC_SIGN_PLANT = 0 needs the plant link on loopback (or allow_unsigned_plant): on another
-    interface, whoever speaks as our sysid would own the thruster commands."""
-
-    def fixup(values: dict[str, float]) -> dict[str, float]:
-        if exposed and values.get("FTC_SIGN_PLANT") != 1:
-            raise PlantLinkExposed("FTC_SIGN_PLANT: 0 with the plant link off loopback: anyone there who speaks as the "
-                             "vehicle owns the thrusters; sign it (FTC_SIGN_PLANT 1 and a signing_key) or set "
-                             "allow_unsigned_plant: true")
-        return values
-
-    return fixup
-
-
-def prepare(args: argparse.Namespace):
-    """Validate everything (config, coefficients, parameters, key); no socket is opened."""
-    try:
-        config = build(args.config, {"plant": args.plant, "gcs": args.gcs, "lockstep": args.lockstep,
-                                     "sysid": args.sysid, "signing_key": args.signing_key,
-                                     "param_file": args.param_file})
-    except ConfigError as error:
-        raise StartupError(str(error), 2) from None
-    try:
-        table = load_table(config.coefficients or default_table_path())
-    except CoefficientFileError as error:
-        raise StartupError(str(error), 2) from None
-    key = None
-    if config.signing_key is not None:
-        from firmware_py.mavlink.signing import load_signing_key
-        try:
-            key = load_signing_key(str(config.signing_key))
-        except ValueError as error:
-            raise StartupError(str(error), 2) from None
-    plant_fixup = plant_link_fixup(not (config.allow_unsigned_plant or on_loopback(config.plant)))
-    try:
-        store = ParamStore(registry(), [*param_fixups(table), signing_fixup(key is not None), plant_fixup],
-                           config.param_defaults)
-    except PlantLinkExposed as error:
-        raise StartupError(f"plant link {config.plant}: {error}", 2) from None
-    except ParamError as error:
-        raise StartupError(f"{args.config or 'config'}: param_defaults: {error}", 2) from None
-    try:
-        params_mod.load_into(store, config.param_file)
-        unwritable = params_mod.check_writable(config.param_file)
-    except ParamError as error:
-        raise StartupError(str(error), 2) from None
-    if unwritable is not None:  # starts, says so; resuming needs the armed state to be saved first
-        log.critical("parameters and armed state cannot be saved: %s", unwritable)
-    try:
-        plant_fixup(dict(store.values))
-    except ParamError as error:
-        raise StartupError(f"plant link {config.plant}: {error}", 2) from None
-    armed_path = state_file(config.param_file)
-    for path in (config.param_file, armed_path, signing_state_file(config.param_file)):
-        for stale in params_mod.remove_stale_temporaries(path):
-            log.info("%s: removed (left by an interrupted write)", stale)
-
-    def persist_armed(armed: bool) -> None:
-        """Write the armed state; OSError if it is not saved. A disarm that cannot be written
-        removes the file instead (no file means disarmed, and a full disk can still unlink)."""
-        try:
-            params_mod.write_atomic(armed_path, f"armed: {'true' if armed else 'false'}\n")
-        except OSError as failure:
-            if armed:
-                raise
-            try:
-                os.unlink(armed_path)
-            except FileNotFoundError:
-                pass
-            except OSError:
-                raise failure from None
-            log.warning("%s: disarm not written (%s): the file is removed instead, which means disarmed",
-                        armed_path, failure.strerror or failure)
-
-    saved_armed = read_armed_state(armed_path)
-    try:
-        core = Controller(store, table, config.default_lambda, config.origin,
-                          persist_params=lambda s: params_mod.save(s, config.param_file),
-                          persist_armed=persist_armed, saved_armed=saved_armed)
-    except ValueError as error:
-        raise StartupError(f"{args.config or 'config'}: default_lambda: {error}", 2) from None
-    resume = bool(store["FTC_RESUME"]) and saved_armed is True
-    return config, core, key, resume
 
 
 class Service:
