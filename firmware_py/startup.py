@@ -65,9 +65,9 @@ def plant_link_fixup(exposed: bool):
 
     def fixup(values: dict[str, float]) -> dict[str, float]:
         if exposed and values.get("FTC_SIGN_PLANT") != 1:
-            raise PlantLinkExposed("FTC_SIGN_PLANT: 0 with the plant link off loopback: anyone there who speaks as the "
-                             "vehicle owns the thrusters; sign it (FTC_SIGN_PLANT 1 and a signing_key) or set "
-                             "allow_unsigned_plant: true")
+            raise PlantLinkExposed("FTC_SIGN_PLANT: 0 with the plant link off loopback: anyone there who speaks as "
+                                   "the vehicle owns the thrusters; sign it (FTC_SIGN_PLANT 1 and a signing_key) or "
+                                   "set allow_unsigned_plant: true")
         return values
 
     return fixup
