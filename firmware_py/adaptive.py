@@ -3,20 +3,25 @@
 This is what the service flies with FTC_LAMBDA = -1 and what homing-eval and
 homing-sitl run with ``--lambda auto``: the policy (firmware_py.policy) is
 consulted about once a period, and theta is blended to the chosen set so the
-command has no step. Pure: time and battery readings are passed in.
+command has no step. With a planner (firmware_py.planner) it also steps the rollouts of
+every set a slice per call and hands their latest outlook to the policy. Pure: time,
+battery readings and where the vehicle stands are passed in; the rollouts' model is
+injected.
 """
 
 from __future__ import annotations
 
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
+from firmware_py.planner import Outlook, RolloutPlanner, Standing
 from firmware_py.policy import CoefficientBlend, CoefficientPolicy, Decision, PolicySettings
 from firmware_py.side import Side
 
 
 class AdaptiveFourierLaw:
     def __init__(self, table: CoefficientTable, failed_side: Side | str, settings: PolicySettings = PolicySettings(),
-                 initial_lambda: float | None = None, lower: float | None = None, upper: float | None = None):
+                 initial_lambda: float | None = None, lower: float | None = None, upper: float | None = None,
+                 planner: RolloutPlanner | None = None):
         predictions = table.predictions
         if not predictions:
             raise ValueError(f"{table.path}: automatic lambda needs a prediction in every row "
@@ -32,6 +37,9 @@ class AdaptiveFourierLaw:
         self.last_decision: Decision | None = None
         self.changes: list[tuple[float, float]] = []  # (time s, lambda) of every change
         self.coasting = False  # the policy's verdict: thruster off, the current carries it closest
+        self.planner = planner
+        self.outlook: Outlook | None = None  # the rollouts' latest finished round
+        self.planner_error: str | None = None  # why the last round was abandoned (bad state, overflow)
         self._next_decision_s = float("-inf")
 
     @property
@@ -39,14 +47,19 @@ class AdaptiveFourierLaw:
         return self.policy.current.lam
 
     def observe(self, now_s: float, energy_left_j: float | None, distance_m: float, time_left_s: float,
-                hold: bool = False, current: tuple[float, float] | None = None) -> Decision | None:
+                hold: bool = False, current: tuple[float, float] | None = None,
+                standing: Standing | None = None) -> Decision | None:
         """Feed the latest readings (``current``: the estimate along and across the line of sight,
-        firmware_py.current_estimate.in_line_of_sight; None: unknown); returns the policy's
+        firmware_py.current_estimate.in_line_of_sight; None: unknown; ``standing``: where the
+        vehicle is, for the rollouts; None: unknown, no round starts); returns the policy's
         decision when one was taken now."""
+        if self.planner is not None:
+            self._plan(now_s, energy_left_j, standing)
         decision = None
         if now_s >= self._next_decision_s:
             self._next_decision_s = now_s + self.settings.period_s
-            decision = self.policy.update(now_s, energy_left_j, distance_m, time_left_s, hold, current)
+            decision = self.policy.update(now_s, energy_left_j, distance_m, time_left_s, hold, current,
+                                          self.outlook)
             self.coasting = self.policy.coasting
             if decision.changed:
                 theta = self.table.row(decision.lam).theta
@@ -58,6 +71,20 @@ class AdaptiveFourierLaw:
             self.last_decision = decision
         self.theta = self.blend.theta(now_s)
         return decision
+
+    def _plan(self, now_s: float, energy_left_j: float | None, standing: Standing | None) -> None:
+        """Start a round of rollouts when one is due (energy and state known), step the one running."""
+        planner = self.planner
+        try:
+            if planner.due(now_s) and standing is not None and energy_left_j is not None:
+                planner.begin(standing)
+            outlook = planner.advance()
+        except (ValueError, OverflowError, ZeroDivisionError) as error:  # a state the model cannot start from
+            planner.cancel()
+            self.planner_error = f"rollouts abandoned: {error}"
+            return
+        if outlook is not None:
+            self.outlook = outlook
 
     def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
         if self.coasting:

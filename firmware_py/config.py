@@ -17,6 +17,8 @@ Keys (all optional)::
     allow_unsigned_plant: false # true: run a plant link that is not on loopback without FTC_SIGN_PLANT
                                 # (anyone on that network who speaks as sysid then owns the thrusters)
     param_defaults: {FTC_RATE_HZ: 10, ...}   # defaults for parameters not in param_file
+    vehicle: paper              # the vehicle model the battery policy's rollouts fly (firmware_py.planner):
+                                # a packaged vehicle (paper, dsor) or a vehicle file (PATH, .yaml)
     log_level: INFO
 
 Relative paths are relative to the config file. Any defect raises ConfigError
@@ -50,7 +52,8 @@ DEFAULT_GCS_SYSIDS = tuple(range(245, 256))
 DEFAULT_LAMBDA = 0.5
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 KEYS = ("coefficients", "param_file", "default_lambda", "origin", "sysid", "gcs_sysids", "plant", "gcs",
-        "lockstep", "signing_key", "allow_unsigned_plant", "param_defaults", "log_level")
+        "lockstep", "signing_key", "allow_unsigned_plant", "param_defaults", "log_level", "vehicle")
+DEFAULT_VEHICLE = "paper"
 
 
 class ConfigError(ValueError):
@@ -121,6 +124,7 @@ class Config:
     allow_unsigned_plant: bool = False
     param_defaults: dict[str, float] = field(default_factory=dict)
     log_level: str = "INFO"
+    vehicle: str | Path = DEFAULT_VEHICLE  # a packaged vehicle's name or a vehicle file
 
 
 def _number(value: Any) -> float | None:
@@ -196,6 +200,10 @@ def read(path: str | Path) -> dict[str, Any]:
             if not isinstance(value, dict):
                 raise fail(key, f"expected a mapping of parameter names to numbers, got {value!r}")
             out[key] = dict(value)
+        elif key == "vehicle":
+            if not isinstance(value, str) or not value:
+                raise fail(key, f"expected a packaged vehicle's name or a vehicle file, got {value!r}")
+            out[key] = a_path(key, value) if "/" in value or value.endswith((".yaml", ".yml")) else value
         elif key == "log_level":
             if value not in LOG_LEVELS:
                 raise fail(key, f"expected one of {', '.join(LOG_LEVELS)}, got {value!r}")

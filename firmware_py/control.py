@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Callable, Mapping
 
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
@@ -17,6 +17,7 @@ from firmware_py.inputs import POSITION_LIMIT, NavSample
 from firmware_py.law import FourierLaw, relative_angle, thruster_pair
 from firmware_py.modes import DRIVING_MODES, Mode, hold_fixup
 from firmware_py.params import FLOAT, INT, ParamDef, ParamError, ParamStore
+from firmware_py.planner import MODEL_PARAMS, PlannerSettings, RolloutModel, RolloutPlanner
 from firmware_py.policy import PolicySettings
 from firmware_py.side import Side
 
@@ -84,14 +85,18 @@ class ControlOutput:
 
 class LawSelector:
     """The law for the current parameters, rebuilt only when they change: a FourierLaw
-    for a fixed lambda, the battery-driven AdaptiveFourierLaw for FTC_LAMBDA = -1."""
+    for a fixed lambda, the battery-driven AdaptiveFourierLaw for FTC_LAMBDA = -1 (with
+    rollouts when ``rollouts`` makes their model: it is called with the parameters and the
+    saturation limits, and the law is rebuilt when a parameter the model reads changes)."""
 
-    def __init__(self, table: CoefficientTable, default_lambda: float) -> None:
+    def __init__(self, table: CoefficientTable, default_lambda: float,
+                 rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None) -> None:
         lam = table_lambda(table, default_lambda)
         if lam is None:
             raise ValueError(f"default_lambda {default_lambda!r} is not a row of {table.path}")
         self.table = table
         self.default_lambda = lam
+        self.rollouts = rollouts
         self.key: tuple | None = None
         self.law: FourierLaw | None = None
         self.changed = False  # set when the law is rebuilt; cleared by take_change()
@@ -112,7 +117,9 @@ class LawSelector:
         """The law; KeyError if the lambda has no row, ValueError for bad limits."""
         side, lower, upper = params.enum("FTC_FAIL_SIDE"), params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]
         if self.automatic(params):
-            key = ("auto", lower, upper, side, PolicySettings.from_params(params))
+            planning = PlannerSettings.from_params(params) if self.rollouts is not None else None
+            key = ("auto", lower, upper, side, PolicySettings.from_params(params), planning,
+                   tuple(params[name] for name in MODEL_PARAMS) if planning is not None else None)
         else:
             key = (self.effective_lambda(params), lower, upper, side)
         if key == self.key and self.law is not None:
@@ -120,7 +127,13 @@ class LawSelector:
         if key[0] == "auto":
             # a policy rebuilt mid-mission starts from the set in force, not from the default
             start = self.law.lam if isinstance(self.law, AdaptiveFourierLaw) else self.default_lambda
-            law = AdaptiveFourierLaw(self.table, side, key[4], initial_lambda=start, lower=lower, upper=upper)
+            planning = key[5]
+            planner = None
+            if planning is not None and planning.period_s > 0:
+                planner = RolloutPlanner(self.rollouts(params, lower, upper),
+                                         {row.lam: row.theta for row in self.table.rows}, planning)
+            law = AdaptiveFourierLaw(self.table, side, key[4], initial_lambda=start, lower=lower, upper=upper,
+                                     planner=planner)
         else:
             law = FourierLaw(self.table.row(key[0]).theta, lower, upper, side)
         self.key, self.law, self.changed = key, law, True

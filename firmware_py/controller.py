@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Callable, Iterator
+from typing import Callable, Iterator, Mapping
 
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.control import ControlOutput, LawSelector, Situation, control_step, situation
@@ -26,6 +26,7 @@ from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.current_estimate import CurrentEstimate, CurrentEstimator, in_line_of_sight
 from firmware_py.navigation import NavigationSettings, PositionEstimator
+from firmware_py.planner import COAST, RolloutModel, Standing
 from firmware_py.policy import usable_energy
 
 #: NAMED_VALUE_INT names of the drop counters (at most 10 characters).
@@ -51,10 +52,11 @@ def _no_op(*_args) -> None:
 class Controller:
     def __init__(self, params: ParamStore, table: CoefficientTable, default_lambda: float,
                  origin: Origin, *, persist_params: Callable[[ParamStore], None] = _no_op,
-                 persist_armed: Callable[[bool], None] = _no_op, saved_armed: bool | None = None) -> None:
+                 persist_armed: Callable[[bool], None] = _no_op, saved_armed: bool | None = None,
+                 rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None) -> None:
         self.params = params
         self.modes = ModeMachine(params)
-        self.laws = LawSelector(table, default_lambda)
+        self.laws = LawSelector(table, default_lambda, rollouts)
         self.origin = origin
         self.persist_params = persist_params
         self.persist_armed = persist_armed
@@ -72,6 +74,7 @@ class Controller:
         self.fuser = NavFuser()
         self.clock: float | None = None
         self.energy_critical = False  # the battery policy found no set that fits
+        self._rollouts_seen = None  # the last outlook of the battery policy's rollouts reported
         #: Where the vehicle is between position fixes (FTC_NAV_PROP, FTC_FIX_*), and the sea's
         #: current from the same stream (FTC_CUR_TAU); their settings follow the parameters.
         self.position_estimator = PositionEstimator(NavigationSettings.from_params(params))
@@ -228,8 +231,10 @@ class Controller:
         armed_at = self.modes.armed_at if self.modes.armed_at is not None else now
         time_left = self.params["FTC_TF"] - (now - armed_at)
         before, coasting = law.lam, law.coasting
-        decision = law.observe(now, self.energy_left(now), distance, time_left, bool(self.params["FTC_HOLD_EN"]),
-                               self.current_in_line_of_sight(here))
+        energy = self.energy_left(now)
+        decision = law.observe(now, energy, distance, time_left, bool(self.params["FTC_HOLD_EN"]),
+                               self.current_in_line_of_sight(here), self._standing(now, here, energy, time_left))
+        self._report_rollouts(law)
         if decision is None:
             return
         self.outlook = decision
@@ -246,6 +251,34 @@ class Controller:
             self.emit("NOTICE", f"Battery policy: lambda {law.lam:g} fits the energy left again", audit=True)
         if decision.fits is not None:
             self.energy_critical = decision.fits is False
+
+    def _report_rollouts(self, law) -> None:
+        """Say once what each finished round of rollouts found (and why a round was abandoned)."""
+        outlook = getattr(law, "outlook", None)
+        if outlook is not None and outlook is not self._rollouts_seen:
+            self._rollouts_seen = outlook
+            final = outlook.final_m
+            sets = {k: v for k, v in final.items() if k != COAST}
+            best = min(sets, key=sets.__getitem__)
+            self.emit("INFO", f"Rollouts from t={outlook.t_s:.0f} s ({outlook.steps} model steps): at T_f lambda "
+                              f"{best:g} ends {sets[best]:.1f} m from the point, lambda {law.lam:g} (in force) "
+                              f"{sets[law.lam]:.1f} m, coasting {final[COAST]:.1f} m", audit=True)
+        error = getattr(law, "planner_error", None)
+        if error is not None:
+            law.planner_error = None
+            self.emit("WARNING", f"Battery policy: {error}", audit=True)
+
+    def _standing(self, now: float, here: Situation, energy: float | None, time_left: float) -> Standing | None:
+        """Where the vehicle stands, for the battery policy's rollouts (None without navigation)."""
+        nav = here.nav
+        if nav is None:
+            return None
+        estimate = self.current_estimate
+        current = None
+        if estimate is not None and math.isfinite(estimate.north_mps) and math.isfinite(estimate.east_mps):
+            current = (estimate.north_mps, estimate.east_mps)
+        return Standing(now, (nav.x, nav.y, nav.psi, nav.u, nav.v, nav.r), self.modes.hold, current, energy,
+                        time_left)
 
     @staticmethod
     def _outlook_text(decision) -> str:

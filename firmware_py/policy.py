@@ -20,6 +20,12 @@ empty and drift; or run dry on the way and drift) and where coasting (thruster o
 from now, carried by the current) leaves it, and takes the closest, flagged as not
 fitting. Hysteresis (a faster set must fit with a margin; a switch to or from
 coasting must gain a margin of distance) and a minimum dwell keep it from flapping.
+The predictions cannot tell apart sets that end metres apart when the energy is tight,
+so when the planner (firmware_py.planner) has flown every set from where the vehicle
+stands to T_f in the vehicle model, its ``Outlook`` has the last word: the set in force
+stays if its rollout ends within ROLLOUT_MARGIN_M of the closest (the rollouts
+assumed it is kept), else the predictions' choice if it does, else the closest (which may
+be coasting).
 ``CoefficientBlend`` moves theta linearly from the old set to the new one over a
 few seconds, so a change never puts a step into the thruster command (the
 unsaturated law is linear in theta). The policy's parameters are declared here
@@ -35,6 +41,7 @@ from typing import Mapping, Sequence
 
 from firmware_py.current_prediction import CurrentEnvelope
 from firmware_py.params import FLOAT, ParamDef
+from firmware_py.planner import COAST, Outlook
 
 PARAMS = (
     ParamDef("FTC_BATT_J", FLOAT, 0.0, 0.0, 1.0e9, "J",
@@ -192,6 +199,8 @@ class Decision:
 
 #: A switch to or from coasting must bring the predicted distance at T_f this much (m) closer.
 COAST_MARGIN_M = 2.0
+#: A rollout must end this much (m) closer at T_f than the choice's, or the set in force's, to overrule it.
+ROLLOUT_MARGIN_M = 2.0
 
 
 class CoefficientPolicy:
@@ -224,7 +233,8 @@ class CoefficientPolicy:
         raise KeyError(f"no prediction for lambda={lam:g}")
 
     def update(self, now_s: float, energy_left_j: float | None, distance_m: float, time_left_s: float,
-               hold: bool = False, current: tuple[float, float] | None = None) -> Decision:
+               hold: bool = False, current: tuple[float, float] | None = None,
+               outlook: Outlook | None = None) -> Decision:
         chosen = self.current
         if energy_left_j is None or not math.isfinite(energy_left_j) or energy_left_j < 0 \
                 or not math.isfinite(distance_m) or not math.isfinite(time_left_s):
@@ -256,6 +266,9 @@ class CoefficientPolicy:
             choice = min(close, key=lambda p: (needs[p.lam][1], -p.lam))
             drifting = coasting_distance(distance_m, time_left_s, current)
             coast = drifting + (0.0 if self.coasting else COAST_MARGIN_M) < best + (COAST_MARGIN_M if self.coasting else 0.0)
+        overruled = None  # the rollout's distance at T_f when the outlook overrules the predictions
+        if outlook is not None:
+            choice, coast, overruled = self._by_outlook(outlook, choice, coast)
 
         in_dwell = self.last_change_s is not None and now_s - self.last_change_s < self.min_dwell_s
         changed = choice is not chosen or coast != self.coasting
@@ -271,7 +284,10 @@ class CoefficientPolicy:
         arrival = None  # energy left on arrival, if it is predicted to arrive by T_f
         if reach <= time_left_s and math.isfinite(reach) and choice.reach(distance_m, current)[1] <= energy_left_j:
             arrival = energy_left_j - choice.reach(distance_m, current)[1]
-        if coast:
+        if overruled is not None:
+            final_m = overruled
+            reason = "rollouts: " + ("coasting" if coast else f"lambda {choice.lam:g}") + " ends closest at T_f"
+        elif coast:
             final_m = coasting_distance(distance_m, time_left_s, current)
             reason = "no set fits the energy left: coasting, the current carries it closest"
         elif not fits:
@@ -283,6 +299,26 @@ class CoefficientPolicy:
             reason = ("faster set fits" if reach < needs[chosen.lam][0] else "current set no longer fits") \
                 if changed else "keeping the current set"
         return Decision(choice.lam, fits, need, reach, changed, reason, coast, final_m, arrival)
+
+    def _by_outlook(self, outlook: Outlook, choice: SetPrediction, coast: bool) -> tuple[SetPrediction, bool, float | None]:
+        """The set in force (or coasting) if its rollout ends within ROLLOUT_MARGIN_M of the closest
+        (the rollouts assumed it is kept), else the predictions' choice if that does, else the
+        closest; the third item is the rollout's distance at T_f when the outlook decided (None
+        when it is the predictions' choice)."""
+        final = outlook.final_m
+        limit = outlook.best() + ROLLOUT_MARGIN_M
+        proposed = COAST if coast else choice.lam
+        in_force = COAST if self.coasting else self.current.lam
+        if final.get(in_force, math.inf) <= limit:  # the rollouts flew it unchanged: keep it so
+            key = in_force
+        elif final.get(proposed, math.inf) <= limit:
+            return choice, coast, None
+        else:
+            known = {p.lam for p in self.predictions}
+            key = min((k for k in final if k == COAST or k in known), key=final.__getitem__)
+        if key == COAST:
+            return self.current, True, final[key]
+        return self._by_lambda(key), False, final[key]
 
 
 class CoefficientBlend:

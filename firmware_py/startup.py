@@ -29,6 +29,18 @@ class StartupError(Exception):
         self.code = code
 
 
+def rollout_models(vehicle: str | Path, config_path: str | None):
+    """The battery policy's rollout models for the configured vehicle; StartupError (one line) if the
+    vehicle cannot be loaded. The plant model is pure Python (sim_bridge.rollout), imported here only."""
+    from sim_bridge.rollout import ServiceRollouts
+    from sim_bridge.vehicle import load_vehicle
+
+    try:
+        return ServiceRollouts(load_vehicle(vehicle))
+    except ValueError as error:  # VehicleFileError and friends: one line naming the file and field
+        raise StartupError(f"{config_path or 'config'}: vehicle: {error}", 2) from None
+
+
 def read_armed_state(path: Path) -> bool | None:
     """The persisted armed flag: False for a missing file, None for an unreadable or bad one
     (logged; the service starts disarmed)."""
@@ -134,10 +146,11 @@ def prepare(args: argparse.Namespace):
                         armed_path, failure.strerror or failure)
 
     saved_armed = read_armed_state(armed_path)
+    rollouts = rollout_models(config.vehicle, args.config)
     try:
         core = Controller(store, table, config.default_lambda, config.origin,
                           persist_params=lambda s: params_mod.save(s, config.param_file),
-                          persist_armed=persist_armed, saved_armed=saved_armed)
+                          persist_armed=persist_armed, saved_armed=saved_armed, rollouts=rollouts)
     except ValueError as error:
         raise StartupError(f"{args.config or 'config'}: default_lambda: {error}", 2) from None
     resume = bool(store["FTC_RESUME"]) and saved_armed is True

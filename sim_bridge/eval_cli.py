@@ -8,6 +8,7 @@ import sys
 
 from firmware_py.coefficients import CoefficientFileError
 from firmware_py.hold import HoldGate
+from sim_bridge.rollout import automatic_law
 from sim_bridge.cli_common import OneLineParser, add_scenario_arguments, law_from_args, positive, scenario_from_args
 from sim_bridge.evaluator import simulate
 
@@ -74,6 +75,8 @@ def main(argv: list[str] | None = None) -> int:
         scenario = dataclasses.replace(scenario_from_args(args), battery_energy_j=args.battery_energy)
         law, lam = law_from_args(args)
         hold = None if args.hold_release is None else HoldGate(scenario.reach_radius, args.hold_release)
+        if lam == "auto":  # as the service flies it: with rollouts in this scenario's vehicle
+            law = automatic_law(law.table, scenario, hold)
     except KeyError as error:  # lambda not in the table: the message lists what it has
         parser.error(error.args[0])
     except (CoefficientFileError, ValueError) as error:

@@ -16,6 +16,7 @@ from firmware_py.hold import HoldGate
 from firmware_py.law import thruster_pair
 from firmware_py.current_estimate import CurrentEstimator, in_line_of_sight
 from firmware_py.navigation import NavigationSettings, PositionEstimator
+from firmware_py.planner import Standing
 from firmware_py.side import Side
 from sim_bridge.costs import standardised
 from sim_bridge.medusa import State
@@ -58,7 +59,8 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     With ``hold`` the thruster is off while the gate holds (firmware_py.hold).
     With a battery (scenario.battery_energy_j) the thruster and the hotel load
     stop when it runs out; J_E counts what was drawn. A law with ``observe``
-    (firmware_py.adaptive) is fed the energy left, the distance and the time left.
+    (firmware_py.adaptive) is fed the energy left, the distance, the time left, the
+    current estimate and where the vehicle stands (for its rollouts).
 
     With ``sensors`` (sim_bridge.sensors, seeded by ``seed``) the law flies on what the
     controller gets, not on the truth: heading and velocities as measured, the position
@@ -66,47 +68,85 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     controller's defaults if None) on the fixes; without a valid position the thruster
     is off, as in the controller's NAV_FAILSAFE. The costs are always the truth's.
     """
-    if law.failed_side != scenario.failed_side:
-        raise ValueError(f"law is for a failed {law.failed_side} thruster, scenario has {scenario.failed_side}")
-    x_r, y_r = scenario.target
-    command, failed, horizon = law.command, scenario.failed_side, scenario.duration
-    observe = getattr(law, "observe", None)  # a law that adapts to the battery (firmware_py.adaptive)
-    plant = Plant(scenario)
-    trajectory: list[Sample] | None = [] if record else None
-    to_thrusters, step, battery = plant.command, plant.step, plant.battery
-    measure = None if sensors is None or sensors.ideal else NavigationSensors(sensors, scenario.dt, seed).measure
-    estimator = PositionEstimator(navigation or NavigationSettings())
-    currents = CurrentEstimator() if observe is not None else None  # the controller's own estimate of the sea
-    current = None
-    for i in range(scenario.steps + 1):
-        x, y, psi, u, v = plant.state[0], plant.state[1], plant.state[2], plant.state[3], plant.state[4]
-        known = True
-        fix = (x, y)
-        if measure is not None:  # the controller's view: measured heading and velocities, estimated position
-            fix_x, fix_y, psi, u, v, _ = measure(i, plant.state)
-            fix = None if fix_x != fix_x else (fix_x, fix_y)
-            position = estimator.update(plant.t_s, fix, psi, u, v)
-            known = position is not None
-            if known:
-                x, y = position
-        if currents is not None:
-            estimate = currents.update(plant.t_s, fix, psi, u, v)
-            current = in_line_of_sight(estimate, x, y, x_r, y_r) if known else None
-        if observe is not None or hold is not None:
-            distance = math.hypot(x - x_r, y - y_r) if measure is not None else plant.distance
-            if observe is not None:
-                t_s = plant.t_s
-                observe(t_s, plant.energy_left_j, distance if known else math.inf, horizon - t_s, hold is not None,
-                        current)
-        if (battery is not None and battery.depleted) or not known or (hold is not None and hold.update(distance)):
-            to_thrusters(0.0, 0.0)
-        else:
-            to_thrusters(*thruster_pair(command(x, y, psi, x_r, y_r), failed))
-        sample = step(record)
-        if trajectory is not None:
-            trajectory.append(sample)
-    out = plant.outcome()
-    return Result(j_ise=out["j_ise"], j_e=out["j_e"], **standardised(out["j_ise"], out["j_e"], lam),
-                  t_reach_s=out["t_reach_s"], final_distance_m=out["final_distance_m"], final_state=plant.state,
-                  battery_exhausted_s=out["battery_exhausted_s"], energy_left_j=out["energy_left_j"],
-                  energy_to_reach_j=out["energy_to_reach_j"], trajectory=trajectory)
+    loop = ClosedLoop(law, scenario, record, hold, sensors, navigation, seed)
+    loop.advance(scenario.steps + 1)
+    return loop.result(lam)
+
+
+class ClosedLoop:
+    """The closed loop, resumable: ``advance(n)`` runs up to n control periods and says how many
+    it ran; ``simulate`` runs it to the end, a rollout (sim_bridge.rollout) a slice at a time."""
+
+    def __init__(self, law: Law, scenario: Scenario, record: bool = False, hold: HoldGate | None = None,
+                 sensors: SensorSpec | None = None, navigation: NavigationSettings | None = None, seed: int = 0):
+        if law.failed_side != scenario.failed_side:
+            raise ValueError(f"law is for a failed {law.failed_side} thruster, scenario has {scenario.failed_side}")
+        self.law, self.scenario, self.hold = law, scenario, hold
+        self.plant = Plant(scenario)
+        self.trajectory: list[Sample] | None = [] if record else None
+        self._measure = None if sensors is None or sensors.ideal else \
+            NavigationSensors(sensors, scenario.dt, seed).measure
+        self._estimator = PositionEstimator(navigation or NavigationSettings())
+        # the controller's own estimate of the sea, for a law that adapts (firmware_py.adaptive)
+        self._currents = CurrentEstimator() if hasattr(law, "observe") else None
+
+    @property
+    def done(self) -> bool:
+        return self.plant.done
+
+    def advance(self, steps: int) -> int:
+        """Run up to ``steps`` more control periods (fewer at the end); returns how many ran."""
+        plant, scenario, hold = self.plant, self.scenario, self.hold
+        x_r, y_r = scenario.target
+        law = self.law
+        command, failed, horizon = law.command, scenario.failed_side, scenario.duration
+        observe = getattr(law, "observe", None)
+        to_thrusters, step, battery = plant.command, plant.step, plant.battery
+        measure, estimator, currents, trajectory = self._measure, self._estimator, self._currents, self.trajectory
+        record = trajectory is not None
+        current = estimate = None
+        count = min(steps, plant.n + 1 - plant.index)
+        for _ in range(count):
+            x, y, psi, u, v = plant.state[0], plant.state[1], plant.state[2], plant.state[3], plant.state[4]
+            known = True
+            fix = (x, y)
+            if measure is not None:  # the controller's view: measured heading and velocities, estimated position
+                fix_x, fix_y, psi, u, v, _ = measure(plant.index, plant.state)
+                fix = None if fix_x != fix_x else (fix_x, fix_y)
+                position = estimator.update(plant.t_s, fix, psi, u, v)
+                known = position is not None
+                if known:
+                    x, y = position
+            if currents is not None:
+                estimate = currents.update(plant.t_s, fix, psi, u, v)
+                current = in_line_of_sight(estimate, x, y, x_r, y_r) if known else None
+            off = (battery is not None and battery.depleted) or not known
+            holding = False
+            if observe is not None or hold is not None:
+                distance = math.hypot(x - x_r, y - y_r) if measure is not None else plant.distance
+                if hold is not None:  # the gate moves only while the thruster could drive
+                    holding = hold.holding if off else hold.update(distance)
+                if observe is not None:
+                    t_s = plant.t_s
+                    stand = Standing(t_s, (x, y, psi, u, v, plant.state[5]), holding,
+                                     (estimate.north_mps, estimate.east_mps) if estimate is not None
+                                     and estimate.north_mps == estimate.north_mps else None,
+                                     plant.energy_left_j, horizon - t_s) if known else None
+                    observe(t_s, plant.energy_left_j, distance if known else math.inf, horizon - t_s,
+                            hold is not None, current, stand)
+            if off or holding:
+                to_thrusters(0.0, 0.0)
+            else:
+                to_thrusters(*thruster_pair(command(x, y, psi, x_r, y_r), failed))
+            sample = step(record)
+            if record:
+                trajectory.append(sample)
+        return count
+
+    def result(self, lam: float | None = None) -> Result:
+        out = self.plant.outcome()
+        return Result(j_ise=out["j_ise"], j_e=out["j_e"], **standardised(out["j_ise"], out["j_e"], lam),
+                      t_reach_s=out["t_reach_s"], final_distance_m=out["final_distance_m"],
+                      final_state=self.plant.state, battery_exhausted_s=out["battery_exhausted_s"],
+                      energy_left_j=out["energy_left_j"], energy_to_reach_j=out["energy_to_reach_j"],
+                      trajectory=self.trajectory)

@@ -8,7 +8,8 @@ fastest fixed set's arrival and batteries from 0.8 to 1.2x the cheapest fixed se
 need (its energy to reach plus the hotel load while waiting from arrival to T_f). Each
 case is flown with the automatic choice (FTC_LAMBDA = -1: firmware_py.adaptive, fed the
 closed loop's own current estimate, never the truth) and with every fixed set, all with
-hold at the arrival radius (3 m) and release at 6 m, as the service flies them; the
+hold at the arrival radius (3 m) and release at 6 m, as the service flies them (the automatic
+choice with its rollouts, sim_bridge.rollout, in the scenario's vehicle); the
 verdict is the distance to the point at T_f. The automatic choice passes a case if it
 ends no farther than the best fixed set plus the hold release slack (6 m).
 
@@ -28,7 +29,6 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable, load_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
@@ -38,6 +38,7 @@ from sim_bridge.evaluator import simulate
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
 from sim_bridge.plant import Scenario, State
 from sim_bridge.predictions import V_F
+from sim_bridge.rollout import automatic_law
 from sim_bridge.vehicle import PAPER, Vehicle
 
 #: The starts: the paper's four and two more, so that the eight current directions meet the
@@ -136,8 +137,9 @@ def fly(case: Case, table: CoefficientTable, vehicle: Vehicle = PAPER) -> Outcom
     for row in table.rows:
         law = FourierLaw(row.theta, table.lower, table.upper, Side.STARBOARD)
         fixed[row.lam] = simulate(law, scenario, hold=HoldGate(ARRIVAL_RADIUS_M, RELEASE_RADIUS_M)).final_distance_m
-    auto = AdaptiveFourierLaw(table, Side.STARBOARD)
-    result = simulate(auto, scenario, hold=HoldGate(ARRIVAL_RADIUS_M, RELEASE_RADIUS_M))
+    hold = HoldGate(ARRIVAL_RADIUS_M, RELEASE_RADIUS_M)
+    auto = automatic_law(table, scenario, hold)
+    result = simulate(auto, scenario, hold=hold)
     flown = tuple(lam for _, lam in auto.changes) + (("coast",) if auto.coasting else ())
     return Outcome(case, result.final_distance_m, fixed, flown)
 

@@ -111,6 +111,10 @@ CONFIGS = [
     ("unknown-key", "rate: 10\n", "rate: unknown key"),
     ("log-level", "log_level: LOUD\n", "log_level"),
     ("signing-key-number", "signing_key: 32\n", "signing_key"),
+    ("vehicle-number", "vehicle: 5\n", "vehicle: expected a packaged vehicle"),
+    ("vehicle-unknown", "vehicle: submarine\n", "vehicle:"),
+    ("vehicle-missing-file", "vehicle: ./nope.yaml\n", "nope.yaml"),
+    ("vehicle-bad-file", "vehicle: /dev/null\n", "vehicle:"),
 ]
 
 

@@ -102,3 +102,28 @@ def test_fixed_lambda_ignores_the_battery():
     _, events, statuses, lams = fly(c, scenario)
     assert set(lams) == {0.05} and statuses == {"ACTIVE"}
     assert not any("Battery policy" in e.text for e in events)
+
+
+def test_the_controllers_rollouts_are_the_evaluators():
+    """The service's rollouts (its config's vehicle, the parameters' point, rate and hold radii)
+    take the same decisions at the same times as homing-eval's, and each finished round is reported."""
+    from firmware_py.planner import PlannerSettings
+    from sim_bridge.rollout import ServiceRollouts, automatic_law
+    from sim_bridge.vehicle import PAPER
+
+    scenario = Scenario(x0=CHI_0W, duration=700.0, battery_energy_j=14_000.0, reach_radius=3.0, current=(0.02, -0.03))
+    store = ParamStore(registry(), C.param_fixups(TABLE))
+    store.update(dict(FTC_LAMBDA=-1.0, FTC_BATT_J=14_000.0, FTC_ARRIVE_R=3.0, FTC_HOLD_REL=6.0, FTC_TF=700.0,
+                      FTC_ROLL_PER=200.0))
+    c = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN, rollouts=ServiceRollouts(PAPER))
+    battery, events, _, _ = fly(c, scenario)
+    reference = automatic_law(TABLE, scenario, HoldGate(3.0, 6.0), planner=PlannerSettings(period_s=200.0),
+                              initial_lambda=0.5)  # the service starts on its default_lambda
+    expected = simulate(reference, scenario, hold=HoldGate(3.0, 6.0))
+    law = c.laws.law
+    assert law.planner.rounds == reference.planner.rounds == 3  # at 120, 320 and 520 s
+    assert law.outlook.final_m == reference.outlook.final_m
+    assert law.changes == reference.changes
+    assert battery.energy_used_j == pytest.approx(expected.j_e, rel=1e-9)
+    reports = [e.text for e in events if e.text.startswith("Rollouts from")]
+    assert len(reports) == 3 and "coasting" in reports[0]

@@ -14,6 +14,7 @@ import sys
 from firmware_py.coefficients import CoefficientFileError
 from firmware_py.hold import HoldGate
 from sim_bridge.battery import DEFAULT_USABLE_ENERGY_J
+from sim_bridge.rollout import automatic_law
 from sim_bridge.cli_common import (OneLineParser, add_scenario_arguments, law_from_args, non_negative, positive,
                                    scenario_from_args)
 from sim_bridge.evaluator import simulate
@@ -195,7 +196,7 @@ def options_from_args(args: argparse.Namespace) -> Options:
         nav_dropout=args.nav_dropout,
         loss_up=args.loss_up, loss_down=args.loss_down, delay_s=args.delay, seed=args.seed,
         run_dir=args.run_dir, plot=not args.no_plot, tlog=not args.no_tlog, progress=not args.quiet,
-        configure=not args.no_configure, controller_params=tuple(args.param),
+        configure=not args.no_configure, controller_params=tuple(args.param), controller_vehicle=args.vehicle,
         kill_at_s=None if args.kill_controller is None else args.kill_controller[0],
         kill_down_s=2.0 if args.kill_controller is None else args.kill_controller[1],
         gcs_loss_s=args.gcs_loss)
@@ -251,7 +252,8 @@ def main(argv: list[str] | None = None) -> int:
         if run.law is not None and not run.interrupted:
             hold = None if run.opt.hold_release_m is None else HoldGate(run.scenario.reach_radius,
                                                                          run.opt.hold_release_m)
-            evaluated = simulate(run.law, run.scenario, None if run.lam == "auto" else run.lam, hold=hold)
+            law = automatic_law(run.law.table, run.scenario, hold) if run.lam == "auto" else run.law
+            evaluated = simulate(law, run.scenario, None if run.lam == "auto" else run.lam, hold=hold)
         print(format_summary(record, run.scenario, evaluated))
     return 130 if run.interrupted else 0
 

@@ -34,7 +34,8 @@ class ControllerProcess:
     never touches the user's own parameter file."""
 
     def __init__(self, run_dir: Path, plant_port: int, gcs_url: str, lockstep: bool, sysid: int,
-                 coeffs: str | None, lam: float, rate_hz: int | None = None, command: list[str] | None = None):
+                 coeffs: str | None, lam: float, rate_hz: int | None = None, command: list[str] | None = None,
+                 vehicle: str = "paper"):
         self.run_dir = Path(run_dir).resolve()  # the child runs in it: absolute paths only
         self.plant_port = plant_port
         self.gcs_url = gcs_url
@@ -43,6 +44,8 @@ class ControllerProcess:
         self.coeffs = coeffs
         self.lam = lam
         self.rate_hz = rate_hz
+        # the vehicle model of the controller's rollouts: the simulated one (a file by absolute path)
+        self.vehicle = str(Path(vehicle).resolve()) if "/" in vehicle or vehicle.endswith((".yaml", ".yml")) else vehicle
         self.command = command or [sys.executable, "-m", "firmware_py"]
         self.proc: subprocess.Popen | None = None
         self.log_path = self.run_dir / "controller.log"
@@ -61,6 +64,7 @@ class ControllerProcess:
             "coefficients": str(Path(self.coeffs).resolve() if self.coeffs else default_table_path()),
             "default_lambda": self.lam,
             "gcs_sysids": list(range(245, 256)),  # the usual ground-station ids (ours is 255)
+            "vehicle": self.vehicle,
         }
         if self.rate_hz is not None:
             config["param_defaults"] = {"FTC_RATE_HZ": self.rate_hz}

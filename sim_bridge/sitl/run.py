@@ -96,6 +96,7 @@ class Options:
     progress: bool = True
     configure: bool = True  # set parameters and arm over the GCS link when there is one
     controller_params: tuple[tuple[str, float], ...] = ()  # more parameters to set (--param NAME=VALUE)
+    controller_vehicle: str = "paper"  # the spawned controller's config vehicle (its rollouts' model)
     disarm_at_end: bool = True
     kill_at_s: float | None = None  # SIGKILL the spawned controller at this simulated time ...
     kill_down_s: float = 2.0  # ... and start it again this much simulated time later
@@ -194,7 +195,7 @@ class SitlRun:
                 self.run_dir, self.plant_link.url.port, f"udpout:127.0.0.1:{self.gcs_link.url.port}",
                 lockstep=not opt.realtime, sysid=opt.sysid, coeffs=self.coeffs,
                 lam=DEFAULT_AUTO_START_LAMBDA if self.lam == "auto" else self.lam,
-                rate_hz=rate, command=opt.controller_command)
+                rate_hz=rate, command=opt.controller_command, vehicle=opt.controller_vehicle)
             if rate is not None and opt.speed / rate > opt.command_timeout_s:
                 self.notes.append(
                     f"at --speed {opt.speed:g} the controller's loop ({rate} Hz wall at most) commands every "

@@ -1,0 +1,114 @@
+"""The battery policy's rollout model (firmware_py.planner.RolloutModel): a coefficient set,
+or the thruster off, flown from where the vehicle stands to T_f in the one plant model and
+closed loop (sim_bridge.plant, sim_bridge.evaluator.ClosedLoop), pure Python like them, so
+the onboard service runs it without numpy.
+
+The rollout starts with the thrusters at rest (their lag and delay states are not
+measured), in a constant current equal to the estimate (still water if there is none),
+with the battery at the energy left (unlimited if unknown), and with the hold gate of the
+service (arrival and release radii) in the state the vehicle is in.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Mapping, Sequence
+
+from firmware_py.adaptive import AdaptiveFourierLaw
+from firmware_py.coefficients import CoefficientTable
+from firmware_py.hold import HoldGate
+from firmware_py.law import FourierLaw
+from firmware_py.planner import PlannerSettings, RolloutPlanner, Standing
+from firmware_py.policy import PolicySettings
+from firmware_py.side import Side
+from sim_bridge.evaluator import ClosedLoop
+from sim_bridge.plant import MAGNITUDE_LIMIT, Scenario
+from sim_bridge.vehicle import Vehicle
+
+
+class _ThrusterOff:
+    """The law of coasting."""
+
+    def __init__(self, failed_side: Side):
+        self.failed_side = failed_side
+
+    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
+        return 0.0
+
+
+class PlantRollout:
+    """One rollout: the closed loop from a Standing to T_f."""
+
+    def __init__(self, law, scenario: Scenario, hold: HoldGate | None):
+        self.loop = ClosedLoop(law, scenario, hold=hold)
+
+    @property
+    def done(self) -> bool:
+        return self.loop.done
+
+    def advance(self, steps: int) -> int:
+        return self.loop.advance(steps)
+
+    @property
+    def final_distance_m(self) -> float:
+        plant = self.loop.plant
+        return math.hypot(plant.state[0] - plant.x_r, plant.state[1] - plant.y_r)  # as the plant's outcome
+
+
+class RolloutFactory:
+    """Builds rollouts in the vehicle, target, control period and failed side of ``template``, with
+    the table's saturation limits and the hold radii (None: no hold)."""
+
+    def __init__(self, template: Scenario, lower: float, upper: float,
+                 hold_radii: tuple[float, float] | None = (3.0, 6.0)):
+        self.template, self.lower, self.upper, self.hold_radii = template, lower, upper, hold_radii
+
+    def __call__(self, standing: Standing, theta: Sequence[float] | None) -> PlantRollout:
+        template = self.template
+        dt, side = template.dt, template.failed_side
+        energy = standing.energy_left_j
+        battery = None if energy is None or not math.isfinite(energy) else min(max(energy, 1e-6), MAGNITUDE_LIMIT)
+        scenario = dataclasses.replace(
+            template, x0=standing.state, duration=round(min(max(standing.time_left_s, 0.0), MAGNITUDE_LIMIT) / dt) * dt,
+            current=standing.current_ne or (0.0, 0.0), current_variation=None, battery_energy_j=battery)
+        law = _ThrusterOff(side) if theta is None else FourierLaw(theta, self.lower, self.upper, side)
+        gate = None
+        if self.hold_radii is not None:
+            gate = HoldGate(*self.hold_radii)
+            gate.holding = standing.holding
+        return PlantRollout(law, scenario, gate)
+
+
+
+def planner_for(table: CoefficientTable, scenario: Scenario, hold: HoldGate | None,
+                settings: PlannerSettings = PlannerSettings()) -> RolloutPlanner:
+    """The planner for flying ``table`` in ``scenario``'s vehicle, target, control period and failed
+    side, with ``hold``'s radii (None: no hold)."""
+    radii = None if hold is None else (hold.arrive_radius_m, hold.release_radius_m)
+    model = RolloutFactory(scenario, table.lower, table.upper, radii)
+    return RolloutPlanner(model, {row.lam: row.theta for row in table.rows}, settings)
+
+
+def automatic_law(table: CoefficientTable, scenario: Scenario, hold: HoldGate | None,
+                  settings: PolicySettings = PolicySettings(), planner: PlannerSettings = PlannerSettings(),
+                  initial_lambda: float | None = None) -> AdaptiveFourierLaw:
+    """The battery-driven law (FTC_LAMBDA = -1) as the service flies it, rollouts included."""
+    return AdaptiveFourierLaw(table, scenario.failed_side, settings, initial_lambda,
+                              planner=planner_for(table, scenario, hold, planner))
+
+
+class ServiceRollouts:
+    """The onboard service's rollout models (firmware_py.control.LawSelector): ``vehicle`` (the
+    config's), with the recovery point, control period, failed side and hold radii of the
+    parameters (firmware_py.planner.MODEL_PARAMS) and the law's saturation limits."""
+
+    def __init__(self, vehicle: Vehicle):
+        self.vehicle = vehicle
+
+    def __call__(self, params: Mapping[str, float], lower: float, upper: float) -> RolloutFactory:
+        template = Scenario.for_vehicle(self.vehicle, target=(params["FTC_HOME_X"], params["FTC_HOME_Y"]),
+                                        dt=1.0 / params["FTC_RATE_HZ"], failed_side=Side(int(params["FTC_FAIL_SIDE"])),
+                                        reach_radius=params["FTC_ARRIVE_R"])
+        radii = (params["FTC_ARRIVE_R"], params["FTC_HOLD_REL"]) if params["FTC_HOLD_EN"] else None
+        return RolloutFactory(template, lower, upper, radii)
