@@ -7,7 +7,8 @@ Measures, against the targets of the issue:
 
 * resident memory (VmRSS at the end and VmHWM peak, /proc/<pid>/status) <= 60 MB;
 * CPU of one core at 10 Hz (utime + stime from /proc/<pid>/stat over the run,
-  start-up excluded) <= 3 %;
+  start-up excluded) <= 3 %, with the battery policy deciding and its rollouts running
+  (their first round 120 s after arming, then every 300 s: the default 300 s run holds one);
 * p99 loop jitter of the real-time loop (tick start - scheduled start, measured
   by the service on its monotonic clock and logged at exit) <= 2 ms;
 * ODOMETRY in -> HIL_ACTUATOR_CONTROLS out, p99 over a lockstep ping-pong
@@ -119,7 +120,8 @@ def realtime_run(workdir: Path, duration: float, rate: int, fifo: bool) -> dict[
         p99, jmax, overruns = (float(v) for v in stats[-1])
         return {"rss_mb": mem["VmRSS"], "hwm_mb": mem["VmHWM"], "cpu_pct": 100.0 * cpu / wall,
                 "jitter_p99_ms": p99, "jitter_max_ms": jmax, "overruns": overruns,
-                "ticks": int(ticks[-1]), "replies": replies, "duration_s": wall}
+                "ticks": int(ticks[-1]), "replies": replies, "duration_s": wall,
+                "rollout_rounds": (s.stdout + s.stderr).count("Rollouts from")}
     finally:
         s.close()
 
@@ -194,7 +196,8 @@ def main(argv: list[str] | None = None) -> int:
          "<= 60 MB", rt["hwm_mb"] <= TARGETS["rss_mb"]),
         ("Resident memory, lockstep (VmRSS)", f"{lock['rss_lockstep_mb']:.1f} MB", "<= 60 MB",
          lock["rss_lockstep_mb"] <= TARGETS["rss_mb"]),
-        (f"CPU of one core at {args.rate} Hz, {sched} ({rt['duration_s']:.0f} s)", f"{rt['cpu_pct']:.2f} %", "<= 3 %",
+        (f"CPU of one core at {args.rate} Hz, {sched} ({rt['duration_s']:.0f} s, "
+         f"{rt['rollout_rounds']} rounds of the battery policy's rollouts)", f"{rt['cpu_pct']:.2f} %", "<= 3 %",
          rt["cpu_pct"] <= TARGETS["cpu_pct"]),
         (f"Loop jitter p99 / max, {sched} ({rt['ticks']} ticks, {rt['overruns']:.0f} overruns)",
          f"{rt['jitter_p99_ms']:.3f} / {rt['jitter_max_ms']:.3f} ms", "p99 <= 2 ms",

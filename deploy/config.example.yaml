@@ -20,6 +20,9 @@ lockstep: false
 # With FTC_LAMBDA = -1 (automatic) the battery policy chooses the row; this one is flown
 # until it knows the energy left (and always, if the table has no predictions).
 default_lambda: 0.5
+# The vehicle model the battery policy's rollouts fly (every set, from where the vehicle is, to
+# T_f): a packaged vehicle (paper, dsor) or the file of your identified vehicle.
+vehicle: paper
 
 # Persisted parameters (and the armed state next to them, params.state.yaml).
 # Omit under systemd: $STATE_DIRECTORY/params.yaml (/var/lib/homing-controller).

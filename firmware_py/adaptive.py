@@ -77,7 +77,7 @@ class AdaptiveFourierLaw:
         planner = self.planner
         try:
             if planner.due(now_s) and standing is not None and energy_left_j is not None:
-                planner.begin(standing)
+                planner.begin(standing, None if self.coasting else self.blend.theta(now_s), self.settings.blend_s)
             outlook = planner.advance()
         except (ValueError, OverflowError, ZeroDivisionError) as error:  # a state the model cannot start from
             planner.cancel()

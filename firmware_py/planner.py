@@ -65,6 +65,17 @@ class Standing:
     time_left_s: float  # to T_f
 
 
+@dataclass(frozen=True)
+class LeadIn:
+    """What the vehicle flies while the round is computed: the coefficients in force (None: the
+    thruster off, coasting) for ``steps`` control periods, after which the candidate is blended in
+    over ``blend_s`` as the policy would switch to it."""
+
+    theta: tuple[float, ...] | None
+    steps: int
+    blend_s: float
+
+
 class Rollout(Protocol):
     def advance(self, steps: int) -> int: ...  # runs up to ``steps`` control periods; returns how many
 
@@ -75,8 +86,13 @@ class Rollout(Protocol):
     def final_distance_m(self) -> float: ...  # m from the point at T_f (where it stands when done)
 
 
-#: Builds the rollout of ``theta`` (None: thruster off) from a Standing; the current None means still water.
-RolloutModel = Callable[[Standing, "Sequence[float] | None"], Rollout]
+class RolloutModel(Protocol):
+    """Builds the rollout of ``theta`` (None: thruster off) from a Standing after a LeadIn (None:
+    from the first step); the current None means still water."""
+
+    def steps(self, standing: Standing) -> int: ...  # control periods a rollout from there runs
+
+    def __call__(self, standing: Standing, theta: Sequence[float] | None, lead: LeadIn | None) -> Rollout: ...
 
 
 @dataclass(frozen=True)
@@ -124,12 +140,17 @@ class RolloutPlanner:
             self.next_s = now_s + self.settings.first_s
         return self.enabled and self._round is None and now_s >= self.next_s
 
-    def begin(self, standing: Standing) -> None:
-        """Start a round from ``standing`` (every set and coasting)."""
+    def begin(self, standing: Standing, in_force: Sequence[float] | None = None, blend_s: float = 0.0) -> None:
+        """Start a round from ``standing`` (every set and coasting). ``in_force``: the coefficients
+        flown now (None: coasting): each rollout flies them for as many control periods as the
+        round will take (its model steps over steps_per_tick), then switches, as the vehicle will."""
         model = self.model
         self.next_s = standing.t_s + self.settings.period_s  # first: a start that fails is not retried at once
-        rollouts = [(lam, model(standing, theta)) for lam, theta in self.thetas.items()]
-        rollouts.append((COAST, model(standing, None)))
+        total = model.steps(standing) * (len(self.thetas) + 1)
+        lead = LeadIn(None if in_force is None else tuple(in_force), -(-total // self.settings.steps_per_tick),
+                      blend_s)
+        rollouts = [(lam, model(standing, theta, lead)) for lam, theta in self.thetas.items()]
+        rollouts.append((COAST, model(standing, None, lead)))
         self._round, self._round_t, self._round_steps = rollouts, standing.t_s, 0
 
     def cancel(self) -> None:

@@ -18,29 +18,53 @@ from typing import Mapping, Sequence
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.hold import HoldGate
-from firmware_py.law import FourierLaw
-from firmware_py.planner import PlannerSettings, RolloutPlanner, Standing
-from firmware_py.policy import PolicySettings
+from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
+from firmware_py.planner import LeadIn, PlannerSettings, RolloutPlanner, Standing
+from firmware_py.policy import CoefficientBlend, PolicySettings
 from firmware_py.side import Side
 from sim_bridge.evaluator import ClosedLoop
 from sim_bridge.plant import MAGNITUDE_LIMIT, Scenario
 from sim_bridge.vehicle import Vehicle
 
 
-class _ThrusterOff:
-    """The law of coasting."""
+class _AfterLeadIn:
+    """The law of a rollout: the lead-in's coefficients (None: thruster off) for its steps, then the
+    candidate's (None: thruster off), blended in over the lead-in's blend time from the lead-in's,
+    as firmware_py.adaptive switches. Time is the plant's (``clock``)."""
 
-    def __init__(self, failed_side: Side):
-        self.failed_side = failed_side
+    def __init__(self, failed_side: Side, lower: float, upper: float, theta: Sequence[float] | None,
+                 lead: LeadIn | None, dt: float, clock):
+        self.failed_side, self.lower, self.upper, self.clock = failed_side, lower, upper, clock
+        self.after = None if theta is None else tuple(theta)
+        self.before = self.after if lead is None else lead.theta
+        self.switch_s = 0.0 if lead is None else lead.steps * dt
+        self.blend = None
+        if lead is not None and self.before is not None and self.after is not None and self.before != self.after:
+            self.blend = CoefficientBlend(self.before, lead.blend_s)
+            self.blend.retarget(self.switch_s, self.after)
+        self.end_blend_s = self.switch_s + (0.0 if lead is None else lead.blend_s)
 
     def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
-        return 0.0
+        t = self.clock()
+        if t < self.switch_s:
+            theta = self.before
+        elif self.blend is not None and t < self.end_blend_s:
+            theta = self.blend.theta(t)
+        else:
+            theta = self.after
+        if theta is None:
+            return 0.0
+        alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), self.failed_side)
+        return saturate(fourier_series(alpha, theta), self.lower, self.upper)
 
 
 class PlantRollout:
     """One rollout: the closed loop from a Standing to T_f."""
 
-    def __init__(self, law, scenario: Scenario, hold: HoldGate | None):
+    def __init__(self, scenario: Scenario, hold: HoldGate | None, lower: float, upper: float,
+                 theta: Sequence[float] | None, lead: LeadIn | None):
+        clock = lambda: self.loop.plant.t_s  # noqa: E731 (the loop's plant, once it exists)
+        law = _AfterLeadIn(scenario.failed_side, lower, upper, theta, lead, scenario.dt, clock)
         self.loop = ClosedLoop(law, scenario, hold=hold)
 
     @property
@@ -64,21 +88,25 @@ class RolloutFactory:
                  hold_radii: tuple[float, float] | None = (3.0, 6.0)):
         self.template, self.lower, self.upper, self.hold_radii = template, lower, upper, hold_radii
 
-    def __call__(self, standing: Standing, theta: Sequence[float] | None) -> PlantRollout:
-        template = self.template
-        dt, side = template.dt, template.failed_side
+    def steps(self, standing: Standing) -> int:
+        """Control periods of a rollout from ``standing``: to T_f and the sample there."""
+        return int(round(self._duration(standing) / self.template.dt)) + 1
+
+    def _duration(self, standing: Standing) -> float:
+        dt = self.template.dt
+        return round(min(max(standing.time_left_s, 0.0), MAGNITUDE_LIMIT) / dt) * dt
+
+    def __call__(self, standing: Standing, theta: Sequence[float] | None, lead: LeadIn | None = None) -> PlantRollout:
         energy = standing.energy_left_j
         battery = None if energy is None or not math.isfinite(energy) else min(max(energy, 1e-6), MAGNITUDE_LIMIT)
-        scenario = dataclasses.replace(
-            template, x0=standing.state, duration=round(min(max(standing.time_left_s, 0.0), MAGNITUDE_LIMIT) / dt) * dt,
-            current=standing.current_ne or (0.0, 0.0), current_variation=None, battery_energy_j=battery)
-        law = _ThrusterOff(side) if theta is None else FourierLaw(theta, self.lower, self.upper, side)
+        scenario = dataclasses.replace(self.template, x0=standing.state, duration=self._duration(standing),
+                                       current=standing.current_ne or (0.0, 0.0), current_variation=None,
+                                       battery_energy_j=battery)
         gate = None
         if self.hold_radii is not None:
             gate = HoldGate(*self.hold_radii)
             gate.holding = standing.holding
-        return PlantRollout(law, scenario, gate)
-
+        return PlantRollout(scenario, gate, self.lower, self.upper, theta, lead)
 
 
 def planner_for(table: CoefficientTable, scenario: Scenario, hold: HoldGate | None,

@@ -10,7 +10,7 @@ import pytest
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
-from firmware_py.planner import COAST, Outlook, PlannerSettings, RolloutPlanner, Standing
+from firmware_py.planner import COAST, LeadIn, Outlook, PlannerSettings, RolloutPlanner, Standing
 from firmware_py.policy import CoefficientPolicy, PolicySettings, SetPrediction
 from sim_bridge import pickup_grid as G
 from sim_bridge.evaluator import ClosedLoop, simulate
@@ -46,16 +46,27 @@ def standing(t=0.0, time_left=100.0):
     return Standing(t, (50.0, 0.0, 0.0, 0.0, 0.0, 0.0), False, (0.0, 0.0), 10_000.0, time_left)
 
 
-def fake_planner(steps_per_tick=25, period_s=60.0, first_s=10.0):
-    built = []
+class FakeModel:
+    """Rollouts of 40 steps ending theta[0] m away (the thruster off: 5 m)."""
 
-    def model(stand, theta):
+    def __init__(self, refuse: bool = False):
+        self.built, self.refuse = [], refuse
+
+    def steps(self, stand):
+        return 40
+
+    def __call__(self, stand, theta, lead):
+        if self.refuse:
+            raise ValueError("x0 must be finite")
         rollout = FakeRollout(40, 5.0 if theta is None else float(theta[0]))
-        built.append((stand, theta, rollout))
+        self.built.append((stand, theta, lead, rollout))
         return rollout
 
+
+def fake_planner(steps_per_tick=25, period_s=60.0, first_s=10.0, model=None):
+    model = model or FakeModel()
     thetas = {0.1: (7.0,), 0.5: (3.0,), 0.9: (9.0,)}
-    return RolloutPlanner(model, thetas, PlannerSettings(period_s, steps_per_tick, first_s)), built
+    return RolloutPlanner(model, thetas, PlannerSettings(period_s, steps_per_tick, first_s)), model.built
 
 
 def test_the_planner_starts_after_first_s_then_every_period():
@@ -73,7 +84,7 @@ def test_the_planner_starts_after_first_s_then_every_period():
 def test_a_round_is_stepped_within_the_budget_and_gives_every_set_and_coasting():
     planner, built = fake_planner(steps_per_tick=25)
     planner.due(0.0)
-    planner.begin(standing(10.0))
+    planner.begin(standing(10.0), (3.0,), 5.0)
     assert len(built) == 4 and built[-1][1] is None  # three sets, then the thruster off
     ticks, outlook = 0, None
     while outlook is None:
@@ -82,23 +93,19 @@ def test_a_round_is_stepped_within_the_budget_and_gives_every_set_and_coasting()
         assert sum(r.ran for *_, r in built) - before <= 25
         ticks += 1
     assert ticks == math.ceil(4 * 40 / 25)
+    # every rollout flew the set in force for as many control periods as the round took
+    assert {lead for *_, lead, _ in built} == {LeadIn((3.0,), ticks, 5.0)}
     assert outlook.t_s == 10.0 and outlook.steps == 160
     assert dict(outlook.final_m) == {0.1: 7.0, 0.5: 3.0, 0.9: 9.0, COAST: 5.0}
     assert outlook.best() == 3.0 and planner.rounds == 1 and not planner.running
 
 
 def test_a_start_the_model_refuses_is_not_retried_every_tick():
-    calls = []
-
-    def model(stand, theta):
-        calls.append(theta)
-        raise ValueError("x0 must be finite")
-
-    planner = RolloutPlanner(model, {0.5: (1.0,)}, PlannerSettings(60.0, 10, 0.0))
+    planner, _ = fake_planner(period_s=60.0, first_s=0.0, model=FakeModel(refuse=True))
     assert planner.due(0.0)
     with pytest.raises(ValueError):
         planner.begin(standing(0.0))
-    assert not planner.due(1.0) and planner.due(60.0) and len(calls) == 1
+    assert not planner.due(1.0) and planner.due(60.0) and not planner.running
 
 
 def test_bad_planner_settings_are_refused():
@@ -195,6 +202,28 @@ def test_a_rollout_from_the_start_is_the_fixed_sets_flight(lam, holding):
     coasting.advance(10**6)
     x, y = x0[0] - 0.04 * 900.0, x0[1] + 0.03 * 900.0  # at rest, the current carries it
     assert coasting.final_distance_m == pytest.approx(math.hypot(x, y), rel=2e-3)
+
+
+def test_the_lead_in_flies_the_set_in_force_until_the_round_ends():
+    x0 = NAMED_INITIAL_CONDITIONS["A"]
+    scenario = Scenario.for_vehicle(PAPER, x0=x0, duration=400.0, reach_radius=3.0)
+    fast, slow = TABLE.row(0.05).theta, TABLE.row(0.95).theta
+    model = RolloutFactory(scenario, TABLE.lower, TABLE.upper, None)
+    start = Standing(0.0, x0, False, None, None, 400.0)
+
+    def final(theta, lead):
+        rollout = model(start, theta, lead)
+        rollout.advance(10**6)
+        return rollout.final_distance_m
+
+    def flown(theta):
+        return simulate(FourierLaw(theta, TABLE.lower, TABLE.upper, scenario.failed_side), scenario).final_distance_m
+
+    assert final(slow, LeadIn(fast, model.steps(start), 5.0)) == flown(fast)  # never switched
+    assert final(slow, LeadIn(fast, 0, 0.0)) == flown(slow)  # switched at once
+    switched = final(slow, LeadIn(fast, 1000, 5.0))  # 100 s of the fast set, then the slow one
+    assert switched not in (flown(fast), flown(slow)) and math.isfinite(switched)
+    assert final(None, LeadIn(fast, 0, 5.0)) == final(None, None)  # coasting from the start
 
 
 def test_the_automatic_law_abandons_a_round_it_cannot_start_and_keeps_flying():
