@@ -14,12 +14,12 @@ from pathlib import Path
 
 import pytest
 
-from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.hold import HoldGate
 from sim_bridge import pickup_grid as G
 from sim_bridge.evaluator import simulate
 from sim_bridge.plant import Scenario
+from sim_bridge.rollout import automatic_law
 from sim_bridge.sensors import SENSOR_PRESETS
 
 pytestmark = pytest.mark.sitl
@@ -70,7 +70,8 @@ def test_a_cross_current_on_gnss_over_udp(tmp_path):
     assert_the_estimate_converged(record, case.current)
     scenario = Scenario(x0=G.STARTS["A"], duration=case.horizon_s, current=case.current, reach_radius=3.0,
                         battery_energy_j=case.battery_j)
-    expected = simulate(AdaptiveFourierLaw(TABLE, "starboard"), scenario, hold=HoldGate(3.0, 6.0),
-                        sensors=SENSOR_PRESETS["gnss"], seed=4)
+    hold = HoldGate(3.0, 6.0)
+    expected = simulate(automatic_law(TABLE, scenario, hold), scenario, hold=hold, sensors=SENSOR_PRESETS["gnss"],
+                        seed=4)
     assert record["final_distance_m"] == pytest.approx(expected.final_distance_m, abs=1.0)
     assert record["j_e"] == pytest.approx(expected.j_e, rel=0.02)
