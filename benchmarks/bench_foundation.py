@@ -12,7 +12,8 @@ if a target is missed (2 if a result disagrees with the scalar evaluator):
   that is installed: <= 100 ns;
 * what the current-aware battery policy adds onboard per control step (the
   position and current estimators on every sample, the policy deciding once a
-  second and blending theta every step), pure Python: <= 20 us.
+  second and blending theta every step), pure Python: <= 20 us; and the same with
+  the policy's rollouts (mean and longest step; for information).
 
 Timings on a shared, noisy machine: medians, not minima; the load average at
 the start is printed beside them.
@@ -36,11 +37,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 import coeffs  # noqa: E402
 from firmware_py.adaptive import AdaptiveFourierLaw  # noqa: E402
 from firmware_py.coefficients import load_table  # noqa: E402
+from firmware_py.hold import HoldGate  # noqa: E402
+from firmware_py.planner import Standing  # noqa: E402
 from firmware_py.current_estimate import CurrentEstimator, in_line_of_sight  # noqa: E402
 from firmware_py.law import FourierLaw, thruster_pair  # noqa: E402
 from firmware_py.navigation import PositionEstimator  # noqa: E402
 from sim_bridge.batch import evaluate_batch, numba_available  # noqa: E402
 from sim_bridge.evaluator import simulate  # noqa: E402
+from sim_bridge.rollout import automatic_law  # noqa: E402
 from sim_bridge.vehicle import load_vehicle  # noqa: E402
 from sim_bridge.plant import Plant, Scenario  # noqa: E402
 from sim_bridge.sensors import SENSOR_PRESETS, NavigationSensors  # noqa: E402
@@ -89,35 +93,46 @@ def bench_mission(repeats: int) -> float:
     return statistics.median(times)
 
 
-def bench_onboard_estimation(repeats: int) -> float:
-    """Median time per control step (us) of the estimators and the battery policy, as the
-    controller runs them, over the samples of a recorded 1600 s mission from chi_0w on GNSS
-    sensors (a fix every other step) in a 0.5 v_f current with a 60 kJ battery."""
+def bench_onboard_estimation(repeats: int, rollouts: bool = False) -> tuple[float, float]:
+    """Median over repeats of the mean time per control step (us) of the estimators and the battery
+    policy, as the controller runs them, over the samples of a recorded 1600 s mission from chi_0w
+    on GNSS sensors (a fix every other step) in a 0.5 v_f current with a 60 kJ battery; and the
+    longest single step (us). ``rollouts``: the policy's rollouts too (firmware_py.planner, its
+    defaults: the first round 120 s in, then every 300 s, 1000 model steps per control step)."""
     table = load_table(coeffs.PAPER_TABLE)
     scenario = Scenario(current=(0.02, -0.025), battery_energy_j=60e3, reach_radius=3.0)
     plant, driver = Plant(scenario), FourierLaw(table.row(0.5).theta)
     measure = NavigationSensors(SENSOR_PRESETS["gnss"], scenario.dt, 0).measure
     samples = []
     for step in range(scenario.steps + 1):
-        fix_x, fix_y, psi, u, v, _ = measure(step, plant.state)
-        samples.append((plant.t_s, None if fix_x != fix_x else (fix_x, fix_y), psi, u, v, plant.energy_left_j))
+        fix_x, fix_y, psi, u, v, r = measure(step, plant.state)
+        samples.append((plant.t_s, None if fix_x != fix_x else (fix_x, fix_y), psi, u, v, r, plant.energy_left_j))
         x, y, true_psi = plant.state[:3]
         plant.command(*thruster_pair(driver.command(x, y, true_psi, 0.0, 0.0), scenario.failed_side))
         plant.step()
-    times = []
+    means, longest = [], 0.0
+    clock = time.perf_counter
     for _ in range(repeats):
         position, current = PositionEstimator(), CurrentEstimator()
-        law = AdaptiveFourierLaw(table, scenario.failed_side)
-        start = time.perf_counter()
-        for t, fix, psi, u, v, energy in samples:
+        law = automatic_law(table, scenario, HoldGate(3.0, 6.0)) if rollouts \
+            else AdaptiveFourierLaw(table, scenario.failed_side)
+        start = clock()
+        for t, fix, psi, u, v, r, energy in samples:
+            begin = clock()
             here = position.update(t, fix, psi, u, v)
             estimate = current.update(t, fix, psi, u, v)
             if here is None:
                 continue
             along_across = in_line_of_sight(estimate, here[0], here[1], 0.0, 0.0)
-            law.observe(t, energy, math.hypot(*here), 1600.0 - t, True, along_across)
-        times.append((time.perf_counter() - start) / len(samples))
-    return statistics.median(times) * 1e6
+            standing = Standing(t, (here[0], here[1], psi, u, v, r), False,
+                                (estimate.north_mps, estimate.east_mps) if math.isfinite(estimate.north_mps)
+                                else None, energy, 1600.0 - t)
+            law.observe(t, energy, math.hypot(*here), 1600.0 - t, True, along_across, standing)
+            longest = max(longest, clock() - begin)
+        means.append((clock() - start) / len(samples))
+        if rollouts:
+            assert law.planner.rounds == 5, law.planner.rounds  # at 120, 420, ..., 1320 s
+    return statistics.median(means) * 1e6, longest * 1e6
 
 
 def batch_inputs(count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -183,9 +198,13 @@ def main(argv: list[str] | None = None) -> int:
     mission_s = bench_mission(repeats)
     rows.append(("simulate(), one 1600 s mission (Euler, χ0w)", f"{mission_s:.3f} s", f"≤ {MISSION_TARGET_S:g} s",
                  mission_s <= MISSION_TARGET_S))
-    estimation_us = bench_onboard_estimation(repeats)
+    estimation_us, _ = bench_onboard_estimation(repeats)
     rows.append(("onboard estimation + battery policy, per control step (GNSS, 0.5 v_f, 60 kJ)",
                  f"{estimation_us:.1f} µs", f"≤ {ESTIMATION_TARGET_US:g} µs", estimation_us <= ESTIMATION_TARGET_US))
+    if not args.quick:
+        rolled_us, longest_us = bench_onboard_estimation(max(1, repeats // 2), rollouts=True)
+        rows.append(("the same with the policy's rollouts (5 rounds of 20 × up to 14,800 model steps), per control "
+                     "step: mean / longest", f"{rolled_us:.0f} µs / {longest_us / 1000:.1f} ms", "(info)", None))
     batches = []
     for backend in [b.strip() for b in args.backends.split(",") if b.strip()]:
         if backend == "numba" and not numba_available():

@@ -72,6 +72,13 @@ class AdaptiveFourierLaw:
         self.theta = self.blend.theta(now_s)
         return decision
 
+    def suspend(self) -> None:
+        """Not flying (disarmed): a round in progress and the last outlook are from a flight that
+        stopped, so both are dropped; the rounds resume on their schedule."""
+        if self.planner is not None:
+            self.planner.cancel()
+        self.outlook = None
+
     def _plan(self, now_s: float, energy_left_j: float | None, standing: Standing | None) -> None:
         """Start a round of rollouts when one is due (energy and state known), step the one running."""
         planner = self.planner

@@ -226,6 +226,8 @@ class Controller:
         """Feed the battery-driven law (FTC_LAMBDA = -1) while armed; announce what it decides."""
         if not (self.modes.armed and hasattr(law, "observe")):
             self.outlook = None  # a fixed set, or disarmed: no outlook to report
+            if hasattr(law, "suspend"):
+                law.suspend()
             return
         distance = math.inf if here.distance is None else here.distance
         armed_at = self.modes.armed_at if self.modes.armed_at is not None else now

@@ -127,3 +127,27 @@ def test_the_controllers_rollouts_are_the_evaluators():
     assert battery.energy_used_j == pytest.approx(expected.j_e, rel=1e-9)
     reports = [e.text for e in events if e.text.startswith("Rollouts from")]
     assert len(reports) == 3 and "coasting" in reports[0]
+
+
+def test_a_disarm_drops_the_round_in_progress_and_the_outlook():
+    from sim_bridge.rollout import ServiceRollouts
+    from sim_bridge.vehicle import PAPER
+
+    store = ParamStore(registry(), C.param_fixups(TABLE))
+    store.update(dict(FTC_LAMBDA=-1.0, FTC_BATT_J=14_000.0, FTC_TF=700.0, FTC_ROLL_PER=100.0, FTC_ROLL_STEPS=100))
+    c = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN, rollouts=ServiceRollouts(PAPER))
+    plant = Plant(Scenario(x0=CHI_0W, duration=700.0, battery_energy_j=14_000.0))
+    c.arm(0.0)
+    while plant.t_s < 125.0:  # the first round starts at 120 s and takes minutes at 100 steps a tick
+        t = plant.t_s
+        c.on_input(I.Battery(voltage=15.8, current=1.8, remaining=plant.battery.remaining_fraction,
+                             energy_consumed=plant.battery.energy_used_j, charge_consumed=None), t)
+        out = c.lockstep(odometry(t, plant.state))
+        plant.command(out.a_port, out.a_stbd)
+        plant.step()
+    law = c.laws.law
+    assert law.planner.running
+    law.outlook = "stale"  # as if a round had finished before
+    c.disarm(plant.t_s)
+    c.lockstep(odometry(plant.t_s, plant.state))
+    assert not law.planner.running and law.outlook is None
