@@ -124,10 +124,11 @@ def lambda_choice(text: str) -> float | str:
         raise argparse.ArgumentTypeError(f"expected a number or 'auto', got {text!r}") from None
 
 
-def add_scenario_arguments(parser: argparse.ArgumentParser, x0_required: bool = True) -> None:
-    """The scenario options of homing-eval (also used by homing-sitl)."""
+def add_scenario_arguments(parser: argparse.ArgumentParser, x0_required: bool = True,
+                           laws: tuple[str, ...] = LAWS) -> None:
+    """The scenario options of homing-eval (also used by homing-sitl, which flies ``LAWS`` only)."""
     names = ", ".join(NAMED_INITIAL_CONDITIONS)
-    parser.add_argument("--law", choices=LAWS, default="fourier", help="control law (default: fourier)")
+    parser.add_argument("--law", choices=laws, default="fourier", help="control law (default: fourier)")
     parser.add_argument("--lambda", dest="lam", type=lambda_choice, default=0.5,
                         help="row of the coefficient table, or 'auto': chosen from the battery by the "
                              "service's policy (default: 0.5)")

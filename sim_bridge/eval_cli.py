@@ -6,16 +6,29 @@ import dataclasses
 import json
 import sys
 
-from firmware_py.coefficients import CoefficientFileError
+from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
 from firmware_py.hold import HoldGate
+from firmware_py.law import FourierLaw
 from sim_bridge.rollout import automatic_law
-from sim_bridge.cli_common import OneLineParser, add_scenario_arguments, law_from_args, positive, scenario_from_args
+from sim_bridge.cli_common import (LAWS, OneLineParser, add_scenario_arguments, law_from_args, positive,
+                                   scenario_from_args)
 from sim_bridge.evaluator import simulate
+from sim_bridge.mpc_settings import CONFIGURATIONS, configuration
 
 
 def build_parser() -> OneLineParser:
     parser = OneLineParser(prog="homing-eval", description=__doc__)
-    add_scenario_arguments(parser)
+    add_scenario_arguments(parser, laws=(*LAWS, "mpc"))
+    mpc = parser.add_argument_group("--law mpc (the paper's MPC, Section 4.3; needs the mpc extra: casadi)")
+    mpc.add_argument("--mpc-config", choices=tuple(CONFIGURATIONS), default="best",
+                     help="pinned configuration: paper (reference-law seed and cost-to-go) or best (the Fourier "
+                          "law's) (default: best)")
+    mpc.add_argument("--mpc-window", type=positive, default=None, metavar="S",
+                     help="prediction window in s (default: the configuration's, 60)")
+    mpc.add_argument("--mpc-sampling", type=positive, default=None, metavar="S",
+                     help="one command per this many s, the shooting nodes (default: 1)")
+    mpc.add_argument("--mpc-period", type=positive, default=None, metavar="S",
+                     help="re-solve period in s: this much of each plan is applied (default: 10)")
     parser.add_argument("--battery-energy", type=positive, default=None, metavar="J",
                         help="usable battery energy at start in J (default: unlimited); when it runs out "
                              "the thruster and the hotel load stop")
@@ -60,6 +73,12 @@ def format_table(record: dict) -> str:
     if record["lambda"] == "auto":
         changes = ", ".join(f"{value:g} at {t:.0f} s" for t, value in record["lambda_changes"]) or "none"
         rows.append(("lambda changes", changes))
+    mpc = record.get("mpc")
+    if mpc is not None:
+        rows.append(("MPC", f"{mpc['settings']['name']}: {mpc['decisions']} decisions, {mpc['failed_decisions']} "
+                            f"failed ({mpc['failed_solves']} of {mpc['solves']} starts failed)"))
+        rows.append(("time per decision", f"median {mpc['decision_time_median_s']:.3f} s, "
+                                          f"p95 {mpc['decision_time_p95_s']:.3f} s"))
     if record["energy_left_j"] is not None:
         empty = record["battery_exhausted_s"]
         rows.append(("battery", f"{record['energy_left_j']:.0f} J left" if empty is None
@@ -68,15 +87,33 @@ def format_table(record: dict) -> str:
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
+def mpc_law_from_args(args, parser: OneLineParser):
+    """(MpcLaw, lambda) of the command line. Raises CoefficientFileError / KeyError / ValueError with one line."""
+    try:
+        from sim_bridge.mpc import MpcLaw  # the optional extra
+    except ImportError as error:
+        parser.error(f"--law mpc needs casadi (pip install '.[mpc]'): {error}")
+    if args.lam == "auto":
+        raise ValueError("--law mpc takes a lambda in (0, 1), not auto")
+    settings = configuration(args.mpc_config, args.mpc_window, args.mpc_sampling, args.mpc_period)
+    table = load_table(args.coeffs or default_table_path())
+    fourier = None
+    if settings.base_law == "fourier" or "fourier" in settings.seeds:
+        fourier = FourierLaw(table.row(args.lam).theta, table.lower, table.upper, args.failed_side)
+    return MpcLaw(settings, args.lam, args.failed_side, fourier, table.lower, table.upper), args.lam
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         scenario = dataclasses.replace(scenario_from_args(args), battery_energy_j=args.battery_energy)
-        law, lam = law_from_args(args)
+        law, lam = mpc_law_from_args(args, parser) if args.law == "mpc" else law_from_args(args)
         hold = None if args.hold_release is None else HoldGate(scenario.reach_radius, args.hold_release)
         if lam == "auto":  # as the service flies it: with rollouts in this scenario's vehicle
             law = automatic_law(law.table, scenario, hold)
+        if args.law == "mpc":
+            law.check(scenario)
     except KeyError as error:  # lambda not in the table: the message lists what it has
         parser.error(error.args[0])
     except (CoefficientFileError, ValueError) as error:
@@ -87,6 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     if auto:
         record["lambda_final"] = law.lam
         record["lambda_changes"] = [[t, value] for t, value in law.changes]
+    if args.law == "mpc":
+        record["mpc"] = {"settings": law.settings.record(), **law.stats.summary()}
     print(json.dumps(record) if args.json else format_table(record))
     return 0
 

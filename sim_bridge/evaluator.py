@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Callable, Protocol
 
 from firmware_py.hold import HoldGate
 from firmware_py.law import thruster_pair
@@ -28,6 +28,15 @@ class Law(Protocol):
     failed_side: Side
 
     def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float: ...
+
+
+class StateLaw(Protocol):
+    """A law that reads the plant's whole state and clock (sim_bridge.mpc): simulate hands it the
+    plant at the start of the run and calls the command function it returns, with a Law's arguments."""
+
+    failed_side: Side
+
+    def attach(self, plant: Plant) -> Callable[[float, float, float, float, float], float]: ...
 
 
 @dataclass
@@ -51,7 +60,7 @@ class Result:
         return {k: getattr(self, k) for k in keys}
 
 
-def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: bool = False,
+def simulate(law: Law | StateLaw, scenario: Scenario, lam: float | None = None, record: bool = False,
              hold: HoldGate | None = None, sensors: SensorSpec | None = None,
              navigation: NavigationSettings | None = None, seed: int = 0) -> Result:
     """Run the closed loop from scenario.x0 and accumulate the paper's costs.
@@ -67,6 +76,8 @@ def simulate(law: Law, scenario: Scenario, lam: float | None = None, record: boo
     from firmware_py.navigation's estimator (``navigation``: its settings, the
     controller's defaults if None) on the fixes; without a valid position the thruster
     is off, as in the controller's NAV_FAILSAFE. The costs are always the truth's.
+
+    A StateLaw (one with ``attach``) flies on the plant's own state, so not on sensors.
     """
     loop = ClosedLoop(law, scenario, record, hold, sensors, navigation, seed)
     loop.advance(scenario.steps + 1)
@@ -77,12 +88,16 @@ class ClosedLoop:
     """The closed loop, resumable: ``advance(n)`` runs up to n control periods and says how many
     it ran; ``simulate`` runs it to the end, a rollout (sim_bridge.rollout) a slice at a time."""
 
-    def __init__(self, law: Law, scenario: Scenario, record: bool = False, hold: HoldGate | None = None,
+    def __init__(self, law: Law | StateLaw, scenario: Scenario, record: bool = False, hold: HoldGate | None = None,
                  sensors: SensorSpec | None = None, navigation: NavigationSettings | None = None, seed: int = 0):
         if law.failed_side != scenario.failed_side:
             raise ValueError(f"law is for a failed {law.failed_side} thruster, scenario has {scenario.failed_side}")
+        attach = getattr(law, "attach", None)  # a StateLaw (sim_bridge.mpc)
+        if attach is not None and sensors is not None and not sensors.ideal:
+            raise ValueError("a law that reads the plant's state (an MPC) cannot fly on sensors")
         self.law, self.scenario, self.hold = law, scenario, hold
         self.plant = Plant(scenario)
+        self._command = law.command if attach is None else attach(self.plant)
         self.trajectory: list[Sample] | None = [] if record else None
         self._measure = None if sensors is None or sensors.ideal else \
             NavigationSensors(sensors, scenario.dt, seed).measure
@@ -99,7 +114,7 @@ class ClosedLoop:
         plant, scenario, hold = self.plant, self.scenario, self.hold
         x_r, y_r = scenario.target
         law = self.law
-        command, failed, horizon = law.command, scenario.failed_side, scenario.duration
+        command, failed, horizon = self._command, scenario.failed_side, scenario.duration
         observe = getattr(law, "observe", None)
         to_thrusters, step, battery = plant.command, plant.step, plant.battery
         measure, estimator, currents, trajectory = self._measure, self._estimator, self._currents, self.trajectory
