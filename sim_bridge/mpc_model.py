@@ -20,10 +20,12 @@ Smoothing, in the power model only (its effect on J_E is what the MPC mispredict
   windmilling propeller's R_a I^2 there instead.
 
 Measured mismatch against medusa.thruster_power (u in [-0.3, 1.2] m/s, r in
-[-0.8, 0.8] rad/s, a in [-60, 60]; tests/test_mpc.py::test_power_model_matches_the_plant):
-at most 0.011 W for a != 0, 9e-5 relative where the plant draws more than 1 W, and
-0.023 W at a = 0 (the disabled driver). For comparison, the thruster draws about 21-25 W
-at a = 60, and the hotel load is 26 W.
+[-0.8, 0.8] rad/s, a in [-60, 60] with a grid of 0.1 and tiny commands down to 1e-6;
+tests/test_mpc.py::test_power_model_matches_the_plant): at most 0.0174 W for a != 0 (at
+|a| ~ 1, u = 1.2, r = -0.8: the tau smoothing acts below |a| ~ a_s sqrt(EPS_TAU) = 1.9),
+1.1e-4 relative where the plant draws more than 1 W, and 0.023 W at a = 0 (the disabled
+driver). For comparison, the thruster draws about 21-25 W at a = 60, and the hotel load
+is 26 W: over a 60 s window the model's J_E is off by at most ~1.5 J.
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ EPS_TAU = 1e-3  # -, smoothing of sqrt|tau| inside the power model
 EPS_SPEED = 1e-3  # m/s, smoothing of the propeller's inflow speed |(v_a, v_b)|
 POWER_CLIP_W = 0.01  # W, width of the soft clip of the thruster power at 0
 #: The stated tolerance of the power model against the plant's (W): a != 0, and a = 0.
-POWER_TOLERANCE_W = 0.012
+POWER_TOLERANCE_W = 0.02
 POWER_TOLERANCE_AT_ZERO_W = 0.025
 
 
