@@ -56,9 +56,9 @@ class MpcSettings:
             raise ValueError(f"MPC base law must be one of {', '.join(BASE_LAWS)}, got {self.base_law!r}")
         if not self.seeds or any(seed not in SEEDS for seed in self.seeds) or len(set(self.seeds)) != len(self.seeds):
             raise ValueError(f"MPC seeds must be distinct names of {', '.join(SEEDS)}, got {self.seeds!r}")
-        if not (isinstance(self.max_iter, int) and self.max_iter >= 0):
+        if not (isinstance(self.max_iter, int) and not isinstance(self.max_iter, bool) and self.max_iter >= 0):
             raise ValueError(f"MPC max_iter must be an integer >= 0, got {self.max_iter!r}")
-        if not (math.isfinite(self.tol) and self.tol > 0):
+        if not (isinstance(self.tol, (int, float)) and math.isfinite(self.tol) and self.tol > 0):
             raise ValueError(f"MPC tol must be > 0, got {self.tol!r}")
 
     @property
