@@ -24,6 +24,7 @@ from sim_bridge.mpc_model import (POWER_TOLERANCE_AT_ZERO_W, POWER_TOLERANCE_W, 
                                   interval_function, power_function, tau_of_command)
 from sim_bridge.mpc_settings import CONFIGURATIONS, MpcSettings, configuration  # noqa: E402
 from sim_bridge.plant import Plant, Scenario  # noqa: E402
+from sim_bridge.sensors import SensorSpec  # noqa: E402
 from sim_bridge.vehicle import PAPER  # noqa: E402
 
 SCALE = 60.0  # a_s of the default command limits [-60, 60]
@@ -209,6 +210,8 @@ def test_bad_configurations_and_scenarios_are_refused():
         law.check(Scenario(integrator="rk4"))
     with pytest.raises(ValueError, match="lambda"):
         MpcLaw(CONFIGURATIONS["paper"], 1.0)
+    with pytest.raises(ValueError, match="sensors"):  # it reads the plant's state
+        simulate(law, Scenario(duration=1.0), LAM, sensors=SensorSpec(fix_noise_m=0.5))
 
 
 # -- homing-eval --law mpc, and the onboard service without casadi ----------------------------------
