@@ -268,7 +268,10 @@ def test_a_checkpoint_from_python_dash_m_resumes_anywhere(tmp_path):
     import sys
     import time
     checkpoint = tmp_path / "m.ckpt"
-    args = ["--samples", "4", "--seed", "3", "--initial-radius", "12", "--duration", "250", "--quiet"]
+    # no early stop (--tol 0, restarts): the run must still be going when the signal comes, however loaded
+    # the machine is (with the default tolerance it converged in 1 s and exited 0 once under load)
+    args = ["--samples", "4", "--seed", "3", "--initial-radius", "12", "--duration", "250", "--quiet", "--tol", "0",
+            "--restarts", "3"]
     proc = subprocess.Popen([sys.executable, "-m", "sim_bridge.design", *args, "--max-evals", "100000",
                              "--checkpoint", str(checkpoint)], stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
