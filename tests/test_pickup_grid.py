@@ -4,7 +4,6 @@ benchmarks/pickup_grid.py; here the cases the issue measured, and the grid's ari
 
 from __future__ import annotations
 
-import functools
 import math
 
 import pytest
@@ -12,14 +11,11 @@ import pytest
 from firmware_py.coefficients import default_table_path, load_table
 from sim_bridge import pickup_grid as G
 
+from grid_flights import fly
+
 TABLE = load_table(default_table_path())
 HEAD = 0.9 * G.V_F
 CHI0W_HEAD = G.Case("chi0w", 0.9, 45.0, G.current_vector(0.9, 45.0), 3621.0, 100.9e3)  # against the way home
-
-
-@functools.lru_cache(maxsize=None)
-def fly(case: G.Case) -> G.Outcome:
-    return G.fly(case, TABLE)
 
 
 @pytest.mark.parametrize("case", [

@@ -22,6 +22,8 @@ from sim_bridge.plant import Scenario
 from sim_bridge.rollout import automatic_law
 from sim_bridge.sensors import SENSOR_PRESETS
 
+from grid_flights import fly
+
 pytestmark = pytest.mark.sitl
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -53,7 +55,7 @@ def test_a_head_current_with_a_short_battery_over_udp(tmp_path):
     record = homing_sitl(tmp_path, case)
     assert record["replies_missed"] == 0 and record["completed"]
     assert_the_estimate_converged(record, case.current)
-    in_process = G.fly(case, TABLE)
+    in_process = fly(case)  # flown once a session (test_pickup_grid flies the same case)
     assert record["final_distance_m"] == pytest.approx(in_process.auto_m, abs=1.0)
     assert record["final_distance_m"] <= in_process.best_fixed_m + G.SLACK_M
     # The same choices (the SITL's first report is the default 0.5, before the first battery report;
