@@ -268,12 +268,14 @@ def test_a_checkpoint_from_python_dash_m_resumes_anywhere(tmp_path):
     import sys
     import time
     checkpoint = tmp_path / "m.ckpt"
-    # no early stop (--tol 0, restarts): the run must still be going when the signal comes, however loaded
-    # the machine is (with the default tolerance it converged in 1 s and exited 0 once under load)
+    # no early stop (--tol 0, restarts): the run is still going when the signal comes
     args = ["--samples", "4", "--seed", "3", "--initial-radius", "12", "--duration", "250", "--quiet", "--tol", "0",
             "--restarts", "3"]
+    # SIGINT back to its default in the child: pytest run as a background job (cmd &) inherits it ignored,
+    # and Python then never raises KeyboardInterrupt (the run finished with 0 instead of 130)
     proc = subprocess.Popen([sys.executable, "-m", "sim_bridge.design", *args, "--max-evals", "100000",
-                             "--checkpoint", str(checkpoint)], stderr=subprocess.PIPE, text=True)
+                             "--checkpoint", str(checkpoint)], stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while not checkpoint.exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
