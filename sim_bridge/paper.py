@@ -35,6 +35,9 @@ TABLE_3 = {0.05: (0.741, 0.908, 0.750), 0.20: (0.743, 0.891, 0.772), 0.35: (0.74
 #: Table 4, "Proposed" rows: lambda -> (time to reach in min, J_ISE as printed in m^2 s, J_E in J).
 #: The printed J_ISE is ten times eq. (20) (REPRODUCTION.md §3).
 TABLE_4 = {0.05: (18.48, 3.7879e7, 4.8772e4), 0.50: (18.58, 3.8534e7, 4.6202e4), 0.95: (21.33, 4.4293e7, 4.4303e4)}
+#: Table 4, "MPC" rows (Section 4.3's MPC from chi_0w), the same columns and the same factor ten.
+TABLE_4_MPC = {0.05: (19.28, 3.8997e7, 5.6258e4), 0.50: (21.75, 4.4730e7, 4.8088e4),
+               0.95: (30.83, 6.0478e7, 4.4369e4)}
 
 #: Table 6 (DSOR-ISR's simulator, Section 4.4.1): start -> law -> (time to reach in min, energy in J).
 #: Laws: "reference" (35)-(36) and the Fourier law with Table B.8's rows for lambda 0.05, 0.50, 0.95.
