@@ -90,13 +90,15 @@ class LawSelector:
     saturation limits, and the law is rebuilt when a parameter the model reads changes)."""
 
     def __init__(self, table: CoefficientTable, default_lambda: float,
-                 rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None) -> None:
+                 rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None,
+                 planners: Callable[..., RolloutPlanner] = RolloutPlanner) -> None:
         lam = table_lambda(table, default_lambda)
         if lam is None:
             raise ValueError(f"default_lambda {default_lambda!r} is not a row of {table.path}")
         self.table = table
         self.default_lambda = lam
         self.rollouts = rollouts
+        self.planners = planners  # (model, thetas, settings) -> the planner: in the step, or a helper process's
         self.key: tuple | None = None
         self.law: FourierLaw | None = None
         self.changed = False  # set when the law is rebuilt; cleared by take_change()
@@ -130,8 +132,8 @@ class LawSelector:
             planning = key[5]
             planner = None
             if planning is not None and planning.period_s > 0:
-                planner = RolloutPlanner(self.rollouts(params, lower, upper),
-                                         {row.lam: row.theta for row in self.table.rows}, planning)
+                planner = self.planners(self.rollouts(params, lower, upper),
+                                        {row.lam: row.theta for row in self.table.rows}, planning)
             law = AdaptiveFourierLaw(self.table, side, key[4], initial_lambda=start, lower=lower, upper=upper,
                                      planner=planner)
         else:

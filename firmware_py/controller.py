@@ -26,7 +26,7 @@ from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.current_estimate import CurrentEstimate, CurrentEstimator, in_line_of_sight
 from firmware_py.navigation import NavigationSettings, PositionEstimator
-from firmware_py.planner import COAST, RolloutModel, Standing
+from firmware_py.planner import COAST, RolloutModel, RolloutPlanner, Standing
 from firmware_py.policy import usable_energy
 
 #: NAMED_VALUE_INT names of the drop counters (at most 10 characters).
@@ -53,10 +53,11 @@ class Controller:
     def __init__(self, params: ParamStore, table: CoefficientTable, default_lambda: float,
                  origin: Origin, *, persist_params: Callable[[ParamStore], None] = _no_op,
                  persist_armed: Callable[[bool], None] = _no_op, saved_armed: bool | None = None,
-                 rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None) -> None:
+                 rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None,
+                 planners: Callable[..., RolloutPlanner] = RolloutPlanner) -> None:
         self.params = params
         self.modes = ModeMachine(params)
-        self.laws = LawSelector(table, default_lambda, rollouts)
+        self.laws = LawSelector(table, default_lambda, rollouts, planners)
         self.origin = origin
         self.persist_params = persist_params
         self.persist_armed = persist_armed
@@ -222,7 +223,7 @@ class Controller:
             return None
         return usable_energy(self.battery.remaining, self.battery.energy_consumed, self.params["FTC_BATT_J"])
 
-    def _observe(self, law, now: float, here: Situation) -> None:
+    def _observe(self, law, now: float, here: Situation, paced: bool) -> None:
         """Feed the battery-driven law (FTC_LAMBDA = -1) while armed; announce what it decides."""
         if not (self.modes.armed and hasattr(law, "observe")):
             self.outlook = None  # a fixed set, or disarmed: no outlook to report
@@ -234,6 +235,8 @@ class Controller:
         time_left = self.params["FTC_TF"] - (now - armed_at)
         before, coasting = law.lam, law.coasting
         energy = self.energy_left(now)
+        if law.planner is not None:  # lockstep: a helper's round keeps pace with the steps
+            law.planner.paced = paced
         decision = law.observe(now, energy, distance, time_left, bool(self.params["FTC_HOLD_EN"]),
                                self.current_in_line_of_sight(here), self._standing(now, here, energy, time_left))
         self._report_rollouts(law)
@@ -307,10 +310,22 @@ class Controller:
             return "CRITICAL"
         return status
 
+    def use_planners(self, planners: Callable[..., RolloutPlanner]) -> None:
+        """Run the battery policy's rounds of rollouts with ``planners`` (the service's: a helper
+        process); laws built from now on use them."""
+        self.close()
+        self.laws.planners, self.laws.key = planners, None
+
+    def close(self) -> None:
+        """Stop what the core started (the battery policy's rollout helper)."""
+        close = getattr(self.laws.planners, "close", None)
+        if close is not None:
+            close()
+
     def step(self, now: float) -> ControlOutput:
         """One control step at ``now`` with the latest navigation sample."""
         self.advance(now)
-        return self._step(now)
+        return self._step(now, paced=False)
 
     def lockstep(self, odo: Odometry) -> ControlOutput:
         """Lockstep: the ODOMETRY's time is the clock; exactly one output per call,
@@ -319,15 +334,15 @@ class Controller:
         now = odo.t
         self.advance(now)
         self.on_input(odo, now)
-        return self._step(now)
+        return self._step(now, paced=True)
 
-    def _step(self, now: float) -> ControlOutput:
+    def _step(self, now: float, paced: bool) -> ControlOutput:
         """The step at ``now`` (the clock already there): the situation once, then the mode,
         the battery policy and the law in it."""
         here = situation(self.nav, self.params)
         law = self._refresh(now, here)
         if law is not None:
-            self._observe(law, now, here)
+            self._observe(law, now, here, paced)
         mode = self.modes.mode
         lam = self.laws.effective_lambda(self.params)
         if law is None:

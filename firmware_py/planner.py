@@ -29,7 +29,8 @@ PARAMS = (
     ParamDef("FTC_ROLL_PER", FLOAT, 300.0, 0.0, 3600.0, "s",
              "Period of the battery policy's rollouts (every set flown in the vehicle model to T_f); 0 = off."),
     ParamDef("FTC_ROLL_STEPS", INT, 1000, 10, 100000, "",
-             "Model steps of the rollouts per control step (bounds their CPU per step)."),
+             "Model steps of the rollouts per control step: a round's outcome is taken after its model "
+             "steps over this many (in the control step: bounds their CPU per step)."),
 )
 _DEFAULTS = {d.name: d.default for d in PARAMS}
 
@@ -125,6 +126,7 @@ class RolloutPlanner:
         self._round_t = 0.0
         self._round_steps = 0
         self.rounds = 0  # rounds finished
+        self.paced = False  # lockstep (set by the controller); the rounds here run in the step either way
 
     @property
     def enabled(self) -> bool:
@@ -133,6 +135,11 @@ class RolloutPlanner:
     @property
     def running(self) -> bool:
         return self._round is not None
+
+    @property
+    def round_progress(self) -> int:
+        """Model steps done of the round running."""
+        return self._round_steps
 
     def due(self, now_s: float) -> bool:
         if self.started_s is None:
@@ -144,11 +151,23 @@ class RolloutPlanner:
         """Start a round from ``standing`` (every set and coasting). ``in_force``: the coefficients
         flown now (None: coasting): each rollout flies them for as many control periods as the
         round will take (its model steps over steps_per_tick), then switches, as the vehicle will."""
+        self.start(standing, self.lead_in(standing, in_force, blend_s))
+
+    def lead_in(self, standing: Standing, in_force: Sequence[float] | None, blend_s: float) -> LeadIn:
+        """Schedule the next round after the one starting at ``standing`` (first: a start that fails
+        is not retried at once) and say what the vehicle flies while this one is computed: the
+        coefficients in force for as many control periods as the round's model steps take."""
+        self.next_s = standing.t_s + self.settings.period_s
+        return LeadIn(None if in_force is None else tuple(in_force), -(-self.round_steps(standing) //
+                                                                       self.settings.steps_per_tick), blend_s)
+
+    def round_steps(self, standing: Standing) -> int:
+        """Model steps of a round from ``standing``: every set and coasting, to T_f."""
+        return self.model.steps(standing) * (len(self.thetas) + 1)
+
+    def start(self, standing: Standing, lead: LeadIn) -> None:
+        """Start the round from ``standing`` after ``lead`` (lead_in's)."""
         model = self.model
-        self.next_s = standing.t_s + self.settings.period_s  # first: a start that fails is not retried at once
-        total = model.steps(standing) * (len(self.thetas) + 1)
-        lead = LeadIn(None if in_force is None else tuple(in_force), -(-total // self.settings.steps_per_tick),
-                      blend_s)
         rollouts = [(lam, model(standing, theta, lead)) for lam, theta in self.thetas.items()]
         rollouts.append((COAST, model(standing, None, lead)))
         self._round, self._round_t, self._round_steps = rollouts, standing.t_s, 0

@@ -44,7 +44,7 @@ from firmware_py.controller import COUNTER_NAMES, Controller
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.socket_wait import wait_readable
-from firmware_py.startup import StartupError, prepare
+from firmware_py.startup import StartupError, prepare, rollout_planners
 from firmware_py.timing import FixedRate, TokenBucket
 
 log = logging.getLogger("homing-controller")
@@ -475,11 +475,15 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as error:  # a defect no loader names: still one line, and nothing sent
         return fail(StartupError(f"cannot start: {type(error).__name__}: {error}", 2))
     logging.getLogger().setLevel(getattr(logging, config.log_level))
+    core.use_planners(rollout_planners())
     try:
-        service = Service(config, core, key)
-    except StartupError as error:
-        return fail(error)
-    return service.run(resume)
+        try:
+            service = Service(config, core, key)
+        except StartupError as error:
+            return fail(error)
+        return service.run(resume)
+    finally:
+        core.close()  # the rollout helper
 
 
 if __name__ == "__main__":

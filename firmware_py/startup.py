@@ -41,6 +41,22 @@ def rollout_models(vehicle: str | Path, config_path: str | None):
         raise StartupError(f"{config_path or 'config'}: vehicle: {error}", 2) from None
 
 
+def rollout_planners():
+    """The battery policy's planners for the service: rounds run by a helper process
+    (firmware_py.rollout_helper), started now, once everything is validated (prepare); if it
+    cannot start, the rounds run in the control step (a warning says so)."""
+    from firmware_py.planner import RolloutPlanner
+    from firmware_py.rollout_helper import HelperError, HelperPlanners, RolloutHelper
+
+    helper = RolloutHelper()
+    try:
+        helper.start()
+    except HelperError as error:
+        log.warning("%s: the battery policy's rollouts run in the control step instead", error)
+        return RolloutPlanner
+    return HelperPlanners(helper)
+
+
 def read_armed_state(path: Path) -> bool | None:
     """The persisted armed flag: False for a missing file, None for an unreadable or bad one
     (logged; the service starts disarmed)."""

@@ -104,10 +104,13 @@ def test_fixed_lambda_ignores_the_battery():
     assert not any("Battery policy" in e.text for e in events)
 
 
-def test_the_controllers_rollouts_are_the_evaluators():
+@pytest.mark.parametrize("where", ["in the step", "helper process"])
+def test_the_controllers_rollouts_are_the_evaluators(where):
     """The service's rollouts (its config's vehicle, the parameters' point, rate and hold radii)
-    take the same decisions at the same times as homing-eval's, and each finished round is reported."""
+    take the same decisions at the same times as homing-eval's, and each finished round is reported;
+    run by the service's helper process (lockstep) they are the same."""
     from firmware_py.planner import PlannerSettings
+    from firmware_py.rollout_helper import HelperPlanners, RolloutHelper
     from sim_bridge.rollout import ServiceRollouts, automatic_law
     from sim_bridge.vehicle import PAPER
 
@@ -116,7 +119,15 @@ def test_the_controllers_rollouts_are_the_evaluators():
     store.update(dict(FTC_LAMBDA=-1.0, FTC_BATT_J=14_000.0, FTC_ARRIVE_R=3.0, FTC_HOLD_REL=6.0, FTC_TF=700.0,
                       FTC_ROLL_PER=200.0))
     c = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN, rollouts=ServiceRollouts(PAPER))
-    battery, events, _, _ = fly(c, scenario)
+    if where == "helper process":
+        helper = RolloutHelper()
+        helper.start()
+        c.use_planners(HelperPlanners(helper))
+    try:
+        battery, events, _, _ = fly(c, scenario)
+    finally:
+        c.close()
+    assert type(c.laws.law.planner).__name__ == ("HelperPlanner" if where == "helper process" else "RolloutPlanner")
     reference = automatic_law(TABLE, scenario, HoldGate(3.0, 6.0), planner=PlannerSettings(period_s=200.0),
                               initial_lambda=0.5)  # the service starts on its default_lambda
     expected = simulate(reference, scenario, hold=HoldGate(3.0, 6.0))

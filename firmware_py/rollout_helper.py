@@ -1,0 +1,315 @@
+"""The battery policy's rounds of rollouts off the control loop: a helper process runs them.
+
+A round is every coefficient set (and coasting) flown to T_f in the vehicle model, about a
+second of pure-Python CPU every FTC_ROLL_PER. Run inside the control loop (a slice per step,
+firmware_py.planner.RolloutPlanner) it adds a few milliseconds to every step while a round
+runs. Here the loop only hands the round to a helper process and picks up its Outlook, so a
+control step costs what it costs without rollouts; the helper runs at a lower priority (its
+scheduling reset from SCHED_FIFO to SCHED_OTHER, niced) on whatever core is free.
+
+What the vehicle flies does not change: the helper runs the very RolloutPlanner, with the same
+lead-in, and ``HelperPlanner`` delivers its Outlook at the control step where the in-process
+planner would have finished (the lead-in's step count), so lockstep, in-process and real-time
+runs decide alike. In lockstep (``paced``) each step waits until the helper has done the model
+steps the in-process planner would have done by then, so no single step waits long; in real
+time nothing ever waits: a round the helper has not finished by its step is taken when it
+arrives (counted in ``late_rounds``). A helper that dies or stalls abandons its round with an
+error the battery policy reports (it flies on its predictions) and is restarted for the next.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+from typing import Mapping, Sequence
+
+from firmware_py.planner import LeadIn, Outlook, PlannerSettings, RolloutModel, RolloutPlanner, Standing
+
+#: s: a paced step gives up on a helper that makes no progress for this long.
+STALL_S = 10.0
+#: s: startup waits this long for the helper to be ready.
+READY_S = 30.0
+#: nice increment of the helper (its rounds yield to the control loop and the plant).
+HELPER_NICE = 10
+#: the helper's name in ps and top (at most 15 characters)
+PROCESS_NAME = "homing-rollouts"
+#: s between two looks at the helper's progress while a paced step waits.
+POLL_S = 0.0002
+
+
+class HelperError(RuntimeError):
+    """The helper process cannot be started."""
+
+
+def _background_priority() -> None:
+    """The helper inherits the service's real-time scheduling: give it back, and nice it."""
+    try:
+        if os.sched_getscheduler(0) != os.SCHED_OTHER:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except (AttributeError, OSError):
+        pass
+    try:
+        os.nice(HELPER_NICE)
+    except OSError:
+        pass
+
+
+def _close_inherited(keep: int) -> None:
+    """Close the service's sockets and files in the helper (all but stdio and ``keep``)."""
+    limit = os.sysconf("SC_OPEN_MAX") if hasattr(os, "sysconf") else 1024
+    os.closerange(3, keep)
+    os.closerange(keep + 1, max(limit, keep + 2))
+
+
+def _serve(conn, progress_round, progress_steps) -> None:
+    """The helper's loop: a request is (round id, model, thetas, settings, standing, lead); the
+    answer (round id, Outlook or None, error text or None). None or the pipe's end stops it."""
+    _close_inherited(conn.fileno())
+    _background_priority()
+    try:  # what ps and top show for it (a forked child keeps the service's command line)
+        with open("/proc/self/comm", "w", encoding="ascii") as comm:
+            comm.write(PROCESS_NAME)
+    except OSError:
+        pass
+    conn.send("ready")
+    while True:
+        try:
+            request = conn.recv()
+        except (EOFError, OSError):
+            return
+        if request is None:
+            return
+        round_id, model, thetas, settings, standing, lead = request
+        progress_steps.value = 0
+        progress_round.value = round_id
+        try:
+            planner = RolloutPlanner(model, thetas, settings)
+            planner.start(standing, lead)
+            outlook = planner.advance()
+            while outlook is None:
+                progress_steps.value = planner.round_progress
+                outlook = planner.advance()
+            progress_steps.value = outlook.steps
+            answer = (round_id, outlook, None)
+        except (ValueError, OverflowError, ZeroDivisionError) as error:  # as the in-process planner's
+            answer = (round_id, None, str(error) or type(error).__name__)
+        try:
+            conn.send(answer)
+        except (BrokenPipeError, OSError):
+            return
+
+
+class RolloutHelper:
+    """The helper process and its pipe; (re)started on demand, stopped by ``close``."""
+
+    def __init__(self):
+        # fork: the service's modules are loaded already (no second interpreter's imports, no
+        # resource-tracker process); the service is single-threaded, and the child closes every
+        # descriptor it inherits but its pipe and stdio (_serve).
+        self._context = multiprocessing.get_context("fork")
+        self.process = None
+        self.conn = None
+        self.progress_round = self._context.RawValue("q", -1)
+        self.progress_steps = self._context.RawValue("q", 0)
+        self.starts = 0
+        self._last_round = 0
+
+    def next_round(self) -> int:
+        """A round id no other planner of this helper has used (their answers share the pipe)."""
+        self._last_round += 1
+        return self._last_round
+
+    @property
+    def alive(self) -> bool:
+        return self.process is not None and self.process.is_alive()
+
+    def start(self, wait_s: float | None = READY_S) -> None:
+        """Start the helper (stopping a previous one); with ``wait_s``, wait until it is ready.
+        HelperError (one line) if it cannot start."""
+        self.close()
+        parent, child = self._context.Pipe()
+        process = self._context.Process(target=_serve, args=(child, self.progress_round, self.progress_steps),
+                                        name="homing-rollouts", daemon=True)
+        try:
+            process.start()
+        except OSError as error:
+            raise HelperError(f"rollout helper not started: {error}") from None
+        child.close()
+        self.process, self.conn, self._ready = process, parent, False
+        self.starts += 1
+        if wait_s is not None:
+            self.wait_ready(wait_s)
+
+    def wait_ready(self, wait_s: float) -> None:
+        if self._ready:
+            return
+        try:
+            if not self.conn.poll(wait_s):
+                raise HelperError(f"rollout helper not ready after {wait_s:g} s")
+            if self.conn.recv() != "ready":
+                raise HelperError("rollout helper did not say ready")
+        except (EOFError, OSError):
+            raise HelperError(f"rollout helper exited at start (code {self.process.exitcode})") from None
+        self._ready = True
+
+    def submit(self, request: tuple) -> None:
+        if not self.alive:
+            self.start(wait_s=None)
+        try:
+            self.conn.send(request)
+        except (BrokenPipeError, OSError) as error:
+            raise ValueError(f"rollout helper unreachable: {error}") from None
+
+    def answer(self, timeout_s: float = 0.0):
+        """The next answer (or "ready") within ``timeout_s``, None if there is none yet; ValueError
+        if the helper has exited."""
+        try:
+            if not self.conn.poll(timeout_s):
+                return None
+            return self.conn.recv()
+        except (EOFError, OSError):
+            self.process.join(1.0)
+            raise ValueError(f"rollout helper exited (code {self.process.exitcode})") from None
+
+    def progress(self, round_id: int) -> int:
+        """Model steps the helper has done of round ``round_id`` (0 if it is on another one)."""
+        steps = self.progress_steps.value
+        return steps if self.progress_round.value == round_id else 0
+
+    def close(self) -> None:
+        if self.process is None:
+            return
+        try:
+            self.conn.send(None)
+        except (BrokenPipeError, OSError):
+            pass
+        self.process.join(0.5)
+        if self.process.is_alive():
+            self.process.terminate()
+            self.process.join(1.0)
+        self.conn.close()
+        self.process = self.conn = None
+
+
+class HelperPlanner:
+    """RolloutPlanner's interface (due, begin, advance, cancel, rounds), the rounds run by a
+    RolloutHelper. ``paced``: lockstep (set by the controller each step)."""
+
+    def __init__(self, model: RolloutModel, thetas: Mapping[float, Sequence[float]],
+                 settings: PlannerSettings, helper: RolloutHelper):
+        self.schedule = RolloutPlanner(model, thetas, settings)  # the schedule and the lead-in, not the steps
+        self.helper = helper
+        self.paced = False
+        self.rounds = 0
+        self.late_rounds = 0  # real time: rounds taken after their step
+        self._round: tuple[int, float, LeadIn, int] | None = None  # (id, t_s, lead, total steps)
+        self._ticks = 0
+        self._late = False
+        self._answer = None  # this round's answer, once the helper has given it
+
+    @property
+    def settings(self) -> PlannerSettings:
+        return self.schedule.settings
+
+    @property
+    def enabled(self) -> bool:
+        return self.schedule.enabled
+
+    @property
+    def running(self) -> bool:
+        return self._round is not None
+
+    def due(self, now_s: float) -> bool:
+        return self._round is None and self.schedule.due(now_s)
+
+    def begin(self, standing: Standing, in_force: Sequence[float] | None = None, blend_s: float = 0.0) -> None:
+        schedule = self.schedule
+        lead = schedule.lead_in(standing, in_force, blend_s)
+        round_id = self.helper.next_round()
+        self.helper.submit((round_id, schedule.model, schedule.thetas, schedule.settings, standing, lead))
+        self._round = (round_id, standing.t_s, lead, schedule.round_steps(standing))
+        self._ticks, self._late, self._answer = 0, False, None
+
+    def cancel(self) -> None:
+        self._round = self._answer = None  # the helper finishes it; its answer is dropped by its id
+
+    def advance(self) -> Outlook | None:
+        """One control step of the round: its Outlook at the step the in-process planner gives it
+        (an error as soon as the helper reports it)."""
+        if self._round is None:
+            return None
+        round_id, _, lead, total = self._round
+        self._ticks += 1
+        if self._answer is None and self.paced:
+            self._wait(round_id, min(self._ticks * self.settings.steps_per_tick, total))
+        if self._answer is None:
+            self._answer = self._take(round_id)
+        answer = self._answer
+        if answer is not None and answer[2] is not None:
+            self._round = self._answer = None
+            raise ValueError(answer[2])
+        if self._ticks < lead.steps:
+            return None
+        if answer is None and self.paced:
+            self._wait(round_id, None)
+            answer = self._answer
+        if answer is None:
+            self._late = True
+            return None
+        self._round = self._answer = None
+        self.rounds += 1
+        self.late_rounds += self._late
+        return answer[1]
+
+    def would_be_late(self) -> bool:
+        """The next advance is the round's step and its answer is not in yet (the benchmark waits
+        on it outside its timing, as a real-time loop's 100 ms steps give the helper time)."""
+        if self._round is None or self._ticks + 1 < self._round[2].steps:
+            return False
+        if self._answer is None:
+            self._answer = self._take(self._round[0])
+        return self._answer is None
+
+    def _take(self, round_id: int, timeout_s: float = 0.0):
+        """This round's answer if it has come (older rounds' are dropped), else None."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            answer = self.helper.answer(max(deadline - time.monotonic(), 0.0))
+            if answer is None or (isinstance(answer, tuple) and answer[0] == round_id):
+                return answer
+
+    def _wait(self, round_id: int, steps: int | None) -> None:
+        """Paced: until the helper has done ``steps`` model steps of the round (None: all, its
+        answer) or has answered; ValueError if it exits or stalls."""
+        helper = self.helper
+        deadline = time.monotonic() + STALL_S
+        while steps is None or helper.progress(round_id) < steps:
+            try:
+                self._answer = self._take(round_id, POLL_S)
+            except ValueError:
+                self._round = None
+                raise
+            if self._answer is not None:
+                return
+            if time.monotonic() > deadline:
+                self._stalled()
+
+    def _stalled(self) -> None:
+        self._round = None
+        self.helper.start(wait_s=None)  # a stuck helper is replaced
+        raise ValueError(f"rollout helper stalled for {STALL_S:g} s")
+
+
+class HelperPlanners:
+    """LawSelector's planner factory for the service: every law's planner shares one helper."""
+
+    def __init__(self, helper: RolloutHelper):
+        self.helper = helper
+
+    def __call__(self, model: RolloutModel, thetas: Mapping[float, Sequence[float]],
+                 settings: PlannerSettings) -> HelperPlanner:
+        return HelperPlanner(model, thetas, settings, self.helper)
+
+    def close(self) -> None:
+        self.helper.close()

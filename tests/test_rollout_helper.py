@@ -1,0 +1,170 @@
+"""The battery policy's rounds in a helper process (firmware_py.rollout_helper): the same
+Outlook at the same control step as the in-process planner (lockstep), the same Outlook late
+but never blocking in real time, a helper that dies or a state the model refuses abandons the
+round with one line and the next round starts a new helper, its priority below the loop's, and
+the service starting and stopping it."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from firmware_py.coefficients import default_table_path, load_table
+from firmware_py.planner import COAST, PlannerSettings, RolloutPlanner, Standing
+from firmware_py.rollout_helper import HELPER_NICE, PROCESS_NAME, HelperPlanner, RolloutHelper
+from sim_bridge.plant import Scenario
+from sim_bridge.rollout import RolloutFactory
+
+TABLE = load_table(default_table_path())
+THETAS = {row.lam: row.theta for row in TABLE.rows}
+MODEL = RolloutFactory(Scenario(), TABLE.lower, TABLE.upper, (3.0, 6.0))
+SETTINGS = PlannerSettings(period_s=100.0, steps_per_tick=500, first_s=0.0)
+
+
+def standing(t=0.0, time_left=40.0, state=(40.0, 30.0, 1.0, 0.1, 0.0, 0.0)):
+    return Standing(t, state, False, (0.02, -0.01), 20_000.0, time_left)
+
+
+@pytest.fixture(scope="module")
+def helper():
+    helper = RolloutHelper()
+    helper.start()
+    yield helper
+    helper.close()
+
+
+def run(planner, stand, in_force=THETAS[0.5], tick_s=0.0, limit=2000):
+    """Ticks until the round's Outlook (and the number of ticks it took)."""
+    assert planner.due(stand.t_s)
+    planner.begin(stand, in_force, 30.0)
+    for tick in range(1, limit):
+        outlook = planner.advance()
+        if outlook is not None:
+            return outlook, tick
+        time.sleep(tick_s)
+    raise AssertionError("no outlook")
+
+
+def test_paced_rounds_give_the_in_process_outlook_at_the_same_step(helper):
+    in_step = RolloutPlanner(MODEL, THETAS, SETTINGS)
+    offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper)
+    offloaded.paced = True
+    expected, expected_ticks = run(in_step, standing())
+    outlook, ticks = run(offloaded, standing())
+    assert expected_ticks == -(-401 * (len(THETAS) + 1) // 500) == ticks  # 401 steps x (sets + coasting)
+    assert outlook == expected and set(outlook.final_m) == {*THETAS, COAST}
+    assert offloaded.rounds == 1 and offloaded.late_rounds == 0 and not offloaded.running
+    # the next round is scheduled as in the step, and it is another round's answer
+    assert not offloaded.due(50.0) and offloaded.due(100.0)
+    again, _ = run(offloaded, standing(t=100.0, time_left=20.0))
+    assert again == run(RolloutPlanner(MODEL, THETAS, SETTINGS), standing(t=100.0, time_left=20.0))[0]
+
+
+def test_real_time_never_waits_and_takes_a_late_round_when_it_comes(helper):
+    offloaded = HelperPlanner(MODEL, THETAS, PlannerSettings(period_s=100.0, steps_per_tick=100_000, first_s=0.0),
+                              helper)
+    assert offloaded.due(0.0)
+    offloaded.begin(standing(time_left=300.0), THETAS[0.5], 30.0)  # one step's worth, ~30k model steps
+    started = time.perf_counter()
+    assert offloaded.advance() is None  # its step: not done yet, and the loop did not wait
+    assert time.perf_counter() - started < 0.05
+    outlook = None
+    while outlook is None and time.perf_counter() - started < 30.0:
+        time.sleep(0.01)
+        outlook = offloaded.advance()
+    expected = RolloutPlanner(MODEL, THETAS, PlannerSettings(steps_per_tick=100_000))
+    expected.begin(standing(time_left=300.0), THETAS[0.5], 30.0)
+    assert outlook == expected.advance()
+    assert offloaded.late_rounds == 1
+
+
+def test_a_refused_state_abandons_the_round_with_the_in_process_error(helper):
+    bad = standing(state=(float("nan"), 0.0, 0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(ValueError) as in_step:
+        RolloutPlanner(MODEL, THETAS, SETTINGS).begin(bad)
+    offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper)
+    offloaded.paced = True
+    offloaded.due(0.0)
+    offloaded.begin(bad)
+    with pytest.raises(ValueError) as error:
+        for _ in range(20):
+            offloaded.advance()
+    assert str(error.value) == str(in_step.value) and not offloaded.running
+    assert run(offloaded, standing(t=100.0))[0] is not None  # the helper serves the next round
+
+
+def test_a_dead_helper_abandons_its_round_and_the_next_round_restarts_it():
+    helper = RolloutHelper()
+    helper.start()
+    try:
+        slow = PlannerSettings(period_s=100.0, steps_per_tick=100, first_s=0.0)
+        offloaded = HelperPlanner(MODEL, THETAS, slow, helper)
+        offloaded.paced = True
+        offloaded.due(0.0)
+        offloaded.begin(standing(time_left=300.0))
+        offloaded.advance()
+        os.kill(helper.process.pid, signal.SIGKILL)
+        with pytest.raises(ValueError, match=r"rollout helper exited \(code -9\)"):
+            for _ in range(1000):
+                offloaded.advance()
+        assert not offloaded.running and helper.starts == 1
+        outlook, _ = run(offloaded, standing(t=100.0, time_left=10.0))
+        assert helper.starts == 2 and outlook == run(RolloutPlanner(MODEL, THETAS, slow),
+                                                     standing(t=100.0, time_left=10.0))[0]
+    finally:
+        helper.close()
+    assert helper.process is None
+
+
+def test_the_helper_runs_below_the_control_loop(helper):
+    with open(f"/proc/{helper.process.pid}/stat") as stat:
+        fields = stat.read().rsplit(")", 1)[1].split()
+    parent_nice = os.getpriority(os.PRIO_PROCESS, 0)
+    assert int(fields[16]) == min(parent_nice + HELPER_NICE, 19)  # field 19 of stat: nice
+    assert os.sched_getscheduler(helper.process.pid) == os.SCHED_OTHER
+
+
+def children(pid: int) -> list[int]:
+    with open(f"/proc/{pid}/task/{pid}/children") as stream:
+        return [int(p) for p in stream.read().split()]
+
+
+def test_the_service_starts_the_helper_and_stops_it_on_exit(tmp_path):
+    from helpers_mavlink import free_udp_port
+
+    service = subprocess.Popen([sys.executable, "-m", "firmware_py", "--plant", f"udpin:127.0.0.1:{free_udp_port()}",
+                                "--gcs", f"udpin:127.0.0.1:{free_udp_port()}", "--param-file",
+                                str(tmp_path / "params.yaml")], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True)
+    try:
+        deadline = time.monotonic() + 30.0
+        helpers: list[int] = []
+        while not helpers and time.monotonic() < deadline:
+            time.sleep(0.1)
+            helpers = children(service.pid)
+        assert len(helpers) == 1, "no rollout helper"
+        with open(f"/proc/{helpers[0]}/comm") as comm:
+            assert comm.read().strip() == PROCESS_NAME
+        service.send_signal(signal.SIGTERM)
+        assert service.wait(10.0) is not None
+        deadline = time.monotonic() + 5.0
+        while not _is_zombie(helpers[0]) and time.monotonic() < deadline:  # reaped, or soon (reparented)
+            time.sleep(0.05)
+        assert _is_zombie(helpers[0])
+    finally:
+        if service.poll() is None:
+            service.kill()
+            service.wait()
+
+
+def _is_zombie(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
