@@ -57,6 +57,20 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
 
 
+def children(pid: int) -> list[int]:
+    """The service's child processes (its rollout helper)."""
+    with open(f"/proc/{pid}/task/{pid}/children", encoding="utf-8") as stream:
+        return [int(p) for p in stream.read().split()]
+
+
+def pss_mb(pid: int) -> float:
+    """Proportional set size in MB: a forked helper's pages shared with the service count half."""
+    for line in open(f"/proc/{pid}/smaps_rollup", encoding="utf-8"):
+        if line.startswith("Pss:"):
+            return int(line.split()[1]) / 1024.0
+    return math.nan
+
+
 def percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
     return ordered[min(len(ordered) - 1, max(0, math.ceil(q / 100.0 * len(ordered)) - 1))]
@@ -93,7 +107,9 @@ def realtime_run(workdir: Path, duration: float, rate: int, fifo: bool) -> dict[
             if now >= end:
                 break
             if cpu0 is None and now >= warmup_end:
+                helpers = children(s.proc.pid)
                 cpu0, t0 = cpu_seconds(s.proc.pid), now
+                helper_cpu0 = sum(cpu_seconds(pid) for pid in helpers)
             if now >= next_send:
                 # crude unicycle: surge ~ command, yaw rate ~ command (single stern thruster)
                 u, r = 0.008 * a_port, 0.004 * a_port
@@ -112,13 +128,17 @@ def realtime_run(workdir: Path, duration: float, rate: int, fifo: bool) -> dict[
             s.gcs.drain(0.0)
             time.sleep(max(0.0, min(next_send, end) - time.monotonic()))
         cpu = cpu_seconds(s.proc.pid) - cpu0
+        helper_cpu = sum(cpu_seconds(pid) for pid in helpers) - helper_cpu0
         wall = time.monotonic() - t0
         mem = proc_status(s.proc.pid)
+        service_pss, helper_pss = pss_mb(s.proc.pid), sum(pss_mb(pid) for pid in helpers)
         assert s.terminate() == 0, s.stderr
         stats = re.findall(r"jitter_p99=([\d.]+)ms jitter_max=([\d.]+)ms overruns=(\d+)", s.stdout)
         ticks = re.findall(r"ticks=(\d+)", s.stdout)
         p99, jmax, overruns = (float(v) for v in stats[-1])
-        return {"rss_mb": mem["VmRSS"], "hwm_mb": mem["VmHWM"], "cpu_pct": 100.0 * cpu / wall,
+        return {"rss_mb": mem["VmRSS"], "hwm_mb": mem["VmHWM"], "cpu_pct": 100.0 * (cpu + helper_cpu) / wall,
+                "service_cpu_pct": 100.0 * cpu / wall, "helper_cpu_pct": 100.0 * helper_cpu / wall,
+                "helpers": len(helpers), "service_pss_mb": service_pss, "helper_pss_mb": helper_pss,
                 "jitter_p99_ms": p99, "jitter_max_ms": jmax, "overruns": overruns,
                 "ticks": int(ticks[-1]), "replies": replies, "duration_s": wall,
                 "rollout_rounds": (s.stdout + s.stderr).count("Rollouts from")}
@@ -196,8 +216,11 @@ def main(argv: list[str] | None = None) -> int:
          "<= 60 MB", rt["hwm_mb"] <= TARGETS["rss_mb"]),
         ("Resident memory, lockstep (VmRSS)", f"{lock['rss_lockstep_mb']:.1f} MB", "<= 60 MB",
          lock["rss_lockstep_mb"] <= TARGETS["rss_mb"]),
+        ("Proportional memory (PSS), service + its rollout helper",
+         f"{rt['service_pss_mb']:.1f} + {rt['helper_pss_mb']:.1f} MB ({rt['helpers']} helper)", "(info)", None),
         (f"CPU of one core at {args.rate} Hz, {sched} ({rt['duration_s']:.0f} s, "
-         f"{rt['rollout_rounds']} rounds of the battery policy's rollouts)", f"{rt['cpu_pct']:.2f} %", "<= 3 %",
+         f"{rt['rollout_rounds']} rounds of the battery policy's rollouts): service + helper",
+         f"{rt['service_cpu_pct']:.2f} + {rt['helper_cpu_pct']:.2f} = {rt['cpu_pct']:.2f} %", "<= 3 %",
          rt["cpu_pct"] <= TARGETS["cpu_pct"]),
         (f"Loop jitter p99 / max, {sched} ({rt['ticks']} ticks, {rt['overruns']:.0f} overruns)",
          f"{rt['jitter_p99_ms']:.3f} / {rt['jitter_max_ms']:.3f} ms", "p99 <= 2 ms",
@@ -209,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
          "(16,000 steps <= 5 s with the SITL)", None),
     ]
     if other is not None:
-        rows[4:4] = [
+        rows[5:5] = [
             (f"CPU of one core at {args.rate} Hz, default scheduling", f"{other['cpu_pct']:.2f} %", "(info)", None),
             (f"Loop jitter p99 / max, default scheduling ({other['ticks']} ticks, {other['overruns']:.0f} overruns)",
              f"{other['jitter_p99_ms']:.3f} / {other['jitter_max_ms']:.3f} ms", "(info)", None),

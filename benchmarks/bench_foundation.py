@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import resource
 import statistics
 import sys
 import time
@@ -39,6 +40,7 @@ from firmware_py.adaptive import AdaptiveFourierLaw  # noqa: E402
 from firmware_py.coefficients import load_table  # noqa: E402
 from firmware_py.hold import HoldGate  # noqa: E402
 from firmware_py.planner import Standing  # noqa: E402
+from firmware_py.rollout_helper import HelperPlanner, RolloutHelper  # noqa: E402
 from firmware_py.current_estimate import CurrentEstimator, in_line_of_sight  # noqa: E402
 from firmware_py.law import FourierLaw, thruster_pair  # noqa: E402
 from firmware_py.navigation import PositionEstimator  # noqa: E402
@@ -93,12 +95,19 @@ def bench_mission(repeats: int) -> float:
     return statistics.median(times)
 
 
-def bench_onboard_estimation(repeats: int, rollouts: bool = False) -> tuple[float, float]:
-    """Median over repeats of the mean time per control step (us) of the estimators and the battery
-    policy, as the controller runs them, over the samples of a recorded 1600 s mission from chi_0w
-    on GNSS sensors (a fix every other step) in a 0.5 v_f current with a 60 kJ battery; and the
-    longest single step (us). ``rollouts``: the policy's rollouts too (firmware_py.planner, its
-    defaults: the first round 120 s in, then every 300 s, 1000 model steps per control step)."""
+def bench_onboard_estimation(repeats: int, rollouts: str | None = None) -> dict:
+    """The estimators and the battery policy as the controller runs them, over the samples of a
+    recorded 1600 s mission from chi_0w on GNSS sensors (a fix every other step) in a 0.5 v_f
+    current with a 60 kJ battery. ``rollouts``: None (off), "in-step" (firmware_py.planner's
+    rounds a slice per control step) or "helper" (the service's: a helper process,
+    firmware_py.rollout_helper); the planner's defaults (the first round 120 s in, then every
+    300 s, 1000 model steps per control step). The steps run back to back; with the helper, a
+    step that would find its round's answer not yet in first waits for it outside the timing (a
+    real-time loop's 100 ms steps give the helper ~18 s for the ~1 s a round takes).
+
+    Returns the median over repeats of the mean per control step (µs), the longest single step
+    (µs), both in the loop's own CPU time (time.process_time: the helper's work is not in it),
+    and with the helper its CPU per control step (µs, from its rusage)."""
     table = load_table(coeffs.PAPER_TABLE)
     scenario = Scenario(current=(0.02, -0.025), battery_energy_j=60e3, reach_radius=3.0)
     plant, driver = Plant(scenario), FourierLaw(table.row(0.5).theta)
@@ -110,29 +119,48 @@ def bench_onboard_estimation(repeats: int, rollouts: bool = False) -> tuple[floa
         x, y, true_psi = plant.state[:3]
         plant.command(*thruster_pair(driver.command(x, y, true_psi, 0.0, 0.0), scenario.failed_side))
         plant.step()
-    means, longest = [], 0.0
-    clock = time.perf_counter
+    means, longest, helper_us = [], 0.0, []
+    clock = time.process_time
     for _ in range(repeats):
         position, current = PositionEstimator(), CurrentEstimator()
-        law = automatic_law(table, scenario, HoldGate(3.0, 6.0)) if rollouts \
-            else AdaptiveFourierLaw(table, scenario.failed_side)
-        start = clock()
+        helper = None
+        if rollouts is None:
+            law = AdaptiveFourierLaw(table, scenario.failed_side)
+        else:
+            law = automatic_law(table, scenario, HoldGate(3.0, 6.0))
+            if rollouts == "helper":
+                helper = RolloutHelper()
+                helper.start()
+                planner = law.planner
+                law.planner = HelperPlanner(planner.model, planner.thetas, planner.settings, helper)
+                children_before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        total = 0.0
         for t, fix, psi, u, v, r, energy in samples:
+            while helper is not None and law.planner.would_be_late():
+                time.sleep(0.001)
             begin = clock()
             here = position.update(t, fix, psi, u, v)
             estimate = current.update(t, fix, psi, u, v)
-            if here is None:
-                continue
-            along_across = in_line_of_sight(estimate, here[0], here[1], 0.0, 0.0)
-            standing = Standing(t, (here[0], here[1], psi, u, v, r), False,
-                                (estimate.north_mps, estimate.east_mps) if math.isfinite(estimate.north_mps)
-                                else None, energy, 1600.0 - t)
-            law.observe(t, energy, math.hypot(*here), 1600.0 - t, True, along_across, standing)
-            longest = max(longest, clock() - begin)
-        means.append((clock() - start) / len(samples))
-        if rollouts:
+            if here is not None:
+                along_across = in_line_of_sight(estimate, here[0], here[1], 0.0, 0.0)
+                standing = Standing(t, (here[0], here[1], psi, u, v, r), False,
+                                    (estimate.north_mps, estimate.east_mps) if math.isfinite(estimate.north_mps)
+                                    else None, energy, 1600.0 - t)
+                law.observe(t, energy, math.hypot(*here), 1600.0 - t, True, along_across, standing)
+            spent = clock() - begin
+            total += spent
+            longest = max(longest, spent)
+        means.append(total / len(samples))
+        if rollouts is not None:
             assert law.planner.rounds == 5, law.planner.rounds  # at 120, 420, ..., 1320 s
-    return statistics.median(means) * 1e6, longest * 1e6
+        if helper is not None:
+            assert law.planner.late_rounds == 0
+            helper.close()  # joined: its rusage is in RUSAGE_CHILDREN now
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            helper_us.append((after.ru_utime + after.ru_stime - children_before.ru_utime - children_before.ru_stime)
+                             / len(samples) * 1e6)
+    return {"mean_us": statistics.median(means) * 1e6, "longest_us": longest * 1e6,
+            "helper_us": statistics.median(helper_us) if helper_us else None}
 
 
 def batch_inputs(count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -198,13 +226,19 @@ def main(argv: list[str] | None = None) -> int:
     mission_s = bench_mission(repeats)
     rows.append(("simulate(), one 1600 s mission (Euler, χ0w)", f"{mission_s:.3f} s", f"≤ {MISSION_TARGET_S:g} s",
                  mission_s <= MISSION_TARGET_S))
-    estimation_us, _ = bench_onboard_estimation(repeats)
+    estimation_us = bench_onboard_estimation(repeats)["mean_us"]
     rows.append(("onboard estimation + battery policy, per control step (GNSS, 0.5 v_f, 60 kJ)",
                  f"{estimation_us:.1f} µs", f"≤ {ESTIMATION_TARGET_US:g} µs", estimation_us <= ESTIMATION_TARGET_US))
     if not args.quick:
-        rolled_us, longest_us = bench_onboard_estimation(max(1, repeats // 2), rollouts=True)
-        rows.append(("the same with the policy's rollouts (5 rounds of 20 × up to 14,800 model steps), per control "
-                     "step: mean / longest", f"{rolled_us:.0f} µs / {longest_us / 1000:.1f} ms", "(info)", None))
+        helped = bench_onboard_estimation(max(1, repeats // 2), rollouts="helper")
+        rows.append(("the same with the policy's rollouts in the service's helper process (5 rounds), per control "
+                     "step in the loop: mean / longest", f"{helped['mean_us']:.1f} µs / {helped['longest_us']:.0f} µs",
+                     f"≤ {ESTIMATION_TARGET_US:g} µs", helped["mean_us"] <= ESTIMATION_TARGET_US))
+        rows.append(("  the helper's CPU per control step (its rounds, in its own process)",
+                     f"{helped['helper_us']:.0f} µs", "(info)", None))
+        rolled = bench_onboard_estimation(max(1, repeats // 2), rollouts="in-step")
+        rows.append(("the same with the rollouts in the control step (homing-eval's way), mean / longest",
+                     f"{rolled['mean_us']:.0f} µs / {rolled['longest_us'] / 1000:.1f} ms", "(info)", None))
     batches = []
     for backend in [b.strip() for b in args.backends.split(",") if b.strip()]:
         if backend == "numba" and not numba_available():
