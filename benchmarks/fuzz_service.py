@@ -33,7 +33,7 @@ from load_driver import run_load  # noqa: E402
 from machine import print_run  # noqa: E402
 
 
-def in_process(examples: int, workdir: Path) -> list[dict]:
+def in_process(examples: int, workdir: Path, sweep: bool = True) -> list[dict]:
     out = []
     for lockstep in (True, False):
         for key in (None, test_fuzz.KEY):
@@ -42,7 +42,8 @@ def in_process(examples: int, workdir: Path) -> list[dict]:
             t0 = time.perf_counter()
             error = None
             try:
-                test_fuzz.test_every_field_at_its_extremes(lambda *_: h, lockstep, key)
+                if sweep:  # tests/test_fuzz.py runs it too; the smoke run leaves it to them
+                    test_fuzz.test_every_field_at_its_extremes(lambda *_: h, lockstep, key)
                 swept = h.datagrams
 
                 @settings(max_examples=examples, deadline=None, database=None,
@@ -84,10 +85,11 @@ def main(argv=None) -> int:
     parser.add_argument("--examples", type=int, default=5000, help="hypothesis examples per configuration")
     parser.add_argument("--seconds", type=float, default=60.0, help="hostile traffic at the real process (s)")
     parser.add_argument("--rate", type=float, default=2000.0, help="datagrams per second per link (process)")
+    parser.add_argument("--no-sweep", action="store_true", help="leave out the sweep of every field at its extremes")
     args = parser.parse_args(argv)
     workdir = Path(tempfile.mkdtemp(prefix="fuzz-service-"))
     t0 = time.perf_counter()
-    rows = in_process(args.examples, workdir)
+    rows = in_process(args.examples, workdir, sweep=not args.no_sweep)
     process = run_load(workdir / "process", args.seconds, args.rate, 20, seed=11) if args.seconds > 0 else None
     print_run("fuzz_service.py", argv, f"; {time.perf_counter() - t0:.0f} s wall")
     print()

@@ -41,10 +41,10 @@ LAWS = ("fourier", "fourier+hold", "mpc paper", "mpc best")
 HOLD_RELEASE_M = 6.0  # FTC_HOLD_REL's default
 
 
-def run_case(coeffs: str, start: str, lam: float, law_name: str) -> dict:
+def run_case(coeffs: str, start: str, lam: float, law_name: str, duration_s: float = 1600.0) -> dict:
     """One closed-loop run: its costs, and the MPC's statistics."""
     table = load_table(coeffs)
-    scenario = Scenario(x0=NAMED_INITIAL_CONDITIONS[start])
+    scenario = Scenario(x0=NAMED_INITIAL_CONDITIONS[start], duration=duration_s)
     fourier = FourierLaw(table.row(lam).theta, table.lower, table.upper, scenario.failed_side)
     hold = HoldGate(scenario.reach_radius, HOLD_RELEASE_M) if law_name == "fourier+hold" else None
     law = fourier
@@ -83,10 +83,13 @@ def main(argv: list[str] | None = None) -> int:
                         choices=list(NAMED_INITIAL_CONDITIONS))
     parser.add_argument("--lambdas", nargs="+", type=float, default=[0.05, 0.5, 0.95])
     parser.add_argument("--laws", nargs="+", default=list(LAWS), choices=LAWS)
+    parser.add_argument("--duration", type=float, default=1600.0, help="T_f in s (default: the paper's 1600; "
+                                                                       "the paper's rows are shown only then)")
     parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
     parser.add_argument("--json", metavar="FILE", help="write every run's record here")
     args = parser.parse_args(argv)
-    cases = [(args.coeffs, s, lam, law) for s in args.starts for lam in args.lambdas for law in args.laws]
+    cases = [(args.coeffs, s, lam, law, args.duration) for s in args.starts for lam in args.lambdas
+             for law in args.laws]
     started = time.perf_counter()
     # The slow MPC runs first, so the pool's last minutes are not one MPC run alone.
     order = sorted(cases, key=lambda c: not c[3].startswith("mpc"))
@@ -99,21 +102,22 @@ def main(argv: list[str] | None = None) -> int:
     print(f"Fourier law: {law_us:.2f} µs per evaluation (median of 7 x 20,000, FourierLaw.command)")
     for start in args.starts:
         print()
-        print(f"From {start}, 1600 s, time to reach 1.5 m:")
+        print(f"From {start}, {args.duration:g} s, time to reach 1.5 m:")
         print()
         print("| λ | law | time to reach (min) | J_ISE (m²·s, eq. 20) | J_E (J) | J_Tot(std) | final distance (m) "
               "| per decision, median / p95 |")
         print("|---|---|---|---|---|---|---|---|")
+        paper = args.duration == 1600.0
         for lam in args.lambdas:
-            if start == "chi0w" and lam in TABLE_4_MPC:
+            if paper and start == "chi0w" and lam in TABLE_4_MPC:
                 t, ise, e = TABLE_4_MPC[lam]
                 print(f"| {lam:g} | paper's MPC | {t:.2f} | {ise / 10:.4e} | {e:.4e} | {j_tot_std(ise / 10, e, lam):.4f} "
                       "| | 5.2 s (i7-11800H) |")
-            if start == "chi0w" and lam in TABLE_4:
+            if paper and start == "chi0w" and lam in TABLE_4:
                 t, ise, e = TABLE_4[lam]
                 print(f"| {lam:g} | paper's Fourier | {t:.2f} | {ise / 10:.4e} | {e:.4e} | {j_tot_std(ise / 10, e, lam):.4f} "
                       "| | |")
-            elif start in TABLE_6 and lam in TABLE_6[start]:
+            elif paper and start in TABLE_6 and lam in TABLE_6[start]:
                 t, e = TABLE_6[start][lam]
                 print(f"| {lam:g} | paper's Fourier (Table 6, DSOR's simulator) | {t:.2f} | | {e:.4e} | | | |")
             for r in records:

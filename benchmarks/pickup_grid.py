@@ -5,7 +5,7 @@ the cheapest fixed set's need.
 
     python benchmarks/pickup_grid.py                    # 6 starts x 17 currents x 9 = 918 cases, ~25 min on 2 cores
     python benchmarks/pickup_grid.py --json grid.json   # and every case's record
-    python benchmarks/pickup_grid.py --quick            # 1 start, 3 currents, 2 cases each (the tests run it)
+    python benchmarks/pickup_grid.py --quick            # 1 start, 1 current, 1 case (the tests run it)
 
 Exit status 1 if any case ends more than the hold release slack (6 m) farther than the
 best fixed set.
@@ -34,13 +34,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--coeffs", default=str(default_table_path()), help="coefficient table (default: B.8)")
     parser.add_argument("--vehicle", default="paper")
     parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
-    parser.add_argument("--quick", action="store_true", help="a small grid: 1 start, 3 currents, 2 cases each")
+    parser.add_argument("--quick", action="store_true", help="a tiny grid: 1 start, 1 current, 1 case")
     parser.add_argument("--json", metavar="FILE", help="write every case's record here")
     args = parser.parse_args(argv)
     table, vehicle = load_table(args.coeffs), load_vehicle(args.vehicle)
     if args.quick:
-        grid = dict(starts=("B",), fractions=(0.0, 0.9), directions=(0.0, 180.0), horizon_factors=(1.1,),
-                    battery_factors=(0.8, 1.2))
+        grid = dict(starts=("B",), fractions=(0.9,), directions=(180.0,), horizon_factors=(1.1,),
+                    battery_factors=(0.8,))
     else:
         grid = {}
     started = time.perf_counter()

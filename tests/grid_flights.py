@@ -1,6 +1,7 @@
 """Pickup-grid cases flown in-process once per test session (sim_bridge.pickup_grid.fly: the
 automatic choice with its rollouts and all 19 fixed sets; ~30 s for the long head-current
-case), shared by the tests that judge the same case in-process and over UDP."""
+case), shared by the tests that judge the same case in-process and over UDP. The issue's four
+cases are flown together, in two worker processes, the first time any of them is asked for."""
 
 from __future__ import annotations
 
@@ -10,8 +11,26 @@ from firmware_py.coefficients import default_table_path, load_table
 from sim_bridge import pickup_grid as G
 
 TABLE = load_table(default_table_path())
+HEAD = 0.9 * G.V_F
+CHI0W_HEAD = G.Case("chi0w", 0.9, 45.0, G.current_vector(0.9, 45.0), 3621.0, 100.9e3)  # against the way home
+#: The issue's table: auto had ended 32.4, 28.3, 12.6 and 7.3 m out.
+ISSUE_CASES = {
+    "chi0w-head": CHI0W_HEAD,
+    "A-minus-x": G.Case("A", 0.9, 180.0, (-HEAD, 0.0), 3180.0, 88.5e3),
+    "chi0w-still": G.Case("chi0w", 0.0, 0.0, (0.0, 0.0), 1234.0, 30.7e3),
+    "B-plus-x": G.Case("B", 0.9, 0.0, (HEAD, 0.0), 782.0, 24.5e3),
+}
+WORKERS = 2
+
+
+@functools.lru_cache(maxsize=1)
+def _issue_cases() -> dict[G.Case, G.Outcome]:
+    cases = list(ISSUE_CASES.values())
+    return dict(zip(cases, G.run_grid(cases, str(default_table_path()), workers=WORKERS)))
 
 
 @functools.lru_cache(maxsize=None)
 def fly(case: G.Case) -> G.Outcome:
+    if case in ISSUE_CASES.values():
+        return _issue_cases()[case]
     return G.fly(case, TABLE)

@@ -20,13 +20,14 @@ SMOKE = {
     "bench_sitl.py": ["--runs", "1"],
     "bench_controller.py": ["--duration", "3", "--steps", "300", "--sched", "other"],
     "faults_sitl.py": ["--smoke"],
-    "fuzz_service.py": ["--examples", "10", "--seconds", "2", "--rate", "500"],
+    "fuzz_service.py": ["--examples", "10", "--seconds", "2", "--rate", "500", "--no-sweep"],
     "load_service.py": ["--duration", "3", "--rate", "1000"],
     "accepted_flood.py": ["--duration", "2", "--scale", "0.1"],
     "bench_design.py": ["throughput", "--quick"],
     "design_runs.py": ["grid", "--radii", "2", "--headings", "4", "--lambdas", "0.5"],
     "sea_world.py": ["--smoke"],
     "pickup_grid.py": ["--quick", "--workers", "2"],
+    "mpc_table4.py": ["--starts", "C", "--lambdas", "0.5", "--duration", "60", "--workers", "2"],
 }
 HELPERS = {"machine.py"}  # imported by the scripts, not run
 

@@ -13,6 +13,7 @@ import asyncio
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -30,8 +31,9 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT) + (os.pathsep + os.environ["PYTHONP
 GCS_PORT = 14550  # where homing-sitl --realtime relays the controller's GCS link by default
 
 
-def start_sitl(tmp_path: Path, duration: float = 400.0) -> subprocess.Popen:
-    """A real-time run at x10 with the spawned controller; no --gcs-forward: the default is tested."""
+def start_sitl(tmp_path: Path, duration: float = 2000.0) -> subprocess.Popen:
+    """A real-time run at x10 with the spawned controller; no --gcs-forward: the default is tested.
+    The test ends it (finish_sitl) once its ground-station session is over: the duration only bounds it."""
     return subprocess.Popen(
         [sys.executable, "-m", "sim_bridge", "--spawn-controller", "--realtime", "--speed", "10", "--x0", "60,40,2.0",
          "--duration", str(duration), "--lambda", "0.05", "--run-dir", str(tmp_path / "run"), "--no-plot", "--json"],
@@ -39,9 +41,14 @@ def start_sitl(tmp_path: Path, duration: float = 400.0) -> subprocess.Popen:
 
 
 def finish_sitl(proc: subprocess.Popen, timeout: float = 90.0) -> dict:
+    """Interrupt the run (as an operator's Ctrl-C): homing-sitl stops it, says so and exits 130 with its record."""
+    assert proc.poll() is None, "the run ended before the ground-station session did"
+    proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=timeout)
-    assert proc.returncode == 0, err[-3000:]
-    return json.loads(out)
+    assert proc.returncode == 130, err[-3000:]
+    record = json.loads(out)
+    assert not record["completed"]
+    return record
 
 
 def stop_sitl(proc: subprocess.Popen) -> None:
@@ -130,7 +137,7 @@ def test_mavsdk_watches_and_commands_a_realtime_run(tmp_path):
         record = finish_sitl(sitl)
     finally:
         stop_sitl(sitl)
-    assert record["completed"] and record["mode"] == "realtime"
+    assert record["mode"] == "realtime"
     assert len(record["disarmed_at_s"]) == 1  # MAVSDK's disarm, in the summary
     assert any("disarmed during the run" in note for note in record["notes"])
     assert record["unsafe_commands"] == 0
@@ -192,4 +199,4 @@ def test_mavproxy_watches_and_commands_a_realtime_run(tmp_path):
     log = (tmp_path / "mavproxy.log").read_text(errors="replace")
     assert "fence breach" not in log and "Unknown mode" not in log and "Mode HOMING" in log
     assert "ACRO" not in log and "ALT_HOLD" not in log  # no ArduSub name for any of our modes
-    assert record["completed"] and len(record["disarmed_at_s"]) == 1
+    assert len(record["disarmed_at_s"]) == 1

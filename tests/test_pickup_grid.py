@@ -11,20 +11,12 @@ import pytest
 from firmware_py.coefficients import default_table_path, load_table
 from sim_bridge import pickup_grid as G
 
-from grid_flights import fly
+from grid_flights import CHI0W_HEAD, ISSUE_CASES, fly
 
 TABLE = load_table(default_table_path())
-HEAD = 0.9 * G.V_F
-CHI0W_HEAD = G.Case("chi0w", 0.9, 45.0, G.current_vector(0.9, 45.0), 3621.0, 100.9e3)  # against the way home
 
 
-@pytest.mark.parametrize("case", [
-    # The issue's table: auto had ended 32.4, 28.3, 12.6 and 7.3 m out.
-    CHI0W_HEAD,
-    G.Case("A", 0.9, 180.0, (-HEAD, 0.0), 3180.0, 88.5e3),
-    G.Case("chi0w", 0.0, 0.0, (0.0, 0.0), 1234.0, 30.7e3),
-    G.Case("B", 0.9, 0.0, (HEAD, 0.0), 782.0, 24.5e3),
-], ids=["chi0w-head", "A-minus-x", "chi0w-still", "B-plus-x"])
+@pytest.mark.parametrize("case", list(ISSUE_CASES.values()), ids=list(ISSUE_CASES))
 def test_the_issues_cases_end_no_farther_than_the_best_fixed_set(case):
     outcome = fly(case)
     assert outcome.passed, (outcome.auto_m, outcome.best_fixed_m, outcome.auto_lambdas)

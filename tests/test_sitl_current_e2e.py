@@ -22,7 +22,7 @@ from sim_bridge.plant import Scenario
 from sim_bridge.rollout import automatic_law
 from sim_bridge.sensors import SENSOR_PRESETS
 
-from grid_flights import fly
+from grid_flights import CHI0W_HEAD, fly
 
 pytestmark = pytest.mark.sitl
 
@@ -51,7 +51,7 @@ def assert_the_estimate_converged(record: dict, current: tuple[float, float], af
 
 
 def test_a_head_current_with_a_short_battery_over_udp(tmp_path):
-    case = G.Case("chi0w", 0.9, 45.0, G.current_vector(0.9, 45.0), 3621.0, 100.9e3)
+    case = CHI0W_HEAD
     record = homing_sitl(tmp_path, case)
     assert record["replies_missed"] == 0 and record["completed"]
     assert_the_estimate_converged(record, case.current)
