@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import resource
+import os
 import statistics
 import sys
 import time
@@ -95,19 +95,26 @@ def bench_mission(repeats: int) -> float:
     return statistics.median(times)
 
 
+def helper_cpu_seconds(helper: RolloutHelper) -> float:
+    """User + system CPU of the helper process so far (s)."""
+    with open(f"/proc/{helper.process.pid}/stat", encoding="utf-8") as stat:
+        fields = stat.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def bench_onboard_estimation(repeats: int, rollouts: str | None = None) -> dict:
     """The estimators and the battery policy as the controller runs them, over the samples of a
     recorded 1600 s mission from chi_0w on GNSS sensors (a fix every other step) in a 0.5 v_f
     current with a 60 kJ battery. ``rollouts``: None (off), "in-step" (firmware_py.planner's
     rounds a slice per control step) or "helper" (the service's: a helper process,
     firmware_py.rollout_helper); the planner's defaults (the first round 120 s in, then every
-    300 s, 1000 model steps per control step). The steps run back to back; with the helper, a
-    step that would find its round's answer not yet in first waits for it outside the timing (a
-    real-time loop's 100 ms steps give the helper ~18 s for the ~1 s a round takes).
+    300 s, 1000 model steps per control step). The steps run back to back; with the helper, the
+    loop waits outside its timing while the helper computes a round, as at 10 Hz the helper's
+    ~1 s is ~10 of the round's ~300 control steps: back to back, the loop would run while the
+    helper does nearly all the time, and share the core's caches with it.
 
-    Returns the median over repeats of the mean per control step (µs), the longest single step
-    (µs), both in the loop's own CPU time (time.process_time: the helper's work is not in it),
-    and with the helper its CPU per control step (µs, from its rusage)."""
+    Returns the median over repeats of the mean per control step (µs) and the longest single
+    step (µs), and with the helper its CPU per control step (µs, from /proc)."""
     table = load_table(coeffs.PAPER_TABLE)
     scenario = Scenario(current=(0.02, -0.025), battery_energy_j=60e3, reach_radius=3.0)
     plant, driver = Plant(scenario), FourierLaw(table.row(0.5).theta)
@@ -120,30 +127,34 @@ def bench_onboard_estimation(repeats: int, rollouts: str | None = None) -> dict:
         plant.command(*thruster_pair(driver.command(x, y, true_psi, 0.0, 0.0), scenario.failed_side))
         plant.step()
     means, longest, helper_us = [], 0.0, []
-    clock = time.process_time
+    clock = time.perf_counter  # the waits for the helper are outside the timed steps
+    # The service forks its helper once, at start; the first writes to each page shared with it
+    # after that are copied once (a one-time cost of the first repeat here: the median drops it).
+    helper = None
+    if rollouts == "helper":
+        helper = RolloutHelper()
+        helper.start()
     for _ in range(repeats):
         position, current = PositionEstimator(), CurrentEstimator()
-        helper = None
         if rollouts is None:
             law = AdaptiveFourierLaw(table, scenario.failed_side)
         else:
             law = automatic_law(table, scenario, HoldGate(3.0, 6.0))
-            if rollouts == "helper":
-                helper = RolloutHelper()
-                helper.start()
+            if helper is not None:
                 planner = law.planner
                 law.planner = HelperPlanner(planner.model, planner.thetas, planner.settings, helper)
-                children_before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                helper_cpu0 = helper_cpu_seconds(helper)
         total = 0.0
         for t, fix, psi, u, v, r, energy in samples:
-            while helper is not None and law.planner.would_be_late():
-                time.sleep(0.001)
+            while helper is not None and law.planner.computing:
+                pass  # spinning, not sleeping: a sleep here would time the next steps cold, unlike the others
             begin = clock()
             here = position.update(t, fix, psi, u, v)
             estimate = current.update(t, fix, psi, u, v)
             if here is not None:
                 along_across = in_line_of_sight(estimate, here[0], here[1], 0.0, 0.0)
-                standing = Standing(t, (here[0], here[1], psi, u, v, r), False,
+                def standing(t=t, here=here, psi=psi, u=u, v=v, r=r, estimate=estimate, energy=energy):
+                    return Standing(t, (here[0], here[1], psi, u, v, r), False,
                                     (estimate.north_mps, estimate.east_mps) if math.isfinite(estimate.north_mps)
                                     else None, energy, 1600.0 - t)
                 law.observe(t, energy, math.hypot(*here), 1600.0 - t, True, along_across, standing)
@@ -155,10 +166,9 @@ def bench_onboard_estimation(repeats: int, rollouts: str | None = None) -> dict:
             assert law.planner.rounds == 5, law.planner.rounds  # at 120, 420, ..., 1320 s
         if helper is not None:
             assert law.planner.late_rounds == 0
-            helper.close()  # joined: its rusage is in RUSAGE_CHILDREN now
-            after = resource.getrusage(resource.RUSAGE_CHILDREN)
-            helper_us.append((after.ru_utime + after.ru_stime - children_before.ru_utime - children_before.ru_stime)
-                             / len(samples) * 1e6)
+            helper_us.append((helper_cpu_seconds(helper) - helper_cpu0) / len(samples) * 1e6)
+    if helper is not None:
+        helper.close()
     return {"mean_us": statistics.median(means) * 1e6, "longest_us": longest * 1e6,
             "helper_us": statistics.median(helper_us) if helper_us else None}
 

@@ -11,6 +11,8 @@ injected.
 
 from __future__ import annotations
 
+from typing import Callable
+
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
 from firmware_py.planner import Outlook, RolloutPlanner, Standing
@@ -48,11 +50,12 @@ class AdaptiveFourierLaw:
 
     def observe(self, now_s: float, energy_left_j: float | None, distance_m: float, time_left_s: float,
                 hold: bool = False, current: tuple[float, float] | None = None,
-                standing: Standing | None = None) -> Decision | None:
+                standing: Callable[[], Standing | None] | None = None) -> Decision | None:
         """Feed the latest readings (``current``: the estimate along and across the line of sight,
-        firmware_py.current_estimate.in_line_of_sight; None: unknown; ``standing``: where the
-        vehicle is, for the rollouts; None: unknown, no round starts); returns the policy's
-        decision when one was taken now."""
+        firmware_py.current_estimate.in_line_of_sight; None: unknown; ``standing``: says where
+        the vehicle is, for the rollouts, called only when a round starts (a Standing is built
+        once a round, not every step); None, or it returns None: unknown, no round starts);
+        returns the policy's decision when one was taken now."""
         if self.planner is not None:
             self._plan(now_s, energy_left_j, standing)
         decision = None
@@ -79,12 +82,14 @@ class AdaptiveFourierLaw:
             self.planner.cancel()
         self.outlook = None
 
-    def _plan(self, now_s: float, energy_left_j: float | None, standing: Standing | None) -> None:
+    def _plan(self, now_s: float, energy_left_j: float | None, standing: Callable[[], Standing | None] | None) -> None:
         """Start a round of rollouts when one is due (energy and state known), step the one running."""
         planner = self.planner
         try:
             if planner.due(now_s) and standing is not None and energy_left_j is not None:
-                planner.begin(standing, None if self.coasting else self.blend.theta(now_s), self.settings.blend_s)
+                where = standing()
+                if where is not None:
+                    planner.begin(where, None if self.coasting else self.blend.theta(now_s), self.settings.blend_s)
             outlook = planner.advance()
         except (ValueError, OverflowError, ZeroDivisionError) as error:  # a state the model cannot start from
             planner.cancel()

@@ -238,7 +238,8 @@ class Controller:
         if law.planner is not None:  # lockstep: a helper's round keeps pace with the steps
             law.planner.paced = paced
         decision = law.observe(now, energy, distance, time_left, bool(self.params["FTC_HOLD_EN"]),
-                               self.current_in_line_of_sight(here), self._standing(now, here, energy, time_left))
+                               self.current_in_line_of_sight(here),
+                               lambda: self._standing(now, here, energy, time_left))
         self._report_rollouts(law)
         if decision is None:
             return

@@ -262,10 +262,10 @@ class HelperPlanner:
         self.late_rounds += self._late
         return answer[1]
 
-    def would_be_late(self) -> bool:
-        """The next advance is the round's step and its answer is not in yet (the benchmark waits
-        on it outside its timing, as a real-time loop's 100 ms steps give the helper time)."""
-        if self._round is None or self._ticks + 1 < self._round[2].steps:
+    @property
+    def computing(self) -> bool:
+        """A round is running and the helper has not answered it yet (polls the pipe)."""
+        if self._round is None:
             return False
         if self._answer is None:
             self._answer = self._take(self._round[0])

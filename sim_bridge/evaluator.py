@@ -143,12 +143,13 @@ class ClosedLoop:
                     holding = hold.holding if off else hold.update(distance)
                 if observe is not None:
                     t_s = plant.t_s
-                    stand = Standing(t_s, (x, y, psi, u, v, plant.state[5]), holding,
-                                     (estimate.north_mps, estimate.east_mps) if estimate is not None
-                                     and estimate.north_mps == estimate.north_mps else None,
-                                     plant.energy_left_j, horizon - t_s) if known else None
+                    def stand(t_s=t_s, x=x, y=y, psi=psi, u=u, v=v, holding=holding, estimate=estimate):
+                        return Standing(t_s, (x, y, psi, u, v, plant.state[5]), holding,
+                                        (estimate.north_mps, estimate.east_mps) if estimate is not None
+                                        and estimate.north_mps == estimate.north_mps else None,
+                                        plant.energy_left_j, horizon - t_s)
                     observe(t_s, plant.energy_left_j, distance if known else math.inf, horizon - t_s,
-                            hold is not None, current, stand)
+                            hold is not None, current, stand if known else None)
             if off or holding:
                 to_thrusters(0.0, 0.0)
             else:

@@ -230,7 +230,7 @@ def test_the_automatic_law_abandons_a_round_it_cannot_start_and_keeps_flying():
     scenario = Scenario.for_vehicle(PAPER, duration=300.0, battery_energy_j=5000.0, reach_radius=3.0)
     law = automatic_law(TABLE, scenario, HoldGate(3.0, 6.0), planner=PlannerSettings(60.0, 100, 0.0))
     bad = Standing(0.0, (math.nan, 0.0, 0.0, 0.0, 0.0, 0.0), False, None, 5000.0, 300.0)
-    law.observe(0.0, 5000.0, 90.0, 300.0, True, None, bad)
+    law.observe(0.0, 5000.0, 90.0, 300.0, True, None, lambda: bad)
     assert law.planner_error.startswith("rollouts abandoned: x0") and not law.planner.running
     assert law.last_decision is not None and math.isfinite(law.command(50.0, 0.0, 0.0, 0.0, 0.0))
 
