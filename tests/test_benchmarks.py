@@ -28,6 +28,7 @@ SMOKE = {
     "sea_world.py": ["--smoke"],
     "pickup_grid.py": ["--quick", "--workers", "2"],
     "mpc_table4.py": ["--starts", "C", "--lambdas", "0.5", "--duration", "60", "--workers", "2"],
+    "law_family_bound.py": ["--evals", "12", "--lambdas", "0.5", "--workers", "2"],
 }
 HELPERS = {"machine.py"}  # imported by the scripts, not run
 
