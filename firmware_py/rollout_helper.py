@@ -21,12 +21,15 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
+import stat
 import time
 from typing import Mapping, Sequence
 
 from firmware_py.planner import LeadIn, Outlook, PlannerSettings, RolloutModel, RolloutPlanner, Standing
 
-#: s: a paced step gives up on a helper that makes no progress for this long.
+#: s: a paced step gives up on a helper that makes no progress for this long, and a real-time round
+#: on one that has not answered this long after the round began (about 10 times a round's CPU).
 STALL_S = 10.0
 #: s: startup waits this long for the helper to be ready.
 READY_S = 30.0
@@ -55,17 +58,39 @@ def _background_priority() -> None:
         pass
 
 
-def _close_inherited(keep: int) -> None:
-    """Close the service's sockets and files in the helper (all but stdio and ``keep``)."""
-    limit = os.sysconf("SC_OPEN_MAX") if hasattr(os, "sysconf") else 1024
-    os.closerange(3, keep)
-    os.closerange(keep + 1, max(limit, keep + 2))
+def _close_inherited_sockets(keep: int) -> None:
+    """Close the service's sockets in a helper forked while they are open (a restart), so they
+    are not kept bound; ``keep`` is the helper's own pipe (a socket pair). Pipes are left alone:
+    multiprocessing's sentinels are pipes, and closing them would make the child look dead."""
+    try:
+        descriptors = [int(name) for name in os.listdir("/proc/self/fd")]
+    except OSError:
+        return
+    for fd in descriptors:
+        if fd <= 2 or fd == keep:
+            continue
+        try:
+            if stat.S_ISSOCK(os.fstat(fd).st_mode):
+                os.close(fd)
+        except OSError:
+            pass
 
 
-def _serve(conn, progress_round, progress_steps) -> None:
+def _own_signals() -> None:
+    """Not the service's handlers (a restarted helper inherits them, and their wake-up descriptor):
+    SIGTERM ends the helper; SIGINT, which a terminal sends the whole group, is the service's to act on."""
+    signal.set_wakeup_fd(-1)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _serve(conn, progress_round, progress_steps, wanted_round) -> None:
     """The helper's loop: a request is (round id, model, thetas, settings, standing, lead); the
-    answer (round id, Outlook or None, error text or None). None or the pipe's end stops it."""
-    _close_inherited(conn.fileno())
+    answer (round id, Outlook or None, error text or None, model steps done). A round that is no
+    longer ``wanted_round`` (cancelled, or a newer one asked for) is dropped between slices,
+    unanswered. None or the pipe's end stops it."""
+    _own_signals()
+    _close_inherited_sockets(conn.fileno())
     _background_priority()
     try:  # what ps and top show for it (a forked child keeps the service's command line)
         with open("/proc/self/comm", "w", encoding="ascii") as comm:
@@ -81,19 +106,22 @@ def _serve(conn, progress_round, progress_steps) -> None:
         if request is None:
             return
         round_id, model, thetas, settings, standing, lead = request
+        progress_round.value = -1  # (round, steps) are read round, steps, round: never a stale pair
         progress_steps.value = 0
         progress_round.value = round_id
+        planner = RolloutPlanner(model, thetas, settings)
         try:
-            planner = RolloutPlanner(model, thetas, settings)
             planner.start(standing, lead)
             outlook = planner.advance()
-            while outlook is None:
+            while outlook is None and wanted_round.value == round_id:
                 progress_steps.value = planner.round_progress
                 outlook = planner.advance()
+            if outlook is None:
+                continue  # dropped
             progress_steps.value = outlook.steps
-            answer = (round_id, outlook, None)
+            answer = (round_id, outlook, None, outlook.steps)
         except (ValueError, OverflowError, ZeroDivisionError) as error:  # as the in-process planner's
-            answer = (round_id, None, str(error) or type(error).__name__)
+            answer = (round_id, None, str(error) or type(error).__name__, planner.round_progress)
         try:
             conn.send(answer)
         except (BrokenPipeError, OSError):
@@ -112,6 +140,7 @@ class RolloutHelper:
         self.conn = None
         self.progress_round = self._context.RawValue("q", -1)
         self.progress_steps = self._context.RawValue("q", 0)
+        self.wanted_round = self._context.RawValue("q", -1)  # the round the helper should be computing
         self.starts = 0
         self._last_round = 0
 
@@ -129,7 +158,8 @@ class RolloutHelper:
         HelperError (one line) if it cannot start."""
         self.close()
         parent, child = self._context.Pipe()
-        process = self._context.Process(target=_serve, args=(child, self.progress_round, self.progress_steps),
+        process = self._context.Process(target=_serve, args=(child, self.progress_round, self.progress_steps,
+                                                             self.wanted_round),
                                         name="homing-rollouts", daemon=True)
         try:
             process.start()
@@ -156,6 +186,7 @@ class RolloutHelper:
     def submit(self, request: tuple) -> None:
         if not self.alive:
             self.start(wait_s=None)
+        self.wanted_round.value = request[0]  # a round still running is dropped at its next slice
         try:
             self.conn.send(request)
         except (BrokenPipeError, OSError) as error:
@@ -174,20 +205,27 @@ class RolloutHelper:
 
     def progress(self, round_id: int) -> int:
         """Model steps the helper has done of round ``round_id`` (0 if it is on another one)."""
+        if self.progress_round.value != round_id:
+            return 0
         steps = self.progress_steps.value
         return steps if self.progress_round.value == round_id else 0
 
-    def close(self) -> None:
-        if self.process is None:
+    def drop(self) -> None:
+        """The round running is no longer wanted: the helper drops it at its next slice."""
+        self.wanted_round.value = -1
+
+    def close(self, force: bool = False) -> None:
+        """Stop the helper now (it holds no state): SIGTERM, then SIGKILL if it has not gone in 1 s
+        (``force``: SIGKILL at once, for a stuck one: a stopped process keeps SIGTERM pending)."""
+        process = self.process
+        if process is None:
             return
-        try:
-            self.conn.send(None)
-        except (BrokenPipeError, OSError):
-            pass
-        self.process.join(0.5)
-        if self.process.is_alive():
-            self.process.terminate()
-            self.process.join(1.0)
+        if process.is_alive():
+            process.kill() if force else process.terminate()
+            process.join(1.0)
+            if process.is_alive():
+                process.kill()
+                process.join(1.0)
         self.conn.close()
         self.process = self.conn = None
 
@@ -197,9 +235,10 @@ class HelperPlanner:
     RolloutHelper. ``paced``: lockstep (set by the controller each step)."""
 
     def __init__(self, model: RolloutModel, thetas: Mapping[float, Sequence[float]],
-                 settings: PlannerSettings, helper: RolloutHelper):
+                 settings: PlannerSettings, helper: RolloutHelper, stall_s: float = STALL_S):
         self.schedule = RolloutPlanner(model, thetas, settings)  # the schedule and the lead-in, not the steps
         self.helper = helper
+        self.stall_s = stall_s  # s without an answer (real time: since the round began) before giving up
         self.paced = False
         self.rounds = 0
         self.late_rounds = 0  # real time: rounds taken after their step
@@ -230,9 +269,12 @@ class HelperPlanner:
         self.helper.submit((round_id, schedule.model, schedule.thetas, schedule.settings, standing, lead))
         self._round = (round_id, standing.t_s, lead, schedule.round_steps(standing))
         self._ticks, self._late, self._answer = 0, False, None
+        self._began = time.monotonic()
 
     def cancel(self) -> None:
-        self._round = self._answer = None  # the helper finishes it; its answer is dropped by its id
+        if self._round is not None:
+            self.helper.drop()  # it stops computing at its next slice; a late answer is dropped by its id
+        self._round = self._answer = None
 
     def advance(self) -> Outlook | None:
         """One control step of the round: its Outlook at the step the in-process planner gives it
@@ -246,7 +288,8 @@ class HelperPlanner:
         if self._answer is None:
             self._answer = self._take(round_id)
         answer = self._answer
-        if answer is not None and answer[2] is not None:
+        # an error at model step k comes at the step whose slice the in-process planner hit it in
+        if answer is not None and answer[2] is not None and self._ticks > answer[3] // self.settings.steps_per_tick:
             self._round = self._answer = None
             raise ValueError(answer[2])
         if self._ticks < lead.steps:
@@ -256,7 +299,12 @@ class HelperPlanner:
             answer = self._answer
         if answer is None:
             self._late = True
+            if time.monotonic() - self._began > self.stall_s:
+                self._stalled()
             return None
+        if answer[2] is not None:  # its step is due by now
+            self._round = self._answer = None
+            raise ValueError(answer[2])
         self._round = self._answer = None
         self.rounds += 1
         self.late_rounds += self._late
@@ -283,7 +331,7 @@ class HelperPlanner:
         """Paced: until the helper has done ``steps`` model steps of the round (None: all, its
         answer) or has answered; ValueError if it exits or stalls."""
         helper = self.helper
-        deadline = time.monotonic() + STALL_S
+        deadline = time.monotonic() + self.stall_s
         while steps is None or helper.progress(round_id) < steps:
             try:
                 self._answer = self._take(round_id, POLL_S)
@@ -296,9 +344,9 @@ class HelperPlanner:
                 self._stalled()
 
     def _stalled(self) -> None:
-        self._round = None
-        self.helper.start(wait_s=None)  # a stuck helper is replaced
-        raise ValueError(f"rollout helper stalled for {STALL_S:g} s")
+        self._round = self._answer = None
+        self.helper.close(force=True)  # a stuck helper is killed; the next round starts another
+        raise ValueError(f"rollout helper stalled for {self.stall_s:g} s")
 
 
 class HelperPlanners:

@@ -48,11 +48,14 @@ def rollout_planners():
     from firmware_py.planner import RolloutPlanner
     from firmware_py.rollout_helper import HelperError, HelperPlanners, RolloutHelper
 
-    helper = RolloutHelper()
+    helper = None
     try:
+        helper = RolloutHelper()
         helper.start()
-    except HelperError as error:
-        log.warning("%s: the battery policy's rollouts run in the control step instead", error)
+    except (HelperError, OSError) as error:
+        if helper is not None:
+            helper.close(force=True)
+        log.warning("rollout helper: %s: the battery policy's rollouts run in the control step instead", error)
         return RolloutPlanner
     return HelperPlanners(helper)
 

@@ -38,13 +38,19 @@ def helper():
     helper.close()
 
 
-def run(planner, stand, in_force=THETAS[0.5], tick_s=0.0, limit=2000):
-    """Ticks until the round's Outlook (and the number of ticks it took)."""
+def run(planner, stand, in_force=THETAS[0.5], tick_s=0.0, limit=2000, longest=None):
+    """Ticks until the round's Outlook (and the number of ticks it took); ``longest``: a list that
+    gets the longest single step (s)."""
     assert planner.due(stand.t_s)
     planner.begin(stand, in_force, 30.0)
+    worst = 0.0
     for tick in range(1, limit):
+        started = time.perf_counter()
         outlook = planner.advance()
+        worst = max(worst, time.perf_counter() - started)
         if outlook is not None:
+            if longest is not None:
+                longest.append(worst)
             return outlook, tick
         time.sleep(tick_s)
     raise AssertionError("no outlook")
@@ -55,7 +61,9 @@ def test_paced_rounds_give_the_in_process_outlook_at_the_same_step(helper):
     offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper)
     offloaded.paced = True
     expected, expected_ticks = run(in_step, standing())
-    outlook, ticks = run(offloaded, standing())
+    longest = []
+    outlook, ticks = run(offloaded, standing(), longest=longest)
+    assert longest[0] < 0.1  # each step waited for its share of the round only (~500 model steps)
     assert expected_ticks == -(-401 * (len(THETAS) + 1) // 500) == ticks  # 401 steps x (sets + coasting)
     assert outlook == expected and set(outlook.final_m) == {*THETAS, COAST}
     assert offloaded.rounds == 1 and offloaded.late_rounds == 0 and not offloaded.running
@@ -168,3 +176,84 @@ def _is_zombie(pid: int) -> bool:
             return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
     except FileNotFoundError:
         return True
+
+
+def test_a_cancelled_round_is_dropped_and_the_next_paced_round_does_not_wait_for_it(helper):
+    slow = PlannerSettings(period_s=100.0, steps_per_tick=200, first_s=0.0)
+    offloaded = HelperPlanner(MODEL, THETAS, slow, helper)
+    offloaded.paced = True
+    offloaded.due(0.0)
+    offloaded.begin(standing(time_left=1500.0))  # ~300k model steps: about a second of the helper's CPU
+    offloaded.advance()
+    offloaded.cancel()  # a disarm
+    assert not offloaded.running
+    longest = []
+    outlook, _ = run(offloaded, standing(t=100.0, time_left=20.0), longest=longest)
+    assert longest[0] < 0.2, longest  # under the SITL's 0.25 s lockstep reply timeout
+    assert outlook == run(RolloutPlanner(MODEL, THETAS, slow), standing(t=100.0, time_left=20.0))[0]
+
+
+def test_a_stuck_helper_gives_up_the_round_in_real_time_without_blocking_and_is_replaced():
+    helper = RolloutHelper()
+    helper.start()
+    try:
+        offloaded = HelperPlanner(MODEL, THETAS, PlannerSettings(period_s=100.0, steps_per_tick=10_000, first_s=0.0),
+                                  helper, stall_s=1.0)
+        offloaded.due(0.0)
+        offloaded.begin(standing(time_left=1500.0))
+        os.kill(helper.process.pid, signal.SIGSTOP)
+        stuck = helper.process
+        started, worst = time.monotonic(), 0.0
+        with pytest.raises(ValueError, match="rollout helper stalled for 1 s"):
+            while time.monotonic() - started < 10.0:
+                step = time.perf_counter()
+                try:
+                    offloaded.advance()
+                finally:
+                    worst = max(worst, time.perf_counter() - step)
+                time.sleep(0.01)
+        assert worst < 0.5 and not stuck.is_alive() and not offloaded.running
+        assert offloaded.due(100.0)  # the policy's rounds go on, with a new helper
+        outlook, _ = run(offloaded, standing(t=100.0, time_left=10.0))
+        assert outlook is not None and helper.starts == 2
+    finally:
+        helper.close()
+
+
+@pytest.mark.parametrize("state", ["busy", "stopped"])
+def test_close_stops_a_busy_or_stopped_helper_at_once(state):
+    helper = RolloutHelper()
+    helper.start()
+    offloaded = HelperPlanner(MODEL, THETAS, PlannerSettings(period_s=100.0, steps_per_tick=100, first_s=0.0), helper)
+    offloaded.due(0.0)
+    offloaded.begin(standing(time_left=1500.0))
+    process = helper.process
+    if state == "stopped":
+        os.kill(process.pid, signal.SIGSTOP)
+    started = time.monotonic()
+    helper.close()
+    assert time.monotonic() - started < 2.5 and not process.is_alive()
+    assert process.exitcode in (-signal.SIGTERM, -signal.SIGKILL)  # a fatal signal ends even a stopped process
+
+
+def test_a_helper_restarted_after_the_service_took_its_signals_still_ends_on_sigterm():
+    """The service installs its SIGTERM handler (and a wake-up descriptor) after the first fork; a
+    helper forked later (a restart) must not inherit them, or SIGTERM would not end it."""
+    import socket
+
+    reader, writer = socket.socketpair()
+    writer.setblocking(False)
+    previous = signal.signal(signal.SIGTERM, lambda *_: None)
+    old_fd = signal.set_wakeup_fd(writer.fileno())
+    helper = RolloutHelper()
+    try:
+        helper.start()
+        process = helper.process
+        started = time.monotonic()
+        helper.close()
+        assert time.monotonic() - started < 0.9 and process.exitcode == -signal.SIGTERM
+    finally:
+        signal.set_wakeup_fd(old_fd)
+        signal.signal(signal.SIGTERM, previous)
+        reader.close()
+        writer.close()
