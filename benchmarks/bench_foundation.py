@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import statistics
 import sys
 import time
@@ -50,7 +49,7 @@ from sim_bridge.rollout import automatic_law  # noqa: E402
 from sim_bridge.vehicle import load_vehicle  # noqa: E402
 from sim_bridge.plant import Plant, Scenario  # noqa: E402
 from sim_bridge.sensors import SENSOR_PRESETS, NavigationSensors  # noqa: E402
-from machine import describe  # benchmarks/machine.py
+from machine import cpu_seconds, describe  # benchmarks/machine.py
 
 LAW_TARGET_US = 3.0
 MISSION_TARGET_S = 0.15
@@ -95,13 +94,6 @@ def bench_mission(repeats: int) -> float:
     return statistics.median(times)
 
 
-def helper_cpu_seconds(helper: RolloutHelper) -> float:
-    """User + system CPU of the helper process so far (s)."""
-    with open(f"/proc/{helper.process.pid}/stat", encoding="utf-8") as stat:
-        fields = stat.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def bench_onboard_estimation(repeats: int, rollouts: str | None = None) -> dict:
     """The estimators and the battery policy as the controller runs them, over the samples of a
     recorded 1600 s mission from chi_0w on GNSS sensors (a fix every other step) in a 0.5 v_f
@@ -143,7 +135,7 @@ def bench_onboard_estimation(repeats: int, rollouts: str | None = None) -> dict:
             if helper is not None:
                 planner = law.planner
                 law.planner = HelperPlanner(planner.model, planner.thetas, planner.settings, helper)
-                helper_cpu0 = helper_cpu_seconds(helper)
+                helper_cpu0 = cpu_seconds(helper.process.pid)
         total = 0.0
         for t, fix, psi, u, v, r, energy in samples:
             while helper is not None and law.planner.computing:
@@ -166,7 +158,7 @@ def bench_onboard_estimation(repeats: int, rollouts: str | None = None) -> dict:
             assert law.planner.rounds == 5, law.planner.rounds  # at 120, 420, ..., 1320 s
         if helper is not None:
             assert law.planner.late_rounds == 0
-            helper_us.append((helper_cpu_seconds(helper) - helper_cpu0) / len(samples) * 1e6)
+            helper_us.append((cpu_seconds(helper.process.pid) - helper_cpu0) / len(samples) * 1e6)
     if helper is not None:
         helper.close()
     return {"mean_us": statistics.median(means) * 1e6, "longest_us": longest * 1e6,

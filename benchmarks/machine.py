@@ -1,5 +1,5 @@
-"""What machine a benchmark ran on, for the figures it prints, and the table of its
-checks against their targets (one place for all scripts)."""
+"""What machine a benchmark ran on, for the figures it prints, a process's CPU time, and the
+table of its checks against their targets (one place for all scripts)."""
 
 from __future__ import annotations
 
@@ -29,6 +29,13 @@ def describe() -> dict:
         "platform": platform.platform(),
         "python": platform.python_version(),
     }
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of process ``pid`` so far (s), from /proc."""
+    with open(f"/proc/{pid}/stat", encoding="utf-8") as stat:
+        fields = stat.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
 
 
 def print_run(script: str, argv: list[str] | None, extra: str = "") -> None:

@@ -133,8 +133,8 @@ class RolloutHelper:
 
     def __init__(self):
         # fork: the service's modules are loaded already (no second interpreter's imports, no
-        # resource-tracker process); the service is single-threaded, and the child closes every
-        # descriptor it inherits but its pipe and stdio (_serve).
+        # resource-tracker process); the service is single-threaded, and the child closes the
+        # sockets it inherits but its own pipe (_serve).
         self._context = multiprocessing.get_context("fork")
         self.process = None
         self.conn = None
@@ -160,7 +160,7 @@ class RolloutHelper:
         parent, child = self._context.Pipe()
         process = self._context.Process(target=_serve, args=(child, self.progress_round, self.progress_steps,
                                                              self.wanted_round),
-                                        name="homing-rollouts", daemon=True)
+                                        name=PROCESS_NAME, daemon=True)
         try:
             process.start()
         except OSError as error:
@@ -216,7 +216,7 @@ class RolloutHelper:
 
     def close(self, force: bool = False) -> None:
         """Stop the helper now (it holds no state): SIGTERM, then SIGKILL if it has not gone in 1 s
-        (``force``: SIGKILL at once, for a stuck one: a stopped process keeps SIGTERM pending)."""
+        (``force``: SIGKILL at once, for a stuck one, so a control step never waits that second)."""
         process = self.process
         if process is None:
             return
@@ -242,7 +242,7 @@ class HelperPlanner:
         self.paced = False
         self.rounds = 0
         self.late_rounds = 0  # real time: rounds taken after their step
-        self._round: tuple[int, float, LeadIn, int] | None = None  # (id, t_s, lead, total steps)
+        self._round: tuple[int, LeadIn, int] | None = None  # (id, lead, total model steps)
         self._ticks = 0
         self._late = False
         self._answer = None  # this round's answer, once the helper has given it
@@ -267,7 +267,7 @@ class HelperPlanner:
         lead = schedule.lead_in(standing, in_force, blend_s)
         round_id = self.helper.next_round()
         self.helper.submit((round_id, schedule.model, schedule.thetas, schedule.settings, standing, lead))
-        self._round = (round_id, standing.t_s, lead, schedule.round_steps(standing))
+        self._round = (round_id, lead, schedule.round_steps(standing))
         self._ticks, self._late, self._answer = 0, False, None
         self._began = time.monotonic()
 
@@ -281,7 +281,7 @@ class HelperPlanner:
         (an error as soon as the helper reports it)."""
         if self._round is None:
             return None
-        round_id, _, lead, total = self._round
+        round_id, lead, total = self._round
         self._ticks += 1
         if self._answer is None and self.paced:
             self._wait(round_id, min(self._ticks * self.settings.steps_per_tick, total))

@@ -55,7 +55,8 @@ def rollout_planners():
     except (HelperError, OSError) as error:
         if helper is not None:
             helper.close(force=True)
-        log.warning("rollout helper: %s: the battery policy's rollouts run in the control step instead", error)
+        log.warning("rollout helper unavailable (%s): the battery policy's rollouts run in the control step instead",
+                    error)
         return RolloutPlanner
     return HelperPlanners(helper)
 
