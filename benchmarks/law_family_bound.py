@@ -1,108 +1,116 @@
-"""Issue #16 part 3, a feasibility measurement: how much of the MPC's improvement over Table B.8's law
-can a law that reads more than alpha have at all?
+"""Issue #16 part 3: how much of the MPC's improvement over Table B.8's law can a law that reads more
+than alpha have at all, and the warm start of the extended law's design.
 
-For one start at a time (chi_0w by default) and each lambda, CMA-ES minimises that start's
-J_Tot(std) over 1600 s in homing-eval's closed loop (sim_bridge.evaluator.simulate), warm from
-Table B.8's row, for three law families:
+For one start (chi_0w by default) and each lambda, CMA-ES (with IPOP restarts) minimises that start's
+J_Tot(std) over 1600 s, in the batch evaluator (sim_bridge.batch, tested equal to homing-eval's closed
+loop), warm from Table B.8's row, for law shapes (firmware_py.law.LawShape) of growing reach:
 
-* ``fourier``: the paper's a = sat(F_theta(alpha)) itself (11 numbers, N = 5), optimised for
-  this start alone: what per-start tuning buys without a new input;
-* ``distance``: a = sat(F_theta(alpha) + exp(-d / 10 m) F_phi(alpha)) (22 numbers): a second
-  series that takes over near the point;
-* ``yaw-rate``: a = sat(F_theta(alpha) + (r / 0.1 rad/s) F_phi(alpha)) (22 numbers): the
-  turn rate, which the MPC's model sees and alpha does not.
+* ``paper``: a = sat(h(alpha, theta)) itself (11 numbers, N = 5), tuned for this start alone;
+* ``rate``: + (r / 0.1 rad/s) h(alpha, phi), M = 5 (22 numbers);
+* ``rate+surge``: + (u / 0.2 m/s) h(alpha, psi), K = 5 (33 numbers);
+* ``rate+surge+hold``: the same, evaluated every 0.5 s and held (LawShape.hold_s): a clock.
 
-Neither is a design: a min-max design over every start (homing-design) cannot do better at
-this start than the family's optimum for it. What CMA-ES finds with a finite budget from B.8's
-row is at or above that optimum, so it is what the family can at least do there; a shortfall
-against half the MPC's improvement is evidence about the family, not a proof.
+A candidate that does not come within 3 m of the point before T_f costs 1 more (the arrival
+constraint (15)), so what is found arrives. A min-max design over every start (homing-design)
+cannot do better at this start than the shape's optimum for it; what the search finds with a finite
+budget is at or above that optimum, so a shortfall is evidence about the shape, not a proof.
 
-    python benchmarks/law_family_bound.py --workers 2 --json bound.json     # 3 families x 3 lambdas, ~10 min
-    python benchmarks/law_family_bound.py --evals 40 --lambdas 0.5          # a smoke run
+``--seed-table FILE`` writes the best vectors of the last shape as a homing-coefficients/3 table
+(one row per lambda) for ``homing-design --warm-start``.
+
+    python benchmarks/law_family_bound.py --json bound.json --seed-table seed.yaml     # 4 shapes x 3 lambdas
+    python benchmarks/law_family_bound.py --evals 300 --lambdas 0.5 --shapes paper rate   # a smoke run
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
-import math
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
-from firmware_py.coefficients import default_table_path, load_table  # noqa: E402
-from firmware_py.law import fourier_series, relative_angle, saturate, side_angle  # noqa: E402
+from firmware_py.coefficients import SCHEMA_EXTENDED, default_table_path, load_table  # noqa: E402
+from firmware_py.law import LawShape  # noqa: E402
 from machine import print_run  # noqa: E402
-from sim_bridge.evaluator import simulate  # noqa: E402
+from sim_bridge.batch import evaluate_batch  # noqa: E402
+from sim_bridge.costs import j_tot_std  # noqa: E402
+from sim_bridge.design.report import coefficient_fields, shape_fields  # noqa: E402
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS  # noqa: E402
 from sim_bridge.plant import Scenario  # noqa: E402
+from sim_bridge.table_writer import write_table  # noqa: E402
 
-FAMILIES = ("fourier", "distance", "yaw-rate")
-DISTANCE_SCALE_M = 10.0
-YAW_RATE_SCALE = 0.1  # rad/s
+SHAPES = {
+    "paper": LawShape(),
+    "rate": LawShape(rate_order=5),
+    "rate+surge": LawShape(rate_order=5, surge_order=5),
+    "rate+surge+hold": LawShape(rate_order=5, surge_order=5, hold_s=0.5),
+}
+ARRIVAL_RADIUS_M = 3.0
 #: J_Tot(std) of the MPC `best` configuration from chi_0w (benchmarks/mpc_table4.py, README Table 4).
 MPC_BEST_CHI0W = {0.05: 0.7045, 0.5: 0.7909, 0.95: 0.8074}
 
 
-class ExtendedLaw:
-    """a = sat(F_theta(alpha) + g F_phi(alpha)), g the family's extra input; reads the plant's state."""
-
-    def __init__(self, family: str, theta, phi, lower: float, upper: float, failed_side):
-        self.family, self.theta, self.phi = family, tuple(theta), tuple(phi)
-        self.lower, self.upper, self.failed_side = lower, upper, failed_side
-
-    def attach(self, plant):
-        theta, phi, lower, upper, side, family = (self.theta, self.phi, self.lower, self.upper, self.failed_side,
-                                                  self.family)
-
-        def command(x, y, psi, x_r, y_r):
-            alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), side)
-            if family == "distance":
-                gain = math.exp(-math.hypot(x - x_r, y - y_r) / DISTANCE_SCALE_M)
-            else:
-                gain = plant.state[5] / YAW_RATE_SCALE
-            return saturate(fourier_series(alpha, theta) + gain * fourier_series(alpha, phi), lower, upper)
-        return command
+def costs(vectors: np.ndarray, lam: float, shape: LawShape, scenario: Scenario, backend: str):
+    """(J_Tot(std), arrived, t_reach_s, final distance) of each vector (P, n) from the scenario's start."""
+    theta, rate, surge = shape.split(np.atleast_2d(vectors))
+    result = evaluate_batch(None if len(theta) == 1 else np.repeat(np.array([scenario.x0]), len(theta), 0), theta,
+                            scenario, rate_theta=rate if shape.rate_order else None,
+                            surge_theta=surge if shape.surge_order else None, shape=shape, backend=backend)
+    return (j_tot_std(result.j_ise, result.j_e, lam), ~np.isnan(result.t_reach_s), result.t_reach_s,
+            result.final_distance_m)
 
 
-def cost(family: str, vector, lam: float, start: str, table, scenario: Scenario) -> tuple[float, dict]:
-    n = len(table.rows[0].theta)
-    theta = vector[:n]
-    if family == "fourier":
-        from firmware_py.law import FourierLaw
-        law = FourierLaw(tuple(theta), table.lower, table.upper, scenario.failed_side)
-    else:
-        law = ExtendedLaw(family, theta, vector[n:], table.lower, table.upper, scenario.failed_side)
-    result = simulate(law, scenario, lam)
-    return result.j_tot_std, result.summary()
-
-
-def bound(coeffs: str, start: str, lam: float, family: str, evals: int, seed: int = 1) -> dict:
+def bound(table, start: str, lam: float, shape_name: str, evals: int, sigma: float, restarts: int,
+          backend: str, seed: int = 1) -> dict:
     import cma
 
-    table = load_table(coeffs)
-    scenario = Scenario(x0=NAMED_INITIAL_CONDITIONS[start])
-    theta = list(table.row(lam).theta)
-    x0 = theta + ([] if family == "fourier" else [0.0] * len(theta))
-    base, base_summary = cost(family, x0, lam, start, table, scenario)
-    started = time.perf_counter()
-    es = cma.CMAEvolutionStrategy(x0, 5.0, {"seed": seed, "maxfevals": evals, "verbose": -9})
-    best, best_x = base, list(x0)
-    while not es.stop():
-        xs = es.ask()
-        values = [cost(family, list(x), lam, start, table, scenario)[0] for x in xs]
-        es.tell(xs, values)
-        k = min(range(len(values)), key=values.__getitem__)
-        if values[k] < best:
-            best, best_x = values[k], list(xs[k])
-    _, summary = cost(family, best_x, lam, start, table, scenario)
-    return {"start": start, "lambda": lam, "family": family, "evaluations": es.countevals,
-            "wall_s": time.perf_counter() - started, "b8": base_summary, "best": summary, "vector": best_x}
+    shape = SHAPES[shape_name]
+    scenario = Scenario(x0=NAMED_INITIAL_CONDITIONS[start], reach_radius=ARRIVAL_RADIUS_M)
+    x0 = np.array([*table.row(lam).theta, *np.zeros(sum(shape.sizes()))])
+    b8 = costs(np.array(table.row(lam).theta), lam, SHAPES["paper"], scenario, backend)
+    start_cost = costs(x0, lam, shape, scenario, backend)
+    best_value, best = float(start_cost[0][0] + (0.0 if start_cost[1][0] else 1.0)), x0
+    started, used, popsize = time.perf_counter(), 0, None
+    for k in range(restarts + 1):  # IPOP: each restart from the best, twice the population
+        options = {"seed": seed + k, "maxfevals": evals // (restarts + 1), "verbose": -9}
+        if popsize:
+            options["popsize"] = popsize
+        es = cma.CMAEvolutionStrategy(list(best), sigma, options)
+        while not es.stop():
+            xs = np.array(es.ask())
+            tot, arrived, _, _ = costs(xs, lam, shape, scenario, backend)
+            penalised = tot + np.where(arrived, 0.0, 1.0)
+            es.tell(list(xs), list(penalised))
+            used += len(xs)
+            i = int(np.argmin(penalised))
+            if penalised[i] < best_value:
+                best_value, best = float(penalised[i]), xs[i].copy()
+        popsize = 2 * es.popsize
+    tot, arrived, t_reach, final = costs(best, lam, shape, scenario, backend)
+    return {"start": start, "lambda": lam, "shape": shape_name, "evaluations": used,
+            "wall_s": time.perf_counter() - started, "b8": float(b8[0][0]), "best": float(tot[0]),
+            "arrived": bool(arrived[0]), "t_reach_s": None if np.isnan(t_reach[0]) else float(t_reach[0]),
+            "final_distance_m": float(final[0]), "vector": [float(v) for v in best]}
+
+
+def seed_document(records: list[dict], shape_name: str, command: str) -> dict:
+    shape = SHAPES[shape_name]
+    rows = [{"lambda": r["lambda"], **coefficient_fields(r["vector"], shape),
+             "provenance": {"start": r["start"], "j_tot_std": round(r["best"], 6), "evaluations": r["evaluations"]}}
+            for r in sorted(records, key=lambda r: r["lambda"]) if r["shape"] == shape_name]
+    return {"schema": SCHEMA_EXTENDED, "name": f"seed-{shape_name}", **shape_fields(shape),
+            "provenance": {"source": "benchmarks/law_family_bound.py: CMA-ES for one start alone (a warm start "
+                                     "for homing-design, not a design)", "command": command,
+                           "date": datetime.date.today().isoformat()},
+            "series_order": 5, "angle_convention": "bearing_from_recovery_point",
+            "saturation": {"lower": -60.0, "upper": 60.0}, "rows": rows}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -110,34 +118,40 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--coeffs", default=str(default_table_path()), help="coefficient table (default: B.8)")
     parser.add_argument("--start", default="chi0w", choices=list(NAMED_INITIAL_CONDITIONS))
     parser.add_argument("--lambdas", nargs="+", type=float, default=[0.05, 0.5, 0.95])
-    parser.add_argument("--families", nargs="+", default=list(FAMILIES), choices=FAMILIES)
-    parser.add_argument("--evals", type=int, default=1500, help="CMA-ES evaluations per run (default 1500)")
-    parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
+    parser.add_argument("--shapes", nargs="+", default=list(SHAPES), choices=list(SHAPES))
+    parser.add_argument("--evals", type=int, default=150_000, help="CMA-ES evaluations per run (default 150000)")
+    parser.add_argument("--sigma", type=float, default=20.0, help="CMA-ES initial step (default 20)")
+    parser.add_argument("--restarts", type=int, default=3, help="IPOP restarts (default 3)")
+    parser.add_argument("--backend", default="auto", choices=("auto", "numba", "numpy"))
     parser.add_argument("--json", metavar="FILE")
+    parser.add_argument("--seed-table", metavar="FILE", help="write the last shape's vectors as a schema-3 table")
     args = parser.parse_args(argv)
-    runs = [(args.coeffs, args.start, lam, family, args.evals) for lam in args.lambdas for family in args.families]
+    table = load_table(args.coeffs)
     started = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        records = list(pool.map(bound, *zip(*runs)))
-    print_run("law_family_bound.py", argv, f"; {len(runs)} runs in {time.perf_counter() - started:.0f} s "
-                                            f"with {args.workers} workers")
+    records = [bound(table, args.start, lam, shape, args.evals, args.sigma, args.restarts, args.backend)
+               for lam in args.lambdas for shape in args.shapes]
+    print_run("law_family_bound.py", argv, f"; {len(records)} runs in {time.perf_counter() - started:.0f} s")
     print()
-    print(f"From {args.start}, 1600 s; J_Tot(std), each family optimised for this start alone (CMA-ES, "
-          f"{args.evals} evaluations, warm from B.8):")
+    print(f"From {args.start}, 1600 s; J_Tot(std), each shape tuned for this start alone (CMA-ES, {args.evals} "
+          f"evaluations, {args.restarts} restarts, warm from B.8), arriving within {ARRIVAL_RADIUS_M:g} m:")
     print()
-    print("| λ | family | B.8's row | best found | improvement | MPC `best` | share of the MPC's improvement "
-          "| time to 1.5 m (min) | at T_f (m) |")
+    print("| λ | shape | B.8's row | best found | improvement | MPC `best` | share of the MPC's improvement "
+          "| time to 3 m (min) | at T_f (m) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in records:
-        b8, best = r["b8"]["j_tot_std"], r["best"]["j_tot_std"]
+        b8, best = r["b8"], r["best"]
         mpc = MPC_BEST_CHI0W.get(r["lambda"]) if args.start == "chi0w" else None
         share = "" if mpc is None or b8 <= mpc else f"{(b8 - best) / (b8 - mpc):.0%}"
-        t = r["best"]["t_reach_s"]
-        print(f"| {r['lambda']:g} | {r['family']} | {b8:.4f} | {best:.4f} | {100 * (best / b8 - 1):+.2f} % "
+        t = r["t_reach_s"]
+        print(f"| {r['lambda']:g} | {r['shape']} | {b8:.4f} | {best:.4f} | {100 * (best / b8 - 1):+.2f} % "
               f"| {'' if mpc is None else f'{mpc:.4f}'} | {share} | {'never' if t is None else f'{t / 60:.2f}'} "
-              f"| {r['best']['final_distance_m']:.1f} |")
+              f"| {r['final_distance_m']:.1f} |")
     if args.json:
         Path(args.json).write_text(json.dumps(records, indent=1) + "\n", encoding="utf-8")
+    if args.seed_table:
+        command = "python benchmarks/law_family_bound.py " + " ".join(argv if argv is not None else sys.argv[1:])
+        write_table(args.seed_table, seed_document(records, args.shapes[-1], command),
+                    "# A warm start for homing-design (benchmarks/law_family_bound.py), not a design.\n")
     return 0
 
 

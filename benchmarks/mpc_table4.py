@@ -45,7 +45,7 @@ def run_case(coeffs: str, start: str, lam: float, law_name: str, duration_s: flo
     """One closed-loop run: its costs, and the MPC's statistics."""
     table = load_table(coeffs)
     scenario = Scenario(x0=NAMED_INITIAL_CONDITIONS[start], duration=duration_s)
-    fourier = FourierLaw(table.row(lam).theta, table.lower, table.upper, scenario.failed_side)
+    fourier = table.law(lam, failed_side=scenario.failed_side)
     hold = HoldGate(scenario.reach_radius, HOLD_RELEASE_M) if law_name == "fourier+hold" else None
     law = fourier
     if law_name.startswith("mpc"):

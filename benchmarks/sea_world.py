@@ -29,7 +29,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
 from firmware_py.coefficients import load_table  # noqa: E402
-from firmware_py.law import FourierLaw  # noqa: E402
 from machine import print_run  # noqa: E402
 from sim_bridge.current import CurrentVariation  # noqa: E402
 from sim_bridge.evaluator import simulate  # noqa: E402
@@ -58,8 +57,7 @@ def fly(job: tuple) -> tuple:
     """(table, lambda, world) -> one start's (J_Tot(std), time to 3 m or None, final distance)."""
     table_path, lam, x0, world, seed = job
     table = load_table(table_path)
-    row = table.row(lam)
-    law = FourierLaw(row.theta, table.lower, table.upper)
+    law = table.law(lam)
     if world["sea"]:
         vehicle = load_vehicle(world["vehicle"])
         variation = CurrentVariation(world["current_sigma"], math.radians(world["current_sigma_deg"]),

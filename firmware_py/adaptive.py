@@ -24,6 +24,10 @@ class AdaptiveFourierLaw:
     def __init__(self, table: CoefficientTable, failed_side: Side | str, settings: PolicySettings = PolicySettings(),
                  initial_lambda: float | None = None, lower: float | None = None, upper: float | None = None,
                  planner: RolloutPlanner | None = None):
+        if table.shape.extended:
+            # the policy's blend and rollouts carry theta alone: the rest of the law would be dropped
+            raise ValueError(f"{table.path}: automatic lambda flies the paper's law only; this table's law is "
+                             "extended (schema 3): fly a fixed lambda")
         predictions = table.predictions
         if not predictions:
             raise ValueError(f"{table.path}: automatic lambda needs a prediction in every row "
@@ -98,7 +102,8 @@ class AdaptiveFourierLaw:
         if outlook is not None:
             self.outlook = outlook
 
-    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
+    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
+                t: float = 0.0) -> float:
         if self.coasting:
             return 0.0
         alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), self.failed_side)

@@ -24,7 +24,23 @@ Schema ``homing-coefficients/2`` is schema 1 with the predictions under a curren
                   reach_time_s: [[[...]]], reach_energy_j: [[[...]]],   # [distance][along][across]; null: never
                   hold_speeds_mps: [...], hold_power_w: [...]}
 
-Both schemas load; a schema-1 table flies as before (still-water predictions only).
+Schema ``homing-coefficients/3`` is schema 2 with the extended law of issue #16
+(firmware_py.law.LawShape: a = sat(h(alpha, theta) + (r / r_s) h(alpha, phi) + (u / u_s) h(alpha, psi)),
+evaluated every hold_s and held); at least one of the three fields::
+
+    rate_series: {order: M, scale_radps: r_s}    # optional: the yaw-rate series
+    surge_series: {order: K, scale_mps: u_s}     # optional: the surge series
+    hold_s: 0.5                                  # optional, (0, 5] s: the law is sampled and held
+    rows:
+      - lambda: ...
+        theta: [...]
+        rate_theta: [2M + 1 finite numbers]      # exactly when rate_series
+        surge_theta: [2K + 1 finite numbers]     # exactly when surge_series
+
+A loader that knows only schemas 1-2 refuses a schema-3 file rather than fly its theta
+without the rest of the law.
+
+All three schemas load; a schema-1 table flies as before (still-water predictions only).
 
 Any defect raises CoefficientFileError with one line naming the file, the row
 and the field.
@@ -38,13 +54,17 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from firmware_py.current_prediction import CurrentEnvelope
+from firmware_py.law import MAX_HOLD_S, PAPER_SHAPE, FourierLaw, LawShape, SampledLaw
 from firmware_py.policy import SetPrediction
 from firmware_py.yamlfile import read_yaml
 
 SCHEMA = "homing-coefficients/1"
 #: Schema 1 plus the predictions under a current (sim_bridge.predictions writes it).
 SCHEMA_WITH_CURRENT = "homing-coefficients/2"
-SCHEMAS = (SCHEMA, SCHEMA_WITH_CURRENT)
+#: Schema 2 plus the extended law (issue #16): series in r and u, a hold.
+SCHEMA_EXTENDED = "homing-coefficients/3"
+SCHEMAS = (SCHEMA, SCHEMA_WITH_CURRENT, SCHEMA_EXTENDED)
+EXTENDED_FIELDS = ("rate_series", "surge_series", "hold_s")
 ANGLE_CONVENTION = "bearing_from_recovery_point"
 #: Two lambdas closer than this are the same row.
 LAMBDA_TOLERANCE = 1e-9
@@ -60,6 +80,8 @@ class CoefficientRow:
     theta: tuple[float, ...]
     extra: Mapping[str, Any] = field(default_factory=dict)
     prediction: SetPrediction | None = None  # offline energy/time model (sim_bridge.predictions)
+    rate_theta: tuple[float, ...] = ()  # schema 3: the yaw-rate series phi (2M + 1 numbers)
+    surge_theta: tuple[float, ...] = ()  # schema 3: the surge series psi (2K + 1 numbers)
 
 
 @dataclass(frozen=True)
@@ -72,6 +94,22 @@ class CoefficientTable:
     rows: tuple[CoefficientRow, ...]
     provenance: Mapping[str, Any] = field(default_factory=dict)
     scenario: Mapping[str, Any] = field(default_factory=dict)
+    shape: LawShape = PAPER_SHAPE  # schema 3: what the law reads beyond alpha, and its hold
+
+    def law(self, lam: float, lower: float | None = None, upper: float | None = None,
+            failed_side: Any = "starboard") -> FourierLaw | SampledLaw:
+        """A fresh law of row ``lam`` (the extended law for a schema-3 table: with its series, and
+        sampled and held if the shape has a hold), saturated to the table's limits unless others
+        are given. KeyError for a missing row."""
+        row = self.row(lam)
+        law = FourierLaw(row.theta, self.lower if lower is None else lower, self.upper if upper is None else upper,
+                         failed_side, row.rate_theta, row.surge_theta, self.shape)
+        return SampledLaw(law, self.shape.hold_s) if self.shape.hold_s else law
+
+    def vector(self, lam: float) -> tuple[float, ...]:
+        """Row ``lam``'s coefficients as a design vector, theta ++ phi ++ psi (LawShape.split)."""
+        row = self.row(lam)
+        return (*row.theta, *row.rate_theta, *row.surge_theta)
 
     @property
     def predictions(self) -> tuple[SetPrediction, ...]:
@@ -162,7 +200,7 @@ def _prediction(path: str, where: str, lam: float, raw: Any, schema: str) -> Set
         raise _fail(path, where, "expected a mapping")
     values: dict[str, Any] = {}
     if "current" in raw:
-        if schema != SCHEMA_WITH_CURRENT:
+        if schema == SCHEMA:
             raise _fail(path, f"{where}.current", f"needs schema {SCHEMA_WITH_CURRENT!r} (the file says {schema!r})")
         values["current"] = _current(path, where, raw["current"])
     for key in PREDICTION_FIELDS:
@@ -212,6 +250,7 @@ def parse_table(document: Any, path: str = "<memory>") -> CoefficientTable:
     scenario = document.get("scenario", {})
     if not isinstance(scenario, dict):
         raise _fail(path, "scenario", "expected a mapping")
+    shape = _law_shape(path, document)
     raw_rows = document["rows"]
     if not isinstance(raw_rows, list) or not raw_rows:
         raise _fail(path, "rows", "expected a non-empty list")
@@ -229,28 +268,79 @@ def parse_table(document: Any, path: str = "<memory>") -> CoefficientTable:
         where = f"rows[{index}] (lambda={lam:g})"
         if any(abs(lam - row.lam) <= LAMBDA_TOLERANCE for row in rows):
             raise _fail(path, f"{where}.lambda", "duplicate lambda")
-        if "theta" not in raw:
-            raise _fail(path, f"{where}.theta", "required field is missing")
-        theta = raw["theta"]
-        if not isinstance(theta, list) or len(theta) != 2 * order + 1:
-            got = len(theta) if isinstance(theta, list) else type(theta).__name__
-            raise _fail(path, f"{where}.theta", f"expected {2 * order + 1} numbers (N={order}), got {got}")
-        values = []
-        for k, item in enumerate(theta):
-            number = _number(item)
-            if number is None:
-                raise _fail(path, f"{where}.theta[{k}]", f"expected a finite number, got {item!r}")
-            values.append(number)
-        extra = {key: value for key, value in raw.items() if key not in ("lambda", "theta", "prediction")}
+        values = _series(path, where, raw, "theta", order, "N")
+        extras = []
+        for key, series, extra_order, letter in (("rate_theta", "rate_series", shape.rate_order, "M"),
+                                                 ("surge_theta", "surge_series", shape.surge_order, "K")):
+            if extra_order:
+                extras.append(_series(path, where, raw, key, extra_order, letter))
+            elif key in raw:
+                raise _fail(path, f"{where}.{key}", f"needs {series} (schema {SCHEMA_EXTENDED!r})")
+            else:
+                extras.append(())
+        extra = {key: value for key, value in raw.items()
+                 if key not in ("lambda", "theta", "rate_theta", "surge_theta", "prediction")}
+        if "prediction" in raw and shape.extended:  # the policy would fly theta alone (firmware_py.adaptive)
+            raise _fail(path, f"{where}.prediction", "the battery policy flies the paper's law only (schemas 1-2), "
+                                                     "not this table's extended law")
         prediction = _prediction(path, where, lam, raw["prediction"], document["schema"]) if "prediction" in raw \
             else None
-        rows.append(CoefficientRow(lam, tuple(values), extra, prediction))
+        rows.append(CoefficientRow(lam, values, extra, prediction, *extras))
 
     return CoefficientTable(
         path=path, name=str(document.get("name", Path(path).stem)), series_order=order,
         lower=lower, upper=upper, rows=tuple(rows),
-        provenance=document["provenance"], scenario=scenario,
+        provenance=document["provenance"], scenario=scenario, shape=shape,
     )
+
+
+def _series(path: str, where: str, raw: Mapping[str, Any], key: str, order: int, letter: str) -> tuple[float, ...]:
+    """A row's 2*order + 1 finite numbers under ``key``."""
+    if key not in raw:
+        raise _fail(path, f"{where}.{key}", "required field is missing")
+    series = raw[key]
+    if not isinstance(series, list) or len(series) != 2 * order + 1:
+        got = len(series) if isinstance(series, list) else type(series).__name__
+        raise _fail(path, f"{where}.{key}", f"expected {2 * order + 1} numbers ({letter}={order}), got {got}")
+    values = []
+    for k, item in enumerate(series):
+        number = _number(item)
+        if number is None:
+            raise _fail(path, f"{where}.{key}[{k}]", f"expected a finite number, got {item!r}")
+        values.append(number)
+    return tuple(values)
+
+
+def _law_shape(path: str, document: Mapping[str, Any]) -> LawShape:
+    """A schema-3 table's LawShape (rate_series, surge_series, hold_s); the paper's for schemas 1-2."""
+    keys = [key for key in EXTENDED_FIELDS if key in document]
+    if document["schema"] != SCHEMA_EXTENDED:
+        if keys:
+            raise _fail(path, keys[0], f"needs schema {SCHEMA_EXTENDED!r} (the file says {document['schema']!r})")
+        return PAPER_SHAPE
+    if not keys:
+        raise _fail(path, "schema", f"{SCHEMA_EXTENDED!r} needs at least one of {', '.join(EXTENDED_FIELDS)}")
+    values: dict[str, Any] = {}
+    for key, scale in (("rate_series", "scale_radps"), ("surge_series", "scale_mps")):
+        if key not in document:
+            continue
+        spec = document[key]
+        if not isinstance(spec, dict):
+            raise _fail(path, key, f"expected a mapping with order and {scale}")
+        order = spec.get("order")
+        if isinstance(order, bool) or not isinstance(order, int) or order < 1:
+            raise _fail(path, f"{key}.order", f"expected an integer >= 1, got {order!r}")
+        number = _number(spec.get(scale))
+        if number is None or number <= 0.0:
+            raise _fail(path, f"{key}.{scale}", f"expected a finite number > 0, got {spec.get(scale)!r}")
+        prefix = key.split("_")[0]
+        values[f"{prefix}_order"], values[f"{prefix}_scale"] = order, number
+    if "hold_s" in document:
+        hold = _number(document["hold_s"])
+        if hold is None or not 0.0 < hold <= MAX_HOLD_S:
+            raise _fail(path, "hold_s", f"expected a number in (0, {MAX_HOLD_S:g}] s, got {document['hold_s']!r}")
+        values["hold_s"] = hold
+    return LawShape(**values)
 
 
 def load_table(path: str | Path) -> CoefficientTable:

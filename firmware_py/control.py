@@ -137,7 +137,7 @@ class LawSelector:
             law = AdaptiveFourierLaw(self.table, side, key[4], initial_lambda=start, lower=lower, upper=upper,
                                      planner=planner)
         else:
-            law = FourierLaw(self.table.row(key[0]).theta, lower, upper, side)
+            law = self.table.law(key[0], lower, upper, side)
         self.key, self.law, self.changed = key, law, True
         return law
 
@@ -183,7 +183,7 @@ def control_step(now: float, mode: Mode, here: Situation, params: Mapping[str, f
     if nav is None:
         return ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
     if mode in DRIVING_MODES:
-        command = law.command(nav.x, nav.y, nav.psi, params["FTC_HOME_X"], params["FTC_HOME_Y"])
+        command = law.command(nav.x, nav.y, nav.psi, params["FTC_HOME_X"], params["FTC_HOME_Y"], nav.r, nav.u, now)
         a_port, a_stbd = thruster_pair(command, law.failed_side)
     else:
         a_port = a_stbd = 0.0

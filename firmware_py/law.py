@@ -25,6 +25,13 @@ TWO_PI = 2.0 * math.pi
 
 #: Safe interval of eq. (17): 60 % of the propeller's maximum speed.
 DEFAULT_COMMAND_LIMITS = (-60.0, 60.0)
+#: The yaw rate and surge speed that multiply the extended law's series by one (LawShape): about a
+#: fifth of the turn rate and a third of the speed at full thrust, so their coefficients are of the
+#: main series' size.
+DEFAULT_RATE_SCALE = 0.1  # rad/s
+DEFAULT_SURGE_SCALE = 0.2  # m/s
+#: The longest hold of a sampled law (s): beyond the vehicle's time constants a hold is only a delay.
+MAX_HOLD_S = 5.0
 
 
 def wrap_angle(angle: float) -> float:
@@ -68,8 +75,9 @@ def saturate(value: float, lower: float, upper: float) -> float:
 
 
 def side_angle(alpha: float, failed_side: Side) -> float:
-    """The angle the law is evaluated at: alpha, or -alpha for a failed port
-    thruster (Section 2.2.1: the mirror image of the starboard-failed case)."""
+    """The angle (or yaw rate) the law is evaluated at: alpha, or -alpha for a failed port
+    thruster (Section 2.2.1: the mirror image of the starboard-failed case, where every
+    angle and turn changes sign)."""
     return alpha if failed_side is Side.STARBOARD else -alpha
 
 
@@ -79,27 +87,146 @@ def thruster_pair(command: float, failed_side: Side) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
+class LawShape:
+    """What a law reads beyond alpha (issue #16), and how its coefficients are laid out.
+
+    The extended law is a = sat(h(alpha, theta) + (r / r_s) h(alpha, phi) + (u / u_s) h(alpha, psi)),
+    h the series (25): a yaw-rate series phi of order M (``rate_order``; 0: none) and a surge
+    series psi of order K (``surge_order``; 0: none), both scaled so their coefficients are of the
+    main series' size; evaluated every ``hold_s`` seconds and held in between (0: every control
+    step). The hold gives the law a clock: a pulse held for a fraction of the yaw time constant
+    turns the vehicle less for the same surge than a steady thrust, which a law of the state
+    alone, evaluated at 10 Hz, cannot do (README, issue #16). A design vector is theta ++ phi ++ psi.
+    The default shape is the paper's law."""
+
+    rate_order: int = 0
+    rate_scale: float = DEFAULT_RATE_SCALE  # rad/s
+    surge_order: int = 0
+    surge_scale: float = DEFAULT_SURGE_SCALE  # m/s
+    hold_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("rate_order", "surge_order"):
+            order = getattr(self, name)
+            if isinstance(order, bool) or not isinstance(order, int) or order < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {order!r}")
+        for name in ("rate_scale", "surge_scale"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        if not (isinstance(self.hold_s, (int, float)) and math.isfinite(self.hold_s) and 0.0 <= self.hold_s <= MAX_HOLD_S):
+            raise ValueError(f"hold_s must be in [0, {MAX_HOLD_S:g}] s, got {self.hold_s!r}")
+
+    @property
+    def extended(self) -> bool:
+        """False for the paper's law (schemas 1 and 2)."""
+        return bool(self.rate_order or self.surge_order or self.hold_s)
+
+    def sizes(self) -> tuple[int, int]:
+        """How many numbers phi and psi have (0 for a series the law does not have)."""
+        return (2 * self.rate_order + 1 if self.rate_order else 0, 2 * self.surge_order + 1 if self.surge_order else 0)
+
+    def split(self, vector: Sequence[float]) -> tuple[Sequence[float], Sequence[float], Sequence[float]]:
+        """theta ++ phi ++ psi -> (theta, phi, psi); works on tuples, lists and numpy's last axis."""
+        rate, surge = self.sizes()
+        cut = vector.shape[-1] if hasattr(vector, "shape") else len(vector)
+        main = cut - rate - surge
+        if main < 1 or main % 2 != 1:
+            raise ValueError(f"{cut} coefficients do not hold a series of 2N+1 and the shape's {rate} + {surge}")
+        return vector[..., :main] if hasattr(vector, "shape") else vector[:main], \
+            vector[..., main:main + rate] if hasattr(vector, "shape") else vector[main:main + rate], \
+            vector[..., main + rate:] if hasattr(vector, "shape") else vector[main + rate:]
+
+
+PAPER_SHAPE = LawShape()
+
+
+def law_value(alpha: float, yaw_rate: float, surge: float, theta: Sequence[float], rate_theta: Sequence[float],
+              surge_theta: Sequence[float], shape: LawShape) -> float:
+    """The unsaturated law h(alpha, theta) + (r / r_s) h(alpha, phi) + (u / u_s) h(alpha, psi) (LawShape);
+    an empty phi or psi adds nothing. alpha and r already mirrored for the failed side (side_angle;
+    u is its own mirror image)."""
+    value = fourier_series(alpha, theta)
+    if rate_theta:
+        value += yaw_rate / shape.rate_scale * fourier_series(alpha, rate_theta)
+    if surge_theta:
+        value += surge / shape.surge_scale * fourier_series(alpha, surge_theta)
+    return value
+
+
+def check_coefficients(theta: Sequence[float], rate_theta: Sequence[float], surge_theta: Sequence[float],
+                       shape: LawShape) -> None:
+    """ValueError unless theta has 2N+1 finite numbers and phi, psi the shape's 2M+1, 2K+1 (or none)."""
+    rate, surge = shape.sizes()
+    if len(theta) % 2 != 1:
+        raise ValueError(f"theta needs 2N+1 numbers, got {len(theta)}")
+    for name, series, size in (("theta", theta, len(theta)), ("rate_theta", rate_theta, rate),
+                               ("surge_theta", surge_theta, surge)):
+        if len(series) != size:
+            raise ValueError(f"{name} needs {size} numbers for the law's shape, got {len(series)}")
+        if not all(math.isfinite(c) for c in series):
+            raise ValueError(f"{name} has a non-finite coefficient")
+
+
+@dataclass(frozen=True)
 class FourierLaw:
-    """The saturated Fourier-series law (23)-(26), for either failed side."""
+    """The saturated Fourier-series law (23)-(26), for either failed side; with a shape that has a
+    rate or surge series (issue #16) it also reads r and u: a = sat(law_value(...)). The hold
+    of a shape is SampledLaw's (this law is pure and evaluates every call)."""
 
     theta: tuple[float, ...]
     lower: float = DEFAULT_COMMAND_LIMITS[0]
     upper: float = DEFAULT_COMMAND_LIMITS[1]
     failed_side: Side = Side.STARBOARD
+    rate_theta: tuple[float, ...] = ()
+    surge_theta: tuple[float, ...] = ()
+    shape: LawShape = PAPER_SHAPE
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "failed_side", Side.parse(self.failed_side))
-        if len(self.theta) % 2 != 1:
-            raise ValueError(f"theta needs 2N+1 numbers, got {len(self.theta)}")
-        if not all(math.isfinite(c) for c in self.theta):
-            raise ValueError("theta has a non-finite coefficient")
+        check_coefficients(self.theta, self.rate_theta, self.surge_theta, self.shape)
         if not (math.isfinite(self.lower) and math.isfinite(self.upper) and self.lower <= self.upper):
             raise ValueError(f"bad command limits [{self.lower}, {self.upper}]")
 
-    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
-        """The working thruster's command a in [lower, upper]."""
-        alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), self.failed_side)
-        return saturate(fourier_series(alpha, self.theta), self.lower, self.upper)
+    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
+                t: float = 0.0) -> float:
+        """The working thruster's command a in [lower, upper]; ``r`` the yaw rate (rad/s) and ``u``
+        the surge speed (m/s), read only by a law with those series; ``t`` (s) by none."""
+        side = self.failed_side
+        alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), side)
+        if not (self.rate_theta or self.surge_theta):
+            return saturate(fourier_series(alpha, self.theta), self.lower, self.upper)
+        return saturate(law_value(alpha, side_angle(r, side), u, self.theta, self.rate_theta, self.surge_theta,
+                                  self.shape), self.lower, self.upper)
+
+
+class SampledLaw:
+    """A law evaluated every ``hold_s`` seconds of the caller's clock ``t`` and held in between
+    (LawShape.hold_s): the one piece of state of the extended law. A clock that goes back, or a
+    call after more than the hold, evaluates at once; so does the first call."""
+
+    #: Evaluate when t is within this of the next evaluation time (t_i = i dt is not exact in binary).
+    TOLERANCE_S = 1e-6
+
+    def __init__(self, law: FourierLaw, hold_s: float):
+        if not (math.isfinite(hold_s) and 0.0 < hold_s <= MAX_HOLD_S):
+            raise ValueError(f"hold must be in (0, {MAX_HOLD_S:g}] s, got {hold_s!r}")
+        self.law, self.hold_s, self.failed_side = law, hold_s, law.failed_side
+        self.lower, self.upper = law.lower, law.upper
+        self._held = 0.0
+        self._evaluated_s: float | None = None
+
+    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
+                t: float = 0.0) -> float:
+        last = self._evaluated_s
+        if last is None or not last <= t < last + self.hold_s - self.TOLERANCE_S:
+            self._held = self.law.command(x, y, psi, x_r, y_r, r, u, t)
+            self._evaluated_s = t
+        return self._held
+
+    def reset(self) -> None:
+        """Forget the held command: the next call evaluates."""
+        self._evaluated_s = None
 
 
 @dataclass(frozen=True)
@@ -120,7 +247,8 @@ class ReferenceLaw:
     def __post_init__(self) -> None:
         object.__setattr__(self, "failed_side", Side.parse(self.failed_side))
 
-    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
+    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
+                t: float = 0.0) -> float:
         heading_error = side_angle(psi - math.atan2(y_r - y, x_r - x), self.failed_side)
         s = math.sin(heading_error + self.delta_psi)
         return self.a0 + (self.delta_a if s > 0.0 else -self.delta_a if s < 0.0 else 0.0)

@@ -60,18 +60,40 @@ def _thruster_step(command, queue, head, reference, speed, delay_steps, dead_zon
     return drive, drive + start * mean_gain, head, reference, drive + start * decay
 
 
+@njit(cache=True, error_model="numpy")
+def _series(poly_cos, poly_sin, row, order, cos_alpha, sin_alpha):
+    """h(alpha) = P(cos a) + sin a * Q(cos a) by Horner, row ``row`` of the polynomials."""
+    value = poly_cos[row, order]
+    for k in range(order - 1, -1, -1):
+        value = value * cos_alpha + poly_cos[row, k]
+    if order > 0:
+        q_sum = poly_sin[row, order - 1]
+        for k in range(order - 2, -1, -1):
+            q_sum = q_sum * cos_alpha + poly_sin[row, k]
+        value = value + q_sum * sin_alpha
+    return value
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, substeps,
-            ise_sum, power_sum, reach_step, reach_power, thrusters, delay_steps, dead_zone, max_change, decay, mean_gain, lag):
+            ise_sum, power_sum, reach_step, reach_power, thrusters, delay_steps, dead_zone, max_change, decay, mean_gain, lag,
+            has_rate, rate_cos, rate_sin, has_surge, surge_cos, surge_sin, hold_steps):
     count = states.shape[0]
     order = poly_cos.shape[1] - 1
     row_step = 0 if poly_cos.shape[0] == 1 else 1  # one shared law, or one per trajectory
+    rate_order = rate_cos.shape[1] - 1
+    rate_step = 0 if rate_cos.shape[0] == 1 else 1
+    surge_order = surge_cos.shape[1] - 1
+    surge_step = 0 if surge_cos.shape[0] == 1 else 1
     dt = c.dt
     h = dt / substeps
     half_h = 0.5 * h
     sixth_h = h / 6.0
     for m in prange(count):
         row = m * row_step  # (an int expression: `0 if .. else m` would unify to float)
+        rate_row = m * rate_step
+        surge_row = m * surge_step
+        command = 0.0
         x, y, psi, u, v, r = states[m, 0], states[m, 1], states[m, 2], states[m, 3], states[m, 4], states[m, 5]
         ise = 0.0
         energy = 0.0
@@ -100,18 +122,16 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
                 cos_alpha = math.cos(alpha)
                 sin_alpha = math.sin(alpha)
 
-            command = poly_cos[row, order]
-            for k in range(order - 1, -1, -1):
-                command = command * cos_alpha + poly_cos[row, k]
-            if order > 0:
-                q_sum = poly_sin[row, order - 1]
-                for k in range(order - 2, -1, -1):
-                    q_sum = q_sum * cos_alpha + poly_sin[row, k]
-                command = command + q_sum * sin_alpha
-            if command != command:  # saturate(): NaN -> thruster off
-                command = 0.0
-            else:
-                command = max(min(command, upper), lower)
+            if i % hold_steps == 0:  # a held law (firmware_py.law.SampledLaw) keeps its last command
+                command = _series(poly_cos, poly_sin, row, order, cos_alpha, sin_alpha)
+                if has_rate:  # + r or u times its series (over its scale, mirrored: sim_bridge.batch._scaled_polynomials)
+                    command = command + _series(rate_cos, rate_sin, rate_row, rate_order, cos_alpha, sin_alpha) * r
+                if has_surge:
+                    command = command + _series(surge_cos, surge_sin, surge_row, surge_order, cos_alpha, sin_alpha) * u
+                if command != command:  # saturate(): NaN -> thruster off
+                    command = 0.0
+                else:
+                    command = max(min(command, upper), lower)
             propeller = command  # the ideal thruster: the propeller is the command
             drive = command
             if thrusters:  # the propeller over the first integration step
@@ -174,14 +194,23 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
 def run(states: np.ndarray, poly_cos: np.ndarray, poly_sin: np.ndarray, constants, n_steps: int,
         lower: float, upper: float, use_rk4: bool, substeps: int,
         ise_sum: np.ndarray, power_sum: np.ndarray, reach_step: np.ndarray, reach_power: np.ndarray,
-        actuator=None) -> None:
+        actuator=None, rate=None, surge=None, hold_steps: int = 1) -> None:
     """Integrate states (M, 6) in place; fill sum d^2, sum P and the first reach step.
-    ``actuator``: sim_bridge.actuator.ActuatorConstants at the integration step, or None (ideal)."""
+    ``actuator``: sim_bridge.actuator.ActuatorConstants at the integration step, or None (ideal).
+    ``rate``, ``surge``: the extended law's (cos, sin) polynomials (sim_bridge.batch._scaled_polynomials),
+    or None; ``hold_steps``: control periods between the law's evaluations."""
     if poly_sin.shape[1] == 0:  # N = 0: give numba a non-empty array to index
         poly_sin = np.zeros((poly_sin.shape[0], 1))
     a = actuator
+    rate_cos, rate_sin = (np.zeros((1, 1)), np.zeros((1, 1))) if rate is None else rate
+    surge_cos, surge_sin = (np.zeros((1, 1)), np.zeros((1, 1))) if surge is None else surge
+    if rate_sin.shape[1] == 0:
+        rate_sin = np.zeros((rate_sin.shape[0], 1))
+    if surge_sin.shape[1] == 0:
+        surge_sin = np.zeros((surge_sin.shape[0], 1))
     _kernel(states, poly_cos, poly_sin, constants, int(n_steps), float(lower), float(upper),
             bool(use_rk4), int(substeps), ise_sum, power_sum, reach_step, reach_power, a is not None,
             0 if a is None else int(a.delay_steps), 0.0 if a is None else float(a.dead_zone),
             math.inf if a is None else float(a.max_change), 0.0 if a is None else float(a.decay),
-            0.0 if a is None else float(a.mean_gain), False if a is None else bool(a.lag))
+            0.0 if a is None else float(a.mean_gain), False if a is None else bool(a.lag),
+            rate is not None, rate_cos, rate_sin, surge is not None, surge_cos, surge_sin, int(hold_steps))

@@ -41,7 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from firmware_py.law import DEFAULT_COMMAND_LIMITS
+from firmware_py.law import DEFAULT_COMMAND_LIMITS, PAPER_SHAPE, SampledLaw, LawShape
 from firmware_py.side import Side
 from sim_bridge.actuator import ActuatorConstants, actuator_constants
 from sim_bridge.costs import j_tot_std
@@ -211,6 +211,9 @@ def evaluate_batch(
     lower: float = DEFAULT_COMMAND_LIMITS[0],
     upper: float = DEFAULT_COMMAND_LIMITS[1],
     *,
+    rate_theta: np.ndarray | None = None,
+    surge_theta: np.ndarray | None = None,
+    shape: LawShape = PAPER_SHAPE,
     backend: str = "auto",
     chunk_size: int = DEFAULT_CHUNK_SIZE,
 ) -> BatchResult:
@@ -222,6 +225,10 @@ def evaluate_batch(
     A leading dimension of 1 broadcasts, as in numpy. Everything else (target,
     duration, dt, current, failed side, reach radius, integrator, params)
     comes from ``scenario``. lower, upper: the saturation of eq. (26).
+    The extended law of issue #16 (firmware_py.law.LawShape): ``rate_theta`` (M, 2K+1) or (2K+1,),
+    the yaw-rate series phi, and ``surge_theta``, the surge series psi, each broadcast like theta and
+    required when ``shape`` has that series; ``shape.hold_s``: evaluated every that many seconds
+    (rounded up to control periods, as firmware_py.law.SampledLaw) and held.
 
     backend: "numba" (compiled, parallel over trajectories), "numpy", or
     "auto" (numba if it imports). chunk_size: trajectories per numpy chunk;
@@ -243,6 +250,18 @@ def evaluate_batch(
     if not (math.isfinite(lower) and math.isfinite(upper) and lower <= upper):
         raise ValueError(f"bad command limits [{lower}, {upper}]: need finite lower <= upper")
     states, poly_cos, poly_sin = _prepare(scenario.x0 if x0 is None else x0, theta, scenario.failed_side)
+    rate = surge = None
+    for name, series, order in (("rate_theta", rate_theta, shape.rate_order), ("surge_theta", surge_theta,
+                                                                               shape.surge_order)):
+        if (series is None) != (order == 0):
+            raise ValueError(f"{name} must be given exactly when the shape has that series (order {order})")
+    if rate_theta is not None:
+        rate = _scaled_polynomials(states, rate_theta, shape.rate_order, shape.rate_scale, True,
+                                   scenario.failed_side, "rate_theta")
+    if surge_theta is not None:
+        surge = _scaled_polynomials(states, surge_theta, shape.surge_order, shape.surge_scale, False,
+                                    scenario.failed_side, "surge_theta")
+    hold_steps = 1 if not shape.hold_s else max(1, math.ceil((shape.hold_s - SampledLaw.TOLERANCE_S) / scenario.dt))
 
     if backend == "auto":
         backend = "numba" if numba_available() else "numpy"
@@ -263,9 +282,15 @@ def evaluate_batch(
     if backend == "numba":
         from sim_bridge import _batch_numba
         _batch_numba.run(states, poly_cos, poly_sin, constants, n_steps, lower, upper,
-                         use_rk4, scenario.substeps, ise_sum, power_sum, reach_step, reach_power, actuator)
+                         use_rk4, scenario.substeps, ise_sum, power_sum, reach_step, reach_power, actuator, rate,
+                         surge, hold_steps)
     elif count:
         shared = poly_cos.shape[0] == 1 and count > 1
+        def rows_of(polys, start, stop):
+            if polys is None:
+                return None
+            rows = slice(0, 1) if polys[0].shape[0] == 1 and count > 1 else slice(start, stop)
+            return polys[0][rows], polys[1][rows]
         # Equal chunks of at most chunk_size (a short last chunk pays the per-call overhead).
         n_chunks = -(-count // chunk_size)
         bounds = [round(k * count / n_chunks) for k in range(n_chunks + 1)]
@@ -275,7 +300,8 @@ def evaluate_batch(
                 _run_chunk_numpy(states[start:stop], poly_cos[rows], poly_sin[rows], constants, n_steps,
                                  lower, upper, use_rk4, scenario.substeps,
                                  ise_sum[start:stop], power_sum[start:stop], reach_step[start:stop],
-                                 reach_power[start:stop], actuator)
+                                 reach_power[start:stop], actuator, rows_of(rate, start, stop),
+                                 rows_of(surge, start, stop), hold_steps)
 
     dt = constants.dt
     # The hotel load is drawn at every one of the n + 1 samples.
@@ -313,9 +339,29 @@ def _prepare(x0, theta, failed_side: Side) -> tuple[np.ndarray, np.ndarray, np.n
     return states, poly_cos, poly_sin
 
 
+def _scaled_polynomials(states: np.ndarray, series, order: int, scale: float, mirrored: bool, failed_side: Side,
+                        name: str) -> tuple[np.ndarray, np.ndarray]:
+    """An extra series (yaw rate or surge) as polynomials in cos alpha that multiply the plant's own,
+    unmirrored r or u: 1 / scale folded in, and for r (``mirrored``) the mirror's sign change
+    (firmware_py.law.side_angle). (M, K+1) and (M, K), or (1, .) if shared."""
+    series = np.asarray(series, dtype=np.float64)
+    if series.ndim not in (1, 2) or series.shape[-1] != 2 * order + 1:
+        raise ValueError(f"{name} must have shape (M, {2 * order + 1}) or ({2 * order + 1},), got {series.shape}")
+    if not np.all(np.isfinite(series)):
+        raise ValueError(f"{name} has a non-finite coefficient")
+    series_2d = np.atleast_2d(series)
+    count = states.shape[0]
+    if series_2d.shape[0] not in (1, count):
+        raise ValueError(f"{name} {series.shape} and x0 disagree on the number of trajectories "
+                         f"({series_2d.shape[0]} vs {count})")
+    poly_cos, poly_sin = law_polynomials(series_2d, failed_side)
+    factor = (-1.0 if mirrored and Side.parse(failed_side) is Side.PORT else 1.0) / scale
+    return np.ascontiguousarray(poly_cos * factor), np.ascontiguousarray(poly_sin * factor)
+
+
 def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int, lower: float, upper: float,
                      use_rk4: bool, substeps: int, ise_sum, power_sum, reach_step, reach_power,
-                     act: ActuatorConstants | None = None) -> None:
+                     act: ActuatorConstants | None = None, rate=None, surge=None, hold_steps: int = 1) -> None:
     """Integrate one chunk in place (states (m, 6) is overwritten with the final
     states) and accumulate sum_i d_i^2, sum_i P_i and the first reach step.
 
@@ -331,6 +377,17 @@ def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int
     else:  # one contiguous row of m coefficients per power
         cos_terms = list(np.ascontiguousarray(poly_cos.T))
         sin_terms = list(np.ascontiguousarray(poly_sin.T))
+
+    extras = []  # the extended law's series: (cos terms, sin terms, order, state row 5 = r or 3 = u)
+    for polys, row in ((rate, 5), (surge, 3)):
+        if polys is not None:  # laid out as the main series
+            if polys[0].shape[0] == 1:
+                terms = [float(v) for v in polys[0][0]], [float(v) for v in polys[1][0]]
+            else:
+                terms = list(np.ascontiguousarray(polys[0].T)), list(np.ascontiguousarray(polys[1].T))
+            extras.append((*terms, polys[0].shape[1] - 1, row))
+    if extras:
+        extra_value, extra_q = np.empty((2, m))
 
     state = np.ascontiguousarray(states.T)  # (6, m): rows x, y, psi, u, v, r
     deriv = np.empty_like(state)
@@ -382,25 +439,17 @@ def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int
         if not d2_min > 0.0:  # at the point itself (or NaN): phi = atan2(dy, dx) as the scalar law
             _patch_zero_distance(psi, dx, dy, d2, cos_alpha, sin_alpha)
 
-        # h = P(cos a) + sin a * Q(cos a) (Horner), then saturation (26).
-        if order:
-            mul(cos_alpha, cos_terms[order], out=command)
-            add(command, cos_terms[order - 1], out=command)
-            for k in range(order - 2, -1, -1):
-                mul(command, cos_alpha, out=command)
-                add(command, cos_terms[k], out=command)
-            np.copyto(t1, sin_terms[order - 1])
-            for k in range(order - 2, -1, -1):
-                mul(t1, cos_alpha, out=t1)
-                add(t1, sin_terms[k], out=t1)
-            mul(t1, sin_alpha, out=t1)
-            add(command, t1, out=command)
-        else:
-            np.copyto(command, cos_terms[0])
-        np.minimum(command, upper, out=command)
-        np.maximum(command, lower, out=command)  # both propagate NaN...
-        if np.isnan(command.min()):  # ...and saturate() turns NaN into 0 (thruster off)
-            command[np.isnan(command)] = 0.0
+        # h = P(cos a) + sin a * Q(cos a) (Horner), then saturation (26); a held law keeps its last.
+        if i % hold_steps == 0:
+            _series_numpy(cos_terms, sin_terms, order, cos_alpha, sin_alpha, command, t1)
+            for extra_cos, extra_sin, extra_order, row in extras:  # + r or u times its series (over its scale)
+                _series_numpy(extra_cos, extra_sin, extra_order, cos_alpha, sin_alpha, extra_value, extra_q)
+                mul(extra_value, state[row], out=extra_value)
+                add(command, extra_value, out=command)
+            np.minimum(command, upper, out=command)
+            np.maximum(command, lower, out=command)  # both propagate NaN...
+            if np.isnan(command.min()):  # ...and saturate() turns NaN into 0 (thruster off)
+                command[np.isnan(command)] = 0.0
         if thrusters is not None:  # the propeller over the first integration step (sim_bridge.actuator)
             thrusters.step(command, power_command, thrust_command)
 
@@ -452,6 +501,25 @@ def _run_chunk_numpy(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int
             mul(deriv, c.dt, out=deriv)
             add(state, deriv, out=state)
     states[...] = state.T
+
+
+def _series_numpy(cos_terms, sin_terms, order: int, cos_alpha, sin_alpha, out, scratch) -> None:
+    """out = P(cos a) + sin a * Q(cos a) by Horner, P and Q as lists of floats or rows."""
+    mul, add = np.multiply, np.add
+    if order:
+        mul(cos_alpha, cos_terms[order], out=out)
+        add(out, cos_terms[order - 1], out=out)
+        for k in range(order - 2, -1, -1):
+            mul(out, cos_alpha, out=out)
+            add(out, cos_terms[k], out=out)
+        np.copyto(scratch, sin_terms[order - 1])
+        for k in range(order - 2, -1, -1):
+            mul(scratch, cos_alpha, out=scratch)
+            add(scratch, sin_terms[k], out=scratch)
+        mul(scratch, sin_alpha, out=scratch)
+        add(out, scratch, out=out)
+    else:
+        np.copyto(out, cos_terms[0])
 
 
 def _thrust(speed, gain: float, out) -> None:

@@ -8,7 +8,7 @@ import re
 
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
-from firmware_py.law import FourierLaw, ReferenceLaw
+from firmware_py.law import ReferenceLaw
 from firmware_py.side import SIDE_LABELS, Side
 from sim_bridge.plant import INTEGRATORS, MAGNITUDE_LIMIT, Scenario
 from sim_bridge.current import CurrentVariation
@@ -184,8 +184,7 @@ def law_from_args(args: argparse.Namespace):
     table = load_table(args.coeffs or default_table_path())
     if args.lam == "auto":
         return AdaptiveFourierLaw(table, args.failed_side), "auto"
-    row = table.row(args.lam)
-    return FourierLaw(row.theta, table.lower, table.upper, args.failed_side), row.lam
+    return table.law(args.lam, failed_side=args.failed_side), table.row(args.lam).lam
 
 
 __all__ = ["add_scenario_arguments", "add_plant_arguments", "scenario_from_args", "law_from_args", "CoefficientFileError"]

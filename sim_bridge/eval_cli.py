@@ -8,7 +8,6 @@ import sys
 
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
 from firmware_py.hold import HoldGate
-from firmware_py.law import FourierLaw
 from sim_bridge.rollout import automatic_law
 from sim_bridge.cli_common import (LAWS, OneLineParser, add_scenario_arguments, law_from_args, positive,
                                    scenario_from_args)
@@ -99,7 +98,7 @@ def mpc_law_from_args(args, parser: OneLineParser):
     table = load_table(args.coeffs or default_table_path())
     fourier = None
     if settings.base_law == "fourier" or "fourier" in settings.seeds:
-        fourier = FourierLaw(table.row(args.lam).theta, table.lower, table.upper, args.failed_side)
+        fourier = table.law(args.lam, failed_side=args.failed_side)
     return MpcLaw(settings, args.lam, args.failed_side, fourier, table.lower, table.upper), args.lam
 
 

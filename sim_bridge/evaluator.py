@@ -27,7 +27,8 @@ from sim_bridge.sensors import NavigationSensors, SensorSpec
 class Law(Protocol):
     failed_side: Side
 
-    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float: ...
+    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
+                t: float = 0.0) -> float: ...
 
 
 class StateLaw(Protocol):
@@ -122,11 +123,11 @@ class ClosedLoop:
         current = estimate = None
         count = min(steps, plant.n + 1 - plant.index)
         for _ in range(count):
-            x, y, psi, u, v = plant.state[0], plant.state[1], plant.state[2], plant.state[3], plant.state[4]
+            x, y, psi, u, v, r = plant.state
             known = True
             fix = (x, y)
-            if measure is not None:  # the controller's view: measured heading and velocities, estimated position
-                fix_x, fix_y, psi, u, v, _ = measure(plant.index, plant.state)
+            if measure is not None:  # the controller's view: measured heading, velocities and yaw rate; estimated position
+                fix_x, fix_y, psi, u, v, r = measure(plant.index, plant.state)
                 fix = None if fix_x != fix_x else (fix_x, fix_y)
                 position = estimator.update(plant.t_s, fix, psi, u, v)
                 known = position is not None
@@ -153,7 +154,7 @@ class ClosedLoop:
             if off or holding:
                 to_thrusters(0.0, 0.0)
             else:
-                to_thrusters(*thruster_pair(command(x, y, psi, x_r, y_r), failed))
+                to_thrusters(*thruster_pair(command(x, y, psi, x_r, y_r, r, u, plant.t_s), failed))
             sample = step(record)
             if record:
                 trajectory.append(sample)

@@ -104,9 +104,10 @@ class HeldLaw:
         self._calls = 0
         self._held = 0.0
 
-    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
+    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
+                t: float = 0.0) -> float:
         if self._calls % self.steps == 0:
-            self._held = 0.0 if self.law is None else self.law.command(x, y, psi, x_r, y_r)
+            self._held = 0.0 if self.law is None else self.law.command(x, y, psi, x_r, y_r, r, u, t)
             self.commands.append(self._held)
         self._calls += 1
         return self._held
@@ -185,7 +186,8 @@ class MpcLaw:
         self._last_decision_failed = False
         base = self.base
 
-        def command(x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
+        def command(x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
+                    t: float = 0.0) -> float:
             i = plant.index
             if i >= self._next_decision:
                 self._decide(i, plant.state)
@@ -200,7 +202,7 @@ class MpcLaw:
                         self.stats.steps_planned += 1
                     return plan.commands[k]
             self.stats.steps_base_law += 1
-            return base.command(x, y, psi, x_r, y_r)
+            return base.command(x, y, psi, x_r, y_r, r, u, t)
 
         return command
 

@@ -31,7 +31,6 @@ import numpy as np
 
 from firmware_py.coefficients import CoefficientTable, load_table
 from firmware_py.hold import HoldGate
-from firmware_py.law import FourierLaw
 from firmware_py.side import Side
 from sim_bridge.design.executors import LocalExecutor
 from sim_bridge.evaluator import simulate
@@ -135,7 +134,7 @@ def fly(case: Case, table: CoefficientTable, vehicle: Vehicle = PAPER) -> Outcom
                                     reach_radius=ARRIVAL_RADIUS_M, battery_energy_j=case.battery_j)
     fixed = {}
     for row in table.rows:
-        law = FourierLaw(row.theta, table.lower, table.upper, Side.STARBOARD)
+        law = table.law(row.lam, failed_side=Side.STARBOARD)
         fixed[row.lam] = simulate(law, scenario, hold=HoldGate(ARRIVAL_RADIUS_M, RELEASE_RADIUS_M)).final_distance_m
     hold = HoldGate(ARRIVAL_RADIUS_M, RELEASE_RADIUS_M)
     auto = automatic_law(table, scenario, hold)

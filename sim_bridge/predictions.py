@@ -250,6 +250,9 @@ def main(argv: list[str] | None = None) -> int:
         vehicle = load_vehicle(args.vehicle)
     except (CoefficientFileError, VehicleFileError) as error:
         parser.exit(2, f"{parser.prog}: error: {error}\n")
+    if table.shape.extended:  # the predictions feed the battery policy, which flies the paper's law only
+        parser.exit(2, f"{parser.prog}: error: {args.table}: schema: predictions are for tables of the "
+                       "paper's law (schemas 1-2); this one's law is extended (schema 3)\n")
     if args.accuracy:
         print(accuracy_text(accuracy(table, vehicle, args.accuracy)))
         return 0

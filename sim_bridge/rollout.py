@@ -44,7 +44,8 @@ class _AfterLeadIn:
             self.blend.retarget(self.switch_s, self.after)
         self.end_blend_s = self.switch_s + (0.0 if lead is None else lead.blend_s)
 
-    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float) -> float:
+    def command(self, x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
+                t: float = 0.0) -> float:
         t = self.clock()
         if t < self.switch_s:
             theta = self.before

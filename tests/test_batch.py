@@ -15,7 +15,7 @@ import pytest
 
 import coeffs
 from firmware_py.coefficients import load_table
-from firmware_py.law import FourierLaw, fourier_series
+from firmware_py.law import FourierLaw, LawShape, SampledLaw, fourier_series
 from firmware_py.side import Side
 from sim_bridge.batch import (BACKENDS, BatchResult, evaluate_batch, law_polynomials, numba_available,
                               plant_constants)
@@ -318,3 +318,63 @@ def test_thruster_dynamics_equal_the_scalar_plant(backend, integrator, side, act
     batch = evaluate_batch(x0, theta, scenario, backend=backend, chunk_size=4)
     assert_matches_scalar(batch, scalar_results(x0, theta, scenario))
     assert not np.isnan(batch.t_reach_s).all()  # some arrive: the comparison covers the reach times too
+
+
+# --- the extended law of issue #16 --------------------------------------------------------------------
+
+EXTENDED = LawShape(rate_order=2, surge_order=1, hold_s=0.5)
+
+
+def extended_laws(count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """theta from Table B.8's rows, phi and psi random: (count, 11), (count, 5), (count, 3)."""
+    rng = np.random.default_rng(seed)
+    theta = THETAS[rng.integers(len(THETAS), size=count)]
+    return theta, rng.normal(0.0, 8.0, (count, 5)), rng.normal(0.0, 8.0, (count, 3))
+
+
+@pytest.mark.parametrize("backend", NUMPY_AND_NUMBA)
+@pytest.mark.parametrize("side", ["starboard", "port"])
+@pytest.mark.parametrize("hold", [0.0, 0.5, 0.55])
+def test_the_extended_law_equals_the_scalar_law_it_flies(backend, side, hold):
+    """Moving starts (r and u matter from the first step), one law per trajectory; a hold that is a
+    multiple of the control period and one that is not (0.55 s: every 6 periods)."""
+    shape = dataclasses.replace(EXTENDED, hold_s=hold)
+    x0 = random_states(5, seed=11)
+    theta, phi, psi = extended_laws(5, seed=12)
+    scenario = Scenario(duration=300.0, failed_side=side)
+    batch = evaluate_batch(x0, theta, scenario, rate_theta=phi, surge_theta=psi, shape=shape, backend=backend)
+    scalar = []
+    for k in range(5):
+        law = FourierLaw(tuple(theta[k]), -60.0, 60.0, side, tuple(phi[k]), tuple(psi[k]), shape)
+        law = SampledLaw(law, hold) if hold else law
+        scalar.append(simulate(law, dataclasses.replace(scenario, x0=tuple(x0[k]))))
+    assert_matches_scalar(batch, scalar)
+    plain = evaluate_batch(x0, theta, scenario, backend=backend)  # the extra series change the flight
+    assert not np.allclose(plain.j_e, batch.j_e)
+
+
+def test_a_shared_extended_law_broadcasts_and_numba_equals_numpy():
+    x0 = random_states(6, seed=13)
+    theta, phi, psi = extended_laws(1, seed=14)
+    scenario = Scenario(duration=200.0)
+    results = [evaluate_batch(x0, theta[0], scenario, rate_theta=phi[0], surge_theta=psi[0], shape=EXTENDED,
+                              backend=b, chunk_size=4) for b in (["numpy", "numba"] if numba_available() else ["numpy"])]
+    repeated = evaluate_batch(x0, np.repeat(theta, 6, 0), scenario, rate_theta=np.repeat(phi, 6, 0),
+                              surge_theta=np.repeat(psi, 6, 0), shape=EXTENDED, backend="numpy")
+    np.testing.assert_array_equal(results[0].j_e, repeated.j_e)
+    for other in results[1:]:
+        np.testing.assert_allclose(other.j_ise, results[0].j_ise, rtol=1e-12)
+        np.testing.assert_allclose(other.j_e, results[0].j_e, rtol=1e-12)
+
+
+def test_extended_series_must_match_the_shape():
+    theta, phi, psi = extended_laws(1, seed=15)
+    with pytest.raises(ValueError, match="rate_theta must be given exactly when"):
+        evaluate_batch(None, theta[0], Scenario(duration=1.0), surge_theta=psi[0], shape=EXTENDED)
+    with pytest.raises(ValueError, match="rate_theta must be given exactly when"):
+        evaluate_batch(None, theta[0], Scenario(duration=1.0), rate_theta=phi[0])  # the paper's shape
+    with pytest.raises(ValueError, match=r"surge_theta must have shape \(M, 3\)"):
+        evaluate_batch(None, theta[0], Scenario(duration=1.0), rate_theta=phi[0], surge_theta=phi[0], shape=EXTENDED)
+    with pytest.raises(ValueError, match="rate_theta has a non-finite"):
+        evaluate_batch(None, theta[0], Scenario(duration=1.0), rate_theta=phi[0] * np.inf, surge_theta=psi[0],
+                       shape=EXTENDED)

@@ -8,6 +8,8 @@ import yaml
 
 from coeffs import PAPER_TABLE
 from firmware_py.coefficients import CoefficientFileError, load_table, parse_table
+from firmware_py.law import FourierLaw, LawShape, SampledLaw
+from firmware_py.side import Side
 
 PAPER_LAMBDAS = tuple(round(0.05 * k, 2) for k in range(1, 20))
 
@@ -149,3 +151,75 @@ def test_the_table_loads_from_outside_the_source_tree(tmp_path):
     path, counts = proc.stdout.split()[0], proc.stdout.split()[1:]
     assert path.endswith("coeffs/table_b8.yaml") and not path.startswith(str(tmp_path))
     assert counts == ["19", "19"]
+
+
+# --- schema 3: the extended law of issue #16 -----------------------------------------------------------
+
+def extended_document():
+    document = good_document()
+    document["schema"] = "homing-coefficients/3"
+    document["rate_series"] = {"order": 1, "scale_radps": 0.1}
+    document["surge_series"] = {"order": 2, "scale_mps": 0.25}
+    document["hold_s"] = 0.5
+    document["rows"] = document["rows"][:3]
+    for k, row in enumerate(document["rows"]):
+        row.pop("prediction", None)
+        row["rate_theta"] = [1.0 * k, -2.0, 0.5]
+        row["surge_theta"] = [4.0, 0.0, -1.0, 0.5, 0.25]
+    return document
+
+
+def test_a_schema_3_table_loads_with_its_law_shape_and_flies_as_a_sampled_law(tmp_path):
+    table = load_table(write(tmp_path, extended_document()))
+    assert table.shape == LawShape(rate_order=1, rate_scale=0.1, surge_order=2, surge_scale=0.25, hold_s=0.5)
+    row = table.row(0.1)
+    assert row.rate_theta == (1.0, -2.0, 0.5) and row.surge_theta == (4.0, 0.0, -1.0, 0.5, 0.25)
+    assert table.vector(0.1) == (*row.theta, *row.rate_theta, *row.surge_theta)
+    law = table.law(0.1, failed_side="port")
+    assert isinstance(law, SampledLaw) and law.hold_s == 0.5 and law.failed_side is Side.PORT
+    assert law.law == FourierLaw(row.theta, -60.0, 60.0, Side.PORT, row.rate_theta, row.surge_theta, table.shape)
+    assert "rate_theta" not in row.extra and "surge_theta" not in row.extra
+    # an old table flies the paper's law, pure
+    old = load_table(PAPER_TABLE)
+    assert old.shape == LawShape() and old.row(0.05).rate_theta == () and isinstance(old.law(0.05), FourierLaw)
+    assert old.law(0.05) == FourierLaw(old.row(0.05).theta)
+
+
+EXTENDED_BAD = {
+    "series in schema 1": (lambda d: d.update(schema="homing-coefficients/1"), "rate_series: needs schema"),
+    "no extended field": (lambda d: [d.pop(k) for k in ("rate_series", "surge_series", "hold_s")],
+                          "schema: 'homing-coefficients/3' needs at least one of"),
+    "rate order 0": (lambda d: d["rate_series"].update(order=0), "rate_series.order: expected an integer >= 1"),
+    "surge scale": (lambda d: d["surge_series"].update(scale_mps=-1), "surge_series.scale_mps: expected a finite"),
+    "not a mapping": (lambda d: d.update(rate_series=[1, 0.1]), "rate_series: expected a mapping"),
+    "hold too long": (lambda d: d.update(hold_s=60), "hold_s: expected a number in (0, 5] s"),
+    "hold text": (lambda d: d.update(hold_s="half"), "hold_s: expected a number"),
+    "rate theta missing": (lambda d: d["rows"][1].pop("rate_theta"), "rows[1] (lambda=0.1).rate_theta: required"),
+    "surge theta short": (lambda d: d["rows"][2]["surge_theta"].pop(),
+                          "rows[2] (lambda=0.15).surge_theta: expected 5 numbers (K=2), got 4"),
+    "rate theta nan": (lambda d: d["rows"][0]["rate_theta"].__setitem__(1, float("nan")),
+                       "rows[0] (lambda=0.05).rate_theta[1]: expected a finite number"),
+    "prediction": (lambda d: d["rows"][0].update(prediction={}), "rows[0] (lambda=0.05).prediction: the battery "
+                                                                   "policy flies the paper's law only"),
+    "surge theta without series": (lambda d: d.pop("surge_series"), "rows[0] (lambda=0.05).surge_theta: needs "
+                                                                    "surge_series"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(EXTENDED_BAD))
+def test_a_bad_schema_3_file_fails_with_one_line_naming_the_field(tmp_path, case):
+    fn, expected = EXTENDED_BAD[case]
+    document = extended_document()
+    fn(document)
+    path = write(tmp_path, document)
+    with pytest.raises(CoefficientFileError) as info:
+        load_table(path)
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(str(path) + ": ") and expected in message, message
+
+
+def test_automatic_lambda_refuses_an_extended_table(tmp_path):
+    from firmware_py.adaptive import AdaptiveFourierLaw
+    table = load_table(write(tmp_path, extended_document()))
+    with pytest.raises(ValueError, match="automatic lambda flies the paper's law only"):
+        AdaptiveFourierLaw(table, "starboard")

@@ -17,7 +17,7 @@ import pytest
 
 import coeffs
 from firmware_py.coefficients import load_table
-from firmware_py.law import FourierLaw, ReferenceLaw, fourier_series
+from firmware_py.law import FourierLaw, LawShape, ReferenceLaw, fourier_series
 from firmware_py.side import Side
 from sim_bridge import design as D
 from sim_bridge.design import loop as design_loop
@@ -475,7 +475,41 @@ def test_output_table_loads_and_reproduces_its_costs(tmp_path):
         assert (plots / "pareto.png").stat().st_size > 10_000 and (plots / "actions.png").exists()
 
 
+def test_an_extended_law_design_writes_schema_3_and_its_costs_are_the_flown_laws(tmp_path):
+    """--rate-order/--surge-order/--hold: the table loads with the shape, each row's worst case is
+    what homing-eval's closed loop (simulate with table.law) gives on the sample, and the start
+    from Table B.8 is its row with zero extra series."""
+    out, report = tmp_path / "extended.yaml", tmp_path / "report.json"
+    code = D.main(["--lambda", "0.5", "--samples", "4", "--seed", "5", "--initial-radius", "12", "--duration", "250",
+                   "--rate-order", "2", "--surge-order", "1", "--hold", "0.5", "--warm-start", str(coeffs.PAPER_TABLE),
+                   "--max-evals", "30", "--output", str(out), "--report", str(report), "--quiet",
+                   "--compare", str(coeffs.PAPER_TABLE)])
+    assert code == 0
+    table = load_table(out)
+    assert table.shape == LawShape(rate_order=2, surge_order=1, hold_s=0.5)
+    row = table.row(0.5)
+    assert len(row.theta) == 11 and len(row.rate_theta) == 5 and len(row.surge_theta) == 3
+    rep = json.loads(report.read_text())
+    result = rep["results"][0]
+    assert result["start"]["theta"] == [*load_table(coeffs.PAPER_TABLE).row(0.5).theta, *[0.0] * 8]
+    settings = D.DesignSettings(**rep["settings"])
+    flown = [simulate(table.law(0.5), dataclasses.replace(settings.scenario(), x0=tuple(x0)), 0.5).j_tot_std
+             for x0 in settings.sample()]
+    assert max(flown) == pytest.approx(result["worst_j_tot_std"], rel=1e-9)
+    assert result["compare"]["theta"] == list(load_table(coeffs.PAPER_TABLE).row(0.5).theta)
+    assert "rate_theta" not in result["compare"]  # B.8 is the paper's law
+    # warm from the extended table itself: its own series are the start
+    again = D.main(["--lambda", "0.5", "--samples", "4", "--seed", "5", "--initial-radius", "12", "--duration", "250",
+                    "--rate-order", "2", "--surge-order", "1", "--hold", "0.5", "--warm-start", str(out),
+                    "--max-evals", "14", "--quiet", "--report", str(report)])
+    assert again == 0
+    assert json.loads(report.read_text())["results"][0]["start"]["theta"] == list(table.vector(0.5))
+
+
 @pytest.mark.parametrize("args, fragment", [
+    (["--lambda", "0.5", "--max-evals", "5", "--rate-order", "2", "--predictions"], "paper's law only"),
+    (["--lambda", "0.5", "--max-evals", "5", "--hold", "9"], "hold_s must be in"),
+    (["--lambda", "0.5", "--max-evals", "5", "--surge-order", "-1"], "surge_order must be"),
     (["--lambda", "0.5"], "budget"),
     (["--lambda", "1.5", "--max-evals", "5"], "--lambda"),
     (["--sat-min", "60", "--sat-max", "-60", "--max-evals", "5"], "--sat-min"),

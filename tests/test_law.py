@@ -5,7 +5,8 @@ import random
 
 import pytest
 
-from firmware_py.law import (FourierLaw, ReferenceLaw, fourier_series, relative_angle, saturate,
+from firmware_py.law import (FourierLaw, LawShape, ReferenceLaw, SampledLaw, fourier_series, law_value,
+                             relative_angle, saturate,
                              side_angle, thruster_pair)
 from firmware_py.side import Side
 
@@ -104,3 +105,93 @@ def test_bad_law_construction_is_rejected():
         FourierLaw((1.0,), lower=10.0, upper=-10.0)
     with pytest.raises(ValueError, match="failed side"):
         FourierLaw((1.0,), failed_side="bow")
+
+
+# --- the extended law of issue #16 (LawShape, SampledLaw) -------------------------------------------
+
+PHI = (3.0, -2.0, 1.5, 0.5, -4.0)  # M = 2
+PSI = (-6.0, 2.5, 1.0)  # K = 1
+EXTENDED = LawShape(rate_order=2, surge_order=1, rate_scale=0.1, surge_scale=0.2)
+
+
+def test_a_law_without_extra_series_ignores_the_yaw_rate_surge_and_clock():
+    law = FourierLaw(THETA_005)
+    for r, u, t in ((0.3, 0.5, 12.0), (-0.4, -0.1, 0.0)):
+        assert law.command(30.0, -5.0, 2.0, 0.0, 0.0, r, u, t) == law.command(30.0, -5.0, 2.0, 0.0, 0.0)
+
+
+def test_extended_law_is_the_paper_series_plus_rate_and_surge_series():
+    law = FourierLaw(THETA_005, -1e9, 1e9, Side.STARBOARD, PHI, PSI, EXTENDED)
+    rng = random.Random(4)
+    for _ in range(50):
+        x, y, psi = rng.uniform(-80, 80), rng.uniform(-80, 80), rng.uniform(-7, 7)
+        r, u = rng.uniform(-0.5, 0.5), rng.uniform(-0.2, 0.8)
+        alpha = relative_angle(x, y, psi, 0.0, 0.0)
+        expected = direct_series(alpha, THETA_005) + r / 0.1 * direct_series(alpha, PHI) \
+            + u / 0.2 * direct_series(alpha, PSI)
+        assert law.command(x, y, psi, 0.0, 0.0, r, u) == pytest.approx(expected, rel=1e-12, abs=1e-9)
+        assert law_value(alpha, r, u, THETA_005, PHI, PSI, EXTENDED) == pytest.approx(expected, rel=1e-12, abs=1e-9)
+    saturated = FourierLaw(THETA_005, -60.0, 60.0, Side.STARBOARD, PHI, PSI, EXTENDED)
+    assert saturated.command(30.0, 0.0, 3.0, 0.0, 0.0, 5.0, 0.0) in (-60.0, 60.0)  # a large r saturates
+    assert saturated.command(30.0, 0.0, 3.0, 0.0, 0.0, float("nan"), 0.0) == 0.0  # NaN: thruster off
+
+
+def test_port_failed_extended_law_is_the_mirror():
+    """The mirror image y -> -y, psi -> -psi, r -> -r (u unchanged) gives the same command."""
+    star = FourierLaw(THETA_005, -60.0, 60.0, Side.STARBOARD, PHI, PSI, EXTENDED)
+    port = FourierLaw(THETA_005, -60.0, 60.0, Side.PORT, PHI, PSI, EXTENDED)
+    rng = random.Random(5)
+    for _ in range(50):
+        x, y, psi, r, u = (rng.uniform(-50, 50), rng.uniform(-50, 50), rng.uniform(-4, 4), rng.uniform(-0.4, 0.4),
+                           rng.uniform(0, 0.6))
+        assert port.command(x, -y, -psi, 0.0, 0.0, -r, u) == pytest.approx(star.command(x, y, psi, 0.0, 0.0, r, u),
+                                                                            abs=1e-9)
+
+
+def test_extended_law_checks_its_shape():
+    with pytest.raises(ValueError, match="rate_theta needs 5 numbers"):
+        FourierLaw(THETA_005, rate_theta=PHI[:3], surge_theta=PSI, shape=EXTENDED)
+    with pytest.raises(ValueError, match="surge_theta needs 0 numbers"):
+        FourierLaw(THETA_005, surge_theta=PSI)  # the paper's shape has no surge series
+    with pytest.raises(ValueError, match="rate_theta has a non-finite"):
+        FourierLaw(THETA_005, rate_theta=(1.0, float("inf"), 0.0, 0.0, 0.0), surge_theta=PSI, shape=EXTENDED)
+    for bad in ({"rate_order": -1}, {"rate_scale": 0.0}, {"surge_scale": float("nan")}, {"hold_s": 6.0},
+                {"hold_s": -0.1}, {"rate_order": True}):
+        with pytest.raises(ValueError):
+            LawShape(**bad)
+
+
+def test_law_shape_splits_a_design_vector():
+    vector = (*THETA_005, *PHI, *PSI)
+    assert EXTENDED.split(vector) == (THETA_005, PHI, PSI)
+    assert EXTENDED.sizes() == (5, 3) and EXTENDED.extended and not LawShape().extended
+    assert LawShape(hold_s=0.5).extended and LawShape().split(THETA_005) == (THETA_005, (), ())
+    with pytest.raises(ValueError, match="do not hold"):
+        EXTENDED.split(THETA_005[:4])
+
+
+class CountingLaw:
+    """A law that returns how often it was evaluated."""
+    failed_side, lower, upper = Side.STARBOARD, -60.0, 60.0
+
+    def __init__(self):
+        self.calls = 0
+
+    def command(self, *args):
+        self.calls += 1
+        return float(self.calls)
+
+
+def test_sampled_law_evaluates_every_hold_and_holds_in_between():
+    law = SampledLaw(CountingLaw(), 0.5)
+    # at 10 Hz: evaluated at 0, 0.5, 1.0, ... (0.1 * 5 and 0.1 * 15 are not exact in binary)
+    values = [law.command(10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, i * 0.1) for i in range(16)]
+    assert values == [1.0] * 5 + [2.0] * 5 + [3.0] * 5 + [4.0]
+    assert law.command(10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.2) == 5.0  # the clock went back: evaluate now
+    assert law.command(10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 9.0) == 6.0  # long after: at once
+    law.reset()
+    assert law.command(10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 9.1) == 7.0
+    assert law.failed_side is Side.STARBOARD and (law.lower, law.upper) == (-60.0, 60.0)
+    for bad in (0.0, -1.0, float("nan"), 5.5):
+        with pytest.raises(ValueError, match="hold must be"):
+            SampledLaw(CountingLaw(), bad)

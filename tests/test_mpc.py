@@ -39,7 +39,7 @@ class Replay:
     def __init__(self, commands, failed_side=Side.STARBOARD):
         self.commands, self.failed_side, self.i = list(commands), failed_side, 0
 
-    def command(self, x, y, psi, x_r, y_r):
+    def command(self, x, y, psi, x_r, y_r, r=0.0, u=0.0, t=0.0):
         a = self.commands[self.i]
         self.i += 1
         return a

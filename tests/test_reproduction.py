@@ -63,7 +63,7 @@ def test_literal_eq_24_drives_the_vehicle_away():
     """Why REPRODUCTION.md §1 matters: with the printed bearing (alpha + pi) it spirals out."""
 
     class PrintedConventionLaw(FourierLaw):
-        def command(self, x, y, psi, x_r, y_r):
+        def command(self, x, y, psi, x_r, y_r, r=0.0, u=0.0, t=0.0):
             return super().command(x, y, psi + 3.141592653589793, x_r, y_r)
 
     result = simulate(PrintedConventionLaw(TABLE.row(0.05).theta), Scenario(x0=CHI_0W))

@@ -322,3 +322,37 @@ def test_a_refused_setting_is_explained_by_what_the_controller_said_about_it(tmp
     assert proc.returncode == 1, proc.stderr
     line = proc.stderr.strip().splitlines()[-1]
     assert "kept FTC_TF = 1600 instead of 2e+06; it said: FTC_TF=2e+06 rejected" in line, line
+
+
+def extended_table(tmp_path: Path) -> Path:
+    """Table B.8's lambda = 0.05 row with a yaw-rate and a surge series, sampled every 0.5 s (schema 3)."""
+    import yaml
+    from firmware_py.coefficients import load_table
+    row = load_table(ROOT / "coeffs" / "table_b8.yaml").row(0.05)
+    document = {"schema": "homing-coefficients/3", "name": "test-extended", "provenance": {"source": "a test"},
+                "series_order": 5, "angle_convention": "bearing_from_recovery_point",
+                "saturation": {"lower": -60.0, "upper": 60.0},
+                "rate_series": {"order": 1, "scale_radps": 0.1}, "surge_series": {"order": 1, "scale_mps": 0.2},
+                "hold_s": 0.5,
+                "rows": [{"lambda": 0.05, "theta": list(row.theta), "rate_theta": [-30.0, 8.0, -4.0],
+                          "surge_theta": [10.0, -6.0, 3.0]}]}
+    path = tmp_path / "extended.yaml"
+    path.write_text(yaml.safe_dump(document))
+    return path
+
+
+def test_an_extended_law_flies_in_the_sitl_as_homing_eval_predicts(tmp_path):
+    """Issue #16: the controller flies a schema-3 table (yaw rate and surge from ODOMETRY, the hold on
+    the lockstep clock) and the flight is homing-eval's; the paper's law would fly otherwise."""
+    args = ("--coeffs", str(extended_table(tmp_path)), "--x0", "chi0w", "--lambda", "0.05", "--duration", "600")
+    record = homing_sitl("--spawn-controller", *args, "--run-dir", str(tmp_path / "run"), "--no-plot")
+    expected = homing_eval(*args, "--battery-energy", "200000")
+    paper = homing_eval("--x0", "chi0w", "--lambda", "0.05", "--duration", "600", "--battery-energy", "200000")
+    assert record["completed"] and record["steps"] == 6001
+    assert record["j_ise"] == pytest.approx(expected["j_ise"], rel=5e-3)
+    assert record["j_e"] == pytest.approx(expected["j_e"], rel=5e-3)
+    assert abs(expected["j_e"] / paper["j_e"] - 1.0) > 0.02  # the extra series change the flight
+    rows = runlog.read_csv(Path(record["run_dir"]) / "states.csv")
+    commands = [r["a_port_pct"] for r in rows[:50]]
+    assert all(commands[5 * k] == commands[5 * k + j] for k in range(10) for j in range(5))  # held 0.5 s
+    assert len(set(commands)) > 3

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from firmware_py.coefficients import load_table
+from firmware_py.law import DEFAULT_RATE_SCALE, DEFAULT_SURGE_SCALE
 from firmware_py.params import write_atomic
 from sim_bridge.cli_common import OneLineParser, add_plant_arguments, finite, non_negative, positive, positive_int
 from sim_bridge.design.checkpoint import load_checkpoint
@@ -87,6 +88,17 @@ def build_parser() -> OneLineParser:
     p.add_argument("--seed", type=int, default=1, help="seed of the sample and of the optimiser (default 1)")
     p.add_argument("--initial-radius", type=positive, default=100.0, help="R0 in m (default 100)")
     p.add_argument("--order", type=positive_int, default=5, help="series order N (default 5)")
+    x = parser.add_argument_group("the extended law (issue #16; firmware_py.law.LawShape; any of these writes schema "
+                             "homing-coefficients/3): a = sat(h(alpha, theta) + (r / r_s) h(alpha, phi) + "
+                             "(u / u_s) h(alpha, psi)), evaluated every --hold seconds")
+    x.add_argument("--rate-order", type=int, default=0, metavar="M", help="yaw-rate series order (default 0: none)")
+    x.add_argument("--rate-scale", type=positive, default=DEFAULT_RATE_SCALE, metavar="RAD_S",
+                   help=f"r_s, rad/s (default {DEFAULT_RATE_SCALE:g})")
+    x.add_argument("--surge-order", type=int, default=0, metavar="K", help="surge series order (default 0: none)")
+    x.add_argument("--surge-scale", type=positive, default=DEFAULT_SURGE_SCALE, metavar="M_S",
+                   help=f"u_s, m/s (default {DEFAULT_SURGE_SCALE:g})")
+    x.add_argument("--hold", type=float, default=0.0, metavar="S",
+                   help="evaluate the law every S seconds and hold it (default 0: every control period)")
     p.add_argument("--sat-min", type=finite, default=-60.0, help="a_pmin of (17) (default -60)")
     p.add_argument("--sat-max", type=finite, default=60.0, help="a_pmax of (17) (default 60)")
     p.add_argument("--arrival-radius", type=positive, default=3.0,
@@ -153,7 +165,8 @@ def build_parser() -> OneLineParser:
 def settings_from_args(args: argparse.Namespace) -> DesignSettings:
     return DesignSettings(
         lambdas=args.lambdas or [0.5], samples=args.samples, seed=args.seed, initial_radius=args.initial_radius,
-        order=args.order, lower=args.sat_min, upper=args.sat_max, duration=args.duration, dt=args.dt,
+        order=args.order, rate_order=args.rate_order, rate_scale=args.rate_scale, surge_order=args.surge_order,
+        surge_scale=args.surge_scale, hold_s=args.hold, lower=args.sat_min, upper=args.sat_max, duration=args.duration, dt=args.dt,
         current=tuple(args.current), failed_side=args.failed_side.label, integrator=args.integrator,
         vehicle=args.vehicle,
         target=tuple(args.target), arrival_radius=args.arrival_radius, latest_arrival=args.latest_arrival,
@@ -193,6 +206,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--heldout-seed {heldout_seed} is the validation seed: those starts are not held out")
         if args.compare:
             load_table(args.compare)
+        if args.predictions and settings.law_shape().extended:
+            raise ValueError("--predictions: the battery policy flies the paper's law only, not an extended law")
         resolve_backend(settings.backend)
         if settings.optimiser == "cmaes":
             require_cma()
@@ -239,7 +254,8 @@ def main(argv: list[str] | None = None) -> int:
         for message in add_predictions(document, settings.arrival_radius):
             print(f"homing-design: no prediction: {message}", file=sys.stderr)
     if args.output:
-        header = (f"# Fourier-series coefficients of the homing law (23)-(26), N = {settings.order}, designed by\n"
+        rate = f", extended: {settings.law_shape()}" if settings.law_shape().extended else ""
+        header = (f"# Fourier-series coefficients of the homing law (23)-(26), N = {settings.order}{rate}, designed by\n"
                   f"# {command}\n# theta = [b0, b1, c1, ..., bN, cN]; see each row's provenance.\n")
         write_table(args.output, document, header)
         print(f"homing-design: wrote the coefficient table {args.output}", file=sys.stderr)

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from firmware_py.law import PAPER_SHAPE, LawShape
 from sim_bridge.batch import evaluate_batch, numba_available
 from sim_bridge.cli_common import positive_int
 from sim_bridge.plant import Scenario
@@ -85,14 +86,17 @@ _KERNEL_LOCK = threading.Lock()  # numba's default threading layer is not safe f
 
 
 def evaluate_chunk(x0: np.ndarray, thetas: np.ndarray, scenario: Scenario, lower: float, upper: float,
-                   backend: str, numba_threads: int | None = None) -> np.ndarray:
-    """evaluate_batch on one chunk (one theta per trajectory) -> (5, m) float array
+                   backend: str, numba_threads: int | None = None, shape: LawShape = PAPER_SHAPE) -> np.ndarray:
+    """evaluate_batch on one chunk (one vector per trajectory: theta, or for an extended ``shape``
+    theta ++ phi ++ psi, LawShape.split) -> (5, m) float array
     (j_ise, j_e, t_reach_s, final_distance_m, energy_to_reach_j). Runs in workers too: top-level."""
+    theta, rate_theta, surge_theta = shape.split(np.asarray(thetas, dtype=np.float64))
     with _KERNEL_LOCK:
         if numba_threads and backend == "numba":
             import numba
             numba.set_num_threads(max(1, min(int(numba_threads), numba.config.NUMBA_NUM_THREADS)))
-        result = evaluate_batch(x0, thetas, scenario, lower, upper, backend=backend)
+        result = evaluate_batch(x0, theta, scenario, lower, upper, rate_theta=rate_theta if shape.rate_order else None,
+                                surge_theta=surge_theta if shape.surge_order else None, shape=shape, backend=backend)
     return np.stack([result.j_ise, result.j_e, result.t_reach_s, result.final_distance_m, result.energy_to_reach_j])
 
 
@@ -103,13 +107,14 @@ def _assemble(parts: list[np.ndarray], candidates: int, states: int) -> CostArra
 
 
 class Executor:
-    """The interface: map_costs(thetas (P, 2N+1), x0 (M, 6), scenario, lower, upper) -> CostArrays (P, M)."""
+    """The interface: map_costs(thetas (P, 2N+1), x0 (M, 6), scenario, lower, upper) -> CostArrays (P, M);
+    for an extended law ``shape`` each candidate is theta ++ phi ++ psi (firmware_py.law.LawShape.split)."""
 
     name = "executor"
     workers = 1
 
     def map_costs(self, thetas: np.ndarray, x0: np.ndarray, scenario: Scenario,
-                  lower: float, upper: float) -> CostArrays:
+                  lower: float, upper: float, shape: LawShape = PAPER_SHAPE) -> CostArrays:
         raise NotImplementedError
 
     def describe(self) -> str:
@@ -175,14 +180,14 @@ class LocalExecutor(Executor):
         for f in futures:
             f.result()
 
-    def map_costs(self, thetas, x0, scenario, lower, upper) -> CostArrays:
+    def map_costs(self, thetas, x0, scenario, lower, upper, shape=PAPER_SHAPE) -> CostArrays:
         all_thetas, all_x0 = _flatten(thetas, x0)
         candidates, states = np.atleast_2d(thetas).shape[0], np.atleast_2d(x0).shape[0]
         if self._pool is None:
             return _assemble([evaluate_chunk(all_x0, all_thetas, scenario, lower, upper, self.backend,
-                                             self.numba_threads)], candidates, states)
+                                             self.numba_threads, shape)], candidates, states)
         futures = [self._pool.submit(evaluate_chunk, all_x0[a:b], all_thetas[a:b], scenario, lower, upper,
-                                     self.backend, self.numba_threads)
+                                     self.backend, self.numba_threads, shape)
                    for a, b in chunk_bounds(len(all_x0), self.workers)]
         return _assemble([f.result() for f in futures], candidates, states)
 
@@ -234,12 +239,12 @@ class DaskExecutor(Executor):
         self._client.run(evaluate_chunk, x0, np.array([[120.0]]), tiny, -60.0, 60.0, self.backend,
                          self.numba_threads)
 
-    def map_costs(self, thetas, x0, scenario, lower, upper) -> CostArrays:
+    def map_costs(self, thetas, x0, scenario, lower, upper, shape=PAPER_SHAPE) -> CostArrays:
         all_thetas, all_x0 = _flatten(thetas, x0)
         candidates, states = np.atleast_2d(thetas).shape[0], np.atleast_2d(x0).shape[0]
         bounds = chunk_bounds(len(all_x0), self.workers)
         futures = [self._client.submit(evaluate_chunk, all_x0[a:b], all_thetas[a:b], scenario, lower, upper,
-                                       self.backend, self.numba_threads, pure=False)
+                                       self.backend, self.numba_threads, shape, pure=False)
                    for a, b in bounds]
         return _assemble(self._client.gather(futures), candidates, states)
 

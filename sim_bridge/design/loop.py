@@ -84,20 +84,29 @@ ProgressHook = Callable[[LambdaState, Costs, DesignSettings], None]
 
 
 def _start_for(settings: DesignSettings, lam: float, done: list[dict]) -> tuple[np.ndarray, dict]:
+    """The first vector: theta, then for an extended law phi and psi (LawShape.split): a warm table's
+    own if its law has the design's shape, zeros from a table of the paper's law (the start then
+    flies as the law it came from, bar the hold)."""
     n = 2 * settings.order + 1
+    shape = settings.law_shape()
+    no_rate = np.zeros(sum(shape.sizes()))
     if settings.warm_start:
         table = load_table(settings.warm_start)
         if table.series_order != settings.order:
             raise ValueError(f"{settings.warm_start}: series order {table.series_order}, the design uses "
                              f"{settings.order}")
         row = min(table.rows, key=lambda r: (abs(r.lam - lam), r.lam))
-        return np.array(row.theta, dtype=float), {"kind": "warm", "table": settings.warm_start, "lambda": row.lam}
+        if table.shape.extended and table.shape != shape:
+            raise ValueError(f"{settings.warm_start}: its law's shape {table.shape} is not the design's {shape}")
+        vector = table.vector(row.lam) if table.shape.extended else (*row.theta, *no_rate)
+        return np.array(vector, dtype=float), {"kind": "warm", "table": settings.warm_start, "lambda": row.lam}
     if settings.chain and done:
         previous = done[-1]
         return np.array(previous["theta"], dtype=float), {"kind": "chained", "lambda": previous["lambda"]}
     if settings.start == "zero":
-        return np.zeros(n), {"kind": "cold", "from": "zero"}
-    return reference_start(settings.order), {"kind": "cold", "from": "reference law (35)-(36) projected"}
+        return np.zeros(n + len(no_rate)), {"kind": "cold", "from": "zero"}
+    return np.concatenate([reference_start(settings.order), no_rate]), \
+        {"kind": "cold", "from": "reference law (35)-(36) projected"}
 
 
 def _new_state(settings: DesignSettings, lam: float, done: list[dict]) -> LambdaState:
@@ -185,7 +194,8 @@ def validate_and_augment(state: LambdaState, settings: DesignSettings, problem: 
     Returns True if the sample grew (never when ``allowed`` is False: then it only records)."""
     round_ = len(state.validations)
     validation = settings.validation_sample(round_)
-    a = executor.map_costs(state.best_theta[None, :], validation, problem.scenario, problem.lower, problem.upper)
+    a = executor.map_costs(state.best_theta[None, :], validation, problem.scenario, problem.lower, problem.upper,
+                           problem.shape)
     tot = j_tot_std(a.j_ise[0], a.j_e[0], state.lam)
     broken = feasibility_failures(a.t_reach_s[0], a.final_distance_m[0], problem.latest_arrival,
                                   problem.final_radius)
@@ -223,7 +233,7 @@ def design(settings: DesignSettings, executor: Executor, checkpoint: str | None 
 
     def problem_for(state: LambdaState) -> Problem:
         return Problem(state.lam, design_sample(x0, state), scenario, settings.lower, settings.upper,
-                       settings.penalty, settings.latest_arrival, settings.final_radius)
+                       settings.penalty, settings.latest_arrival, settings.final_radius, settings.law_shape())
 
     def validate(state: LambdaState, stop: str | None = None) -> bool:
         """Validate (validate_and_augment); True if the sample grew. It grows only while the budget leaves

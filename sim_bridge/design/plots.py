@@ -11,6 +11,7 @@ import numpy as np
 
 from firmware_py.law import fourier_series, saturate
 from sim_bridge.design.settings import DesignSettings
+from sim_bridge.design.report import coefficient_fields
 
 
 def control_action(theta: Sequence[float], alpha: np.ndarray, lower: float, upper: float) -> np.ndarray:
@@ -73,7 +74,8 @@ def plot_figures(results: list[dict], settings: DesignSettings, directory: str,
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for k, r in enumerate(chosen):
         colour = f"C{k}"
-        ax.plot(alpha, control_action(r["theta"], alpha, settings.lower, settings.upper), color=colour,
+        main = coefficient_fields(r["theta"], settings.law_shape())["theta"]  # at r = u = 0 for an extended law
+        ax.plot(alpha, control_action(main, alpha, settings.lower, settings.upper), color=colour,
                 label=fr"designed $\lambda$ = {r['lambda']:g}")
         if "compare" in r:
             ax.plot(alpha, control_action(r["compare"]["theta"], alpha, settings.lower, settings.upper), "--",

@@ -9,7 +9,7 @@ from typing import Sequence
 
 import numpy as np
 
-from firmware_py.law import ReferenceLaw
+from firmware_py.law import PAPER_SHAPE, LawShape, ReferenceLaw
 from sim_bridge.costs import j_tot_std
 from sim_bridge.design.executors import CostArrays, Executor
 from sim_bridge.plant import Scenario
@@ -69,6 +69,7 @@ class Problem:
     penalty: float = 1.0
     latest_arrival: float | None = None  # s; None: any time up to T_f
     final_radius: float | None = None  # m; None: not required
+    shape: LawShape = PAPER_SHAPE  # the law's (issue #16): each candidate theta ++ phi ++ psi
 
 
 def feasibility_failures(t_reach: np.ndarray, final_distance: np.ndarray, latest_arrival: float | None = None,
@@ -98,7 +99,8 @@ class Costs:
 def evaluate_population(problem: Problem, thetas: np.ndarray, executor: Executor) -> Costs:
     """Worst case, mean, failures and penalised cost of each theta (row) on the sample."""
     thetas = np.atleast_2d(np.asarray(thetas, dtype=np.float64))
-    arrays = executor.map_costs(thetas, problem.x0, problem.scenario, problem.lower, problem.upper)
+    arrays = executor.map_costs(thetas, problem.x0, problem.scenario, problem.lower, problem.upper,
+                                problem.shape)
     tot = j_tot_std(arrays.j_ise, arrays.j_e, problem.lam)
     worst = tot.max(axis=1)
     failures = feasibility_failures(arrays.t_reach_s, arrays.final_distance_m, problem.latest_arrival,

@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from firmware_py.coefficients import ANGLE_CONVENTION, SCHEMA, load_table
+from firmware_py.coefficients import ANGLE_CONVENTION, SCHEMA, SCHEMA_EXTENDED, load_table
+from firmware_py.law import LawShape
 from sim_bridge.costs import j_tot_std, standardised
 from sim_bridge.design.executors import Executor
 from sim_bridge.design.problem import monte_carlo_sample
@@ -21,6 +22,25 @@ if TYPE_CHECKING:
     from sim_bridge.design.loop import LambdaState
 
 REPORT_FORMAT = "homing-design-report/1"
+
+
+def coefficient_fields(vector: Sequence[float], shape: LawShape) -> dict:
+    """A design vector as a table row's fields: theta, and rate_theta, surge_theta for the series the
+    shape has (LawShape.split)."""
+    theta, rate, surge = shape.split([float(v) for v in vector])
+    return {"theta": theta, **({"rate_theta": rate} if rate else {}), **({"surge_theta": surge} if surge else {})}
+
+
+def shape_fields(shape: LawShape) -> dict:
+    """The schema-3 table fields of an extended law's shape (none for the paper's law)."""
+    fields: dict = {}
+    if shape.rate_order:
+        fields["rate_series"] = {"order": shape.rate_order, "scale_radps": float(shape.rate_scale)}
+    if shape.surge_order:
+        fields["surge_series"] = {"order": shape.surge_order, "scale_mps": float(shape.surge_scale)}
+    if shape.hold_s:
+        fields["hold_s"] = float(shape.hold_s)
+    return fields
 
 
 def result_record(state: LambdaState, settings: DesignSettings, x0: np.ndarray) -> dict:
@@ -40,9 +60,11 @@ def result_record(state: LambdaState, settings: DesignSettings, x0: np.ndarray) 
 
 
 def evaluate_theta(theta: Sequence[float], lam: float, x0: np.ndarray, settings: DesignSettings,
-                   executor: Executor) -> dict:
-    """Worst and mean J_Tot(std) (and its parts) of one theta over some starts."""
-    a = executor.map_costs(np.atleast_2d(theta), x0, settings.scenario(), settings.lower, settings.upper)
+                   executor: Executor, shape: LawShape | None = None) -> dict:
+    """Worst and mean J_Tot(std) (and its parts) of one vector over some starts; ``shape``: its law's
+    (default: the design's)."""
+    shape = settings.law_shape() if shape is None else shape
+    a = executor.map_costs(np.atleast_2d(theta), x0, settings.scenario(), settings.lower, settings.upper, shape)
     return {"samples": int(len(x0)),
             **costs_over_starts(lam, x0, a.j_ise[0], a.j_e[0], a.t_reach_s[0], a.final_distance_m[0], settings)}
 
@@ -63,11 +85,14 @@ def costs_over_starts(lam: float, x0: np.ndarray, j_ise: np.ndarray, j_e: np.nda
             "max_final_distance_m": float(np.max(final_distance))}
 
 
-def chi0w_record(theta: Sequence[float], lam: float, settings: DesignSettings, executor: Executor) -> dict:
+def chi0w_record(theta: Sequence[float], lam: float, settings: DesignSettings, executor: Executor,
+                 shape: LawShape | None = None) -> dict:
     """Costs from the paper's worst start chi_0w (Table 3 and Fig. 5 are from there)."""
     start = np.array(CHI_0W, dtype=float)
     start[:2] += settings.target
-    a = executor.map_costs(np.atleast_2d(theta), start[None, :], settings.scenario(), settings.lower, settings.upper)
+    shape = settings.law_shape() if shape is None else shape
+    a = executor.map_costs(np.atleast_2d(theta), start[None, :], settings.scenario(), settings.lower, settings.upper,
+                           shape)
     std = {key: float(value) for key, value in standardised(a.j_ise[0, 0], a.j_e[0, 0], lam).items()}
     t = float(a.t_reach_s[0, 0])
     return {**std, "if_ise": 100 * (1 - std["j_ise_std"]), "if_e": 100 * (1 - std["j_e_std"]),
@@ -93,11 +118,12 @@ def augment_report(results: list[dict], settings: DesignSettings, executor: Exec
                 row = table.row(r["lambda"])
             except KeyError:
                 continue
-            c = {"table": compare, "theta": list(row.theta),
-                 "sample": evaluate_theta(row.theta, r["lambda"], x0, settings, executor),
-                 "chi0w": chi0w_record(row.theta, r["lambda"], settings, executor)}
+            vector, shape = table.vector(row.lam), table.shape
+            c = {"table": compare, **coefficient_fields(vector, shape),
+                 "sample": evaluate_theta(vector, r["lambda"], x0, settings, executor, shape),
+                 "chi0w": chi0w_record(vector, r["lambda"], settings, executor, shape)}
             if held is not None:
-                c["heldout"] = evaluate_theta(row.theta, r["lambda"], held, settings, executor)
+                c["heldout"] = evaluate_theta(vector, r["lambda"], held, settings, executor, shape)
             r["compare"] = c
     return {"heldout_seed": (settings.seed + 1 if heldout_seed is None else heldout_seed) if heldout else None,
             "heldout_samples": heldout}
@@ -111,7 +137,7 @@ def table_document(results: list[dict], settings: DesignSettings, name: str, com
     for r in sorted(results, key=lambda r: r["lambda"]):
         rows.append({
             "lambda": r["lambda"],
-            "theta": [float(v) for v in r["theta"]],
+            **coefficient_fields(r["theta"], settings.law_shape()),
             "provenance": {
                 "lambda": r["lambda"], "seed": settings.seed, "sample_size": r.get("design_samples", settings.samples),
                 "optimiser": r["optimiser"], "optimiser_seed": r["optimiser_seed"],
@@ -127,8 +153,9 @@ def table_document(results: list[dict], settings: DesignSettings, name: str, com
                 "date": today, "scenario": settings.scenario_record(),
             },
         })
+    shape = settings.law_shape()
     return {
-        "schema": SCHEMA, "name": name,
+        "schema": SCHEMA_EXTENDED if shape.extended else SCHEMA, "name": name, **shape_fields(shape),
         "provenance": {
             "source": "homing-design (sim_bridge.design): min-max of J_Tot(std) over a Monte Carlo sample of "
                       "Omega (Sections 2.2 and 4.1; REPRODUCTION.md for the cost)",

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from firmware_py.law import DEFAULT_RATE_SCALE, DEFAULT_SURGE_SCALE, LawShape
 from firmware_py.side import Side
 from sim_bridge.design.optimisers import GA_POPULATION, MIN_GA_POPULATION, OPTIMISERS
 from sim_bridge.design.problem import feasibility_failures, monte_carlo_sample, validation_round_seed
@@ -28,6 +29,12 @@ class DesignSettings:
     seed: int = 1
     initial_radius: float = 100.0
     order: int = 5
+    # the extended law of issue #16 (firmware_py.law.LawShape); the defaults are the paper's law
+    rate_order: int = 0  # M of the yaw-rate series
+    rate_scale: float = DEFAULT_RATE_SCALE  # rad/s
+    surge_order: int = 0  # K of the surge series
+    surge_scale: float = DEFAULT_SURGE_SCALE  # m/s
+    hold_s: float = 0.0  # s; 0: the law is evaluated every control period
     lower: float = -60.0
     upper: float = 60.0
     duration: float = 1600.0
@@ -67,6 +74,7 @@ class DesignSettings:
             raise ValueError("duplicate lambda")
         if self.samples < 1 or self.order < 1:
             raise ValueError("samples and order must be >= 1")
+        self.law_shape()  # validates the extended law's options
         if not self.lower < self.upper:
             raise ValueError(f"need --sat-min < --sat-max, got {self.lower}, {self.upper}")
         if self.optimiser not in OPTIMISERS:
@@ -87,6 +95,9 @@ class DesignSettings:
         if self.validation and self.validation_seed_value() == self.seed:
             raise ValueError(f"--validation-seed must differ from --seed ({self.seed})")
         self.scenario()  # validates the plant options
+
+    def law_shape(self) -> LawShape:
+        return LawShape(self.rate_order, self.rate_scale, self.surge_order, self.surge_scale, self.hold_s)
 
     def population(self) -> int | None:
         """The population: --popsize; for the GA without one, 200 (the paper's) or, if --max-evals
