@@ -177,7 +177,7 @@ def verify(paths: list[str]) -> str:
     sys.path.insert(0, str(ROOT))
     import numpy as np
     from firmware_py.coefficients import load_table
-    from sim_bridge.batch import evaluate_batch
+    from sim_bridge.batch import evaluate_table_row
     from sim_bridge.plant import Scenario
 
     def sample(count, seed):
@@ -197,8 +197,8 @@ def verify(paths: list[str]) -> str:
         for row in table.rows:
             cells = {}
             for name, x0 in starts.items():
-                mine = evaluate_batch(x0, row.theta, scenario, table.lower, table.upper)
-                theirs = evaluate_batch(x0, b8.row(row.lam).theta, scenario, b8.lower, b8.upper) \
+                mine = evaluate_table_row(x0, table, row.lam, scenario)
+                theirs = evaluate_table_row(x0, b8, row.lam, scenario) \
                     if any(abs(r.lam - row.lam) < 1e-9 for r in b8.rows) else None
                 cells[name] = (mine.j_tot_std(row.lam), None if theirs is None else theirs.j_tot_std(row.lam),
                                int(np.isnan(mine.t_reach_s).sum()), np.nanmax(mine.t_reach_s))
@@ -219,7 +219,7 @@ def grid(paths: list[str], lambdas: list[float], radii: int = 100, headings: int
     sys.path.insert(0, str(ROOT))
     import numpy as np
     from firmware_py.coefficients import load_table
-    from sim_bridge.batch import evaluate_batch
+    from sim_bridge.batch import evaluate_table_row
     from sim_bridge.plant import Scenario
 
     r, p = np.meshgrid(100.0 * np.arange(1, radii + 1) / radii, 2 * np.pi * np.arange(headings) / headings)
@@ -234,7 +234,7 @@ def grid(paths: list[str], lambdas: list[float], radii: int = 100, headings: int
         for row in table.rows:
             if not any(abs(row.lam - lam) < 1e-9 for lam in lambdas):
                 continue
-            c = evaluate_batch(x0, row.theta, scenario, table.lower, table.upper)
+            c = evaluate_table_row(x0, table, row.lam, scenario)
             tot, reach = c.j_tot_std(row.lam), c.t_reach_s
             late = int(np.sum(~(reach <= 1400.0)))
             lines.append(f"| {Path(path).name} | {row.lam:.2f} | {tot.max():.5f} | {tot.mean():.5f} | "

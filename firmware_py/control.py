@@ -14,7 +14,7 @@ from typing import Callable, Mapping
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.inputs import POSITION_LIMIT, NavSample
-from firmware_py.law import FourierLaw, relative_angle, thruster_pair
+from firmware_py.law import FourierLaw, SampledLaw, relative_angle, thruster_pair
 from firmware_py.modes import DRIVING_MODES, Mode, hold_fixup
 from firmware_py.params import FLOAT, INT, ParamDef, ParamError, ParamStore
 from firmware_py.planner import MODEL_PARAMS, PlannerSettings, RolloutModel, RolloutPlanner
@@ -84,8 +84,8 @@ class ControlOutput:
 
 
 class LawSelector:
-    """The law for the current parameters, rebuilt only when they change: a FourierLaw
-    for a fixed lambda, the battery-driven AdaptiveFourierLaw for FTC_LAMBDA = -1 (with
+    """The law for the current parameters, rebuilt only when they change: the table's law
+    for a fixed lambda (a FourierLaw, or for a schema-3 table a SampledLaw), the battery-driven AdaptiveFourierLaw for FTC_LAMBDA = -1 (with
     rollouts when ``rollouts`` makes their model: it is called with the parameters and the
     saturation limits, and the law is rebuilt when a parameter the model reads changes)."""
 
@@ -100,7 +100,7 @@ class LawSelector:
         self.rollouts = rollouts
         self.planners = planners  # (model, thetas, settings) -> the planner: in the step, or a helper process's
         self.key: tuple | None = None
-        self.law: FourierLaw | None = None
+        self.law: FourierLaw | SampledLaw | AdaptiveFourierLaw | None = None
         self.changed = False  # set when the law is rebuilt; cleared by take_change()
 
     def automatic(self, params: Mapping[str, float]) -> bool:
@@ -115,7 +115,7 @@ class LawSelector:
             return self.law.lam
         return self.default_lambda
 
-    def get(self, params: ParamStore) -> FourierLaw | AdaptiveFourierLaw:
+    def get(self, params: ParamStore) -> FourierLaw | SampledLaw | AdaptiveFourierLaw:
         """The law; KeyError if the lambda has no row, ValueError for bad limits."""
         side, lower, upper = params.enum("FTC_FAIL_SIDE"), params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]
         if self.automatic(params):
@@ -177,7 +177,7 @@ def situation(nav: NavSample | None, params: Mapping[str, float]) -> Situation:
 
 
 def control_step(now: float, mode: Mode, here: Situation, params: Mapping[str, float],
-                 law: FourierLaw, lam: float) -> ControlOutput:
+                 law: FourierLaw | SampledLaw | AdaptiveFourierLaw, lam: float) -> ControlOutput:
     """Thruster commands for ``mode``: the law in HOMING, 0 in every other mode."""
     nav = here.nav
     if nav is None:

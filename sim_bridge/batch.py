@@ -313,6 +313,17 @@ def evaluate_batch(
                        final_state=states, backend=backend, energy_to_reach_j=energy_to_reach)
 
 
+def evaluate_table_row(x0: np.ndarray | None, table, lam: float, scenario: Scenario | None = None, *,
+                       backend: str = "auto") -> BatchResult:
+    """evaluate_batch of row ``lam`` of a coefficient table (firmware_py.coefficients) as the table
+    flies it: with the extended law's series and hold for a schema-3 table, at its saturation."""
+    row, shape = table.row(lam), table.shape
+    return evaluate_batch(x0, np.array(row.theta), scenario, table.lower, table.upper,
+                          rate_theta=np.array(row.rate_theta) if shape.rate_order else None,
+                          surge_theta=np.array(row.surge_theta) if shape.surge_order else None, shape=shape,
+                          backend=backend)
+
+
 def _prepare(x0, theta, failed_side: Side) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validate and broadcast: a fresh (M, 6) state array (integrated in
     place) and the law polynomials, (M, N+1) and (M, N), or (1, .) if shared."""

@@ -40,7 +40,7 @@ def envelope(table, vehicle, lambdas, distances, fractions, directions: int, hea
     """{"cells": [...]} with one cell per (lambda, distance, speed, direction): worst-case time and
     energy to reach over the headings (None: some heading does not arrive within the horizon)."""
     rows = [table.row(lam) for lam in lambdas]
-    thetas = np.array([row.theta for row in rows])
+    thetas = np.array([table.vector(lam) for lam in lambdas])  # each row's law as the table flies it
     x0 = _starts(tuple(distances), headings)
     cells = []
     for fraction in (0.0, *fractions):
@@ -51,7 +51,7 @@ def envelope(table, vehicle, lambdas, distances, fractions, directions: int, hea
             across = speed * math.sin(math.radians(direction))
             scenario = Scenario.for_vehicle(vehicle, duration=horizon_s, reach_radius=arrival_radius_m,
                                             current=current_vector(along, across))
-            costs = executor.map_costs(thetas, x0, scenario, table.lower, table.upper)
+            costs = executor.map_costs(thetas, x0, scenario, table.lower, table.upper, table.shape)
             for p, row in enumerate(rows):
                 t = costs.t_reach_s[p].reshape(len(distances), headings)
                 e = costs.energy_to_reach_j[p].reshape(len(distances), headings)

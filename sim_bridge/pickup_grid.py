@@ -103,9 +103,9 @@ def reference_arrivals(table: CoefficientTable, vehicle: Vehicle, starts: dict[s
     (NaN if not within REFERENCE_HORIZON_S)."""
     scenario = Scenario.for_vehicle(vehicle, duration=REFERENCE_HORIZON_S, reach_radius=ARRIVAL_RADIUS_M,
                                     current=current)
-    thetas = np.array([row.theta for row in table.rows])
+    thetas = np.array([table.vector(row.lam) for row in table.rows])  # each row's law as the table flies it
     x0 = np.array(list(starts.values()))
-    costs = executor.map_costs(thetas, x0, scenario, table.lower, table.upper)
+    costs = executor.map_costs(thetas, x0, scenario, table.lower, table.upper, table.shape)
     return {name: {row.lam: (float(costs.t_reach_s[p, m]), float(costs.energy_to_reach_j[p, m]))
                    for p, row in enumerate(table.rows)} for m, name in enumerate(starts)}
 

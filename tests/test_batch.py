@@ -378,3 +378,23 @@ def test_extended_series_must_match_the_shape():
     with pytest.raises(ValueError, match="rate_theta has a non-finite"):
         evaluate_batch(None, theta[0], Scenario(duration=1.0), rate_theta=phi[0] * np.inf, surge_theta=psi[0],
                        shape=EXTENDED)
+
+
+def test_a_table_row_is_evaluated_as_the_table_flies_it(tmp_path):
+    """evaluate_table_row: a schema-3 row with its series and hold (what design_runs and the envelope
+    use), Table B.8's as before."""
+    import yaml
+    from sim_bridge.batch import evaluate_table_row
+    document = yaml.safe_load(open(coeffs.PAPER_TABLE))
+    document.update({"schema": "homing-coefficients/3", "rate_series": {"order": 1, "scale_radps": 0.1},
+                     "hold_s": 0.3, "rows": [{"lambda": 0.5, "theta": list(TABLE.row(0.5).theta),
+                                              "rate_theta": [-20.0, 5.0, 3.0]}]})
+    path = tmp_path / "t.yaml"
+    path.write_text(yaml.safe_dump(document))
+    table = load_table(path)
+    x0 = random_states(3, seed=16)
+    scenario = Scenario(duration=200.0)
+    assert_matches_scalar(evaluate_table_row(x0, table, 0.5, scenario, backend="numpy"),
+                          [simulate(table.law(0.5), dataclasses.replace(scenario, x0=tuple(s))) for s in x0])
+    assert_matches_scalar(evaluate_table_row(x0, TABLE, 0.5, scenario, backend="numpy"),
+                          scalar_results(x0, np.array(TABLE.row(0.5).theta), scenario))
