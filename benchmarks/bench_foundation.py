@@ -33,6 +33,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
+#: The extended law's design (issue #16, part 3): a record, not shipped (README).
+EXTENDED_TABLE = Path(__file__).resolve().parents[1] / "docs" / "design" / "acceptance" / "designed_extended_n5.yaml"
 
 import coeffs  # noqa: E402
 from firmware_py.adaptive import AdaptiveFourierLaw  # noqa: E402
@@ -41,7 +43,7 @@ from firmware_py.hold import HoldGate  # noqa: E402
 from firmware_py.planner import Standing  # noqa: E402
 from firmware_py.rollout_helper import HelperPlanner, RolloutHelper  # noqa: E402
 from firmware_py.current_estimate import CurrentEstimator, in_line_of_sight  # noqa: E402
-from firmware_py.law import FourierLaw, thruster_pair  # noqa: E402
+from firmware_py.law import FourierLaw, SampledLaw, thruster_pair  # noqa: E402
 from firmware_py.navigation import PositionEstimator  # noqa: E402
 from sim_bridge.batch import evaluate_batch, numba_available  # noqa: E402
 from sim_bridge.evaluator import simulate  # noqa: E402
@@ -52,6 +54,7 @@ from sim_bridge.sensors import SENSOR_PRESETS, NavigationSensors  # noqa: E402
 from machine import cpu_seconds, describe  # benchmarks/machine.py
 
 LAW_TARGET_US = 3.0
+EXTENDED_LAW_TARGET_US = 5.0  # issue #16
 MISSION_TARGET_S = 0.15
 BATCH_TARGET_NS = 100.0
 ESTIMATION_TARGET_US = 20.0
@@ -68,15 +71,25 @@ def machine() -> dict:
     return info
 
 
-def bench_law(repeats: int, number: int) -> float:
-    """Median time of one FourierLaw.command call (us), over varied states."""
-    law = FourierLaw(load_table(coeffs.PAPER_TABLE).row(0.05).theta)
-    states = [(100.0 * math.cos(b), 100.0 * math.sin(b), 1.7 * b, 0.0, 0.0) for b in np.linspace(-3.0, 3.0, 16)]
+def extended_law() -> FourierLaw:
+    """The extended law of the shipped schema-3 table (issue #16), every series in: what one
+    evaluation costs onboard when its hold expires."""
+    table = load_table(EXTENDED_TABLE)
+    law = table.law(table.lambdas[0])
+    return law.law if isinstance(law, SampledLaw) else law
+
+
+def bench_law(repeats: int, number: int, law=None) -> float:
+    """Median time of one law.command call (us; default the paper's FourierLaw), over varied states
+    (moving: r and u matter to an extended law)."""
+    law = FourierLaw(load_table(coeffs.PAPER_TABLE).row(0.05).theta) if law is None else law
+    states = [(100.0 * math.cos(b), 100.0 * math.sin(b), 1.7 * b, 0.0, 0.0, 0.1 * math.sin(3 * b), 0.3 + 0.1 * b)
+              for b in np.linspace(-3.0, 3.0, 16)]
     command = law.command
 
     def calls() -> None:
-        for x, y, psi, x_r, y_r in states:
-            command(x, y, psi, x_r, y_r)
+        for x, y, psi, x_r, y_r, r, u in states:
+            command(x, y, psi, x_r, y_r, r, u)
 
     times = timeit.repeat(calls, number=max(1, number // len(states)), repeat=repeats)
     return statistics.median(times) / (max(1, number // len(states)) * len(states)) * 1e6
@@ -225,6 +238,9 @@ def main(argv: list[str] | None = None) -> int:
     law_us = bench_law(repeats, 20_000 if args.quick else 100_000)
     rows.append(("FourierLaw.command, one call", f"{law_us:.2f} µs", f"≤ {LAW_TARGET_US:g} µs",
                  law_us <= LAW_TARGET_US))
+    extended_us = bench_law(repeats, 20_000 if args.quick else 100_000, extended_law())
+    rows.append((f"the extended law (issue #16, {EXTENDED_TABLE.name}: N = 5, M = 5, K = 5), one evaluation",
+                 f"{extended_us:.2f} µs", f"≤ {EXTENDED_LAW_TARGET_US:g} µs", extended_us <= EXTENDED_LAW_TARGET_US))
     mission_s = bench_mission(repeats)
     rows.append(("simulate(), one 1600 s mission (Euler, χ0w)", f"{mission_s:.3f} s", f"≤ {MISSION_TARGET_S:g} s",
                  mission_s <= MISSION_TARGET_S))
@@ -271,7 +287,8 @@ def main(argv: list[str] | None = None) -> int:
     for b in wrong:
         print(f"\nERROR: {b['backend']} disagrees with simulate(): relative error {b['worst_relative_error']:.3g}")
     if args.json:
-        args.json.write_text(json.dumps({"machine": info, "law_us": law_us, "mission_s": mission_s,
+        args.json.write_text(json.dumps({"machine": info, "law_us": law_us, "extended_law_us": extended_us,
+                                         "mission_s": mission_s,
                                          "estimation_us": estimation_us,
                                          "batch": batches}, indent=2) + "\n", encoding="utf-8")
     if wrong:

@@ -26,28 +26,32 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The extended law's design (issue #16, part 3): a record, not shipped (README).
+EXTENDED_TABLE = ROOT / "docs" / "design" / "acceptance" / "designed_extended_n5.yaml"
 sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
 from firmware_py.coefficients import default_table_path, load_table  # noqa: E402
 from firmware_py.hold import HoldGate  # noqa: E402
-from firmware_py.law import FourierLaw  # noqa: E402
+from firmware_py.law import SampledLaw  # noqa: E402
 from machine import print_run  # noqa: E402
 from sim_bridge.costs import j_tot_std  # noqa: E402
 from sim_bridge.evaluator import simulate  # noqa: E402
 from sim_bridge.paper import NAMED_INITIAL_CONDITIONS, TABLE_4, TABLE_4_MPC, TABLE_6  # noqa: E402
 from sim_bridge.plant import Scenario  # noqa: E402
 
-LAWS = ("fourier", "fourier+hold", "mpc paper", "mpc best")
+LAWS = ("fourier", "fourier+hold", "mpc paper", "mpc best", "extended")
 HOLD_RELEASE_M = 6.0  # FTC_HOLD_REL's default
 
 
-def run_case(coeffs: str, start: str, lam: float, law_name: str, duration_s: float = 1600.0) -> dict:
-    """One closed-loop run: its costs, and the MPC's statistics."""
+def run_case(coeffs: str, start: str, lam: float, law_name: str, duration_s: float = 1600.0,
+             extended: str = str(EXTENDED_TABLE)) -> dict:
+    """One closed-loop run: its costs, and the MPC's statistics. ``extended``: the schema-3 table
+    the law "extended" (issue #16, part 3) flies."""
     table = load_table(coeffs)
     scenario = Scenario(x0=NAMED_INITIAL_CONDITIONS[start], duration=duration_s)
     fourier = table.law(lam, failed_side=scenario.failed_side)
     hold = HoldGate(scenario.reach_radius, HOLD_RELEASE_M) if law_name == "fourier+hold" else None
-    law = fourier
+    law = load_table(extended).law(lam, failed_side=scenario.failed_side) if law_name == "extended" else fourier
     if law_name.startswith("mpc"):
         from sim_bridge.mpc import MpcLaw
         from sim_bridge.mpc_settings import configuration
@@ -63,12 +67,14 @@ def run_case(coeffs: str, start: str, lam: float, law_name: str, duration_s: flo
     return record
 
 
-def fourier_evaluation_us(coeffs: str) -> float:
-    """Median of 7 timings of one FourierLaw.command (µs)."""
-    table = load_table(coeffs)
-    law = FourierLaw(table.row(0.5).theta, table.lower, table.upper)
+def evaluation_us(table_path: str) -> float:
+    """Median of 7 timings of one evaluation of the table's law at its first row (µs): FourierLaw.command,
+    with the extended law's series for a schema-3 table (its hold aside: each call evaluates)."""
+    table = load_table(table_path)
+    law = table.law(table.lambdas[0])
+    law = law.law if isinstance(law, SampledLaw) else law
     number = 20000
-    times = timeit.repeat(lambda: law.command(12.0, -7.0, 1.3, 0.0, 0.0), number=number, repeat=7)
+    times = timeit.repeat(lambda: law.command(12.0, -7.0, 1.3, 0.0, 0.0, 0.05, 0.3), number=number, repeat=7)
     return statistics.median(times) / number * 1e6
 
 
@@ -85,10 +91,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--laws", nargs="+", default=list(LAWS), choices=LAWS)
     parser.add_argument("--duration", type=float, default=1600.0, help="T_f in s (default: the paper's 1600; "
                                                                        "the paper's rows are shown only then)")
+    parser.add_argument("--extended", default=str(EXTENDED_TABLE),
+                        help="the schema-3 table the law 'extended' flies (default: the shipped one)")
     parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
     parser.add_argument("--json", metavar="FILE", help="write every run's record here")
     args = parser.parse_args(argv)
-    cases = [(args.coeffs, s, lam, law, args.duration) for s in args.starts for lam in args.lambdas
+    cases = [(args.coeffs, s, lam, law, args.duration, args.extended) for s in args.starts for lam in args.lambdas
              for law in args.laws]
     started = time.perf_counter()
     # The slow MPC runs first, so the pool's last minutes are not one MPC run alone.
@@ -97,9 +105,12 @@ def main(argv: list[str] | None = None) -> int:
         done = dict(zip(order, pool.map(run_case, *zip(*order))))
     records = [done[c] for c in cases]
     elapsed = time.perf_counter() - started
-    law_us = fourier_evaluation_us(args.coeffs)
+    law_us = evaluation_us(args.coeffs)
+    extended_us = evaluation_us(args.extended) if "extended" in args.laws else None
     print_run("mpc_table4.py", argv, f"; {len(cases)} runs in {elapsed:.0f} s with {args.workers} workers")
     print(f"Fourier law: {law_us:.2f} µs per evaluation (median of 7 x 20,000, FourierLaw.command)")
+    if extended_us is not None:
+        print(f"Extended law ({Path(args.extended).name}): {extended_us:.2f} µs per evaluation")
     for start in args.starts:
         print()
         print(f"From {start}, {args.duration:g} s, time to reach 1.5 m:")
@@ -126,11 +137,12 @@ def main(argv: list[str] | None = None) -> int:
                 mpc = r.get("mpc")
                 compute = (f"{mpc['decision_time_median_s']:.3f} / {mpc['decision_time_p95_s']:.3f} s"
                            f" ({mpc['failed_decisions']} of {mpc['decisions']} failed)" if mpc
-                           else f"{law_us:.2f} µs")
+                           else f"{extended_us:.2f} µs" if r["law"] == "extended" else f"{law_us:.2f} µs")
                 print(f"| {lam:g} | {r['law']} | {minutes(r['t_reach_s'])} | {r['j_ise']:.4e} | {r['j_e']:.4e} "
                       f"| {r['j_tot_std']:.4f} | {r['final_distance_m']:.2f} | {compute} |")
     if args.json:
-        Path(args.json).write_text(json.dumps({"fourier_evaluation_us": law_us, "elapsed_s": elapsed,
+        Path(args.json).write_text(json.dumps({"fourier_evaluation_us": law_us, "extended_evaluation_us": extended_us,
+                                               "elapsed_s": elapsed,
                                                "runs": records}, indent=1) + "\n", encoding="utf-8")
     return 0
 

@@ -82,17 +82,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--current-sigma-deg", type=float, default=15.0)
     parser.add_argument("--current-tau", type=float, default=300.0, help="s")
     parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
+    parser.add_argument("--tables", nargs="+", default=list(TABLES), metavar="FILE",
+                        help="coefficient tables: names in coeffs/ or paths (default: the shipped ones)")
     parser.add_argument("--smoke", action="store_true", help="2 radii x 2 bearings x 1 heading, one table")
     args = parser.parse_args(argv)
     if args.smoke:
         args.radii, args.bearings, args.headings = 2, 2, 1
-    tables = TABLES[:1] if args.smoke else TABLES
+    tables = args.tables[:1] if args.smoke else args.tables
     starts = grid(args.radii, args.bearings, args.headings)
     sea = {"sea": True, "vehicle": args.vehicle, "sensors": args.sensors, "current": args.current,
            "current_sigma": args.current_sigma, "current_sigma_deg": args.current_sigma_deg,
            "current_tau": args.current_tau}
     paper = {"sea": False}
-    jobs = [(str(ROOT / "coeffs" / t), lam, x0, world, seed) for t in tables for lam in LAMBDAS
+    paths = {t: t if Path(t).exists() else str(ROOT / "coeffs" / t) for t in tables}
+    rows = {t: [lam for lam in LAMBDAS if lam in load_table(paths[t]).lambdas] for t in tables}  # the rows it has
+    jobs = [(paths[t], lam, x0, world, seed) for t in tables for lam in rows[t]
             for world in (sea, paper) for seed, x0 in enumerate(starts)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
@@ -107,17 +111,17 @@ def main(argv: list[str] | None = None) -> int:
           "longest time to 3 m (s), sea / paper | within 3 m at T_f, sea / paper |")
     print("|---|---|---|---|---|---|---|")
     for table in tables:
-        for lam in LAMBDAS:
+        for lam in rows[table]:
             cells = {}
             for world in (True, False):
-                mine = [r for r in results if Path(r[0]).name == table and r[1] == lam and r[2] is world]
+                mine = [r for r in results if Path(r[0]).name == Path(table).name and r[1] == lam and r[2] is world]
                 tot = [r[3] for r in mine]
                 reach = [r[4] for r in mine if r[4] is not None]
                 cells[world] = (max(tot), statistics.fmean(tot), len(reach), len(mine),
                                 max(reach) if reach else None, sum(r[5] < ARRIVAL_M for r in mine))
             s, p = cells[True], cells[False]
             longest = " / ".join("-" if c[4] is None else f"{c[4]:.0f}" for c in (s, p))
-            print(f"| {table} | {lam:.2f} | {s[0]:.5f} / {p[0]:.5f} | {s[1]:.5f} / {p[1]:.5f} | "
+            print(f"| {Path(table).name} | {lam:.2f} | {s[0]:.5f} / {p[0]:.5f} | {s[1]:.5f} / {p[1]:.5f} | "
                   f"{s[2]} / {p[2]} of {s[3]} | {longest} | {s[5]} / {p[5]} |")
     return 0
 

@@ -27,9 +27,10 @@ SMOKE = {
     "design_runs.py": ["grid", "--radii", "2", "--headings", "4", "--lambdas", "0.5"],
     "sea_world.py": ["--smoke"],
     "pickup_grid.py": ["--quick", "--workers", "2"],
-    "mpc_table4.py": ["--starts", "C", "--lambdas", "0.5", "--laws", "fourier", "mpc best", "--duration", "30",
-                      "--workers", "2"],
-    "law_family_bound.py": ["--evals", "12", "--lambdas", "0.5", "--families", "fourier", "yaw-rate", "--workers", "2"],
+    "mpc_table4.py": ["--starts", "C", "--lambdas", "0.5", "--laws", "fourier", "mpc best", "extended", "--duration",
+                      "30", "--workers", "2"],
+    "law_family_bound.py": ["--evals", "60", "--lambdas", "0.5", "--shapes", "paper", "rate+surge+hold", "--restarts",
+                            "0", "--seed-table", "seed.yaml"],
 }
 HELPERS = {"machine.py"}  # imported by the scripts, not run
 

@@ -10,9 +10,8 @@ import pytest
 
 import coeffs
 from firmware_py.coefficients import load_table
-from firmware_py.law import FourierLaw
 from firmware_py.side import Side
-from sim_bridge.batch import evaluate_batch
+from sim_bridge.batch import evaluate_table_row
 from sim_bridge.design import monte_carlo_sample, validation_round_seed
 from sim_bridge.evaluator import simulate
 from sim_bridge.vehicle import load_vehicle
@@ -41,8 +40,7 @@ def test_every_row_reaches_home_from_chi0w_in_the_scalar_loop(path):
     side = table.scenario.get("failed_side", Side.STARBOARD)
     scenario = Scenario(reach_radius=3.0, failed_side=side, **designed_world(table))
     for row in table.rows:
-        law = FourierLaw(row.theta, table.lower, table.upper, side)
-        result = simulate(law, scenario, row.lam)
+        result = simulate(table.law(row.lam, failed_side=side), scenario, row.lam)  # the extended law's too
         assert result.t_reach_s is not None and result.t_reach_s < scenario.duration, (path.name, row.lam)
         # and remains there (15) where the table promises it: the paper's, and designs with --final-radius
         final_radius = 3.0 if path == coeffs.PAPER_TABLE else table.scenario.get("final_radius_m")
@@ -74,7 +72,7 @@ def test_designed_rows_carry_provenance_that_reproduces(path):
                                                                  radius, current=current)[k] for i, k in v["added"]]])
             assert len(v["added"]) == v["starts_added"]
         assert prov["sample_size"] == len(starts)
-        costs = evaluate_batch(starts, row.theta, scenario, table.lower, table.upper)
+        costs = evaluate_table_row(starts, table, row.lam, scenario)
         worst = float(np.max(costs.j_tot_std(row.lam)))
         assert worst == pytest.approx(prov["worst_case_j_tot_std"], abs=1e-6), (path.name, row.lam)
         assert not np.isnan(costs.t_reach_s).any()
