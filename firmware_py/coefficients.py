@@ -97,14 +97,14 @@ class CoefficientTable:
     shape: LawShape = PAPER_SHAPE  # schema 3: what the law reads beyond alpha, and its hold
 
     def law(self, lam: float, lower: float | None = None, upper: float | None = None,
-            failed_side: Any = "starboard") -> FourierLaw | SampledLaw:
+            failed_side: Any = "starboard", period_s: float = 0.1) -> FourierLaw | SampledLaw:
         """A fresh law of row ``lam`` (the extended law for a schema-3 table: with its series, and
-        sampled and held if the shape has a hold), saturated to the table's limits unless others
-        are given. KeyError for a missing row."""
+        sampled and held if the shape has a hold, for a caller every ``period_s``), saturated to
+        the table's limits unless others are given. KeyError for a missing row."""
         row = self.row(lam)
         law = FourierLaw(row.theta, self.lower if lower is None else lower, self.upper if upper is None else upper,
                          failed_side, row.rate_theta, row.surge_theta, self.shape)
-        return SampledLaw(law, self.shape.hold_s) if self.shape.hold_s else law
+        return SampledLaw(law, self.shape.hold_s, period_s) if self.shape.hold_s else law
 
     def vector(self, lam: float) -> tuple[float, ...]:
         """Row ``lam``'s coefficients as a design vector, theta ++ phi ++ psi (LawShape.split)."""

@@ -123,7 +123,7 @@ class LawSelector:
             key = ("auto", lower, upper, side, PolicySettings.from_params(params), planning,
                    tuple(params[name] for name in MODEL_PARAMS) if planning is not None else None)
         else:
-            key = (self.effective_lambda(params), lower, upper, side)
+            key = (self.effective_lambda(params), lower, upper, side, params["FTC_RATE_HZ"])  # the rate: a held law's
         if key == self.key and self.law is not None:
             return self.law
         if key[0] == "auto":
@@ -137,7 +137,7 @@ class LawSelector:
             law = AdaptiveFourierLaw(self.table, side, key[4], initial_lambda=start, lower=lower, upper=upper,
                                      planner=planner)
         else:
-            law = self.table.law(key[0], lower, upper, side)
+            law = self.table.law(key[0], lower, upper, side, 1.0 / params["FTC_RATE_HZ"])
         self.key, self.law, self.changed = key, law, True
         return law
 
@@ -180,6 +180,10 @@ def control_step(now: float, mode: Mode, here: Situation, params: Mapping[str, f
                  law: FourierLaw | SampledLaw | AdaptiveFourierLaw, lam: float) -> ControlOutput:
     """Thruster commands for ``mode``: the law in HOMING, 0 in every other mode."""
     nav = here.nav
+    if nav is None or mode not in DRIVING_MODES:
+        reset = getattr(law, "reset", None)  # a held law (SampledLaw) starts afresh when driving resumes
+        if reset is not None:
+            reset()
     if nav is None:
         return ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
     if mode in DRIVING_MODES:

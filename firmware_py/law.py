@@ -202,26 +202,31 @@ class FourierLaw:
 
 class SampledLaw:
     """A law evaluated every ``hold_s`` seconds of the caller's clock ``t`` and held in between
-    (LawShape.hold_s): the one piece of state of the extended law. A clock that goes back, or a
-    call after more than the hold, evaluates at once; so does the first call."""
+    (LawShape.hold_s): the one piece of state of the extended law. It evaluates at the first call
+    at least hold_s - period_s / 2 after the last evaluation, so a fixed-rate caller whose ticks
+    are a little late or early holds round(hold_s / period_s) periods all the same (the batch
+    kernels' hold, which needs hold_s to be whole periods). A clock that goes back, a new
+    recovery point and the first call evaluate at once; the controller resets the law whenever
+    it stops driving (firmware_py.control.control_step), so a resumed flight never flies a
+    command computed before the break."""
 
-    #: Evaluate when t is within this of the next evaluation time (t_i = i dt is not exact in binary).
-    TOLERANCE_S = 1e-6
-
-    def __init__(self, law: FourierLaw, hold_s: float):
+    def __init__(self, law: FourierLaw, hold_s: float, period_s: float = 0.1):
         if not (math.isfinite(hold_s) and 0.0 < hold_s <= MAX_HOLD_S):
             raise ValueError(f"hold must be in (0, {MAX_HOLD_S:g}] s, got {hold_s!r}")
-        self.law, self.hold_s, self.failed_side = law, hold_s, law.failed_side
+        if not (math.isfinite(period_s) and 0.0 < period_s):
+            raise ValueError(f"control period must be a finite number > 0 s, got {period_s!r}")
+        self.law, self.hold_s, self.period_s, self.failed_side = law, hold_s, period_s, law.failed_side
         self.lower, self.upper = law.lower, law.upper
         self._held = 0.0
         self._evaluated_s: float | None = None
+        self._target: tuple[float, float] | None = None
 
     def command(self, x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
                 t: float = 0.0) -> float:
         last = self._evaluated_s
-        if last is None or not last <= t < last + self.hold_s - self.TOLERANCE_S:
+        if last is None or not last <= t < last + self.hold_s - 0.5 * self.period_s or self._target != (x_r, y_r):
             self._held = self.law.command(x, y, psi, x_r, y_r, r, u, t)
-            self._evaluated_s = t
+            self._evaluated_s, self._target = t, (x_r, y_r)
         return self._held
 
     def reset(self) -> None:

@@ -41,7 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from firmware_py.law import DEFAULT_COMMAND_LIMITS, PAPER_SHAPE, SampledLaw, LawShape
+from firmware_py.law import DEFAULT_COMMAND_LIMITS, PAPER_SHAPE, LawShape
 from firmware_py.side import Side
 from sim_bridge.actuator import ActuatorConstants, actuator_constants
 from sim_bridge.costs import j_tot_std
@@ -261,7 +261,12 @@ def evaluate_batch(
     if surge_theta is not None:
         surge = _scaled_polynomials(states, surge_theta, shape.surge_order, shape.surge_scale, False,
                                     scenario.failed_side, "surge_theta")
-    hold_steps = 1 if not shape.hold_s else max(1, math.ceil((shape.hold_s - SampledLaw.TOLERANCE_S) / scenario.dt))
+    hold_steps = 1
+    if shape.hold_s:  # whole control periods, as firmware_py.law.SampledLaw holds them at a fixed rate
+        hold_steps = round(shape.hold_s / scenario.dt)
+        if hold_steps < 1 or abs(hold_steps * scenario.dt - shape.hold_s) > 1e-9:
+            raise ValueError(f"hold_s {shape.hold_s:g} s is not a whole number of control periods of "
+                             f"{scenario.dt:g} s")
 
     if backend == "auto":
         backend = "numba" if numba_available() else "numpy"

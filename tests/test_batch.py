@@ -334,10 +334,10 @@ def extended_laws(count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.nda
 
 @pytest.mark.parametrize("backend", NUMPY_AND_NUMBA)
 @pytest.mark.parametrize("side", ["starboard", "port"])
-@pytest.mark.parametrize("hold", [0.0, 0.5, 0.55])
+@pytest.mark.parametrize("hold", [0.0, 0.5, 0.3])
 def test_the_extended_law_equals_the_scalar_law_it_flies(backend, side, hold):
-    """Moving starts (r and u matter from the first step), one law per trajectory; a hold that is a
-    multiple of the control period and one that is not (0.55 s: every 6 periods)."""
+    """Moving starts (r and u matter from the first step), one law per trajectory; holds of 5 and 3
+    control periods (0.3 s is not exact in binary)."""
     shape = dataclasses.replace(EXTENDED, hold_s=hold)
     x0 = random_states(5, seed=11)
     theta, phi, psi = extended_laws(5, seed=12)
@@ -375,6 +375,9 @@ def test_extended_series_must_match_the_shape():
         evaluate_batch(None, theta[0], Scenario(duration=1.0), rate_theta=phi[0])  # the paper's shape
     with pytest.raises(ValueError, match=r"surge_theta must have shape \(M, 3\)"):
         evaluate_batch(None, theta[0], Scenario(duration=1.0), rate_theta=phi[0], surge_theta=phi[0], shape=EXTENDED)
+    with pytest.raises(ValueError, match="not a whole number of control periods"):
+        evaluate_batch(None, theta[0], Scenario(duration=1.0), rate_theta=phi[0], surge_theta=psi[0],
+                       shape=dataclasses.replace(EXTENDED, hold_s=0.55))
     with pytest.raises(ValueError, match="rate_theta has a non-finite"):
         evaluate_batch(None, theta[0], Scenario(duration=1.0), rate_theta=phi[0] * np.inf, surge_theta=psi[0],
                        shape=EXTENDED)

@@ -509,6 +509,7 @@ def test_an_extended_law_design_writes_schema_3_and_its_costs_are_the_flown_laws
 @pytest.mark.parametrize("args, fragment", [
     (["--lambda", "0.5", "--max-evals", "5", "--rate-order", "2", "--predictions"], "paper's law only"),
     (["--lambda", "0.5", "--max-evals", "5", "--hold", "9"], "hold_s must be in"),
+    (["--lambda", "0.5", "--max-evals", "5", "--hold", "0.25"], "--hold 0.25 is not a whole number"),
     (["--lambda", "0.5", "--max-evals", "5", "--surge-order", "-1"], "surge_order must be"),
     (["--lambda", "0.5"], "budget"),
     (["--lambda", "1.5", "--max-evals", "5"], "--lambda"),

@@ -195,3 +195,34 @@ def test_sampled_law_evaluates_every_hold_and_holds_in_between():
     for bad in (0.0, -1.0, float("nan"), 5.5):
         with pytest.raises(ValueError, match="hold must be"):
             SampledLaw(CountingLaw(), bad)
+    with pytest.raises(ValueError, match="control period"):
+        SampledLaw(CountingLaw(), 0.5, 0.0)
+
+
+def test_sampled_law_holds_whole_periods_on_a_late_or_early_clock_and_a_new_point():
+    """A real-time caller's ticks come a little late, by different amounts: still every 5th tick."""
+    rng = random.Random(8)
+    law = SampledLaw(CountingLaw(), 0.5, 0.1)
+    values = [law.command(10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, i * 0.1 + rng.uniform(0.0, 0.004)) for i in range(60)]
+    assert values == [float(1 + i // 5) for i in range(60)]
+    assert law.command(10.0, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 6.01) == 13.0  # the recovery point moved: evaluate now
+    assert law.command(10.0, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 6.11) == 13.0
+
+
+def test_the_control_step_resets_a_held_law_when_it_stops_driving():
+    """Disarmed, holding or without navigation, the next HOMING step evaluates afresh: a command
+    from before the break is never flown after it."""
+    from firmware_py.control import Situation, control_step
+    from firmware_py.inputs import NavSample
+    from firmware_py.modes import Mode
+    params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
+    here = Situation(NavSample(0.0, 50.0, 0.0, 0.0), 50.0, 0.0)
+    for pause in (Mode.STANDBY, Mode.HOLD, None):
+        law = SampledLaw(CountingLaw(), 3.0)
+        assert control_step(0.0, Mode.HOMING, here, params, law, 0.5).a_port == 1.0
+        assert control_step(0.1, Mode.HOMING, here, params, law, 0.5).a_port == 1.0  # held
+        if pause is None:
+            control_step(0.2, Mode.HOMING, Situation(None, None, None), params, law, 0.5)  # navigation lost
+        else:
+            assert control_step(0.2, pause, here, params, law, 0.5).a_port == 0.0
+        assert control_step(0.3, Mode.HOMING, here, params, law, 0.5).a_port == 2.0, pause

@@ -74,7 +74,9 @@ class DesignSettings:
             raise ValueError("duplicate lambda")
         if self.samples < 1 or self.order < 1:
             raise ValueError("samples and order must be >= 1")
-        self.law_shape()  # validates the extended law's options
+        shape = self.law_shape()  # validates the extended law's options
+        if shape.hold_s and abs(round(shape.hold_s / self.dt) * self.dt - shape.hold_s) > 1e-9:
+            raise ValueError(f"--hold {shape.hold_s:g} is not a whole number of control periods (--dt {self.dt:g})")
         if not self.lower < self.upper:
             raise ValueError(f"need --sat-min < --sat-max, got {self.lower}, {self.upper}")
         if self.optimiser not in OPTIMISERS:
