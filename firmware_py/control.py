@@ -85,8 +85,8 @@ class ControlOutput:
 
 class LawSelector:
     """The law for the current parameters, rebuilt only when they change: the table's law
-    for a fixed lambda (a FourierLaw, or for a schema-3 table a SampledLaw), the battery-driven AdaptiveFourierLaw for FTC_LAMBDA = -1 (with
-    rollouts when ``rollouts`` makes their model: it is called with the parameters and the
+    for a fixed lambda (a FourierLaw, or a SampledLaw for a schema-3 table with a hold), the
+    battery-driven AdaptiveFourierLaw for FTC_LAMBDA = -1 (with rollouts when ``rollouts`` makes their model: it is called with the parameters and the
     saturation limits, and the law is rebuilt when a parameter the model reads changes)."""
 
     def __init__(self, table: CoefficientTable, default_lambda: float,

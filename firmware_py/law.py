@@ -129,13 +129,15 @@ class LawShape:
     def split(self, vector: Sequence[float]) -> tuple[Sequence[float], Sequence[float], Sequence[float]]:
         """theta ++ phi ++ psi -> (theta, phi, psi); works on tuples, lists and numpy's last axis."""
         rate, surge = self.sizes()
-        cut = vector.shape[-1] if hasattr(vector, "shape") else len(vector)
-        main = cut - rate - surge
+        array = hasattr(vector, "shape")
+        count = vector.shape[-1] if array else len(vector)
+        main = count - rate - surge
         if main < 1 or main % 2 != 1:
-            raise ValueError(f"{cut} coefficients do not hold a series of 2N+1 and the shape's {rate} + {surge}")
-        return vector[..., :main] if hasattr(vector, "shape") else vector[:main], \
-            vector[..., main:main + rate] if hasattr(vector, "shape") else vector[main:main + rate], \
-            vector[..., main + rate:] if hasattr(vector, "shape") else vector[main + rate:]
+            raise ValueError(f"{count} coefficients do not hold a series of 2N+1 and the shape's {rate} + {surge}")
+
+        def part(start: int, stop: int | None):
+            return vector[..., start:stop] if array else vector[start:stop]
+        return part(0, main), part(main, main + rate), part(main + rate, None)
 
 
 PAPER_SHAPE = LawShape()
