@@ -54,7 +54,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from firmware_py.current_prediction import CurrentEnvelope
-from firmware_py.law import MAX_HOLD_S, PAPER_SHAPE, FourierLaw, LawShape, SampledLaw
+from firmware_py.law import MAX_HOLD_S, PAPER_SHAPE, SCALE_RANGES, FourierLaw, LawShape, SampledLaw
 from firmware_py.policy import SetPrediction
 from firmware_py.yamlfile import read_yaml
 
@@ -330,10 +330,12 @@ def _law_shape(path: str, document: Mapping[str, Any]) -> LawShape:
         order = spec.get("order")
         if isinstance(order, bool) or not isinstance(order, int) or order < 1:
             raise _fail(path, f"{key}.order", f"expected an integer >= 1, got {order!r}")
-        number = _number(spec.get(scale))
-        if number is None or number <= 0.0:
-            raise _fail(path, f"{key}.{scale}", f"expected a finite number > 0, got {spec.get(scale)!r}")
         prefix = key.split("_")[0]
+        low, high, unit = SCALE_RANGES[f"{prefix}_scale"]
+        number = _number(spec.get(scale))
+        if number is None or not low <= number <= high:
+            raise _fail(path, f"{key}.{scale}", f"expected a number in [{low:g}, {high:g}] {unit}, "
+                                                f"got {spec.get(scale)!r}")
         values[f"{prefix}_order"], values[f"{prefix}_scale"] = order, number
     if "hold_s" in document:
         hold = _number(document["hold_s"])

@@ -32,6 +32,9 @@ DEFAULT_RATE_SCALE = 0.1  # rad/s
 DEFAULT_SURGE_SCALE = 0.2  # m/s
 #: The longest hold of a sampled law (s): beyond the vehicle's time constants a hold is only a delay.
 MAX_HOLD_S = 5.0
+#: The range of each series' scale (LawShape): a scale far below what the vehicle does makes the law
+#: bang-bang at once (and 1e-308 makes it inf - inf = NaN, i.e. 0), one far above makes the series nothing.
+SCALE_RANGES = {"rate_scale": (1e-3, 10.0, "rad/s"), "surge_scale": (1e-3, 10.0, "m/s")}
 
 
 def wrap_angle(angle: float) -> float:
@@ -110,10 +113,10 @@ class LawShape:
             order = getattr(self, name)
             if isinstance(order, bool) or not isinstance(order, int) or order < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {order!r}")
-        for name in ("rate_scale", "surge_scale"):
+        for name, (low, high, unit) in SCALE_RANGES.items():
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+                raise ValueError(f"{name} must be a number in [{low:g}, {high:g}] {unit}, got {value!r}")
         if not (isinstance(self.hold_s, (int, float)) and math.isfinite(self.hold_s) and 0.0 <= self.hold_s <= MAX_HOLD_S):
             raise ValueError(f"hold_s must be in [0, {MAX_HOLD_S:g}] s, got {self.hold_s!r}")
 

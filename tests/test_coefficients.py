@@ -190,7 +190,12 @@ EXTENDED_BAD = {
     "no extended field": (lambda d: [d.pop(k) for k in ("rate_series", "surge_series", "hold_s")],
                           "schema: 'homing-coefficients/3' needs at least one of"),
     "rate order 0": (lambda d: d["rate_series"].update(order=0), "rate_series.order: expected an integer >= 1"),
-    "surge scale": (lambda d: d["surge_series"].update(scale_mps=-1), "surge_series.scale_mps: expected a finite"),
+    "surge scale": (lambda d: d["surge_series"].update(scale_mps=-1), "surge_series.scale_mps: expected a number in"),
+    # a scale of 1e-308 made the extended law bang-bang, or inf - inf = NaN, i.e. a silent 0
+    "rate scale tiny": (lambda d: d["rate_series"].update(scale_radps=1e-308),
+                        "rate_series.scale_radps: expected a number in [0.001, 10] rad/s, got 1e-308"),
+    "surge scale huge": (lambda d: d["surge_series"].update(scale_mps=1e6),
+                         "surge_series.scale_mps: expected a number in [0.001, 10] m/s, got 1000000"),
     "not a mapping": (lambda d: d.update(rate_series=[1, 0.1]), "rate_series: expected a mapping"),
     "hold too long": (lambda d: d.update(hold_s=60), "hold_s: expected a number in (0, 5] s"),
     "hold text": (lambda d: d.update(hold_s="half"), "hold_s: expected a number"),

@@ -155,7 +155,8 @@ def test_extended_law_checks_its_shape():
         FourierLaw(THETA_005, surge_theta=PSI)  # the paper's shape has no surge series
     with pytest.raises(ValueError, match="rate_theta has a non-finite"):
         FourierLaw(THETA_005, rate_theta=(1.0, float("inf"), 0.0, 0.0, 0.0), surge_theta=PSI, shape=EXTENDED)
-    for bad in ({"rate_order": -1}, {"rate_scale": 0.0}, {"surge_scale": float("nan")}, {"hold_s": 6.0},
+    for bad in ({"rate_order": -1}, {"rate_scale": 0.0}, {"surge_scale": float("nan")}, {"rate_scale": 1e-308},
+                {"surge_scale": 1e3}, {"hold_s": 6.0},
                 {"hold_s": -0.1}, {"rate_order": True}):
         with pytest.raises(ValueError):
             LawShape(**bad)
