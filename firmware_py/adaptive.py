@@ -46,6 +46,7 @@ class AdaptiveFourierLaw:
         self.planner = planner
         self.outlook: Outlook | None = None  # the rollouts' latest finished round
         self.planner_error: str | None = None  # why the last round was abandoned (bad state, overflow)
+        self.planner_notices: list[tuple[str, str]] = []  # (severity, text) of the planner itself, to be said
         self._next_decision_s = float("-inf")
 
     @property
@@ -95,10 +96,14 @@ class AdaptiveFourierLaw:
                 if where is not None:
                     planner.begin(where, None if self.coasting else self.blend.theta(now_s), self.settings.blend_s)
             outlook = planner.advance()
-        except (ValueError, OverflowError, ZeroDivisionError) as error:  # a state the model cannot start from
+        except Exception as error:  # noqa: BLE001 -- a state the model cannot start from, or anything else:
+            # the rounds are advice; whatever goes wrong in them must never cost the control step its command
             planner.cancel()
-            self.planner_error = f"rollouts abandoned: {error}"
-            return
+            self.planner_error = f"rollouts abandoned: {error or type(error).__name__}"
+            outlook = None
+        notice = planner.take_notice()
+        if notice is not None:
+            self.planner_notices.append(notice)
         if outlook is not None:
             self.outlook = outlook
 

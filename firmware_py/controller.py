@@ -273,6 +273,10 @@ class Controller:
         if error is not None:
             law.planner_error = None
             self.emit("WARNING", f"Battery policy: {error}", audit=True)
+        notices = getattr(law, "planner_notices", None)
+        while notices:
+            severity, text = notices.pop(0)
+            self.emit(severity, text, audit=True)
 
     def _standing(self, now: float, here: Situation, energy: float | None, time_left: float) -> Standing | None:
         """Where the vehicle stands, for the battery policy's rollouts (None without navigation)."""

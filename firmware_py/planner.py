@@ -175,6 +175,11 @@ class RolloutPlanner:
     def cancel(self) -> None:
         self._round = None
 
+    def take_notice(self) -> tuple[str, str] | None:
+        """(severity, text) of what the operator should hear about the planner itself: nothing here
+        (a helper process's planner says when it cannot start, firmware_py.rollout_helper)."""
+        return None
+
     def advance(self) -> Outlook | None:
         """Step the round by up to steps_per_tick model steps; the Outlook once it is finished."""
         if self._round is None:

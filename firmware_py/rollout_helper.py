@@ -15,10 +15,17 @@ steps the in-process planner would have done by then, so no single step waits lo
 time nothing ever waits: a round the helper has not finished by its step is taken when it
 arrives (counted in ``late_rounds``). A helper that dies or stalls abandons its round with an
 error the battery policy reports (it flies on its predictions) and is restarted for the next.
+A helper that cannot be started (no fork: a process limit, ENOMEM) does not cost a round: the
+round runs in the control step, a slice per step as the in-process planner does (so it ends
+at the same step), one WARNING says so, and the start is retried with a backoff (RETRY_S up
+to RETRY_MAX_S) until a NOTICE says the helper is running again. The helper dies with the
+service (PR_SET_PDEATHSIG, and a look at its parent between slices): a service killed with
+SIGKILL leaves no orphan computing beside its restarted self.
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
 import signal
@@ -39,10 +46,70 @@ HELPER_NICE = 10
 PROCESS_NAME = "homing-rollouts"
 #: s between two looks at the helper's progress while a paced step waits.
 POLL_S = 0.0002
+#: s before the first retry of a helper that could not be started; doubled at each failure, up to RETRY_MAX_S.
+RETRY_S = 1.0
+RETRY_MAX_S = 60.0
+#: prctl(2)'s PR_SET_PDEATHSIG: the signal the kernel sends the helper when its parent dies.
+PR_SET_PDEATHSIG = 1
 
 
 class HelperError(RuntimeError):
     """The helper process cannot be started."""
+
+
+def _die_with_parent(parent: int) -> None:
+    """SIGKILL from the kernel when the service dies (Linux), and gone at once if it already has
+    (it died between the fork and the prctl)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass  # not Linux: the parent is looked at between slices (_serve)
+    if os.getppid() != parent:
+        os._exit(0)
+
+
+class HelperProcess:
+    """A forked child by its pid, with the parts of multiprocessing.Process's interface the helper
+    needs (is_alive, exitcode, join, terminate, kill). Forked by hand, not by multiprocessing: its
+    Process.start leaks four pipe descriptors when the fork fails (EAGAIN at a process limit), and
+    its sentinel pipe is one more descriptor for the child to keep open."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid = pid
+        self.exitcode: int | None = None
+
+    def _reap(self, flags: int) -> None:
+        if self.exitcode is not None:
+            return
+        try:
+            pid, status = os.waitpid(self.pid, flags)
+        except ChildProcessError:  # reaped elsewhere: gone all the same
+            self.exitcode = -signal.SIGKILL
+            return
+        if pid:
+            self.exitcode = os.waitstatus_to_exitcode(status)
+
+    def is_alive(self) -> bool:
+        self._reap(os.WNOHANG)
+        return self.exitcode is None
+
+    def join(self, timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while self.is_alive() and time.monotonic() < deadline:
+            time.sleep(0.005)
+
+    def _signal(self, signum: int) -> None:
+        if self.is_alive():
+            try:
+                os.kill(self.pid, signum)
+            except ProcessLookupError:
+                pass
+
+    def terminate(self) -> None:
+        self._signal(signal.SIGTERM)
+
+    def kill(self) -> None:
+        self._signal(signal.SIGKILL)
 
 
 def _background_priority() -> None:
@@ -84,11 +151,13 @@ def _own_signals() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _serve(conn, progress_round, progress_steps, wanted_round) -> None:
+def _serve(conn, progress_round, progress_steps, wanted_round, parent: int) -> None:
     """The helper's loop: a request is (round id, model, thetas, settings, standing, lead); the
     answer (round id, Outlook or None, error text or None, model steps done). A round that is no
     longer ``wanted_round`` (cancelled, or a newer one asked for) is dropped between slices,
-    unanswered. None or the pipe's end stops it."""
+    unanswered. None, the pipe's end or the service's death (``parent`` no longer its parent)
+    stops it."""
+    _die_with_parent(parent)
     _own_signals()
     _close_inherited_sockets(conn.fileno())
     _background_priority()
@@ -114,6 +183,8 @@ def _serve(conn, progress_round, progress_steps, wanted_round) -> None:
             planner.start(standing, lead)
             outlook = planner.advance()
             while outlook is None and wanted_round.value == round_id:
+                if os.getppid() != parent:  # orphaned (where PR_SET_PDEATHSIG is not had)
+                    return
                 progress_steps.value = planner.round_progress
                 outlook = planner.advance()
             if outlook is None:
@@ -129,19 +200,26 @@ def _serve(conn, progress_round, progress_steps, wanted_round) -> None:
 
 
 class RolloutHelper:
-    """The helper process and its pipe; (re)started on demand, stopped by ``close``."""
+    """The helper process and its pipe; (re)started on demand, stopped by ``close``. After a start
+    that failed, the next is tried no sooner than the backoff allows (``submit`` says False)."""
 
-    def __init__(self):
+    def __init__(self, clock=time.monotonic):
         # fork: the service's modules are loaded already (no second interpreter's imports, no
         # resource-tracker process); the service is single-threaded, and the child closes the
         # sockets it inherits but its own pipe (_serve).
         self._context = multiprocessing.get_context("fork")
-        self.process = None
+        self.clock = clock
+        self.process: HelperProcess | None = None
         self.conn = None
         self.progress_round = self._context.RawValue("q", -1)
         self.progress_steps = self._context.RawValue("q", 0)
         self.wanted_round = self._context.RawValue("q", -1)  # the round the helper should be computing
         self.starts = 0
+        self.failures = 0  # starts that failed
+        self.degraded = False  # the last start failed: rounds run in the control step
+        self._retry_s = RETRY_S
+        self._retry_at = -float("inf")
+        self._notice: tuple[str, str] | None = None
         self._last_round = 0
 
     def next_round(self) -> int:
@@ -155,18 +233,25 @@ class RolloutHelper:
 
     def start(self, wait_s: float | None = READY_S) -> None:
         """Start the helper (stopping a previous one); with ``wait_s``, wait until it is ready.
-        HelperError (one line) if it cannot start."""
+        HelperError (one line) if it cannot start; nothing is left open then."""
         self.close()
-        parent, child = self._context.Pipe()
-        process = self._context.Process(target=_serve, args=(child, self.progress_round, self.progress_steps,
-                                                             self.wanted_round),
-                                        name=PROCESS_NAME, daemon=True)
+        parent_conn, child_conn = self._context.Pipe()
+        parent = os.getpid()
         try:
-            process.start()
+            pid = os.fork()
         except OSError as error:
-            raise HelperError(f"rollout helper not started: {error}") from None
-        child.close()
-        self.process, self.conn, self._ready = process, parent, False
+            parent_conn.close()
+            child_conn.close()
+            raise HelperError(f"rollout helper not started: {error.strerror or error}") from None
+        if pid == 0:  # the helper: it never returns into the service's code
+            code = 1
+            try:
+                _serve(child_conn, self.progress_round, self.progress_steps, self.wanted_round, parent)
+                code = 0
+            finally:
+                os._exit(code)
+        child_conn.close()
+        self.process, self.conn, self._ready = HelperProcess(pid), parent_conn, False
         self.starts += 1
         if wait_s is not None:
             self.wait_ready(wait_s)
@@ -180,17 +265,49 @@ class RolloutHelper:
             if self.conn.recv() != "ready":
                 raise HelperError("rollout helper did not say ready")
         except (EOFError, OSError):
+            self.process.join(1.0)
             raise HelperError(f"rollout helper exited at start (code {self.process.exitcode})") from None
         self._ready = True
 
-    def submit(self, request: tuple) -> None:
+    def submit(self, request: tuple) -> bool:
+        """Hand a round to the helper, starting it if it is not running; False if it cannot be
+        (it does not start, or not yet: the backoff after a failed start), the caller then runs
+        the round itself."""
         if not self.alive:
-            self.start(wait_s=None)
+            if self.clock() < self._retry_at:
+                return False
+            try:
+                self.start(wait_s=None)
+            except HelperError as error:
+                self.start_failed(str(error))
+                return False
         self.wanted_round.value = request[0]  # a round still running is dropped at its next slice
         try:
             self.conn.send(request)
         except (BrokenPipeError, OSError) as error:
-            raise ValueError(f"rollout helper unreachable: {error}") from None
+            self.close(force=True)
+            self.start_failed(f"rollout helper unreachable: {error}")
+            return False
+        if self.degraded:
+            self.degraded, self._retry_s = False, RETRY_S
+            self._notice = ("NOTICE", "Rollout helper running again: rounds off the control loop")
+        return True
+
+    def start_failed(self, why: str) -> None:
+        """A start (or hand-over) failed: rounds run without the helper, and it is retried after the
+        backoff; said once (take_notice) until it works again."""
+        self.failures += 1
+        self._retry_at = self.clock() + self._retry_s
+        if not self.degraded:
+            self.degraded = True
+            self._notice = ("WARNING", f"{why}: the battery policy's rounds run in the control step; "
+                                       f"retrying from {self._retry_s:g} s to every {RETRY_MAX_S:g} s")
+        self._retry_s = min(2.0 * self._retry_s, RETRY_MAX_S)
+
+    def take_notice(self) -> tuple[str, str] | None:
+        """(severity, text) of a change the operator should hear about (once), else None."""
+        notice, self._notice = self._notice, None
+        return notice
 
     def answer(self, timeout_s: float = 0.0):
         """The next answer (or "ready") within ``timeout_s``, None if there is none yet; ValueError
@@ -231,8 +348,9 @@ class RolloutHelper:
 
 
 class HelperPlanner:
-    """RolloutPlanner's interface (due, begin, advance, cancel, rounds), the rounds run by a
-    RolloutHelper. ``paced``: lockstep (set by the controller each step)."""
+    """RolloutPlanner's interface (due, begin, advance, cancel, rounds, take_notice), the rounds run
+    by a RolloutHelper, or in the control step while it cannot be started. ``paced``: lockstep
+    (set by the controller each step)."""
 
     def __init__(self, model: RolloutModel, thetas: Mapping[float, Sequence[float]],
                  settings: PlannerSettings, helper: RolloutHelper, stall_s: float = STALL_S):
@@ -243,6 +361,7 @@ class HelperPlanner:
         self.rounds = 0
         self.late_rounds = 0  # real time: rounds taken after their step
         self._round: tuple[int, LeadIn, int] | None = None  # (id, lead, total model steps)
+        self._local = False  # the round running is stepped here (the helper could not take it)
         self._ticks = 0
         self._late = False
         self._answer = None  # this round's answer, once the helper has given it
@@ -266,21 +385,41 @@ class HelperPlanner:
         schedule = self.schedule
         lead = schedule.lead_in(standing, in_force, blend_s)
         round_id = self.helper.next_round()
-        self.helper.submit((round_id, schedule.model, schedule.thetas, schedule.settings, standing, lead))
+        self._local = not self.helper.submit((round_id, schedule.model, schedule.thetas, schedule.settings,
+                                              standing, lead))
+        if self._local:  # no helper now: the round runs in the control step, as the in-process planner's
+            schedule.start(standing, lead)
         self._round = (round_id, lead, schedule.round_steps(standing))
         self._ticks, self._late, self._answer = 0, False, None
         self._began = time.monotonic()
 
     def cancel(self) -> None:
         if self._round is not None:
-            self.helper.drop()  # it stops computing at its next slice; a late answer is dropped by its id
+            if self._local:
+                self.schedule.cancel()
+            else:
+                self.helper.drop()  # it stops computing at its next slice; a late answer is dropped by its id
         self._round = self._answer = None
+
+    def take_notice(self) -> tuple[str, str] | None:
+        """What the operator should hear about the helper (it stopped being available, or is back)."""
+        return self.helper.take_notice()
 
     def advance(self) -> Outlook | None:
         """One control step of the round: its Outlook at the step the in-process planner gives it
         (an error as soon as the helper reports it)."""
         if self._round is None:
             return None
+        if self._local:
+            try:
+                outlook = self.schedule.advance()
+            except Exception:
+                self._round = None
+                raise
+            if outlook is not None:
+                self._round = None
+                self.rounds += 1
+            return outlook
         round_id, lead, total = self._round
         self._ticks += 1
         if self._answer is None and self.paced:
@@ -312,8 +451,9 @@ class HelperPlanner:
 
     @property
     def computing(self) -> bool:
-        """A round is running and the helper has not answered it yet (polls the pipe)."""
-        if self._round is None:
+        """A round is running and the helper has not answered it yet (polls the pipe); False for a
+        round that runs in the control step."""
+        if self._round is None or self._local:
             return False
         if self._answer is None:
             self._answer = self._take(self._round[0])

@@ -274,10 +274,13 @@ class Service:
                  sig["replayed"], sig["future"], self.gcs_link.ignored + self.plant_link.ignored, self.handler_errors,
                  extra)
 
-    def _handler_failed(self, what: str) -> None:
-        """A bug met by one input: counted, logged (the first few with a traceback), survived."""
+    def _handler_failed(self, what: str, bad_input: bool = True) -> None:
+        """A bug met by one input, or by a step of our own (``bad_input`` False: not the input's
+        fault, so not counted as malformed input): counted, logged (the first few with a
+        traceback), survived."""
         self.handler_errors += 1
-        self.core.drop(MALFORMED)
+        if bad_input:
+            self.core.drop(MALFORMED)
         if self.handler_errors <= 5:
             log.exception("error while handling %s (survived; please report)", what)
 
@@ -316,13 +319,13 @@ class Service:
         try:
             out = core.lockstep(item)
         except Exception:
-            self._handler_failed("a lockstep step")
+            self._handler_failed("a lockstep step", bad_input=False)
             out = self._zero_output(item.t)
         self.plant.reply(out, core.modes.armed, core.params)
         try:
             self.gcs.telemetry(out.t)
         except Exception:
-            self._handler_failed("telemetry")
+            self._handler_failed("telemetry", bad_input=False)
         self.flush_events()
 
     def on_plant_realtime(self, msg, addr, now: float) -> None:
@@ -345,13 +348,13 @@ class Service:
         try:
             out = core.step(now)
         except Exception:
-            self._handler_failed("a control step")
+            self._handler_failed("a control step", bad_input=False)
             out = self._zero_output(now)
         self.plant.send_controls(out, core.modes.armed, now, core.params)
         try:
             self.gcs.telemetry(now)
         except Exception:
-            self._handler_failed("telemetry")
+            self._handler_failed("telemetry", bad_input=False)
         self.drain_gcs(now, self.wall() + INPUT_SLICE)
 
     @staticmethod

@@ -43,21 +43,20 @@ def rollout_models(vehicle: str | Path, config_path: str | None):
 
 def rollout_planners():
     """The battery policy's planners for the service: rounds run by a helper process
-    (firmware_py.rollout_helper), started now, once everything is validated (prepare); if it
-    cannot start, the rounds run in the control step (a warning says so)."""
-    from firmware_py.planner import RolloutPlanner
+    (firmware_py.rollout_helper), started now, once everything is validated (prepare). If it
+    cannot start, the rounds run in the control step (a warning says so) and the helper is
+    started again, with a backoff, at the rounds that follow."""
     from firmware_py.rollout_helper import HelperError, HelperPlanners, RolloutHelper
 
-    helper = None
+    helper = RolloutHelper()
     try:
-        helper = RolloutHelper()
         helper.start()
-    except (HelperError, OSError) as error:
-        if helper is not None:
-            helper.close(force=True)
-        log.warning("rollout helper unavailable (%s): the battery policy's rollouts run in the control step instead",
-                    error)
-        return RolloutPlanner
+    except HelperError as error:
+        helper.close(force=True)
+        helper.start_failed(str(error))
+        log.warning("rollout helper unavailable (%s): the battery policy's rollouts run in the control step "
+                    "until it can be started", error)
+        helper.take_notice()  # said here, in the log, before the ground station is up
     return HelperPlanners(helper)
 
 

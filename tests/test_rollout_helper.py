@@ -257,3 +257,102 @@ def test_a_helper_restarted_after_the_service_took_its_signals_still_ends_on_sig
         signal.signal(signal.SIGTERM, previous)
         reader.close()
         writer.close()
+
+
+def open_descriptors() -> int:
+    return len(os.listdir("/proc/self/fd"))
+
+
+def test_a_helper_that_cannot_be_forked_again_runs_the_rounds_in_the_step_and_is_retried(monkeypatch):
+    """A process limit (or ENOMEM) after the helper died: the rounds run in the control step, ending at
+    the in-process planner's step; one WARNING; no descriptor left open by the failed forks; the
+    start retried only as the backoff allows, and a NOTICE once the helper runs again."""
+    import errno
+
+    clock = [0.0]
+    helper = RolloutHelper(clock=lambda: clock[0])
+    helper.start()
+    real_fork = os.fork
+
+    def no_fork():
+        raise BlockingIOError(errno.EAGAIN, os.strerror(errno.EAGAIN))
+
+    try:
+        offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper)
+        offloaded.paced = True
+        run(offloaded, standing())
+        os.kill(helper.process.pid, signal.SIGKILL)
+        helper.process.join(5.0)
+        monkeypatch.setattr(os, "fork", no_fork)
+        expected = run(RolloutPlanner(MODEL, THETAS, SETTINGS), standing(t=100.0))
+        assert run(offloaded, standing(t=100.0)) == expected  # in the step: the same outlook at the same step
+        severity, text = offloaded.take_notice()
+        assert severity == "WARNING" and "Resource temporarily unavailable" in text and "control step" in text
+        assert helper.failures == 1 and helper.degraded
+        descriptors = open_descriptors()  # the dead helper's pipe closed by the first attempt
+        for k in range(2, 8):  # more rounds: in the step, no more warnings, a retry only once the backoff allows
+            clock[0] += 0.6
+            assert run(offloaded, standing(t=100.0 * k))[0] is not None
+            assert offloaded.take_notice() is None
+        assert helper.failures == 3  # tried at 0 s, 1.2 s (>= 0 + 1 s) and 3.6 s (>= 1.2 + 2 s), not in between
+        assert open_descriptors() == descriptors
+        monkeypatch.setattr(os, "fork", real_fork)
+        clock[0] += 2.0  # the backoff after the third failure is 4 s
+        assert run(offloaded, standing(t=800.0))[0] is not None and not helper.alive  # still in the step
+        clock[0] += 2.0
+        outlook, _ = run(offloaded, standing(t=900.0))
+        assert helper.alive and helper.starts == 2 and not helper.degraded
+        assert offloaded.take_notice() == ("NOTICE", "Rollout helper running again: rounds off the control loop")
+        assert outlook == run(RolloutPlanner(MODEL, THETAS, SETTINGS), standing(t=900.0))[0]
+    finally:
+        monkeypatch.setattr(os, "fork", real_fork)
+        helper.close()
+
+
+def test_the_service_core_flies_every_step_while_the_helper_cannot_be_forked(monkeypatch):
+    """The controller core with the service's planners: a helper that cannot be started never
+    costs a step its command nor raises out of the step; the WARNING comes once, and the rounds
+    run in the step."""
+    import errno
+
+    from test_controller_policy import TABLE, odometry
+    from firmware_py import control as C
+    from firmware_py import inputs as I
+    from firmware_py.controller import Controller
+    from firmware_py.geo import DEFAULT_ORIGIN
+    from firmware_py.param_registry import registry
+    from firmware_py.params import ParamStore
+    from firmware_py.rollout_helper import HelperPlanners
+    from sim_bridge.paper import CHI_0W
+    from sim_bridge.plant import Plant
+    from sim_bridge.rollout import ServiceRollouts
+    from sim_bridge.vehicle import PAPER
+
+    def no_fork():
+        raise BlockingIOError(errno.EAGAIN, "no fork")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    store = ParamStore(registry(), C.param_fixups(TABLE))
+    store.update(dict(FTC_LAMBDA=-1.0, FTC_BATT_J=14_000.0, FTC_TF=300.0, FTC_ROLL_PER=30.0))
+    c = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN, rollouts=ServiceRollouts(PAPER))
+    helper = RolloutHelper()
+    c.use_planners(HelperPlanners(helper))
+    plant = Plant(Scenario(x0=CHI_0W, duration=300.0, battery_energy_j=14_000.0))
+    c.arm(0.0)
+    events, commands = [], []
+    while not plant.done:
+        t = plant.t_s
+        c.on_input(I.Battery(voltage=15.8, current=1.8, remaining=plant.battery.remaining_fraction,
+                             energy_consumed=plant.battery.energy_used_j, charge_consumed=None), t)
+        out = c.lockstep(odometry(t, plant.state))
+        events += c.take_events()
+        commands.append((out.mode.name, out.a_port))
+        plant.command(out.a_port, out.a_stbd)
+        plant.step()
+    c.close()
+    homing = [a for mode, a in commands if mode == "HOMING"]
+    assert len(homing) == len(commands) and all(a != 0.0 for a in homing)  # every step flew the law
+    warnings = [e.text for e in events if "control step" in e.text]
+    assert len(warnings) == 1 and warnings[0].startswith("rollout helper not started: no fork"), warnings
+    assert sum(e.text.startswith("Rollouts from") for e in events) >= 5  # at 120, 150, ... s, in the step
+    assert not any("abandoned" in e.text for e in events) and not helper.alive

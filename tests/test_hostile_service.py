@@ -1,0 +1,217 @@
+"""The third round of hostile testing, reproduced against the real service process: a rollout
+helper that cannot be forked again, a service killed while its helper computes, changes that
+could not be saved, a source clock that only creeps, a PARAM_SET that rebuilds the battery
+policy, a clock that jumps ahead and back, battery reports that flap, and signals during
+start-up. Each test fails on the service as it was before the fix (README, Reliability).
+
+Tests that need root (an unprivileged user for the service, a process limit) skip without it."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from sim_bridge.sitl.cli import make_run
+
+ROOT = Path(__file__).resolve().parent.parent
+NOBODY = 65534
+
+
+def children(pid: int) -> list[int]:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as stream:
+            return [int(p) for p in stream.read().split()]
+    except FileNotFoundError:
+        return []
+
+
+def gone(pid: int) -> bool:
+    """Exited: no such process, or a zombie nobody has reaped yet."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except (FileNotFoundError, ProcessLookupError):
+        return True
+
+
+def descriptors(pid: int) -> int:
+    return len(os.listdir(f"/proc/{pid}/fd"))
+
+
+def sitl_args(run_dir: Path, *extra: str) -> list[str]:
+    return ["--spawn-controller", "--x0", "chi0w", "--lambda", "auto", "--battery-energy", "40000",
+            "--reach-radius", "3", "--no-plot", "--no-tlog", "--quiet", "--run-dir", str(run_dir), *extra]
+
+
+class Watcher(threading.Thread):
+    """Runs ``action(run)`` once ``when(run)`` holds, beside a SITL run in this process (it only
+    reads the run's clock and texts and acts on the controller process from outside)."""
+
+    def __init__(self, run, when, action):
+        super().__init__(daemon=True)
+        self.run_, self.when, self.action = run, when, action
+        self.done = threading.Event()
+        self.error: BaseException | None = None
+        self.result = None
+
+    def run(self) -> None:
+        deadline = time.monotonic() + 300.0
+        try:
+            while not self.when(self.run_):
+                if time.monotonic() > deadline or self.run_.finished:
+                    raise AssertionError("the watched moment never came")
+                time.sleep(0.002)
+            self.result = self.action(self.run_)
+        except BaseException as error:  # noqa: BLE001 -- reported by the test
+            self.error = error
+        finally:
+            self.done.set()
+
+
+def rounds_reported(run) -> int:
+    return 0 if run.gcs is None else sum(text.startswith("Rollouts from") for text in list(run.gcs.texts))
+
+
+def unprivileged() -> list[str]:
+    """The command prefix that runs the service as ``nobody`` (skips where that cannot be done)."""
+    if os.geteuid() != 0 or shutil.which("setpriv") is None or shutil.which("prlimit") is None:
+        pytest.skip("needs root, setpriv and prlimit (the service as an unprivileged user at a process limit)")
+    prefix = ["setpriv", f"--reuid={NOBODY}", f"--regid={NOBODY}", "--clear-groups"]
+    probe = subprocess.run([*prefix, sys.executable, "-c", "import firmware_py.service"], cwd=ROOT,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True, timeout=60)
+    if probe.returncode != 0:
+        pytest.skip(f"the unprivileged user cannot run this checkout: {probe.stderr.strip()[-200:]}")
+    return prefix
+
+
+def test_a_helper_that_cannot_be_forked_again_costs_no_step_and_is_said_once():
+    """The service as an unprivileged user; after the first round its process limit is reached
+    (prlimit --nproc, as a systemd TasksMax or cgroup pids limit) and its helper is SIGKILLed. Before,
+    every later round raised out of the control step: a zero command, DROP_BAD, a traceback, four
+    descriptors leaked per attempt, and no word that the rollouts had stopped."""
+    prefix = unprivileged()
+    run_dir = Path(tempfile.mkdtemp(prefix="homing-nproc-"))
+    run_dir.chmod(0o777)
+    try:
+        command = " ".join([*prefix, sys.executable, "-m", "firmware_py"])
+        run, _ = make_run(sitl_args(run_dir, "--duration", "700", "--param", "FTC_ROLL_PER=20",
+                                    "--controller-cmd", command))
+
+        def limit_and_kill(run):
+            pid = run.controller.proc.pid
+            # lowered as the service's own user (root may lack CAP_SYS_RESOURCE in a container)
+            subprocess.run([*prefix, "prlimit", f"--pid={pid}", "--nproc=1:1"], check=True)
+            helpers = children(pid)
+            assert len(helpers) == 1
+            os.kill(helpers[0], signal.SIGKILL)
+            return pid, descriptors(pid)
+
+        watcher = Watcher(run, lambda r: rounds_reported(r) >= 1, limit_and_kill)
+        counted = Watcher(run, lambda r: r.t_s >= 650.0, lambda r: descriptors(r.controller.proc.pid))
+        watcher.start()
+        counted.start()
+        record = run.run()
+        watcher.done.wait(10)
+        counted.done.wait(10)
+        assert watcher.error is None and counted.error is None, (watcher.error, counted.error)
+        pid, fds_then = watcher.result
+        assert counted.result <= fds_then + 1  # no descriptors left open by the failed forks
+        assert record["completed"] and record["replies_missed"] == 0 and record["unsafe_commands"] == 0
+        texts = run.gcs.texts
+        warnings = [t for t in texts if "run in the control step" in t]
+        assert len(warnings) == 1 and "Resource temporarily unavailable" in warnings[0], warnings
+        assert rounds_reported(run) >= 20  # every 20 s from 120 s: in the control step once the helper is gone
+        homing = [row for row in run.rows if 120.0 <= row.t_s < 700.0]
+        assert homing and all(row.cmd_port != 0.0 for row in homing)  # no step answered with a zero command
+        log = (run_dir / "controller.log").read_text()
+        assert "error while handling" not in log and "handler_errors=0" in log and "DROP_BAD=0" in log
+    finally:
+        shutil.rmtree(run_dir, ignore_errors=True)
+
+
+def test_a_service_killed_mid_round_leaves_no_helper_computing(tmp_path):
+    """SIGKILL the service while its helper computes a round: the helper goes with it (it used to run
+    on, reparented, until its round ended: tens of seconds of CPU beside the restarted service)."""
+    run, _ = make_run(sitl_args(tmp_path, "--duration", "1600", "--param", "FTC_ROLL_STEPS=100",
+                                "--kill-controller", "125,2"))  # a round from 120 s at 100 model steps a
+    # step lasts ~3000 steps, far past the kill at 125 s
+
+    def helper_of(run):
+        helpers = children(run.controller.proc.pid)
+        assert len(helpers) == 1
+        return helpers[0]
+
+    found = Watcher(run, lambda r: r.t_s >= 121.0 and r.controller is not None, helper_of)
+    found.start()
+    checked = Watcher(run, lambda r: r.faults.killed_at_s is not None, lambda r: None)
+    checked.start()
+    outcome: dict = {}
+
+    def watch_orphan():
+        checked.done.wait(120)
+        found.done.wait(1)
+        helper = found.result
+        deadline = time.monotonic() + 3.0
+        while helper is not None and not gone(helper) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        outcome["helper"], outcome["gone"] = helper, helper is not None and gone(helper)
+
+    orphan = threading.Thread(target=watch_orphan, daemon=True)
+    orphan.start()
+    record = run.run()
+    orphan.join(10)
+    assert found.error is None and checked.error is None, (found.error, checked.error)
+    assert outcome.get("helper") is not None and outcome["gone"], outcome
+    assert record["controller_restarts"] == 1 and record["unsafe_commands"] == 0
+
+
+# --- a source clock that only creeps forward -------------------------------------------------------
+
+def test_a_creeping_source_clock_does_not_defeat_the_fix_timeout(start):
+    """Real time: after the fixes stop, each ODOMETRY carries no fix and a time_usec 1 us after the
+    last, so each is "newer". The fix's age was judged on the source clock alone, and 26 s later the
+    thruster was still driven; now it is also judged on the controller's: NAV_FAILSAFE at
+    FTC_FIX_TOUT."""
+    from helpers_mavlink import mavlink
+
+    s = start(config="param_defaults: {FTC_FIX_TOUT: 1.0}\n")
+    s.connect_gcs()
+    t_usec = 0
+
+    def pump(duration: float, fix: bool):
+        nonlocal t_usec
+        controls, gcs = [], []
+        end = time.monotonic() + duration
+        while time.monotonic() < end:
+            t_usec += 100_000 if fix else 1
+            s.send_odometry(60.0, -20.0, 1.0, time_usec=t_usec) if fix else \
+                s.send_odometry(float("nan"), float("nan"), 1.0, time_usec=t_usec)
+            controls += [(time.monotonic(), m) for m in s.plant.drain(0.1) if m.get_type() == "HIL_ACTUATOR_CONTROLS"]
+            gcs += s.gcs.drain()
+        return controls, gcs
+
+    pump(0.5, True)
+    s.arm()
+    controls, _ = pump(1.0, True)
+    assert controls and controls[-1][1].controls[0] != 0.0
+    fixes_ended = time.monotonic()
+    controls, gcs = pump(4.0, False)
+    driven = [t - fixes_ended for t, m in controls if m.controls[0] != 0.0]
+    assert driven and max(driven) < 1.0 + 0.5  # FTC_FIX_TOUT, and a few periods of scheduling slack
+    assert controls[-1][1].controls[0] == 0.0 and controls[-1][1].mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert any(m.get_type() == "STATUSTEXT" and "no position fix for 1 s" in m.text for m in gcs)
+    modes = [m.custom_mode for m in gcs if m.get_type() == "HEARTBEAT"]
+    from firmware_py.mavlink.identity import CUSTOM_MODE
+    from firmware_py.modes import Mode
+    assert modes[-1] == CUSTOM_MODE[Mode.NAV_FAILSAFE]
+    assert not any(m.get_type() == "GLOBAL_POSITION_INT" for m in gcs[-10:])  # no stale position streamed
+    assert s.terminate() == 0
