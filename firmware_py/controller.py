@@ -128,7 +128,7 @@ class Controller:
         self.current_estimate = self.current_estimator.update(measured.t, fix, measured.psi,
                                                               measured.u if known else None,
                                                               measured.v if known else None)
-        position = self.position_estimator.update(measured.t, fix, measured.psi, measured.u, measured.v)
+        position = self.position_estimator.update(measured.t, fix, measured.psi, measured.u, measured.v, now)
         if position is None:  # no fix for FTC_FIX_TOUT (or none yet): where we are is not known,
             if self.nav is not None:  # though the heading stream is fine: thruster off and NAV_FAILSAFE now
                 self.modes.nav_lost(f"no position fix for {params['FTC_FIX_TOUT']:g} s")

@@ -9,7 +9,9 @@ measured. A fix farther than FTC_FIX_GATE from the estimate is an outlier and is
 rejected, unless FIX_GATE_RETRIES fixes in a row disagree (the estimate is then the one
 that is wrong, and it takes the fix). FTC_FIX_GAIN < 1 blends a fix with the
 estimate instead of taking it (smoothing noisy fixes). The position is valid while the
-last accepted fix is at most FTC_FIX_TOUT old.
+last accepted fix is at most FTC_FIX_TOUT old, on the source's clock and on the controller's
+(``now``): a source clock that only creeps forward (each sample 1 us after the last) must not
+keep a fix fresh that the controller received long ago.
 
 Dead reckoning leaves out the current (the velocities are relative to the water); at a
 few cm/s over a second between fixes that is a few cm.
@@ -63,16 +65,19 @@ class PositionEstimator:
         self.x = self.y = 0.0
         self.have_position = False
         self.t: float | None = None  # time of the last sample
-        self.t_fix: float | None = None  # time of the last accepted fix
+        self.t_fix: float | None = None  # time of the last accepted fix (source clock)
+        self.fix_seen: float | None = None  # when it was accepted (controller clock; None: not given)
         self.rejected_in_a_row = 0
         self.fixes = self.rejected = 0
         self.moved_x = self.moved_y = 0.0  # dead-reckoned displacement since the start (never corrected)
         self._motion: tuple[float, float, float] | None = None  # (psi, u, v) of the last sample, held until now
         self._track: collections.deque = collections.deque()  # (t, moved_x, moved_y), for the latency
 
-    def update(self, t: float, fix: tuple[float, float] | None, psi: float, u: float, v: float) -> tuple[float, float] | None:
+    def update(self, t: float, fix: tuple[float, float] | None, psi: float, u: float, v: float,
+               now: float | None = None) -> tuple[float, float] | None:
         """The position estimate at ``t`` after this sample (fix: (x, y) or None); None while
-        there is no valid position (never had one, or the last fix is older than the timeout)."""
+        there is no valid position (never had one, or the last fix is older than the timeout on
+        the source clock ``t`` or on the controller clock ``now``, when it is given)."""
         s = self.settings
         if self.t is not None and s.propagate and self._motion is not None:
             dt = t - self.t
@@ -93,12 +98,14 @@ class PositionEstimator:
             while len(track) > 1 and track[1][0] <= t - s.fix_latency_s + 1e-9:
                 track.popleft()
         if fix is not None:
-            self._take(t, fix)
+            self._take(t, fix, now)
         if not self.have_position or self.t_fix is None or t - self.t_fix > s.fix_timeout_s:
+            return None
+        if now is not None and self.fix_seen is not None and now - self.fix_seen > s.fix_timeout_s:
             return None
         return self.x, self.y
 
-    def _take(self, t: float, fix: tuple[float, float]) -> None:
+    def _take(self, t: float, fix: tuple[float, float], now: float | None = None) -> None:
         s = self.settings
         x, y = fix
         if s.fix_latency_s > 0.0 and s.propagate and self._track:
@@ -120,5 +127,5 @@ class PositionEstimator:
                 self.x += s.gain * (x - self.x)
                 self.y += s.gain * (y - self.y)
         self.rejected_in_a_row = 0
-        self.t_fix = t
+        self.t_fix, self.fix_seen = t, now
         self.fixes += 1

@@ -63,3 +63,20 @@ def test_a_gain_below_one_blends_the_fix_with_the_estimate():
     noisy = lambda t: (t + 1.0, 0.0) if t >= 0.95 else (t, 0.0)  # noqa: E731
     _, out = fly(NavigationSettings(gain=0.25), {0, 10}, fix=noisy)
     assert out[10] == pytest.approx((1.25, 0.0))
+
+
+def test_a_source_clock_that_only_creeps_does_not_keep_a_fix_fresh():
+    """After the last fix each sample's time is the last + 1 us: on the source clock the fix is
+    never old, on the controller's (``now``, 10 Hz) it is, after FTC_FIX_TOUT."""
+    estimator = PositionEstimator(NavigationSettings(fix_timeout_s=5.0))
+    for k in range(60):  # 6 s of fixes, both clocks at 10 Hz
+        assert estimator.update(0.1 * k, (1.0 * k, 0.0), 0.0, 1.0, 0.0, now=100.0 + 0.1 * k) is not None
+    t, now, valid = 5.9, 105.9, []
+    for _ in range(100):  # 10 s without a fix, the source clock creeping
+        t, now = t + 1e-6, now + 0.1
+        valid.append(estimator.update(t, None, 0.0, 1.0, 0.0, now=now) is not None)
+    assert valid[:49] == [True] * 49 and not any(valid[51:])  # invalid 5 s after the last fix (wall)
+    # without the controller clock (the evaluators) the source clock alone decides, as before
+    creeping = PositionEstimator(NavigationSettings(fix_timeout_s=5.0))
+    creeping.update(0.0, (0.0, 0.0), 0.0, 1.0, 0.0)
+    assert creeping.update(1e-6 * 100, None, 0.0, 1.0, 0.0) is not None
