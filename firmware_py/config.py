@@ -19,6 +19,8 @@ Keys (all optional)::
     param_defaults: {FTC_RATE_HZ: 10, ...}   # defaults for parameters not in param_file
     vehicle: paper              # the vehicle model the battery policy's rollouts fly (firmware_py.planner):
                                 # a packaged vehicle (paper, dsor) or a vehicle file (PATH, .yaml)
+    runtime_dir: PATH           # a folder that outlives the process but not the boot (a tmpfs such as /run):
+                                # the marker of parameters that could not be saved; default below
     log_level: INFO
 
 Relative paths are relative to the config file. Any defect raises ConfigError
@@ -27,6 +29,7 @@ with one line naming the file, the field and the value.
 
 from __future__ import annotations
 
+import hashlib
 import ipaddress
 import math
 import os
@@ -52,7 +55,7 @@ DEFAULT_GCS_SYSIDS = tuple(range(245, 256))
 DEFAULT_LAMBDA = 0.5
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 KEYS = ("coefficients", "param_file", "default_lambda", "origin", "sysid", "gcs_sysids", "plant", "gcs",
-        "lockstep", "signing_key", "allow_unsigned_plant", "param_defaults", "log_level", "vehicle")
+        "lockstep", "signing_key", "allow_unsigned_plant", "param_defaults", "log_level", "vehicle", "runtime_dir")
 DEFAULT_VEHICLE = "paper"
 
 
@@ -97,6 +100,25 @@ def default_param_file() -> Path:
     return Path(base) / "homing-controller" / "params.yaml"
 
 
+def default_runtime_dir() -> Path:
+    """$RUNTIME_DIRECTORY under systemd (RuntimeDirectory=), else $XDG_RUNTIME_DIR/homing-controller,
+    else /tmp/homing-controller-<uid>."""
+    runtime = os.environ.get("RUNTIME_DIRECTORY")
+    if runtime:
+        return Path(runtime.split(":")[0])
+    xdg = os.environ.get("XDG_RUNTIME_DIR")
+    if xdg:
+        return Path(xdg) / "homing-controller"
+    return Path("/tmp") / f"homing-controller-{os.getuid()}"
+
+
+def unsaved_marker(runtime_dir: str | Path, param_file: str | Path) -> Path:
+    """The marker that parameters in force could not be saved to ``param_file`` (one per parameter
+    file: several services may share the runtime folder)."""
+    digest = hashlib.sha1(os.path.abspath(param_file).encode("utf-8", "surrogateescape")).hexdigest()[:16]
+    return Path(runtime_dir) / f"params-unsaved-{digest}"
+
+
 def state_file(param_file: str | Path) -> Path:
     """The armed-state file next to the parameter file."""
     path = Path(param_file)
@@ -125,6 +147,7 @@ class Config:
     param_defaults: dict[str, float] = field(default_factory=dict)
     log_level: str = "INFO"
     vehicle: str | Path = DEFAULT_VEHICLE  # a packaged vehicle's name or a vehicle file
+    runtime_dir: Path = field(default_factory=default_runtime_dir)
 
 
 def _number(value: Any) -> float | None:
@@ -160,7 +183,7 @@ def read(path: str | Path) -> dict[str, Any]:
     for key, value in document.items():
         if key not in KEYS:
             raise fail(str(key), f"unknown key (known: {', '.join(KEYS)})")
-        if key in ("coefficients", "param_file", "signing_key"):
+        if key in ("coefficients", "param_file", "signing_key", "runtime_dir"):
             out[key] = a_path(key, value)
         elif key == "default_lambda":
             if _number(value) is None or not 0.0 < value < 1.0:

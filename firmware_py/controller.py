@@ -53,6 +53,7 @@ class Controller:
     def __init__(self, params: ParamStore, table: CoefficientTable, default_lambda: float,
                  origin: Origin, *, persist_params: Callable[[ParamStore], None] = _no_op,
                  persist_armed: Callable[[bool], None] = _no_op, saved_armed: bool | None = None,
+                 mark_unsaved: Callable[[bool], None] = _no_op,
                  rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None,
                  planners: Callable[..., RolloutPlanner] = RolloutPlanner) -> None:
         self.params = params
@@ -64,8 +65,15 @@ class Controller:
         #: What the persisted armed state says, as far as we know (None: unknown): it is written
         #: only when it would change.
         self.saved_armed = saved_armed
-        #: The last save of the armed state failed: it is retried (retry_saving_armed).
+        #: The last save of the armed state failed: it is retried (retry_saving).
         self.armed_unsaved = False
+        #: Parameters in force that could not be saved: retried (retry_saving); until then a restart
+        #: marker (``mark_unsaved``, in a runtime folder that outlives the process) says so.
+        self.mark_unsaved = mark_unsaved
+        self.params_unsaved = False
+        #: This start found the marker: the loaded parameters are older than those in force before,
+        #: so homing was not resumed; the marker stays until the disarm is saved.
+        self.resume_blocked = False
         self.nav: NavSample | None = None
         self.battery = Battery()
         self.battery_time: float | None = None
@@ -423,7 +431,7 @@ class Controller:
     def _save_armed(self, armed: bool, retry: bool = False) -> None:
         """Persist the armed state. If it cannot be, the operator is told (a disarm that is not
         saved is CRITICAL: a restart must not find the vehicle armed) and it is retried
-        (retry_saving_armed) until it is."""
+        (retry_saving) until it is."""
         try:
             self.persist_armed(armed)
         except OSError as error:
@@ -439,12 +447,45 @@ class Controller:
         if self.armed_unsaved:
             self.armed_unsaved = False
             self.emit("NOTICE", f"Armed state saved now ({'armed' if armed else 'disarmed'})", audit=True)
+        if self.resume_blocked and not armed:
+            self._update_marker()
 
-    def retry_saving_armed(self) -> None:
-        """Try again to save the armed state if the last attempt failed (the service calls this
-        every second)."""
+    def retry_saving(self) -> None:
+        """Try again to save the armed state and the parameters if the last attempt failed (the
+        service calls this every second)."""
         if self.armed_unsaved:
             self._save_armed(self.modes.armed, retry=True)
+        if self.params_unsaved:
+            try:
+                self.persist_params(self.params)
+            except OSError:
+                return
+            self.params_unsaved = False
+            self.emit("NOTICE", "Parameters saved now", audit=True)
+            self._update_marker()
+
+    def _update_marker(self) -> None:
+        """The restart marker exists while a restart would find parameters older than those in force
+        (unsaved), or while a refused resume is not yet recorded as a disarm."""
+        needed = self.params_unsaved or (self.resume_blocked and self.saved_armed is not False)
+        try:
+            self.mark_unsaved(needed)
+        except OSError as error:
+            if needed:
+                self.emit("CRITICAL", f"Restart marker not written ({error.strerror or error}): a restart may resume "
+                                      f"homing with the older parameters")
+
+    def unsaved_before_restart(self, was_armed: bool) -> None:
+        """The last run's marker survived its end: parameters changed then were never saved, and what
+        this start loaded is older (the recovery point, the law). Never resume homing into them."""
+        self.resume_blocked = True
+        if was_armed:
+            self.emit("CRITICAL", "Not resuming homing: parameters changed before the restart were not saved (the "
+                                  "recovery point or law in force then may differ); disarmed")
+            self._save_armed(False)
+        else:
+            self.emit("WARNING", "Parameters changed before the restart were not saved: the older ones are loaded")
+        self._update_marker()
 
     def set_mode(self, custom_mode: int, now: float) -> str:
         if custom_mode == Mode.STANDBY:
@@ -464,7 +505,9 @@ class Controller:
         return "DENIED"
 
     def _store(self, changes: dict[str, float]) -> None:
-        """Validate and apply ``changes``; persisted only if a value changed."""
+        """Validate and apply ``changes``; persisted only if a value changed. A change that cannot be
+        saved stays in force (a vehicle whose storage went read-only must stay steerable), is said at
+        once (CRITICAL, the first time), marked for a restart and retried every second."""
         before = self.params.values
         self.params.update(changes)
         if self.params.values == before:
@@ -472,7 +515,19 @@ class Controller:
         try:
             self.persist_params(self.params)
         except OSError as error:
-            self.emit("ERROR", f"Parameters not saved: {error.strerror or error}", audit=True)
+            why = error.strerror or error
+            if self.params_unsaved:
+                self.emit("WARNING", f"Parameter change not saved either ({why})", audit=True)
+            else:
+                self.emit("CRITICAL", f"Parameters NOT saved ({why}): in force now, lost by a restart; "
+                                      f"retrying every second")
+            self.params_unsaved = True
+            self._update_marker()
+            return
+        if self.params_unsaved:  # this save took the earlier changes with it
+            self.params_unsaved = False
+            self.emit("NOTICE", "Parameters saved now", audit=True)
+            self._update_marker()
 
     def set_param(self, name: str, value: float) -> bool:
         """Validate and apply a parameter change (persisted); False if rejected."""

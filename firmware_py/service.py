@@ -205,7 +205,7 @@ class Service:
             self.next_heartbeat = max(self.next_heartbeat + HEARTBEAT_PERIOD, wall)
             for link in (self.gcs_link, self.plant_link):
                 link.tick_signing_clock()
-            self.core.retry_saving_armed()  # a disarm not saved yet (a read-only or full disk)
+            self.core.retry_saving()  # a disarm or parameters not saved yet (a read-only or full disk)
             self.flush_events()
         if wall >= self.next_stats_log:
             self.log_stats()

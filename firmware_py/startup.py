@@ -13,7 +13,7 @@ from pathlib import Path
 
 from firmware_py import params as params_mod
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
-from firmware_py.config import ConfigError, build, on_loopback, signing_state_file, state_file
+from firmware_py.config import ConfigError, build, on_loopback, signing_state_file, state_file, unsaved_marker
 from firmware_py.control import param_fixups
 from firmware_py.controller import Controller
 from firmware_py.param_registry import registry
@@ -164,13 +164,32 @@ def prepare(args: argparse.Namespace):
             log.warning("%s: disarm not written (%s): the file is removed instead, which means disarmed",
                         armed_path, failure.strerror or failure)
 
+    marker = unsaved_marker(config.runtime_dir, config.param_file)
+
+    def mark_unsaved(unsaved: bool) -> None:
+        """The restart marker of parameters in force that are not saved (OSError if it cannot be written)."""
+        if unsaved:
+            marker.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+            params_mod.write_atomic(marker, f"{config.param_file}\n")
+        else:
+            try:
+                os.unlink(marker)
+            except FileNotFoundError:
+                pass
+
     saved_armed = read_armed_state(armed_path)
     rollouts = rollout_models(config.vehicle, args.config)
     try:
         core = Controller(store, table, config.default_lambda, config.origin,
                           persist_params=lambda s: params_mod.save(s, config.param_file),
-                          persist_armed=persist_armed, saved_armed=saved_armed, rollouts=rollouts)
+                          persist_armed=persist_armed, saved_armed=saved_armed, mark_unsaved=mark_unsaved,
+                          rollouts=rollouts)
     except ValueError as error:
         raise StartupError(f"{args.config or 'config'}: default_lambda: {error}", 2) from None
     resume = bool(store["FTC_RESUME"]) and saved_armed is True
+    if os.path.lexists(marker):  # the last run changed parameters it never saved, then ended
+        log.critical("%s: parameters changed before the restart were not saved%s", marker,
+                     ": not resuming homing" if resume else "")
+        core.unsaved_before_restart(was_armed=saved_armed is True)
+        resume = False
     return config, core, key, resume

@@ -263,12 +263,12 @@ def test_a_disarm_that_cannot_be_saved_is_critical_retried_and_a_resume_needs_a_
     assert c.disarm(1.0) == "ACCEPTED" and not c.modes.armed  # the disarm itself always takes effect
     critical = [e for e in c.take_events() if e.severity == "CRITICAL"]
     assert [e.text for e in critical] == ["Disarm NOT saved (Read-only file system): retrying every second"]
-    c.retry_saving_armed()
+    c.retry_saving()
     assert c.take_events() == [] and disk["says"] is True  # still failing: said once, not every second
     disk["writable"] = True
-    c.retry_saving_armed()
+    c.retry_saving()
     assert disk["says"] is False and [e.text for e in c.take_events()] == ["Armed state saved now (disarmed)"]
-    c.retry_saving_armed()
+    c.retry_saving()
     assert c.take_events() == []
     # A restart whose state says armed resumes only if that state can still be written.
     restarted = core()
@@ -277,12 +277,70 @@ def test_a_disarm_that_cannot_be_saved_is_critical_retried_and_a_resume_needs_a_
     assert restarted.resume(0.0) is False and not restarted.modes.armed
     assert restarted.take_events()[-1].severity == "CRITICAL"
     disk["writable"] = True
-    restarted.retry_saving_armed()
+    restarted.retry_saving()
     assert disk["says"] is False  # what the controller does (disarmed) is what the file says now
     again = core()
     again.persist_armed = persist
     disk["says"] = True
     assert again.resume(0.0) is True and again.modes.armed
+
+
+def test_a_change_that_cannot_be_saved_is_in_force_said_retried_and_marked_for_a_restart():
+    """A read-only parameter folder: the change is applied and acknowledged, CRITICAL says it is not
+    saved, the save is retried until it works ("saved now"), and a restart marker exists meanwhile."""
+    c = core()
+    disk = {"writable": True, "saved": None}
+    marker = []
+
+    def persist(store) -> None:
+        if not disk["writable"]:
+            raise OSError(30, "Read-only file system")
+        disk["saved"] = dict(store.values)
+
+    c.persist_params, c.mark_unsaved = persist, marker.append
+    c.arm(0.0)
+    c.take_events()
+    disk["writable"] = False
+    assert c.set_home(10.0, -250.0) == "ACCEPTED" and c.params["FTC_HOME_Y"] == -250.0  # in force
+    events = c.take_events()
+    assert [e.severity for e in events if "NOT saved" in e.text] == ["CRITICAL"], events
+    assert marker == [True] and c.params_unsaved
+    assert c.set_param("FTC_ARRIVE_R", 4.0)  # a second change: said, not CRITICAL again
+    assert [e.severity for e in c.take_events() if "not saved" in e.text] == ["WARNING"]
+    c.retry_saving()
+    assert c.take_events() == [] and disk["saved"] is None  # still failing: quiet
+    disk["writable"] = True
+    c.retry_saving()
+    assert disk["saved"]["FTC_HOME_Y"] == -250.0 and disk["saved"]["FTC_ARRIVE_R"] == 4.0
+    assert [e.text for e in c.take_events()] == ["Parameters saved now"] and marker == [True, True, False]
+    c.retry_saving()
+    assert c.take_events() == [] and marker == [True, True, False]
+
+
+def test_a_restart_that_finds_the_marker_does_not_resume_and_clears_it_once_disarmed():
+    armed, marker = [], []
+    c = core()
+    c.persist_armed, c.mark_unsaved = armed.append, marker.append
+    c.unsaved_before_restart(was_armed=True)
+    event = c.take_events()[0]
+    assert event.severity == "CRITICAL" and event.text.startswith("Not resuming homing: parameters changed")
+    assert armed == [False] and set(marker) == {False} and not c.modes.armed  # the disarm saved: the marker goes
+    # the armed state cannot be saved: the marker stays until the disarm is
+    c = core()
+    disk = {"writable": False}
+
+    def persist(value):
+        if not disk["writable"]:
+            raise OSError(30, "Read-only file system")
+        armed.append(value)
+
+    c.persist_armed, c.mark_unsaved = persist, marker.append
+    marker.clear()
+    c.unsaved_before_restart(was_armed=True)
+    assert marker == [True]
+    disk["writable"] = True
+    c.retry_saving()
+    assert marker[0] is True and marker[-1] is False and armed[-1] is False
 
 
 def test_arming_is_denied_without_a_coefficient_row():

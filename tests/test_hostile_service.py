@@ -215,3 +215,65 @@ def test_a_creeping_source_clock_does_not_defeat_the_fix_timeout(start):
     assert modes[-1] == CUSTOM_MODE[Mode.NAV_FAILSAFE]
     assert not any(m.get_type() == "GLOBAL_POSITION_INT" for m in gcs[-10:])  # no stale position streamed
     assert s.terminate() == 0
+
+
+# --- changes that could not be saved ---------------------------------------------------------------
+
+@pytest.fixture
+def param_fs(tmp_path):
+    from test_hostile_state_files import Tmpfs
+
+    fs = Tmpfs(tmp_path / "state")
+    yield fs
+    fs.close()
+
+
+def armed_on_fs(start, fs, runtime):
+    s = start(param_file=fs.path / "params.yaml", config=f"runtime_dir: {runtime}\n")
+    s.connect_gcs()
+    s.arm()
+    return s
+
+
+def test_a_change_that_cannot_be_saved_stays_in_force_is_critical_and_saved_once_it_can(start, param_fs, tmp_path):
+    """Armed, the parameter folder read-only: DO_SET_HOME and PARAM_SET were acknowledged and only an
+    ERROR said "not saved"; nothing was written once the folder was writable again. Now: in force,
+    CRITICAL, retried, and "saved now"."""
+    from helpers_mavlink import mavlink
+
+    s = armed_on_fs(start, param_fs, tmp_path / "run")
+    param_fs.remount("ro")
+    ack = s.command(mavlink.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, 38.6940, -9.2200, 0)
+    assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+    said = s.gcs.wait("STATUSTEXT", lambda m: m.text.startswith("Parameters NOT saved"))
+    assert said.severity == mavlink.MAV_SEVERITY_CRITICAL
+    assert s.set_param("FTC_HOME_Y", -250.0, mavlink.MAV_PARAM_TYPE_REAL32).param_value == -250.0
+    assert list((tmp_path / "run").iterdir())  # the restart marker
+    param_fs.remount("rw")
+    s.gcs.wait("STATUSTEXT", lambda m: m.text == "Parameters saved now", timeout=5.0)
+    assert "FTC_HOME_Y: -250.0" in (param_fs.path / "params.yaml").read_text()
+    assert not list((tmp_path / "run").iterdir())
+    assert s.terminate() == 0
+
+
+def test_a_crash_restart_never_resumes_homing_into_parameters_known_to_be_unsaved(start, param_fs, tmp_path):
+    """Armed, read-only, FTC_HOME_Y = -250 acknowledged; SIGKILL; writable again; restart: it resumed
+    homing, armed, to the old recovery point. Now it stays disarmed and says why."""
+    from helpers_mavlink import mavlink
+    from test_hostile_state_files import armed_on
+
+    runtime = tmp_path / "run"
+    s = armed_on_fs(start, param_fs, runtime)
+    param_fs.remount("ro")
+    assert s.set_param("FTC_HOME_Y", -250.0, mavlink.MAV_PARAM_TYPE_REAL32).param_value == -250.0
+    s.proc.send_signal(signal.SIGKILL)
+    s.proc.wait(10)
+    param_fs.remount("rw")
+    s2 = start(param_file=param_fs.path / "params.yaml", config=f"runtime_dir: {runtime}\n")
+    s2.connect_gcs()
+    assert not armed_on(s2)
+    said = s2.gcs.saw("STATUSTEXT", lambda m: m.text.startswith("Not resuming homing: parameters changed"))
+    assert said.severity == mavlink.MAV_SEVERITY_CRITICAL
+    assert s2.param("FTC_HOME_Y").param_value == 0.0  # the change was lost with the process, and it is said
+    assert (param_fs.path / "params.state.yaml").read_text() == "armed: false\n" and not list(runtime.iterdir())
+    assert s2.terminate() == 0
