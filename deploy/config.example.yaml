@@ -27,6 +27,9 @@ vehicle: paper
 # Persisted parameters (and the armed state next to them, params.state.yaml).
 # Omit under systemd: $STATE_DIRECTORY/params.yaml (/var/lib/homing-controller).
 # param_file: /var/lib/homing-controller/params.yaml
+# Where the marker of parameters that could not be saved lives (a folder that outlives the process, not
+# the boot). Omit under systemd: $RUNTIME_DIRECTORY (/run/homing-controller).
+# runtime_dir: /run/homing-controller
 
 # Geodetic origin of the local NED frame (GLOBAL_POSITION_INT, HOME_POSITION, GPS_GLOBAL_ORIGIN).
 origin: {lat_deg: 38.6936, lon_deg: -9.2208, alt_m: 0.0}
