@@ -74,11 +74,39 @@ class AdaptiveFourierLaw:
                 if self.last_decision is None:  # nothing flown yet: start on the chosen set
                     self.blend = CoefficientBlend(theta, self.settings.blend_s)
                 else:
-                    self.blend.retarget(now_s, theta)
+                    self.blend.retarget(now_s, theta, self.settings.blend_s)
                 self.changes.append((now_s, decision.lam))
             self.last_decision = decision
         self.theta = self.blend.theta(now_s)
         return decision
+
+    def take_over(self, old: "AdaptiveFourierLaw", same_model: bool) -> None:
+        """Carry ``old``'s state into this law (the battery policy rebuilt because a setting changed):
+        the set in force and the blend towards it, the policy's dwell and verdicts, the decisions'
+        schedule and the rollouts' (the outlook too, unless the rollouts' model changed), so a
+        PARAM_SET never throws the policy's decision away nor steps the command."""
+        self.policy.take_over(old.policy)
+        self.blend, self.theta = old.blend, old.theta
+        self.last_decision, self.changes, self.coasting = old.last_decision, old.changes, old.coasting
+        self._next_decision_s = old._next_decision_s
+        self.outlook = old.outlook if same_model else None
+        if self.planner is not None and old.planner is not None:
+            self.planner.take_over(old.planner)
+        elif old.planner is not None:
+            old.planner.cancel()
+
+    def clock_reset(self, now_s: float, jump_s: float) -> None:
+        """The clock went back by ``-jump_s`` to ``now_s`` (a simulator restarted, a source whose time
+        jumped ahead and back): what was stamped on the clock before the jump moves with it (the
+        blend goes on from where it was, the dwell runs on), the next decision is now, and the
+        rollouts start afresh, as after arming (the estimators restarted too)."""
+        self.policy.clock_reset(now_s, jump_s)
+        self.blend.clock_reset(now_s, jump_s)
+        self._next_decision_s = now_s
+        self.changes = [(t + jump_s if t > now_s else t, lam) for t, lam in self.changes]
+        self.outlook = None
+        if self.planner is not None:
+            self.planner.restart()
 
     def suspend(self) -> None:
         """Not flying (disarmed): a round in progress and the last outlook are from a flight that

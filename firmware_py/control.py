@@ -127,19 +127,35 @@ class LawSelector:
         if key == self.key and self.law is not None:
             return self.law
         if key[0] == "auto":
-            # a policy rebuilt mid-mission starts from the set in force, not from the default
-            start = self.law.lam if isinstance(self.law, AdaptiveFourierLaw) else self.default_lambda
+            # a policy rebuilt mid-mission carries on from the old one's state (firmware_py.adaptive)
+            previous = self.law if isinstance(self.law, AdaptiveFourierLaw) else None
+            start = previous.lam if previous is not None else self.default_lambda
             planning = key[5]
+            same_model = previous is not None and self.key is not None and self.key[0] == "auto" \
+                and self.key[1:4] == key[1:4] and self.key[6] == key[6]  # limits, side, model parameters
             planner = None
             if planning is not None and planning.period_s > 0:
-                planner = self.planners(self.rollouts(params, lower, upper),
-                                        {row.lam: row.theta for row in self.table.rows}, planning)
+                if same_model and self.key[5] == planning and previous.planner is not None:
+                    planner = previous.planner  # its round in progress goes on
+                else:
+                    planner = self.planners(self.rollouts(params, lower, upper),
+                                            {row.lam: row.theta for row in self.table.rows}, planning)
             law = AdaptiveFourierLaw(self.table, side, key[4], initial_lambda=start, lower=lower, upper=upper,
                                      planner=planner)
+            if previous is not None:
+                if planner is previous.planner:
+                    previous.planner = None  # handed over as it is
+                law.take_over(previous, same_model)
         else:
             law = self.table.law(key[0], lower, upper, side, 1.0 / params["FTC_RATE_HZ"])
         self.key, self.law, self.changed = key, law, True
         return law
+
+    def clock_reset(self, now: float, jump: float) -> None:
+        """The controller clock went back by ``-jump`` to ``now``: the law's timers (firmware_py.adaptive)."""
+        reset = getattr(self.law, "clock_reset", None)
+        if reset is not None:
+            reset(now, jump)
 
     def take_change(self) -> bool:
         changed, self.changed = self.changed, False

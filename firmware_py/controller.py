@@ -19,15 +19,18 @@ from firmware_py.coefficients import CoefficientTable
 from firmware_py.control import ControlOutput, LawSelector, Situation, control_step, situation
 from firmware_py.geo import Origin, to_local
 from firmware_py.inputs import (
-    BAD_FRAME, DROP_REASONS, MALFORMED, NON_FINITE, OUT_OF_RANGE, STALE, UNEXPECTED_SYSTEM, UNSIGNED, Attitude,
+    BAD_FRAME, DROP_REASONS, IMPLAUSIBLE, MALFORMED, NON_FINITE, OUT_OF_RANGE, STALE, UNEXPECTED_SYSTEM, UNSIGNED,
+    Attitude,
     Battery, LocalPosition, NavFuser, NavSample, Odometry, SampleOrder, check_battery, check_odometry,
 )
 from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
+from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.current_estimate import CurrentEstimate, CurrentEstimator, in_line_of_sight
 from firmware_py.navigation import NavigationSettings, PositionEstimator
 from firmware_py.planner import COAST, RolloutModel, RolloutPlanner, Standing
 from firmware_py.policy import usable_energy
+from firmware_py.timing import Persistent
 
 #: NAMED_VALUE_INT names of the drop counters (at most 10 characters).
 COUNTER_NAMES = {
@@ -38,11 +41,14 @@ COUNTER_NAMES = {
     UNSIGNED: "DROP_SIG",
     STALE: "DROP_STL",
     MALFORMED: "DROP_BAD",
+    IMPLAUSIBLE: "DROP_BAT",
 }
 #: What a navigation source whose time went back by more than FTC_NAV_TOUT is taken for.
 SOURCE_RESTARTED = "Navigation time went back: source restarted"
 #: BATTERY_STATUS older than this (s) is reported unhealthy.
 BATTERY_TIMEOUT = 10.0
+#: s a "no set fits the energy left" verdict (and its end) must hold before it is said and shown.
+ENERGY_VERDICT_S = 5.0
 
 
 def _no_op(*_args) -> None:
@@ -75,14 +81,16 @@ class Controller:
         #: so homing was not resumed; the marker stays until the disarm is saved.
         self.resume_blocked = False
         self.nav: NavSample | None = None
-        self.battery = Battery()
-        self.battery_time: float | None = None
+        #: The battery state believed (firmware_py.battery_monitor judges each report).
+        self.battery_monitor = BatteryMonitor(BatteryCheckSettings.from_params(params))
         self.drops = dict.fromkeys(DROP_REASONS, 0)
         self.events: list[Event] = []
         self.order = SampleOrder()
         self.fuser = NavFuser()
         self.clock: float | None = None
-        self.energy_critical = False  # the battery policy found no set that fits
+        self.energy_critical = False  # the battery policy found no set that fits (for ENERGY_VERDICT_S)
+        self._short = Persistent(ENERGY_VERDICT_S)
+        self._short_told = None  # the last "nothing fits" decision with a prediction
         self._rollouts_seen = None  # the last outlook of the battery policy's rollouts reported
         #: Where the vehicle is between position fixes (FTC_NAV_PROP, FTC_FIX_*), and the sea's
         #: current from the same stream (FTC_CUR_TAU); their settings follow the parameters.
@@ -126,6 +134,7 @@ class Controller:
             self._estimators_follow = params.values
             self.position_estimator.settings = NavigationSettings.from_params(params)
             self.current_estimator.tau = params["FTC_CUR_TAU"]
+            self.battery_monitor.settings = BatteryCheckSettings.from_params(params)
         last_t = self.position_estimator.t
         if last_t is not None and measured.t < last_t:
             # Each source's order is checked, but ODOMETRY and LOCAL_POSITION/ATTITUDE run on clocks of
@@ -189,8 +198,24 @@ class Controller:
                                      report.charge_consumed)
         if bad:
             self.drops[OUT_OF_RANGE] += 1
-        self.battery, self.battery_time = battery, now
+        monitor = self.battery_monitor
+        if not monitor.report(now, battery, self.params["FTC_BATT_J"]):
+            self.drops[IMPLAUSIBLE] += 1
+        notice = monitor.take_notice()
+        while notice is not None:
+            self.emit(*notice, audit=True)
+            notice = monitor.take_notice()
         return False
+
+    @property
+    def battery(self) -> Battery:
+        """The battery state believed (the last plausible report)."""
+        return self.battery_monitor.battery
+
+    @property
+    def battery_time(self) -> float | None:
+        """When the believed battery state was reported (controller clock; None: never)."""
+        return self.battery_monitor.time
 
     #: The handler of each input type (on_input).
     _INPUTS = {Odometry: _on_odometry, LocalPosition: _on_local_position, Attitude: _on_attitude,
@@ -205,6 +230,9 @@ class Controller:
         """Move the clock to ``now``; a jump back beyond the nav timeout is a clock reset."""
         if self.clock is not None and now < self.clock - self.params["FTC_NAV_TOUT"]:
             self.modes.clock_reset(now)
+            self.laws.clock_reset(now, now - self.clock)
+            self.battery_monitor.reset_clock()
+            self._short.reset(self.energy_critical)
             self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset",
                       audit=True)
         self.clock = now
@@ -257,14 +285,18 @@ class Controller:
             was = "coasting" if coasting else f"lambda {before:g}"
             self.emit("INFO", f"Battery policy: {was} -> {what} ({decision.reason}; {self._outlook_text(decision)})",
                       audit=True)
-        if decision.fits is False and not self.energy_critical:
+        if decision.fits is None:
+            return
+        if decision.fits is False and (decision.predicted_final_m is not None or self._short_told is None):
+            self._short_told = decision  # what it expects, for the text (a deferred change's has no prediction)
+        short = self._short.update(now, decision.fits is False)  # said once it has held ENERGY_VERDICT_S
+        if short and not self.energy_critical:
             self.emit("CRITICAL", f"Battery policy: no coefficient set fits the energy left; "
                                   f"{'coasting' if law.coasting else f'flying lambda {law.lam:g}'}: "
-                                  f"{self._outlook_text(decision)}")
-        elif decision.fits and self.energy_critical:
+                                  f"{self._outlook_text(self._short_told)}")
+        elif not short and self.energy_critical:
             self.emit("NOTICE", f"Battery policy: lambda {law.lam:g} fits the energy left again", audit=True)
-        if decision.fits is not None:
-            self.energy_critical = decision.fits is False
+        self.energy_critical = short
 
     def _report_rollouts(self, law) -> None:
         """Say once what each finished round of rollouts found (and why a round was abandoned)."""
@@ -420,6 +452,7 @@ class Controller:
         was_armed = self.modes.armed
         self.modes.disarm(now)
         self.energy_critical = False
+        self._short.reset()
         self.outlook = None  # the policy expects nothing of a disarmed vehicle
         if self.saved_armed is not False:
             self._save_armed(False)

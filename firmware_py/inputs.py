@@ -25,7 +25,8 @@ UNEXPECTED_SYSTEM = "unexpected_system"
 UNSIGNED = "unsigned"
 STALE = "stale"
 MALFORMED = "malformed"
-DROP_REASONS = (NON_FINITE, OUT_OF_RANGE, BAD_FRAME, UNEXPECTED_SYSTEM, UNSIGNED, STALE, MALFORMED)
+IMPLAUSIBLE = "implausible"  # a battery report not believed (firmware_py.battery_monitor)
+DROP_REASONS = (NON_FINITE, OUT_OF_RANGE, BAD_FRAME, UNEXPECTED_SYSTEM, UNSIGNED, STALE, MALFORMED, IMPLAUSIBLE)
 
 #: Frames an ODOMETRY must use (names of MAV_FRAME without the prefix).
 ODOMETRY_FRAME = "LOCAL_NED"

@@ -7,14 +7,14 @@ all use, imports none of them).
 
 from __future__ import annotations
 
-from firmware_py import config, control, current_estimate, modes, navigation, planner, policy, timing
+from firmware_py import battery_monitor, config, control, current_estimate, modes, navigation, planner, policy, timing
 from firmware_py.params import ParamDef
 
 
 def registry() -> tuple[ParamDef, ...]:
     """Every parameter of the controller, in PARAM_VALUE index order."""
     defs = (*control.PARAMS, *modes.PARAMS, *policy.PARAMS, *timing.PARAMS, *config.PARAMS, *navigation.PARAMS,
-            *current_estimate.PARAMS, *planner.PARAMS)
+            *current_estimate.PARAMS, *planner.PARAMS, *battery_monitor.PARAMS)
     names = [d.name for d in defs]
     if len(set(names)) != len(names):
         raise RuntimeError(f"duplicate parameter declarations in {names}")

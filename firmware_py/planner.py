@@ -122,6 +122,7 @@ class RolloutPlanner:
         self.thetas = {lam: tuple(theta) for lam, theta in thetas.items()}
         self.started_s: float | None = None  # when the policy started (the first call)
         self.next_s = math.inf
+        self.last_begin_s: float | None = None  # when the last round began
         self._round: list[tuple[float | str, Rollout]] | None = None
         self._round_t = 0.0
         self._round_steps = 0
@@ -157,6 +158,7 @@ class RolloutPlanner:
         """Schedule the next round after the one starting at ``standing`` (first: a start that fails
         is not retried at once) and say what the vehicle flies while this one is computed: the
         coefficients in force for as many control periods as the round's model steps take."""
+        self.last_begin_s = standing.t_s
         self.next_s = standing.t_s + self.settings.period_s
         return LeadIn(None if in_force is None else tuple(in_force), -(-self.round_steps(standing) //
                                                                        self.settings.steps_per_tick), blend_s)
@@ -174,6 +176,26 @@ class RolloutPlanner:
 
     def cancel(self) -> None:
         self._round = None
+
+    def take_over(self, old: "RolloutPlanner") -> None:
+        """Carry ``old``'s schedule into this planner (the same law's, rebuilt because its settings or
+        model changed): the first round still comes first_s after the policy started, and later ones
+        a period after the last began. A round in progress is the old model's or settings': it is
+        dropped, and a new one is due at once."""
+        self.started_s, self.rounds, self.last_begin_s = old.started_s, old.rounds, old.last_begin_s
+        if old.running:
+            old.cancel()
+            self.next_s = -math.inf
+        elif old.last_begin_s is None:
+            self.next_s = old.next_s
+        else:
+            self.next_s = old.last_begin_s + self.settings.period_s
+
+    def restart(self) -> None:
+        """Start the schedule afresh (the clock went back: the estimators restarted too): a round in
+        progress is dropped, the first round comes first_s after the next call."""
+        self.cancel()
+        self.started_s, self.next_s, self.last_begin_s = None, math.inf, None
 
     def take_notice(self) -> tuple[str, str] | None:
         """(severity, text) of what the operator should hear about the planner itself: nothing here

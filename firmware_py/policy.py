@@ -226,6 +226,18 @@ class CoefficientPolicy:
         self.last_change_s: float | None = None
         self.short = False  # the last verdict was "no set fits"
 
+    def take_over(self, old: "CoefficientPolicy") -> None:
+        """Carry ``old``'s state into this policy (the same law's, rebuilt with other settings): the
+        set in force, coasting, the last change (the dwell) and the "nothing fits" verdict."""
+        self.current = self._by_lambda(old.current.lam)
+        self.coasting, self.last_change_s, self.short = old.coasting, old.last_change_s, old.short
+
+    def clock_reset(self, now_s: float, jump_s: float) -> None:
+        """The clock went back by ``-jump_s`` to ``now_s``: a last change stamped on the clock before
+        the jump moves with it, so the dwell runs on as it would have."""
+        if self.last_change_s is not None and self.last_change_s > now_s:
+            self.last_change_s += jump_s
+
     def _by_lambda(self, lam: float) -> SetPrediction:
         for p in self.predictions:
             if abs(p.lam - lam) <= 1e-9:
@@ -331,12 +343,24 @@ class CoefficientBlend:
         self._from = self._to = tuple(float(c) for c in theta)
         self._start_s = -math.inf
 
-    def retarget(self, now_s: float, theta: Sequence[float]) -> None:
-        """Start moving from the theta in force at ``now_s`` towards ``theta``."""
+    def retarget(self, now_s: float, theta: Sequence[float], duration_s: float | None = None) -> None:
+        """Start moving from the theta in force at ``now_s`` towards ``theta`` (over ``duration_s``, if
+        given: from now on the blends take that long)."""
         theta = tuple(float(c) for c in theta)
         if len(theta) != len(self._to):
             raise ValueError(f"theta has {len(theta)} numbers, the blend has {len(self._to)}")
-        self._from, self._to, self._start_s = self.theta(now_s), theta, now_s
+        self._from, self._to = self.theta(now_s), theta
+        if duration_s is not None:
+            if not (math.isfinite(duration_s) and duration_s >= 0):
+                raise ValueError(f"blend duration must be finite and >= 0, got {duration_s!r}")
+            self.duration_s = duration_s
+        self._start_s = now_s
+
+    def clock_reset(self, now_s: float, jump_s: float) -> None:
+        """The clock went back by ``-jump_s``: a blend started on the clock before the jump moves with
+        it, so theta goes on from where it was (no step in the command)."""
+        if self._start_s > now_s:
+            self._start_s += jump_s
 
     def theta(self, now_s: float) -> tuple[float, ...]:
         if self.duration_s == 0 or now_s - self._start_s >= self.duration_s:

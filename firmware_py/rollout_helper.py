@@ -405,6 +405,20 @@ class HelperPlanner:
         """What the operator should hear about the helper (it stopped being available, or is back)."""
         return self.helper.take_notice()
 
+    def take_over(self, old: "HelperPlanner") -> None:
+        """As RolloutPlanner.take_over (a round in progress in the helper is dropped)."""
+        was_running = old.running
+        old.cancel()
+        self.schedule.take_over(old.schedule)
+        self.rounds, self.late_rounds = old.rounds, old.late_rounds
+        if was_running:  # dropped: a new round at once
+            self.schedule.next_s = -float("inf")
+
+    def restart(self) -> None:
+        """As RolloutPlanner.restart."""
+        self.cancel()
+        self.schedule.restart()
+
     def advance(self) -> Outlook | None:
         """One control step of the round: its Outlook at the step the in-process planner gives it
         (an error as soon as the helper reports it)."""

@@ -1,5 +1,6 @@
 """Loop timing with the clock injected (pure): fixed-rate schedule with deadline
-monitoring, jitter statistics, and rate limiters for telemetry and for text."""
+monitoring, jitter statistics, rate limiters for telemetry and for text, and a verdict
+that must persist before it changes."""
 
 from __future__ import annotations
 
@@ -41,6 +42,31 @@ class Every:
 
     def reset(self) -> None:
         self.next = None
+
+
+class Persistent:
+    """A verdict that changes only once its new value has held for ``hold_s`` on an injected
+    clock (so one odd sample cannot flip it, nor a noisy one flap it)."""
+
+    __slots__ = ("hold_s", "value", "_pending", "_since")
+
+    def __init__(self, hold_s: float, value: bool = False) -> None:
+        self.hold_s, self.value = hold_s, value
+        self._pending: bool | None = None
+        self._since = 0.0
+
+    def update(self, now: float, raw: bool) -> bool:
+        """The verdict after ``raw`` at ``now``."""
+        if raw == self.value:
+            self._pending = None
+        elif self._pending != raw or now < self._since:
+            self._pending, self._since = raw, now
+        if self._pending is not None and now - self._since >= self.hold_s:
+            self.value, self._pending = raw, None
+        return self.value
+
+    def reset(self, value: bool = False) -> None:
+        self.value, self._pending = value, None
 
 
 class TokenBucket:

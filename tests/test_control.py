@@ -162,7 +162,7 @@ def test_rejected_input_never_reaches_the_law_and_is_counted():
     out = c.step(0.1)
     assert (out.a_port, out.a_stbd) == (good.a_port, good.a_stbd) == expected(30.0, -40.0, 0.7)
     assert c.drops == {"non_finite": 1, "out_of_range": 1, "bad_frame": 1, "unexpected_system": 0,
-                       "unsigned": 0, "stale": 1, "malformed": 0}
+                       "unsigned": 0, "stale": 1, "malformed": 0, "implausible": 0}
     assert dict(c.counter_values())["DROP_NAN"] == 1
 
 

@@ -162,3 +162,93 @@ def test_a_disarm_drops_the_round_in_progress_and_the_outlook():
     c.disarm(plant.t_s)
     c.lockstep(odometry(plant.t_s, plant.state))
     assert not law.planner.running and law.outlook is None
+
+
+def fly_changing(changes=(), duration=600.0, energy=10_000.0, period=20.0, jump=None, gauge=None):
+    """The controller core with the service's rollouts (in the step) from chi_0w, lockstep, a battery
+    of ``energy``; ``changes``: (t, name, value) PARAM_SETs; ``jump``: (at, by, for) s, the clock
+    jumping ahead by ``by`` at ``at`` for ``for`` seconds; ``gauge(t, fraction)``: the battery_remaining
+    reported (default: the truth). Returns (commands, events, law), and the system statuses in
+    ``law.statuses``."""
+    from sim_bridge.rollout import ServiceRollouts
+    from sim_bridge.vehicle import PAPER
+
+    store = ParamStore(registry(), C.param_fixups(TABLE))
+    store.update(dict(FTC_LAMBDA=-1.0, FTC_BATT_J=energy, FTC_TF=duration, FTC_ROLL_PER=period))
+    c = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN, rollouts=ServiceRollouts(PAPER))
+    plant = Plant(Scenario(x0=CHI_0W, duration=duration, battery_energy_j=energy))
+    pending = sorted(changes)
+    commands, events, statuses = [], [], []
+    c.arm(0.0)
+    while not plant.done:
+        t = plant.t_s
+        while pending and t >= pending[0][0]:
+            _, name, value = pending.pop(0)
+            assert c.set_param(name, value)
+        stamp = t + jump[1] if jump is not None and jump[0] <= t < jump[0] + jump[2] else t
+        fraction = plant.battery.remaining_fraction
+        if plant.index % 10 == 0:  # BATTERY_STATUS at 1 Hz, as the SITL's
+            c.on_input(I.Battery(voltage=15.8, current=1.8,
+                                 remaining=fraction if gauge is None else gauge(t, fraction),
+                                 energy_consumed=None if gauge is not None else plant.battery.energy_used_j,
+                                 charge_consumed=None), stamp)
+        out = c.lockstep(odometry(stamp, plant.state))
+        events += c.take_events()
+        statuses.append(c.system_status)
+        commands.append(out.a_port)
+        plant.command(out.a_port, out.a_stbd)
+        plant.step()
+    law = c.laws.law
+    law.statuses = statuses
+    return commands, events, law
+
+
+def test_a_param_set_that_rebuilds_the_policy_keeps_its_decision_blend_and_schedule():
+    """FTC_POL_HYST 500 -> 501 at 160 s rebuilt the automatic law: it started on its own choice at
+    once (lambda 0.25 -> 0.95 without a blend, a step of 7 points in the command) and waited 120 s for
+    its first round. Now the policy carries on: the flight is the one without the change."""
+    reference, ref_events, ref_law = fly_changing()
+    assert ref_law.changes[-1] == (130.0, 0.3)  # the rollouts moved lambda (0.95 -> 0.3), with a blend
+    commands, events, law = fly_changing([(160.0, "FTC_POL_HYST", 501.0)])
+    assert commands == reference and law.changes == ref_law.changes
+    rounds = [e.text for e in events if e.text.startswith("Rollouts from")]
+    assert rounds == [e.text for e in ref_events if e.text.startswith("Rollouts from")]
+    # a change of the rollouts' own settings builds a new planner: its schedule goes on, no step in the command
+    commands, events, law = fly_changing([(165.0, "FTC_ROLL_PER", 25.0)])
+    starts = [float(e.text.split("t=")[1].split(" ")[0]) for e in events if e.text.startswith("Rollouts from")]
+    # the round from 160 s was in progress at 165 s: dropped (the old settings'), a new one at once, then every 25 s
+    assert starts[:4] == [120.0, 140.0, 165.0, 190.0]
+    steps = [abs(b - a) for a, b in zip(commands, commands[1:])]
+    assert max(steps) <= max(abs(b - a) for a, b in zip(reference, reference[1:])) + 1.0
+
+
+def test_after_the_clock_went_back_every_timer_of_the_policy_restarts():
+    """The clock 3 h ahead for 5 s at 200 s, then back: the policy's next decision, its dwell, the blend
+    and the rollouts' schedule stayed on the future clock (no decision, no round for 3 h). Now they go
+    on: decisions at once, a round first_s after the reset, and no step in the command."""
+    commands, events, law = fly_changing(jump=(200.0, 3 * 3600.0, 5.0))
+    texts = [e.text for e in events]
+    reset = next(i for i, text in enumerate(texts) if text.startswith("Clock went back"))
+    after = [text for text in texts[reset:] if text.startswith("Rollouts from")]
+    assert after and float(after[0].split("t=")[1].split(" ")[0]) <= 205.0 + 120.0 + 1.0
+    assert law.last_decision is not None and law._next_decision_s <= 600.0 + 1.0  # decisions went on
+    steps = [abs(b - a) for a, b in zip(commands[1990:2100], commands[1991:2100])]
+    assert max(steps) < 5.0  # across the jumps: no step in the command
+
+
+def test_battery_reports_that_flap_do_not_move_the_policy_nor_its_verdict():
+    """battery_remaining alternating 100 % / 0 % every second from 100 s to 140 s: CRITICAL "nothing fits"
+    texts and the system status toggled every second, and one 0 % at the end of a dwell moved lambda.
+    Now the 0 % reports are not believed (one WARNING), and the flight is the honest gauge's."""
+    honest, _, honest_law = fly_changing(gauge=lambda t, fraction: fraction)
+    flapping, events, law = fly_changing(
+        gauge=lambda t, fraction: (1.0 if int(t) % 2 else 0.0) if 100.0 <= t < 140.0 else fraction)
+    texts = [(e.severity, e.text) for e in events]
+    implausible = [text for severity, text in texts if "implausible" in text]
+    assert len(implausible) == 1
+    criticals = [text for severity, text in texts if severity == "CRITICAL" and "Battery" in text]
+    assert len(criticals) <= 1 and all(t < 100.0 or t >= 150.0 for t, _ in law.changes[1:])
+    toggles = sum(a != b for a, b in zip(law.statuses, law.statuses[1:]))
+    assert toggles <= 2
+    # no change of the set on the flapping reports; what came before is the honest gauge's
+    assert law.changes[:2] == honest_law.changes[:2] and not any(100.0 <= t < 142.0 for t, _ in law.changes)

@@ -38,13 +38,17 @@ def helper():
     helper.close()
 
 
-def run(planner, stand, in_force=THETAS[0.5], tick_s=0.0, limit=2000, longest=None):
+def run(planner, stand, in_force=THETAS[0.5], tick_s=0.0, longest=None, limit_s=120.0):
     """Ticks until the round's Outlook (and the number of ticks it took); ``longest``: a list that
-    gets the longest single step (s)."""
+    gets the longest single step (s). A planner that is not paced (real time) is given at least a
+    millisecond a tick, as a control loop would; ``limit_s`` only catches a hang."""
     assert planner.due(stand.t_s)
     planner.begin(stand, in_force, 30.0)
-    worst = 0.0
-    for tick in range(1, limit):
+    if not getattr(planner, "paced", True):
+        tick_s = max(tick_s, 0.001)
+    worst, tick, deadline = 0.0, 0, time.monotonic() + limit_s
+    while time.monotonic() < deadline:
+        tick += 1
         started = time.perf_counter()
         outlook = planner.advance()
         worst = max(worst, time.perf_counter() - started)
