@@ -63,6 +63,30 @@ def controller_param(text: str) -> tuple[str, float]:
     return name, value
 
 
+def param_at(text: str) -> tuple[float, str, float]:
+    """T:NAME=VALUE for --param-at: a controller parameter set at T s of simulated time."""
+    when, sep, assignment = text.partition(":")
+    try:
+        t = float(when)
+    except ValueError:
+        t = math.nan
+    if not sep or not (math.isfinite(t) and t >= 0):
+        raise argparse.ArgumentTypeError(f"expected T:NAME=VALUE with T in s (>= 0), got {text!r}")
+    name, value = controller_param(assignment)
+    return t, name, value
+
+
+def clock_jump(text: str) -> tuple[float, float, float]:
+    """AT,AHEAD,FOR in s for --clock-jump."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) and v >= 0 for v in values) or values[1] <= 0 or values[2] <= 0:
+        raise argparse.ArgumentTypeError(f"expected AT,AHEAD,FOR (s; AHEAD and FOR > 0), got {text!r}")
+    return values[0], values[1], values[2]
+
+
 def kill_window(text: str) -> tuple[float, float]:
     """AT[,DOWN] in s (DOWN default 2) for --kill-controller."""
     parts = text.split(",")
@@ -136,10 +160,16 @@ def build_parser() -> OneLineParser:
                        help="probability that a controller -> plant HIL_ACTUATOR_CONTROLS is lost (default: 0)")
     plant.add_argument("--delay", type=non_negative, default=0.0, metavar="S",
                        help="one-way delay in each direction, s of simulated time, rounded to whole steps")
+    plant.add_argument("--clock-jump", type=clock_jump, default=None, metavar="AT,AHEAD,FOR",
+                       help="the navigation's time_usec jumps AHEAD s ahead at AT s of simulated time for FOR s, "
+                            "then back (a source clock glitch)")
     plant.add_argument("--seed", type=integer, default=0, help="seed of the noise and the losses (default: 0)")
     link.add_argument("--param", type=controller_param, action="append", default=[], metavar="NAME=VALUE",
                       help="set this controller parameter over the GCS link before arming (repeatable; e.g. "
                            "FTC_NAV_PROP=0, FTC_FIX_LAT=1)")
+    link.add_argument("--param-at", type=param_at, action="append", default=[], metavar="T:NAME=VALUE",
+                      help="set this controller parameter over the GCS link at T s of simulated time, as an "
+                           "operator would mid-mission (repeatable)")
     faults = parser.add_argument_group("faults (with --spawn-controller)")
     faults.add_argument("--kill-controller", type=kill_window, default=None, metavar="AT[,DOWN]",
                         help="SIGKILL the controller at AT s of simulated time and start it again DOWN s later "
@@ -199,7 +229,7 @@ def options_from_args(args: argparse.Namespace) -> Options:
         configure=not args.no_configure, controller_params=tuple(args.param), controller_vehicle=args.vehicle,
         kill_at_s=None if args.kill_controller is None else args.kill_controller[0],
         kill_down_s=2.0 if args.kill_controller is None else args.kill_controller[1],
-        gcs_loss_s=args.gcs_loss)
+        gcs_loss_s=args.gcs_loss, param_changes=tuple(args.param_at), clock_jump=args.clock_jump)
 
 
 def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, argparse.Namespace]:

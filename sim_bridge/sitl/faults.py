@@ -1,11 +1,14 @@
-"""The faults a SITL run injects, on simulated time: the spawned controller
-killed (SIGKILL, a crash) and started again later (it resumes armed from its
-state file, as under systemd), the ground station gone for good, and a
-controller that died by itself started again, as systemd would."""
+"""The faults and operator actions a SITL run injects, on simulated time: the spawned
+controller killed (SIGKILL, a crash) and started again later (it resumes armed from its
+state file, as under systemd), the ground station gone for good, parameters set over the
+ground-station link mid-mission (--param-at), and a controller that died by itself
+started again, as systemd would."""
 
 from __future__ import annotations
 
 from typing import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
 
 from sim_bridge.sitl.controller_process import ControllerProcess
 from sim_bridge.sitl.gcs_client import GcsClient
@@ -14,7 +17,8 @@ from sim_bridge.sitl.gcs_client import GcsClient
 class FaultSchedule:
     def __init__(self, controller: ControllerProcess | None, gcs: GcsClient | None,
                  kill_at_s: float | None = None, kill_down_s: float = 2.0, gcs_loss_at_s: float | None = None,
-                 say: Callable[[str], None] = lambda text: None):
+                 say: Callable[[str], None] = lambda text: None,
+                 param_changes: tuple[tuple[float, str, float], ...] = ()):
         self.controller = controller
         self.gcs = gcs  # None once it is gone
         self.kill_at_s = kill_at_s if controller is not None else None
@@ -29,12 +33,20 @@ class FaultSchedule:
         self.params_after_restart: dict | None = None  # what the restarted controller holds, as it reports
         self.notes: list[str] = []
         self._beats_at_restart: int | None = None
+        #: (t, name, value) PARAM_SETs still to send, in time order; each done is kept in ``params_set``
+        self.param_changes = sorted(param_changes) if gcs is not None else []
+        self.params_set: list[tuple[float, str, float]] = []
 
     def before_step(self, t_s: float) -> None:
         """Inject what is due at ``t_s``."""
-        if self.kill_at_s is None and self.gcs_loss_at_s is None:
+        if self.kill_at_s is None and self.gcs_loss_at_s is None and not self.param_changes:
             return  # nothing scheduled (the lockstep's hot path)
         controller, gcs = self.controller, self.gcs
+        while self.param_changes and gcs is not None and t_s >= self.param_changes[0][0]:
+            _, name, value = self.param_changes.pop(0)
+            got = gcs.set_param(name, value, mavlink.MAV_PARAM_TYPE_REAL32)  # SetupError if refused
+            self.params_set.append((t_s, name, got))
+            self.say(f"t {t_s:.1f} s: {name} = {got:g} (PARAM_SET)")
         if self.kill_at_s is not None:
             if self.killed_at_s is None and t_s >= self.kill_at_s:
                 controller.kill()

@@ -1,7 +1,8 @@
 """What the SITL does to the links between the plant and the controller: the
 navigation sensors (sim_bridge.sensors: fix rate, noise, latency, outliers, heading
-and velocity errors), navigation dropouts, packet loss each way and a fixed delay
-each way, all on simulated time and deterministic per seed."""
+and velocity errors), navigation dropouts, a navigation clock that jumps ahead and
+back, packet loss each way and a fixed delay each way, all on simulated time and
+deterministic per seed."""
 
 from __future__ import annotations
 
@@ -54,14 +55,16 @@ class LinkImpairments:
 
     def __init__(self, sensors: SensorSpec = SensorSpec(), dt: float = 0.1,
                  nav_dropout: tuple[float, float] | None = None, loss_up: float = 0.0, loss_down: float = 0.0,
-                 delay_steps: int = 0, seed: int = 0):
+                 delay_steps: int = 0, seed: int = 0, clock_jump: tuple[float, float, float] | None = None):
         self.sensors = NavigationSensors(sensors, dt, seed)
         self.dropout = nav_dropout  # (start, duration) s: no navigation message at all
+        #: (at, ahead, duration) s: the navigation's time_usec is ``ahead`` s ahead from ``at`` for ``duration``
+        self.clock_jump = clock_jump
         self.loss_up, self.loss_down = Loss(loss_up, seed, "up"), Loss(loss_down, seed, "down")
         self.delay_steps = delay_steps
         self.uplink, self.downlink = DelayLine(delay_steps), DelayLine(delay_steps)
         #: Nothing to degrade: the navigation goes out as it is (the lockstep's hot path).
-        self.transparent = not (nav_dropout or loss_up or loss_down or delay_steps) and sensors.ideal
+        self.transparent = not (nav_dropout or loss_up or loss_down or delay_steps or clock_jump) and sensors.ideal
 
     def navigation(self, step: int, t_us: int, t_s: float, state) -> tuple[int, tuple] | None:
         """(time_usec, measured state) of the navigation message that reaches the
@@ -80,7 +83,15 @@ class LinkImpairments:
             sample = due[0] if due else None
         if sample is None or self.loss_up.drop():
             return None
+        jump = self.clock_jump
+        if jump is not None and jump[0] <= t_s < jump[0] + jump[2]:
+            sample = (sample[0] + int(round(jump[1] * 1e6)), sample[1])
         return sample
+
+    def clock_jumped_back(self, t_s: float, dt: float) -> bool:
+        """Whether this step is the first after the navigation clock's jump ahead (it is back)."""
+        jump = self.clock_jump
+        return jump is not None and jump[0] + jump[2] <= t_s < jump[0] + jump[2] + dt
 
     def command_lost(self) -> bool:
         """Whether the command the controller just sent is lost on the way."""

@@ -101,6 +101,8 @@ class Options:
     kill_at_s: float | None = None  # SIGKILL the spawned controller at this simulated time ...
     kill_down_s: float = 2.0  # ... and start it again this much simulated time later
     gcs_loss_s: float | None = None  # the ground station goes away at this simulated time
+    param_changes: tuple[tuple[float, str, float], ...] = ()  # (t, NAME, value): PARAM_SET at simulated t
+    clock_jump: tuple[float, float, float] | None = None  # (at, ahead, duration) s of the navigation clock
 
 
 class SitlRun:
@@ -121,7 +123,7 @@ class SitlRun:
         self.out = out
         self.plant = Plant(self.scenario, command_timeout_s=opt.command_timeout_s)
         self.links = LinkImpairments(opt.sensors, self.scenario.dt, opt.nav_dropout, opt.loss_up, opt.loss_down,
-                                     int(round(opt.delay_s / self.scenario.dt)), opt.seed)
+                                     int(round(opt.delay_s / self.scenario.dt)), opt.seed, opt.clock_jump)
         self.monitor = SafetyMonitor(scenario.failed_side, getattr(law, "lower", -60.0), getattr(law, "upper", 60.0))
         self.t_s = 0.0
         self.rows: list[runlog.Row] = []
@@ -206,7 +208,9 @@ class SitlRun:
             self.say(f"starting the controller: {' '.join(self.controller.argv())}")
             self.controller.start()
         self.faults = FaultSchedule(self.controller, self.gcs, opt.kill_at_s, opt.kill_down_s, opt.gcs_loss_s,
-                                    self.say)
+                                    self.say, opt.param_changes)
+        if opt.param_changes and self.gcs is None:
+            raise SetupError("--param-at needs a ground-station link (--gcs or --spawn-controller)")
 
     def _configure(self, state) -> None:
         gs, sc = self.gcs, self.scenario
@@ -330,6 +334,8 @@ class SitlRun:
                 link.send(battery_status(link.mav, plant.battery.status()))
                 next_battery_us += 1_000_000
             sent = links.navigation(i, t_us, t_s, plant.state)
+            if opt.clock_jump is not None and links.clock_jumped_back(t_s, self.scenario.dt):
+                self._last_cmd_us = -1  # the replies' stamps go back with the navigation clock
             if sent is not None:
                 link.send(odometry(sent[0], *sent[1]))
                 self._last_nav_s = t_s
@@ -417,6 +423,7 @@ class SitlRun:
             "controller_crashes": faults.crashes,
             "controller_killed_at_s": faults.killed_at_s,
             "gcs_lost_at_s": faults.gcs_lost_at_s,
+            "params_set": [list(change) for change in faults.params_set],
             "params_after_restart_match": survived,
             "resumed_after_restart": None if faults.killed_at_s is None or self.gcs is None else
             any("Resum" in text for text in self.gcs.texts),
