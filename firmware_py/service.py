@@ -6,7 +6,8 @@ lockstep loop.
     homing-controller [--plant URL] [--gcs URL] [--config FILE] [--lockstep]
                       [--sysid N] [--signing-key FILE] [--param-file FILE]
 
-Exit codes: 0 after SIGTERM/SIGINT (a last zero command is sent first), 2 for
+Exit codes: 0 after SIGTERM/SIGINT (a last zero command is sent first; during start-up,
+with one line and nothing sent: firmware_py.entry takes the signals first), 2 for
 an invalid config, coefficient, parameter or key file, 1 for other start-up
 failures (e.g. a port in use); always with one line on stderr. Nothing is ever
 sent before everything has validated. This module does not import numpy, nor
@@ -112,7 +113,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 
 class Service:
-    def __init__(self, config, core: Controller, key: bytes | None) -> None:
+    def __init__(self, config, core: Controller, key: bytes | None, early=None) -> None:
         from firmware_py.mavlink.ground_station import GroundStation
         from firmware_py.mavlink.link import UdpLink
         from firmware_py.mavlink.plant import PLANT_MESSAGES, Plant
@@ -122,7 +123,8 @@ class Service:
         self.core = core
         self.key = key
         self.stats = LoopStats()
-        self.stop: str | None = None
+        self.stop: str | None = None  # the signal that asks us to stop
+        self.early = early  # the entry module's EarlyStop: a signal may have come during start-up
         gcs_link = plant_link = None
         try:
             what = f"gcs link {config.gcs}"
@@ -174,6 +176,8 @@ class Service:
         signal.set_wakeup_fd(self.wake_w.fileno(), warn_on_full_buffer=False)
         signal.signal(signal.SIGTERM, self._on_signal)
         signal.signal(signal.SIGINT, self._on_signal)
+        if self.early is not None and self.early.signal is not None and self.stop is None:
+            self.stop = self.early.signal  # it came before our handlers were in place
 
     def wall(self) -> float:
         return time.monotonic() - self.t0
@@ -466,7 +470,17 @@ def fail(error: StartupError) -> int:
     return error.code
 
 
-def main(argv: list[str] | None = None) -> int:
+def stopped_early(early) -> int | None:
+    """0 (after one line) if a stop signal came during start-up (firmware_py.entry), else None."""
+    if early is None or early.signal is None:
+        return None
+    print(f"homing-controller: stopped by {early.signal} during start-up: nothing sent", file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None, early=None) -> int:
+    """The service; ``early``: the entry module's EarlyStop (None: the signals are not taken until the
+    loop starts, as when this is called directly)."""
     args = parse_args(argv)
     # Under systemd (INVOCATION_ID set) the journal adds the time stamps.
     fmt = "%(levelname)s %(message)s" if os.environ.get("INVOCATION_ID") else "%(asctime)s %(levelname)s %(message)s"
@@ -478,10 +492,14 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as error:  # a defect no loader names: still one line, and nothing sent
         return fail(StartupError(f"cannot start: {type(error).__name__}: {error}", 2))
     logging.getLogger().setLevel(getattr(logging, config.log_level))
+    if (code := stopped_early(early)) is not None:
+        return code
     core.use_planners(rollout_planners())
     try:
+        if (code := stopped_early(early)) is not None:
+            return code
         try:
-            service = Service(config, core, key)
+            service = Service(config, core, key, early)
         except StartupError as error:
             return fail(error)
         return service.run(resume)
@@ -490,4 +508,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from firmware_py.entry import main as entry_main
+
+    sys.exit(entry_main())

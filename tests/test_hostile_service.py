@@ -277,3 +277,111 @@ def test_a_crash_restart_never_resumes_homing_into_parameters_known_to_be_unsave
     assert s2.param("FTC_HOME_Y").param_value == 0.0  # the change was lost with the process, and it is said
     assert (param_fs.path / "params.state.yaml").read_text() == "armed: false\n" and not list(runtime.iterdir())
     assert s2.terminate() == 0
+
+
+# --- a PARAM_SET that rebuilds the battery policy; a clock that jumps ahead and back ---------------
+
+POLICY_RUN = ("--battery-energy", "10000", "--duration", "600", "--param", "FTC_ROLL_PER=20")
+
+
+def test_a_param_set_mid_mission_does_not_throw_the_policys_decision_away(tmp_path):
+    """Lockstep over UDP: FTC_POL_HYST 500 -> 501 at 160 s rebuilt the automatic law, which dropped the
+    rollouts' choice (lambda 0.3 -> the policy's own at once, no blend) and waited 120 s for a round.
+    Now the flight is the one without the PARAM_SET, command for command."""
+    reference, _ = make_run(sitl_args(tmp_path / "reference", *POLICY_RUN))
+    expected = reference.run()
+    changed, _ = make_run(sitl_args(tmp_path / "changed", *POLICY_RUN, "--param-at", "160:FTC_POL_HYST=501"))
+    record = changed.run()
+    assert record["params_set"] == [[160.0, "FTC_POL_HYST", 501.0]]
+    assert [row.cmd_port for row in changed.rows] == [row.cmd_port for row in reference.rows]
+    # the times of lambda_changes are when the ground-station link was polled (wall clock): the values
+    assert [lam for _, lam in record["lambda_changes"]] == [lam for _, lam in expected["lambda_changes"]]
+    assert len(expected["lambda_changes"]) >= 3
+    assert record["j_e"] == expected["j_e"]
+
+
+def test_after_the_navigation_clock_jumped_ahead_and_back_the_policy_goes_on(tmp_path):
+    """Lockstep over UDP: time_usec 3 h ahead for 5 s at 200 s, then back. The policy and its rollouts
+    stayed on the future clock: no decision and no round for the rest of the mission. Now a round
+    comes first_s after the reset, and the command has no step across the jumps."""
+    run, _ = make_run(sitl_args(tmp_path, *POLICY_RUN, "--clock-jump", "200,10800,5"))
+    record = run.run()
+    assert record["completed"] and record["unsafe_commands"] == 0 and record["replies_missed"] == 0
+    texts = run.gcs.texts
+    back = next(i for i, text in enumerate(texts) if text.startswith("Clock went back"))
+    rounds = [float(text.split("t=")[1].split(" ")[0]) for text in texts[back:] if text.startswith("Rollouts from")]
+    assert rounds and rounds[0] <= 205.0 + 120.0 + 1.0, texts[back:]
+    around = [row.cmd_port for row in run.rows if 195.0 <= row.t_s <= 215.0]
+    assert max(abs(b - a) for a, b in zip(around, around[1:])) < 5.0  # percentage points a step
+
+
+# --- battery reports that flap ---------------------------------------------------------------------
+
+def test_battery_reports_that_flap_are_not_believed_and_the_verdict_does_not_flap(start):
+    """Lockstep, battery_remaining alternating 100 % / 0 % every second: each was believed, so 40 s gave
+    37 policy log lines, 18 CRITICAL STATUSTEXTs and a system status toggling every second. Now: one
+    WARNING that the reports are implausible, a verdict that does not flap (the vehicle held still
+    against its 0.2 m/s through the water reads as an adverse current: nothing fits, said once), a
+    steady system status."""
+    from helpers_mavlink import mavlink
+
+    s = start("--lockstep", config="param_defaults: {FTC_BATT_J: 200000.0, FTC_TF: 600.0}\n")
+    s.connect_gcs()
+    s.send_odometry(60.0, 50.0, 1.0, time_usec=1)
+    s.controls(1, timeout=10.0)
+    s.arm()
+    gcs = []
+    for k in range(1, 451):  # 45 s of simulated time at 10 Hz
+        stamp = k * 100_000
+        if k % 10 == 0:  # BATTERY_STATUS at 1 Hz: 100 %, 0 %, 100 %, ...
+            s.plant.mav.battery_status_send(0, 0, 0, 2000, [15200] + [65535] * 9, 250, -1, -1,
+                                            100 if (k // 10) % 2 else 0)
+        s.send_odometry(60.0, 50.0, 1.0, time_usec=stamp)
+        s.controls(stamp, timeout=5.0)
+        gcs += s.gcs.drain()
+    gcs += s.gcs.drain(0.5)
+    texts = [(m.severity, m.text) for m in gcs if m.get_type() == "STATUSTEXT"]
+    assert [t for _, t in texts if "implausible" in t] != [] and sum("implausible" in t for _, t in texts) == 1
+    assert len([t for sev, t in texts if sev <= mavlink.MAV_SEVERITY_CRITICAL and "Battery" in t]) <= 1, texts
+    # system_status is CRITICAL from the one text to its "fits ... again" (HEARTBEAT is 1 Hz of wall time,
+    # so it samples this lockstep run too seldom to count the toggles)
+    assert not any("fits the energy left again" in t for _, t in texts)
+    counters = {m.name: m.value for m in gcs if m.get_type() == "NAMED_VALUE_INT"}
+    assert counters.get("DROP_BAT", 0) >= 20
+    assert s.terminate() == 0
+
+
+# --- signals during start-up --------------------------------------------------------------------
+
+def interpreter_start_s() -> float:
+    """How long this machine's interpreter takes to start and exit (the window before our handlers)."""
+    best = float("inf")
+    for _ in range(3):
+        started = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "pass"], check=True)
+        best = min(best, time.perf_counter() - started)
+    return best
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_signal_during_start_up_exits_0_with_one_line(tmp_path, signum):
+    """SIGINT in the first ~0.75 s printed a KeyboardInterrupt traceback and exited -2 (7 of 12 tries),
+    SIGTERM in the first ~0.4 s exited -15. The entry module now takes both before anything else loads;
+    only the interpreter's own start-up (measured here: its bare start and exit) is before that."""
+    from helpers_mavlink import free_udp_port
+
+    window = interpreter_start_s()
+    delays = [2.0 * window + k * 0.08 for k in range(8)]  # from the window's end to well into our start-up
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    for delay in delays:
+        proc = subprocess.Popen([sys.executable, "-m", "firmware_py", "--plant", f"udpin:127.0.0.1:{free_udp_port()}",
+                                 "--gcs", f"udpout:127.0.0.1:{free_udp_port()}", "--param-file",
+                                 str(tmp_path / "params.yaml")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, env=env, cwd=ROOT)
+        time.sleep(delay)
+        proc.send_signal(signum)
+        out, err = proc.communicate(timeout=60)
+        assert proc.returncode == 0 and "Traceback" not in err and "Traceback" not in out, (delay, err, out)
+        lines = [line for line in err.splitlines() if line.strip()]
+        assert len(lines) <= 1, (delay, err)  # the one line (during start-up), or none (stopped by the loop)
+        assert not children(proc.pid)
