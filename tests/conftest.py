@@ -11,7 +11,7 @@ from helpers_mavlink import Service
 #: Modules whose every test starts the real controller or SITL processes (or the benchmarks).
 SLOW_MODULES = frozenset({"test_sitl_e2e", "test_sitl_battery_e2e", "test_faults", "test_fuzz", "test_security",
                           "test_service_integration", "test_load", "test_benchmarks",
-                          "test_hostile_state_files", "test_pickup_grid", "test_envelope"})
+                          "test_hostile_state_files", "test_pickup_grid", "test_envelope", "test_hostile_service"})
 
 
 def pytest_collection_modifyitems(items):
