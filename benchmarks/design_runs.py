@@ -171,14 +171,14 @@ def summary(out: Path) -> str:
 
 def verify(paths: list[str]) -> str:
     """Independent check of the shipped tables: load them with the service's loader,
-    recompute with sim_bridge.batch.evaluate_batch directly (not through
+    recompute with sim_bridge.eval.batch.evaluate_batch directly (not through
     sim_bridge.design), beside Table B.8, on the design sample (seed 1, 100 starts)
     and 1000 held-out starts (seed 2)."""
     sys.path.insert(0, str(ROOT))
     import numpy as np
     from firmware_py.coefficients import load_table
-    from sim_bridge.batch import evaluate_table_row
-    from sim_bridge.plant import Scenario
+    from sim_bridge.eval.batch import evaluate_table_row
+    from firmware_py.model.plant import Scenario
 
     def sample(count, seed):
         u = np.random.Generator(np.random.PCG64(seed)).random((count, 2))
@@ -219,8 +219,8 @@ def grid(paths: list[str], lambdas: list[float], radii: int = 100, headings: int
     sys.path.insert(0, str(ROOT))
     import numpy as np
     from firmware_py.coefficients import load_table
-    from sim_bridge.batch import evaluate_table_row
-    from sim_bridge.plant import Scenario
+    from sim_bridge.eval.batch import evaluate_table_row
+    from firmware_py.model.plant import Scenario
 
     r, p = np.meshgrid(100.0 * np.arange(1, radii + 1) / radii, 2 * np.pi * np.arange(headings) / headings)
     x0 = np.zeros((r.size, 6))

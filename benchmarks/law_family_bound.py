@@ -2,7 +2,7 @@
 than alpha have at all, and the warm start of the extended law's design.
 
 For one start (chi_0w by default) and each lambda, CMA-ES (with IPOP restarts) minimises that start's
-J_Tot(std) over 1600 s, in the batch evaluator (sim_bridge.batch, tested equal to homing-eval's closed
+J_Tot(std) over 1600 s, in the batch evaluator (sim_bridge.eval.batch, tested equal to homing-eval's closed
 loop), warm from Table B.8's row, for law shapes (firmware_py.law.LawShape) of growing reach:
 
 * ``paper``: a = sat(h(alpha, theta)) itself (11 numbers, N = 5), tuned for this start alone;
@@ -39,11 +39,11 @@ sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 from firmware_py.coefficients import SCHEMA_EXTENDED, default_table_path, load_table  # noqa: E402
 from firmware_py.law import LawShape  # noqa: E402
 from machine import print_run  # noqa: E402
-from sim_bridge.batch import evaluate_batch  # noqa: E402
-from sim_bridge.costs import j_tot_std  # noqa: E402
+from sim_bridge.eval.batch import evaluate_batch  # noqa: E402
+from firmware_py.model.costs import j_tot_std  # noqa: E402
 from sim_bridge.design.report import coefficient_fields, shape_fields  # noqa: E402
-from sim_bridge.paper import NAMED_INITIAL_CONDITIONS  # noqa: E402
-from sim_bridge.plant import Scenario  # noqa: E402
+from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS  # noqa: E402
+from firmware_py.model.plant import Scenario  # noqa: E402
 from sim_bridge.table_writer import write_table  # noqa: E402
 
 SHAPES = {

@@ -7,7 +7,7 @@ and from Table 5's A, B and C at lambda 0.05, 0.50 and 0.95, over the paper's 16
 Laws per (start, lambda): the Fourier law of Table B.8's row (as the paper flies it, circling
 after arrival), the same with the service's hold (thruster off within 1.5 m, homing again
 beyond 6 m), and homing-eval's two pinned MPC configurations (``paper`` and ``best``,
-sim_bridge.mpc_settings). Every run is homing-eval's closed loop (sim_bridge.evaluator.simulate)
+sim_bridge.mpc.settings). Every run is homing-eval's closed loop (sim_bridge.eval.evaluator.simulate)
 with the paper's costs; time to reach is to 1.5 m. Compute per decision is the MPC's wall time
 per re-solve (its rollouts and every start of its multistart); the Fourier law's is one
 evaluation of FourierLaw.command, timed here in the parent process.
@@ -34,10 +34,10 @@ from firmware_py.coefficients import default_table_path, load_table  # noqa: E40
 from firmware_py.hold import HoldGate  # noqa: E402
 from firmware_py.law import SampledLaw  # noqa: E402
 from machine import print_run  # noqa: E402
-from sim_bridge.costs import j_tot_std  # noqa: E402
-from sim_bridge.evaluator import simulate  # noqa: E402
-from sim_bridge.paper import NAMED_INITIAL_CONDITIONS, TABLE_4, TABLE_4_MPC, TABLE_6  # noqa: E402
-from sim_bridge.plant import Scenario  # noqa: E402
+from firmware_py.model.costs import j_tot_std  # noqa: E402
+from sim_bridge.eval.evaluator import simulate  # noqa: E402
+from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS, TABLE_4, TABLE_4_MPC, TABLE_6  # noqa: E402
+from firmware_py.model.plant import Scenario  # noqa: E402
 
 LAWS = ("fourier", "fourier+hold", "mpc paper", "mpc best", "extended")
 HOLD_RELEASE_M = 6.0  # FTC_HOLD_REL's default
@@ -53,8 +53,8 @@ def run_case(coeffs: str, start: str, lam: float, law_name: str, duration_s: flo
     hold = HoldGate(scenario.reach_radius, HOLD_RELEASE_M) if law_name == "fourier+hold" else None
     law = load_table(extended).law(lam, failed_side=scenario.failed_side) if law_name == "extended" else fourier
     if law_name.startswith("mpc"):
-        from sim_bridge.mpc import MpcLaw
-        from sim_bridge.mpc_settings import configuration
+        from sim_bridge.mpc.law import MpcLaw
+        from sim_bridge.mpc.settings import configuration
         settings = configuration(law_name.split()[1])
         law = MpcLaw(settings, lam, scenario.failed_side, fourier, table.lower, table.upper)
         law.check(scenario)

@@ -1,4 +1,4 @@
-"""The pickup grid of issue #12 (sim_bridge.pickup_grid): the automatic coefficient choice
+"""The pickup grid of issue #12 (sim_bridge.eval.pickup_grid): the automatic coefficient choice
 against every fixed set, by the distance to the recovery point at T_f, under unknown
 currents, pickup times from 1.1 to 2x the fastest arrival and batteries from 0.8 to 1.2x
 the cheapest fixed set's need.
@@ -25,8 +25,8 @@ sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
 from firmware_py.coefficients import default_table_path, load_table  # noqa: E402
 from machine import print_run  # noqa: E402
-from sim_bridge import pickup_grid as G  # noqa: E402
-from sim_bridge.vehicle import load_vehicle  # noqa: E402
+from sim_bridge.eval import pickup_grid as G  # noqa: E402
+from firmware_py.model.vehicle import load_vehicle  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,7 +1,7 @@
 """The shipped coefficient tables in the sea world (issue #13, part 6): the `dsor` vehicle
 (DSOR-ISR's published model and thrusters), navigation sensors, and a current with slow
 Gauss-Markov variation, flown by the controller's own estimator (the in-process closed
-loop, sim_bridge.evaluator.simulate with sensors) over a grid of starts.
+loop, sim_bridge.eval.evaluator.simulate with sensors) over a grid of starts.
 
     python benchmarks/sea_world.py                     # 4 radii x 8 bearings x 8 headings, ~3 min on 2 cores
     python benchmarks/sea_world.py --sensors acoustic --current 0.0596
@@ -30,11 +30,11 @@ sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
 from firmware_py.coefficients import load_table  # noqa: E402
 from machine import print_run  # noqa: E402
-from sim_bridge.current import CurrentVariation  # noqa: E402
-from sim_bridge.evaluator import simulate  # noqa: E402
-from sim_bridge.plant import Scenario  # noqa: E402
-from sim_bridge.sensors import SENSOR_PRESETS  # noqa: E402
-from sim_bridge.vehicle import load_vehicle  # noqa: E402
+from sim_bridge.world.sea_current import CurrentVariation  # noqa: E402
+from sim_bridge.eval.evaluator import simulate  # noqa: E402
+from firmware_py.model.plant import Scenario  # noqa: E402
+from sim_bridge.world.sensors import SENSOR_PRESETS  # noqa: E402
+from firmware_py.model.vehicle import load_vehicle  # noqa: E402
 
 TABLES = ("table_b8.yaml", "designed_cmaes_n5.yaml", "designed_cmaes_n5_validated.yaml", "designed_cmaes_n5_dsor.yaml")
 LAMBDAS = (0.05, 0.50, 0.95)

@@ -31,7 +31,7 @@ class AdaptiveFourierLaw:
         predictions = table.predictions
         if not predictions:
             raise ValueError(f"{table.path}: automatic lambda needs a prediction in every row "
-                             "(python -m sim_bridge.predictions)")
+                             "(python -m sim_bridge.eval.predictions)")
         self.table = table
         self.failed_side = Side.parse(failed_side)
         self.lower = table.lower if lower is None else lower
@@ -57,7 +57,7 @@ class AdaptiveFourierLaw:
                 hold: bool = False, current: tuple[float, float] | None = None,
                 standing: Callable[[], Standing | None] | None = None) -> Decision | None:
         """Feed the latest readings (``current``: the estimate along and across the line of sight,
-        firmware_py.current_estimate.in_line_of_sight; None: unknown; ``standing``: says where
+        firmware_py.sea_current_estimate.in_line_of_sight; None: unknown; ``standing``: says where
         the vehicle is, for the rollouts, called only when a round starts (a Standing is built
         once a round, not every step); None, or it returns None: unknown, no round starts);
         returns the policy's decision when one was taken now."""

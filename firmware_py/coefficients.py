@@ -18,7 +18,7 @@ Schema ``homing-coefficients/1`` (YAML)::
         ...                                  # other per-row extras kept as-is
 
 Schema ``homing-coefficients/2`` is schema 1 with the predictions under a current
-(firmware_py.current_prediction) in each prediction block::
+(firmware_py.sea_current_prediction) in each prediction block::
 
         current: {distances_m: [R_f, d1, ...], along_mps: [...], across_mps: [...],
                   reach_time_s: [[[...]]], reach_energy_j: [[[...]]],   # [distance][along][across]; null: never
@@ -53,13 +53,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from firmware_py.current_prediction import CurrentEnvelope
+from firmware_py.sea_current_prediction import CurrentEnvelope
 from firmware_py.law import MAX_HOLD_S, PAPER_SHAPE, SCALE_RANGES, FourierLaw, LawShape, SampledLaw
 from firmware_py.policy import SetPrediction
 from firmware_py.yamlfile import read_yaml
 
 SCHEMA = "homing-coefficients/1"
-#: Schema 1 plus the predictions under a current (sim_bridge.predictions writes it).
+#: Schema 1 plus the predictions under a current (sim_bridge.eval.predictions writes it).
 SCHEMA_WITH_CURRENT = "homing-coefficients/2"
 #: Schema 2 plus the extended law (issue #16): series in r and u, a hold.
 SCHEMA_EXTENDED = "homing-coefficients/3"
@@ -79,7 +79,7 @@ class CoefficientRow:
     lam: float
     theta: tuple[float, ...]
     extra: Mapping[str, Any] = field(default_factory=dict)
-    prediction: SetPrediction | None = None  # offline energy/time model (sim_bridge.predictions)
+    prediction: SetPrediction | None = None  # offline energy/time model (sim_bridge.eval.predictions)
     rate_theta: tuple[float, ...] = ()  # schema 3: the yaw-rate series phi (2M + 1 numbers)
     surge_theta: tuple[float, ...] = ()  # schema 3: the surge series psi (2K + 1 numbers)
 

@@ -26,7 +26,7 @@ from firmware_py.inputs import (
 from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
 from firmware_py.params import ParamError, ParamStore
-from firmware_py.current_estimate import CurrentEstimate, CurrentEstimator, in_line_of_sight
+from firmware_py.sea_current_estimate import CurrentEstimate, CurrentEstimator, in_line_of_sight
 from firmware_py.navigation import NavigationSettings, PositionEstimator
 from firmware_py.planner import COAST, RolloutModel, RolloutPlanner, Standing
 from firmware_py.policy import usable_energy

@@ -39,7 +39,7 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
-from firmware_py.current_prediction import CurrentEnvelope
+from firmware_py.sea_current_prediction import CurrentEnvelope
 from firmware_py.params import FLOAT, ParamDef
 from firmware_py.planner import COAST, Outlook
 

@@ -31,9 +31,9 @@ class StartupError(Exception):
 
 def rollout_models(vehicle: str | Path, config_path: str | None):
     """The battery policy's rollout models for the configured vehicle; StartupError (one line) if the
-    vehicle cannot be loaded. The plant model is pure Python (sim_bridge.rollout), imported here only."""
-    from sim_bridge.rollout import ServiceRollouts
-    from sim_bridge.vehicle import load_vehicle
+    vehicle cannot be loaded. The plant model is pure Python (firmware_py.rollout), imported here only."""
+    from firmware_py.rollout import ServiceRollouts
+    from firmware_py.model.vehicle import load_vehicle
 
     try:
         return ServiceRollouts(load_vehicle(vehicle))

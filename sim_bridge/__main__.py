@@ -2,6 +2,6 @@
 
 import sys
 
-from sim_bridge.sitl.cli import main
+from sim_bridge.cli.sitl import main
 
 sys.exit(main())

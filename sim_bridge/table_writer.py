@@ -1,6 +1,6 @@
 """Writing a coefficient table (homing-coefficients/1): the YAML text is checked with the
 service's own parser before it replaces anything, then written atomically. homing-design
-and sim_bridge.predictions write their tables through here."""
+and sim_bridge.eval.predictions write their tables through here."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Pickup-grid cases flown in-process once per test session (sim_bridge.pickup_grid.fly: the
+"""Pickup-grid cases flown in-process once per test session (sim_bridge.eval.pickup_grid.fly: the
 automatic choice with its rollouts and all 19 fixed sets; ~30 s for the long head-current
 case), shared by the tests that judge the same case in-process and over UDP. The issue's four
 cases are flown together, in two worker processes, the first time any of them is asked for."""
@@ -8,7 +8,7 @@ from __future__ import annotations
 import functools
 
 from firmware_py.coefficients import default_table_path, load_table
-from sim_bridge import pickup_grid as G
+from sim_bridge.eval import pickup_grid as G
 
 TABLE = load_table(default_table_path())
 HEAD = 0.9 * G.V_F

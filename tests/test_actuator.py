@@ -1,4 +1,4 @@
-"""The thrusters' dynamics (sim_bridge.actuator) alone and inside the plant: the lag's
+"""The thrusters' dynamics (firmware_py.model.actuator) alone and inside the plant: the lag's
 step response, the delay to within one step, the dead zone, the rate limit, power on
 the propeller's speed, and the ideal thruster reproducing the paper's plant exactly."""
 
@@ -9,10 +9,10 @@ import math
 
 import pytest
 
-from sim_bridge.actuator import Thruster
-from sim_bridge.medusa import DEFAULT_PARAMS, thruster_power
-from sim_bridge.plant import Plant, Scenario
-from sim_bridge.vehicle import PAPER, ActuatorParams
+from firmware_py.model.actuator import Thruster
+from firmware_py.model.medusa import DEFAULT_PARAMS, thruster_power
+from firmware_py.model.plant import Plant, Scenario
+from firmware_py.model.vehicle import PAPER, ActuatorParams
 
 POLE = 7.2115  # rad/s, DSOR's thruster model
 
@@ -96,7 +96,7 @@ def test_an_ideal_actuator_of_another_vehicle_is_the_paper_plant(integrator):
     """The vehicle file's actuator fields at their ideal values take the paper's path: same numbers."""
     from firmware_py.coefficients import default_table_path, load_table
     from firmware_py.law import FourierLaw
-    from sim_bridge.evaluator import simulate
+    from sim_bridge.eval.evaluator import simulate
 
     law = FourierLaw(load_table(default_table_path()).row(0.5).theta)
     base = Scenario(duration=120.0, integrator=integrator)

@@ -12,9 +12,9 @@ from firmware_py.coefficients import load_table, parse_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
 from firmware_py.policy import PolicySettings
-from sim_bridge.evaluator import simulate
-from sim_bridge.plant import Scenario
-from sim_bridge.paper import CHI_0W
+from sim_bridge.eval.evaluator import simulate
+from firmware_py.model.plant import Scenario
+from firmware_py.model.paper import CHI_0W
 
 TABLE = load_table(PAPER_TABLE)
 LOW = Scenario(x0=CHI_0W, battery_energy_j=46_000.0, reach_radius=3.0)
@@ -68,7 +68,7 @@ def test_auto_needs_predictions():
 
 
 def test_homing_eval_lambda_auto_json():
-    proc = subprocess.run([sys.executable, "-m", "sim_bridge.eval_cli", "--x0", "chi0w", "--lambda", "auto",
+    proc = subprocess.run([sys.executable, "-m", "sim_bridge.cli.eval", "--x0", "chi0w", "--lambda", "auto",
                            "--battery-energy", "48000", "--reach-radius", "3", "--hold-release", "6", "--json"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr

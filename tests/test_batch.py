@@ -1,6 +1,6 @@
-"""sim_bridge.batch against the scalar evaluator (the definition of the costs).
+"""sim_bridge.eval.batch against the scalar evaluator (the definition of the costs).
 
-Every equality test runs sim_bridge.evaluator.simulate with a FourierLaw on
+Every equality test runs sim_bridge.eval.evaluator.simulate with a FourierLaw on
 the same trajectories and requires 1e-9 relative agreement on J_ISE and J_E,
 identical times of reach and matching final distances, for each backend.
 """
@@ -17,14 +17,14 @@ import coeffs
 from firmware_py.coefficients import load_table
 from firmware_py.law import FourierLaw, LawShape, SampledLaw, fourier_series
 from firmware_py.side import Side
-from sim_bridge.batch import (BACKENDS, BatchResult, evaluate_batch, law_polynomials, numba_available,
+from sim_bridge.eval.batch import (BACKENDS, BatchResult, evaluate_batch, law_polynomials, numba_available,
                               plant_constants)
-from sim_bridge.evaluator import simulate
-from sim_bridge.plant import Scenario
-from sim_bridge.paper import CHI_0W, NAMED_INITIAL_CONDITIONS
-from sim_bridge.costs import standardised
-from sim_bridge.medusa import DEFAULT_PARAMS, mirror_state
-from sim_bridge.vehicle import ActuatorParams
+from sim_bridge.eval.evaluator import simulate
+from firmware_py.model.plant import Scenario
+from firmware_py.model.paper import CHI_0W, NAMED_INITIAL_CONDITIONS
+from firmware_py.model.costs import standardised
+from firmware_py.model.medusa import DEFAULT_PARAMS, mirror_state
+from firmware_py.model.vehicle import ActuatorParams
 
 REL = 1e-9
 TABLE = load_table(coeffs.PAPER_TABLE)
@@ -232,7 +232,7 @@ def test_numba_equals_numpy():
 
 
 def test_numba_missing_is_reported(monkeypatch):
-    import sim_bridge.batch as batch
+    import sim_bridge.eval.batch as batch
     monkeypatch.setattr(batch, "numba_available", lambda: False)
     assert evaluate_batch(NAMED[:1], THETAS[0], Scenario(duration=1.0)).backend == "numpy"
     with pytest.raises(ImportError, match="numba"):
@@ -387,7 +387,7 @@ def test_a_table_row_is_evaluated_as_the_table_flies_it(tmp_path):
     """evaluate_table_row: a schema-3 row with its series and hold (what design_runs and the envelope
     use), Table B.8's as before."""
     import yaml
-    from sim_bridge.batch import evaluate_table_row
+    from sim_bridge.eval.batch import evaluate_table_row
     document = yaml.safe_load(open(coeffs.PAPER_TABLE))
     document.update({"schema": "homing-coefficients/3", "rate_series": {"order": 1, "scale_radps": 0.1},
                      "hold_s": 0.3, "rows": [{"lambda": 0.5, "theta": list(TABLE.row(0.5).theta),

@@ -19,10 +19,10 @@ from firmware_py.modes import Mode
 from firmware_py.navigation import NavigationSettings
 from firmware_py.param_registry import registry
 from firmware_py.params import ParamStore
-from sim_bridge.evaluator import simulate
-from sim_bridge.paper import CHI_0W
-from sim_bridge.plant import Plant, Scenario
-from sim_bridge.sensors import SENSOR_PRESETS, NavigationSensors
+from sim_bridge.eval.evaluator import simulate
+from firmware_py.model.paper import CHI_0W
+from firmware_py.model.plant import Plant, Scenario
+from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors
 
 TABLE = load_table(default_table_path())
 NAN = math.nan

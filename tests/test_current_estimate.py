@@ -1,4 +1,4 @@
-"""The online current estimate (firmware_py.current_estimate) from a real plant and its
+"""The online current estimate (firmware_py.sea_current_estimate) from a real plant and its
 sensors: known currents, noise, lost fixes and outliers, dropouts, a current that changes,
 velocities that are unknown."""
 
@@ -10,11 +10,11 @@ from dataclasses import replace
 import pytest
 
 from firmware_py.coefficients import default_table_path, load_table
-from firmware_py.current_estimate import CurrentEstimator
+from firmware_py.sea_current_estimate import CurrentEstimator
 from firmware_py.law import FourierLaw
-from sim_bridge.current import CurrentVariation
-from sim_bridge.plant import Plant, Scenario
-from sim_bridge.sensors import SENSOR_PRESETS, NavigationSensors, SensorSpec
+from sim_bridge.world.sea_current import CurrentVariation
+from firmware_py.model.plant import Plant, Scenario
+from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors, SensorSpec
 
 V_F = 0.0662
 LAW = FourierLaw(load_table(default_table_path()).row(0.5).theta)

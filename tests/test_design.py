@@ -20,11 +20,12 @@ from firmware_py.coefficients import load_table
 from firmware_py.law import FourierLaw, LawShape, ReferenceLaw, fourier_series
 from firmware_py.side import Side
 from sim_bridge import design as D
+from sim_bridge.cli import design as DC
 from sim_bridge.design import loop as design_loop
-from sim_bridge.design.executors import DaskExecutor, LocalExecutor, chunk_bounds, make_executor
-from sim_bridge.evaluator import simulate
-from sim_bridge.plant import Scenario
-from sim_bridge.costs import j_tot_std, standardised
+from sim_bridge.executors import DaskExecutor, LocalExecutor, chunk_bounds, make_executor
+from sim_bridge.eval.evaluator import simulate
+from firmware_py.model.plant import Scenario
+from firmware_py.model.costs import j_tot_std, standardised
 
 pytest.importorskip("cma", reason="homing-design's default optimiser needs cma (extras 'design' and 'test')")
 
@@ -184,7 +185,7 @@ def test_max_coefficient_is_a_box_on_every_candidate(optimiser, popsize, monkeyp
 
 def test_no_feasible_theta_writes_no_table(tmp_path, capsys):
     out, report = tmp_path / "t.yaml", tmp_path / "r.json"
-    code = D.main(["--samples", "3", "--initial-radius", "12", "--duration", "100", "--arrival-radius", "0.001",
+    code = DC.main(["--samples", "3", "--initial-radius", "12", "--duration", "100", "--arrival-radius", "0.001",
                    "--max-evals", "12", "--output", str(out), "--report", str(report), "--quiet"])
     assert code == 1 and not out.exists()
     assert "no feasible theta" in capsys.readouterr().err
@@ -251,7 +252,7 @@ def test_resume_from_the_command_line_with_a_larger_budget(tmp_path, monkeypatch
     calls = []
     real = D.evaluate_population
     monkeypatch.setattr(design_loop, "evaluate_population", lambda *a: calls.append(len(a[1])) or real(*a))
-    assert D.main(["--resume", str(checkpoint), "--max-evals", "78", "--quiet", "--report", str(report)]) == 0
+    assert DC.main(["--resume", str(checkpoint), "--max-evals", "78", "--quiet", "--report", str(report)]) == 0
     assert calls == [11, 11, 11, 11]  # from 34 to 78 evaluations, nothing redone
     resumed = json.loads(report.read_text())["results"]
     assert resumed[0]["evaluations"] == 78
@@ -326,7 +327,7 @@ def test_sweep_chains_from_the_previous_lambda():
 
 def test_progress_line_per_generation(capsys):
     settings = small(max_evals=34, time_budget=60.0)
-    D.design(settings, EXECUTOR, progress=D.progress_printer())
+    D.design(settings, EXECUTOR, progress=DC.progress_printer())
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 + 3  # the start, then 3 generations of 11
     for word in ("best", "median", "evals/s", "left"):
@@ -448,7 +449,7 @@ def test_a_start_that_leaves_the_incumbent_infeasible_restarts_the_search():
 
 def test_output_table_loads_and_reproduces_its_costs(tmp_path):
     out, report, plots = tmp_path / "designed.yaml", tmp_path / "report.json", tmp_path / "plots"
-    code = D.main(["--lambda", "0.2,0.8", "--samples", "6", "--seed", "5", "--initial-radius", "12",
+    code = DC.main(["--lambda", "0.2,0.8", "--samples", "6", "--seed", "5", "--initial-radius", "12",
                    "--duration", "250", "--order", "3", "--sat-min", "-50", "--sat-max", "55",
                    "--max-evals", "30", "--output", str(out), "--report", str(report), "--quiet",
                    "--compare", str(coeffs.PAPER_TABLE), "--heldout", "10", "--plots", str(plots)])
@@ -480,7 +481,7 @@ def test_an_extended_law_design_writes_schema_3_and_its_costs_are_the_flown_laws
     what homing-eval's closed loop (simulate with table.law) gives on the sample, and the start
     from Table B.8 is its row with zero extra series."""
     out, report = tmp_path / "extended.yaml", tmp_path / "report.json"
-    code = D.main(["--lambda", "0.5", "--samples", "4", "--seed", "5", "--initial-radius", "12", "--duration", "250",
+    code = DC.main(["--lambda", "0.5", "--samples", "4", "--seed", "5", "--initial-radius", "12", "--duration", "250",
                    "--rate-order", "2", "--surge-order", "1", "--hold", "0.5", "--warm-start", str(coeffs.PAPER_TABLE),
                    "--max-evals", "30", "--output", str(out), "--report", str(report), "--quiet",
                    "--compare", str(coeffs.PAPER_TABLE)])
@@ -499,7 +500,7 @@ def test_an_extended_law_design_writes_schema_3_and_its_costs_are_the_flown_laws
     assert result["compare"]["theta"] == list(load_table(coeffs.PAPER_TABLE).row(0.5).theta)
     assert "rate_theta" not in result["compare"]  # B.8 is the paper's law
     # warm from the extended table itself: its own series are the start
-    again = D.main(["--lambda", "0.5", "--samples", "4", "--seed", "5", "--initial-radius", "12", "--duration", "250",
+    again = DC.main(["--lambda", "0.5", "--samples", "4", "--seed", "5", "--initial-radius", "12", "--duration", "250",
                     "--rate-order", "2", "--surge-order", "1", "--hold", "0.5", "--warm-start", str(out),
                     "--max-evals", "14", "--quiet", "--report", str(report)])
     assert again == 0
@@ -525,7 +526,7 @@ def test_an_extended_law_design_writes_schema_3_and_its_costs_are_the_flown_laws
 ])
 def test_bad_arguments_exit_2_with_one_line(args, fragment, capsys):
     with pytest.raises(SystemExit) as exit_info:
-        D.main(args)
+        DC.main(args)
     assert exit_info.value.code == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and fragment in lines[0] and "Errno" not in lines[0]
@@ -534,7 +535,7 @@ def test_bad_arguments_exit_2_with_one_line(args, fragment, capsys):
 def test_without_cma_one_line_names_the_extra_to_install(monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "cma", None)  # as after pip install ".[plot]": no cma
     with pytest.raises(SystemExit) as exit_info:
-        D.main(["--lambda", "0.5", "--max-evals", "5"])
+        DC.main(["--lambda", "0.5", "--max-evals", "5"])
     assert exit_info.value.code == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "pip install 'auv-ftc-homing[design]'" in lines[0] and "--optimiser ga" in lines[0]
@@ -542,7 +543,7 @@ def test_without_cma_one_line_names_the_extra_to_install(monkeypatch, capsys):
 
 def test_ga_keeps_a_small_evaluation_budget_and_says_where_it_wrote(tmp_path, capsys):
     report, table = tmp_path / "r.json", tmp_path / "t.yaml"
-    code = D.main(["--lambda", "0.5", "--optimiser", "ga", "--max-evals", "40", "--samples", "3", "--duration", "300",
+    code = DC.main(["--lambda", "0.5", "--optimiser", "ga", "--max-evals", "40", "--samples", "3", "--duration", "300",
                    "--initial-radius", "12", "--quiet", "--report", str(report), "--output", str(table)])
     assert code == 0
     (result,) = json.loads(report.read_text())["results"]

@@ -9,13 +9,13 @@ import math
 import pytest
 
 from firmware_py.coefficients import default_table_path, load_table
-from sim_bridge import envelope as E
-from sim_bridge.design.executors import LocalExecutor
-from sim_bridge.evaluator import simulate
+from sim_bridge.eval import envelope as E
+from sim_bridge.executors import LocalExecutor
+from sim_bridge.eval.evaluator import simulate
 from firmware_py.law import FourierLaw
-from sim_bridge.plant import Scenario
-from sim_bridge.predictions import V_F
-from sim_bridge.vehicle import PAPER
+from firmware_py.model.plant import Scenario
+from sim_bridge.eval.predictions import V_F
+from firmware_py.model.vehicle import PAPER
 
 TABLE = load_table(default_table_path())
 

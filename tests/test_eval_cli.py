@@ -8,7 +8,7 @@ import pytest
 
 
 def homing_eval(*args):
-    return subprocess.run([sys.executable, "-m", "sim_bridge.eval_cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "sim_bridge.cli.eval", *args], capture_output=True, text=True,
                           timeout=60)
 
 

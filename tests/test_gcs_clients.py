@@ -152,7 +152,7 @@ def test_mavproxy_watches_and_commands_a_realtime_run(tmp_path):
     console = pexpect.spawn(
         sys.executable, ["-m", "MAVProxy.mavproxy", f"--master=udpin:127.0.0.1:{GCS_PORT}", "--source-system=250",
                          "--default-modules=param,mode,arm,misc,battery,fence,cmdlong",
-                         "--load-module=sim_bridge.mavproxy_modes", f"--state-basedir={tmp_path / 'mavproxy'}",
+                         "--load-module=sim_bridge.sitl.mavproxy_modes", f"--state-basedir={tmp_path / 'mavproxy'}",
                          "--nowait"],
         cwd=str(tmp_path), env=ENV, encoding="utf-8", timeout=30, codec_errors="replace")
     console.logfile_read = open(tmp_path / "mavproxy.log", "w")

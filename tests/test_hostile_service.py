@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from sim_bridge.sitl.cli import make_run
+from sim_bridge.cli.sitl import make_run
 
 ROOT = Path(__file__).resolve().parent.parent
 NOBODY = 65534

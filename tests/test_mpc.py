@@ -1,4 +1,4 @@
-"""The MPC baseline (sim_bridge.mpc, issue #16): its casadi model is the plant's, a short run
+"""The MPC baseline (sim_bridge.mpc.law, issue #16): its casadi model is the plant's, a short run
 reaches and its costs are the evaluator's, a failed solve is never applied, bad settings are
 refused in one line. Needs the mpc extra (casadi, in the test extra too)."""
 
@@ -17,15 +17,15 @@ pytest.importorskip("casadi")
 
 from firmware_py.law import ReferenceLaw, thruster_pair  # noqa: E402
 from firmware_py.side import Side  # noqa: E402
-from sim_bridge import medusa  # noqa: E402
-from sim_bridge.evaluator import simulate  # noqa: E402
-from sim_bridge.mpc import MpcLaw  # noqa: E402
-from sim_bridge.mpc_model import (POWER_TOLERANCE_AT_ZERO_W, POWER_TOLERANCE_W, command_of_tau,  # noqa: E402
+from firmware_py.model import medusa  # noqa: E402
+from sim_bridge.eval.evaluator import simulate  # noqa: E402
+from sim_bridge.mpc.law import MpcLaw  # noqa: E402
+from sim_bridge.mpc.model import (POWER_TOLERANCE_AT_ZERO_W, POWER_TOLERANCE_W, command_of_tau,  # noqa: E402
                                   interval_function, power_function, tau_of_command)
-from sim_bridge.mpc_settings import CONFIGURATIONS, MpcSettings, configuration  # noqa: E402
-from sim_bridge.plant import Plant, Scenario  # noqa: E402
-from sim_bridge.sensors import SensorSpec  # noqa: E402
-from sim_bridge.vehicle import PAPER  # noqa: E402
+from sim_bridge.mpc.settings import CONFIGURATIONS, MpcSettings, configuration  # noqa: E402
+from firmware_py.model.plant import Plant, Scenario  # noqa: E402
+from sim_bridge.world.sensors import SensorSpec  # noqa: E402
+from firmware_py.model.vehicle import PAPER  # noqa: E402
 
 SCALE = 60.0  # a_s of the default command limits [-60, 60]
 LAM = 0.5
@@ -217,7 +217,7 @@ def test_bad_configurations_and_scenarios_are_refused():
 # -- homing-eval --law mpc, and the onboard service without casadi ----------------------------------
 
 def homing_eval(*args):
-    return subprocess.run([sys.executable, "-m", "sim_bridge.eval_cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "sim_bridge.cli.eval", *args], capture_output=True, text=True,
                           timeout=120)
 
 
@@ -245,7 +245,7 @@ def test_homing_eval_bad_mpc_options_exit_2_with_one_line(args, fragment):
 
 
 def test_the_onboard_service_and_homing_eval_do_not_import_casadi():
-    code = ("import sys, firmware_py.service, sim_bridge.eval_cli, sim_bridge.mpc_settings; "
+    code = ("import sys, firmware_py.service, sim_bridge.cli.eval, sim_bridge.mpc.settings; "
             "assert 'casadi' not in sys.modules, [m for m in sys.modules if 'casadi' in m]")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr

@@ -9,7 +9,7 @@ import math
 import pytest
 
 from firmware_py.coefficients import default_table_path, load_table
-from sim_bridge import pickup_grid as G
+from sim_bridge.eval import pickup_grid as G
 
 from grid_flights import CHI0W_HEAD, ISSUE_CASES, fly
 

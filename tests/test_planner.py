@@ -12,12 +12,13 @@ from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
 from firmware_py.planner import COAST, LeadIn, Outlook, PlannerSettings, RolloutPlanner, Standing
 from firmware_py.policy import CoefficientPolicy, PolicySettings, SetPrediction
-from sim_bridge import pickup_grid as G
-from sim_bridge.evaluator import ClosedLoop, simulate
-from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
-from sim_bridge.plant import Scenario
-from sim_bridge.rollout import RolloutFactory, automatic_law, planner_for
-from sim_bridge.vehicle import PAPER
+from sim_bridge.eval import pickup_grid as G
+from firmware_py.model.closed_loop import ClosedLoop
+from sim_bridge.eval.evaluator import simulate
+from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
+from firmware_py.model.plant import Scenario
+from firmware_py.rollout import RolloutFactory, automatic_law, planner_for
+from firmware_py.model.vehicle import PAPER
 
 TABLE = load_table(default_table_path())
 

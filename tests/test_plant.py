@@ -1,4 +1,4 @@
-"""The one plant model (sim_bridge.plant) beyond what the evaluator tests cover: the sea's
+"""The one plant model (firmware_py.model.plant) beyond what the evaluator tests cover: the sea's
 current, constant or varying as a first-order Gauss-Markov process, seeded."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import statistics
 
 import pytest
 
-from sim_bridge.current import CurrentModel, CurrentVariation
-from sim_bridge.plant import Plant, Scenario
+from sim_bridge.world.sea_current import CurrentModel, CurrentVariation
+from firmware_py.model.plant import Plant, Scenario
 
 
 def series(model: CurrentModel, n: int) -> list[tuple[float, float]]:
@@ -64,6 +64,6 @@ def test_bad_variation_is_refused_and_the_batch_evaluator_says_it_takes_a_consta
         CurrentVariation(0.01, 0.1, 0.0)
     with pytest.raises(ValueError, match="magnitude_sigma_mps"):
         CurrentVariation(float("nan"), 0.1, 10.0)
-    from sim_bridge.batch import evaluate_batch
+    from sim_bridge.eval.batch import evaluate_batch
     with pytest.raises(ValueError, match="constant current"):
         evaluate_batch(None, [1.0, 0.0, 0.0], Scenario(current_variation=CurrentVariation(0.01, 0.1, 10.0)))

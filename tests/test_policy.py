@@ -138,7 +138,7 @@ def test_predictions_are_generated_loaded_and_validated(tmp_path):
 
     from coeffs import PAPER_TABLE
     from firmware_py.coefficients import CoefficientFileError, load_table
-    from sim_bridge import predictions
+    from sim_bridge.eval import predictions
 
     document = yaml.safe_load(PAPER_TABLE.read_text())
     document["rows"] = document["rows"][:1] + document["rows"][-1:]  # 0.05 and 0.95

@@ -17,8 +17,8 @@ import pytest
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.planner import COAST, PlannerSettings, RolloutPlanner, Standing
 from firmware_py.rollout_helper import HELPER_NICE, PROCESS_NAME, HelperPlanner, RolloutHelper
-from sim_bridge.plant import Scenario
-from sim_bridge.rollout import RolloutFactory
+from firmware_py.model.plant import Scenario
+from firmware_py.rollout import RolloutFactory
 
 TABLE = load_table(default_table_path())
 THETAS = {row.lam: row.theta for row in TABLE.rows}
@@ -327,10 +327,10 @@ def test_the_service_core_flies_every_step_while_the_helper_cannot_be_forked(mon
     from firmware_py.param_registry import registry
     from firmware_py.params import ParamStore
     from firmware_py.rollout_helper import HelperPlanners
-    from sim_bridge.paper import CHI_0W
-    from sim_bridge.plant import Plant
-    from sim_bridge.rollout import ServiceRollouts
-    from sim_bridge.vehicle import PAPER
+    from firmware_py.model.paper import CHI_0W
+    from firmware_py.model.plant import Plant
+    from firmware_py.rollout import ServiceRollouts
+    from firmware_py.model.vehicle import PAPER
 
     def no_fork():
         raise BlockingIOError(errno.EAGAIN, "no fork")

@@ -1,4 +1,4 @@
-"""The navigation sensors (sim_bridge.sensors): fix rate, latency, noise, outliers, lost
+"""The navigation sensors (sim_bridge.world.sensors): fix rate, latency, noise, outliers, lost
 fixes, heading noise and bias, velocity noise, presets, and the scenario file's settings."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import statistics
 
 import pytest
 
-from sim_bridge.sensors import SENSOR_PRESETS, NavigationSensors, SensorSpec, sensor_spec
+from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors, SensorSpec, sensor_spec
 from sim_bridge.sitl.scenarios import ScenarioFileError, parse_scenario
 
 DT = 0.1

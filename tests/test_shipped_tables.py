@@ -11,11 +11,11 @@ import pytest
 import coeffs
 from firmware_py.coefficients import load_table
 from firmware_py.side import Side
-from sim_bridge.batch import evaluate_table_row
+from sim_bridge.eval.batch import evaluate_table_row
 from sim_bridge.design import monte_carlo_sample, validation_round_seed
-from sim_bridge.evaluator import simulate
-from sim_bridge.vehicle import load_vehicle
-from sim_bridge.plant import Scenario
+from sim_bridge.eval.evaluator import simulate
+from firmware_py.model.vehicle import load_vehicle
+from firmware_py.model.plant import Scenario
 
 TABLES = sorted(coeffs.DIRECTORY.glob("*.yaml"))
 DESIGNED = [p for p in TABLES if p.name.startswith("designed_")]

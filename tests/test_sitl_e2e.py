@@ -39,7 +39,7 @@ def homing_sitl(*args, timeout=90):
 
 
 def homing_eval(*args):
-    proc = subprocess.run([sys.executable, "-m", "sim_bridge.eval_cli", *args, "--json"], capture_output=True,
+    proc = subprocess.run([sys.executable, "-m", "sim_bridge.cli.eval", *args, "--json"], capture_output=True,
                           text=True, timeout=60, env=ENV, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)

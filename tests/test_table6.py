@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from sim_bridge.vehicle import load_vehicle
+from firmware_py.model.vehicle import load_vehicle
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "table6.py"
 spec = importlib.util.spec_from_file_location("table6", SCRIPT)

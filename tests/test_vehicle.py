@@ -1,4 +1,4 @@
-"""Vehicle files (sim_bridge.vehicle): the packaged ones load, `paper` is Table 2 exactly,
+"""Vehicle files (firmware_py.model.vehicle): the packaged ones load, `paper` is Table 2 exactly,
 `dsor` carries DSOR-ISR's published values with their citations, and a defect is one line
 naming the file, the field and the value."""
 
@@ -10,7 +10,7 @@ import math
 import pytest
 import yaml
 
-from sim_bridge.vehicle import DIRECTORY, PAPER, VehicleFileError, load_vehicle, packaged_vehicles, parse_vehicle
+from firmware_py.model.vehicle import DIRECTORY, PAPER, VehicleFileError, load_vehicle, packaged_vehicles, parse_vehicle
 
 #: Table 2 of the paper, typed in again here (the vehicle file must agree with the paper, not with itself).
 TABLE_2 = dict(X_u=-0.2, X_uu=-25.0, Y_v=-55.1, Y_vv=-101.3, N_r=-4.14, N_rr=-6.23, K=3.6e-3, L=0.25, m_u=37.0,
@@ -77,7 +77,7 @@ def test_a_broken_file_on_the_command_line_is_one_line_and_exit_2(tmp_path):
     import sys
     bad = tmp_path / "v.yaml"
     bad.write_text(yaml.safe_dump(mutated(lambda d: d["dynamics"]["L"].update(value="long"))))
-    proc = subprocess.run([sys.executable, "-m", "sim_bridge.eval_cli", "--x0", "A", "--vehicle", str(bad)],
+    proc = subprocess.run([sys.executable, "-m", "sim_bridge.cli.eval", "--x0", "A", "--vehicle", str(bad)],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert f"{bad}: dynamics.L.value: expected a finite number, got 'long'" in proc.stderr

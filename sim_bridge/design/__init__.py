@@ -7,7 +7,7 @@ sample of Omega,
     J_Tot(std) = (1 - lambda) J_ISE / 5.1006e6 + lambda J_E / 5.3712e4
 
 (REPRODUCTION.md: the paper's standardised sum with Table 2's denominators),
-J_ISE and J_E the sums (20)-(21) over i = 0..n of sim_bridge.batch, with the
+J_ISE and J_E the sums (20)-(21) over i = 0..n of sim_bridge.eval.batch, with the
 saturation (17)/(26) applied by the batch evaluator. The sample is Section
 4.1's chi0 = [R0 rand1, 0, 2 pi rand2, 0, 0, 0] around the recovery point,
 from numpy's PCG64(seed) (with a constant current the problem is no longer
@@ -70,13 +70,13 @@ The package, one job a module (this file: the tool's description and its public 
     checkpoint.py   the checkpoint file (atomic pickle; --resume)
     report.py       result records, scoring after the design, the coefficient table document
     plots.py        Figs. 5 and 6
-    cli.py          the homing-design command line (main)
-    executors.py    where the evaluations run: in-process, local processes, Dask
     __main__.py     python -m sim_bridge.design
+
+Its command line is sim_bridge.cli.design (homing-design); where the evaluations run
+(in-process, local processes, Dask) is sim_bridge.executors, which every tool shares.
 """
 
 from sim_bridge.design.checkpoint import CHECKPOINT_FORMAT, load_checkpoint, save_checkpoint
-from sim_bridge.design.cli import build_parser, main, progress_printer
 from sim_bridge.design.loop import LambdaState, design, design_sample, stop_or_go_on, validate_and_augment
 from sim_bridge.design.optimisers import CMAES, OPTIMISERS, ElitistGA, make_optimiser
 from sim_bridge.design.plots import control_action, plot_figures
@@ -86,7 +86,7 @@ from sim_bridge.design.report import REPORT_FORMAT, augment_report, chi0w_record
 from sim_bridge.design.settings import DesignSettings
 
 __all__ = [
-    "CHECKPOINT_FORMAT", "load_checkpoint", "save_checkpoint", "build_parser", "main", "progress_printer",
+    "CHECKPOINT_FORMAT", "load_checkpoint", "save_checkpoint",
     "LambdaState", "design", "design_sample", "stop_or_go_on", "validate_and_augment", "CMAES", "OPTIMISERS",
     "ElitistGA", "make_optimiser", "control_action", "plot_figures", "Costs", "Problem", "evaluate_population",
     "feasibility_failures", "monte_carlo_sample", "reference_start", "validation_round_seed", "REPORT_FORMAT",

@@ -4,7 +4,7 @@ homing-design --resume (and the other way round); the guard keeps spawned worker
 
 import sys
 
-from sim_bridge.design.cli import main
+from sim_bridge.cli.design import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -13,9 +13,9 @@ from typing import Any, Callable
 import numpy as np
 
 from firmware_py.coefficients import load_table
-from sim_bridge.costs import j_tot_std
+from firmware_py.model.costs import j_tot_std
 from sim_bridge.design.checkpoint import CHECKPOINT_FORMAT, save_checkpoint
-from sim_bridge.design.executors import Executor
+from sim_bridge.executors import Executor
 from sim_bridge.design.optimisers import make_optimiser
 from sim_bridge.design.problem import Costs, Problem, evaluate_population, feasibility_failures, reference_start
 from sim_bridge.design.report import result_record

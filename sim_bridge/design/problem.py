@@ -10,9 +10,9 @@ from typing import Sequence
 import numpy as np
 
 from firmware_py.law import PAPER_SHAPE, LawShape, ReferenceLaw
-from sim_bridge.costs import j_tot_std
-from sim_bridge.design.executors import CostArrays, Executor
-from sim_bridge.plant import Scenario
+from firmware_py.model.costs import j_tot_std
+from sim_bridge.executors import CostArrays, Executor
+from firmware_py.model.plant import Scenario
 
 
 def monte_carlo_sample(count: int, seed: int, radius: float = 100.0, target: Sequence[float] = (0.0, 0.0),

@@ -12,11 +12,11 @@ import numpy as np
 
 from firmware_py.coefficients import ANGLE_CONVENTION, SCHEMA, SCHEMA_EXTENDED, load_table
 from firmware_py.law import LawShape
-from sim_bridge.costs import j_tot_std, standardised
-from sim_bridge.design.executors import Executor
+from firmware_py.model.costs import j_tot_std, standardised
+from sim_bridge.executors import Executor
 from sim_bridge.design.problem import monte_carlo_sample
 from sim_bridge.design.settings import DesignSettings
-from sim_bridge.paper import CHI_0W
+from firmware_py.model.paper import CHI_0W
 
 if TYPE_CHECKING:
     from sim_bridge.design.loop import LambdaState
@@ -177,8 +177,8 @@ def table_document(results: list[dict], settings: DesignSettings, name: str, com
 
 
 def add_predictions(document: dict, arrival_radius: float) -> list[str]:
-    """sim_bridge.predictions' battery-policy block per row; returns the rows it could not do."""
-    from sim_bridge.predictions import predict_row, prediction_record
+    """sim_bridge.eval.predictions' battery-policy block per row; returns the rows it could not do."""
+    from sim_bridge.eval.predictions import predict_row, prediction_record
     missing = []
     lower, upper = document["saturation"]["lower"], document["saturation"]["upper"]
     for row in document["rows"]:
@@ -188,7 +188,7 @@ def add_predictions(document: dict, arrival_radius: float) -> list[str]:
             missing.append(str(error))
             continue
         row["prediction"] = prediction_record(p)
-    document["predictions"] = {"method": "sim_bridge.predictions.predict_row (see that module)",
+    document["predictions"] = {"method": "sim_bridge.eval.predictions.predict_row (see that module)",
                                "arrival_radius_m": arrival_radius,
                                "computed": datetime.date.today().isoformat()}
     return missing

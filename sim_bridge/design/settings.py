@@ -11,9 +11,9 @@ from firmware_py.law import DEFAULT_RATE_SCALE, DEFAULT_SURGE_SCALE, LawShape
 from firmware_py.side import Side
 from sim_bridge.design.optimisers import GA_POPULATION, MIN_GA_POPULATION, OPTIMISERS
 from sim_bridge.design.problem import feasibility_failures, monte_carlo_sample, validation_round_seed
-from sim_bridge.plant import Scenario
-from sim_bridge.paper import CHI_0W
-from sim_bridge.vehicle import load_vehicle
+from firmware_py.model.plant import Scenario
+from firmware_py.model.paper import CHI_0W
+from firmware_py.model.vehicle import load_vehicle
 
 STARTS = ("reference", "zero")
 #: Budget settings that may change on --resume; everything else comes from the checkpoint.
@@ -42,7 +42,7 @@ class DesignSettings:
     current: tuple[float, float] = (0.0, 0.0)
     failed_side: str = Side.STARBOARD.label  # a Side's label: the settings are a JSON record
     integrator: str = "euler"
-    vehicle: str = "paper"  # a packaged vehicle's name or a vehicle file (sim_bridge.vehicle)
+    vehicle: str = "paper"  # a packaged vehicle's name or a vehicle file (firmware_py.model.vehicle)
     target: tuple[float, float] = (0.0, 0.0)
     arrival_radius: float = 3.0
     latest_arrival: float | None = None  # s, None: T_f

@@ -1,4 +1,4 @@
-"""homing-sitl: the MEDUSA plant (sim_bridge.plant) as a MAVLink endpoint for
+"""homing-sitl: the MEDUSA plant (firmware_py.model.plant) as a MAVLink endpoint for
 the real homing-controller, over UDP, in lockstep or real time.
 
 run.py (one run, its mission loop), cli.py (the command line), transport.py

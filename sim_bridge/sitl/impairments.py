@@ -1,5 +1,5 @@
 """What the SITL does to the links between the plant and the controller: the
-navigation sensors (sim_bridge.sensors: fix rate, noise, latency, outliers, heading
+navigation sensors (sim_bridge.world.sensors: fix rate, noise, latency, outliers, heading
 and velocity errors), navigation dropouts, a navigation clock that jumps ahead and
 back, packet loss each way and a fixed delay each way, all on simulated time and
 deterministic per seed."""
@@ -10,7 +10,7 @@ import collections
 import random
 from typing import Callable
 
-from sim_bridge.sensors import NavigationSensors, SensorSpec
+from sim_bridge.world.sensors import NavigationSensors, SensorSpec
 
 
 class Loss:

@@ -147,7 +147,7 @@ class OdometryEncoder:
 
 
 def battery_status(mav: mavlink.MAVLink, status) -> bytes:
-    """BATTERY_STATUS from a ``sim_bridge.battery.BatteryStatus`` (SI)."""
+    """BATTERY_STATUS from a ``firmware_py.model.battery.BatteryStatus`` (SI)."""
     voltages = [to_millivolts(status.voltage_v)] + [UINT16_MAX] * 9
     msg = mavlink.MAVLink_battery_status_message(
         0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LION, INT16_MAX, voltages,

@@ -4,8 +4,8 @@ Table 4 row when there is one, and the progress line while it runs."""
 from __future__ import annotations
 
 from firmware_py.side import Side
-from sim_bridge.paper import CHI_0W, TABLE_4
-from sim_bridge.plant import Scenario
+from firmware_py.model.paper import CHI_0W, TABLE_4
+from firmware_py.model.plant import Scenario
 
 
 def table4_row(scenario: Scenario, lam: float) -> tuple[float, float, float] | None:

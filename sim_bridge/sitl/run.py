@@ -14,7 +14,7 @@ driver's watchdog (--command-timeout s of simulated time) cuts it to 0, and goes
 Real time (--realtime [--speed K]): the plant steps on its own clock, K times
 wall-clock, and the controller runs its own fixed-rate loop.
 
-The plant is sim_bridge.plant.Plant, the same model as homing-eval's; the loop
+The plant is firmware_py.model.plant.Plant, the same model as homing-eval's; the loop
 here only moves data between it, the link impairments (impairments.py), the
 fault schedule (faults.py) and the plant link (transport.py). With
 --spawn-controller the bridge starts homing-controller (controller_process.py),
@@ -34,10 +34,10 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from sim_bridge.battery import DEFAULT_USABLE_ENERGY_J
-from sim_bridge.costs import standardised
-from sim_bridge.eval_cli import result_record
-from sim_bridge.plant import Plant, Scenario
+from firmware_py.model.battery import DEFAULT_USABLE_ENERGY_J
+from firmware_py.model.costs import standardised
+from sim_bridge.cli.eval import result_record
+from firmware_py.model.plant import Plant, Scenario
 from sim_bridge.sitl import runlog
 from sim_bridge.sitl.controller_process import ControllerProcess
 from sim_bridge.sitl.faults import FaultSchedule
@@ -50,7 +50,7 @@ from sim_bridge.sitl.mavlink_io import (ARMED_FLAG, GCS_COMPONENT, GCS_SYSID, HI
 from sim_bridge.sitl.report import progress_line
 from sim_bridge.sitl.safety_monitor import SafetyMonitor
 from sim_bridge.sitl.transport import CommandReceiver
-from sim_bridge.sensors import SensorSpec
+from sim_bridge.world.sensors import SensorSpec
 
 DEFAULT_PLANT_URL = "udpout:127.0.0.1:4560"
 #: Where a real-time run relays the controller's GCS link by default: QGroundControl, MAVProxy
@@ -84,7 +84,7 @@ class Options:
     startup_timeout_s: float = DEFAULT_STARTUP_TIMEOUT_S  # wall
     battery_energy_j: float = DEFAULT_USABLE_ENERGY_J
     hold_release_m: float | None = None  # hold mode's release radius; None: the law keeps circling
-    sensors: SensorSpec = SensorSpec()  # the navigation sensors (sim_bridge.sensors); ideal: the truth
+    sensors: SensorSpec = SensorSpec()  # the navigation sensors (sim_bridge.world.sensors); ideal: the truth
     nav_dropout: tuple[float, float] | None = None
     loss_up: float = 0.0
     loss_down: float = 0.0

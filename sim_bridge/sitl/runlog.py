@@ -16,10 +16,10 @@ import time
 from pathlib import Path
 from typing import NamedTuple
 
-from sim_bridge.plant import Sample
+from firmware_py.model.plant import Sample
 
 
-#: One control period of the run: the plant's Sample (sim_bridge.plant) and whether the
+#: One control period of the run: the plant's Sample (firmware_py.model.plant) and whether the
 #: controller's command for it arrived (1/0).
 Row = NamedTuple("Row", [*((name, float) for name in Sample._fields), ("reply", int)])
 

@@ -43,12 +43,12 @@ from typing import Any, Callable
 
 from firmware_py.yamlfile import read_yaml
 
-from sim_bridge.cli_common import (current_variation, initial_state, lambda_choice, non_negative, pair, positive,
+from sim_bridge.cli.common import (current_variation, initial_state, lambda_choice, non_negative, pair, positive,
                                    side_option)
-from sim_bridge.plant import INTEGRATORS
-from sim_bridge.sensors import sensor_spec
-from sim_bridge.vehicle import packaged_vehicles
-from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
+from firmware_py.model.plant import INTEGRATORS
+from sim_bridge.world.sensors import sensor_spec
+from firmware_py.model.vehicle import packaged_vehicles
+from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 
 SCHEMA = "homing-sitl-scenario/1"
 
@@ -166,7 +166,7 @@ def parse_scenario(document: Any, path: str = "<memory>") -> ScenarioSpec:
     if "schema" in document and document["schema"] != SCHEMA:
         raise ScenarioFileError(f"{path}: schema: expected {SCHEMA!r}, got {document['schema']!r}")
     values: dict[str, Any] = {}
-    if "sensors" in document:  # a preset's name, or a mapping of sim_bridge.sensors.SensorSpec fields
+    if "sensors" in document:  # a preset's name, or a mapping of sim_bridge.world.sensors.SensorSpec fields
         try:
             values["sensors"] = sensor_spec(document["sensors"])
         except (ValueError, TypeError) as error:

@@ -1,19 +1,19 @@
 """The one plant model: the MEDUSA vehicle and what stands between a thruster
 command and the water, stepped once per control period dT.
 
-A :class:`Plant` holds the vehicle state (sim_bridge.medusa), the thruster
+A :class:`Plant` holds the vehicle state (firmware_py.model.medusa), the thruster
 driver (it holds the last command it received and cuts it to 0 when its
 watchdog expires; the failed thruster produces nothing), the thrusters'
-dynamics (sim_bridge.actuator: delay, dead zone, rate limit, lag; the power
+dynamics (firmware_py.model.actuator: delay, dead zone, rate limit, lag; the power
 model runs on the propeller's speed, not the command), the battery (when the
 scenario has one: once it is empty the thrusters and the hotel load stop) and
-the paper's cost sums (sim_bridge.costs). Its step samples the electrical power
+the paper's cost sums (firmware_py.model.costs). Its step samples the electrical power
 and the costs at t_i = i dT and integrates the state to t_{i+1}; the last
 sample, at t_n = T_f, does not move the vehicle.
 
-homing-eval's closed loop (sim_bridge.evaluator.simulate), the SITL bridge and
+homing-eval's closed loop (sim_bridge.eval.evaluator.simulate), the SITL bridge and
 the predictions step this class and nothing else, so a physical term is added
-here (and in the batch kernels, sim_bridge.batch, which are tested equal to it)
+here (and in the batch kernels, sim_bridge.eval.batch, which are tested equal to it)
 and nowhere in their loops.
 """
 
@@ -21,17 +21,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from firmware_py.side import Side
-from sim_bridge import medusa
-from sim_bridge.actuator import Thruster
-from sim_bridge.battery import Battery, BatteryParams
-from sim_bridge.costs import CostSums
-from sim_bridge.current import CurrentModel, CurrentVariation
-from sim_bridge.medusa import State
-from sim_bridge.paper import CHI_0W
-from sim_bridge.vehicle import PAPER, ActuatorParams, MedusaParams, Vehicle
+from firmware_py.model import medusa
+from firmware_py.model.actuator import Thruster
+from firmware_py.model.battery import Battery, BatteryParams
+from firmware_py.model.costs import CostSums
+from firmware_py.model.sea_current import SteadyCurrent
+from firmware_py.model.medusa import State
+from firmware_py.model.paper import CHI_0W
+from firmware_py.model.vehicle import PAPER, ActuatorParams, MedusaParams, Vehicle
 
 INTEGRATORS = ("euler", "rk4")
 #: No setting of a run is larger in magnitude (m, s, m/s, J): beyond it the physics overflow
@@ -56,7 +56,9 @@ class Scenario:
     duration: float = 1600.0  # s, T_f
     dt: float = 0.1  # s, control and cost sampling period
     current: tuple[float, float] = (0.0, 0.0)  # m/s, inertial (north, east): constant, or the mean
-    current_variation: CurrentVariation | None = None  # slow Gauss-Markov variation about it (None: constant)
+    #: A slow variation about it (None: constant): an object whose process(mean, dt) steps it (the
+    #: simulator's Gauss-Markov CurrentVariation, sim_bridge.world.sea_current)
+    current_variation: Any = None
     failed_side: Side = Side.STARBOARD
     reach_radius: float = 1.5  # m
     integrator: str = "euler"
@@ -107,7 +109,7 @@ def to_usec(seconds: float) -> int:
 class Sample(NamedTuple):
     """What the plant did over one control period, as seen at its start t_i. SI units;
     commands are the thruster references in [-100, 100]. The first ten fields are
-    evaluator.Result.trajectory's historical layout."""
+    closed_loop.Result.trajectory's historical layout."""
 
     t_s: float
     x_m: float
@@ -191,7 +193,9 @@ class Plant:
         self.costs = CostSums(scenario.dt, scenario.reach_radius)
         self._failed = scenario.failed_side
         self._params = scenario.params
-        self.current = CurrentModel(scenario.current, scenario.current_variation, scenario.dt)
+        variation = scenario.current_variation
+        self.current = SteadyCurrent(scenario.current) if variation is None else \
+            variation.process(scenario.current, scenario.dt)
         self._rk4_substeps = scenario.substeps if scenario.integrator == "rk4" else 0
         h = scenario.dt / max(1, self._rk4_substeps)  # the integration step
         self.thrusters = None if scenario.actuator.ideal else \

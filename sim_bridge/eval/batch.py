@@ -1,7 +1,7 @@
 """Batch evaluation of the saturated Fourier law: many trajectories at once.
 
 ``evaluate_batch`` runs M closed loops (each with its own initial state and its
-own coefficients theta) and returns the costs of ``sim_bridge.evaluator.simulate``
+own coefficients theta) and returns the costs of ``sim_bridge.eval.evaluator.simulate``
 with a ``FourierLaw``, as arrays: J_ISE (20), J_E (21), the time of first entry
 into the reach radius and the final distance. The semantics are the scalar
 evaluator's (samples i = 0..n, Euler or RK4 with held commands, constant
@@ -11,7 +11,7 @@ hold the two equal to 1e-9 over the full 1600 s (they agree to ~1e-13).
 
 Two backends share one formulation (so they agree to rounding):
 
-* ``numpy`` (sim_bridge._batch_numpy): vectorised over a chunk of trajectories, in-place
+* ``numpy`` (sim_bridge.eval.batch_numpy): vectorised over a chunk of trajectories, in-place
   ufuncs on preallocated buffers; memory is O(chunk_size), whatever M is.
 * ``numba`` (optional extra ``fast``): a compiled loop per trajectory,
   parallel over trajectories. ``backend="auto"`` picks it when numba imports.
@@ -43,11 +43,11 @@ import numpy as np
 
 from firmware_py.law import DEFAULT_COMMAND_LIMITS, PAPER_SHAPE, LawShape
 from firmware_py.side import Side
-from sim_bridge.actuator import actuator_constants
-from sim_bridge.costs import j_tot_std
-from sim_bridge.plant import Scenario
-from sim_bridge.paper import J_E_REF, J_ISE_REF
-from sim_bridge.medusa import MedusaParams
+from firmware_py.model.actuator import actuator_constants
+from firmware_py.model.costs import j_tot_std
+from firmware_py.model.plant import Scenario
+from firmware_py.model.paper import J_E_REF, J_ISE_REF
+from firmware_py.model.medusa import MedusaParams
 
 BACKENDS = ("auto", "numpy", "numba")
 #: Trajectories per numpy chunk: its ~30 buffers (1 MB; 60 with RK4) stay in a 2 MB L2 cache.
@@ -68,7 +68,7 @@ class PlantConstants(NamedTuple):
     current_x: float  # m/s
     current_y: float  # m/s
     reach2: float  # m^2, reach radius squared
-    # Dynamics, eqs. (1)-(13), exactly as sim_bridge.medusa.derivatives.
+    # Dynamics, eqs. (1)-(13), exactly as firmware_py.model.medusa.derivatives.
     thrust_gain: float  # N, K
     yaw_arm: float  # m, +L (port thruster working) or -L (starboard working)
     m_u: float
@@ -239,9 +239,9 @@ def evaluate_batch(
     """
     scenario = Scenario() if scenario is None else scenario
     if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario must be a sim_bridge.evaluator.Scenario, got {type(scenario).__name__}")
+        raise ValueError(f"scenario must be a sim_bridge.eval.evaluator.Scenario, got {type(scenario).__name__}")
     if scenario.current_variation is not None:
-        raise ValueError("the batch evaluator takes a constant current; a varying one runs in sim_bridge.plant")
+        raise ValueError("the batch evaluator takes a constant current; a varying one runs in firmware_py.model.plant")
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
@@ -285,12 +285,12 @@ def evaluate_batch(
     actuator = None if scenario.actuator.ideal else \
         actuator_constants(scenario.actuator, scenario.dt / (scenario.substeps if use_rk4 else 1))
     if backend == "numba":
-        from sim_bridge import _batch_numba
+        from sim_bridge.eval import batch_numba as _batch_numba
         _batch_numba.run(states, poly_cos, poly_sin, constants, n_steps, lower, upper,
                          use_rk4, scenario.substeps, ise_sum, power_sum, reach_step, reach_power, actuator, rate,
                          surge, hold_steps)
     elif count:
-        from sim_bridge._batch_numpy import run_chunk
+        from sim_bridge.eval.batch_numpy import run_chunk
         shared = poly_cos.shape[0] == 1 and count > 1
         def rows_of(polys, start, stop):
             if polys is None:

@@ -1,5 +1,5 @@
 """One thruster between its driver's command and its propeller: transport delay,
-dead zone, rate limit and first-order lag (sim_bridge.vehicle.ActuatorParams),
+dead zone, rate limit and first-order lag (firmware_py.model.vehicle.ActuatorParams),
 stepped with the plant's integration step h. Pure; time is the step count.
 
 Over each step the command the propeller sees is held (zero-order hold), so the
@@ -10,7 +10,7 @@ w grows (the paper's ideal thruster, which this module then reproduces
 exactly) and to s_k as w shrinks. A delay rounds up to whole steps: a command
 sent at t_k takes effect at the first step that starts at or after t_k + delay.
 
-The batch kernels (sim_bridge.batch, sim_bridge._batch_numba) carry the same
+The batch kernels (sim_bridge.eval.batch, sim_bridge.eval.batch_numba) carry the same
 arithmetic, tested equal.
 """
 
@@ -20,7 +20,7 @@ import collections
 import math
 from typing import NamedTuple
 
-from sim_bridge.vehicle import ActuatorParams
+from firmware_py.model.vehicle import ActuatorParams
 
 
 class ActuatorConstants(NamedTuple):

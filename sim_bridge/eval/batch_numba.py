@@ -1,9 +1,9 @@
-"""Compiled kernel of sim_bridge.batch (optional: needs numba, extra ``fast``).
+"""Compiled kernel of sim_bridge.eval.batch (optional: needs numba, extra ``fast``).
 
 One loop per trajectory, parallel over trajectories (prange). Each line is the
-scalar form of the numpy kernel in sim_bridge.batch, in the same order of
+scalar form of the numpy kernel in sim_bridge.eval.batch, in the same order of
 operations, so the two backends agree to rounding of the transcendental calls.
-Import this module only through sim_bridge.batch (it fails without numba).
+Import this module only through sim_bridge.eval.batch (it fails without numba).
 
 error_model="numpy": a division by zero gives inf/NaN as in the numpy kernel
 instead of a per-division check and exception (the kernel guards d = 0 and
@@ -20,7 +20,7 @@ from numba import njit, prange
 
 @njit(cache=True, error_model="numpy")
 def _derivatives(psi, u, v, r, force, c):
-    """sim_bridge.medusa.derivatives for the working thruster's force (N)."""
+    """firmware_py.model.medusa.derivatives for the working thruster's force (N)."""
     cos_psi = math.cos(psi)
     sin_psi = math.sin(psi)
     return _derivatives_trig(cos_psi, sin_psi, u, v, r, force, c)
@@ -38,7 +38,7 @@ def _derivatives_trig(cos_psi, sin_psi, u, v, r, force, c):
 
 @njit(cache=True, error_model="numpy")
 def _thruster_step(command, queue, head, reference, speed, delay_steps, dead_zone, max_change, decay, mean_gain, lag):
-    """sim_bridge.actuator.Thruster.step for one trajectory: (drive, mean speed, head, reference, speed)."""
+    """firmware_py.model.actuator.Thruster.step for one trajectory: (drive, mean speed, head, reference, speed)."""
     if delay_steps > 0:
         drive = queue[head]
         queue[head] = command
@@ -99,7 +99,7 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
         energy = 0.0
         first_reach = -1
         energy_at_reach = math.nan
-        queue = np.zeros(max(delay_steps, 1))  # the working thruster's last commands (sim_bridge.actuator)
+        queue = np.zeros(max(delay_steps, 1))  # the working thruster's last commands (firmware_py.model.actuator)
         head = 0
         reference = 0.0
         spin = 0.0  # the propeller's speed at the start of the step
@@ -124,7 +124,7 @@ def _kernel(states, poly_cos, poly_sin, c, n_steps, lower, upper, use_rk4, subst
 
             if i % hold_steps == 0:  # a held law (firmware_py.law.SampledLaw) keeps its last command
                 command = _series(poly_cos, poly_sin, row, order, cos_alpha, sin_alpha)
-                if has_rate:  # + r or u times its series (over its scale, mirrored: sim_bridge.batch._scaled_polynomials)
+                if has_rate:  # + r or u times its series (over its scale, mirrored: sim_bridge.eval.batch._scaled_polynomials)
                     command = command + _series(rate_cos, rate_sin, rate_row, rate_order, cos_alpha, sin_alpha) * r
                 if has_surge:
                     command = command + _series(surge_cos, surge_sin, surge_row, surge_order, cos_alpha, sin_alpha) * u
@@ -196,8 +196,8 @@ def run(states: np.ndarray, poly_cos: np.ndarray, poly_sin: np.ndarray, constant
         ise_sum: np.ndarray, power_sum: np.ndarray, reach_step: np.ndarray, reach_power: np.ndarray,
         actuator=None, rate=None, surge=None, hold_steps: int = 1) -> None:
     """Integrate states (M, 6) in place; fill sum d^2, sum P and the first reach step.
-    ``actuator``: sim_bridge.actuator.ActuatorConstants at the integration step, or None (ideal).
-    ``rate``, ``surge``: the extended law's (cos, sin) polynomials (sim_bridge.batch._scaled_polynomials),
+    ``actuator``: firmware_py.model.actuator.ActuatorConstants at the integration step, or None (ideal).
+    ``rate``, ``surge``: the extended law's (cos, sin) polynomials (sim_bridge.eval.batch._scaled_polynomials),
     or None; ``hold_steps``: control periods between the law's evaluations."""
     if poly_sin.shape[1] == 0:  # N = 0: give numba a non-empty array to index
         poly_sin = np.zeros((poly_sin.shape[0], 1))

@@ -2,7 +2,7 @@
 
 An executor evaluates P coefficient sets on the same M initial states and
 returns (P, M) arrays (``CostArrays``). Every executor calls the very same
-``sim_bridge.batch.evaluate_batch`` on contiguous chunks of the P*M
+``sim_bridge.eval.batch.evaluate_batch`` on contiguous chunks of the P*M
 trajectories, with the backend resolved once on the client side, and the
 batch kernels integrate each trajectory independently of the others; so the
 arrays are bit-identical whatever the executor, the number of workers or the
@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from firmware_py.law import PAPER_SHAPE, LawShape
-from sim_bridge.batch import evaluate_batch, numba_available
-from sim_bridge.cli_common import positive_int
-from sim_bridge.plant import Scenario
+from sim_bridge.eval.batch import evaluate_batch, numba_available
+from sim_bridge.cli.common import positive_int
+from firmware_py.model.plant import Scenario
 
 EXECUTORS = ("local", "dask")
 

@@ -10,7 +10,7 @@ there is no internal resistance, so the current is I = P / V.
 What the plant draws is the model's electrical power (thrusters plus the hotel
 load, ``Scenario.power``), so the energy used after a mission is J_E of
 eq. (21) exactly. Exhaustion follows homing-eval's ``--battery-energy``
-(sim_bridge.evaluator.simulate): in the period in which the usable energy runs
+(sim_bridge.eval.evaluator.simulate): in the period in which the usable energy runs
 out the pack gives what is left; from then on it is *depleted*, the thrusters
 and the hotel load stop and nothing more is drawn (J_E stops growing).
 

@@ -8,11 +8,11 @@ import sys
 
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
 from firmware_py.hold import HoldGate
-from sim_bridge.rollout import automatic_law
-from sim_bridge.cli_common import (LAWS, OneLineParser, add_scenario_arguments, law_from_args, positive,
+from firmware_py.rollout import automatic_law
+from sim_bridge.cli.common import (LAWS, OneLineParser, add_scenario_arguments, law_from_args, positive,
                                    scenario_from_args)
-from sim_bridge.evaluator import simulate
-from sim_bridge.mpc_settings import CONFIGURATIONS, configuration
+from sim_bridge.eval.evaluator import simulate
+from sim_bridge.mpc.settings import CONFIGURATIONS, configuration
 
 
 def build_parser() -> OneLineParser:
@@ -89,7 +89,7 @@ def format_table(record: dict) -> str:
 def mpc_law_from_args(args, parser: OneLineParser):
     """(MpcLaw, lambda) of the command line. Raises CoefficientFileError / KeyError / ValueError with one line."""
     try:
-        from sim_bridge.mpc import MpcLaw  # the optional extra
+        from sim_bridge.mpc.law import MpcLaw  # the optional extra
     except ImportError as error:
         parser.error(f"--law mpc needs casadi (pip install '.[mpc]'): {error}")
     if args.lam == "auto":

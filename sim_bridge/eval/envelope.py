@@ -22,11 +22,11 @@ import sys
 import numpy as np
 
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
-from sim_bridge.cli_common import OneLineParser
-from sim_bridge.design.executors import add_executor_arguments, make_executor
-from sim_bridge.plant import Scenario
-from sim_bridge.predictions import V_F, _starts, current_vector
-from sim_bridge.vehicle import PAPER, VehicleFileError, load_vehicle
+from sim_bridge.cli.common import OneLineParser
+from sim_bridge.executors import add_executor_arguments, make_executor
+from firmware_py.model.plant import Scenario
+from sim_bridge.eval.predictions import V_F, _starts, current_vector
+from firmware_py.model.vehicle import PAPER, VehicleFileError, load_vehicle
 
 DEFAULT_LAMBDAS = (0.05, 0.5, 0.95)
 DEFAULT_DISTANCES_M = (50.0, 100.0)

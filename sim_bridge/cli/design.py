@@ -18,9 +18,9 @@ import numpy as np
 from firmware_py.coefficients import load_table
 from firmware_py.law import DEFAULT_RATE_SCALE, DEFAULT_SURGE_SCALE
 from firmware_py.params import write_atomic
-from sim_bridge.cli_common import OneLineParser, add_plant_arguments, finite, non_negative, positive, positive_int
+from sim_bridge.cli.common import OneLineParser, add_plant_arguments, finite, non_negative, positive, positive_int
 from sim_bridge.design.checkpoint import load_checkpoint
-from sim_bridge.design.executors import add_executor_arguments, make_executor, resolve_backend
+from sim_bridge.executors import add_executor_arguments, make_executor, resolve_backend
 from sim_bridge.design.loop import LambdaState, ProgressHook, design
 from sim_bridge.design.optimisers import OPTIMISERS
 from sim_bridge.design.plots import plot_figures
@@ -152,7 +152,7 @@ def build_parser() -> OneLineParser:
     w.add_argument("--report", default=None, help="JSON report to write")
     w.add_argument("--plots", metavar="DIR", default=None, help="write pareto.png and actions.png here")
     w.add_argument("--predictions", action="store_true",
-                   help="add the battery policy's prediction block to each row (sim_bridge.predictions)")
+                   help="add the battery policy's prediction block to each row (sim_bridge.eval.predictions)")
     w.add_argument("--heldout", type=int, default=0, metavar="N",
                    help="also evaluate the result on N other starts (default 0)")
     w.add_argument("--heldout-seed", type=int, default=None, help="(default: seed + 1)")

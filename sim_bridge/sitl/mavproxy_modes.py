@@ -1,8 +1,8 @@
 """A MAVProxy module: the vehicle's own mode names (the standard modes protocol), so that
 MAVProxy shows them (prompt, "Mode HOMING") and its ``mode NAME`` command sets them.
 
-    mavproxy.py --master=udpin:127.0.0.1:14550 --load-module=sim_bridge.mavproxy_modes
-    (or, in a running MAVProxy:  module load sim_bridge.mavproxy_modes)
+    mavproxy.py --master=udpin:127.0.0.1:14550 --load-module=sim_bridge.sitl.mavproxy_modes
+    (or, in a running MAVProxy:  module load sim_bridge.sitl.mavproxy_modes)
 
 Stock MAVProxy names a MAV_TYPE_SUBMARINE's custom modes with ArduSub's table, whatever the
 autopilot. This module asks the vehicle for AVAILABLE_MODES (MAV_CMD_REQUEST_MESSAGE, all

@@ -1,9 +1,10 @@
-"""The closed loop of a homing law in-process: the law object the service flies
-(firmware_py.law, firmware_py.adaptive) stepping the one plant model
-(sim_bridge.plant), with the paper's costs: J_ISE (20), J_E (21), their
-standardised forms and J_Tot(std) (REPRODUCTION.md), the time of first entry
-into a reach radius, the final distance. homing-eval, the predictions and the
-tests run this; the SITL runs the same plant with the law in another process.
+"""The ideal closed loop: a homing law (firmware_py.law, firmware_py.adaptive) stepping the one
+plant model (firmware_py.model.plant), with the paper's costs: J_ISE (20), J_E (21), their
+standardised forms and J_Tot(std) (REPRODUCTION in the docs), the time of first entry into a
+reach radius, the final distance. Pure Python: the service's rollouts fly it
+(firmware_py.rollout), and homing-eval and the predictions run it through
+sim_bridge.eval.evaluator.simulate, which adds the simulator's navigation sensors (``measure``:
+what the controller gets instead of the truth).
 """
 
 from __future__ import annotations
@@ -14,14 +15,16 @@ from typing import Callable, Protocol
 
 from firmware_py.hold import HoldGate
 from firmware_py.law import thruster_pair
-from firmware_py.current_estimate import CurrentEstimator, in_line_of_sight
+from firmware_py.model.costs import standardised
+from firmware_py.model.medusa import State
+from firmware_py.model.plant import Plant, Sample, Scenario
 from firmware_py.navigation import NavigationSettings, PositionEstimator
 from firmware_py.planner import Standing
+from firmware_py.sea_current_estimate import CurrentEstimator, in_line_of_sight
 from firmware_py.side import Side
-from sim_bridge.costs import standardised
-from sim_bridge.medusa import State
-from sim_bridge.plant import Plant, Sample, Scenario
-from sim_bridge.sensors import NavigationSensors, SensorSpec
+
+#: What navigation sensors make of the truth at step i: (fix x, fix y (NaN without a fix), psi, u, v, r).
+Measure = Callable[[int, State], tuple[float, float, float, float, float, float]]
 
 
 class Law(Protocol):
@@ -32,7 +35,7 @@ class Law(Protocol):
 
 
 class StateLaw(Protocol):
-    """A law that reads the plant's whole state and clock (sim_bridge.mpc): simulate hands it the
+    """A law that reads the plant's whole state and clock (sim_bridge.mpc.law): simulate hands it the
     plant at the start of the run and calls the command function it returns, with a Law's arguments."""
 
     failed_side: Side
@@ -61,47 +64,22 @@ class Result:
         return {k: getattr(self, k) for k in keys}
 
 
-def simulate(law: Law | StateLaw, scenario: Scenario, lam: float | None = None, record: bool = False,
-             hold: HoldGate | None = None, sensors: SensorSpec | None = None,
-             navigation: NavigationSettings | None = None, seed: int = 0) -> Result:
-    """Run the closed loop from scenario.x0 and accumulate the paper's costs.
-
-    With ``hold`` the thruster is off while the gate holds (firmware_py.hold).
-    With a battery (scenario.battery_energy_j) the thruster and the hotel load
-    stop when it runs out; J_E counts what was drawn. A law with ``observe``
-    (firmware_py.adaptive) is fed the energy left, the distance, the time left, the
-    current estimate and where the vehicle stands (for its rollouts).
-
-    With ``sensors`` (sim_bridge.sensors, seeded by ``seed``) the law flies on what the
-    controller gets, not on the truth: heading and velocities as measured, the position
-    from firmware_py.navigation's estimator (``navigation``: its settings, the
-    controller's defaults if None) on the fixes; without a valid position the thruster
-    is off, as in the controller's NAV_FAILSAFE. The costs are always the truth's.
-
-    A StateLaw (one with ``attach``) flies on the plant's own state, so not on sensors.
-    """
-    loop = ClosedLoop(law, scenario, record, hold, sensors, navigation, seed)
-    loop.advance(scenario.steps + 1)
-    return loop.result(lam)
-
-
 class ClosedLoop:
     """The closed loop, resumable: ``advance(n)`` runs up to n control periods and says how many
-    it ran; ``simulate`` runs it to the end, a rollout (sim_bridge.rollout) a slice at a time."""
+    it ran; ``simulate`` runs it to the end, a rollout (firmware_py.rollout) a slice at a time."""
 
     def __init__(self, law: Law | StateLaw, scenario: Scenario, record: bool = False, hold: HoldGate | None = None,
-                 sensors: SensorSpec | None = None, navigation: NavigationSettings | None = None, seed: int = 0):
+                 measure: Measure | None = None, navigation: NavigationSettings | None = None):
         if law.failed_side != scenario.failed_side:
             raise ValueError(f"law is for a failed {law.failed_side} thruster, scenario has {scenario.failed_side}")
-        attach = getattr(law, "attach", None)  # a StateLaw (sim_bridge.mpc)
-        if attach is not None and sensors is not None and not sensors.ideal:
+        attach = getattr(law, "attach", None)  # a StateLaw (sim_bridge.mpc.law)
+        if attach is not None and measure is not None:
             raise ValueError("a law that reads the plant's state (an MPC) cannot fly on sensors")
         self.law, self.scenario, self.hold = law, scenario, hold
         self.plant = Plant(scenario)
         self._command = law.command if attach is None else attach(self.plant)
         self.trajectory: list[Sample] | None = [] if record else None
-        self._measure = None if sensors is None or sensors.ideal else \
-            NavigationSensors(sensors, scenario.dt, seed).measure
+        self._measure = measure
         self._estimator = PositionEstimator(navigation or NavigationSettings())
         # the controller's own estimate of the sea, for a law that adapts (firmware_py.adaptive)
         self._currents = CurrentEstimator() if hasattr(law, "observe") else None

@@ -10,10 +10,10 @@ from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
 from firmware_py.law import ReferenceLaw
 from firmware_py.side import SIDE_LABELS, Side
-from sim_bridge.plant import INTEGRATORS, MAGNITUDE_LIMIT, Scenario
-from sim_bridge.current import CurrentVariation
-from sim_bridge.paper import NAMED_INITIAL_CONDITIONS
-from sim_bridge.vehicle import DEFAULT_VEHICLE, load_vehicle, packaged_vehicles
+from firmware_py.model.plant import INTEGRATORS, MAGNITUDE_LIMIT, Scenario
+from sim_bridge.world.sea_current import CurrentVariation
+from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
+from firmware_py.model.vehicle import DEFAULT_VEHICLE, load_vehicle, packaged_vehicles
 
 LAWS = ("fourier", "reference")
 

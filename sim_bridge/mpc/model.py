@@ -1,7 +1,7 @@
-"""The plant model inside the MPC, in casadi: sim_bridge.medusa's dynamics (eqs. 1-13,
+"""The plant model inside the MPC, in casadi: firmware_py.model.medusa's dynamics (eqs. 1-13,
 Euler at the plant's own dT) and power model (eqs. 27-34, REPRODUCTION.md §2) with the
 parameters of the scenario's MedusaParams, and the paper's costs over one sampling
-interval. Only the MPC (sim_bridge.mpc) imports this; it needs the ``mpc`` extra.
+interval. Only the MPC (sim_bridge.mpc.law) imports this; it needs the ``mpc`` extra.
 
 The decision variable is the thrust fraction tau = |a| a / a_s^2 of the working thruster
 (a_s = the larger magnitude of the command limits), so the thrust K |a| a = K a_s^2 tau is
@@ -35,7 +35,7 @@ import math
 import casadi as ca
 
 from firmware_py.side import Side
-from sim_bridge.vehicle import MedusaParams
+from firmware_py.model.vehicle import MedusaParams
 
 EPS_TAU = 1e-3  # -, smoothing of sqrt|tau| inside the power model
 EPS_SPEED = 1e-3  # m/s, smoothing of the propeller's inflow speed |(v_a, v_b)|
@@ -114,7 +114,7 @@ def interval_function(p: MedusaParams, dt: float, steps: int, side: Side, curren
     """casadi Function (state[6], tau, target[2], weights[2]) -> (state after ``steps`` Euler
     steps of dt with tau held, cost): the cost is the plant's sum over those samples,
     sum_j (w_ise d_j^2 + w_e P_j) dt, P_j the electrical power with the hotel load, each
-    sample taken before its step (sim_bridge.plant)."""
+    sample taken before its step (firmware_py.model.plant)."""
     state = ca.SX.sym("state", 6)
     tau = ca.SX.sym("tau")
     target = ca.SX.sym("target", 2)

@@ -5,7 +5,7 @@ The paper (Section 4.3) runs its MPC with a 60 s sliding window, a 1 s sampling 
 (one thruster command per second) and a re-solve every 10 s that applies the first
 10 s of the plan. Those are the defaults. What the paper does not print, and what the
 MPC needs to reach at all (issue #16's feasibility notes, measured again here): a
-terminal cost-to-go (the base law's cost from the window's end, sim_bridge.mpc_cost_to_go)
+terminal cost-to-go (the base law's cost from the window's end, sim_bridge.mpc.cost_to_go)
 and a multistart that includes a fresh rollout of a base law at every solve.
 
 * ``paper``: the paper's timing, the reference law (35)-(36) as the base law (seed,

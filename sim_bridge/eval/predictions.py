@@ -4,7 +4,7 @@ battery policy (firmware_py.policy reads them; it never runs the plant).
 For each coefficient set, with the batch evaluator through the design tool's executor
 (in-process, worker processes or Dask):
 
-* under current (``prediction.current``, firmware_py.current_prediction): the worst
+* under current (``prediction.current``, firmware_py.sea_current_prediction): the worst
   case over the initial headings of the time and the energy to reach the arrival radius,
   on a grid of start distances x the current's component along the line of sight
   (positive towards the point) x across it (positive to the right), up to 1.0 v_f each
@@ -14,7 +14,7 @@ For each coefficient set, with the batch evaluator through the design tool's exe
   runs): the worst-case time to reach against the distance, the mean power while
   homing, and while waiting at the point circling and in hold mode.
 
-    python -m sim_bridge.predictions coeffs/table_b8.yaml [--output FILE] [--vehicle dsor]
+    python -m sim_bridge.eval.predictions coeffs/table_b8.yaml [--output FILE] [--vehicle dsor]
            [--executor dask --scheduler ADDRESS] [--accuracy 200]
 
 rewrites the table (schema homing-coefficients/2) with a ``prediction`` block in each
@@ -35,16 +35,16 @@ import numpy as np
 import yaml
 
 from firmware_py.coefficients import SCHEMA_WITH_CURRENT, CoefficientFileError, load_table
-from firmware_py.current_prediction import CurrentEnvelope
+from firmware_py.sea_current_prediction import CurrentEnvelope
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
 from firmware_py.policy import SetPrediction
-from sim_bridge.cli_common import OneLineParser
-from sim_bridge.design.executors import Executor, add_executor_arguments, make_executor
-from sim_bridge.evaluator import simulate
-from sim_bridge.plant import Scenario
+from sim_bridge.cli.common import OneLineParser
+from sim_bridge.executors import Executor, add_executor_arguments, make_executor
+from sim_bridge.eval.evaluator import simulate
+from firmware_py.model.plant import Scenario
 from sim_bridge.table_writer import write_table
-from sim_bridge.vehicle import PAPER, Vehicle, VehicleFileError, load_vehicle
+from firmware_py.model.vehicle import PAPER, Vehicle, VehicleFileError, load_vehicle
 
 V_F = 0.0662  # m/s, the paper's v_f (Section 4.4.2): the reference law's mean speed
 DISTANCES_M = (10.0, 25.0, 50.0, 75.0, 100.0, 150.0)
@@ -219,7 +219,7 @@ def accuracy_text(cases: list[dict]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = OneLineParser(prog="python -m sim_bridge.predictions", description=__doc__,
+    parser = OneLineParser(prog="python -m sim_bridge.eval.predictions", description=__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("table", help="coefficient file to extend")
     parser.add_argument("--output", help="where to write (default: rewrite the input)")
@@ -270,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
         where = executor.describe()
     document["schema"] = SCHEMA_WITH_CURRENT
     document["predictions"] = {
-        "method": f"sim_bridge.predictions: MEDUSA 3-DOF model (vehicle {vehicle.name}), Euler dT {DT:g} s, batch "
+        "method": f"sim_bridge.eval.predictions: MEDUSA 3-DOF model (vehicle {vehicle.name}), Euler dT {DT:g} s, batch "
                   f"evaluator ({where}); worst case over {args.headings} initial headings per cell; distances "
                   f"{', '.join(f'{d:g}' for d in distances)} m; current along and across the line of sight "
                   f"{', '.join(f'{f:g}' for f in fractions)} x v_f ({V_F} m/s); horizon {args.horizon:g} s; "
@@ -278,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
                   " x v_f",
         "arrival_radius_m": args.arrival_radius, "release_radius_m": args.release_radius,
         "computed": datetime.date.today().isoformat(),
-        "command": f"python -m sim_bridge.predictions {' '.join(argv if argv is not None else sys.argv[1:])}",
+        "command": f"python -m sim_bridge.eval.predictions {' '.join(argv if argv is not None else sys.argv[1:])}",
     }
     write_table(args.output or args.table, document, leading_comments(args.table))  # only a table that loads
     return 0

@@ -1,6 +1,6 @@
 """The battery policy's rollout model (firmware_py.planner.RolloutModel): a coefficient set,
 or the thruster off, flown from where the vehicle stands to T_f in the one plant model and
-closed loop (sim_bridge.plant, sim_bridge.evaluator.ClosedLoop), pure Python like them, so
+closed loop (firmware_py.model.plant, firmware_py.model.closed_loop.ClosedLoop), pure Python like them, so
 the onboard service runs it without numpy.
 
 The rollout starts with the thrusters at rest (their lag and delay states are not
@@ -22,9 +22,9 @@ from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
 from firmware_py.planner import LeadIn, PlannerSettings, RolloutPlanner, Standing
 from firmware_py.policy import CoefficientBlend, PolicySettings
 from firmware_py.side import Side
-from sim_bridge.evaluator import ClosedLoop
-from sim_bridge.plant import MAGNITUDE_LIMIT, Scenario
-from sim_bridge.vehicle import Vehicle
+from firmware_py.model.closed_loop import ClosedLoop
+from firmware_py.model.plant import MAGNITUDE_LIMIT, Scenario
+from firmware_py.model.vehicle import Vehicle
 
 
 class _AfterLeadIn:

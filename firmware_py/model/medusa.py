@@ -2,7 +2,7 @@
 power model (eqs. 27-34, as corrected in REPRODUCTION.md §2).
 
 One file for the vehicle's equations, as in Fossen's PythonVehicleSimulator; its
-parameters are a ``MedusaParams`` (sim_bridge.vehicle) read from a vehicle file
+parameters are a ``MedusaParams`` (firmware_py.model.vehicle) read from a vehicle file
 with the unit beside each, and the model is a plain function of (state,
 commands, params), python-control style.
 
@@ -14,7 +14,7 @@ port thruster turns the vehicle clockwise (r > 0).
 
 Pure Python ``math`` on purpose: one trajectory step costs a few microseconds,
 far less than numpy's per-call overhead on scalars. The vectorised copy for
-batch work is ``sim_bridge.batch`` and is tested equal to this one.
+batch work is ``sim_bridge.eval.batch`` and is tested equal to this one.
 """
 
 from __future__ import annotations
@@ -22,12 +22,12 @@ from __future__ import annotations
 import math
 
 from firmware_py.side import Side
-from sim_bridge.vehicle import PAPER, MedusaParams
+from firmware_py.model.vehicle import PAPER, MedusaParams
 
 State = tuple[float, float, float, float, float, float]
 
 
-#: The paper's Table 2 (sim_bridge/vehicles/paper.yaml): every function's default.
+#: The paper's Table 2 (firmware_py/model/vehicles/paper.yaml): every function's default.
 DEFAULT_PARAMS = PAPER.params
 
 

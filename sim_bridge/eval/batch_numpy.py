@@ -1,7 +1,7 @@
-"""The numpy kernel of sim_bridge.batch: one chunk of trajectories integrated in place with
+"""The numpy kernel of sim_bridge.eval.batch: one chunk of trajectories integrated in place with
 in-place ufuncs on preallocated buffers (no buffer is allocated inside the loop). Each line
-mirrors one expression of sim_bridge.medusa / the law, in the numba kernel's order
-(sim_bridge._batch_numba). Import it only through sim_bridge.batch.
+mirrors one expression of firmware_py.model.medusa / the law, in the numba kernel's order
+(sim_bridge.eval.batch_numba). Import it only through sim_bridge.eval.batch.
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from sim_bridge.actuator import ActuatorConstants
-from sim_bridge.batch import STATE_SIZE, PlantConstants
+from firmware_py.model.actuator import ActuatorConstants
+from sim_bridge.eval.batch import STATE_SIZE, PlantConstants
 
 
 def run_chunk(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int, lower: float, upper: float,
@@ -20,7 +20,7 @@ def run_chunk(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int, lower
     """Integrate one chunk in place (states (m, 6) is overwritten with the final
     states) and accumulate sum_i d_i^2, sum_i P_i and the first reach step.
 
-    Every line mirrors one expression of sim_bridge.medusa / the law; ``t1``,
+    Every line mirrors one expression of firmware_py.model.medusa / the law; ``t1``,
     ``t2``, ``t3`` are scratch buffers. No buffer is allocated inside the loop.
     """
     mul, add, sub, div = np.multiply, np.add, np.subtract, np.divide
@@ -105,7 +105,7 @@ def run_chunk(states, poly_cos, poly_sin, c: PlantConstants, n_steps: int, lower
             np.maximum(command, lower, out=command)  # both propagate NaN...
             if np.isnan(command.min()):  # ...and saturate() turns NaN into 0 (thruster off)
                 command[np.isnan(command)] = 0.0
-        if thrusters is not None:  # the propeller over the first integration step (sim_bridge.actuator)
+        if thrusters is not None:  # the propeller over the first integration step (firmware_py.model.actuator)
             thrusters.step(command, power_command, thrust_command)
 
         # Working thruster's electrical power (W), eqs. (27)-(34).
@@ -185,7 +185,7 @@ def _thrust(speed, gain: float, out) -> None:
 
 
 class _ThrusterArrays:
-    """sim_bridge.actuator.Thruster for m trajectories at once (the working thruster; all step together)."""
+    """firmware_py.model.actuator.Thruster for m trajectories at once (the working thruster; all step together)."""
 
     def __init__(self, act: ActuatorConstants, m: int):
         self.c = act
@@ -236,7 +236,7 @@ def _patch_zero_distance(psi, dx, dy, d2, cos_alpha, sin_alpha) -> None:
 
 
 def _derivatives_numpy(state, force, c: PlantConstants, out, cos_psi, sin_psi, scratch) -> None:
-    """d chi / dt of sim_bridge.medusa.derivatives into ``out`` (6, m), with
+    """d chi / dt of firmware_py.model.medusa.derivatives into ``out`` (6, m), with
     cos_psi, sin_psi already holding cos/sin of state[2]."""
     mul, add, sub, div = np.multiply, np.add, np.subtract, np.divide
     _, _, _, u, v, r = state
@@ -285,7 +285,7 @@ def _derivatives_numpy(state, force, c: PlantConstants, out, cos_psi, sin_psi, s
 
 def _rk4_numpy(state, force, c: PlantConstants, h: float, substeps: int, k1, k2, k3, k4, stage,
                cos_psi, sin_psi, scratch) -> None:
-    """sim_bridge.medusa.step_rk4 in place on state (6, m); cos_psi and sin_psi
+    """firmware_py.model.medusa.step_rk4 in place on state (6, m); cos_psi and sin_psi
     are reused as scratch (the law has already used them)."""
     mul, add = np.multiply, np.add
     half_h, sixth_h = 0.5 * h, h / 6.0

@@ -21,7 +21,7 @@ Schema ``homing-vehicle/1``::
       rate_limit: {value: null, unit: "%/s"}     # largest change of the propeller's speed; null: none
 
 Every field is required, each with the unit written beside it (a wrong unit is
-an error, not a conversion). Packaged vehicles live in ``sim_bridge/vehicles/``
+an error, not a conversion). Packaged vehicles live in ``firmware_py/model/vehicles/``
 and are named by their file stem (``paper``, ``dsor``, ...); ``--vehicle``
 takes such a name or a path. Any defect raises VehicleFileError with one line
 naming the file, the field and the value.

@@ -1,16 +1,16 @@
 """The paper's MPC (Section 4.3) as a law of the project's one closed loop
-(sim_bridge.evaluator.simulate): a casadi/IPOPT nonlinear programme re-solved every
+(sim_bridge.eval.evaluator.simulate): a casadi/IPOPT nonlinear programme re-solved every
 ``period_s`` over a ``window_s`` window of ``sampling_s`` commands, applying the plan's
 first ``period_s``. Needs the ``mpc`` extra (casadi); the onboard service never imports it.
 
-The programme (multiple shooting at the sampling nodes, sim_bridge.mpc_model between
+The programme (multiple shooting at the sampling nodes, sim_bridge.mpc.model between
 them: the plant's own Euler steps of dT with the command held):
 
     min  sum over the window of the paper's standardised cost (the plant's samples)
-         + V(d_N)                                   (the base law's cost-to-go, sim_bridge.mpc_cost_to_go)
+         + V(d_N)                                   (the base law's cost-to-go, sim_bridge.mpc.cost_to_go)
     s.t. chi_0 = the plant's state now, chi_{k+1} = Phi(chi_k, tau_k), tau_k within the command limits
 
-Each decision solves it once per seed of the multistart (sim_bridge.mpc_settings.SEEDS:
+Each decision solves it once per seed of the multistart (sim_bridge.mpc.settings.SEEDS:
 a fresh rollout of a law from the state now, held at the nodes; the last good plan shifted;
 zero thrust) and keeps the best successful solution. A start that IPOPT does not solve
 (or that returns a non-finite plan) is a failed solve; a decision whose every start failed is
@@ -37,12 +37,13 @@ import numpy as np
 
 from firmware_py.law import DEFAULT_COMMAND_LIMITS, FourierLaw, ReferenceLaw
 from firmware_py.side import Side
-from sim_bridge import mpc_cost_to_go
-from sim_bridge.evaluator import Law, simulate
-from sim_bridge.mpc_model import command_of_tau, command_scale, interval_function, tau_of_command
-from sim_bridge.mpc_settings import MpcSettings
-from sim_bridge.plant import Plant, Scenario
-from sim_bridge.vehicle import MedusaParams
+from sim_bridge.mpc import cost_to_go as mpc_cost_to_go
+from firmware_py.model.closed_loop import Law
+from sim_bridge.eval.evaluator import simulate
+from sim_bridge.mpc.model import command_of_tau, command_scale, interval_function, tau_of_command
+from sim_bridge.mpc.settings import MpcSettings
+from firmware_py.model.plant import Plant, Scenario
+from firmware_py.model.vehicle import MedusaParams
 
 #: The objective is the standardised cost (O(1) over a whole mission) times this, so that
 #: IPOPT's tolerances bite on a 60 s window.

@@ -1,7 +1,7 @@
 """The MPC's terminal cost-to-go: what the base law still costs from the window's end,
 V(d) = c1 d + c2 d^2 + c3 d^3 in the distance d to the recovery point, c >= 0, fitted by
 least squares to the base law's own cost-to-go along rollouts of the closed loop
-(sim_bridge.evaluator.simulate) from a ring of starts around the target.
+(sim_bridge.eval.evaluator.simulate) from a ring of starts around the target.
 
 The cost is the paper's, standardised and weighted by lambda, counted until the rollout
 first enters the reach radius: (1 - lambda) d^2 dT / J_ISE(ref) + lambda P_thr dT / J_E(ref)
@@ -19,9 +19,10 @@ import math
 
 import numpy as np
 
-from sim_bridge.evaluator import Law, simulate
-from sim_bridge.paper import J_E_REF, J_ISE_REF
-from sim_bridge.plant import Scenario
+from firmware_py.model.closed_loop import Law
+from sim_bridge.eval.evaluator import simulate
+from firmware_py.model.paper import J_E_REF, J_ISE_REF
+from firmware_py.model.plant import Scenario
 
 BEARINGS = 4  # starts around the ring
 HEADINGS = 4  # headings at each start, relative to the bearing

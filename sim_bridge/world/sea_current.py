@@ -8,7 +8,7 @@ variation of its magnitude and its direction, each a first-order Gauss-Markov pr
 so m and d are stationary with standard deviations sigma_m, sigma_d and correlation time
 tau, starting from their stationary distribution. A mean of exactly 0 has no direction: the
 variation then moves the current along north (direction d from north). The current is
-held over each control period; the plant (sim_bridge.plant) asks for it step by step.
+held over each control period; the plant (firmware_py.model.plant) asks for it step by step.
 """
 
 from __future__ import annotations
@@ -35,6 +35,10 @@ class CurrentVariation:
         if not (math.isfinite(self.correlation_time_s) and 0.0 < self.correlation_time_s <= 1e7):
             raise ValueError(f"current variation: correlation time must be in (0, 1e7] s, "
                              f"got {self.correlation_time_s!r}")
+
+    def process(self, mean: tuple[float, float], dt: float) -> "CurrentModel":
+        """The current about ``mean`` at each control step of ``dt`` s, varying as this says."""
+        return CurrentModel(mean, self, dt)
 
 
 class CurrentModel:

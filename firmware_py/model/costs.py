@@ -6,7 +6,7 @@ use these (floats or numpy arrays alike).
 
 from __future__ import annotations
 
-from sim_bridge.paper import J_E_REF, J_ISE_REF
+from firmware_py.model.paper import J_E_REF, J_ISE_REF
 
 
 def j_tot_std(j_ise, j_e, lam):

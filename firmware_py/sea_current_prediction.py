@@ -4,7 +4,7 @@ and of the current's components along the line of sight (positive: towards the p
 and across it (positive: to the right, looking from the vehicle at the point), and what
 waiting in hold mode draws as a function of the current's speed.
 
-Computed offline by sim_bridge.predictions with the batch evaluator (worst case over the
+Computed offline by sim_bridge.eval.predictions with the batch evaluator (worst case over the
 initial headings); looked up here by linear interpolation: in the two current components,
 clamped to the grid (``within_grid`` says when a lookup had to be), and in the distance,
 from 0 at the arrival radius (the first grid distance) and beyond the last distance along
