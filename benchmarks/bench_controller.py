@@ -35,8 +35,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))
 
 from helpers_mavlink import Service, mavlink, quaternion  # noqa: E402
-from pymavlink.dialects.v20 import common as dialect  # noqa: E402
 from machine import cpu_seconds, print_checks, print_run  # benchmarks/machine.py
+from pymavlink.dialects.v20 import common as dialect  # noqa: E402
 
 TARGETS = {"rss_mb": 60.0, "cpu_pct": 3.0, "jitter_p99_ms": 2.0, "latency_p99_ms": 1.0}
 

@@ -36,22 +36,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 #: The extended law's design (issue #16, part 3): a record, not shipped (README).
 EXTENDED_TABLE = Path(__file__).resolve().parents[1] / "docs" / "design" / "acceptance" / "designed_extended_n5.yaml"
 
+from machine import cpu_seconds, describe  # benchmarks/machine.py
+
 import coeffs  # noqa: E402
 from firmware_py.adaptive import AdaptiveFourierLaw  # noqa: E402
 from firmware_py.coefficients import load_table  # noqa: E402
 from firmware_py.hold import HoldGate  # noqa: E402
+from firmware_py.law import FourierLaw, SampledLaw, thruster_pair  # noqa: E402
+from firmware_py.model.plant import Plant, Scenario  # noqa: E402
+from firmware_py.model.vehicle import load_vehicle  # noqa: E402
+from firmware_py.navigation import PositionEstimator  # noqa: E402
 from firmware_py.planner import Standing  # noqa: E402
+from firmware_py.rollout import automatic_law  # noqa: E402
 from firmware_py.rollout_helper import HelperPlanner, RolloutHelper  # noqa: E402
 from firmware_py.sea_current_estimate import CurrentEstimator, in_line_of_sight  # noqa: E402
-from firmware_py.law import FourierLaw, SampledLaw, thruster_pair  # noqa: E402
-from firmware_py.navigation import PositionEstimator  # noqa: E402
 from sim_bridge.eval.batch import evaluate_batch, numba_available  # noqa: E402
 from sim_bridge.eval.evaluator import simulate  # noqa: E402
-from firmware_py.rollout import automatic_law  # noqa: E402
-from firmware_py.model.vehicle import load_vehicle  # noqa: E402
-from firmware_py.model.plant import Plant, Scenario  # noqa: E402
 from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors  # noqa: E402
-from machine import cpu_seconds, describe  # benchmarks/machine.py
 
 LAW_TARGET_US = 3.0
 EXTENDED_LAW_TARGET_US = 5.0  # issue #16

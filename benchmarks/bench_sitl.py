@@ -27,6 +27,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
 from machine import describe, print_run  # benchmarks/machine.py
 
 ROOT = Path(__file__).resolve().parents[1]

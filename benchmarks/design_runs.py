@@ -35,6 +35,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import print_run  # noqa: E402  (benchmarks/machine.py)
+
 DONE_LAMBDAS = "0.05,0.5,0.95"
 COMMON = ["--samples", "100", "--seed", "1", "--compare", "coeffs/table_b8.yaml", "--heldout", "1000",
           "--heldout-seed", "2", "--tol", "0"]
@@ -176,9 +177,10 @@ def verify(paths: list[str]) -> str:
     and 1000 held-out starts (seed 2)."""
     sys.path.insert(0, str(ROOT))
     import numpy as np
+
     from firmware_py.coefficients import load_table
-    from sim_bridge.eval.batch import evaluate_table_row
     from firmware_py.model.plant import Scenario
+    from sim_bridge.eval.batch import evaluate_table_row
 
     def sample(count, seed):
         u = np.random.Generator(np.random.PCG64(seed)).random((count, 2))
@@ -218,9 +220,10 @@ def grid(paths: list[str], lambdas: list[float], radii: int = 100, headings: int
     two-dimensional: the problem is invariant under rotation about the point)."""
     sys.path.insert(0, str(ROOT))
     import numpy as np
+
     from firmware_py.coefficients import load_table
-    from sim_bridge.eval.batch import evaluate_table_row
     from firmware_py.model.plant import Scenario
+    from sim_bridge.eval.batch import evaluate_table_row
 
     r, p = np.meshgrid(100.0 * np.arange(1, radii + 1) / radii, 2 * np.pi * np.arange(headings) / headings)
     x0 = np.zeros((r.size, 6))

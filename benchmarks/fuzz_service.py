@@ -25,10 +25,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(Path(__file__).resolve().parent)]
 
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-
 import test_fuzz  # noqa: E402  (tests/test_fuzz.py: strategies, the sweep, play)
 from fuzz_harness import Harness  # noqa: E402
+from hypothesis import HealthCheck, given, settings  # noqa: E402
 from load_driver import run_load  # noqa: E402
 from machine import print_run  # noqa: E402
 

@@ -36,14 +36,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
+from machine import print_run  # noqa: E402
+
 from firmware_py.coefficients import SCHEMA_EXTENDED, default_table_path, load_table  # noqa: E402
 from firmware_py.law import LawShape  # noqa: E402
-from machine import print_run  # noqa: E402
-from sim_bridge.eval.batch import evaluate_batch  # noqa: E402
 from firmware_py.model.costs import j_tot_std  # noqa: E402
-from sim_bridge.design.report import coefficient_fields, shape_fields  # noqa: E402
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS  # noqa: E402
 from firmware_py.model.plant import Scenario  # noqa: E402
+from sim_bridge.design.report import coefficient_fields, shape_fields  # noqa: E402
+from sim_bridge.eval.batch import evaluate_batch  # noqa: E402
 from sim_bridge.table_writer import write_table  # noqa: E402
 
 SHAPES = {

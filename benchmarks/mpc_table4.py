@@ -30,14 +30,20 @@ ROOT = Path(__file__).resolve().parents[1]
 EXTENDED_TABLE = ROOT / "docs" / "design" / "acceptance" / "designed_extended_n5.yaml"
 sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
+from machine import print_run  # noqa: E402
+
 from firmware_py.coefficients import default_table_path, load_table  # noqa: E402
 from firmware_py.hold import HoldGate  # noqa: E402
 from firmware_py.law import SampledLaw  # noqa: E402
-from machine import print_run  # noqa: E402
 from firmware_py.model.costs import j_tot_std  # noqa: E402
-from sim_bridge.eval.evaluator import simulate  # noqa: E402
-from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS, TABLE_4, TABLE_4_MPC, TABLE_6  # noqa: E402
+from firmware_py.model.paper import (  # noqa: E402
+    NAMED_INITIAL_CONDITIONS,
+    TABLE_4,
+    TABLE_4_MPC,
+    TABLE_6,
+)
 from firmware_py.model.plant import Scenario  # noqa: E402
+from sim_bridge.eval.evaluator import simulate  # noqa: E402
 
 LAWS = ("fourier", "fourier+hold", "mpc paper", "mpc best", "extended")
 HOLD_RELEASE_M = 6.0  # FTC_HOLD_REL's default

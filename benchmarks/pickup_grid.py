@@ -23,10 +23,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
-from firmware_py.coefficients import default_table_path, load_table  # noqa: E402
 from machine import print_run  # noqa: E402
-from sim_bridge.eval import pickup_grid as G  # noqa: E402
+
+from firmware_py.coefficients import default_table_path, load_table  # noqa: E402
 from firmware_py.model.vehicle import load_vehicle  # noqa: E402
+from sim_bridge.eval import pickup_grid as G  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -28,13 +28,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
-from firmware_py.coefficients import load_table  # noqa: E402
 from machine import print_run  # noqa: E402
-from sim_bridge.world.sea_current import CurrentVariation  # noqa: E402
-from sim_bridge.eval.evaluator import simulate  # noqa: E402
+
+from firmware_py.coefficients import load_table  # noqa: E402
 from firmware_py.model.plant import Scenario  # noqa: E402
-from sim_bridge.world.sensors import SENSOR_PRESETS  # noqa: E402
 from firmware_py.model.vehicle import load_vehicle  # noqa: E402
+from sim_bridge.eval.evaluator import simulate  # noqa: E402
+from sim_bridge.world.sea_current import CurrentVariation  # noqa: E402
+from sim_bridge.world.sensors import SENSOR_PRESETS  # noqa: E402
 
 TABLES = ("table_b8.yaml", "designed_cmaes_n5.yaml", "designed_cmaes_n5_validated.yaml", "designed_cmaes_n5_dsor.yaml")
 LAMBDAS = (0.05, 0.50, 0.95)

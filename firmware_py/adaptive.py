@@ -16,7 +16,12 @@ from typing import Callable
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
 from firmware_py.planner import Outlook, RolloutPlanner, Standing
-from firmware_py.policy import CoefficientBlend, CoefficientPolicy, Decision, PolicySettings
+from firmware_py.policy import (
+    CoefficientBlend,
+    CoefficientPolicy,
+    Decision,
+    PolicySettings,
+)
 from firmware_py.side import Side
 
 
@@ -31,7 +36,7 @@ class AdaptiveFourierLaw:
         predictions = table.predictions
         if not predictions:
             raise ValueError(f"{table.path}: automatic lambda needs a prediction in every row "
-                             "(python -m sim_bridge.eval.predictions)")
+                             "(homing-predictions)")
         self.table = table
         self.failed_side = Side.parse(failed_side)
         self.lower = table.lower if lower is None else lower

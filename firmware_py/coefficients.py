@@ -53,9 +53,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from firmware_py.sea_current_prediction import CurrentEnvelope
-from firmware_py.law import MAX_HOLD_S, PAPER_SHAPE, SCALE_RANGES, FourierLaw, LawShape, SampledLaw
+from firmware_py.law import (
+    MAX_HOLD_S,
+    PAPER_SHAPE,
+    SCALE_RANGES,
+    FourierLaw,
+    LawShape,
+    SampledLaw,
+)
 from firmware_py.policy import SetPrediction
+from firmware_py.sea_current_prediction import CurrentEnvelope
 from firmware_py.yamlfile import read_yaml
 
 SCHEMA = "homing-coefficients/1"

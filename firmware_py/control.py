@@ -17,7 +17,12 @@ from firmware_py.inputs import POSITION_LIMIT, NavSample
 from firmware_py.law import FourierLaw, SampledLaw, relative_angle, thruster_pair
 from firmware_py.modes import DRIVING_MODES, Mode, hold_fixup
 from firmware_py.params import FLOAT, INT, ParamDef, ParamError, ParamStore
-from firmware_py.planner import MODEL_PARAMS, PlannerSettings, RolloutModel, RolloutPlanner
+from firmware_py.planner import (
+    MODEL_PARAMS,
+    PlannerSettings,
+    RolloutModel,
+    RolloutPlanner,
+)
 from firmware_py.policy import PolicySettings
 from firmware_py.side import Side
 

@@ -15,21 +15,46 @@ import dataclasses
 import math
 from typing import Callable, Iterator, Mapping
 
+from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
 from firmware_py.coefficients import CoefficientTable
-from firmware_py.control import ControlOutput, LawSelector, Situation, control_step, situation
+from firmware_py.control import (
+    ControlOutput,
+    LawSelector,
+    Situation,
+    control_step,
+    situation,
+)
 from firmware_py.geo import Origin, to_local
 from firmware_py.inputs import (
-    BAD_FRAME, DROP_REASONS, IMPLAUSIBLE, MALFORMED, NON_FINITE, OUT_OF_RANGE, STALE, UNEXPECTED_SYSTEM, UNSIGNED,
+    BAD_FRAME,
+    DROP_REASONS,
+    IMPLAUSIBLE,
+    MALFORMED,
+    NON_FINITE,
+    OUT_OF_RANGE,
+    STALE,
+    UNEXPECTED_SYSTEM,
+    UNSIGNED,
     Attitude,
-    Battery, LocalPosition, NavFuser, NavSample, Odometry, SampleOrder, check_battery, check_odometry,
+    Battery,
+    LocalPosition,
+    NavFuser,
+    NavSample,
+    Odometry,
+    SampleOrder,
+    check_battery,
+    check_odometry,
 )
 from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
-from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
-from firmware_py.params import ParamError, ParamStore
-from firmware_py.sea_current_estimate import CurrentEstimate, CurrentEstimator, in_line_of_sight
 from firmware_py.navigation import NavigationSettings, PositionEstimator
+from firmware_py.params import ParamError, ParamStore
 from firmware_py.planner import COAST, RolloutModel, RolloutPlanner, Standing
 from firmware_py.policy import usable_energy
+from firmware_py.sea_current_estimate import (
+    CurrentEstimate,
+    CurrentEstimator,
+    in_line_of_sight,
+)
 from firmware_py.timing import Persistent
 
 #: NAMED_VALUE_INT names of the drop counters (at most 10 characters).

@@ -31,7 +31,9 @@ class EarlyStop:
 def main(argv: list[str] | None = None) -> int:
     early = EarlyStop()
     early.install()
-    from firmware_py.service import main as service_main  # the modules load with the handlers in place
+    from firmware_py.service import (
+        main as service_main,  # the modules load with the handlers in place
+    )
 
     return service_main(argv, early)
 

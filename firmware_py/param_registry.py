@@ -7,7 +7,17 @@ all use, imports none of them).
 
 from __future__ import annotations
 
-from firmware_py import battery_monitor, config, control, current_estimate, modes, navigation, planner, policy, timing
+from firmware_py import (
+    battery_monitor,
+    config,
+    control,
+    current_estimate,
+    modes,
+    navigation,
+    planner,
+    policy,
+    timing,
+)
 from firmware_py.params import ParamDef
 
 

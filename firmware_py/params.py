@@ -15,8 +15,8 @@ import os
 import secrets
 import stat
 from dataclasses import dataclass
-from pathlib import Path
 from enum import IntEnum
+from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
 from firmware_py.yamlfile import read_yaml

@@ -39,9 +39,9 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
-from firmware_py.sea_current_prediction import CurrentEnvelope
 from firmware_py.params import FLOAT, ParamDef
 from firmware_py.planner import COAST, Outlook
+from firmware_py.sea_current_prediction import CurrentEnvelope
 
 PARAMS = (
     ParamDef("FTC_BATT_J", FLOAT, 0.0, 0.0, 1.0e9, "J",

@@ -19,12 +19,12 @@ from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.hold import HoldGate
 from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
-from firmware_py.planner import LeadIn, PlannerSettings, RolloutPlanner, Standing
-from firmware_py.policy import CoefficientBlend, PolicySettings
-from firmware_py.side import Side
 from firmware_py.model.closed_loop import ClosedLoop
 from firmware_py.model.plant import MAGNITUDE_LIMIT, Scenario
 from firmware_py.model.vehicle import Vehicle
+from firmware_py.planner import LeadIn, PlannerSettings, RolloutPlanner, Standing
+from firmware_py.policy import CoefficientBlend, PolicySettings
+from firmware_py.side import Side
 
 
 class _AfterLeadIn:

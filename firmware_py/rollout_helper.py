@@ -33,7 +33,14 @@ import stat
 import time
 from typing import Mapping, Sequence
 
-from firmware_py.planner import LeadIn, Outlook, PlannerSettings, RolloutModel, RolloutPlanner, Standing
+from firmware_py.planner import (
+    LeadIn,
+    Outlook,
+    PlannerSettings,
+    RolloutModel,
+    RolloutPlanner,
+    Standing,
+)
 
 #: s: a paced step gives up on a helper that makes no progress for this long, and a real-time round
 #: on one that has not answered this long after the round began (about 10 times a round's CPU).

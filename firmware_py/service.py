@@ -117,7 +117,11 @@ class Service:
         from firmware_py.mavlink.ground_station import GroundStation
         from firmware_py.mavlink.link import UdpLink
         from firmware_py.mavlink.plant import PLANT_MESSAGES, Plant
-        from firmware_py.mavlink.signing import allow_unsigned, plant_allow_unsigned, read_signing_state
+        from firmware_py.mavlink.signing import (
+            allow_unsigned,
+            plant_allow_unsigned,
+            read_signing_state,
+        )
 
         self.config = config
         self.core = core

@@ -12,8 +12,19 @@ import os
 from pathlib import Path
 
 from firmware_py import params as params_mod
-from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
-from firmware_py.config import ConfigError, build, on_loopback, signing_state_file, state_file, unsaved_marker
+from firmware_py.coefficients import (
+    CoefficientFileError,
+    default_table_path,
+    load_table,
+)
+from firmware_py.config import (
+    ConfigError,
+    build,
+    on_loopback,
+    signing_state_file,
+    state_file,
+    unsaved_marker,
+)
 from firmware_py.control import param_fixups
 from firmware_py.controller import Controller
 from firmware_py.param_registry import registry
@@ -32,8 +43,8 @@ class StartupError(Exception):
 def rollout_models(vehicle: str | Path, config_path: str | None):
     """The battery policy's rollout models for the configured vehicle; StartupError (one line) if the
     vehicle cannot be loaded. The plant model is pure Python (firmware_py.rollout), imported here only."""
-    from firmware_py.rollout import ServiceRollouts
     from firmware_py.model.vehicle import load_vehicle
+    from firmware_py.rollout import ServiceRollouts
 
     try:
         return ServiceRollouts(load_vehicle(vehicle))

@@ -11,9 +11,9 @@ from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import load_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
-from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.plant import Scenario
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
+from firmware_py.model.plant import Scenario
+from sim_bridge.eval.evaluator import simulate
 
 ENERGIES_J = (42_000.0, 44_000.0, 46_000.0, 48_000.0, 52_000.0)
 

@@ -6,9 +6,9 @@
 from coeffs import PAPER_TABLE
 from firmware_py.coefficients import load_table
 from firmware_py.law import FourierLaw, ReferenceLaw
-from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.plant import Scenario
 from firmware_py.model.paper import CHI_0W, J_E_REF, J_ISE_REF, TABLE_3, TABLE_4
+from firmware_py.model.plant import Scenario
+from sim_bridge.eval.evaluator import simulate
 
 
 def main() -> None:

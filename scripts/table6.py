@@ -18,10 +18,10 @@ import statistics
 
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw, ReferenceLaw
-from sim_bridge.eval.evaluator import simulate
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS, TABLE_6
 from firmware_py.model.plant import Scenario
 from firmware_py.model.vehicle import ActuatorParams, Vehicle, load_vehicle
+from sim_bridge.eval.evaluator import simulate
 
 LAWS = ("reference", 0.05, 0.50, 0.95)
 

@@ -32,9 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from firmware_py.law import PAPER_SHAPE, LawShape
-from sim_bridge.eval.batch import evaluate_batch, numba_available
-from sim_bridge.cli.common import positive_int
 from firmware_py.model.plant import Scenario
+from sim_bridge.eval.batch import evaluate_batch, numba_available
 
 EXECUTORS = ("local", "dask")
 
@@ -256,18 +255,6 @@ class DaskExecutor(Executor):
         if cluster is not None:
             cluster.close()
             self._cluster = None
-
-
-def add_executor_arguments(parser) -> None:
-    """--executor, --workers, --scheduler, --backend: where the batch evaluations run (homing-design,
-    the predictions, homing-envelope)."""
-    x = parser.add_argument_group("execution")
-    x.add_argument("--executor", choices=EXECUTORS, default="local", help="(default local)")
-    x.add_argument("--workers", type=positive_int, default=None,
-                   help="local: processes (default 1: in-process, numba threads on every core); "
-                        "dask: LocalCluster workers")
-    x.add_argument("--scheduler", default=None, help="Dask scheduler address (implies --executor dask)")
-    x.add_argument("--backend", choices=("auto", "numba", "numpy"), default="auto", help="(default auto)")
 
 
 def make_executor(kind: str = "local", workers: int | None = None, scheduler: str | None = None,

@@ -5,7 +5,6 @@ the ``slow`` marker on the modules that run real processes or full missions
 from __future__ import annotations
 
 import pytest
-
 from helpers_mavlink import Service
 
 #: Modules whose every test starts the real controller or SITL processes (or the benchmarks).

@@ -22,12 +22,12 @@ import time
 from pathlib import Path
 
 os.environ["MAVLINK20"] = "1"
+from helpers_mavlink import free_udp_port  # noqa: E402
+from helpers_reliability import unsafe_reasons  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
 from firmware_py import service as service_mod  # noqa: E402
 from firmware_py.modes import DRIVING_MODES  # noqa: E402
-from helpers_mavlink import free_udp_port  # noqa: E402
-from helpers_reliability import unsafe_reasons  # noqa: E402
 
 PLANT_ADDR, GCS_ADDR = ("127.0.0.1", 40001), ("127.0.0.1", 40002)
 

@@ -24,14 +24,25 @@ import sys
 import time
 from pathlib import Path
 
+from helpers_mavlink import Service, as_sent, mavlink
+from helpers_reliability import (
+    GCS_IRRELEVANT,
+    PLANT_IRRELEVANT,
+    RawSender,
+    encoder,
+    irrelevant_frames,
+    junk_datagrams,
+    odometry,
+    pack,
+    rss_kb,
+    unsafe_reasons,
+)
+
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw
 from firmware_py.mavlink.identity import CUSTOM_MODE
 from firmware_py.modes import Mode
 from firmware_py.side import Side
-from helpers_mavlink import Service, as_sent, mavlink
-from helpers_reliability import (GCS_IRRELEVANT, PLANT_IRRELEVANT, RawSender, encoder, irrelevant_frames,
-                                 junk_datagrams, odometry, pack, rss_kb, unsafe_reasons)
 
 TABLE = load_table(default_table_path())
 LAMBDA = 0.5

@@ -11,10 +11,10 @@ from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import load_table, parse_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
+from firmware_py.model.paper import CHI_0W
+from firmware_py.model.plant import Scenario
 from firmware_py.policy import PolicySettings
 from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.plant import Scenario
-from firmware_py.model.paper import CHI_0W
 
 TABLE = load_table(PAPER_TABLE)
 LOW = Scenario(x0=CHI_0W, battery_energy_j=46_000.0, reach_radius=3.0)

@@ -12,9 +12,9 @@ import subprocess
 import sys
 
 import pytest
+from helpers_mavlink import ROOT, free_udp_port
 
 from firmware_py.coefficients import default_table_path
-from helpers_mavlink import ROOT, free_udp_port
 
 pytestmark = pytest.mark.sitl
 

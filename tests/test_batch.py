@@ -16,15 +16,21 @@ import pytest
 import coeffs
 from firmware_py.coefficients import load_table
 from firmware_py.law import FourierLaw, LawShape, SampledLaw, fourier_series
-from firmware_py.side import Side
-from sim_bridge.eval.batch import (BACKENDS, BatchResult, evaluate_batch, law_polynomials, numba_available,
-                              plant_constants)
-from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.plant import Scenario
-from firmware_py.model.paper import CHI_0W, NAMED_INITIAL_CONDITIONS
 from firmware_py.model.costs import standardised
 from firmware_py.model.medusa import DEFAULT_PARAMS, mirror_state
+from firmware_py.model.paper import CHI_0W, NAMED_INITIAL_CONDITIONS
+from firmware_py.model.plant import Scenario
 from firmware_py.model.vehicle import ActuatorParams
+from firmware_py.side import Side
+from sim_bridge.eval.batch import (
+    BACKENDS,
+    BatchResult,
+    evaluate_batch,
+    law_polynomials,
+    numba_available,
+    plant_constants,
+)
+from sim_bridge.eval.evaluator import simulate
 
 REL = 1e-9
 TABLE = load_table(coeffs.PAPER_TABLE)
@@ -387,6 +393,7 @@ def test_a_table_row_is_evaluated_as_the_table_flies_it(tmp_path):
     """evaluate_table_row: a schema-3 row with its series and hold (what design_runs and the envelope
     use), Table B.8's as before."""
     import yaml
+
     from sim_bridge.eval.batch import evaluate_table_row
     document = yaml.safe_load(open(coeffs.PAPER_TABLE))
     document.update({"schema": "homing-coefficients/3", "rate_series": {"order": 1, "scale_radps": 0.1},

@@ -6,9 +6,9 @@ from coeffs import PAPER_TABLE
 from firmware_py.coefficients import load_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
-from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.plant import Scenario
 from firmware_py.model.paper import CHI_0W
+from firmware_py.model.plant import Scenario
+from sim_bridge.eval.evaluator import simulate
 
 TABLE = load_table(PAPER_TABLE)
 LAW_005 = FourierLaw(TABLE.row(0.05).theta)

@@ -6,7 +6,12 @@ from __future__ import annotations
 
 import pytest
 
-from firmware_py.battery_monitor import PERSIST_S, RECOVER_S, BatteryCheckSettings, BatteryMonitor
+from firmware_py.battery_monitor import (
+    PERSIST_S,
+    RECOVER_S,
+    BatteryCheckSettings,
+    BatteryMonitor,
+)
 from firmware_py.inputs import Battery
 
 CAPACITY = 40_000.0

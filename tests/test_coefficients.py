@@ -111,12 +111,11 @@ def test_the_wheel_carries_every_module_and_table(tmp_path):
     """What `pip install .` installs (a wheel built from this tree) holds every module of the
     three packages and every shipped table: checked on the wheel itself, so it holds under
     an editable install (`pip install -e .`) too."""
+    import shutil
     import subprocess
     import sys
     import zipfile
     from pathlib import Path
-
-    import shutil
 
     root = Path(__file__).resolve().parent.parent
     # Built from a clean copy: setuptools reuses a build/ folder it finds in the tree, which would hide a module

@@ -14,10 +14,10 @@ from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import Controller
 from firmware_py.geo import DEFAULT_ORIGIN, Origin, to_geodetic, to_local
 from firmware_py.law import FourierLaw
-from firmware_py.side import Side
 from firmware_py.modes import Mode
 from firmware_py.param_registry import registry
 from firmware_py.params import ParamStore
+from firmware_py.side import Side
 
 TABLE = load_table(default_table_path())
 

@@ -15,13 +15,13 @@ from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import SOURCE_RESTARTED, Controller
 from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.law import FourierLaw
+from firmware_py.model.paper import CHI_0W
+from firmware_py.model.plant import Plant, Scenario
 from firmware_py.modes import Mode
 from firmware_py.navigation import NavigationSettings
 from firmware_py.param_registry import registry
 from firmware_py.params import ParamStore
 from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.paper import CHI_0W
-from firmware_py.model.plant import Plant, Scenario
 from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors
 
 TABLE = load_table(default_table_path())

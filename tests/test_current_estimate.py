@@ -10,10 +10,10 @@ from dataclasses import replace
 import pytest
 
 from firmware_py.coefficients import default_table_path, load_table
-from firmware_py.sea_current_estimate import CurrentEstimator
 from firmware_py.law import FourierLaw
-from sim_bridge.world.sea_current import CurrentVariation
 from firmware_py.model.plant import Plant, Scenario
+from firmware_py.sea_current_estimate import CurrentEstimator
+from sim_bridge.world.sea_current import CurrentVariation
 from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors, SensorSpec
 
 V_F = 0.0662

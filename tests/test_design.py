@@ -18,14 +18,19 @@ import pytest
 import coeffs
 from firmware_py.coefficients import load_table
 from firmware_py.law import FourierLaw, LawShape, ReferenceLaw, fourier_series
+from firmware_py.model.costs import j_tot_std, standardised
+from firmware_py.model.plant import Scenario
 from firmware_py.side import Side
 from sim_bridge import design as D
 from sim_bridge.cli import design as DC
 from sim_bridge.design import loop as design_loop
-from sim_bridge.executors import DaskExecutor, LocalExecutor, chunk_bounds, make_executor
 from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.plant import Scenario
-from firmware_py.model.costs import j_tot_std, standardised
+from sim_bridge.executors import (
+    DaskExecutor,
+    LocalExecutor,
+    chunk_bounds,
+    make_executor,
+)
 
 pytest.importorskip("cma", reason="homing-design's default optimiser needs cma (extras 'design' and 'test')")
 

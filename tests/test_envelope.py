@@ -9,13 +9,14 @@ import math
 import pytest
 
 from firmware_py.coefficients import default_table_path, load_table
-from sim_bridge.eval import envelope as E
-from sim_bridge.executors import LocalExecutor
-from sim_bridge.eval.evaluator import simulate
 from firmware_py.law import FourierLaw
 from firmware_py.model.plant import Scenario
-from sim_bridge.eval.predictions import V_F
 from firmware_py.model.vehicle import PAPER
+from sim_bridge.cli import envelope as EC
+from sim_bridge.eval import envelope as E
+from sim_bridge.eval.evaluator import simulate
+from sim_bridge.eval.predictions import V_F
+from sim_bridge.executors import LocalExecutor
 
 TABLE = load_table(default_table_path())
 
@@ -40,7 +41,7 @@ def test_the_envelope_is_the_closed_loop_under_each_current():
 
 def test_the_command_prints_the_table_draws_the_plot_and_writes_json(tmp_path, capsys):
     out = tmp_path / "env.json"
-    assert E.main(["--lambdas", "0.05,0.95", "--distances", "20", "--currents", "0.9", "--directions", "4",
+    assert EC.main(["--lambdas", "0.05,0.95", "--distances", "20", "--currents", "0.9", "--directions", "4",
                    "--headings", "2", "--horizon", "2500", "--plot", str(tmp_path / "env.png"),
                    "--json", str(out), "--backend", "numpy"]) == 0
     text = capsys.readouterr().out
@@ -53,10 +54,10 @@ def test_the_command_prints_the_table_draws_the_plot_and_writes_json(tmp_path, c
 
 def test_bad_input_is_one_line_naming_it(capsys):
     with pytest.raises(SystemExit) as exit_:
-        E.main(["--lambdas", "0.33"])
+        EC.main(["--lambdas", "0.33"])
     assert exit_.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "0.33" in err
     with pytest.raises(SystemExit):
-        E.main(["--currents", "-1"])
+        EC.main(["--currents", "-1"])
     assert "--currents" in capsys.readouterr().err

@@ -13,10 +13,10 @@ import struct
 import time
 
 import pytest
+from helpers_mavlink import mavlink
 from pymavlink.generator.mavcrc import x25crc
 
 from firmware_py.param_registry import registry
-from helpers_mavlink import mavlink
 
 pytestmark = pytest.mark.sitl
 

@@ -18,10 +18,8 @@ import subprocess
 import time
 
 import pytest
-
 from helpers_mavlink import mavlink
 from helpers_reliability import key_file, signing_now
-
 from test_bad_config import LAUGHS
 
 INT32, REAL32 = mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_REAL32

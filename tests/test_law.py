@@ -5,9 +5,18 @@ import random
 
 import pytest
 
-from firmware_py.law import (FourierLaw, LawShape, ReferenceLaw, SampledLaw, fourier_series, law_value,
-                             relative_angle, saturate,
-                             side_angle, thruster_pair)
+from firmware_py.law import (
+    FourierLaw,
+    LawShape,
+    ReferenceLaw,
+    SampledLaw,
+    fourier_series,
+    law_value,
+    relative_angle,
+    saturate,
+    side_angle,
+    thruster_pair,
+)
 from firmware_py.side import Side
 
 THETA_005 = (100.53, 29.09, -12.70, -8.38, 4.05, 3.68, 5.24, 3.48, -6.56, -2.62, -3.14)

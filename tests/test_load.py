@@ -12,7 +12,6 @@ JITTER_BOUND_MS, which a loop that cannot keep up under the flood (tens of ms) s
 from __future__ import annotations
 
 import pytest
-
 from load_driver import run_accepted_flood, run_load
 
 pytestmark = pytest.mark.sitl

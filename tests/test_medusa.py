@@ -6,12 +6,12 @@ import math
 import pytest
 
 from firmware_py.law import FourierLaw
-from firmware_py.side import Side
 from firmware_py.model import medusa
-from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.plant import Plant, Scenario
-from firmware_py.model.paper import CHI_0W
 from firmware_py.model.medusa import DEFAULT_PARAMS as P
+from firmware_py.model.paper import CHI_0W
+from firmware_py.model.plant import Plant, Scenario
+from firmware_py.side import Side
+from sim_bridge.eval.evaluator import simulate
 
 THETA_050 = (99.46, 29.25, -17.99, -9.78, 5.04, 2.62, 11.68, 2.10, -6.68, -3.43, -7.63)
 

@@ -16,16 +16,22 @@ import pytest
 pytest.importorskip("casadi")
 
 from firmware_py.law import ReferenceLaw, thruster_pair  # noqa: E402
-from firmware_py.side import Side  # noqa: E402
 from firmware_py.model import medusa  # noqa: E402
+from firmware_py.model.plant import Plant, Scenario  # noqa: E402
+from firmware_py.model.vehicle import PAPER  # noqa: E402
+from firmware_py.side import Side  # noqa: E402
 from sim_bridge.eval.evaluator import simulate  # noqa: E402
 from sim_bridge.mpc.law import MpcLaw  # noqa: E402
-from sim_bridge.mpc.model import (POWER_TOLERANCE_AT_ZERO_W, POWER_TOLERANCE_W, command_of_tau,  # noqa: E402
-                                  interval_function, power_function, tau_of_command)
+from sim_bridge.mpc.model import (  # noqa: E402
+    POWER_TOLERANCE_AT_ZERO_W,
+    POWER_TOLERANCE_W,
+    command_of_tau,
+    interval_function,
+    power_function,
+    tau_of_command,
+)
 from sim_bridge.mpc.settings import CONFIGURATIONS, MpcSettings, configuration  # noqa: E402
-from firmware_py.model.plant import Plant, Scenario  # noqa: E402
 from sim_bridge.world.sensors import SensorSpec  # noqa: E402
-from firmware_py.model.vehicle import PAPER  # noqa: E402
 
 SCALE = 60.0  # a_s of the default command limits [-60, 60]
 LAM = 0.5

@@ -7,7 +7,11 @@ import math
 
 import pytest
 
-from firmware_py.navigation import FIX_GATE_RETRIES, NavigationSettings, PositionEstimator
+from firmware_py.navigation import (
+    FIX_GATE_RETRIES,
+    NavigationSettings,
+    PositionEstimator,
+)
 
 DT = 0.1
 

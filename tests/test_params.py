@@ -11,7 +11,14 @@ import pytest
 
 from firmware_py import params as P
 from firmware_py.coefficients import default_table_path, load_table
-from firmware_py.config import DEFAULT_GCS_SYSIDS, ConfigError, build, parse_udp_url, read, state_file
+from firmware_py.config import (
+    DEFAULT_GCS_SYSIDS,
+    ConfigError,
+    build,
+    parse_udp_url,
+    read,
+    state_file,
+)
 from firmware_py.control import param_fixups
 from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.param_registry import registry

@@ -7,11 +7,10 @@ from __future__ import annotations
 import math
 
 import pytest
+from grid_flights import CHI0W_HEAD, ISSUE_CASES, fly
 
 from firmware_py.coefficients import default_table_path, load_table
 from sim_bridge.eval import pickup_grid as G
-
-from grid_flights import CHI0W_HEAD, ISSUE_CASES, fly
 
 TABLE = load_table(default_table_path())
 

@@ -2,7 +2,6 @@
 policy's ranking by an outlook, the rollout model against the flight it predicts, and a
 pickup-grid case that only the rollouts bring within the bar."""
 
-import dataclasses
 import math
 
 import pytest
@@ -10,15 +9,22 @@ import pytest
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
-from firmware_py.planner import COAST, LeadIn, Outlook, PlannerSettings, RolloutPlanner, Standing
-from firmware_py.policy import CoefficientPolicy, PolicySettings, SetPrediction
-from sim_bridge.eval import pickup_grid as G
 from firmware_py.model.closed_loop import ClosedLoop
-from sim_bridge.eval.evaluator import simulate
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import Scenario
-from firmware_py.rollout import RolloutFactory, automatic_law, planner_for
 from firmware_py.model.vehicle import PAPER
+from firmware_py.planner import (
+    COAST,
+    LeadIn,
+    Outlook,
+    PlannerSettings,
+    RolloutPlanner,
+    Standing,
+)
+from firmware_py.policy import CoefficientPolicy, PolicySettings, SetPrediction
+from firmware_py.rollout import RolloutFactory, automatic_law
+from sim_bridge.eval import pickup_grid as G
+from sim_bridge.eval.evaluator import simulate
 
 TABLE = load_table(default_table_path())
 

@@ -8,8 +8,8 @@ import statistics
 
 import pytest
 
-from sim_bridge.world.sea_current import CurrentModel, CurrentVariation
 from firmware_py.model.plant import Plant, Scenario
+from sim_bridge.world.sea_current import CurrentModel, CurrentVariation
 
 
 def series(model: CurrentModel, n: int) -> list[tuple[float, float]]:

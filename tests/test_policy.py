@@ -5,7 +5,13 @@ import math
 import pytest
 
 from firmware_py.law import fourier_series
-from firmware_py.policy import CoefficientBlend, CoefficientPolicy, PolicySettings, SetPrediction, usable_energy
+from firmware_py.policy import (
+    CoefficientBlend,
+    CoefficientPolicy,
+    PolicySettings,
+    SetPrediction,
+    usable_energy,
+)
 
 DIST = (0.0, 50.0, 100.0)
 # Fast and hungry, medium, slow and frugal: reach times (s) from 0/50/100 m and powers (W).
@@ -138,7 +144,7 @@ def test_predictions_are_generated_loaded_and_validated(tmp_path):
 
     from coeffs import PAPER_TABLE
     from firmware_py.coefficients import CoefficientFileError, load_table
-    from sim_bridge.eval import predictions
+    from sim_bridge.cli import predictions
 
     document = yaml.safe_load(PAPER_TABLE.read_text())
     document["rows"] = document["rows"][:1] + document["rows"][-1:]  # 0.05 and 0.95

@@ -5,9 +5,9 @@ import pytest
 from coeffs import PAPER_TABLE
 from firmware_py.coefficients import load_table
 from firmware_py.law import FourierLaw, ReferenceLaw
-from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.plant import Scenario
 from firmware_py.model.paper import CHI_0W
+from firmware_py.model.plant import Scenario
+from sim_bridge.eval.evaluator import simulate
 
 TABLE = load_table(PAPER_TABLE)
 

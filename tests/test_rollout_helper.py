@@ -15,10 +15,15 @@ import time
 import pytest
 
 from firmware_py.coefficients import default_table_path, load_table
-from firmware_py.planner import COAST, PlannerSettings, RolloutPlanner, Standing
-from firmware_py.rollout_helper import HELPER_NICE, PROCESS_NAME, HelperPlanner, RolloutHelper
 from firmware_py.model.plant import Scenario
+from firmware_py.planner import COAST, PlannerSettings, RolloutPlanner, Standing
 from firmware_py.rollout import RolloutFactory
+from firmware_py.rollout_helper import (
+    HELPER_NICE,
+    PROCESS_NAME,
+    HelperPlanner,
+    RolloutHelper,
+)
 
 TABLE = load_table(default_table_path())
 THETAS = {row.lam: row.theta for row in TABLE.rows}
@@ -320,17 +325,18 @@ def test_the_service_core_flies_every_step_while_the_helper_cannot_be_forked(mon
     import errno
 
     from test_controller_policy import TABLE, odometry
+
     from firmware_py import control as C
     from firmware_py import inputs as I
     from firmware_py.controller import Controller
     from firmware_py.geo import DEFAULT_ORIGIN
-    from firmware_py.param_registry import registry
-    from firmware_py.params import ParamStore
-    from firmware_py.rollout_helper import HelperPlanners
     from firmware_py.model.paper import CHI_0W
     from firmware_py.model.plant import Plant
-    from firmware_py.rollout import ServiceRollouts
     from firmware_py.model.vehicle import PAPER
+    from firmware_py.param_registry import registry
+    from firmware_py.params import ParamStore
+    from firmware_py.rollout import ServiceRollouts
+    from firmware_py.rollout_helper import HelperPlanners
 
     def no_fork():
         raise BlockingIOError(errno.EAGAIN, "no fork")

@@ -14,15 +14,24 @@ import sys
 import time
 
 import pytest
+from helpers_mavlink import ROOT, Service, free_udp_port
+from helpers_reliability import (
+    RawSender,
+    counters,
+    encoder,
+    forge_signature,
+    key_file,
+    mavlink,
+    odometry,
+    pack,
+    signing_now,
+)
 
 from firmware_py.inputs import MALFORMED, UNSIGNED
 from firmware_py.mavlink.ground_station import GroundStation
 from firmware_py.mavlink.link import UdpLink
 from firmware_py.mavlink.plant import PLANT_MESSAGES
 from firmware_py.mavlink.signing import allow_unsigned, load_signing_key
-from helpers_mavlink import ROOT, Service, free_udp_port
-from helpers_reliability import (RawSender, counters, encoder, forge_signature, key_file, mavlink, odometry, pack,
-                                 signing_now)
 
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 REAL32, INT32 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32
@@ -381,9 +390,10 @@ def test_signed_but_not_allowed_system_is_still_refused(start, tmp_path):
 def test_no_amplification_param_list_and_status_text_are_rate_limited(tmp_path):
     """A burst of PARAM_REQUEST_LIST gets one list; a burst of rejected PARAM_SETs gets at most
     EVENT_BURST texts, then one line saying how many were held back."""
+    from fuzz_harness import Harness
+
     from firmware_py.param_registry import registry as param_defs
     from firmware_py.service import EVENT_BURST
-    from fuzz_harness import Harness
 
     h = Harness(tmp_path, lockstep=False)
     try:

@@ -8,8 +8,13 @@ import statistics
 
 import pytest
 
-from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors, SensorSpec, sensor_spec
 from sim_bridge.sitl.scenarios import ScenarioFileError, parse_scenario
+from sim_bridge.world.sensors import (
+    SENSOR_PRESETS,
+    NavigationSensors,
+    SensorSpec,
+    sensor_spec,
+)
 
 DT = 0.1
 

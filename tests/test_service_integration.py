@@ -19,14 +19,14 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers_mavlink import ROOT, Link, as_sent, f32, free_udp_port, mavlink
 
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw
 from firmware_py.mavlink.identity import CUSTOM_MODE
 from firmware_py.modes import Mode
-from firmware_py.side import Side
 from firmware_py.param_registry import registry
-from helpers_mavlink import ROOT, Link, as_sent, f32, free_udp_port, mavlink
+from firmware_py.side import Side
 
 pytestmark = pytest.mark.sitl
 

@@ -10,12 +10,12 @@ import pytest
 
 import coeffs
 from firmware_py.coefficients import load_table
-from firmware_py.side import Side
-from sim_bridge.eval.batch import evaluate_table_row
-from sim_bridge.design import monte_carlo_sample, validation_round_seed
-from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.vehicle import load_vehicle
 from firmware_py.model.plant import Scenario
+from firmware_py.model.vehicle import load_vehicle
+from firmware_py.side import Side
+from sim_bridge.design import monte_carlo_sample, validation_round_seed
+from sim_bridge.eval.batch import evaluate_table_row
+from sim_bridge.eval.evaluator import simulate
 
 TABLES = sorted(coeffs.DIRECTORY.glob("*.yaml"))
 DESIGNED = [p for p in TABLES if p.name.startswith("designed_")]

@@ -13,16 +13,15 @@ import sys
 from pathlib import Path
 
 import pytest
+from grid_flights import CHI0W_HEAD, fly
 
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.hold import HoldGate
-from sim_bridge.eval import pickup_grid as G
-from sim_bridge.eval.evaluator import simulate
 from firmware_py.model.plant import Scenario
 from firmware_py.rollout import automatic_law
+from sim_bridge.eval import pickup_grid as G
+from sim_bridge.eval.evaluator import simulate
 from sim_bridge.world.sensors import SENSOR_PRESETS
-
-from grid_flights import CHI0W_HEAD, fly
 
 pytestmark = pytest.mark.sitl
 

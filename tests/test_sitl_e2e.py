@@ -327,6 +327,7 @@ def test_a_refused_setting_is_explained_by_what_the_controller_said_about_it(tmp
 def extended_table(tmp_path: Path) -> Path:
     """Table B.8's lambda = 0.05 row with a yaw-rate and a surge series, sampled every 0.5 s (schema 3)."""
     import yaml
+
     from firmware_py.coefficients import load_table
     row = load_table(ROOT / "coeffs" / "table_b8.yaml").row(0.05)
     document = {"schema": "homing-coefficients/3", "name": "test-extended", "provenance": {"source": "a test"},

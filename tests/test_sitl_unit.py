@@ -16,19 +16,24 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw
+from firmware_py.model.battery import Battery, BatteryParams
+from firmware_py.model.paper import CHI_0W, TABLE_4
+from firmware_py.model.plant import CommandWatchdog, Plant, Scenario
 from firmware_py.side import Side
+from sim_bridge.cli.sitl import make_run, parse_args
+from sim_bridge.eval.evaluator import simulate
 from sim_bridge.sitl import mavlink_io as sitl_link
 from sim_bridge.sitl import runlog
-from firmware_py.model.battery import Battery, BatteryParams
-from sim_bridge.eval.evaluator import simulate
-from firmware_py.model.plant import CommandWatchdog, Plant, Scenario
-from firmware_py.model.paper import CHI_0W, TABLE_4
-from sim_bridge.sitl.scenarios import (NAMED_SCENARIOS, ScenarioFileError, load_scenario_file, parse_scenario,
-                                       resolve_scenario)
-from sim_bridge.cli.sitl import make_run, parse_args
-from sim_bridge.world.sensors import SensorSpec
 from sim_bridge.sitl.impairments import DelayLine, LinkImpairments, Loss
 from sim_bridge.sitl.report import format_summary, table4_row
+from sim_bridge.sitl.scenarios import (
+    NAMED_SCENARIOS,
+    ScenarioFileError,
+    load_scenario_file,
+    parse_scenario,
+    resolve_scenario,
+)
+from sim_bridge.world.sensors import SensorSpec
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -10,7 +10,14 @@ import math
 import pytest
 import yaml
 
-from firmware_py.model.vehicle import DIRECTORY, PAPER, VehicleFileError, load_vehicle, packaged_vehicles, parse_vehicle
+from firmware_py.model.vehicle import (
+    DIRECTORY,
+    PAPER,
+    VehicleFileError,
+    load_vehicle,
+    packaged_vehicles,
+    parse_vehicle,
+)
 
 #: Table 2 of the paper, typed in again here (the vehicle file must agree with the paper, not with itself).
 TABLE_2 = dict(X_u=-0.2, X_uu=-25.0, Y_v=-55.1, Y_vv=-101.3, N_r=-4.14, N_rr=-6.23, K=3.6e-3, L=0.25, m_u=37.0,

@@ -11,14 +11,43 @@ from firmware_py import __version__
 from firmware_py.geo import Origin, to_geodetic
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM
 from firmware_py.law import wrap_angle
-from firmware_py.mavlink.dialect import MAVLINK_MSG_ID_PROTOCOL_VERSION, MAVLink_protocol_version_message, mavlink
+from firmware_py.mavlink.dialect import (
+    MAVLINK_MSG_ID_PROTOCOL_VERSION,
+    MAVLink_protocol_version_message,
+    mavlink,
+)
 from firmware_py.mavlink.identity import (
-    AVAILABLE, COMPONENT_ID, CUSTOM_MODE, CUSTOM_MODE_FLAG, SELECTABLE, STANDARD_MODE, requested_mode, send_heartbeat,
+    AVAILABLE,
+    COMPONENT_ID,
+    CUSTOM_MODE,
+    CUSTOM_MODE_FLAG,
+    SELECTABLE,
+    STANDARD_MODE,
+    requested_mode,
+    send_heartbeat,
 )
 from firmware_py.mavlink.link import UdpLink
 from firmware_py.mavlink.units import (
-    INT16_MAX, INT32_MAX, UINT16_MAX, charge_mah, clamp_int, current_ca, deg_e7, energy_hj, from_deg_e7, from_usec,
-    heading_cdeg, interval_usec, percent, permille, thrust_fraction, to_boot_ms, to_cm_s, to_mm, to_ms, to_usec,
+    INT16_MAX,
+    INT32_MAX,
+    UINT16_MAX,
+    charge_mah,
+    clamp_int,
+    current_ca,
+    deg_e7,
+    energy_hj,
+    from_deg_e7,
+    from_usec,
+    heading_cdeg,
+    interval_usec,
+    percent,
+    permille,
+    thrust_fraction,
+    to_boot_ms,
+    to_cm_s,
+    to_mm,
+    to_ms,
+    to_usec,
     voltage_mv,
 )
 from firmware_py.modes import Mode

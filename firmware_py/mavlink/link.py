@@ -12,8 +12,15 @@ from firmware_py.config import parse_udp_url
 from firmware_py.inputs import MALFORMED, UNSIGNED
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.identity import COMPONENT_ID
-from firmware_py.mavlink.signing import (SIG_BAD, SIG_FUTURE, SIG_REPLAY, SIG_UNSIGNED, SIGNED_ONLY, SigningMAVLink,
-                                         signing_now)
+from firmware_py.mavlink.signing import (
+    SIG_BAD,
+    SIG_FUTURE,
+    SIG_REPLAY,
+    SIG_UNSIGNED,
+    SIGNED_ONLY,
+    SigningMAVLink,
+    signing_now,
+)
 
 MAX_DATAGRAM = 65535
 

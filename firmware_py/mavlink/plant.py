@@ -3,12 +3,23 @@
 
 from __future__ import annotations
 
-from firmware_py.inputs import UNEXPECTED_SYSTEM, Attitude, Battery, LocalPosition, Odometry
+from firmware_py.inputs import (
+    UNEXPECTED_SYSTEM,
+    Attitude,
+    Battery,
+    LocalPosition,
+    Odometry,
+)
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.identity import COMPONENT_ID, mode_flags, send_heartbeat
 from firmware_py.mavlink.link import UdpLink
 from firmware_py.mavlink.units import (
-    attitude_si, battery_report_si, local_position_si, odometry_si, thrust_fraction, to_usec,
+    attitude_si,
+    battery_report_si,
+    local_position_si,
+    odometry_si,
+    thrust_fraction,
+    to_usec,
 )
 from firmware_py.modes import DRIVING_MODES
 

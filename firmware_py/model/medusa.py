@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import math
 
-from firmware_py.side import Side
 from firmware_py.model.vehicle import PAPER, MedusaParams
+from firmware_py.side import Side
 
 State = tuple[float, float, float, float, float, float]
 

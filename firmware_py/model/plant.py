@@ -23,15 +23,15 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
-from firmware_py.side import Side
 from firmware_py.model import medusa
 from firmware_py.model.actuator import Thruster
 from firmware_py.model.battery import Battery, BatteryParams
 from firmware_py.model.costs import CostSums
-from firmware_py.model.sea_current import SteadyCurrent
 from firmware_py.model.medusa import State
 from firmware_py.model.paper import CHI_0W
+from firmware_py.model.sea_current import SteadyCurrent
 from firmware_py.model.vehicle import PAPER, ActuatorParams, MedusaParams, Vehicle
+from firmware_py.side import Side
 
 INTEGRATORS = ("euler", "rk4")
 #: No setting of a run is larger in magnitude (m, s, m/s, J): beyond it the physics overflow

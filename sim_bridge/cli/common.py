@@ -1,19 +1,32 @@
-"""Scenario options shared by homing-eval and homing-sitl (same names, same meanings)."""
+"""What the command lines share: the one-line error parser, the scenario options of homing-eval and
+homing-sitl (same names, same meanings), the plant and execution options."""
 
 from __future__ import annotations
 
 import argparse
-import math
 import re
 
 from firmware_py.adaptive import AdaptiveFourierLaw
-from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
+from firmware_py.coefficients import (
+    CoefficientFileError,
+    default_table_path,
+    load_table,
+)
 from firmware_py.law import ReferenceLaw
-from firmware_py.side import SIDE_LABELS, Side
-from firmware_py.model.plant import INTEGRATORS, MAGNITUDE_LIMIT, Scenario
-from sim_bridge.world.sea_current import CurrentVariation
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
+from firmware_py.model.plant import INTEGRATORS, Scenario
 from firmware_py.model.vehicle import DEFAULT_VEHICLE, load_vehicle, packaged_vehicles
+from firmware_py.side import SIDE_LABELS, Side
+from sim_bridge.executors import EXECUTORS
+from sim_bridge.values import (
+    current_variation,
+    initial_state,
+    lambda_choice,
+    pair,
+    positive,
+    positive_int,
+    side_option,
+)
 
 LAWS = ("fourier", "reference")
 
@@ -28,100 +41,6 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str):  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _floats(text: str, counts: tuple[int, ...]) -> tuple[float, ...]:
-    try:
-        values = tuple(float(part) for part in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if len(values) not in counts:
-        raise argparse.ArgumentTypeError(f"expected {' or '.join(map(str, counts))} numbers, got {text!r}")
-    if not all(math.isfinite(v) and abs(v) <= MAGNITUDE_LIMIT for v in values):
-        raise argparse.ArgumentTypeError(f"numbers must be finite, of magnitude <= {MAGNITUDE_LIMIT:g}, got {text!r}")
-    return values
-
-
-def initial_state(text: str) -> tuple[float, ...]:
-    """X,Y,PSI[,U,V,R] (m, m, rad, m/s, m/s, rad/s) or a named condition (chi0w, A, B, C)."""
-    for name, state in NAMED_INITIAL_CONDITIONS.items():
-        if text.lower() == name.lower():
-            return state
-    values = _floats(text, (3, 6))
-    return values + (0.0, 0.0, 0.0) if len(values) == 3 else values
-
-
-def pair(text: str) -> tuple[float, float]:
-    """X,Y."""
-    return _floats(text, (2,))  # type: ignore[return-value]
-
-
-def finite(text: str) -> float:
-    """A finite number of magnitude at most MAGNITUDE_LIMIT (1e300 would overflow the physics)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and abs(value) <= MAGNITUDE_LIMIT):
-        raise argparse.ArgumentTypeError(f"expected a finite number of magnitude <= {MAGNITUDE_LIMIT:g}, got {text!r}")
-    return value
-
-
-def positive(text: str) -> float:
-    """A finite number > 0."""
-    value = finite(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
-def non_negative(text: str) -> float:
-    """A finite number >= 0."""
-    value = finite(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return value
-
-
-def positive_int(text: str) -> int:
-    """An integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return value
-
-
-def side_option(text: str) -> Side:
-    """starboard or port (the failed thruster)."""
-    try:
-        return Side.parse(text)
-    except ValueError as error:
-        raise argparse.ArgumentTypeError(str(error)) from None
-
-
-def current_variation(text: str) -> CurrentVariation:
-    """SIGMA_MPS,SIGMA_DEG,TAU_S[,SEED] of a Gauss-Markov current."""
-    values = _floats(text, (3, 4))
-    seed = values[3] if len(values) == 4 else 0.0
-    if seed != int(seed):
-        raise argparse.ArgumentTypeError(f"the seed must be an integer, got {text!r}")
-    try:
-        return CurrentVariation(values[0], math.radians(values[1]), values[2], int(seed))
-    except ValueError as error:
-        raise argparse.ArgumentTypeError(str(error)) from None
-
-
-def lambda_choice(text: str) -> float | str:
-    """A lambda of the table, or 'auto'."""
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number or 'auto', got {text!r}") from None
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser, x0_required: bool = True,
@@ -188,3 +107,15 @@ def law_from_args(args: argparse.Namespace):
 
 
 __all__ = ["add_scenario_arguments", "add_plant_arguments", "scenario_from_args", "law_from_args", "CoefficientFileError"]
+
+
+def add_executor_arguments(parser) -> None:
+    """--executor, --workers, --scheduler, --backend: where the batch evaluations run (homing-design,
+    the predictions, homing-envelope)."""
+    x = parser.add_argument_group("execution")
+    x.add_argument("--executor", choices=EXECUTORS, default="local", help="(default local)")
+    x.add_argument("--workers", type=positive_int, default=None,
+                   help="local: processes (default 1: in-process, numba threads on every core); "
+                        "dask: LocalCluster workers")
+    x.add_argument("--scheduler", default=None, help="Dask scheduler address (implies --executor dask)")
+    x.add_argument("--backend", choices=("auto", "numba", "numpy"), default="auto", help="(default auto)")

@@ -18,16 +18,26 @@ import numpy as np
 from firmware_py.coefficients import load_table
 from firmware_py.law import DEFAULT_RATE_SCALE, DEFAULT_SURGE_SCALE
 from firmware_py.params import write_atomic
-from sim_bridge.cli.common import OneLineParser, add_plant_arguments, finite, non_negative, positive, positive_int
+from sim_bridge.cli.common import (
+    OneLineParser,
+    add_executor_arguments,
+    add_plant_arguments,
+)
 from sim_bridge.design.checkpoint import load_checkpoint
-from sim_bridge.executors import add_executor_arguments, make_executor, resolve_backend
 from sim_bridge.design.loop import LambdaState, ProgressHook, design
 from sim_bridge.design.optimisers import OPTIMISERS
 from sim_bridge.design.plots import plot_figures
 from sim_bridge.design.problem import Costs
-from sim_bridge.design.report import REPORT_FORMAT, add_predictions, augment_report, table_document
+from sim_bridge.design.report import (
+    REPORT_FORMAT,
+    add_predictions,
+    augment_report,
+    table_document,
+)
 from sim_bridge.design.settings import BUDGET_FIELDS, STARTS, DesignSettings
+from sim_bridge.executors import make_executor, resolve_backend
 from sim_bridge.table_writer import write_table
+from sim_bridge.values import finite, non_negative, positive, positive_int
 
 PAPER_SWEEP = tuple(round(0.05 * k, 2) for k in range(1, 20))  # 0.05 ... 0.95
 

@@ -6,13 +6,24 @@ import dataclasses
 import json
 import sys
 
-from firmware_py.coefficients import CoefficientFileError, default_table_path, load_table
+from firmware_py.coefficients import (
+    CoefficientFileError,
+    default_table_path,
+    load_table,
+)
 from firmware_py.hold import HoldGate
 from firmware_py.rollout import automatic_law
-from sim_bridge.cli.common import (LAWS, OneLineParser, add_scenario_arguments, law_from_args, positive,
-                                   scenario_from_args)
+from sim_bridge.cli.common import (
+    LAWS,
+    OneLineParser,
+    add_scenario_arguments,
+    law_from_args,
+    scenario_from_args,
+)
 from sim_bridge.eval.evaluator import simulate
+from sim_bridge.eval.records import result_record
 from sim_bridge.mpc.settings import CONFIGURATIONS, configuration
+from sim_bridge.values import positive
 
 
 def build_parser() -> OneLineParser:
@@ -36,22 +47,6 @@ def build_parser() -> OneLineParser:
                              "radius in m (default: off, the paper's law keeps circling)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
-
-
-def result_record(costs: dict, scenario, law_name: str, lam) -> dict:
-    """homing-eval's JSON record: the costs (Result.summary()'s keys) with the law and the scenario."""
-    record = dict(costs)
-    record.update({
-        "law": law_name, "lambda": lam,
-        "scenario": {"x0": list(scenario.x0), "target": list(scenario.target), "duration_s": scenario.duration,
-                     "dt_s": scenario.dt, "current_mps": list(scenario.current),
-                     "failed_side": scenario.failed_side.label, "reach_radius_m": scenario.reach_radius,
-                     "integrator": scenario.integrator, "battery_energy_j": scenario.battery_energy_j,
-                     "vehicle": scenario.vehicle,
-                     "current_variation": None if scenario.current_variation is None else
-                     dataclasses.asdict(scenario.current_variation)},
-    })
-    return record
 
 
 def format_table(record: dict) -> str:

@@ -15,17 +15,35 @@ from firmware_py.coefficients import CoefficientFileError
 from firmware_py.hold import HoldGate
 from firmware_py.model.battery import DEFAULT_USABLE_ENERGY_J
 from firmware_py.rollout import automatic_law
-from sim_bridge.cli.common import (OneLineParser, add_scenario_arguments, law_from_args, non_negative, positive,
-                                   scenario_from_args)
+from sim_bridge.cli.common import (
+    OneLineParser,
+    add_scenario_arguments,
+    law_from_args,
+    scenario_from_args,
+)
 from sim_bridge.eval.evaluator import simulate
 from sim_bridge.sitl.gcs_client import SetupError
 from sim_bridge.sitl.mavlink_io import parse_url
 from sim_bridge.sitl.report import format_summary
-from sim_bridge.sitl.run import (DEFAULT_COMMAND_TIMEOUT_S, DEFAULT_GCS_FORWARD, DEFAULT_PLANT_URL,
-                                 DEFAULT_REPLY_TIMEOUT_S, DEFAULT_STARTUP_TIMEOUT_S, Options, SitlRun)
+from sim_bridge.sitl.run import (
+    DEFAULT_COMMAND_TIMEOUT_S,
+    DEFAULT_GCS_FORWARD,
+    DEFAULT_PLANT_URL,
+    DEFAULT_REPLY_TIMEOUT_S,
+    DEFAULT_STARTUP_TIMEOUT_S,
+    Options,
+    SitlRun,
+)
+from sim_bridge.sitl.scenarios import (
+    ScenarioFileError,
+    integer,
+    probability,
+    resolve_scenario,
+    scenario_name,
+    window,
+)
+from sim_bridge.values import non_negative, positive
 from sim_bridge.world.sensors import SENSOR_PRESETS, sensor_spec
-from sim_bridge.sitl.scenarios import (ScenarioFileError, integer, probability, resolve_scenario, scenario_name,
-                                       window)
 
 
 def sensor_preset(text: str):

@@ -76,13 +76,36 @@ Its command line is sim_bridge.cli.design (homing-design); where the evaluations
 (in-process, local processes, Dask) is sim_bridge.executors, which every tool shares.
 """
 
-from sim_bridge.design.checkpoint import CHECKPOINT_FORMAT, load_checkpoint, save_checkpoint
-from sim_bridge.design.loop import LambdaState, design, design_sample, stop_or_go_on, validate_and_augment
+from sim_bridge.design.checkpoint import (
+                                       CHECKPOINT_FORMAT,
+                                       load_checkpoint,
+                                       save_checkpoint,
+)
+from sim_bridge.design.loop import (
+                                       LambdaState,
+                                       design,
+                                       design_sample,
+                                       stop_or_go_on,
+                                       validate_and_augment,
+)
 from sim_bridge.design.optimisers import CMAES, OPTIMISERS, ElitistGA, make_optimiser
 from sim_bridge.design.plots import control_action, plot_figures
-from sim_bridge.design.problem import (Costs, Problem, evaluate_population, feasibility_failures,
-                                       monte_carlo_sample, reference_start, validation_round_seed)
-from sim_bridge.design.report import REPORT_FORMAT, augment_report, chi0w_record, evaluate_theta, table_document
+from sim_bridge.design.problem import (
+                                       Costs,
+                                       Problem,
+                                       evaluate_population,
+                                       feasibility_failures,
+                                       monte_carlo_sample,
+                                       reference_start,
+                                       validation_round_seed,
+)
+from sim_bridge.design.report import (
+                                       REPORT_FORMAT,
+                                       augment_report,
+                                       chi0w_record,
+                                       evaluate_theta,
+                                       table_document,
+)
 from sim_bridge.design.settings import DesignSettings
 
 __all__ = [

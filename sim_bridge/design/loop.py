@@ -15,11 +15,17 @@ import numpy as np
 from firmware_py.coefficients import load_table
 from firmware_py.model.costs import j_tot_std
 from sim_bridge.design.checkpoint import CHECKPOINT_FORMAT, save_checkpoint
-from sim_bridge.executors import Executor
 from sim_bridge.design.optimisers import make_optimiser
-from sim_bridge.design.problem import Costs, Problem, evaluate_population, feasibility_failures, reference_start
+from sim_bridge.design.problem import (
+    Costs,
+    Problem,
+    evaluate_population,
+    feasibility_failures,
+    reference_start,
+)
 from sim_bridge.design.report import result_record
 from sim_bridge.design.settings import DesignSettings
+from sim_bridge.executors import Executor
 
 
 @dataclass

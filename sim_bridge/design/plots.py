@@ -10,8 +10,8 @@ from typing import Sequence
 import numpy as np
 
 from firmware_py.law import fourier_series, saturate
-from sim_bridge.design.settings import DesignSettings
 from sim_bridge.design.report import coefficient_fields
+from sim_bridge.design.settings import DesignSettings
 
 
 def control_action(theta: Sequence[float], alpha: np.ndarray, lower: float, upper: float) -> np.ndarray:

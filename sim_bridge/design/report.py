@@ -10,13 +10,18 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from firmware_py.coefficients import ANGLE_CONVENTION, SCHEMA, SCHEMA_EXTENDED, load_table
+from firmware_py.coefficients import (
+    ANGLE_CONVENTION,
+    SCHEMA,
+    SCHEMA_EXTENDED,
+    load_table,
+)
 from firmware_py.law import LawShape
 from firmware_py.model.costs import j_tot_std, standardised
-from sim_bridge.executors import Executor
+from firmware_py.model.paper import CHI_0W
 from sim_bridge.design.problem import monte_carlo_sample
 from sim_bridge.design.settings import DesignSettings
-from firmware_py.model.paper import CHI_0W
+from sim_bridge.executors import Executor
 
 if TYPE_CHECKING:
     from sim_bridge.design.loop import LambdaState

@@ -8,12 +8,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from firmware_py.law import DEFAULT_RATE_SCALE, DEFAULT_SURGE_SCALE, LawShape
+from firmware_py.model.paper import CHI_0W
+from firmware_py.model.plant import Scenario
+from firmware_py.model.vehicle import load_vehicle
 from firmware_py.side import Side
 from sim_bridge.design.optimisers import GA_POPULATION, MIN_GA_POPULATION, OPTIMISERS
-from sim_bridge.design.problem import feasibility_failures, monte_carlo_sample, validation_round_seed
-from firmware_py.model.plant import Scenario
-from firmware_py.model.paper import CHI_0W
-from firmware_py.model.vehicle import load_vehicle
+from sim_bridge.design.problem import (
+    feasibility_failures,
+    monte_carlo_sample,
+    validation_round_seed,
+)
 
 STARTS = ("reference", "zero")
 #: Budget settings that may change on --resume; everything else comes from the checkpoint.

@@ -42,12 +42,12 @@ from typing import NamedTuple
 import numpy as np
 
 from firmware_py.law import DEFAULT_COMMAND_LIMITS, PAPER_SHAPE, LawShape
-from firmware_py.side import Side
 from firmware_py.model.actuator import actuator_constants
 from firmware_py.model.costs import j_tot_std
-from firmware_py.model.plant import Scenario
-from firmware_py.model.paper import J_E_REF, J_ISE_REF
 from firmware_py.model.medusa import MedusaParams
+from firmware_py.model.paper import J_E_REF, J_ISE_REF
+from firmware_py.model.plant import Scenario
+from firmware_py.side import Side
 
 BACKENDS = ("auto", "numpy", "numba")
 #: Trajectories per numpy chunk: its ~30 buffers (1 MB; 60 with RK4) stay in a 2 MB L2 cache.

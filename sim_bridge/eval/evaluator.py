@@ -12,6 +12,7 @@ from firmware_py.model.plant import Scenario
 from firmware_py.navigation import NavigationSettings
 from sim_bridge.world.sensors import NavigationSensors, SensorSpec
 
+
 def simulate(law: Law | StateLaw, scenario: Scenario, lam: float | None = None, record: bool = False,
              hold: HoldGate | None = None, sensors: SensorSpec | None = None,
              navigation: NavigationSettings | None = None, seed: int = 0) -> Result:

@@ -31,14 +31,14 @@ import numpy as np
 
 from firmware_py.coefficients import CoefficientTable, load_table
 from firmware_py.hold import HoldGate
-from firmware_py.side import Side
-from sim_bridge.executors import LocalExecutor
-from sim_bridge.eval.evaluator import simulate
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import Scenario, State
-from sim_bridge.eval.predictions import V_F
-from firmware_py.rollout import automatic_law
 from firmware_py.model.vehicle import PAPER, Vehicle
+from firmware_py.rollout import automatic_law
+from firmware_py.side import Side
+from sim_bridge.eval.evaluator import simulate
+from sim_bridge.eval.predictions import V_F
+from sim_bridge.executors import LocalExecutor
 
 #: The starts: the paper's four and two more, so that the eight current directions meet the
 #: way home from six sides (x north, y east, psi; 80-100 m out).

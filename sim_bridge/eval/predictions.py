@@ -14,37 +14,25 @@ For each coefficient set, with the batch evaluator through the design tool's exe
   runs): the worst-case time to reach against the distance, the mean power while
   homing, and while waiting at the point circling and in hold mode.
 
-    python -m sim_bridge.eval.predictions coeffs/table_b8.yaml [--output FILE] [--vehicle dsor]
-           [--executor dask --scheduler ADDRESS] [--accuracy 200]
-
-rewrites the table (schema homing-coefficients/2) with a ``prediction`` block in each
-row and a ``predictions`` provenance block at the top. ``--accuracy N`` then flies N
-held-out random (distance, current, heading) cases and reports how far the prediction
-was from each (median and worst), without writing anything else.
+``homing-predictions`` (sim_bridge.cli.predictions) writes them into a table; ``accuracy``
+flies held-out random (distance, current, heading) cases against them.
 """
 
 from __future__ import annotations
 
-import argparse
-import datetime
 import math
 import statistics
-import sys
 
 import numpy as np
-import yaml
 
-from firmware_py.coefficients import SCHEMA_WITH_CURRENT, CoefficientFileError, load_table
-from firmware_py.sea_current_prediction import CurrentEnvelope
 from firmware_py.hold import HoldGate
 from firmware_py.law import FourierLaw
-from firmware_py.policy import SetPrediction
-from sim_bridge.cli.common import OneLineParser
-from sim_bridge.executors import Executor, add_executor_arguments, make_executor
-from sim_bridge.eval.evaluator import simulate
 from firmware_py.model.plant import Scenario
-from sim_bridge.table_writer import write_table
-from firmware_py.model.vehicle import PAPER, Vehicle, VehicleFileError, load_vehicle
+from firmware_py.model.vehicle import PAPER, Vehicle
+from firmware_py.policy import SetPrediction
+from firmware_py.sea_current_prediction import CurrentEnvelope
+from sim_bridge.eval.evaluator import simulate
+from sim_bridge.executors import Executor
 
 V_F = 0.0662  # m/s, the paper's v_f (Section 4.4.2): the reference law's mean speed
 DISTANCES_M = (10.0, 25.0, 50.0, 75.0, 100.0, 150.0)
@@ -56,7 +44,7 @@ WAIT_WINDOW_S = 600.0
 DT = 0.1
 
 
-def _starts(distances: tuple[float, ...], headings: int) -> np.ndarray:
+def starts(distances: tuple[float, ...], headings: int) -> np.ndarray:
     """The vehicle on the x axis at each distance from the point (at the origin), each heading."""
     x0 = np.zeros((len(distances) * headings, 6))
     for i, d in enumerate(distances):
@@ -83,7 +71,7 @@ def predict_row(theta, lower: float, upper: float, executor: Executor, arrival_r
                 headings: int = HEADINGS, horizon_s: float = HORIZON_S) -> SetPrediction:
     """The set's predictions (still water and under current) on the given grids."""
     currents = tuple(f * V_F for f in fractions)
-    x0 = _starts(distances_m, headings)
+    x0 = starts(distances_m, headings)
     times = np.full((len(distances_m), len(currents), len(currents)), math.inf)
     energies = np.full_like(times, math.inf)
     still = None
@@ -172,16 +160,6 @@ def prediction_record(p: SetPrediction) -> dict:
     return record
 
 
-def leading_comments(path: str) -> str:
-    lines = []
-    with open(path, encoding="utf-8") as stream:
-        for line in stream:
-            if not line.startswith("#"):
-                break
-            lines.append(line)
-    return "".join(lines)
-
-
 def accuracy(table, vehicle: Vehicle, cases: int, seed: int = 7) -> list[dict]:
     """Held-out cases (random distance 15-140 m, current components within the grid, heading, row):
     the prediction (worst case over headings, interpolated) against the simulated time and energy."""
@@ -216,73 +194,3 @@ def accuracy_text(cases: list[dict]) -> str:
                      f"worst over {max(errors) * 100:+.1f} %, worst under {min(errors) * 100:+.1f} %; "
                      f"under-predicted in {under} of {len(errors)} (the prediction is the worst heading's)")
     return "\n".join(lines)
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = OneLineParser(prog="python -m sim_bridge.eval.predictions", description=__doc__,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("table", help="coefficient file to extend")
-    parser.add_argument("--output", help="where to write (default: rewrite the input)")
-    parser.add_argument("--arrival-radius", type=float, default=3.0, help="m (default 3)")
-    parser.add_argument("--release-radius", type=float, default=6.0, help="hold release radius, m (default 6)")
-    parser.add_argument("--headings", type=int, default=HEADINGS, help="initial headings per cell (default 8)")
-    parser.add_argument("--distances", default=",".join(f"{d:g}" for d in DISTANCES_M),
-                        help="start distances in m (default: %(default)s)")
-    parser.add_argument("--currents", default=",".join(f"{f:g}" for f in CURRENT_FRACTIONS),
-                        help="current components along and across the line of sight, in v_f; must hold 0 "
-                             "(default: %(default)s)")
-    parser.add_argument("--horizon", type=float, default=HORIZON_S, help=f"s (default {HORIZON_S:g})")
-    parser.add_argument("--vehicle", default=PAPER.name, metavar="NAME|FILE",
-                        help=f"vehicle file or packaged vehicle (default: {PAPER.name})")
-    parser.add_argument("--accuracy", type=int, default=0, metavar="N",
-                        help="instead of computing: check the table's predictions on N held-out cases")
-    add_executor_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        distances = tuple(float(d) for d in args.distances.split(","))
-        fractions = tuple(float(f) for f in args.currents.split(","))
-    except ValueError as error:
-        parser.exit(2, f"{parser.prog}: error: --distances / --currents: {error}\n")
-    if 0.0 not in fractions or list(fractions) != sorted(set(fractions)):
-        parser.exit(2, f"{parser.prog}: error: --currents: expected increasing values holding 0, got {args.currents}\n")
-    try:
-        table = load_table(args.table)
-        vehicle = load_vehicle(args.vehicle)
-    except (CoefficientFileError, VehicleFileError) as error:
-        parser.exit(2, f"{parser.prog}: error: {error}\n")
-    if table.shape.extended:  # the predictions feed the battery policy, which flies the paper's law only
-        parser.exit(2, f"{parser.prog}: error: {args.table}: schema: predictions are for tables of the "
-                       "paper's law (schemas 1-2); this one's law is extended (schema 3)\n")
-    if args.accuracy:
-        print(accuracy_text(accuracy(table, vehicle, args.accuracy)))
-        return 0
-    with open(args.table, encoding="utf-8") as stream:
-        document = yaml.safe_load(stream)
-    with make_executor(args.executor, args.workers, args.scheduler, args.backend) as executor:
-        for raw, row in zip(document["rows"], table.rows):
-            prediction = predict_row(row.theta, table.lower, table.upper, executor, args.arrival_radius,
-                                     args.release_radius, vehicle, lam=row.lam, distances_m=distances,
-                                     fractions=fractions, headings=args.headings, horizon_s=args.horizon)
-            raw["prediction"] = prediction_record(prediction)
-            print(f"lambda {row.lam:.2f}: reach {prediction.reach_time_s[-1]:.0f} s from "
-                  f"{prediction.distances_m[-1]:.0f} m, homing {prediction.homing_power_w:.2f} W, circling "
-                  f"{prediction.wait_power_w:.2f} W, hold {prediction.hold_power_w:.2f} W", file=sys.stderr)
-        where = executor.describe()
-    document["schema"] = SCHEMA_WITH_CURRENT
-    document["predictions"] = {
-        "method": f"sim_bridge.eval.predictions: MEDUSA 3-DOF model (vehicle {vehicle.name}), Euler dT {DT:g} s, batch "
-                  f"evaluator ({where}); worst case over {args.headings} initial headings per cell; distances "
-                  f"{', '.join(f'{d:g}' for d in distances)} m; current along and across the line of sight "
-                  f"{', '.join(f'{f:g}' for f in fractions)} x v_f ({V_F} m/s); horizon {args.horizon:g} s; "
-                  f"hold power over a {WAIT_WINDOW_S:.0f} s window at {', '.join(f'{f:g}' for f in HOLD_FRACTIONS)}"
-                  " x v_f",
-        "arrival_radius_m": args.arrival_radius, "release_radius_m": args.release_radius,
-        "computed": datetime.date.today().isoformat(),
-        "command": f"python -m sim_bridge.eval.predictions {' '.join(argv if argv is not None else sys.argv[1:])}",
-    }
-    write_table(args.output or args.table, document, leading_comments(args.table))  # only a table that loads
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

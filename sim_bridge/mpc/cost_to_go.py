@@ -20,9 +20,9 @@ import math
 import numpy as np
 
 from firmware_py.model.closed_loop import Law
-from sim_bridge.eval.evaluator import simulate
 from firmware_py.model.paper import J_E_REF, J_ISE_REF
 from firmware_py.model.plant import Scenario
+from sim_bridge.eval.evaluator import simulate
 
 BEARINGS = 4  # starts around the ring
 HEADINGS = 4  # headings at each start, relative to the bearing

@@ -36,14 +36,19 @@ import casadi as ca
 import numpy as np
 
 from firmware_py.law import DEFAULT_COMMAND_LIMITS, FourierLaw, ReferenceLaw
-from firmware_py.side import Side
-from sim_bridge.mpc import cost_to_go as mpc_cost_to_go
 from firmware_py.model.closed_loop import Law
-from sim_bridge.eval.evaluator import simulate
-from sim_bridge.mpc.model import command_of_tau, command_scale, interval_function, tau_of_command
-from sim_bridge.mpc.settings import MpcSettings
 from firmware_py.model.plant import Plant, Scenario
 from firmware_py.model.vehicle import MedusaParams
+from firmware_py.side import Side
+from sim_bridge.eval.evaluator import simulate
+from sim_bridge.mpc import cost_to_go as mpc_cost_to_go
+from sim_bridge.mpc.model import (
+    command_of_tau,
+    command_scale,
+    interval_function,
+    tau_of_command,
+)
+from sim_bridge.mpc.settings import MpcSettings
 
 #: The objective is the standardised cost (O(1) over a whole mission) times this, so that
 #: IPOPT's tolerances bite on a 60 s window.

@@ -34,8 +34,8 @@ import math
 
 import casadi as ca
 
-from firmware_py.side import Side
 from firmware_py.model.vehicle import MedusaParams
+from firmware_py.side import Side
 
 EPS_TAU = 1e-3  # -, smoothing of sqrt|tau| inside the power model
 EPS_SPEED = 1e-3  # m/s, smoothing of the propeller's inflow speed |(v_a, v_b)|

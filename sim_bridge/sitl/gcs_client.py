@@ -10,8 +10,13 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from sim_bridge.sitl.mavlink_io import ARMED_FLAG, UdpLink, heartbeat, message_id, split_frames
-
+from sim_bridge.sitl.mavlink_io import (
+    ARMED_FLAG,
+    UdpLink,
+    heartbeat,
+    message_id,
+    split_frames,
+)
 
 #: How often (simulated s) the run record keeps the controller's current estimate.
 CURRENT_RECORD_PERIOD_S = 10.0

@@ -3,9 +3,9 @@ Table 4 row when there is one, and the progress line while it runs."""
 
 from __future__ import annotations
 
-from firmware_py.side import Side
 from firmware_py.model.paper import CHI_0W, TABLE_4
 from firmware_py.model.plant import Scenario
+from firmware_py.side import Side
 
 
 def table4_row(scenario: Scenario, lam: float) -> tuple[float, float, float] | None:

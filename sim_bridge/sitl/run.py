@@ -36,17 +36,31 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from firmware_py.model.battery import DEFAULT_USABLE_ENERGY_J
 from firmware_py.model.costs import standardised
-from sim_bridge.cli.eval import result_record
 from firmware_py.model.plant import Plant, Scenario
+from sim_bridge.eval.records import result_record
 from sim_bridge.sitl import runlog
 from sim_bridge.sitl.controller_process import ControllerProcess
 from sim_bridge.sitl.faults import FaultSchedule
 from sim_bridge.sitl.gcs_client import GcsClient, SetupError
 from sim_bridge.sitl.impairments import LinkImpairments
-from sim_bridge.sitl.mavlink_io import (ARMED_FLAG, GCS_COMPONENT, GCS_SYSID, HIL_ACTUATOR_CONTROLS_ID, LOCKSTEP_FLAG,
-                                        PLANT_COMPONENT, NullTlog, OdometryEncoder, TlogWriter, UdpLink,
-                                        battery_status, free_udp_port, from_control, heartbeat, new_mavlink,
-                                        parse_url)
+from sim_bridge.sitl.mavlink_io import (
+    ARMED_FLAG,
+    GCS_COMPONENT,
+    GCS_SYSID,
+    HIL_ACTUATOR_CONTROLS_ID,
+    LOCKSTEP_FLAG,
+    PLANT_COMPONENT,
+    NullTlog,
+    OdometryEncoder,
+    TlogWriter,
+    UdpLink,
+    battery_status,
+    free_udp_port,
+    from_control,
+    heartbeat,
+    new_mavlink,
+    parse_url,
+)
 from sim_bridge.sitl.report import progress_line
 from sim_bridge.sitl.safety_monitor import SafetyMonitor
 from sim_bridge.sitl.transport import CommandReceiver

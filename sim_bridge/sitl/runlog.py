@@ -18,7 +18,6 @@ from typing import NamedTuple
 
 from firmware_py.model.plant import Sample
 
-
 #: One control period of the run: the plant's Sample (firmware_py.model.plant) and whether the
 #: controller's command for it arrived (1/0).
 Row = NamedTuple("Row", [*((name, float) for name in Sample._fields), ("reply", int)])

@@ -41,14 +41,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from firmware_py.yamlfile import read_yaml
-
-from sim_bridge.cli.common import (current_variation, initial_state, lambda_choice, non_negative, pair, positive,
-                                   side_option)
-from firmware_py.model.plant import INTEGRATORS
-from sim_bridge.world.sensors import sensor_spec
-from firmware_py.model.vehicle import packaged_vehicles
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
+from firmware_py.model.plant import INTEGRATORS
+from firmware_py.model.vehicle import packaged_vehicles
+from firmware_py.yamlfile import read_yaml
+from sim_bridge.values import (
+    current_variation,
+    initial_state,
+    lambda_choice,
+    non_negative,
+    pair,
+    positive,
+    side_option,
+)
+from sim_bridge.world.sensors import sensor_spec
 
 SCHEMA = "homing-sitl-scenario/1"
 

@@ -10,7 +10,11 @@ import time
 from typing import Callable
 
 from firmware_py.socket_wait import wait_readable
-from sim_bridge.sitl.mavlink_io import HIL_ACTUATOR_CONTROLS_ID, UdpLink, fast_actuator_controls
+from sim_bridge.sitl.mavlink_io import (
+    HIL_ACTUATOR_CONTROLS_ID,
+    UdpLink,
+    fast_actuator_controls,
+)
 
 OnCommand = Callable[[int, tuple, int, int], None]
 
