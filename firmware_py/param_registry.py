@@ -11,11 +11,11 @@ from firmware_py import (
     battery_monitor,
     config,
     control,
-    current_estimate,
     modes,
     navigation,
     planner,
     policy,
+    sea_current_estimate,
     timing,
 )
 from firmware_py.params import ParamDef
@@ -24,7 +24,7 @@ from firmware_py.params import ParamDef
 def registry() -> tuple[ParamDef, ...]:
     """Every parameter of the controller, in PARAM_VALUE index order."""
     defs = (*control.PARAMS, *modes.PARAMS, *policy.PARAMS, *timing.PARAMS, *config.PARAMS, *navigation.PARAMS,
-            *current_estimate.PARAMS, *planner.PARAMS, *battery_monitor.PARAMS)
+            *sea_current_estimate.PARAMS, *planner.PARAMS, *battery_monitor.PARAMS)
     names = [d.name for d in defs]
     if len(set(names)) != len(names):
         raise RuntimeError(f"duplicate parameter declarations in {names}")

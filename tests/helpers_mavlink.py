@@ -23,8 +23,9 @@ from pymavlink import mavutil  # noqa: E402
 mavlink = mavutil.mavlink
 ROOT = Path(__file__).resolve().parents[1]
 
-#: Runs the service as ``python -m firmware_py`` does, with numpy made unimportable.
-NO_NUMPY_LAUNCHER = ("import sys; sys.modules['numpy'] = None; import runpy; "
+#: Runs the service as ``python -m firmware_py`` does, with numpy and the simulator made unimportable
+#: (the flight code stands alone: tests/test_flight_code_stands_alone.py).
+NO_NUMPY_LAUNCHER = ("import sys; sys.modules['numpy'] = None; sys.modules['sim_bridge'] = None; import runpy; "
                      "runpy.run_module('firmware_py', run_name='__main__', alter_sys=True)")
 PLANT_SYSID, PLANT_COMPID = 1, 200
 GCS_SYSID, GCS_COMPID = 255, 190

@@ -17,7 +17,6 @@ from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import INTEGRATORS, Scenario
 from firmware_py.model.vehicle import DEFAULT_VEHICLE, load_vehicle, packaged_vehicles
 from firmware_py.side import SIDE_LABELS, Side
-from sim_bridge.executors import EXECUTORS
 from sim_bridge.values import (
     current_variation,
     initial_state,
@@ -112,6 +111,8 @@ __all__ = ["add_scenario_arguments", "add_plant_arguments", "scenario_from_args"
 def add_executor_arguments(parser) -> None:
     """--executor, --workers, --scheduler, --backend: where the batch evaluations run (homing-design,
     the predictions, homing-envelope)."""
+    from sim_bridge.executors import EXECUTORS  # numpy's: not for homing-eval and homing-sitl, which need none
+
     x = parser.add_argument_group("execution")
     x.add_argument("--executor", choices=EXECUTORS, default="local", help="(default local)")
     x.add_argument("--workers", type=positive_int, default=None,
