@@ -14,7 +14,7 @@ from __future__ import annotations
 from typing import Callable
 
 from firmware_py.coefficients import CoefficientTable
-from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
+from firmware_py.law import saturated_command
 from firmware_py.planner import Outlook, RolloutPlanner, Standing
 from firmware_py.policy import (
     CoefficientBlend,
@@ -144,5 +144,4 @@ class AdaptiveFourierLaw:
                 t: float = 0.0) -> float:
         if self.coasting:
             return 0.0
-        alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), self.failed_side)
-        return saturate(fourier_series(alpha, self.theta), self.lower, self.upper)
+        return saturated_command(x, y, psi, x_r, y_r, self.theta, self.lower, self.upper, self.failed_side)

@@ -17,13 +17,6 @@ from typing import Callable, Iterator, Mapping
 
 from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
 from firmware_py.coefficients import CoefficientTable
-from firmware_py.control import (
-    ControlOutput,
-    LawSelector,
-    Situation,
-    control_step,
-    situation,
-)
 from firmware_py.geo import Origin, to_local
 from firmware_py.inputs import (
     BAD_FRAME,
@@ -45,15 +38,23 @@ from firmware_py.inputs import (
     check_battery,
     check_odometry,
 )
+from firmware_py.law_selector import LawSelector
 from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
-from firmware_py.navigation import NavigationSettings, PositionEstimator
+from firmware_py.navigation import NavigationSettings
 from firmware_py.params import ParamError, ParamStore
-from firmware_py.planner import COAST, RolloutModel, RolloutPlanner, Standing
+from firmware_py.planner import COAST, RolloutModel, RolloutPlanner
 from firmware_py.policy import usable_energy
 from firmware_py.sea_current_estimate import (
     CurrentEstimate,
-    CurrentEstimator,
-    in_line_of_sight,
+)
+from firmware_py.step import (
+    ControlOutput,
+    Navigation,
+    Situation,
+    control_step,
+    feed_policy,
+    home_of,
+    situation,
 )
 from firmware_py.timing import Persistent
 
@@ -119,10 +120,8 @@ class Controller:
         self._rollouts_seen = None  # the last outlook of the battery policy's rollouts reported
         #: Where the vehicle is between position fixes (FTC_NAV_PROP, FTC_FIX_*), and the sea's
         #: current from the same stream (FTC_CUR_TAU); their settings follow the parameters.
-        self.position_estimator = PositionEstimator(NavigationSettings.from_params(params))
-        self.current_estimator = CurrentEstimator(params["FTC_CUR_TAU"])
+        self.navigation = Navigation(NavigationSettings.from_params(params), params["FTC_CUR_TAU"])
         self._estimators_follow = params.values  # the parameter values their settings came from
-        self.current_estimate: CurrentEstimate | None = None  # the latest, once a sample came
         self.outlook = None  # the battery policy's last decision (what it expects), for telemetry
         self.output = ControlOutput(0.0, Mode.STANDBY, 0.0, 0.0, self.laws.effective_lambda(params), None, None)
 
@@ -151,26 +150,28 @@ class Controller:
         LOCAL_POSITION_NED + ATTITUDE pair)."""
         return self._INPUTS[type(item)](self, item, now)
 
+    @property
+    def current_estimate(self) -> CurrentEstimate | None:
+        """The sea's current as estimated from the navigation stream (None before a sample)."""
+        return self.navigation.estimate
+
     def _accept(self, measured: NavSample, now: float) -> bool:
-        """A valid sample (with or without a position fix) through the position and current
-        estimators; it becomes the navigation sample if there is a valid position."""
-        params = self.params
+        """A valid sample (with or without a position fix) through the navigation estimators
+        (firmware_py.step.Navigation); it becomes the navigation sample if there is a valid position."""
+        params, navigation = self.params, self.navigation
         if params.values is not self._estimators_follow:  # a parameter changed (ParamStore replaces values)
             self._estimators_follow = params.values
-            self.position_estimator.settings = NavigationSettings.from_params(params)
-            self.current_estimator.tau = params["FTC_CUR_TAU"]
+            navigation.position.settings = NavigationSettings.from_params(params)
+            navigation.currents.tau = params["FTC_CUR_TAU"]
             self.battery_monitor.settings = BatteryCheckSettings.from_params(params)
-        last_t = self.position_estimator.t
+        last_t = navigation.position.t
         if last_t is not None and measured.t < last_t:
             # Each source's order is checked, but ODOMETRY and LOCAL_POSITION/ATTITUDE run on clocks of
             # their own: a sample from the other one may be older than what the estimators hold.
             self._source_restarted()
         fix = (measured.x, measured.y) if measured.has_fix else None
-        known = measured.velocities_known
-        self.current_estimate = self.current_estimator.update(measured.t, fix, measured.psi,
-                                                              measured.u if known else None,
-                                                              measured.v if known else None)
-        position = self.position_estimator.update(measured.t, fix, measured.psi, measured.u, measured.v, now)
+        position = navigation.update(measured.t, fix, measured.psi, measured.u, measured.v, measured.velocities_known,
+                                     now)
         if position is None:  # no fix for FTC_FIX_TOUT (or none yet): where we are is not known,
             if self.nav is not None:  # though the heading stream is fine: thruster off and NAV_FAILSAFE now
                 self.modes.nav_lost(f"no position fix for {params['FTC_FIX_TOUT']:g} s")
@@ -185,8 +186,7 @@ class Controller:
     def _source_restarted(self) -> None:
         """The navigation source's time went back: what the estimators learnt is of another clock."""
         self.emit("NOTICE", SOURCE_RESTARTED, audit=True)
-        self.position_estimator = PositionEstimator(self.position_estimator.settings)
-        self.current_estimator = CurrentEstimator(self.current_estimator.tau)
+        self.navigation.restart()
 
     def _on_odometry(self, odo: Odometry, now: float) -> bool:
         sample = check_odometry(odo)
@@ -291,16 +291,13 @@ class Controller:
             if hasattr(law, "suspend"):
                 law.suspend()
             return
-        distance = math.inf if here.distance is None else here.distance
         armed_at = self.modes.armed_at if self.modes.armed_at is not None else now
         time_left = self.params["FTC_TF"] - (now - armed_at)
         before, coasting = law.lam, law.coasting
-        energy = self.energy_left(now)
         if law.planner is not None:  # lockstep: a helper's round keeps pace with the steps
             law.planner.paced = paced
-        decision = law.observe(now, energy, distance, time_left, bool(self.params["FTC_HOLD_EN"]),
-                               self.current_in_line_of_sight(here),
-                               lambda: self._standing(now, here, energy, time_left))
+        decision = feed_policy(law, now, self.energy_left(now), here, time_left, bool(self.params["FTC_HOLD_EN"]),
+                               self.modes.hold, self.navigation, home_of(self.params))
         self._report_rollouts(law)
         if decision is None:
             return
@@ -343,18 +340,6 @@ class Controller:
             severity, text = notices.pop(0)
             self.emit(severity, text, audit=True)
 
-    def _standing(self, now: float, here: Situation, energy: float | None, time_left: float) -> Standing | None:
-        """Where the vehicle stands, for the battery policy's rollouts (None without navigation)."""
-        nav = here.nav
-        if nav is None:
-            return None
-        estimate = self.current_estimate
-        current = None
-        if estimate is not None and math.isfinite(estimate.north_mps) and math.isfinite(estimate.east_mps):
-            current = (estimate.north_mps, estimate.east_mps)
-        return Standing(now, (nav.x, nav.y, nav.psi, nav.u, nav.v, nav.r), self.modes.hold, current, energy,
-                        time_left)
-
     @staticmethod
     def _outlook_text(decision) -> str:
         """What the policy expects: arrival (time, energy left) or where it ends at T_f."""
@@ -363,14 +348,6 @@ class Controller:
                     f"left, need {decision.predicted_need_j / 1000:.1f} kJ to T_f")
         final = decision.predicted_final_m
         return "no prediction" if final is None else f"{final:.0f} m from the point at T_f"
-
-    def current_in_line_of_sight(self, here: Situation) -> tuple[float, float] | None:
-        """The current estimate as the policy wants it (along, across the line of sight); None if unknown."""
-        estimate = self.current_estimate
-        nav = here.nav
-        if estimate is None or nav is None:
-            return None
-        return in_line_of_sight(estimate, nav.x, nav.y, self.params["FTC_HOME_X"], self.params["FTC_HOME_Y"])
 
     @property
     def system_status(self) -> str:
@@ -409,7 +386,7 @@ class Controller:
     def _step(self, now: float, paced: bool) -> ControlOutput:
         """The step at ``now`` (the clock already there): the situation once, then the mode,
         the battery policy and the law in it."""
-        here = situation(self.nav, self.params)
+        here = situation(self.nav, home_of(self.params))
         law = self._refresh(now, here)
         if law is not None:
             self._observe(law, now, here, paced)
@@ -455,7 +432,7 @@ class Controller:
         else:
             self.emit("INFO", "Armed", audit=True)
             self._save_armed(True)
-        self._refresh(now, situation(self.nav, self.params))
+        self._refresh(now, situation(self.nav, home_of(self.params)))
         return "ACCEPTED"
 
     def resume(self, now: float) -> bool:
@@ -483,7 +460,7 @@ class Controller:
             self._save_armed(False)
         if was_armed:
             self.emit("INFO", "Disarmed", audit=True)
-        self._refresh(now, situation(self.nav, self.params))
+        self._refresh(now, situation(self.nav, home_of(self.params)))
         return "ACCEPTED"
 
     def _save_armed(self, armed: bool, retry: bool = False) -> None:

@@ -30,3 +30,12 @@ class HoldGate:
         else:
             self.holding = distance_m < self.arrive_radius_m
         return self.holding
+
+
+def hold_step(gate: HoldGate, distance: float | None) -> bool:
+    """Whether the thruster stays off at the point after this step: the gate moves with the
+    ``distance`` while there is a position (a distance); without one it lets go."""
+    if distance is None:
+        gate.holding = False
+        return False
+    return gate.update(distance)

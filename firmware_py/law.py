@@ -84,6 +84,14 @@ def side_angle(alpha: float, failed_side: Side) -> float:
     return alpha if failed_side is Side.STARBOARD else -alpha
 
 
+def saturated_command(x: float, y: float, psi: float, x_r: float, y_r: float, theta: Sequence[float],
+                      lower: float, upper: float, failed_side: Side) -> float:
+    """The paper's law (23)-(26) on the working thruster: sat(h(alpha, theta)) at the failed side's
+    alpha. Written once: FourierLaw, the battery policy's blended law and its rollouts all call it."""
+    alpha = relative_angle(x, y, psi, x_r, y_r)
+    return saturate(fourier_series(alpha if failed_side is Side.STARBOARD else -alpha, theta), lower, upper)
+
+
 def thruster_pair(command: float, failed_side: Side) -> tuple[float, float]:
     """(a_port, a_starboard) with ``command`` on the working thruster, 0 on the failed one."""
     return (command, 0.0) if failed_side is Side.STARBOARD else (0.0, command)
@@ -198,9 +206,9 @@ class FourierLaw:
         """The working thruster's command a in [lower, upper]; ``r`` the yaw rate (rad/s) and ``u``
         the surge speed (m/s), read only by a law with those series; ``t`` (s) by none."""
         side = self.failed_side
-        alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), side)
         if not (self.rate_theta or self.surge_theta):
-            return saturate(fourier_series(alpha, self.theta), self.lower, self.upper)
+            return saturated_command(x, y, psi, x_r, y_r, self.theta, self.lower, self.upper, side)
+        alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), side)
         return saturate(law_value(alpha, side_angle(r, side), u, self.theta, self.rate_theta, self.surge_theta,
                                   self.shape), self.lower, self.upper)
 
@@ -212,7 +220,7 @@ class SampledLaw:
     are a little late or early holds round(hold_s / period_s) periods all the same (the batch
     kernels' hold, which needs hold_s to be whole periods). A clock that goes back, a new
     recovery point and the first call evaluate at once; the controller resets the law whenever
-    it stops driving (firmware_py.control.control_step), so a resumed flight never flies a
+    it stops driving (firmware_py.law_selector.control_step), so a resumed flight never flies a
     command computed before the break."""
 
     def __init__(self, law: FourierLaw, hold_s: float, period_s: float = 0.1):

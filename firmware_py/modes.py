@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import Mapping
 
-from firmware_py.hold import HoldGate
+from firmware_py.hold import HoldGate, hold_step
 from firmware_py.params import FLOAT, INT, ParamDef, ParamError
 
 PARAMS = (
@@ -178,14 +178,14 @@ class ModeMachine:
         events: list[Event] = []
         nav_ok = self.nav_valid(now)
         radius = self.params["FTC_ARRIVE_R"]
-        if not (self.armed and nav_ok and distance is not None and self.params["FTC_HOLD_EN"]):
+        if not (self.armed and self.params["FTC_HOLD_EN"]):
             self._gate = None
             self.hold = False
         else:
             release = self.params["FTC_HOLD_REL"]
             if self._gate is None or (self._gate.arrive_radius_m, self._gate.release_radius_m) != (radius, release):
                 self._gate = HoldGate(radius, release)
-            self.hold = self._gate.update(distance)
+            self.hold = hold_step(self._gate, distance if nav_ok else None)
 
         if not self.armed:
             mode = Mode.STANDBY

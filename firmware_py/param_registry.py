@@ -10,7 +10,7 @@ from __future__ import annotations
 from firmware_py import (
     battery_monitor,
     config,
-    control,
+    law_selector,
     modes,
     navigation,
     planner,
@@ -23,7 +23,7 @@ from firmware_py.params import ParamDef
 
 def registry() -> tuple[ParamDef, ...]:
     """Every parameter of the controller, in PARAM_VALUE index order."""
-    defs = (*control.PARAMS, *modes.PARAMS, *policy.PARAMS, *timing.PARAMS, *config.PARAMS, *navigation.PARAMS,
+    defs = (*law_selector.PARAMS, *modes.PARAMS, *policy.PARAMS, *timing.PARAMS, *config.PARAMS, *navigation.PARAMS,
             *sea_current_estimate.PARAMS, *planner.PARAMS, *battery_monitor.PARAMS)
     names = [d.name for d in defs]
     if len(set(names)) != len(names):

@@ -18,7 +18,7 @@ from typing import Mapping, Sequence
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.hold import HoldGate
-from firmware_py.law import fourier_series, relative_angle, saturate, side_angle
+from firmware_py.law import saturated_command
 from firmware_py.model.closed_loop import ClosedLoop
 from firmware_py.model.plant import MAGNITUDE_LIMIT, Scenario
 from firmware_py.model.vehicle import Vehicle
@@ -27,36 +27,35 @@ from firmware_py.policy import CoefficientBlend, PolicySettings
 from firmware_py.side import Side
 
 
-class _AfterLeadIn:
-    """The law of a rollout: the lead-in's coefficients (None: thruster off) for its steps, then the
-    candidate's (None: thruster off), blended in over the lead-in's blend time from the lead-in's,
-    as firmware_py.adaptive switches. Time is the plant's (``clock``)."""
+class LeadInLaw:
+    """The law a rollout flies: the coefficients in force (None: the thruster off) for the lead-in's
+    steps, then the candidate's (None: off), blended in as the battery policy switches
+    (firmware_py.policy.CoefficientBlend), through the one law (firmware_py.law.saturated_command).
+    ``t`` is the plant's time, as the closed loop gives it."""
 
     def __init__(self, failed_side: Side, lower: float, upper: float, theta: Sequence[float] | None,
-                 lead: LeadIn | None, dt: float, clock):
-        self.failed_side, self.lower, self.upper, self.clock = failed_side, lower, upper, clock
+                 lead: LeadIn | None, dt: float):
+        self.failed_side, self.lower, self.upper = failed_side, lower, upper
         self.after = None if theta is None else tuple(theta)
         self.before = self.after if lead is None else lead.theta
         self.switch_s = 0.0 if lead is None else lead.steps * dt
         self.blend = None
-        if lead is not None and self.before is not None and self.after is not None and self.before != self.after:
+        if lead is not None and lead.blend_s > 0 and self.before is not None and self.after is not None \
+                and self.before != self.after:
             self.blend = CoefficientBlend(self.before, lead.blend_s)
             self.blend.retarget(self.switch_s, self.after)
-        self.end_blend_s = self.switch_s + (0.0 if lead is None else lead.blend_s)
 
     def command(self, x: float, y: float, psi: float, x_r: float, y_r: float, r: float = 0.0, u: float = 0.0,
                 t: float = 0.0) -> float:
-        t = self.clock()
         if t < self.switch_s:
             theta = self.before
-        elif self.blend is not None and t < self.end_blend_s:
+        elif self.blend is not None:
             theta = self.blend.theta(t)
         else:
             theta = self.after
         if theta is None:
             return 0.0
-        alpha = side_angle(relative_angle(x, y, psi, x_r, y_r), self.failed_side)
-        return saturate(fourier_series(alpha, theta), self.lower, self.upper)
+        return saturated_command(x, y, psi, x_r, y_r, theta, self.lower, self.upper, self.failed_side)
 
 
 class PlantRollout:
@@ -64,8 +63,7 @@ class PlantRollout:
 
     def __init__(self, scenario: Scenario, hold: HoldGate | None, lower: float, upper: float,
                  theta: Sequence[float] | None, lead: LeadIn | None):
-        clock = lambda: self.loop.plant.t_s  # noqa: E731 (the loop's plant, once it exists)
-        law = _AfterLeadIn(scenario.failed_side, lower, upper, theta, lead, scenario.dt, clock)
+        law = LeadInLaw(scenario.failed_side, lower, upper, theta, lead, scenario.dt)
         self.loop = ClosedLoop(law, scenario, hold=hold)
 
     @property
@@ -128,7 +126,7 @@ def automatic_law(table: CoefficientTable, scenario: Scenario, hold: HoldGate | 
 
 
 class ServiceRollouts:
-    """The onboard service's rollout models (firmware_py.control.LawSelector): ``vehicle`` (the
+    """The onboard service's rollout models (firmware_py.law_selector.LawSelector): ``vehicle`` (the
     config's), with the recovery point, control period, failed side and hold radii of the
     parameters (firmware_py.planner.MODEL_PARAMS) and the law's saturation limits."""
 

@@ -26,8 +26,10 @@ from dataclasses import dataclass
 
 from firmware_py.params import FLOAT, ParamDef
 
+#: s: the time constant of the estimate, FTC_CUR_TAU's default.
+DEFAULT_TAU_S = 120.0
 PARAMS = (
-    ParamDef("FTC_CUR_TAU", FLOAT, 120.0, 5.0, 3600.0, "s",
+    ParamDef("FTC_CUR_TAU", FLOAT, DEFAULT_TAU_S, 5.0, 3600.0, "s",
              "Time constant of the current estimate: older fixes weigh exp(-age / FTC_CUR_TAU)."),
 )
 #: A residual this many standard deviations from the fitted line is an outlier ...
@@ -114,7 +116,7 @@ class _AxisFit:
 
 
 class CurrentEstimator:
-    def __init__(self, time_constant_s: float = 120.0):
+    def __init__(self, time_constant_s: float = DEFAULT_TAU_S):
         if not (math.isfinite(time_constant_s) and time_constant_s > 0):
             raise ValueError(f"current time constant must be > 0 s, got {time_constant_s!r}")
         self.tau = time_constant_s

@@ -270,7 +270,7 @@ class Service:
         if self.stats.schedule is not None:
             timing = (f" ticks={self.stats.schedule.ticks} jitter_p99={self.stats.jitter_p99 * 1e3:.2f}ms"
                       f" jitter_max={self.stats.jitter_max * 1e3:.2f}ms overruns={self.stats.overruns}")
-        nav = core.position_estimator
+        nav = core.navigation.position
         extra = timing + f" fixes={nav.fixes} fixes_rejected={nav.rejected}"
         estimate = core.current_estimate
         if estimate is not None and math.isfinite(estimate.sigma_mps):

@@ -25,8 +25,8 @@ from firmware_py.config import (
     state_file,
     unsaved_marker,
 )
-from firmware_py.control import param_fixups
 from firmware_py.controller import Controller
+from firmware_py.law_selector import param_fixups
 from firmware_py.param_registry import registry
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.yamlfile import read_yaml

@@ -9,7 +9,8 @@ import math
 
 import pytest
 
-from firmware_py import control as C
+from firmware_py import law_selector as C
+from firmware_py.sea_current_estimate import in_line_of_sight
 from firmware_py import inputs as I
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import SOURCE_RESTARTED, Controller
@@ -104,9 +105,9 @@ def test_the_navigation_parameters_take_effect_at_once():
     assert c.nav.x == pytest.approx(0.1)
     assert c.set_param("FTC_FIX_GATE", 5.0)
     c.lockstep(odometry(0.3, 30.0, 0.0, 0.0, u=1.0))  # 30 m off: an outlier
-    assert c.nav.x == pytest.approx(0.1) and c.position_estimator.rejected == 1
+    assert c.nav.x == pytest.approx(0.1) and c.navigation.position.rejected == 1
     assert c.set_param("FTC_CUR_TAU", 30.0) and c.lockstep(odometry(0.4, NAN, NAN, 0.0)) is not None
-    assert c.current_estimator.tau == 30.0
+    assert c.navigation.currents.tau == 30.0
     assert not c.set_param("FTC_FIX_GAIN", 0.0)  # out of its range: refused, as every parameter
 
 
@@ -119,7 +120,7 @@ def test_the_current_estimate_follows_the_sea_and_reaches_the_policy():
     assert estimate.velocities_known and estimate.fixes > 500
     assert math.hypot(estimate.north_mps - north, estimate.east_mps - east) < 0.01
     assert estimate.sigma_mps < 0.01
-    along, across = c.current_in_line_of_sight(C.situation(c.nav, c.params))
+    along, across = in_line_of_sight(estimate, c.nav.x, c.nav.y, 0.0, 0.0)  # as the policy is fed (step.feed_policy)
     dx, dy = -c.nav.x, -c.nav.y  # the point is the origin
     d = math.hypot(dx, dy)
     n, e = estimate.north_mps, estimate.east_mps
@@ -131,11 +132,11 @@ def test_a_restarted_source_starts_the_estimators_afresh():
     c = core(FTC_LAMBDA=0.5)
     for k in range(50):
         c.on_input(odometry(100.0 + k, 0.1 * k, 0.0, 0.0), 0.1 * k)
-    assert c.current_estimator.fixes == 50
+    assert c.navigation.currents.fixes == 50
     c.on_input(odometry(1.0, NAN, NAN, 0.0), 5.0)  # time went back by far more than FTC_NAV_TOUT
     assert SOURCE_RESTARTED in [e.text for e in c.take_events()]
-    assert c.current_estimator.fixes == 0 and c.nav is None  # nothing learnt on the old clock holds
-    assert c.position_estimator.have_position is False
+    assert c.navigation.currents.fixes == 0 and c.nav is None  # nothing learnt on the old clock holds
+    assert c.navigation.position.have_position is False
 
 
 def test_a_sample_on_another_sources_older_clock_starts_the_estimators_afresh():
@@ -144,10 +145,10 @@ def test_a_sample_on_another_sources_older_clock_starts_the_estimators_afresh():
     c = core(FTC_LAMBDA=0.5, FTC_CUR_TAU=5.0)
     for k in range(50):
         c.on_input(odometry(5000.0 + k, 0.1 * k, 0.0, 0.0, u=0.1), 0.1 * k)
-    assert c.current_estimator.fixes == 50
+    assert c.navigation.currents.fixes == 50
     c.take_events()
     c.on_input(I.LocalPosition(t=1.0, x=5.0, y=0.0, z=0.0, vx=0.1, vy=0.0), 5.1)
     assert c.on_input(I.Attitude(t=1.0, yaw=0.0, yawspeed=0.0), 5.1)  # the pair is a sample, taken
     assert SOURCE_RESTARTED in [e.text for e in c.take_events()]
-    assert c.current_estimator.fixes == 1 and c.position_estimator.fixes == 1
+    assert c.navigation.currents.fixes == 1 and c.navigation.position.fixes == 1
     assert (c.nav.x, c.nav.y) == (5.0, 0.0)

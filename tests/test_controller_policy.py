@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from firmware_py import control as C
+from firmware_py import law_selector as C
 from firmware_py import inputs as I
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import default_table_path, load_table

@@ -19,7 +19,7 @@ from firmware_py.config import (
     read,
     state_file,
 )
-from firmware_py.control import param_fixups
+from firmware_py.law_selector import param_fixups
 from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.param_registry import registry
 

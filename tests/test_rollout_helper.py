@@ -326,7 +326,7 @@ def test_the_service_core_flies_every_step_while_the_helper_cannot_be_forked(mon
 
     from test_controller_policy import TABLE, odometry
 
-    from firmware_py import control as C
+    from firmware_py import law_selector as C
     from firmware_py import inputs as I
     from firmware_py.controller import Controller
     from firmware_py.geo import DEFAULT_ORIGIN

@@ -13,15 +13,15 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Protocol
 
-from firmware_py.hold import HoldGate
-from firmware_py.law import thruster_pair
+from firmware_py.hold import HoldGate, hold_step
+from firmware_py.inputs import NavSample
 from firmware_py.model.costs import standardised
 from firmware_py.model.medusa import State
 from firmware_py.model.plant import Plant, Sample, Scenario
-from firmware_py.navigation import NavigationSettings, PositionEstimator
-from firmware_py.planner import Standing
-from firmware_py.sea_current_estimate import CurrentEstimator, in_line_of_sight
+from firmware_py.navigation import NavigationSettings
+from firmware_py.sea_current_estimate import DEFAULT_TAU_S as CURRENT_TAU_S
 from firmware_py.side import Side
+from firmware_py.step import Navigation, Situation, feed_policy, law_command
 
 #: What navigation sensors make of the truth at step i: (fix x, fix y (NaN without a fix), psi, u, v, r).
 Measure = Callable[[int, State], tuple[float, float, float, float, float, float]]
@@ -64,9 +64,21 @@ class Result:
         return {k: getattr(self, k) for k in keys}
 
 
+class _Attached:
+    """A StateLaw's command function as a law (it reads the plant's state, not the arguments)."""
+
+    def __init__(self, command, failed_side: Side):
+        self.command, self.failed_side = command, failed_side
+
+
 class ClosedLoop:
     """The closed loop, resumable: ``advance(n)`` runs up to n control periods and says how many
-    it ran; ``simulate`` runs it to the end, a rollout (firmware_py.rollout) a slice at a time."""
+    it ran; ``simulate`` runs it to the end, a rollout (firmware_py.rollout) a slice at a time.
+
+    Each step decides as the controller core does (firmware_py.step): navigation on ``measure``'s
+    samples (the truth without it: a fix at every step, which the estimator takes as it is), the
+    hold gate, the battery policy fed (a law with ``observe``: the energy left is the plant's), the
+    law's command. The vehicle is armed at t = 0 and T_f is the scenario's duration."""
 
     def __init__(self, law: Law | StateLaw, scenario: Scenario, record: bool = False, hold: HoldGate | None = None,
                  measure: Measure | None = None, navigation: NavigationSettings | None = None):
@@ -77,12 +89,12 @@ class ClosedLoop:
             raise ValueError("a law that reads the plant's state (an MPC) cannot fly on sensors")
         self.law, self.scenario, self.hold = law, scenario, hold
         self.plant = Plant(scenario)
-        self._command = law.command if attach is None else attach(self.plant)
+        self._law = law if attach is None else _Attached(attach(self.plant), law.failed_side)
         self.trajectory: list[Sample] | None = [] if record else None
         self._measure = measure
-        self._estimator = PositionEstimator(navigation or NavigationSettings())
-        # the controller's own estimate of the sea, for a law that adapts (firmware_py.adaptive)
-        self._currents = CurrentEstimator() if hasattr(law, "observe") else None
+        # the controller's own estimate of the sea only for a law that adapts (firmware_py.adaptive)
+        self.navigation = Navigation(navigation or NavigationSettings(),
+                                     CURRENT_TAU_S if hasattr(law, "observe") else None)
 
     @property
     def done(self) -> bool:
@@ -90,49 +102,40 @@ class ClosedLoop:
 
     def advance(self, steps: int) -> int:
         """Run up to ``steps`` more control periods (fewer at the end); returns how many ran."""
-        plant, scenario, hold = self.plant, self.scenario, self.hold
-        x_r, y_r = scenario.target
-        law = self.law
-        command, failed, horizon = self._command, scenario.failed_side, scenario.duration
-        observe = getattr(law, "observe", None)
-        to_thrusters, step, battery = plant.command, plant.step, plant.battery
-        measure, estimator, currents, trajectory = self._measure, self._estimator, self._currents, self.trajectory
+        plant, hold, law, navigation = self.plant, self.hold, self._law, self.navigation
+        home = self.scenario.target
+        x_r, y_r = home
+        horizon = self.scenario.duration
+        observe = getattr(self.law, "observe", None)
+        to_thrusters, step = plant.command, plant.step
+        measure, trajectory = self._measure, self.trajectory
+        estimating = measure is not None or navigation.currents is not None
         record = trajectory is not None
-        current = estimate = None
         count = min(steps, plant.n + 1 - plant.index)
         for _ in range(count):
-            x, y, psi, u, v, r = plant.state
+            t_s = plant.t_s
+            x, y, psi, u, v, r = state = plant.state
             known = True
-            fix = (x, y)
-            if measure is not None:  # the controller's view: measured heading, velocities and yaw rate; estimated position
-                fix_x, fix_y, psi, u, v, r = measure(plant.index, plant.state)
-                fix = None if fix_x != fix_x else (fix_x, fix_y)
-                position = estimator.update(plant.t_s, fix, psi, u, v)
+            if estimating:
+                fix = (x, y)
+                if measure is not None:  # the controller's view: measured heading, velocities, yaw rate; fixes
+                    fix_x, fix_y, psi, u, v, r = measure(plant.index, state)
+                    fix = None if fix_x != fix_x else (fix_x, fix_y)
+                position = navigation.update(t_s, fix, psi, u, v)
                 known = position is not None
                 if known:
                     x, y = position
-            if currents is not None:
-                estimate = currents.update(plant.t_s, fix, psi, u, v)
-                current = in_line_of_sight(estimate, x, y, x_r, y_r) if known else None
-            off = (battery is not None and battery.depleted) or not known
             holding = False
             if observe is not None or hold is not None:
-                distance = math.hypot(x - x_r, y - y_r) if measure is not None else plant.distance
-                if hold is not None:  # the gate moves only while the thruster could drive
-                    holding = hold.holding if off else hold.update(distance)
+                distance = math.hypot(x - x_r, y - y_r) if known else None
+                if hold is not None:
+                    holding = hold_step(hold, distance)
                 if observe is not None:
-                    t_s = plant.t_s
-                    def stand(t_s=t_s, x=x, y=y, psi=psi, u=u, v=v, holding=holding, estimate=estimate):
-                        return Standing(t_s, (x, y, psi, u, v, plant.state[5]), holding,
-                                        (estimate.north_mps, estimate.east_mps) if estimate is not None
-                                        and estimate.north_mps == estimate.north_mps else None,
-                                        plant.energy_left_j, horizon - t_s)
-                    observe(t_s, plant.energy_left_j, distance if known else math.inf, horizon - t_s,
-                            hold is not None, current, stand if known else None)
-            if off or holding:
-                to_thrusters(0.0, 0.0)
-            else:
-                to_thrusters(*thruster_pair(command(x, y, psi, x_r, y_r, r, u, plant.t_s), failed))
+                    nav = NavSample(t_s, x, y, psi, 0.0, u, v, r) if known else None
+                    here = Situation(nav, distance, None)
+                    feed_policy(self.law, t_s, plant.energy_left_j, here, horizon - t_s, hold is not None, holding,
+                                navigation, home)
+            to_thrusters(*law_command(law, known and not holding, x, y, psi, r, u, home, t_s))
             sample = step(record)
             if record:
                 trajectory.append(sample)

@@ -1,21 +1,18 @@
-"""The law in use and the control step (pure; SI units; time injected).
-
-The control parameters (lambda, failed side, recovery point, saturation) and their
-cross-checks; :class:`LawSelector` builds the law they call for; :func:`control_step`
-evaluates it for the active mode on a validated navigation sample (firmware_py.inputs).
+"""The law in use (pure; SI units): the control parameters (lambda, failed side, recovery
+point, saturation) and their cross-checks, and :class:`LawSelector`, which builds the law they call
+for (a table's row, or the battery policy's automatic law) and carries the policy's state over
+when a parameter rebuilds it. The step that flies it is firmware_py.step's.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import Callable, Mapping
 
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
-from firmware_py.inputs import POSITION_LIMIT, NavSample
-from firmware_py.law import FourierLaw, SampledLaw, relative_angle, thruster_pair
-from firmware_py.modes import DRIVING_MODES, Mode, hold_fixup
+from firmware_py.inputs import POSITION_LIMIT
+from firmware_py.law import FourierLaw, SampledLaw
+from firmware_py.modes import hold_fixup
 from firmware_py.params import FLOAT, INT, ParamDef, ParamError, ParamStore
 from firmware_py.planner import (
     MODEL_PARAMS,
@@ -76,17 +73,6 @@ def param_fixups(table: CoefficientTable):
 
 
 # --- the law and the control step -------------------------------------------
-
-@dataclass(frozen=True, slots=True)
-class ControlOutput:
-    t: float
-    mode: Mode
-    a_port: float  # [-100, 100]
-    a_stbd: float
-    lam: float  # the lambda in use
-    alpha: float | None  # rad, relative angle (None without navigation)
-    distance: float | None  # m to the recovery point
-
 
 class LawSelector:
     """The law for the current parameters, rebuilt only when they change: the table's law
@@ -172,44 +158,3 @@ class LawSelector:
         which = "automatic (battery policy)" if lam == "auto" else f"{lam:g}"
         return (f"Coefficients: lambda={which} ({self.table.name}), saturation [{lower:g}, {upper:g}], "
                 f"{law.failed_side} failed, driving {law.failed_side.other}")
-
-
-@dataclass(frozen=True, slots=True)
-class Situation:
-    """Where the vehicle stands, computed once a step: the navigation sample in use, its
-    distance (m) to the recovery point and its relative angle alpha (rad, not mirrored);
-    all None without a sample. The mode machine, the battery policy and the control step
-    all take it."""
-
-    nav: NavSample | None
-    distance: float | None
-    alpha: float | None
-
-
-NO_SITUATION = Situation(None, None, None)
-
-
-def situation(nav: NavSample | None, params: Mapping[str, float]) -> Situation:
-    """The situation of ``nav`` relative to the recovery point (FTC_HOME_X, FTC_HOME_Y)."""
-    if nav is None:
-        return NO_SITUATION
-    xr, yr = params["FTC_HOME_X"], params["FTC_HOME_Y"]
-    return Situation(nav, math.hypot(nav.x - xr, nav.y - yr), relative_angle(nav.x, nav.y, nav.psi, xr, yr))
-
-
-def control_step(now: float, mode: Mode, here: Situation, params: Mapping[str, float],
-                 law: FourierLaw | SampledLaw | AdaptiveFourierLaw, lam: float) -> ControlOutput:
-    """Thruster commands for ``mode``: the law in HOMING, 0 in every other mode."""
-    nav = here.nav
-    if nav is None or mode not in DRIVING_MODES:
-        reset = getattr(law, "reset", None)  # a held law (SampledLaw) starts afresh when driving resumes
-        if reset is not None:
-            reset()
-    if nav is None:
-        return ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
-    if mode in DRIVING_MODES:
-        command = law.command(nav.x, nav.y, nav.psi, params["FTC_HOME_X"], params["FTC_HOME_Y"], nav.r, nav.u, now)
-        a_port, a_stbd = thruster_pair(command, law.failed_side)
-    else:
-        a_port = a_stbd = 0.0
-    return ControlOutput(now, mode, a_port, a_stbd, lam, here.alpha, here.distance)
