@@ -59,10 +59,14 @@ def test_the_controller_core_and_the_closed_loop_command_alike_on_sensors_with_t
     hold = HoldGate(3.0, 6.0)
     law = automatic_law(TABLE, scenario, hold, planner=PlannerSettings(period_s=300.0), initial_lambda=0.5)
     evaluated = simulate(law, scenario, hold=hold, sensors=spec, seed=3, record=True)
-    expected = [sample.cmd_port for sample in evaluated.trajectory]
+    # until the battery is empty: from then on the plant drives nothing, and the closed loop no longer
+    # evaluates the law (a controller cannot know; the flight is the same)
+    assert evaluated.battery_exhausted_s is not None
+    flown = int(round(evaluated.battery_exhausted_s / scenario.dt))
+    expected = [sample.cmd_port for sample in evaluated.trajectory][:flown]
     commands = controller_commands(scenario, spec, 3, dict(FTC_LAMBDA=-1.0, FTC_BATT_J=30_000.0, FTC_ARRIVE_R=3.0,
-                                                           FTC_HOLD_REL=6.0, FTC_TF=1600.0, FTC_ROLL_PER=300.0))
+                                                           FTC_HOLD_REL=6.0, FTC_TF=1600.0, FTC_ROLL_PER=300.0))[:flown]
     differing = [i for i, (a, b) in enumerate(zip(commands, expected)) if a != b]
-    assert len(commands) == len(expected) and not differing, \
+    assert len(commands) == len(expected) > 10_000 and not differing, \
         f"{len(differing)} steps differ, the first at t = {differing[0] * 0.1:.1f} s: {commands[differing[0]]} " \
         f"against {expected[differing[0]]}"

@@ -78,7 +78,9 @@ class ClosedLoop:
     Each step decides as the controller core does (firmware_py.step): navigation on ``measure``'s
     samples (the truth without it: a fix at every step, which the estimator takes as it is), the
     hold gate, the battery policy fed (a law with ``observe``: the energy left is the plant's), the
-    law's command. The vehicle is armed at t = 0 and T_f is the scenario's duration."""
+    law's command. The vehicle is armed at t = 0 and T_f is the scenario's duration. One thing it
+    knows that a controller does not: once the plant's battery is empty nothing it commands reaches
+    the water, so the law is no longer evaluated (the command is 0; the rollouts fly on to T_f)."""
 
     def __init__(self, law: Law | StateLaw, scenario: Scenario, record: bool = False, hold: HoldGate | None = None,
                  measure: Measure | None = None, navigation: NavigationSettings | None = None):
@@ -107,7 +109,7 @@ class ClosedLoop:
         x_r, y_r = home
         horizon = self.scenario.duration
         observe = getattr(self.law, "observe", None)
-        to_thrusters, step = plant.command, plant.step
+        to_thrusters, step, battery = plant.command, plant.step, plant.battery
         measure, trajectory = self._measure, self.trajectory
         estimating = measure is not None or navigation.currents is not None
         record = trajectory is not None
@@ -135,7 +137,8 @@ class ClosedLoop:
                     here = Situation(nav, distance, None)
                     feed_policy(self.law, t_s, plant.energy_left_j, here, horizon - t_s, hold is not None, holding,
                                 navigation, home)
-            to_thrusters(*law_command(law, known and not holding, x, y, psi, r, u, home, t_s))
+            drive = known and not holding and not (battery is not None and battery.depleted)
+            to_thrusters(*law_command(law, drive, x, y, psi, r, u, home, t_s))
             sample = step(record)
             if record:
                 trajectory.append(sample)
