@@ -42,11 +42,14 @@ from firmware_py.law_selector import LawSelector
 from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.navigation import NavigationSettings
 from firmware_py.params import ParamError, ParamStore
-from firmware_py.planner import COAST, RolloutModel, RolloutPlanner
+from firmware_py.persistence import Persistence
+from firmware_py.planner import RolloutModel, RolloutPlanner
 from firmware_py.policy import usable_energy
+from firmware_py.policy_report import PolicyReport
 from firmware_py.sea_current_estimate import (
     CurrentEstimate,
 )
+from firmware_py.status import Status
 from firmware_py.step import (
     ControlOutput,
     Navigation,
@@ -56,7 +59,6 @@ from firmware_py.step import (
     home_of,
     situation,
 )
-from firmware_py.timing import Persistent
 
 #: NAMED_VALUE_INT names of the drop counters (at most 10 characters).
 COUNTER_NAMES = {
@@ -73,39 +75,23 @@ COUNTER_NAMES = {
 SOURCE_RESTARTED = "Navigation time went back: source restarted"
 #: BATTERY_STATUS older than this (s) is reported unhealthy.
 BATTERY_TIMEOUT = 10.0
-#: s a "no set fits the energy left" verdict (and its end) must hold before it is said and shown.
-ENERGY_VERDICT_S = 5.0
-
-
-def _no_op(*_args) -> None:
-    return None
 
 
 class Controller:
     def __init__(self, params: ParamStore, table: CoefficientTable, default_lambda: float,
-                 origin: Origin, *, persist_params: Callable[[ParamStore], None] = _no_op,
-                 persist_armed: Callable[[bool], None] = _no_op, saved_armed: bool | None = None,
-                 mark_unsaved: Callable[[bool], None] = _no_op,
+                 origin: Origin, *, persist_params: Callable[[ParamStore], None] | None = None,
+                 persist_armed: Callable[[bool], None] | None = None, saved_armed: bool | None = None,
+                 mark_unsaved: Callable[[bool], None] | None = None,
                  rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None,
                  planners: Callable[..., RolloutPlanner] = RolloutPlanner) -> None:
         self.params = params
         self.modes = ModeMachine(params)
         self.laws = LawSelector(table, default_lambda, rollouts, planners)
         self.origin = origin
-        self.persist_params = persist_params
-        self.persist_armed = persist_armed
-        #: What the persisted armed state says, as far as we know (None: unknown): it is written
-        #: only when it would change.
-        self.saved_armed = saved_armed
-        #: The last save of the armed state failed: it is retried (retry_saving).
-        self.armed_unsaved = False
-        #: Parameters in force that could not be saved: retried (retry_saving); until then a restart
-        #: marker (``mark_unsaved``, in a runtime folder that outlives the process) says so.
-        self.mark_unsaved = mark_unsaved
-        self.params_unsaved = False
-        #: This start found the marker: the loaded parameters are older than those in force before,
-        #: so homing was not resumed; the marker stays until the disarm is saved.
-        self.resume_blocked = False
+        #: The armed state, the parameters and the restart marker (firmware_py.persistence).
+        self.persistence = Persistence(self.emit, persist_params, persist_armed, mark_unsaved, saved_armed)
+        #: What the battery policy tells the operator (firmware_py.policy_report).
+        self.report = PolicyReport(self.emit)
         self.nav: NavSample | None = None
         #: The battery state believed (firmware_py.battery_monitor judges each report).
         self.battery_monitor = BatteryMonitor(BatteryCheckSettings.from_params(params))
@@ -114,16 +100,16 @@ class Controller:
         self.order = SampleOrder()
         self.fuser = NavFuser()
         self.clock: float | None = None
-        self.energy_critical = False  # the battery policy found no set that fits (for ENERGY_VERDICT_S)
-        self._short = Persistent(ENERGY_VERDICT_S)
-        self._short_told = None  # the last "nothing fits" decision with a prediction
-        self._rollouts_seen = None  # the last outlook of the battery policy's rollouts reported
         #: Where the vehicle is between position fixes (FTC_NAV_PROP, FTC_FIX_*), and the sea's
         #: current from the same stream (FTC_CUR_TAU); their settings follow the parameters.
         self.navigation = Navigation(NavigationSettings.from_params(params), params["FTC_CUR_TAU"])
         self._estimators_follow = params.values  # the parameter values their settings came from
         self.outlook = None  # the battery policy's last decision (what it expects), for telemetry
         self.output = ControlOutput(0.0, Mode.STANDBY, 0.0, 0.0, self.laws.effective_lambda(params), None, None)
+        self.law_ok = self.preflight() is None  # the law could be built at the last step
+        #: The snapshot the ground-station side reads (firmware_py.status), published after each step
+        #: and each command.
+        self.status: Status = self.publish(0.0)
 
     # -- events and counters ---------------------------------------------------
 
@@ -257,7 +243,7 @@ class Controller:
             self.modes.clock_reset(now)
             self.laws.clock_reset(now, now - self.clock)
             self.battery_monitor.reset_clock()
-            self._short.reset(self.energy_critical)
+            self.report.clock_reset()
             self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset",
                       audit=True)
         self.clock = now
@@ -273,6 +259,7 @@ class Controller:
             law = None
             if self.modes.armed:
                 self.modes.set_fault(f"no usable law: {error}")
+        self.law_ok = law is not None
         self.events.extend(self.modes.update(now, here.distance))
         return law
 
@@ -298,56 +285,29 @@ class Controller:
             law.planner.paced = paced
         decision = feed_policy(law, now, self.energy_left(now), here, time_left, bool(self.params["FTC_HOLD_EN"]),
                                self.modes.hold, self.navigation, home_of(self.params))
-        self._report_rollouts(law)
+        self.report.rollouts(law)
         if decision is None:
             return
         self.outlook = decision
-        if decision.changed and (law.lam != before or law.coasting != coasting):
-            what = "coasting (thruster off)" if law.coasting else f"lambda {law.lam:g}"
-            was = "coasting" if coasting else f"lambda {before:g}"
-            self.emit("INFO", f"Battery policy: {was} -> {what} ({decision.reason}; {self._outlook_text(decision)})",
-                      audit=True)
-        if decision.fits is None:
-            return
-        if decision.fits is False and (decision.predicted_final_m is not None or self._short_told is None):
-            self._short_told = decision  # what it expects, for the text (a deferred change's has no prediction)
-        short = self._short.update(now, decision.fits is False)  # said once it has held ENERGY_VERDICT_S
-        if short and not self.energy_critical:
-            self.emit("CRITICAL", f"Battery policy: no coefficient set fits the energy left; "
-                                  f"{'coasting' if law.coasting else f'flying lambda {law.lam:g}'}: "
-                                  f"{self._outlook_text(self._short_told)}")
-        elif not short and self.energy_critical:
-            self.emit("NOTICE", f"Battery policy: lambda {law.lam:g} fits the energy left again", audit=True)
-        self.energy_critical = short
+        self.report.decision(now, law, before, coasting, decision)
 
-    def _report_rollouts(self, law) -> None:
-        """Say once what each finished round of rollouts found (and why a round was abandoned)."""
-        outlook = getattr(law, "outlook", None)
-        if outlook is not None and outlook is not self._rollouts_seen:
-            self._rollouts_seen = outlook
-            final = outlook.final_m
-            sets = {k: v for k, v in final.items() if k != COAST}
-            best = min(sets, key=sets.__getitem__)
-            self.emit("INFO", f"Rollouts from t={outlook.t_s:.0f} s ({outlook.steps} model steps): at T_f lambda "
-                              f"{best:g} ends {sets[best]:.1f} m from the point, lambda {law.lam:g} (in force) "
-                              f"{sets[law.lam]:.1f} m, coasting {final[COAST]:.1f} m", audit=True)
-        error = getattr(law, "planner_error", None)
-        if error is not None:
-            law.planner_error = None
-            self.emit("WARNING", f"Battery policy: {error}", audit=True)
-        notices = getattr(law, "planner_notices", None)
-        while notices:
-            severity, text = notices.pop(0)
-            self.emit(severity, text, audit=True)
+    @property
+    def energy_critical(self) -> bool:
+        """No coefficient set fits the energy left (a verdict that has held ENERGY_VERDICT_S)."""
+        return self.report.energy_critical
 
-    @staticmethod
-    def _outlook_text(decision) -> str:
-        """What the policy expects: arrival (time, energy left) or where it ends at T_f."""
-        if decision.arrival_energy_j is not None and decision.predicted_reach_s is not None:
-            return (f"arrival in {decision.predicted_reach_s:.0f} s with {decision.arrival_energy_j / 1000:.1f} kJ "
-                    f"left, need {decision.predicted_need_j / 1000:.1f} kJ to T_f")
-        final = decision.predicted_final_m
-        return "no prediction" if final is None else f"{final:.0f} m from the point at T_f"
+    def publish(self, now: float | None = None) -> Status:
+        """Publish (and return) the status snapshot at ``now`` (default: the controller clock)."""
+        if now is None:
+            now = self.clock if self.clock is not None else 0.0
+        params, modes = self.params, self.modes
+        self.status = Status(
+            now, modes.mode, modes.armed, self.system_status, self.nav if modes.nav_valid(now) else None,
+            self.output, self.battery, self.battery_time is not None, self.battery_fresh(now), self.law_ok,
+            tuple(self.counter_values()), self.drops[MALFORMED], self.current_estimate, self.outlook,
+            home_of(params), (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]),
+            params.enum("FTC_FAIL_SIDE").working_channel)
+        return self.status
 
     @property
     def system_status(self) -> str:
@@ -407,6 +367,7 @@ class Controller:
                 self.events.extend(self.modes.update(now))
                 out = ControlOutput(now, self.modes.mode, 0.0, 0.0, lam, None, None)
         self.output = out
+        self.publish(now)
         return out
 
     # -- commands --------------------------------------------------------------
@@ -431,96 +392,33 @@ class Controller:
             self.emit("NOTICE", "Resuming homing after a restart (was armed)", audit=True)
         else:
             self.emit("INFO", "Armed", audit=True)
-            self._save_armed(True)
+            self.persistence.save_armed(True)
         self._refresh(now, situation(self.nav, home_of(self.params)))
         return "ACCEPTED"
 
     def resume(self, now: float) -> bool:
         """After an unexpected restart whose persisted state is armed: resume homing, but only
-        if that state can still be written, since a disarm that cannot be saved would come back
-        armed after the next restart. The state is written again first; if it cannot be, the
-        controller stays disarmed (CRITICAL) and keeps trying to save that. True if resumed."""
-        try:
-            self.persist_armed(True)
-        except OSError as error:
-            self.emit("CRITICAL", f"Not resuming homing: the armed state cannot be saved "
-                                  f"({error.strerror or error})")
-            self.saved_armed, self.armed_unsaved = None, True
-            return False
-        self.saved_armed = True
-        return self.arm(now, resume=True) == "ACCEPTED"
+        if that state can still be written (firmware_py.persistence). True if resumed."""
+        return self.persistence.resume_allowed() and self.arm(now, resume=True) == "ACCEPTED"
 
     def disarm(self, now: float) -> str:
         was_armed = self.modes.armed
         self.modes.disarm(now)
-        self.energy_critical = False
-        self._short.reset()
+        self.report.reset()
         self.outlook = None  # the policy expects nothing of a disarmed vehicle
-        if self.saved_armed is not False:
-            self._save_armed(False)
+        self.persistence.save_armed(False)
         if was_armed:
             self.emit("INFO", "Disarmed", audit=True)
         self._refresh(now, situation(self.nav, home_of(self.params)))
         return "ACCEPTED"
 
-    def _save_armed(self, armed: bool, retry: bool = False) -> None:
-        """Persist the armed state. If it cannot be, the operator is told (a disarm that is not
-        saved is CRITICAL: a restart must not find the vehicle armed) and it is retried
-        (retry_saving) until it is."""
-        try:
-            self.persist_armed(armed)
-        except OSError as error:
-            if not retry:
-                why = error.strerror or error
-                if armed:
-                    self.emit("WARNING", f"Armed state not saved ({why}): a restart will not resume", audit=True)
-                else:
-                    self.emit("CRITICAL", f"Disarm NOT saved ({why}): retrying every second")
-            self.saved_armed, self.armed_unsaved = None, True
-            return
-        self.saved_armed = armed
-        if self.armed_unsaved:
-            self.armed_unsaved = False
-            self.emit("NOTICE", f"Armed state saved now ({'armed' if armed else 'disarmed'})", audit=True)
-        if self.resume_blocked and not armed:
-            self._update_marker()
-
     def retry_saving(self) -> None:
-        """Try again to save the armed state and the parameters if the last attempt failed (the
-        service calls this every second)."""
-        if self.armed_unsaved:
-            self._save_armed(self.modes.armed, retry=True)
-        if self.params_unsaved:
-            try:
-                self.persist_params(self.params)
-            except OSError:
-                return
-            self.params_unsaved = False
-            self.emit("NOTICE", "Parameters saved now", audit=True)
-            self._update_marker()
-
-    def _update_marker(self) -> None:
-        """The restart marker exists while a restart would find parameters older than those in force
-        (unsaved), or while a refused resume is not yet recorded as a disarm."""
-        needed = self.params_unsaved or (self.resume_blocked and self.saved_armed is not False)
-        try:
-            self.mark_unsaved(needed)
-        except OSError as error:
-            if needed:
-                self.emit("CRITICAL", f"Restart marker not written ({error.strerror or error}): a restart may resume "
-                                      f"homing with the older parameters")
+        """Try again to save what could not be saved (the service calls this every second)."""
+        self.persistence.retry(self.modes.armed, self.params)
 
     def unsaved_before_restart(self, was_armed: bool) -> None:
-        """The last run's marker survived its end: parameters changed then were never saved, and what
-        this start loaded is older (the recovery point, the law). Never resume homing into them."""
-        self.resume_blocked = True
-        if was_armed:
-            self.emit("CRITICAL", "Not resuming homing: parameters changed before the restart were not saved (the "
-                                  "recovery point or law in force then may differ); disarmed")
-            self._save_armed(False)
-        else:
-            self.emit("WARNING", "Parameters changed before the restart were not saved: the older ones are loaded")
-        self._update_marker()
+        """The last run's restart marker survived its end (firmware_py.persistence)."""
+        self.persistence.unsaved_before_restart(was_armed)
 
     def set_mode(self, custom_mode: int, now: float) -> str:
         if custom_mode == Mode.STANDBY:
@@ -540,29 +438,12 @@ class Controller:
         return "DENIED"
 
     def _store(self, changes: dict[str, float]) -> None:
-        """Validate and apply ``changes``; persisted only if a value changed. A change that cannot be
-        saved stays in force (a vehicle whose storage went read-only must stay steerable), is said at
-        once (CRITICAL, the first time), marked for a restart and retried every second."""
+        """Validate and apply ``changes``; persisted only if a value changed (a change that cannot be
+        saved stays in force: firmware_py.persistence)."""
         before = self.params.values
         self.params.update(changes)
-        if self.params.values == before:
-            return
-        try:
-            self.persist_params(self.params)
-        except OSError as error:
-            why = error.strerror or error
-            if self.params_unsaved:
-                self.emit("WARNING", f"Parameter change not saved either ({why})", audit=True)
-            else:
-                self.emit("CRITICAL", f"Parameters NOT saved ({why}): in force now, lost by a restart; "
-                                      f"retrying every second")
-            self.params_unsaved = True
-            self._update_marker()
-            return
-        if self.params_unsaved:  # this save took the earlier changes with it
-            self.params_unsaved = False
-            self.emit("NOTICE", "Parameters saved now", audit=True)
-            self._update_marker()
+        if self.params.values != before:
+            self.persistence.save_params(self.params)
 
     def set_param(self, name: str, value: float) -> bool:
         """Validate and apply a parameter change (persisted); False if rejected."""

@@ -182,14 +182,15 @@ class RolloutPlanner:
         model changed): the first round still comes first_s after the policy started, and later ones
         a period after the last began. A round in progress is the old model's or settings': it is
         dropped, and a new one is due at once."""
-        self.started_s, self.rounds, self.last_begin_s = old.started_s, old.rounds, old.last_begin_s
+        schedule = getattr(old, "schedule", old)  # a helper process's planner keeps its schedule in one of these
+        self.started_s, self.rounds, self.last_begin_s = schedule.started_s, old.rounds, schedule.last_begin_s
         if old.running:
             old.cancel()
             self.next_s = -math.inf
-        elif old.last_begin_s is None:
-            self.next_s = old.next_s
+        elif schedule.last_begin_s is None:
+            self.next_s = schedule.next_s
         else:
-            self.next_s = old.last_begin_s + self.settings.period_s
+            self.next_s = schedule.last_begin_s + self.settings.period_s
 
     def restart(self) -> None:
         """Start the schedule afresh (the clock went back: the estimators restarted too): a round in

@@ -412,12 +412,13 @@ class HelperPlanner:
         """What the operator should hear about the helper (it stopped being available, or is back)."""
         return self.helper.take_notice()
 
-    def take_over(self, old: "HelperPlanner") -> None:
-        """As RolloutPlanner.take_over (a round in progress in the helper is dropped)."""
+    def take_over(self, old) -> None:
+        """As RolloutPlanner.take_over (``old``: either kind of planner; a round in progress in the
+        helper is dropped)."""
         was_running = old.running
         old.cancel()
-        self.schedule.take_over(old.schedule)
-        self.rounds, self.late_rounds = old.rounds, old.late_rounds
+        self.schedule.take_over(old)
+        self.rounds, self.late_rounds = old.rounds, getattr(old, "late_rounds", 0)
         if was_running:  # dropped: a new round at once
             self.schedule.next_s = -float("inf")
 

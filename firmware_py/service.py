@@ -46,7 +46,7 @@ from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.socket_wait import wait_readable
 from firmware_py.startup import StartupError, prepare, rollout_planners
-from firmware_py.timing import FixedRate, TokenBucket
+from firmware_py.timing import Every, FixedRate, TokenBucket
 
 log = logging.getLogger("homing-controller")
 
@@ -143,7 +143,7 @@ class Service:
             link.on_drop = core.drop
         self.signing_path = signing_state_file(config.param_file)
         self.signing_dirty = False
-        self.next_signing_save = SIGNING_SAVE_PERIOD
+        self.signing_saves = Every(SIGNING_SAVE_PERIOD, first=SIGNING_SAVE_PERIOD)
         if key is not None:
             state = read_signing_state(self.signing_path)
             if state.problem is not None:  # our own file: never a reason not to start, but said
@@ -162,9 +162,10 @@ class Service:
             s.setblocking(False)
         self.fds = [plant_link.sock, gcs_link.sock, self.wake_r]
         self.t0 = time.monotonic()
-        self.next_heartbeat = 0.0
-        self.next_stats_log = STATS_LOG_PERIOD
-        self.next_security_report = SECURITY_REPORT_PERIOD
+        # the wall clock's tasks (wall_tasks)
+        self.heartbeats = Every(HEARTBEAT_PERIOD)
+        self.stats_logs = Every(STATS_LOG_PERIOD, first=STATS_LOG_PERIOD)
+        self.security_reports = Every(SECURITY_REPORT_PERIOD, first=SECURITY_REPORT_PERIOD)
         self.reported = self._security_counts()
         #: Exceptions caught while handling one input message or step (never expected; see the fuzz tests).
         self.handler_errors = 0
@@ -207,26 +208,23 @@ class Service:
     def wall_tasks(self, wall: float) -> float:
         """Heartbeats, the statistics log line, the security report and the signing state on
         the wall clock; returns the next due time."""
-        if wall >= self.next_heartbeat:
+        if self.heartbeats.due(wall):
             self.gcs.send_heartbeat()
             self.plant.send_heartbeat()
-            self.next_heartbeat = max(self.next_heartbeat + HEARTBEAT_PERIOD, wall)
             for link in (self.gcs_link, self.plant_link):
                 link.tick_signing_clock()
             self.core.retry_saving()  # a disarm or parameters not saved yet (a read-only or full disk)
             self.flush_events()
-        if wall >= self.next_stats_log:
+        if self.stats_logs.due(wall):
             self.log_stats()
-            self.next_stats_log += STATS_LOG_PERIOD
-        if wall >= self.next_security_report:
+        if self.security_reports.due(wall):
             self.security_report()
-            self.next_security_report = wall + SECURITY_REPORT_PERIOD
-        if wall >= self.next_signing_save:
+        if self.signing_saves.due(wall):
             if self.key is not None and self.core.params["FTC_SIGN_PLANT"] == 1:
                 self.signing_dirty = True  # the plant's stream timestamps move all the time
             self.save_signing_state()
-            self.next_signing_save = wall + SIGNING_SAVE_PERIOD
-        return min(self.next_heartbeat, self.next_stats_log, self.next_security_report, self.next_signing_save)
+        return min(every.next for every in (self.heartbeats, self.stats_logs, self.security_reports,
+                                            self.signing_saves))
 
     def _security_counts(self) -> dict[str, int]:
         counts: dict[str, int] = {}
@@ -331,7 +329,7 @@ class Service:
             out = self._zero_output(item.t)
         self.plant.reply(out, core.modes.armed, core.params)
         try:
-            self.gcs.telemetry(out.t)
+            self.gcs.telemetry_due(out.t)
         except Exception:
             self._handler_failed("telemetry", bad_input=False)
         self.flush_events()
@@ -360,7 +358,7 @@ class Service:
             out = self._zero_output(now)
         self.plant.send_controls(out, core.modes.armed, now, core.params)
         try:
-            self.gcs.telemetry(now)
+            self.gcs.telemetry_due(now)
         except Exception:
             self._handler_failed("telemetry", bad_input=False)
         self.drain_gcs(now, self.wall() + INPUT_SLICE)
@@ -442,6 +440,7 @@ class Service:
         core.emit("INFO", f"homing-controller {__version__} up ({mode})", audit=True)
         if resume:
             core.resume(0.0)
+        core.publish()
         self.flush_events()
         # Everything loaded so far lives as long as the process: keep it out of the
         # cyclic GC, whose full passes over it (~5 ms) would show up as loop jitter.

@@ -24,9 +24,10 @@ class Every:
 
     __slots__ = ("period", "next")
 
-    def __init__(self, period: float) -> None:
+    def __init__(self, period: float, first: float | None = None) -> None:
+        """``first``: when it is first due (None: at the first call)."""
         self.period = period
-        self.next: float | None = None
+        self.next: float | None = first  # the end of the window in which it is not due
 
     def due(self, now: float) -> bool:
         if self.period <= 0.0:

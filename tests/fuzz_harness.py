@@ -51,7 +51,7 @@ class Harness:
         self.logger = logging.getLogger("homing-controller")
         self.logger.disabled = True  # events by the thousand; the checks look at what is sent
         config, core, key, _ = service_mod.prepare(service_mod.parse_args(argv))
-        core.persist_params = core.persist_armed = lambda *_: None  # no disk I/O per example
+        core.persistence.persist_params = core.persistence.persist_armed = lambda *_: None  # no disk I/O per example
         self.service = service_mod.Service(config, core, key)
         self.service.signing_dirty = False
         self.service.save_signing_state = lambda: None

@@ -257,7 +257,7 @@ def test_a_disarm_that_cannot_be_saved_is_critical_retried_and_a_resume_needs_a_
             raise OSError(30, "Read-only file system")
         disk["says"] = armed
 
-    c.persist_armed = persist
+    c.persistence.persist_armed = persist
     assert c.arm(0.0) == "ACCEPTED" and disk["says"] is True
     c.take_events()
     disk["writable"] = False
@@ -273,7 +273,7 @@ def test_a_disarm_that_cannot_be_saved_is_critical_retried_and_a_resume_needs_a_
     assert c.take_events() == []
     # A restart whose state says armed resumes only if that state can still be written.
     restarted = core()
-    restarted.persist_armed = persist
+    restarted.persistence.persist_armed = persist
     disk.update(writable=False, says=True)
     assert restarted.resume(0.0) is False and not restarted.modes.armed
     assert restarted.take_events()[-1].severity == "CRITICAL"
@@ -281,7 +281,7 @@ def test_a_disarm_that_cannot_be_saved_is_critical_retried_and_a_resume_needs_a_
     restarted.retry_saving()
     assert disk["says"] is False  # what the controller does (disarmed) is what the file says now
     again = core()
-    again.persist_armed = persist
+    again.persistence.persist_armed = persist
     disk["says"] = True
     assert again.resume(0.0) is True and again.modes.armed
 
@@ -298,14 +298,14 @@ def test_a_change_that_cannot_be_saved_is_in_force_said_retried_and_marked_for_a
             raise OSError(30, "Read-only file system")
         disk["saved"] = dict(store.values)
 
-    c.persist_params, c.mark_unsaved = persist, marker.append
+    c.persistence.persist_params, c.persistence.mark_unsaved = persist, marker.append
     c.arm(0.0)
     c.take_events()
     disk["writable"] = False
     assert c.set_home(10.0, -250.0) == "ACCEPTED" and c.params["FTC_HOME_Y"] == -250.0  # in force
     events = c.take_events()
     assert [e.severity for e in events if "NOT saved" in e.text] == ["CRITICAL"], events
-    assert marker == [True] and c.params_unsaved
+    assert marker == [True] and c.persistence.params_unsaved
     assert c.set_param("FTC_ARRIVE_R", 4.0)  # a second change: said, not CRITICAL again
     assert [e.severity for e in c.take_events() if "not saved" in e.text] == ["WARNING"]
     c.retry_saving()
@@ -321,7 +321,7 @@ def test_a_change_that_cannot_be_saved_is_in_force_said_retried_and_marked_for_a
 def test_a_restart_that_finds_the_marker_does_not_resume_and_clears_it_once_disarmed():
     armed, marker = [], []
     c = core()
-    c.persist_armed, c.mark_unsaved = armed.append, marker.append
+    c.persistence.persist_armed, c.persistence.mark_unsaved = armed.append, marker.append
     c.unsaved_before_restart(was_armed=True)
     event = c.take_events()[0]
     assert event.severity == "CRITICAL" and event.text.startswith("Not resuming homing: parameters changed")
@@ -335,7 +335,7 @@ def test_a_restart_that_finds_the_marker_does_not_resume_and_clears_it_once_disa
             raise OSError(30, "Read-only file system")
         armed.append(value)
 
-    c.persist_armed, c.mark_unsaved = persist, marker.append
+    c.persistence.persist_armed, c.persistence.mark_unsaved = persist, marker.append
     marker.clear()
     c.unsaved_before_restart(was_armed=True)
     assert marker == [True]

@@ -216,3 +216,10 @@ def test_hold_release_must_exceed_the_arrival_radius():
     with pytest.raises(ParamError, match="FTC_HOLD_REL"):
         hold_fixup({"FTC_HOLD_REL": 3.0, "FTC_ARRIVE_R": 3.0})
     assert hold_fixup({"FTC_HOLD_REL": 6.0, "FTC_ARRIVE_R": 3.0})["FTC_HOLD_REL"] == 6.0
+
+
+def test_every_can_be_first_due_later():
+    from firmware_py.timing import Every
+
+    e = Every(10.0, first=10.0)
+    assert [e.due(t) for t in (0.0, 9.99, 10.0, 15.0, 20.0)] == [False, False, True, False, True]

@@ -55,6 +55,11 @@ SELECTABLE = frozenset({Mode.STANDBY, Mode.HOMING})
 AVAILABLE = tuple(Mode)
 
 
+def for_us(sysid: int, target_system: int, target_component: int) -> bool:
+    """Whether a message addressed to (target_system, target_component) is for us (0: broadcast)."""
+    return target_system in (0, sysid) and target_component in (0, COMPONENT_ID)
+
+
 def mode_flags(armed: bool) -> int:
     """MAV_MODE_FLAG bits: custom mode enabled, and safety armed when armed."""
     return CUSTOM_MODE_FLAG | (ARMED_FLAG if armed else 0)
