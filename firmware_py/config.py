@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from firmware_py.geo import DEFAULT_ORIGIN, Origin
+from firmware_py.model.vehicle import DEFAULT_VEHICLE
 from firmware_py.params import INT, ParamDef
 from firmware_py.yamlfile import read_yaml
 
@@ -56,7 +57,6 @@ DEFAULT_LAMBDA = 0.5
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 KEYS = ("coefficients", "param_file", "default_lambda", "origin", "sysid", "gcs_sysids", "plant", "gcs",
         "lockstep", "signing_key", "allow_unsigned_plant", "param_defaults", "log_level", "vehicle", "runtime_dir")
-DEFAULT_VEHICLE = "paper"
 
 
 class ConfigError(ValueError):

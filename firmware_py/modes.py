@@ -45,6 +45,9 @@ PARAMS = (
     ParamDef("FTC_RESUME", INT, 1, 0, 1, "",
              "1: after an unexpected restart, resume homing if the controller was armed."),
 )
+_DEFAULTS = {d.name: d.default for d in PARAMS}
+#: The hold gate's radii by default (m): FTC_ARRIVE_R and FTC_HOLD_REL's defaults.
+DEFAULT_HOLD_RADII = (_DEFAULTS["FTC_ARRIVE_R"], _DEFAULTS["FTC_HOLD_REL"])
 
 
 class Mode(IntEnum):

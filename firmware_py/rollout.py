@@ -19,6 +19,7 @@ from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.hold import HoldGate
 from firmware_py.law import saturated_command
+from firmware_py.modes import DEFAULT_HOLD_RADII
 from firmware_py.model.closed_loop import ClosedLoop
 from firmware_py.model.plant import MAGNITUDE_LIMIT, Scenario
 from firmware_py.model.vehicle import Vehicle
@@ -84,7 +85,7 @@ class RolloutFactory:
     the table's saturation limits and the hold radii (None: no hold)."""
 
     def __init__(self, template: Scenario, lower: float, upper: float,
-                 hold_radii: tuple[float, float] | None = (3.0, 6.0)):
+                 hold_radii: tuple[float, float] | None = DEFAULT_HOLD_RADII):
         self.template, self.lower, self.upper, self.hold_radii = template, lower, upper, hold_radii
 
     def steps(self, standing: Standing) -> int:

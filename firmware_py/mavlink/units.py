@@ -1,5 +1,7 @@
 """Every conversion between MAVLink units and SI, in one place, and the clamping of a
-value to its wire field.
+value to its wire field. (The SITL plant has its own side of the wire,
+sim_bridge.sitl.mavlink_io, kept apart on purpose as a check of this one; the tests run
+the two against each other.)
 
 In: q -> yaw (rad), us and ms -> s, degE7 -> deg, BATTERY_STATUS's mV, cA, %, hJ, mAh
 -> V, A, fraction, J, C. Out: s -> us and ms, deg -> degE7, m -> mm, m/s -> cm/s,

@@ -101,8 +101,9 @@ class Scenario:
         return int(round(self.duration / self.dt))
 
 
-def to_usec(seconds: float) -> int:
-    """s -> integer us (the driver's clock: no float round-off at a timeout's boundary)."""
+def whole_microseconds(seconds: float) -> int:
+    """The plant's own clock counts whole microseconds (no float round-off at a timeout's boundary;
+    not a wire unit: those are firmware_py.mavlink.units')."""
     return int(round(seconds * 1e6))
 
 
@@ -147,7 +148,7 @@ class CommandWatchdog:
     def __init__(self, timeout_s: float | None):
         if timeout_s is not None and not (timeout_s > 0 and math.isfinite(timeout_s)):
             raise ValueError(f"command timeout must be > 0, got {timeout_s!r}")
-        self.timeout_us = None if timeout_s is None else to_usec(timeout_s)
+        self.timeout_us = None if timeout_s is None else whole_microseconds(timeout_s)
         self.t_last_us: int | None = None
         self.a_port = self.a_stbd = 0.0
         self.expired_steps = 0  # steps at which a command had been received but timed out
@@ -182,7 +183,7 @@ class Plant:
     def __init__(self, scenario: Scenario, command_timeout_s: float | None = None):
         self.scenario = scenario
         self.dt = scenario.dt
-        self.dt_us = to_usec(scenario.dt)
+        self.dt_us = whole_microseconds(scenario.dt)
         self.n = scenario.steps
         self.x_r, self.y_r = scenario.target
         self.index = 0  # i of the next sample

@@ -31,6 +31,7 @@ import numpy as np
 
 from firmware_py.coefficients import CoefficientTable, load_table
 from firmware_py.hold import HoldGate
+from firmware_py.modes import DEFAULT_HOLD_RADII
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import Scenario, State
 from firmware_py.model.vehicle import PAPER, Vehicle
@@ -51,7 +52,7 @@ CURRENT_FRACTIONS = (0.0, 0.5, 0.9)  # of v_f
 DIRECTIONS_DEG = (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0)  # where the current flows to, from north
 HORIZON_FACTORS = (1.1, 1.5, 2.0)  # T_f over the fastest fixed set's arrival
 BATTERY_FACTORS = (0.8, 1.0, 1.2)  # battery over the cheapest fixed set's need
-ARRIVAL_RADIUS_M, RELEASE_RADIUS_M = 3.0, 6.0
+ARRIVAL_RADIUS_M, RELEASE_RADIUS_M = DEFAULT_HOLD_RADII  # the service's FTC_ARRIVE_R, FTC_HOLD_REL
 #: The automatic choice may end this much farther than the best fixed set (the hold release slack).
 SLACK_M = RELEASE_RADIUS_M
 #: How long the reference runs may take to arrive (s): 0.9 v_f against the way home takes ~5,600 s.

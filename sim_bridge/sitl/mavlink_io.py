@@ -2,7 +2,11 @@
 
 Everything inside the bridge is SI (m, s, rad, W, J, V, A, C). MAVLink units
 appear only here, in the ``to_*`` / ``from_*`` functions and the encoders that
-use them, so there is exactly one place where a unit can go wrong.
+use them. They are the plant's side of the wire, written on purpose apart from the
+flight code's (firmware_py.mavlink.units), as the vehicle's navigation system and
+thruster driver are: a unit or sign wrong in one is caught by the other, which the
+tests check both ways (tests/unit/sim_bridge/sitl/test_wire_both_ways.py). The URL
+spelling and the frame boundaries are the flight code's (no unit in them).
 
 The links are plain UDP sockets with a pymavlink ``MAVLink`` object for packing
 and parsing (no ``mavutil``): a lockstep mission is ~16,000 round trips, and
@@ -24,6 +28,9 @@ from typing import Callable, Iterable
 
 from pymavlink.dialects.v20 import common as mavlink
 from pymavlink.generator.mavcrc import x25crc
+
+from firmware_py.config import parse_udp_url
+from firmware_py.mavlink.link import split_datagram
 
 # --------------------------------------------------------------------------
 # MAVLink units (the only conversions in the bridge)
@@ -212,25 +219,17 @@ def new_mavlink(sysid: int, compid: int) -> mavlink.MAVLink:
 # --------------------------------------------------------------------------
 
 def split_frames(data: bytes) -> list[bytes]:
-    """Split a datagram into MAVLink frames by their length fields (no CRC check).
+    """A datagram's MAVLink frames, located by their length fields (no CRC check:
+    firmware_py.mavlink.link.split_datagram); what is not a whole frame is kept as one blob.
 
     pymavlink senders put one message in a datagram, but nothing forces it; the
     tlog needs one timestamp per message.
     """
-    frames = []
-    i, n = 0, len(data)
-    while i < n:
-        magic = data[i]
-        if magic == 0xFD and i + 10 <= n:
-            length = 12 + data[i + 1] + (13 if data[i + 2] & 0x01 else 0)
-        elif magic == 0xFE and i + 6 <= n:
-            length = 8 + data[i + 1]
-        else:  # not a frame start: keep the rest as one blob
-            frames.append(data[i:])
-            break
-        frames.append(data[i:i + length])
-        i += length
-    return frames
+    frames, whole = split_datagram(data)
+    out = [data[start:end] for start, end, _ in frames]
+    if not whole:
+        out.append(data[frames[-1][1] if frames else 0:])
+    return out
 
 
 def message_id(frame: bytes) -> int:
@@ -297,18 +296,10 @@ class LinkURL:
 
 
 def parse_url(url: str) -> LinkURL:
-    """udpout:HOST:PORT, udpin:HOST:PORT or udp:HOST:PORT (= udpin). ValueError otherwise."""
-    parts = url.split(":")
-    if len(parts) != 3 or parts[0] not in ("udpout", "udpin", "udp"):
-        raise ValueError(f"link URL must be udpout:HOST:PORT or udpin:HOST:PORT, got {url!r}")
-    try:
-        port = int(parts[2])
-    except ValueError:
-        raise ValueError(f"bad port in link URL {url!r}") from None
-    if not 0 <= port <= 65535:
-        raise ValueError(f"bad port in link URL {url!r}")
-    host = parts[1] or "127.0.0.1"
-    return LinkURL("out" if parts[0] == "udpout" else "in", host, port)
+    """udpout:HOST:PORT, udpin:HOST:PORT or udp:HOST:PORT (= udpin), as the service reads them
+    (firmware_py.config.parse_udp_url). ValueError otherwise."""
+    mode, host, port = parse_udp_url(url)
+    return LinkURL(mode, host, port)
 
 
 def free_udp_port(host: str = "127.0.0.1") -> int:
