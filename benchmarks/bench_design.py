@@ -39,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 import coeffs  # noqa: E402
 from firmware_py.coefficients import load_table  # noqa: E402
 from sim_bridge import design as D  # noqa: E402
-from sim_bridge.executors import DaskExecutor, LocalExecutor, usable_cores  # noqa: E402
+from sim_bridge.eval.executors import DaskExecutor, LocalExecutor, usable_cores  # noqa: E402
 
 
 def machine() -> dict:

@@ -47,8 +47,8 @@ from firmware_py.model.plant import Plant, Scenario  # noqa: E402
 from firmware_py.model.vehicle import load_vehicle  # noqa: E402
 from firmware_py.navigation import PositionEstimator  # noqa: E402
 from firmware_py.planner import Standing  # noqa: E402
-from firmware_py.rollout import automatic_law  # noqa: E402
-from firmware_py.rollout_helper import HelperPlanner, RolloutHelper  # noqa: E402
+from firmware_py.model.rollout import automatic_law  # noqa: E402
+from firmware_py.service.rollout_helper import HelperPlanner, RolloutHelper  # noqa: E402
 from firmware_py.sea_current_estimate import CurrentEstimator, in_line_of_sight  # noqa: E402
 from sim_bridge.eval.batch import evaluate_batch, numba_available  # noqa: E402
 from sim_bridge.eval.evaluator import simulate  # noqa: E402
@@ -113,7 +113,7 @@ def bench_onboard_estimation(repeats: int, rollouts: str | None = None) -> dict:
     recorded 1600 s mission from chi_0w on GNSS sensors (a fix every other step) in a 0.5 v_f
     current with a 60 kJ battery. ``rollouts``: None (off), "in-step" (firmware_py.planner's
     rounds a slice per control step) or "helper" (the service's: a helper process,
-    firmware_py.rollout_helper); the planner's defaults (the first round 120 s in, then every
+    firmware_py.service.rollout_helper); the planner's defaults (the first round 120 s in, then every
     300 s, 1000 model steps per control step). The steps run back to back; with the helper, the
     loop waits outside its timing while the helper computes a round, as at 10 Hz the helper's
     ~1 s is ~10 of the round's ~300 control steps: back to back, the loop would run while the

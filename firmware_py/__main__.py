@@ -1,7 +1,7 @@
-"""python -m firmware_py: the homing-controller service (firmware_py.entry takes the stop signals first)."""
+"""python -m firmware_py: the homing-controller service (firmware_py.service.entry takes the stop signals first)."""
 
 import sys
 
-from firmware_py.entry import main
+from firmware_py.service.entry import main
 
 sys.exit(main())

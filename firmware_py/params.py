@@ -1,7 +1,7 @@
 """Onboard parameters: declarations, validation, persistence (pure Python).
 
 Each module declares the parameters it uses next to its code (PX4 style) as a
-tuple ``PARAMS`` of :class:`ParamDef`; ``firmware_py.param_registry`` collects them. A
+tuple ``PARAMS`` of :class:`ParamDef`; ``firmware_py.service.param_registry`` collects them. A
 :class:`ParamStore` holds the values, validates every change (type, range,
 cross-parameter checks) and can be saved to / loaded from a YAML file
 atomically. Nothing here knows MAVLink: firmware_py.mavlink maps ``"float"``/``"int"``

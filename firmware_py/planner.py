@@ -9,7 +9,7 @@ and where, depends on the case. A rollout is the case itself. Every ``period_s``
 first ``first_s`` after the policy starts, once the current estimate has had time to
 settle) the planner takes the vehicle's state, the hold state, the estimated current, the
 energy left and the time to T_f, and flies every set (and the thruster off) in the model
-until T_f. The model is injected (``RolloutModel``: firmware_py.rollout wraps the one
+until T_f. The model is injected (``RolloutModel``: firmware_py.model.rollout wraps the one
 plant model and closed loop, pure Python), and it is stepped at most ``steps_per_tick``
 control periods per call of ``advance``, so the control loop keeps its rate and the
 result comes after the same number of control steps in lockstep, in-process and in real
@@ -34,7 +34,7 @@ PARAMS = (
 )
 _DEFAULTS = {d.name: d.default for d in PARAMS}
 
-#: The parameters a service's rollout model is built from (firmware_py.rollout.ServiceRollouts): a change
+#: The parameters a service's rollout model is built from (firmware_py.model.rollout.ServiceRollouts): a change
 #: of any rebuilds the automatic law.
 MODEL_PARAMS = ("FTC_HOME_X", "FTC_HOME_Y", "FTC_RATE_HZ", "FTC_FAIL_SIDE", "FTC_HOLD_EN", "FTC_ARRIVE_R",
                 "FTC_HOLD_REL")
@@ -200,7 +200,7 @@ class RolloutPlanner:
 
     def take_notice(self) -> tuple[str, str] | None:
         """(severity, text) of what the operator should hear about the planner itself: nothing here
-        (a helper process's planner says when it cannot start, firmware_py.rollout_helper)."""
+        (a helper process's planner says when it cannot start, firmware_py.service.rollout_helper)."""
         return None
 
     def advance(self) -> Outlook | None:

@@ -1,6 +1,6 @@
 """The service's input path in-process, for fuzzing (issue #7, part 2).
 
-A real ``firmware_py.service.Service`` (its sockets bound, nobody talking to them)
+A real ``firmware_py.service.run.Service`` (its sockets bound, nobody talking to them)
 whose links' output is captured instead of sent; datagrams go through the same
 ``UdpLink.decode`` -> ``Service.on_plant_*`` / ``on_gcs_message`` -> core path as on
 the wire, and real-time steps through ``Service.tick``. Every frame the service
@@ -26,8 +26,8 @@ from helpers_mavlink import free_udp_port  # noqa: E402
 from helpers_reliability import unsafe_reasons  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from firmware_py import service as service_mod  # noqa: E402
 from firmware_py.modes import DRIVING_MODES  # noqa: E402
+from firmware_py.service import run as service_mod  # noqa: E402
 
 PLANT_ADDR, GCS_ADDR = ("127.0.0.1", 40001), ("127.0.0.1", 40002)
 

@@ -48,7 +48,7 @@ def refuse(args: list[str], plant: str | None = None, gcs: str | None = None,
     import contextlib
     import io
 
-    from firmware_py import service
+    from firmware_py.service import run as service
 
     plant_ear, gcs_ear = Listener(), Listener()
     try:
@@ -310,7 +310,7 @@ def test_an_unsigned_plant_link_off_loopback_is_refused(tmp_path, params):
 
 
 def test_a_plant_link_off_loopback_starts_signed_or_explicitly_allowed(tmp_path, params):
-    from firmware_py import service
+    from firmware_py.service import run as service
 
     plant = f"udpin:0.0.0.0:{free_udp_port()}"
     key = tmp_path / "signing.key"

@@ -8,16 +8,16 @@ import random
 
 import pytest
 
+from firmware_py import inputs as I
 from firmware_py import law_selector as C
 from firmware_py import step
-from firmware_py import inputs as I
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import Controller
 from firmware_py.geo import DEFAULT_ORIGIN, Origin, to_geodetic, to_local
 from firmware_py.law import FourierLaw
 from firmware_py.modes import Mode
-from firmware_py.param_registry import registry
 from firmware_py.params import ParamStore
+from firmware_py.service.param_registry import registry
 from firmware_py.side import Side
 
 TABLE = load_table(default_table_path())
@@ -431,6 +431,6 @@ def test_service_modules_do_not_import_numpy():
     import sys
 
     code = ("import sys; sys.modules['numpy'] = None\n"
-            "import firmware_py.service, firmware_py.mavlink.ground_station, firmware_py.mavlink.plant\n"
+            "import firmware_py.service.run, firmware_py.mavlink.ground_station, firmware_py.mavlink.plant\n"
             "assert 'pymavlink.mavutil' not in sys.modules\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

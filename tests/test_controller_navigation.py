@@ -9,9 +9,8 @@ import math
 
 import pytest
 
-from firmware_py import law_selector as C
-from firmware_py.sea_current_estimate import in_line_of_sight
 from firmware_py import inputs as I
+from firmware_py import law_selector as C
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import SOURCE_RESTARTED, Controller
 from firmware_py.geo import DEFAULT_ORIGIN
@@ -20,8 +19,9 @@ from firmware_py.model.paper import CHI_0W
 from firmware_py.model.plant import Plant, Scenario
 from firmware_py.modes import Mode
 from firmware_py.navigation import NavigationSettings
-from firmware_py.param_registry import registry
 from firmware_py.params import ParamStore
+from firmware_py.sea_current_estimate import in_line_of_sight
+from firmware_py.service.param_registry import registry
 from sim_bridge.eval.evaluator import simulate
 from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors
 

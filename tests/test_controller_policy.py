@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from firmware_py import law_selector as C
 from firmware_py import inputs as I
+from firmware_py import law_selector as C
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import Controller
@@ -17,8 +17,8 @@ from firmware_py.hold import HoldGate
 from firmware_py.model.paper import CHI_0W
 from firmware_py.model.plant import Plant, Scenario
 from firmware_py.modes import Mode
-from firmware_py.param_registry import registry
 from firmware_py.params import ParamStore
+from firmware_py.service.param_registry import registry
 from sim_bridge.eval.evaluator import simulate
 
 TABLE = load_table(default_table_path())
@@ -109,10 +109,10 @@ def test_the_controllers_rollouts_are_the_evaluators(where):
     """The service's rollouts (its config's vehicle, the parameters' point, rate and hold radii)
     take the same decisions at the same times as homing-eval's, and each finished round is reported;
     run by the service's helper process (lockstep) they are the same."""
+    from firmware_py.model.rollout import ServiceRollouts, automatic_law
     from firmware_py.model.vehicle import PAPER
     from firmware_py.planner import PlannerSettings
-    from firmware_py.rollout import ServiceRollouts, automatic_law
-    from firmware_py.rollout_helper import HelperPlanners, RolloutHelper
+    from firmware_py.service.rollout_helper import HelperPlanners, RolloutHelper
 
     scenario = Scenario(x0=CHI_0W, duration=700.0, battery_energy_j=14_000.0, reach_radius=3.0, current=(0.02, -0.03))
     store = ParamStore(registry(), C.param_fixups(TABLE))
@@ -141,8 +141,8 @@ def test_the_controllers_rollouts_are_the_evaluators(where):
 
 
 def test_a_disarm_drops_the_round_in_progress_and_the_outlook():
+    from firmware_py.model.rollout import ServiceRollouts
     from firmware_py.model.vehicle import PAPER
-    from firmware_py.rollout import ServiceRollouts
 
     store = ParamStore(registry(), C.param_fixups(TABLE))
     store.update(dict(FTC_LAMBDA=-1.0, FTC_BATT_J=14_000.0, FTC_TF=700.0, FTC_ROLL_PER=100.0, FTC_ROLL_STEPS=100))
@@ -170,8 +170,8 @@ def fly_changing(changes=(), duration=600.0, energy=10_000.0, period=20.0, jump=
     jumping ahead by ``by`` at ``at`` for ``for`` seconds; ``gauge(t, fraction)``: the battery_remaining
     reported (default: the truth). Returns (commands, events, law), and the system statuses in
     ``law.statuses``."""
+    from firmware_py.model.rollout import ServiceRollouts
     from firmware_py.model.vehicle import PAPER
-    from firmware_py.rollout import ServiceRollouts
 
     store = ParamStore(registry(), C.param_fixups(TABLE))
     store.update(dict(FTC_LAMBDA=-1.0, FTC_BATT_J=energy, FTC_TF=duration, FTC_ROLL_PER=period))

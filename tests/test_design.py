@@ -25,7 +25,7 @@ from sim_bridge import design as D
 from sim_bridge.cli import design as DC
 from sim_bridge.design import loop as design_loop
 from sim_bridge.eval.evaluator import simulate
-from sim_bridge.executors import (
+from sim_bridge.eval.executors import (
     DaskExecutor,
     LocalExecutor,
     chunk_bounds,

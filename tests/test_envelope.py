@@ -15,8 +15,8 @@ from firmware_py.model.vehicle import PAPER
 from sim_bridge.cli import envelope as EC
 from sim_bridge.eval import envelope as E
 from sim_bridge.eval.evaluator import simulate
+from sim_bridge.eval.executors import LocalExecutor
 from sim_bridge.eval.predictions import V_F
-from sim_bridge.executors import LocalExecutor
 
 TABLE = load_table(default_table_path())
 

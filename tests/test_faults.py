@@ -105,7 +105,7 @@ def test_safety_monitor_flags_each_unsafe_command():
 WRITER = """
 import itertools, sys
 from firmware_py import params
-from firmware_py.param_registry import registry
+from firmware_py.service.param_registry import registry
 store = params.ParamStore(registry())
 print("ready", flush=True)
 for i in itertools.count(int(sys.argv[2])):

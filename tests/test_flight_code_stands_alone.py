@@ -38,7 +38,7 @@ def test_no_flight_module_imports_the_simulator_or_its_extras():
 def test_the_service_and_the_rollouts_run_with_the_simulator_and_numpy_unimportable():
     code = ("import sys\n"
             "for name in %r: sys.modules[name] = None\n"
-            "import firmware_py.service, firmware_py.rollout, firmware_py.model.closed_loop\n"
+            "import firmware_py.service.run, firmware_py.model.rollout, firmware_py.model.closed_loop\n"
             "from firmware_py.coefficients import default_table_path, load_table\n"
             "from firmware_py.model.closed_loop import ClosedLoop\n"
             "from firmware_py.model.plant import Scenario\n"
@@ -83,7 +83,7 @@ def test_the_vehicles_install_runs_the_service_and_nothing_else(tmp_path):
     listed = subprocess.run([str(python), "-m", "pip", "list", "--format=freeze"], capture_output=True, text=True,
                             check=True, env=clean).stdout.lower()
     assert "pymavlink==" in listed and "pyyaml==" in listed and "numpy==" not in listed, listed
-    check = subprocess.run([str(python), "-c", "import firmware_py.service, sys; "
+    check = subprocess.run([str(python), "-c", "import firmware_py.service.run, sys; "
                             "assert 'numpy' not in sys.modules and 'sim_bridge' not in sys.modules"],
                            capture_output=True, text=True, env=clean, cwd=tmp_path, timeout=120)
     assert check.returncode == 0, check.stderr

@@ -40,7 +40,7 @@ from helpers_reliability import encoder, mavlink, odometry, pack
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from firmware_py.param_registry import registry as param_defs
+from firmware_py.service.param_registry import registry as param_defs
 
 KEY = bytes(range(100, 132))
 #: CPU time (s) per datagram: 99.9 % of them within 5 ms, none beyond 50 ms (the loop period is 20-100 ms;

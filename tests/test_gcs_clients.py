@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from firmware_py.param_registry import registry
+from firmware_py.service.param_registry import registry
 
 pytestmark = pytest.mark.sitl
 

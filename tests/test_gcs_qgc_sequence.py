@@ -16,7 +16,7 @@ import pytest
 from helpers_mavlink import mavlink
 from pymavlink.generator.mavcrc import x25crc
 
-from firmware_py.param_registry import registry
+from firmware_py.service.param_registry import registry
 
 pytestmark = pytest.mark.sitl
 

@@ -86,7 +86,7 @@ def unprivileged() -> list[str]:
     if os.geteuid() != 0 or shutil.which("setpriv") is None or shutil.which("prlimit") is None:
         pytest.skip("needs root, setpriv and prlimit (the service as an unprivileged user at a process limit)")
     prefix = ["setpriv", f"--reuid={NOBODY}", f"--regid={NOBODY}", "--clear-groups"]
-    probe = subprocess.run([*prefix, sys.executable, "-c", "import firmware_py.service"], cwd=ROOT,
+    probe = subprocess.run([*prefix, sys.executable, "-c", "import firmware_py.service.run"], cwd=ROOT,
                            env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True, timeout=60)
     if probe.returncode != 0:
         pytest.skip(f"the unprivileged user cannot run this checkout: {probe.stderr.strip()[-200:]}")

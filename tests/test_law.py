@@ -222,9 +222,9 @@ def test_sampled_law_holds_whole_periods_on_a_late_or_early_clock_and_a_new_poin
 def test_the_control_step_resets_a_held_law_when_it_stops_driving():
     """Disarmed, holding or without navigation, the next HOMING step evaluates afresh: a command
     from before the break is never flown after it."""
-    from firmware_py.step import Situation, control_step
     from firmware_py.inputs import NavSample
     from firmware_py.modes import Mode
+    from firmware_py.step import Situation, control_step
     params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
     here = Situation(NavSample(0.0, 50.0, 0.0, 0.0), 50.0, 0.0)
     for pause in (Mode.STANDBY, Mode.HOLD, None):

@@ -251,7 +251,7 @@ def test_homing_eval_bad_mpc_options_exit_2_with_one_line(args, fragment):
 
 
 def test_the_onboard_service_and_homing_eval_do_not_import_casadi():
-    code = ("import sys, firmware_py.service, sim_bridge.cli.eval, sim_bridge.mpc.settings; "
+    code = ("import sys, firmware_py.service.run, sim_bridge.cli.eval, sim_bridge.mpc.settings; "
             "assert 'casadi' not in sys.modules, [m for m in sys.modules if 'casadi' in m]")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr

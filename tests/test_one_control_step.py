@@ -8,19 +8,19 @@ import math
 
 import pytest
 
-from firmware_py import law_selector as C
 from firmware_py import inputs as I
+from firmware_py import law_selector as C
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import Controller
 from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.hold import HoldGate
 from firmware_py.model.paper import CHI_0W
 from firmware_py.model.plant import Plant, Scenario
+from firmware_py.model.rollout import ServiceRollouts, automatic_law
 from firmware_py.model.vehicle import PAPER
-from firmware_py.param_registry import registry
 from firmware_py.params import ParamStore
 from firmware_py.planner import PlannerSettings
-from firmware_py.rollout import ServiceRollouts, automatic_law
+from firmware_py.service.param_registry import registry
 from sim_bridge.eval.evaluator import simulate
 from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors
 

@@ -11,7 +11,9 @@ import pytest
 
 from firmware_py import params as P
 from firmware_py.coefficients import default_table_path, load_table
-from firmware_py.config import (
+from firmware_py.geo import DEFAULT_ORIGIN
+from firmware_py.law_selector import param_fixups
+from firmware_py.service.config import (
     DEFAULT_GCS_SYSIDS,
     ConfigError,
     build,
@@ -19,9 +21,7 @@ from firmware_py.config import (
     read,
     state_file,
 )
-from firmware_py.law_selector import param_fixups
-from firmware_py.geo import DEFAULT_ORIGIN
-from firmware_py.param_registry import registry
+from firmware_py.service.param_registry import registry
 
 TABLE = load_table(default_table_path())
 REQUIRED = {"FTC_LAMBDA", "FTC_FAIL_SIDE", "FTC_HOME_X", "FTC_HOME_Y", "FTC_SAT_MIN", "FTC_SAT_MAX",

@@ -12,6 +12,7 @@ from firmware_py.law import FourierLaw
 from firmware_py.model.closed_loop import ClosedLoop
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import Scenario
+from firmware_py.model.rollout import RolloutFactory, automatic_law
 from firmware_py.model.vehicle import PAPER
 from firmware_py.planner import (
     COAST,
@@ -22,7 +23,6 @@ from firmware_py.planner import (
     Standing,
 )
 from firmware_py.policy import CoefficientPolicy, PolicySettings, SetPrediction
-from firmware_py.rollout import RolloutFactory, automatic_law
 from sim_bridge.eval import pickup_grid as G
 from sim_bridge.eval.evaluator import simulate
 

@@ -202,8 +202,8 @@ def test_the_policy_defaults_are_its_parameters_defaults():
     from coeffs import PAPER_TABLE
     from firmware_py.adaptive import AdaptiveFourierLaw
     from firmware_py.coefficients import load_table
-    from firmware_py.param_registry import registry
     from firmware_py.params import ParamStore
+    from firmware_py.service.param_registry import registry
 
     declared = PolicySettings.from_params(ParamStore(registry()))
     assert PolicySettings() == declared

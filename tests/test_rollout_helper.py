@@ -1,4 +1,4 @@
-"""The battery policy's rounds in a helper process (firmware_py.rollout_helper): the same
+"""The battery policy's rounds in a helper process (firmware_py.service.rollout_helper): the same
 Outlook at the same control step as the in-process planner (lockstep), the same Outlook late
 but never blocking in real time, a helper that dies or a state the model refuses abandons the
 round with one line and the next round starts a new helper, its priority below the loop's, and
@@ -16,9 +16,9 @@ import pytest
 
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.model.plant import Scenario
+from firmware_py.model.rollout import RolloutFactory
 from firmware_py.planner import COAST, PlannerSettings, RolloutPlanner, Standing
-from firmware_py.rollout import RolloutFactory
-from firmware_py.rollout_helper import (
+from firmware_py.service.rollout_helper import (
     HELPER_NICE,
     PROCESS_NAME,
     HelperPlanner,
@@ -326,17 +326,17 @@ def test_the_service_core_flies_every_step_while_the_helper_cannot_be_forked(mon
 
     from test_controller_policy import TABLE, odometry
 
-    from firmware_py import law_selector as C
     from firmware_py import inputs as I
+    from firmware_py import law_selector as C
     from firmware_py.controller import Controller
     from firmware_py.geo import DEFAULT_ORIGIN
     from firmware_py.model.paper import CHI_0W
     from firmware_py.model.plant import Plant
+    from firmware_py.model.rollout import ServiceRollouts
     from firmware_py.model.vehicle import PAPER
-    from firmware_py.param_registry import registry
     from firmware_py.params import ParamStore
-    from firmware_py.rollout import ServiceRollouts
-    from firmware_py.rollout_helper import HelperPlanners
+    from firmware_py.service.param_registry import registry
+    from firmware_py.service.rollout_helper import HelperPlanners
 
     def no_fork():
         raise BlockingIOError(errno.EAGAIN, "no fork")

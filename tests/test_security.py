@@ -392,8 +392,8 @@ def test_no_amplification_param_list_and_status_text_are_rate_limited(tmp_path):
     EVENT_BURST texts, then one line saying how many were held back."""
     from fuzz_harness import Harness
 
-    from firmware_py.param_registry import registry as param_defs
-    from firmware_py.service import EVENT_BURST
+    from firmware_py.service.param_registry import registry as param_defs
+    from firmware_py.service.run import EVENT_BURST
 
     h = Harness(tmp_path, lockstep=False)
     try:

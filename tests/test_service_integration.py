@@ -25,7 +25,7 @@ from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.law import FourierLaw
 from firmware_py.mavlink.identity import CUSTOM_MODE
 from firmware_py.modes import Mode
-from firmware_py.param_registry import registry
+from firmware_py.service.param_registry import registry
 from firmware_py.side import Side
 
 pytestmark = pytest.mark.sitl

@@ -18,7 +18,7 @@ from grid_flights import CHI0W_HEAD, fly
 from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.hold import HoldGate
 from firmware_py.model.plant import Scenario
-from firmware_py.rollout import automatic_law
+from firmware_py.model.rollout import automatic_law
 from sim_bridge.eval import pickup_grid as G
 from sim_bridge.eval.evaluator import simulate
 from sim_bridge.world.sensors import SENSOR_PRESETS

@@ -1,4 +1,4 @@
-"""firmware_py.socket_wait: the lockstep wait polls, then sleeps, and never misses a datagram."""
+"""firmware_py.service.socket_wait: the lockstep wait polls, then sleeps, and never misses a datagram."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from firmware_py import socket_wait
+from firmware_py.service import socket_wait
 
 
 @pytest.fixture

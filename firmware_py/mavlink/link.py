@@ -8,7 +8,6 @@ import socket
 import time
 from typing import Callable, Iterator
 
-from firmware_py.config import parse_udp_url
 from firmware_py.inputs import MALFORMED, UNSIGNED
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.identity import COMPONENT_ID
@@ -23,6 +22,20 @@ from firmware_py.mavlink.signing import (
 )
 
 MAX_DATAGRAM = 65535
+
+
+def parse_udp_url(url: str) -> tuple[str, str, int]:
+    """("in" | "out", host, port) of a pymavlink UDP connection string.
+
+    udpin:HOST:PORT listens (the peer is learned from what arrives), udp:HOST:PORT
+    is the same, udpout:HOST:PORT sends to HOST:PORT and receives the replies.
+    """
+    kind, _, rest = str(url).partition(":")
+    host, _, port = rest.rpartition(":")
+    modes = {"udpin": "in", "udp": "in", "udpout": "out"}
+    if kind not in modes or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"expected udpin:HOST:PORT, udpout:HOST:PORT or udp:HOST:PORT, got {url!r}")
+    return modes[kind], host, int(port)
 
 
 def split_datagram(data: bytes) -> tuple[list[tuple[int, int, int]], bool]:

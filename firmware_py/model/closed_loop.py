@@ -2,7 +2,7 @@
 plant model (firmware_py.model.plant), with the paper's costs: J_ISE (20), J_E (21), their
 standardised forms and J_Tot(std) (REPRODUCTION in the docs), the time of first entry into a
 reach radius, the final distance. Pure Python: the service's rollouts fly it
-(firmware_py.rollout), and homing-eval and the predictions run it through
+(firmware_py.model.rollout), and homing-eval and the predictions run it through
 sim_bridge.eval.evaluator.simulate, which adds the simulator's navigation sensors (``measure``:
 what the controller gets instead of the truth).
 """
@@ -73,7 +73,7 @@ class _Attached:
 
 class ClosedLoop:
     """The closed loop, resumable: ``advance(n)`` runs up to n control periods and says how many
-    it ran; ``simulate`` runs it to the end, a rollout (firmware_py.rollout) a slice at a time.
+    it ran; ``simulate`` runs it to the end, a rollout (firmware_py.model.rollout) a slice at a time.
 
     Each step decides as the controller core does (firmware_py.step): navigation on ``measure``'s
     samples (the truth without it: a fix at every step, which the estimator takes as it is), the

@@ -111,7 +111,9 @@ __all__ = ["add_scenario_arguments", "add_plant_arguments", "scenario_from_args"
 def add_executor_arguments(parser) -> None:
     """--executor, --workers, --scheduler, --backend: where the batch evaluations run (homing-design,
     the predictions, homing-envelope)."""
-    from sim_bridge.executors import EXECUTORS  # numpy's: not for homing-eval and homing-sitl, which need none
+    from sim_bridge.eval.executors import (
+        EXECUTORS,  # numpy's: not for homing-eval and homing-sitl, which need none
+    )
 
     x = parser.add_argument_group("execution")
     x.add_argument("--executor", choices=EXECUTORS, default="local", help="(default local)")

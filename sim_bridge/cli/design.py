@@ -35,7 +35,7 @@ from sim_bridge.design.report import (
     table_document,
 )
 from sim_bridge.design.settings import BUDGET_FIELDS, STARTS, DesignSettings
-from sim_bridge.executors import make_executor, resolve_backend
+from sim_bridge.eval.executors import make_executor, resolve_backend
 from sim_bridge.table_writer import write_table
 from sim_bridge.values import finite, non_negative, positive, positive_int
 

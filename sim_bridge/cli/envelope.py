@@ -32,8 +32,8 @@ from sim_bridge.eval.envelope import (
     plot,
     table_text,
 )
+from sim_bridge.eval.executors import make_executor
 from sim_bridge.eval.predictions import V_F
-from sim_bridge.executors import make_executor
 
 
 def _floats(text: str, what: str) -> tuple[float, ...]:

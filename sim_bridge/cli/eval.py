@@ -12,7 +12,7 @@ from firmware_py.coefficients import (
     load_table,
 )
 from firmware_py.hold import HoldGate
-from firmware_py.rollout import automatic_law
+from firmware_py.model.rollout import automatic_law
 from sim_bridge.cli.common import (
     LAWS,
     OneLineParser,

@@ -25,6 +25,7 @@ from firmware_py.coefficients import (
 )
 from firmware_py.model.vehicle import PAPER, VehicleFileError, load_vehicle
 from sim_bridge.cli.common import OneLineParser, add_executor_arguments
+from sim_bridge.eval.executors import make_executor
 from sim_bridge.eval.predictions import (
     CURRENT_FRACTIONS,
     DISTANCES_M,
@@ -39,7 +40,6 @@ from sim_bridge.eval.predictions import (
     predict_row,
     prediction_record,
 )
-from sim_bridge.executors import make_executor
 from sim_bridge.table_writer import write_table
 
 

@@ -14,7 +14,7 @@ import sys
 from firmware_py.coefficients import CoefficientFileError
 from firmware_py.hold import HoldGate
 from firmware_py.model.battery import DEFAULT_USABLE_ENERGY_J
-from firmware_py.rollout import automatic_law
+from firmware_py.model.rollout import automatic_law
 from sim_bridge.cli.common import (
     OneLineParser,
     add_scenario_arguments,
@@ -62,8 +62,8 @@ MANAGED_PARAMS = {"FTC_LAMBDA": "--lambda", "FTC_FAIL_SIDE": "--failed-side", "F
 
 
 def controller_param(text: str) -> tuple[str, float]:
-    """NAME=VALUE for --param: a controller parameter (firmware_py.param_registry) and a valid value."""
-    from firmware_py.param_registry import registry
+    """NAME=VALUE for --param: a controller parameter (firmware_py.service.param_registry) and a valid value."""
+    from firmware_py.service.param_registry import registry
 
     name, sep, value_text = text.partition("=")
     defs = {d.name: d for d in registry()}

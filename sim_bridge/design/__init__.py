@@ -73,7 +73,7 @@ The package, one job a module (this file: the tool's description and its public 
     __main__.py     python -m sim_bridge.design
 
 Its command line is sim_bridge.cli.design (homing-design); where the evaluations run
-(in-process, local processes, Dask) is sim_bridge.executors, which every tool shares.
+(in-process, local processes, Dask) is sim_bridge.eval.executors, which every tool shares.
 """
 
 from sim_bridge.design.checkpoint import (

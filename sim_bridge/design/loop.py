@@ -25,7 +25,7 @@ from sim_bridge.design.problem import (
 )
 from sim_bridge.design.report import result_record
 from sim_bridge.design.settings import DesignSettings
-from sim_bridge.executors import Executor
+from sim_bridge.eval.executors import Executor
 
 
 @dataclass

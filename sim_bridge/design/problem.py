@@ -12,7 +12,7 @@ import numpy as np
 from firmware_py.law import PAPER_SHAPE, LawShape, ReferenceLaw
 from firmware_py.model.costs import j_tot_std
 from firmware_py.model.plant import Scenario
-from sim_bridge.executors import CostArrays, Executor
+from sim_bridge.eval.executors import CostArrays, Executor
 
 
 def monte_carlo_sample(count: int, seed: int, radius: float = 100.0, target: Sequence[float] = (0.0, 0.0),

@@ -21,7 +21,7 @@ from firmware_py.model.costs import j_tot_std, standardised
 from firmware_py.model.paper import CHI_0W
 from sim_bridge.design.problem import monte_carlo_sample
 from sim_bridge.design.settings import DesignSettings
-from sim_bridge.executors import Executor
+from sim_bridge.eval.executors import Executor
 
 if TYPE_CHECKING:
     from sim_bridge.design.loop import LambdaState

@@ -9,7 +9,7 @@ need (its energy to reach plus the hotel load while waiting from arrival to T_f)
 case is flown with the automatic choice (FTC_LAMBDA = -1: firmware_py.adaptive, fed the
 closed loop's own current estimate, never the truth) and with every fixed set, all with
 hold at the arrival radius (3 m) and release at 6 m, as the service flies them (the automatic
-choice with its rollouts, firmware_py.rollout, in the scenario's vehicle); the
+choice with its rollouts, firmware_py.model.rollout, in the scenario's vehicle); the
 verdict is the distance to the point at T_f. The automatic choice passes a case if it
 ends no farther than the best fixed set plus the hold release slack (6 m).
 
@@ -31,15 +31,15 @@ import numpy as np
 
 from firmware_py.coefficients import CoefficientTable, load_table
 from firmware_py.hold import HoldGate
-from firmware_py.modes import DEFAULT_HOLD_RADII
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import Scenario, State
+from firmware_py.model.rollout import automatic_law
 from firmware_py.model.vehicle import PAPER, Vehicle
-from firmware_py.rollout import automatic_law
+from firmware_py.modes import DEFAULT_HOLD_RADII
 from firmware_py.side import Side
 from sim_bridge.eval.evaluator import simulate
+from sim_bridge.eval.executors import LocalExecutor
 from sim_bridge.eval.predictions import V_F
-from sim_bridge.executors import LocalExecutor
 
 #: The starts: the paper's four and two more, so that the eight current directions meet the
 #: way home from six sides (x north, y east, psi; 80-100 m out).

@@ -32,7 +32,7 @@ from firmware_py.model.vehicle import PAPER, Vehicle
 from firmware_py.policy import SetPrediction
 from firmware_py.sea_current_prediction import CurrentEnvelope
 from sim_bridge.eval.evaluator import simulate
-from sim_bridge.executors import Executor
+from sim_bridge.eval.executors import Executor
 
 V_F = 0.0662  # m/s, the paper's v_f (Section 4.4.2): the reference law's mean speed
 DISTANCES_M = (10.0, 25.0, 50.0, 75.0, 100.0, 150.0)

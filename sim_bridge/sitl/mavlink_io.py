@@ -29,8 +29,8 @@ from typing import Callable, Iterable
 from pymavlink.dialects.v20 import common as mavlink
 from pymavlink.generator.mavcrc import x25crc
 
-from firmware_py.config import parse_udp_url
 from firmware_py.mavlink.link import split_datagram
+from firmware_py.mavlink.link import parse_udp_url
 
 # --------------------------------------------------------------------------
 # MAVLink units (the only conversions in the bridge)
@@ -297,7 +297,7 @@ class LinkURL:
 
 def parse_url(url: str) -> LinkURL:
     """udpout:HOST:PORT, udpin:HOST:PORT or udp:HOST:PORT (= udpin), as the service reads them
-    (firmware_py.config.parse_udp_url). ValueError otherwise."""
+    (firmware_py.mavlink.link.parse_udp_url). ValueError otherwise."""
     mode, host, port = parse_udp_url(url)
     return LinkURL(mode, host, port)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from typing import Callable
 
-from firmware_py.socket_wait import wait_readable
+from firmware_py.service.socket_wait import wait_readable
 from sim_bridge.sitl.mavlink_io import (
     HIL_ACTUATOR_CONTROLS_ID,
     UdpLink,

@@ -17,7 +17,10 @@ from firmware_py.coefficients import (
     default_table_path,
     load_table,
 )
-from firmware_py.config import (
+from firmware_py.controller import Controller
+from firmware_py.law_selector import param_fixups
+from firmware_py.params import ParamError, ParamStore
+from firmware_py.service.config import (
     ConfigError,
     build,
     on_loopback,
@@ -25,10 +28,7 @@ from firmware_py.config import (
     state_file,
     unsaved_marker,
 )
-from firmware_py.controller import Controller
-from firmware_py.law_selector import param_fixups
-from firmware_py.param_registry import registry
-from firmware_py.params import ParamError, ParamStore
+from firmware_py.service.param_registry import registry
 from firmware_py.yamlfile import read_yaml
 
 log = logging.getLogger("homing-controller")
@@ -42,9 +42,9 @@ class StartupError(Exception):
 
 def rollout_models(vehicle: str | Path, config_path: str | None):
     """The battery policy's rollout models for the configured vehicle; StartupError (one line) if the
-    vehicle cannot be loaded. The plant model is pure Python (firmware_py.rollout), imported here only."""
+    vehicle cannot be loaded. The plant model is pure Python (firmware_py.model.rollout), imported here only."""
+    from firmware_py.model.rollout import ServiceRollouts
     from firmware_py.model.vehicle import load_vehicle
-    from firmware_py.rollout import ServiceRollouts
 
     try:
         return ServiceRollouts(load_vehicle(vehicle))
@@ -54,10 +54,14 @@ def rollout_models(vehicle: str | Path, config_path: str | None):
 
 def rollout_planners():
     """The battery policy's planners for the service: rounds run by a helper process
-    (firmware_py.rollout_helper), started now, once everything is validated (prepare). If it
+    (firmware_py.service.rollout_helper), started now, once everything is validated (prepare). If it
     cannot start, the rounds run in the control step (a warning says so) and the helper is
     started again, with a backoff, at the rounds that follow."""
-    from firmware_py.rollout_helper import HelperError, HelperPlanners, RolloutHelper
+    from firmware_py.service.rollout_helper import (
+        HelperError,
+        HelperPlanners,
+        RolloutHelper,
+    )
 
     helper = RolloutHelper()
     try:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from firmware_py import (
     battery_monitor,
-    config,
     law_selector,
     modes,
     navigation,
@@ -19,6 +18,7 @@ from firmware_py import (
     timing,
 )
 from firmware_py.params import ParamDef
+from firmware_py.service import config
 
 
 def registry() -> tuple[ParamDef, ...]:

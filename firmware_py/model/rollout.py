@@ -19,10 +19,10 @@ from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.hold import HoldGate
 from firmware_py.law import saturated_command
-from firmware_py.modes import DEFAULT_HOLD_RADII
 from firmware_py.model.closed_loop import ClosedLoop
 from firmware_py.model.plant import MAGNITUDE_LIMIT, Scenario
 from firmware_py.model.vehicle import Vehicle
+from firmware_py.modes import DEFAULT_HOLD_RADII
 from firmware_py.planner import LeadIn, PlannerSettings, RolloutPlanner, Standing
 from firmware_py.policy import CoefficientBlend, PolicySettings
 from firmware_py.side import Side

@@ -1,5 +1,5 @@
 """The onboard homing-controller service: wires config, parameters, the pure
-controller core and the MAVLink links (firmware_py.mavlink), after firmware_py.startup has
+controller core and the MAVLink links (firmware_py.mavlink), after firmware_py.service.startup has
 validated everything; runs the real-time or
 lockstep loop.
 
@@ -7,7 +7,7 @@ lockstep loop.
                       [--sysid N] [--signing-key FILE] [--param-file FILE]
 
 Exit codes: 0 after SIGTERM/SIGINT (a last zero command is sent first; during start-up,
-with one line and nothing sent: firmware_py.entry takes the signals first), 2 for
+with one line and nothing sent: firmware_py.service.entry takes the signals first), 2 for
 an invalid config, coefficient, parameter or key file, 1 for other start-up
 failures (e.g. a port in use); always with one line on stderr. Nothing is ever
 sent before everything has validated. This module does not import numpy, nor
@@ -40,12 +40,12 @@ import time
 from types import SimpleNamespace
 
 from firmware_py import __version__
-from firmware_py.config import signing_state_file
 from firmware_py.controller import COUNTER_NAMES, Controller
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
-from firmware_py.socket_wait import wait_readable
-from firmware_py.startup import StartupError, prepare, rollout_planners
+from firmware_py.service.config import signing_state_file
+from firmware_py.service.socket_wait import wait_readable
+from firmware_py.service.startup import StartupError, prepare, rollout_planners
 from firmware_py.timing import Every, FixedRate, TokenBucket
 
 log = logging.getLogger("homing-controller")
@@ -474,7 +474,7 @@ def fail(error: StartupError) -> int:
 
 
 def stopped_early(early) -> int | None:
-    """0 (after one line) if a stop signal came during start-up (firmware_py.entry), else None."""
+    """0 (after one line) if a stop signal came during start-up (firmware_py.service.entry), else None."""
     if early is None or early.signal is None:
         return None
     print(f"homing-controller: stopped by {early.signal} during start-up: nothing sent", file=sys.stderr)
@@ -511,6 +511,6 @@ def main(argv: list[str] | None = None, early=None) -> int:
 
 
 if __name__ == "__main__":
-    from firmware_py.entry import main as entry_main
+    from firmware_py.service.entry import main as entry_main
 
     sys.exit(entry_main())

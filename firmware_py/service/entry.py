@@ -31,7 +31,7 @@ class EarlyStop:
 def main(argv: list[str] | None = None) -> int:
     early = EarlyStop()
     early.install()
-    from firmware_py.service import (
+    from firmware_py.service.run import (
         main as service_main,  # the modules load with the handlers in place
     )
 

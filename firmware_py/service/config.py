@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from firmware_py.geo import DEFAULT_ORIGIN, Origin
+from firmware_py.mavlink.link import parse_udp_url
 from firmware_py.model.vehicle import DEFAULT_VEHICLE
 from firmware_py.params import INT, ParamDef
 from firmware_py.yamlfile import read_yaml
@@ -61,20 +62,6 @@ KEYS = ("coefficients", "param_file", "default_lambda", "origin", "sysid", "gcs_
 
 class ConfigError(ValueError):
     """A configuration that cannot be used; the message is one line."""
-
-
-def parse_udp_url(url: str) -> tuple[str, str, int]:
-    """("in" | "out", host, port) of a pymavlink UDP connection string.
-
-    udpin:HOST:PORT listens (the peer is learned from what arrives), udp:HOST:PORT
-    is the same, udpout:HOST:PORT sends to HOST:PORT and receives the replies.
-    """
-    kind, _, rest = str(url).partition(":")
-    host, _, port = rest.rpartition(":")
-    modes = {"udpin": "in", "udp": "in", "udpout": "out"}
-    if kind not in modes or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise ValueError(f"expected udpin:HOST:PORT, udpout:HOST:PORT or udp:HOST:PORT, got {url!r}")
-    return modes[kind], host, int(port)
 
 
 def on_loopback(url: str) -> bool:
