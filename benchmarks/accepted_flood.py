@@ -1,4 +1,4 @@
-"""A flood of accepted ground-station traffic on the real homing-controller (issue #15, item 1),
+"""A flood of accepted ground-station traffic on the real homing-controller,
 the long run of tests/test_load.py's accepted-flood test: an allowed ground station (system 255,
 no key) floods the GCS socket while the service homes in real time, with requests that are all
 accepted and answered: no-op PARAM_SETs (each costs a PARAM_VALUE) and

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
-#: The extended law's design (issue #16, part 3): a record, not shipped (README).
+#: The extended law's design: a record, not shipped (README).
 EXTENDED_TABLE = Path(__file__).resolve().parents[1] / "docs" / "design" / "acceptance" / "designed_extended_n5.yaml"
 
 from machine import cpu_seconds, describe  # benchmarks/machine.py
@@ -55,7 +55,7 @@ from sim_bridge.eval.evaluator import simulate  # noqa: E402
 from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors  # noqa: E402
 
 LAW_TARGET_US = 3.0
-EXTENDED_LAW_TARGET_US = 5.0  # issue #16
+EXTENDED_LAW_TARGET_US = 5.0
 MISSION_TARGET_S = 0.15
 BATCH_TARGET_NS = 100.0
 ESTIMATION_TARGET_US = 20.0
@@ -73,7 +73,7 @@ def machine() -> dict:
 
 
 def extended_law() -> FourierLaw:
-    """The extended law of the shipped schema-3 table (issue #16), every series in: what one
+    """The extended law of the shipped schema-3 table, every series in: what one
     evaluation costs onboard when its hold expires."""
     table = load_table(EXTENDED_TABLE)
     law = table.law(table.lambdas[0])
@@ -240,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
     rows.append(("FourierLaw.command, one call", f"{law_us:.2f} µs", f"≤ {LAW_TARGET_US:g} µs",
                  law_us <= LAW_TARGET_US))
     extended_us = bench_law(repeats, 20_000 if args.quick else 100_000, extended_law())
-    rows.append((f"the extended law (issue #16, {EXTENDED_TABLE.name}: N = 5, M = 5, K = 5), one evaluation",
+    rows.append((f"the extended law ({EXTENDED_TABLE.name}: N = 5, M = 5, K = 5), one evaluation",
                  f"{extended_us:.2f} µs", f"≤ {EXTENDED_LAW_TARGET_US:g} µs", extended_us <= EXTENDED_LAW_TARGET_US))
     mission_s = bench_mission(repeats)
     rows.append(("simulate(), one 1600 s mission (Euler, χ0w)", f"{mission_s:.3f} s", f"≤ {MISSION_TARGET_S:g} s",

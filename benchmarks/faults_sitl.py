@@ -1,4 +1,4 @@
-"""Faults in the SITL (issue #7, part 4), measured: homing-sitl with the real controller,
+"""Faults in the SITL, measured: homing-sitl with the real controller,
 the paper's mission (chi0w -> 0,0, lambda 0.05, 1600 s, arrival radius 1.5 m, starboard
 failed, lockstep), clean and under each fault:
 

@@ -1,4 +1,4 @@
-"""Hostile input (issue #7, part 2), the long run of tests/test_fuzz.py.
+"""Hostile input, the long run of tests/test_fuzz.py.
 
 1. In-process, through the service's own input path (tests/fuzz_harness.py): the sweep of
    every field of every message at its extremes, then hypothesis sequences (random bytes,

@@ -1,4 +1,4 @@
-"""Issue #16 part 3: how much of the MPC's improvement over Table B.8's law can a law that reads more
+"""How much of the MPC's improvement over Table B.8's law can a law that reads more
 than alpha have at all, and the warm start of the extended law's design.
 
 For one start (chi_0w by default) and each lambda, CMA-ES (with IPOP restarts) minimises that start's

@@ -1,4 +1,4 @@
-"""Load on the real homing-controller (issue #7, part 3), the long run of tests/test_load.py:
+"""Load on the real homing-controller, the long run of tests/test_load.py:
 10,000 datagrams a second of irrelevant, malformed and unauthorised traffic on each link
 (random bytes, truncated / bit-flipped / lying frames, trailing garbage, messages the
 links do not act on, ODOMETRY from another system, DISARM and PARAM_SET from a system

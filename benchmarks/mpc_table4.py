@@ -1,4 +1,4 @@
-"""Issue #16 part 2: the paper's Table 4 comparison, MPC against the Fourier law, from chi_0w
+"""The paper's Table 4 comparison, MPC against the Fourier law, from chi_0w
 and from Table 5's A, B and C at lambda 0.05, 0.50 and 0.95, over the paper's 1600 s.
 
     python benchmarks/mpc_table4.py --workers 2 --json table4.json   # 4 starts x 3 lambdas x 4 laws, ~1 h on 2 cores
@@ -26,7 +26,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The extended law's design (issue #16, part 3): a record, not shipped (README).
+#: The extended law's design: a record, not shipped (README).
 EXTENDED_TABLE = ROOT / "docs" / "design" / "acceptance" / "designed_extended_n5.yaml"
 sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
@@ -52,7 +52,7 @@ HOLD_RELEASE_M = 6.0  # FTC_HOLD_REL's default
 def run_case(coeffs: str, start: str, lam: float, law_name: str, duration_s: float = 1600.0,
              extended: str = str(EXTENDED_TABLE)) -> dict:
     """One closed-loop run: its costs, and the MPC's statistics. ``extended``: the schema-3 table
-    the law "extended" (issue #16, part 3) flies."""
+    the law "extended" flies."""
     table = load_table(coeffs)
     scenario = Scenario(x0=NAMED_INITIAL_CONDITIONS[start], duration=duration_s)
     fourier = table.law(lam, failed_side=scenario.failed_side)

@@ -1,4 +1,4 @@
-"""The pickup grid of issue #12 (sim_bridge.eval.pickup_grid): the automatic coefficient choice
+"""The pickup grid (sim_bridge.eval.pickup_grid): the automatic coefficient choice
 against every fixed set, by the distance to the recovery point at T_f, under unknown
 currents, pickup times from 1.1 to 2x the fastest arrival and batteries from 0.8 to 1.2x
 the cheapest fixed set's need.

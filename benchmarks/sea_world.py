@@ -1,4 +1,4 @@
-"""The shipped coefficient tables in the sea world (issue #13, part 6): the `dsor` vehicle
+"""The shipped coefficient tables in the sea world: the `dsor` vehicle
 (DSOR-ISR's published model and thrusters), navigation sensors, and a current with slow
 Gauss-Markov variation, flown by the controller's own estimator (the in-process closed
 loop, sim_bridge.eval.evaluator.simulate with sensors) over a grid of starts.

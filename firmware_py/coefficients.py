@@ -24,7 +24,7 @@ Schema ``homing-coefficients/2`` is schema 1 with the predictions under a curren
                   reach_time_s: [[[...]]], reach_energy_j: [[[...]]],   # [distance][along][across]; null: never
                   hold_speeds_mps: [...], hold_power_w: [...]}
 
-Schema ``homing-coefficients/3`` is schema 2 with the extended law of issue #16
+Schema ``homing-coefficients/3`` is schema 2 with the extended law
 (firmware_py.law.LawShape: a = sat(h(alpha, theta) + (r / r_s) h(alpha, phi) + (u / u_s) h(alpha, psi)),
 evaluated every hold_s and held); at least one of the three fields::
 
@@ -68,7 +68,7 @@ from firmware_py.yamlfile import read_yaml
 SCHEMA = "homing-coefficients/1"
 #: Schema 1 plus the predictions under a current (sim_bridge.eval.predictions writes it).
 SCHEMA_WITH_CURRENT = "homing-coefficients/2"
-#: Schema 2 plus the extended law (issue #16): series in r and u, a hold.
+#: Schema 2 plus the extended law: series in r and u, a hold.
 SCHEMA_EXTENDED = "homing-coefficients/3"
 SCHEMAS = (SCHEMA, SCHEMA_WITH_CURRENT, SCHEMA_EXTENDED)
 EXTENDED_FIELDS = ("rate_series", "surge_series", "hold_s")

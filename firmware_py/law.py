@@ -99,7 +99,7 @@ def thruster_pair(command: float, failed_side: Side) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class LawShape:
-    """What a law reads beyond alpha (issue #16), and how its coefficients are laid out.
+    """What a law reads beyond alpha, and how its coefficients are laid out.
 
     The extended law is a = sat(h(alpha, theta) + (r / r_s) h(alpha, phi) + (u / u_s) h(alpha, psi)),
     h the series (25): a yaw-rate series phi of order M (``rate_order``; 0: none) and a surge
@@ -107,7 +107,7 @@ class LawShape:
     main series' size; evaluated every ``hold_s`` seconds and held in between (0: every control
     step). The hold gives the law a clock: a pulse held for a fraction of the yaw time constant
     turns the vehicle less for the same surge than a steady thrust, which a law of the state
-    alone, evaluated at 10 Hz, cannot do (README, issue #16). A design vector is theta ++ phi ++ psi.
+    alone, evaluated at 10 Hz, cannot do (README). A design vector is theta ++ phi ++ psi.
     The default shape is the paper's law."""
 
     rate_order: int = 0
@@ -184,7 +184,7 @@ def check_coefficients(theta: Sequence[float], rate_theta: Sequence[float], surg
 @dataclass(frozen=True)
 class FourierLaw:
     """The saturated Fourier-series law (23)-(26), for either failed side; with a shape that has a
-    rate or surge series (issue #16) it also reads r and u: a = sat(law_value(...)). The hold
+    rate or surge series it also reads r and u: a = sat(law_value(...)). The hold
     of a shape is SampledLaw's (this law is pure and evaluates every call)."""
 
     theta: tuple[float, ...]

@@ -54,7 +54,8 @@ def table_lambda(table: CoefficientTable, value: float) -> float | None:
 
 
 def param_fixups(table: CoefficientTable):
-    """Cross-parameter checks of this module for a ParamStore."""
+    """FTC_LAMBDA is a row of the coefficient table (a float32 lambda is snapped to it) or -1, and
+    FTC_SAT_MIN < FTC_SAT_MAX (the ParamStore's cross-checks of this module)."""
 
     def fixup(values: dict[str, float]) -> dict[str, float]:
         lam = values["FTC_LAMBDA"]

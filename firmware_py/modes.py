@@ -72,7 +72,7 @@ DRIVING_MODES = frozenset({Mode.HOMING})
 
 
 def hold_fixup(values: dict[str, float]) -> dict[str, float]:
-    """Cross-check for a ParamStore: the release radius lies outside the arrival radius."""
+    """FTC_HOLD_REL exceeds FTC_ARRIVE_R: the hold's release radius lies outside the arrival radius."""
     if not values["FTC_HOLD_REL"] > values["FTC_ARRIVE_R"]:
         raise ParamError(f"FTC_HOLD_REL ({values['FTC_HOLD_REL']:g} m) must exceed "
                          f"FTC_ARRIVE_R ({values['FTC_ARRIVE_R']:g} m)")

@@ -1,4 +1,4 @@
-"""The service's input path in-process, for fuzzing (issue #7, part 2).
+"""The service's input path in-process, for fuzzing.
 
 A real ``firmware_py.service.run.Service`` (its sockets bound, nobody talking to them)
 whose links' output is captured instead of sent; datagrams go through the same

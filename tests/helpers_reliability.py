@@ -1,4 +1,4 @@
-"""Test-side helpers for the reliability and security tests (issue #7): raw MAVLink
+"""Test-side helpers for the reliability and security tests: raw MAVLink
 frames (signed, forged, corrupted), a raw UDP sender, the service's counters, and
 what makes a thruster command unsafe.
 

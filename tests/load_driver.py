@@ -1,5 +1,5 @@
 """A flood on both links of the real homing-controller while it homes in real time
-(issue #7, part 3). Shared by tests/test_load.py (6 s, in CI) and
+Shared by tests/test_load.py (6 s, in CI) and
 benchmarks/load_service.py (minutes).
 
 * A separate process (fork) sends ``rate`` datagrams a second to the plant port and as
@@ -230,7 +230,7 @@ def run_load(workdir: Path, duration: float, rate: float, loop_hz: int = 20, see
     }
 
 
-# --- a flood of accepted ground-station traffic (issue #15, item 1) -------------------------------
+# --- a flood of accepted ground-station traffic -------------------------------
 
 #: What an allowed ground station (system 255, no key) floods with: requests that are all accepted
 #: and answered. A no-op PARAM_SET (FTC_HOME_X to the 0 it is) costs a PARAM_VALUE; a

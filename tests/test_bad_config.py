@@ -1,4 +1,4 @@
-"""Bad configuration (issue #7, part 5): missing, truncated or wrong-typed config,
+"""Bad configuration: missing, truncated or wrong-typed config,
 coefficient and parameter files, signing keys that are unusable, ports in use. Each
 must end the service with one clear line on stderr and a non-zero exit (2 for a file,
 1 for a port), and not a single datagram sent: no thruster command, nothing at all.
@@ -234,7 +234,7 @@ def test_bad_url_on_the_command_line(tmp_path, params):
     assert code == 1 and "gcs link" in line, line
 
 
-# --- hostile files (issue #15, items 5, 6 and 12) ------------------------------------------
+# --- hostile files ------------------------------------------
 
 #: A few hundred bytes of nested YAML aliases that expand to 9**9 integers (a "billion laughs")
 #: under a key the config knows, so that a validator that prints the value expands it.
@@ -289,7 +289,7 @@ def test_a_file_too_large_to_be_a_config_is_refused(tmp_path, params):
     assert code == 2 and str(path) in line and "larger than" in line, line
 
 
-# --- the plant link off loopback (issue #15, "known and documented") ---------------------------
+# --- the plant link off loopback ---------------------------
 
 def test_an_unsigned_plant_link_off_loopback_is_refused(tmp_path, params):
     """Without FTC_SIGN_PLANT whoever speaks as the vehicle's sysid owns the plant link (a second

@@ -326,7 +326,7 @@ def test_thruster_dynamics_equal_the_scalar_plant(backend, integrator, side, act
     assert not np.isnan(batch.t_reach_s).all()  # some arrive: the comparison covers the reach times too
 
 
-# --- the extended law of issue #16 --------------------------------------------------------------------
+# --- the extended law --------------------------------------------------------------------
 
 EXTENDED = LawShape(rate_order=2, surge_order=1, hold_s=0.5)
 

@@ -152,7 +152,7 @@ def test_the_table_loads_from_outside_the_source_tree(tmp_path):
     assert counts == ["19", "19"]
 
 
-# --- schema 3: the extended law of issue #16 -----------------------------------------------------------
+# --- schema 3: the extended law -----------------------------------------------------------
 
 def extended_document():
     document = good_document()

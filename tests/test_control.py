@@ -118,7 +118,7 @@ def test_nav_fuser_needs_both_halves_close_in_time():
 
 
 def test_a_frozen_or_reordered_local_position_source_is_stale_and_times_out():
-    """Issue #15, item 3: LOCAL_POSITION_NED + ATTITUDE re-sent with the same time_boot_ms (or going
+    """LOCAL_POSITION_NED + ATTITUDE re-sent with the same time_boot_ms (or going
     back) kept the navigation fresh, and HOMING on, for ever; ODOMETRY was already checked."""
     c = core(FTC_NAV_TOUT=0.5)
     c.arm(0.0)
@@ -247,7 +247,7 @@ def test_arm_disarm_and_persisted_state():
 
 
 def test_a_disarm_that_cannot_be_saved_is_critical_retried_and_a_resume_needs_a_writable_state():
-    """Issue #15, item 2 (the pure part; the real process on a read-only file system is in
+    """The pure part (the real process on a read-only file system is in
     tests/test_hostile_state_files.py)."""
     c = core()
     disk = {"writable": True, "says": None}

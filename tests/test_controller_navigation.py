@@ -1,4 +1,4 @@
-"""The controller core on real navigation (issue #13) and the sea's current (issue #12):
+"""The controller core on real navigation and the sea's current:
 position fixes at their own rate with the heading stream in between, the position
 estimator's parameters, and the current estimate it keeps. In-process, lockstep, against
 the one plant model; the evaluator flying the same sensors is the reference."""

@@ -1,4 +1,4 @@
-"""homing-envelope (issue #12, item 4): the table of time and energy to reach under current,
+"""homing-envelope: the table of time and energy to reach under current,
 its polar plot and JSON, through the design tool's executor."""
 
 from __future__ import annotations

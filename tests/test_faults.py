@@ -1,4 +1,4 @@
-"""Faults (issue #7, part 4), bounded for CI: homing-sitl with the real controller, lockstep,
+"""Faults, bounded for CI: homing-sitl with the real controller, lockstep,
 on a short scenario (15,-10 -> 0,0, 300 s, lambda 0.05; it reaches 1.5 m at ~177 s), under
 30 % packet loss in each direction, 200 ms extra delay each way, a 5 s navigation dropout,
 the controller killed (SIGKILL) and restarted mid-run (port thruster failed, so the failed

@@ -1,4 +1,4 @@
-"""Hostile input (issue #7, part 2), bounded for CI.
+"""Hostile input, bounded for CI.
 
 The service's own input path (tests/fuzz_harness.py: UdpLink.decode -> Service.on_plant_* /
 on_gcs_message -> core, and Service.tick) is fed, in lockstep and in real time, with and

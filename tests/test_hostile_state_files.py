@@ -1,4 +1,4 @@
-"""The files the service keeps next to its parameter file (issue #15, items 2, 4, 5, 6 and 11),
+"""The files the service keeps next to its parameter file,
 damaged or replaced by something hostile: the signing state with timestamps that do not fit
 (.inf, 2^64, far in the future), a FIFO, a YAML bomb, a symlinked parameter file; and the file
 system under them gone read-only or full while the vehicle is armed (a real tmpfs, mounted

@@ -116,7 +116,7 @@ def test_bad_law_construction_is_rejected():
         FourierLaw((1.0,), failed_side="bow")
 
 
-# --- the extended law of issue #16 (LawShape, SampledLaw) -------------------------------------------
+# --- the extended law (LawShape, SampledLaw) -------------------------------------------
 
 PHI = (3.0, -2.0, 1.5, 0.5, -4.0)  # M = 2
 PSI = (-6.0, 2.5, 1.0)  # K = 1

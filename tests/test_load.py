@@ -1,4 +1,4 @@
-"""Load (issue #7, part 3), bounded for CI: 6 s of 10,000 datagrams a second of irrelevant,
+"""Load, bounded for CI: 6 s of 10,000 datagrams a second of irrelevant,
 malformed and unauthorised traffic on each link of the real service while it homes in
 real time at 50 Hz (tests/load_driver.py). The loop keeps its rate (no missed tick, jitter
 bounded), navigation is used at the first step after it arrives, nothing unsafe is
@@ -52,7 +52,7 @@ def test_a_flood_on_both_links_while_homing(tmp_path):
 
 @pytest.mark.parametrize("kind, rate", [("param_set", 2_000), ("request_message", 30_000)])
 def test_a_flood_of_accepted_ground_station_traffic_holds_the_command_rate(tmp_path, kind, rate):
-    """Issue #15, item 1: an allowed ground station's no-op PARAM_SETs at 2000/s stopped every
+    """An allowed ground station's no-op PARAM_SETs at 2000/s stopped every
     thruster command for 5.2 s; REQUEST_MESSAGE(AUTOPILOT_VERSION) at ~30,000/s let 7 of 50 through,
     with a 1.8 s gap. The loop (10 Hz) must keep its rate. The long run: benchmarks/accepted_flood.py."""
     r = run_accepted_flood(tmp_path, kind, rate, duration=4.0)

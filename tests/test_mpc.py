@@ -1,4 +1,4 @@
-"""The MPC baseline (sim_bridge.mpc.law, issue #16): its casadi model is the plant's, a short run
+"""The MPC baseline (sim_bridge.mpc.law): its casadi model is the plant's, a short run
 reaches and its costs are the evaluator's, a failed solve is never applied, bad settings are
 refused in one line. Needs the mpc extra (casadi, in the test extra too)."""
 

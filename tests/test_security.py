@@ -1,4 +1,4 @@
-"""Who may command the controller (issue #7, part 1): MAVLink 2 signing on the GCS link
+"""Who may command the controller: MAVLink 2 signing on the GCS link
 (and, with FTC_SIGN_PLANT = 1, on the plant link), replay rejection across restarts, the
 ground-station allow-list without a key, and the key file's checks.
 
@@ -90,7 +90,7 @@ def test_a_forged_frame_cannot_lock_the_real_ground_station_out(gcs_link):
 
 
 def test_a_validly_signed_far_future_frame_is_refused_and_locks_nobody_out(gcs_link):
-    """Issue #15, item 7: one frame signed with the key but stamped 2^48 - 50 (a ground station with
+    """One frame signed with the key but stamped 2^48 - 50 (a ground station with
     a wrong clock, or a key holder) must not become the stream's last timestamp (every later frame
     a "replay", persisted), nor our own signing clock (our timestamps would wrap to 0)."""
     for stamp in ((1 << 48) - 50, (1 << 48) - 2, signing_now() + 301 * 100_000):

@@ -152,7 +152,7 @@ def test_parameter_list_set_reject_and_persistence_across_restart(start, tmp_pat
 
 
 def test_nothing_is_written_when_nothing_changes(start):
-    """Issue #15, item 10: every PARAM_SET rewrote and fsynced the parameter file, and every DISARM
+    """Every PARAM_SET rewrote and fsynced the parameter file, and every DISARM
     the state file, even when nothing changed (5,000 no-op sets: 5,006 writes)."""
     s = start()
     s.connect_gcs()
@@ -191,7 +191,7 @@ LOG_LINE = re.compile(r"^\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3} (DEBUG|INFO|WARNIN
 
 
 def test_what_took_effect_is_logged_and_said_even_after_a_flood_of_rejected_requests(start):
-    """Issue #15, item 8: after a flood of unknown-name PARAM_SETs the STATUSTEXT rate limit also
+    """After a flood of unknown-name PARAM_SETs the STATUSTEXT rate limit also
     dropped the log lines: a real FTC_HOME_X change, ARM and DISARM took effect with no log line,
     no STATUSTEXT, and no "suppressed" count either."""
     s = start()
@@ -218,7 +218,7 @@ def test_what_took_effect_is_logged_and_said_even_after_a_flood_of_rejected_requ
 
 
 def test_text_from_the_wire_cannot_forge_a_log_line(start):
-    """Issue #15, item 9: PARAM_SET names with a newline printed stand-alone "INFO Armed" and
+    """PARAM_SET names with a newline printed stand-alone "INFO Armed" and
     "CRITICAL pwn" lines into the log."""
     s = start()
     s.connect_gcs()
@@ -308,7 +308,7 @@ def test_every_listed_command_is_acknowledged_with_the_right_result(start):
 
 
 def test_message_interval_and_request_take_only_what_they_mean(start):
-    """Issue #15, item 13: SET_MESSAGE_INTERVAL -0.5 us was taken as "off" (only -1 is), and a message
+    """SET_MESSAGE_INTERVAL -0.5 us was taken as "off" (only -1 is), and a message
     id of 33.5 was truncated to 33 on set but rounded to 34 on get."""
     s = start("--lockstep")
     s.connect_gcs()
@@ -471,7 +471,7 @@ def test_local_position_and_attitude_battery_and_ground_station_telemetry(start)
 
 
 def test_a_frozen_local_position_source_goes_to_nav_failsafe(start):
-    """Issue #15, item 3, the real process in real time: a LOCAL_POSITION_NED + ATTITUDE source that
+    """The real process in real time: a LOCAL_POSITION_NED + ATTITUDE source that
     keeps re-sending one time_boot_ms (a frozen navigation filter) or goes back in time."""
     s = start(config="param_defaults: {FTC_NAV_TOUT: 0.3, FTC_RATE_HZ: 20}\n")
     s.connect_gcs()

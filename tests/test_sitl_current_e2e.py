@@ -1,4 +1,4 @@
-"""The battery policy under an unknown current over real UDP (issue #12): homing-sitl and
+"""The battery policy under an unknown current over real UDP: homing-sitl and
 the real homing-controller, the sea's current known to the plant only. The controller's
 estimate, as it reports it (NAMED_VALUE_FLOAT FTC_CUR_N/E/SD), is within 1 cm/s of the
 truth after 2 minutes, and the outcome is what the in-process closed loop predicts."""

@@ -314,7 +314,7 @@ def test_killed_controller_zero_thrust_then_restarted_controller_takes_it_home(t
 
 
 def test_a_refused_setting_is_explained_by_what_the_controller_said_about_it(tmp_path):
-    """Issue #15, item 13: the error quoted the controller's last STATUSTEXT, whatever it was about
+    """The error quoted the controller's last STATUSTEXT, whatever it was about
     ("controller kept FTC_TF = 1600 ...; it said: Parameter FTC_ARRIVE_R = 1.5")."""
     proc = subprocess.run([sys.executable, "-m", "sim_bridge", "--spawn-controller", "--x0", "10,0,0",
                            "--duration", "2000000", "--run-dir", str(tmp_path / "run"), "--no-plot", "--quiet"],
@@ -343,7 +343,7 @@ def extended_table(tmp_path: Path) -> Path:
 
 
 def test_an_extended_law_flies_in_the_sitl_as_homing_eval_predicts(tmp_path):
-    """Issue #16: the controller flies a schema-3 table (yaw rate and surge from ODOMETRY, the hold on
+    """The controller flies a schema-3 table (yaw rate and surge from ODOMETRY, the hold on
     the lockstep clock) and the flight is homing-eval's; the paper's law would fly otherwise."""
     args = ("--coeffs", str(extended_table(tmp_path)), "--x0", "chi0w", "--lambda", "0.05", "--duration", "600")
     record = homing_sitl("--spawn-controller", *args, "--run-dir", str(tmp_path / "run"), "--no-plot")

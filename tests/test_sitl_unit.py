@@ -390,7 +390,7 @@ def test_usage_errors_are_one_line(capsys):
     (["--battery-energy", "1e300"], "--battery-energy"),
 ])
 def test_values_the_plant_cannot_fly_are_one_line_each(capsys, argv, field):
-    """Issue #15, item 12: these ran (--dt 4e-7: 191,453 samples dropped as stale while the report
+    """These ran (--dt 4e-7: 191,453 samples dropped as stale while the report
     said replies_missed 0) or ended in an OverflowError traceback."""
     with pytest.raises(SystemExit) as stop:
         make_run(["--x0", "10,0,0", *argv] if argv[0] != "--x0" else argv)

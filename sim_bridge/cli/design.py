@@ -98,7 +98,7 @@ def build_parser() -> OneLineParser:
     p.add_argument("--seed", type=int, default=1, help="seed of the sample and of the optimiser (default 1)")
     p.add_argument("--initial-radius", type=positive, default=100.0, help="R0 in m (default 100)")
     p.add_argument("--order", type=positive_int, default=5, help="series order N (default 5)")
-    x = parser.add_argument_group("the extended law (issue #16; firmware_py.law.LawShape; any of these writes schema "
+    x = parser.add_argument_group("the extended law (firmware_py.law.LawShape; any of these writes schema "
                              "homing-coefficients/3): a = sat(h(alpha, theta) + (r / r_s) h(alpha, phi) + "
                              "(u / u_s) h(alpha, psi)), evaluated every --hold seconds")
     x.add_argument("--rate-order", type=int, default=0, metavar="M", help="yaw-rate series order (default 0: none)")

@@ -51,7 +51,7 @@ optimiser, finished lambdas) is written atomically to --checkpoint;
 ``--resume FILE`` continues where it stopped and ends with the same result as
 an uninterrupted run with the same budget in evaluations.
 
-The extended law (issue #16; --rate-order, --surge-order, --hold; firmware_py.law.LawShape):
+The extended law (--rate-order, --surge-order, --hold; firmware_py.law.LawShape):
 the same problem over the vector theta ++ phi ++ psi of a law that also reads the yaw rate and
 the surge speed and is evaluated every --hold seconds; the batch kernels fly it exactly as the
 service does (tests/test_batch.py), and the table is schema homing-coefficients/3.

@@ -69,7 +69,7 @@ class Problem:
     penalty: float = 1.0
     latest_arrival: float | None = None  # s; None: any time up to T_f
     final_radius: float | None = None  # m; None: not required
-    shape: LawShape = PAPER_SHAPE  # the law's (issue #16): each candidate theta ++ phi ++ psi
+    shape: LawShape = PAPER_SHAPE  # the law's: each candidate theta ++ phi ++ psi
 
 
 def feasibility_failures(t_reach: np.ndarray, final_distance: np.ndarray, latest_arrival: float | None = None,

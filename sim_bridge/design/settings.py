@@ -33,7 +33,7 @@ class DesignSettings:
     seed: int = 1
     initial_radius: float = 100.0
     order: int = 5
-    # the extended law of issue #16 (firmware_py.law.LawShape); the defaults are the paper's law
+    # the extended law (firmware_py.law.LawShape); the defaults are the paper's law
     rate_order: int = 0  # M of the yaw-rate series
     rate_scale: float = DEFAULT_RATE_SCALE  # rad/s
     surge_order: int = 0  # K of the surge series

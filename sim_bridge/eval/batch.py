@@ -225,7 +225,7 @@ def evaluate_batch(
     A leading dimension of 1 broadcasts, as in numpy. Everything else (target,
     duration, dt, current, failed side, reach radius, integrator, params)
     comes from ``scenario``. lower, upper: the saturation of eq. (26).
-    The extended law of issue #16 (firmware_py.law.LawShape): ``rate_theta`` (M, 2K+1) or (2K+1,),
+    The extended law (firmware_py.law.LawShape): ``rate_theta`` (M, 2K+1) or (2K+1,),
     the yaw-rate series phi, and ``surge_theta``, the surge series psi, each broadcast like theta and
     required when ``shape`` has that series; ``shape.hold_s``: evaluated every that many seconds
     (rounded up to control periods, as firmware_py.law.SampledLaw) and held.

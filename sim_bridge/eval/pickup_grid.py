@@ -1,4 +1,4 @@
-"""The pickup grid (issue #12): does the battery-aware choice ever leave the vehicle
+"""The pickup grid: does the battery-aware choice ever leave the vehicle
 farther from the recovery point at T_f than flying one fixed coefficient set?
 
 A case is a start, the sea's current, a pickup time T_f and a battery. The grid takes

@@ -9,7 +9,7 @@ per sample, with the thruster's power only (the hotel load is paid until T_f wha
 law does, so it does not belong to a cost that decides when to arrive). V(0) = 0.
 
 Without it the window's cost alone is minimised by idling (lambda = 0.95) or by stalling
-70-90 m out (lambda = 0.05): issue #16's feasibility notes.
+70-90 m out (lambda = 0.05): the feasibility notes.
 """
 
 from __future__ import annotations

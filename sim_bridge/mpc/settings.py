@@ -4,7 +4,7 @@ so homing-eval can check its options before the optional extra is imported.
 The paper (Section 4.3) runs its MPC with a 60 s sliding window, a 1 s sampling time
 (one thruster command per second) and a re-solve every 10 s that applies the first
 10 s of the plan. Those are the defaults. What the paper does not print, and what the
-MPC needs to reach at all (issue #16's feasibility notes, measured again here): a
+MPC needs to reach at all (the feasibility notes, measured again here): a
 terminal cost-to-go (the base law's cost from the window's end, sim_bridge.mpc.cost_to_go)
 and a multistart that includes a fresh rollout of a base law at every solve.
 
