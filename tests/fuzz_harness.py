@@ -6,7 +6,7 @@ whose links' output is captured instead of sent; datagrams go through the same
 the wire, and real-time steps through ``Service.tick``. Every frame the service
 emits is decoded again and checked: each HIL_ACTUATOR_CONTROLS must be safe.
 
-Shared by tests/test_fuzz.py (bounded, in CI) and benchmarks/fuzz_service.py (long).
+Shared by tests/test_fuzz.py (bounded, in CI) and experiments/fuzz_service.py (long).
 """
 
 from __future__ import annotations

@@ -9,6 +9,7 @@ import functools
 
 from firmware_py.coefficients import default_table_path, load_table
 from sim_bridge.eval import pickup_grid as G
+from sim_bridge.eval.executors import LocalExecutor
 
 TABLE = load_table(default_table_path())
 HEAD = 0.9 * G.V_F
@@ -26,7 +27,8 @@ WORKERS = 2
 @functools.lru_cache(maxsize=1)
 def _issue_cases() -> dict[G.Case, G.Outcome]:
     cases = list(ISSUE_CASES.values())
-    return dict(zip(cases, G.run_grid(cases, str(default_table_path()), workers=WORKERS)))
+    with LocalExecutor(WORKERS) as executor:
+        return dict(zip(cases, G.run_grid(cases, str(default_table_path()), executor=executor)))
 
 
 @functools.lru_cache(maxsize=None)

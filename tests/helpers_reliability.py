@@ -2,7 +2,7 @@
 frames (signed, forged, corrupted), a raw UDP sender, the service's counters, and
 what makes a thruster command unsafe.
 
-Also used by benchmarks/fuzz_service.py, load_service.py and faults_sitl.py.
+Also used by experiments/fuzz_service.py, load_service.py and faults_sitl.py.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """A flood on both links of the real homing-controller while it homes in real time
 Shared by tests/test_load.py (6 s, in CI) and
-benchmarks/load_service.py (minutes).
+experiments/load_service.py (minutes).
 
 * A separate process (fork) sends ``rate`` datagrams a second to the plant port and as
   many to the service's GCS socket: random bytes, truncated, bit-flipped and lying

@@ -1,6 +1,7 @@
-"""Every script in benchmarks/ runs to its table in a short form, so none can rot unseen
-(a renamed function, a changed record, a machine.py change). The figures are not judged
-here: at these sizes a target may be missed (exit 1); a crash may not."""
+"""Every script in benchmarks/ (the speed benchmarks) and experiments/ (the studies) runs to its
+table in a short form, so none can rot unseen (a renamed function, a changed record, a machine.py
+change). The figures are not judged here: at these sizes a target may be missed (exit 1); a crash
+may not."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-BENCHMARKS = ROOT / "benchmarks"
+FOLDERS = (ROOT / "benchmarks", ROOT / "experiments")
 
 #: script -> the arguments of its short run (seconds each on the CI machine).
 SMOKE = {
@@ -35,8 +36,12 @@ SMOKE = {
 HELPERS = {"machine.py"}  # imported by the scripts, not run
 
 
-def test_every_benchmark_script_has_a_short_run():
-    scripts = {path.name for path in BENCHMARKS.glob("*.py")} - HELPERS
+def script_path(name: str) -> Path:
+    return next(folder / name for folder in FOLDERS if (folder / name).exists())
+
+
+def test_every_benchmark_and_study_has_a_short_run():
+    scripts = {path.name for folder in FOLDERS for path in folder.glob("*.py")} - HELPERS
     assert scripts == set(SMOKE)
 
 
@@ -44,7 +49,7 @@ def test_every_benchmark_script_has_a_short_run():
 @pytest.mark.parametrize("script", sorted(SMOKE))
 def test_benchmark_runs_to_its_table(script, tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    proc = subprocess.run([sys.executable, str(BENCHMARKS / script), *SMOKE[script]], capture_output=True, text=True,
+    proc = subprocess.run([sys.executable, str(script_path(script)), *SMOKE[script]], capture_output=True, text=True,
                           timeout=300, cwd=tmp_path, env=env)
     assert "Traceback" not in proc.stderr, proc.stderr[-3000:]
     assert proc.returncode in (0, 1), proc.stderr[-3000:]

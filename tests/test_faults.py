@@ -5,7 +5,7 @@ the controller killed (SIGKILL) and restarted mid-run (port thruster failed, so 
 side must survive), and the ground station gone. Each must reach the arrival radius with no
 unsafe command and no crash; the restart must keep the parameters and resume armed.
 Also: the SITL's safety monitor itself, and atomic persistence under SIGKILL mid-write.
-The full study (chi0w, 1600 s, more runs): benchmarks/faults_sitl.py.
+The full study (chi0w, 1600 s, more runs): experiments/faults_sitl.py.
 """
 
 from __future__ import annotations

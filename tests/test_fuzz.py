@@ -14,7 +14,7 @@ The service must never raise (nor catch an exception in its safety net), every c
 sends must be finite, inside the saturation (or 0), 0 on the failed thruster and 0 unless
 armed in a driving mode, every frame it sends must decode, and 99.9 % of the datagrams must
 cost under 5 ms of CPU, none 50 ms (the loop period is 20-100 ms). The long run:
-benchmarks/fuzz_service.py.
+experiments/fuzz_service.py.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ real time at 50 Hz (tests/load_driver.py). The loop keeps its rate (no missed ti
 bounded), navigation is used at the first step after it arrives, nothing unsafe is
 commanded, nothing unauthorised takes effect, memory stays flat.
 The 2 ms p99 jitter target is a timing figure and is checked by the benchmark
-(benchmarks/load_service.py: 0.89 ms over 120 s), not here: on a shared CI machine one
+(experiments/load_service.py: 0.89 ms over 120 s), not here: on a shared CI machine one
 host stall of 5 ms in a 6 s window already moves a p99. This test bounds the jitter at
 JITTER_BOUND_MS, which a loop that cannot keep up under the flood (tens of ms) still breaks.
 """
@@ -54,7 +54,7 @@ def test_a_flood_on_both_links_while_homing(tmp_path):
 def test_a_flood_of_accepted_ground_station_traffic_holds_the_command_rate(tmp_path, kind, rate):
     """An allowed ground station's no-op PARAM_SETs at 2000/s stopped every
     thruster command for 5.2 s; REQUEST_MESSAGE(AUTOPILOT_VERSION) at ~30,000/s let 7 of 50 through,
-    with a 1.8 s gap. The loop (10 Hz) must keep its rate. The long run: benchmarks/accepted_flood.py."""
+    with a 1.8 s gap. The loop (10 Hz) must keep its rate. The long run: experiments/accepted_flood.py."""
     r = run_accepted_flood(tmp_path, kind, rate, duration=4.0)
     assert r["rate_sent"] >= 0.5 * rate, r  # the test did flood it (a shared machine may send a little less)
     assert r["alive"] and r["exit_code"] == 0, r

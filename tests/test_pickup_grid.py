@@ -1,6 +1,6 @@
 """The acceptance bar: the automatic choice never ends farther from the point at T_f than
 the best fixed set plus the hold release slack. The full grid (918 cases) is
-benchmarks/pickup_grid.py; here the cases the issue measured, and the grid's arithmetic."""
+experiments/pickup_grid.py; here the cases the issue measured, and the grid's arithmetic."""
 
 from __future__ import annotations
 

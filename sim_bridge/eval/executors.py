@@ -1,7 +1,10 @@
-"""Where the design tool's Monte Carlo evaluations run: one interface, three places.
+"""Where the Monte Carlo evaluations run: one interface, three places, one flag
+(``--executor local|dask``, ``--workers``, ``--scheduler``) for every tool and study.
 
 An executor evaluates P coefficient sets on the same M initial states and
-returns (P, M) arrays (``CostArrays``). Every executor calls the very same
+returns (P, M) arrays (``CostArrays``: the design tool, the predictions, the envelope), and
+maps any top-level function over a list of cases (``map``: the studies in experiments/,
+each case one closed-loop flight). Every executor calls the very same
 ``sim_bridge.eval.batch.evaluate_batch`` on contiguous chunks of the P*M
 trajectories, with the backend resolved once on the client side, and the
 batch kernels integrate each trajectory independently of the others; so the
@@ -119,6 +122,10 @@ class Executor:
     def describe(self) -> str:
         return self.name
 
+    def map(self, function, items) -> list:
+        """[function(item) for item in items], in order; ``function`` must be picklable (top level)."""
+        raise NotImplementedError
+
     def warm_up(self, scenario: Scenario) -> None:
         """Load the compiled kernel in every worker (timings then exclude it)."""
         x0 = np.zeros((2, 6))
@@ -190,6 +197,12 @@ class LocalExecutor(Executor):
                    for a, b in chunk_bounds(len(all_x0), self.workers)]
         return _assemble([f.result() for f in futures], candidates, states)
 
+    def map(self, function, items) -> list:
+        items = list(items)
+        if self._pool is None:
+            return [function(item) for item in items]
+        return list(self._pool.map(function, items, chunksize=max(1, len(items) // (4 * self.workers))))
+
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(cancel_futures=True)
@@ -246,6 +259,9 @@ class DaskExecutor(Executor):
                                        self.backend, self.numba_threads, shape, pure=False)
                    for a, b in bounds]
         return _assemble(self._client.gather(futures), candidates, states)
+
+    def map(self, function, items) -> list:
+        return self._client.gather(self._client.map(function, list(items), pure=False))
 
     def close(self) -> None:
         client, cluster = getattr(self, "_client", None), getattr(self, "_cluster", None)

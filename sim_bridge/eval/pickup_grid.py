@@ -17,12 +17,12 @@ The arrival times and energies that set T_f and the battery come from the batch
 evaluator (the time and energy to first reach the radius do not depend on hold); the
 flights are the one closed loop (sim_bridge.eval.evaluator.simulate), in worker processes.
 
-    python benchmarks/pickup_grid.py [--quick] [--workers N] [--json FILE]
+    python experiments/pickup_grid.py [--quick] [--executor local|dask] [--workers N] [--json FILE]
 """
 
 from __future__ import annotations
 
-import concurrent.futures
+import functools
 import math
 import statistics
 from dataclasses import asdict, dataclass
@@ -165,16 +165,15 @@ def grid_cases(table: CoefficientTable, vehicle: Vehicle = PAPER, starts=None, f
     return cases
 
 
-def run_grid(cases: list[Case], table_path: str, vehicle: Vehicle = PAPER, workers: int = 1) -> list[Outcome]:
-    """Every case flown, in ``workers`` processes (1: here)."""
-    if workers <= 1:
+def run_grid(cases: list[Case], table_path: str, vehicle: Vehicle = PAPER, executor=None) -> list[Outcome]:
+    """Every case flown, through ``executor`` (sim_bridge.eval.executors: local processes or Dask;
+    None: here), in the cases' order."""
+    if executor is None:
         return _fly_many(cases, table_path, vehicle)
-    chunks = [cases[k::workers * 4] for k in range(workers * 4)]
-    with concurrent.futures.ProcessPoolExecutor(workers) as pool:
-        parts = pool.map(_fly_many, chunks, [table_path] * len(chunks), [vehicle] * len(chunks))
-        outcomes = [o for part in parts for o in part]
+    chunks = [cases[k::executor.workers * 4] for k in range(executor.workers * 4)]
+    parts = executor.map(functools.partial(_fly_many, table_path=table_path, vehicle=vehicle), chunks)
     order = {case: k for k, case in enumerate(cases)}
-    return sorted(outcomes, key=lambda o: order[o.case])
+    return sorted((o for part in parts for o in part), key=lambda o: order[o.case])
 
 
 def _quantiles(values: list[float]) -> dict:

@@ -1,8 +1,8 @@
 """The paper's Table 4 comparison, MPC against the Fourier law, from chi_0w
 and from Table 5's A, B and C at lambda 0.05, 0.50 and 0.95, over the paper's 1600 s.
 
-    python benchmarks/mpc_table4.py --workers 2 --json table4.json   # 4 starts x 3 lambdas x 4 laws, ~1 h on 2 cores
-    python benchmarks/mpc_table4.py --starts chi0w --lambdas 0.5     # one start, one lambda
+    python experiments/mpc_table4.py --workers 2 --json table4.json   # 4 starts x 3 lambdas x 4 laws, ~1 h on 2 cores
+    python experiments/mpc_table4.py --starts chi0w --lambdas 0.5     # one start, one lambda
 
 Laws per (start, lambda): the Fourier law of Table B.8's row (as the paper flies it, circling
 after arrival), the same with the service's hold (thruster off within 1.5 m, homing again
@@ -17,18 +17,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import sys
 import time
 import timeit
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The extended law's design: a record, not shipped (README).
 EXTENDED_TABLE = ROOT / "docs" / "design" / "acceptance" / "designed_extended_n5.yaml"
-sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
+sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
 from machine import print_run  # noqa: E402
 
@@ -43,7 +41,9 @@ from firmware_py.model.paper import (  # noqa: E402
     TABLE_6,
 )
 from firmware_py.model.plant import Scenario  # noqa: E402
+from sim_bridge.cli.common import add_executor_arguments  # noqa: E402
 from sim_bridge.eval.evaluator import simulate  # noqa: E402
+from sim_bridge.eval.executors import make_executor, usable_cores  # noqa: E402
 
 LAWS = ("fourier", "fourier+hold", "mpc paper", "mpc best", "extended")
 HOLD_RELEASE_M = 6.0  # FTC_HOLD_REL's default
@@ -88,6 +88,11 @@ def minutes(t_reach_s) -> str:
     return "never" if t_reach_s is None else f"{t_reach_s / 60:.2f}"
 
 
+def run_one(case: tuple):
+    """run_case of one (coeffs, start, lambda, law, duration, extended) tuple, for executor.map."""
+    return run_case(*case)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--coeffs", default=str(default_table_path()), help="coefficient table (default: B.8)")
@@ -99,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
                                                                        "the paper's rows are shown only then)")
     parser.add_argument("--extended", default=str(EXTENDED_TABLE),
                         help="the schema-3 table the law 'extended' flies (default: the shipped one)")
-    parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
+    add_executor_arguments(parser)
     parser.add_argument("--json", metavar="FILE", help="write every run's record here")
     args = parser.parse_args(argv)
     cases = [(args.coeffs, s, lam, law, args.duration, args.extended) for s in args.starts for lam in args.lambdas
@@ -107,13 +112,14 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     # The slow MPC runs first, so the pool's last minutes are not one MPC run alone.
     order = sorted(cases, key=lambda c: not c[3].startswith("mpc"))
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        done = dict(zip(order, pool.map(run_case, *zip(*order))))
+    with make_executor(args.executor, args.workers or usable_cores(), args.scheduler, args.backend) as executor:
+        done = dict(zip(order, executor.map(run_one, order)))
+        where = executor.describe()
     records = [done[c] for c in cases]
     elapsed = time.perf_counter() - started
     law_us = evaluation_us(args.coeffs)
     extended_us = evaluation_us(args.extended) if "extended" in args.laws else None
-    print_run("mpc_table4.py", argv, f"; {len(cases)} runs in {elapsed:.0f} s with {args.workers} workers")
+    print_run("mpc_table4.py", argv, f"; {len(cases)} runs in {elapsed:.0f} s, {where}")
     print(f"Fourier law: {law_us:.2f} µs per evaluation (median of 7 x 20,000, FourierLaw.command)")
     if extended_us is not None:
         print(f"Extended law ({Path(args.extended).name}): {extended_us:.2f} µs per evaluation")

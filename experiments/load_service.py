@@ -4,8 +4,8 @@
 links do not act on, ODOMETRY from another system, DISARM and PARAM_SET from a system
 that is not allowed) while the service homes in real time at 20 Hz.
 
-    PYTHONPATH=. python benchmarks/load_service.py                 # 120 s at 10,000/s per link
-    PYTHONPATH=. python benchmarks/load_service.py --duration 30 --rate 20000
+    PYTHONPATH=. python experiments/load_service.py                 # 120 s at 10,000/s per link
+    PYTHONPATH=. python experiments/load_service.py --duration 30 --rate 20000
 
 Reports the loop's jitter (the service's own p99 and max, and per tick from its commands'
 time stamps), ticks against the schedule, whether every ODOMETRY was used at the first step
@@ -22,7 +22,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(Path(__file__).resolve().parent)]
+sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
 from load_driver import run_load  # noqa: E402  (tests/load_driver.py)
 from machine import print_checks, print_run  # noqa: E402

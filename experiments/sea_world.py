@@ -3,9 +3,9 @@
 Gauss-Markov variation, flown by the controller's own estimator (the in-process closed
 loop, sim_bridge.eval.evaluator.simulate with sensors) over a grid of starts.
 
-    python benchmarks/sea_world.py                     # 4 radii x 8 bearings x 8 headings, ~3 min on 2 cores
-    python benchmarks/sea_world.py --sensors acoustic --current 0.0596
-    python benchmarks/sea_world.py --smoke             # a handful of starts (the tests run it)
+    python experiments/sea_world.py                     # 4 radii x 8 bearings x 8 headings, ~3 min on 2 cores
+    python experiments/sea_world.py --sensors acoustic --current 0.0596
+    python experiments/sea_world.py --smoke             # a handful of starts (the tests run it)
 
 A current breaks the problem's symmetry under rotation, so the grid covers the start's
 bearing from the point as well as its distance and heading. For each table and lambda:
@@ -18,22 +18,22 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import statistics
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
+sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
 from machine import print_run  # noqa: E402
 
 from firmware_py.coefficients import load_table  # noqa: E402
 from firmware_py.model.plant import Scenario  # noqa: E402
 from firmware_py.model.vehicle import load_vehicle  # noqa: E402
+from sim_bridge.cli.common import add_executor_arguments  # noqa: E402
 from sim_bridge.eval.evaluator import simulate  # noqa: E402
+from sim_bridge.eval.executors import make_executor, usable_cores  # noqa: E402
 from sim_bridge.world.sea_current import CurrentVariation  # noqa: E402
 from sim_bridge.world.sensors import SENSOR_PRESETS  # noqa: E402
 
@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--current-sigma", type=float, default=0.005, help="m/s of Gauss-Markov magnitude")
     parser.add_argument("--current-sigma-deg", type=float, default=15.0)
     parser.add_argument("--current-tau", type=float, default=300.0, help="s")
-    parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
+    add_executor_arguments(parser)
     parser.add_argument("--tables", nargs="+", default=list(TABLES), metavar="FILE",
                         help="coefficient tables: names in coeffs/ or paths (default: the shipped ones)")
     parser.add_argument("--smoke", action="store_true", help="2 radii x 2 bearings x 1 heading, one table")
@@ -100,10 +100,11 @@ def main(argv: list[str] | None = None) -> int:
     jobs = [(paths[t], lam, x0, world, seed) for t in tables for lam in rows[t]
             for world in (sea, paper) for seed, x0 in enumerate(starts)]
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
-        results = list(pool.map(fly, jobs, chunksize=16))
+    with make_executor(args.executor, args.workers or usable_cores(), args.scheduler, args.backend) as executor:
+        results = executor.map(fly, jobs)
+        where = executor.describe()
     wall = time.perf_counter() - t0
-    print_run("sea_world.py", argv, f"; {wall:.0f} s wall, {len(jobs)} missions on {args.workers} processes")
+    print_run("sea_world.py", argv, f"; {wall:.0f} s wall, {len(jobs)} missions, {where}")
     print(f"Sea world: vehicle {args.vehicle}, sensors {args.sensors}, current {args.current * 100:.2f} cm/s toward -Y "
           f"(sigma {args.current_sigma * 100:.1f} cm/s, {args.current_sigma_deg:g} deg, tau {args.current_tau:g} s); "
           f"grid {args.radii} radii x {args.bearings} bearings x {args.headings} headings = {len(starts)} starts, "

@@ -3,9 +3,9 @@ against every fixed set, by the distance to the recovery point at T_f, under unk
 currents, pickup times from 1.1 to 2x the fastest arrival and batteries from 0.8 to 1.2x
 the cheapest fixed set's need.
 
-    python benchmarks/pickup_grid.py                    # 6 starts x 17 currents x 9 = 918 cases, ~25 min on 2 cores
-    python benchmarks/pickup_grid.py --json grid.json   # and every case's record
-    python benchmarks/pickup_grid.py --quick            # 1 start, 1 current, 1 case (the tests run it)
+    python experiments/pickup_grid.py                    # 6 starts x 17 currents x 9 = 918 cases, ~25 min on 2 cores
+    python experiments/pickup_grid.py --json grid.json   # and every case's record
+    python experiments/pickup_grid.py --quick            # 1 start, 1 current, 1 case (the tests run it)
 
 Exit status 1 if any case ends more than the hold release slack (6 m) farther than the
 best fixed set.
@@ -15,26 +15,27 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
+sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
 from machine import print_run  # noqa: E402
 
 from firmware_py.coefficients import default_table_path, load_table  # noqa: E402
 from firmware_py.model.vehicle import load_vehicle  # noqa: E402
+from sim_bridge.cli.common import add_executor_arguments  # noqa: E402
 from sim_bridge.eval import pickup_grid as G  # noqa: E402
+from sim_bridge.eval.executors import make_executor, usable_cores  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--coeffs", default=str(default_table_path()), help="coefficient table (default: B.8)")
     parser.add_argument("--vehicle", default="paper")
-    parser.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)))
+    add_executor_arguments(parser)
     parser.add_argument("--quick", action="store_true", help="a tiny grid: 1 start, 1 current, 1 case")
     parser.add_argument("--json", metavar="FILE", help="write every case's record here")
     args = parser.parse_args(argv)
@@ -46,10 +47,12 @@ def main(argv: list[str] | None = None) -> int:
         grid = {}
     started = time.perf_counter()
     cases = G.grid_cases(table, vehicle, **grid)
-    outcomes = G.run_grid(cases, args.coeffs, vehicle, args.workers)
+    with make_executor(args.executor, args.workers or usable_cores(), args.scheduler, args.backend) as executor:
+        outcomes = G.run_grid(cases, args.coeffs, vehicle, executor)
+        where = executor.describe()
     elapsed = time.perf_counter() - started
     summary = G.summary(outcomes)
-    print_run("pickup_grid.py", argv, f"; {len(cases)} cases in {elapsed:.0f} s with {args.workers} workers")
+    print_run("pickup_grid.py", argv, f"; {len(cases)} cases in {elapsed:.0f} s, {where}")
     print(f"Table {Path(args.coeffs).name} ({len(table.rows)} sets), vehicle {vehicle.name}; hold 3 m / release 6 m")
     print()
     slack = f"{G.SLACK_M:g} m"

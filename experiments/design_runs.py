@@ -1,15 +1,15 @@
 """The long homing-design runs behind coeffs/designed_*.yaml, docs/design/*.png and the
 acceptance records in docs/design/acceptance/ (cold and strict: kept, not shipped).
 
-    nice -n 19 python benchmarks/design_runs.py cold      # lambda 0.05, 0.50, 0.95 from a cold start, <= 10 min each
-    nice -n 19 python benchmarks/design_runs.py warm      # the same, warm-started from Table B.8's rows
-    nice -n 19 python benchmarks/design_runs.py strict    # as cold, arriving by 1400 s and within 3 m at T_f
-    nice -n 19 python benchmarks/design_runs.py validated # as strict, growing the sample from 1000 validation starts
-    nice -n 19 python benchmarks/design_runs.py sweep     # 0.05 ... 0.95 (validated), warm from the validated rows
-    python benchmarks/design_runs.py summary              # markdown tables from the reports
-    python benchmarks/design_runs.py verify               # recheck coeffs/designed_*.yaml independently
-    python benchmarks/design_runs.py grid                 # worst case on a 100 x 360 grid of Omega
-    nice -n 19 python benchmarks/design_runs.py all
+    nice -n 19 python experiments/design_runs.py cold      # lambda 0.05, 0.50, 0.95 from a cold start, <= 10 min each
+    nice -n 19 python experiments/design_runs.py warm      # the same, warm-started from Table B.8's rows
+    nice -n 19 python experiments/design_runs.py strict    # as cold, arriving by 1400 s and within 3 m at T_f
+    nice -n 19 python experiments/design_runs.py validated # as strict, growing the sample from 1000 validation starts
+    nice -n 19 python experiments/design_runs.py sweep     # 0.05 ... 0.95 (validated), warm from the validated rows
+    python experiments/design_runs.py summary              # markdown tables from the reports
+    python experiments/design_runs.py verify               # recheck coeffs/designed_*.yaml independently
+    python experiments/design_runs.py grid                 # worst case on a 100 x 360 grid of Omega
+    nice -n 19 python experiments/design_runs.py all
 
 Every run is one ``homing-design`` process (python -m sim_bridge.design) on
 the same sample: 100 starts, seed 1 (Section 4.1), 1600 s, dT = 0.1 s,
@@ -33,7 +33,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(ROOT / "benchmarks"))  # machine.py
 from machine import print_run  # noqa: E402  (benchmarks/machine.py)
 
 DONE_LAMBDAS = "0.05,0.5,0.95"

@@ -18,8 +18,8 @@ budget is at or above that optimum, so a shortfall is evidence about the shape, 
 ``--seed-table FILE`` writes the best vectors of the last shape as a homing-coefficients/3 table
 (one row per lambda) for ``homing-design --warm-start``.
 
-    python benchmarks/law_family_bound.py --json bound.json --seed-table seed.yaml     # 4 shapes x 3 lambdas
-    python benchmarks/law_family_bound.py --evals 300 --lambdas 0.5 --shapes paper rate   # a smoke run
+    python experiments/law_family_bound.py --json bound.json --seed-table seed.yaml     # 4 shapes x 3 lambdas
+    python experiments/law_family_bound.py --evals 300 --lambdas 0.5 --shapes paper rate   # a smoke run
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
+sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
 from machine import print_run  # noqa: E402
 
@@ -54,7 +54,7 @@ SHAPES = {
     "rate+surge+hold": LawShape(rate_order=5, surge_order=5, hold_s=0.5),
 }
 ARRIVAL_RADIUS_M = 3.0
-#: J_Tot(std) of the MPC `best` configuration from chi_0w (benchmarks/mpc_table4.py, README Table 4).
+#: J_Tot(std) of the MPC `best` configuration from chi_0w (experiments/mpc_table4.py, README Table 4).
 MPC_BEST_CHI0W = {0.05: 0.7045, 0.5: 0.7909, 0.95: 0.8074}
 
 
@@ -107,7 +107,7 @@ def seed_document(records: list[dict], shape_name: str, command: str) -> dict:
              "provenance": {"start": r["start"], "j_tot_std": round(r["best"], 6), "evaluations": r["evaluations"]}}
             for r in sorted(records, key=lambda r: r["lambda"]) if r["shape"] == shape_name]
     return {"schema": SCHEMA_EXTENDED, "name": f"seed-{shape_name}", **shape_fields(shape),
-            "provenance": {"source": "benchmarks/law_family_bound.py: CMA-ES for one start alone (a warm start "
+            "provenance": {"source": "experiments/law_family_bound.py: CMA-ES for one start alone (a warm start "
                                      "for homing-design, not a design)", "command": command,
                            "date": datetime.date.today().isoformat()},
             "series_order": 5, "angle_convention": "bearing_from_recovery_point",
@@ -150,9 +150,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(records, indent=1) + "\n", encoding="utf-8")
     if args.seed_table:
-        command = "python benchmarks/law_family_bound.py " + " ".join(argv if argv is not None else sys.argv[1:])
+        command = "python experiments/law_family_bound.py " + " ".join(argv if argv is not None else sys.argv[1:])
         write_table(args.seed_table, seed_document(records, args.shapes[-1], command),
-                    "# A warm start for homing-design (benchmarks/law_family_bound.py), not a design.\n")
+                    "# A warm start for homing-design (experiments/law_family_bound.py), not a design.\n")
     return 0
 
 

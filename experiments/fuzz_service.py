@@ -8,8 +8,8 @@
    (tests/load_driver.py's generator) at --rate per link for --seconds: alive, jitter,
    navigation used at once, nothing unsafe.
 
-    PYTHONPATH=. python benchmarks/fuzz_service.py                         # 4 x 5000 examples + 60 s
-    PYTHONPATH=. python benchmarks/fuzz_service.py --examples 500 --seconds 10
+    PYTHONPATH=. python experiments/fuzz_service.py                         # 4 x 5000 examples + 60 s
+    PYTHONPATH=. python experiments/fuzz_service.py --examples 500 --seconds 10
 
 Exits 1 on any exception, unsafe command, late navigation or a missed jitter target.
 """
@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(Path(__file__).resolve().parent)]
+sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
 import test_fuzz  # noqa: E402  (tests/test_fuzz.py: strategies, the sweep, play)
 from fuzz_harness import Harness  # noqa: E402

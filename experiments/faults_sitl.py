@@ -15,9 +15,9 @@ unsafe commands (judged by the plant on every command: non-finite, outside the s
 on the failed thruster, while disarmed), controller crashes, and what the restarted
 controller kept (parameters, armed state).
 
-    PYTHONPATH=. python benchmarks/faults_sitl.py            # ~3 min on 2 cores
-    PYTHONPATH=. python benchmarks/faults_sitl.py --quick    # 1 seed, fewer points
-    PYTHONPATH=. python benchmarks/faults_sitl.py --smoke    # the clean run and one fault (~10 s; a test runs it)
+    PYTHONPATH=. python experiments/faults_sitl.py            # ~3 min on 2 cores
+    PYTHONPATH=. python experiments/faults_sitl.py --quick    # 1 seed, fewer points
+    PYTHONPATH=. python experiments/faults_sitl.py --smoke    # the clean run and one fault (~10 s; a test runs it)
     ... --realtime                                           # also real time x2, short mission
 
 Prints a markdown table (the README's "Reliability" table) and writes --json FILE.
@@ -37,7 +37,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(ROOT / "benchmarks"))  # machine.py
 from machine import describe, print_run  # noqa: E402
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT) + (os.pathsep + os.environ["PYTHONPATH"]

@@ -4,8 +4,8 @@ no key) floods the GCS socket while the service homes in real time, with request
 accepted and answered: no-op PARAM_SETs (each costs a PARAM_VALUE) and
 REQUEST_MESSAGE(AUTOPILOT_VERSION) (a COMMAND_ACK and an AUTOPILOT_VERSION each).
 
-    PYTHONPATH=. python benchmarks/accepted_flood.py                     # 60 s each: 2,000/s and 30,000/s
-    PYTHONPATH=. python benchmarks/accepted_flood.py --duration 10 --loop-hz 20
+    PYTHONPATH=. python experiments/accepted_flood.py                     # 60 s each: 2,000/s and 30,000/s
+    PYTHONPATH=. python experiments/accepted_flood.py --duration 10 --loop-hz 20
 
 Reports, for each flood, the thruster commands (HIL_ACTUATOR_CONTROLS) per second held against
 the loop rate and the longest gap between two of them (their time stamps, the service's clock).
@@ -21,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(Path(__file__).resolve().parent)]
+sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
 from load_driver import run_accepted_flood  # noqa: E402  (tests/load_driver.py)
 from machine import print_checks, print_run  # noqa: E402
