@@ -1,21 +1,22 @@
-"""Fixtures shared by the tests that start the real homing-controller process, and
-the ``slow`` marker on the modules that run real processes or full missions
-(``python -m pytest -m "not slow"`` is the quick inner loop; CI runs everything)."""
+"""The tests' layout and fixtures. ``tests/unit/<package>/test_<module>.py``: one module's tests, fast
+and in-process; ``tests/integration/``: real processes over real UDP sockets, full missions,
+the benchmarks' short runs. Everything under tests/integration is marked ``slow``
+(``python -m pytest -m "not slow"`` is the quick inner loop; CI runs everything). The helpers
+shared by both are in tests/support (on the path: pyproject's pytest ``pythonpath``)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import pytest
 from helpers_mavlink import Service
 
-#: Modules whose every test starts the real controller or SITL processes (or the benchmarks).
-SLOW_MODULES = frozenset({"test_sitl_e2e", "test_sitl_battery_e2e", "test_faults", "test_fuzz", "test_security",
-                          "test_service_integration", "test_load", "test_benchmarks",
-                          "test_hostile_state_files", "test_pickup_grid", "test_envelope", "test_hostile_service"})
+INTEGRATION = Path(__file__).resolve().parent / "integration"
 
 
 def pytest_collection_modifyitems(items):
     for item in items:
-        if item.module.__name__ in SLOW_MODULES or item.get_closest_marker("sitl"):
+        if INTEGRATION in Path(item.path).resolve().parents or item.get_closest_marker("sitl"):
             item.add_marker(pytest.mark.slow)
 
 
