@@ -44,7 +44,6 @@ from firmware_py.controller import COUNTER_NAMES, Controller
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.service.config import signing_state_file
-from firmware_py.service.socket_wait import wait_readable
 from firmware_py.service.startup import StartupError, prepare, rollout_planners
 from firmware_py.timing import Every, FixedRate, TokenBucket
 
@@ -385,7 +384,9 @@ class Service:
         gcs_pending = self.gcs_link.pending
         while self.stop is None:
             timeout = 0.0 if gcs_pending else max(0.0, next_wall - self.wall())
-            ready = wait_readable(self.fds, timeout)  # polls briefly first: the plant's next sample is near
+            # sleeping in select(), never polling: a poller keeps the core that the plant, its peer, needs
+            # (docs/performance.md: 3.4x slower beside one other job, and no faster on a quiet machine)
+            ready, _, _ = select.select(self.fds, [], [], timeout)
             if plant_sock in ready:
                 for msg, addr in receive():
                     on_plant(msg, addr)

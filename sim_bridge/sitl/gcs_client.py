@@ -194,6 +194,13 @@ class GcsClient:
                 return self.acks[command][0]
         raise SetupError(f"no COMMAND_ACK for command {command} after {attempts} tries")
 
+    def stop_streams(self, msg_ids) -> None:
+        """MAV_CMD_SET_MESSAGE_INTERVAL -1 (off) for each stream in ``msg_ids``."""
+        for msg_id in msg_ids:
+            result = self.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, (float(msg_id), -1.0))
+            if result != mavlink.MAV_RESULT_ACCEPTED:
+                raise SetupError(f"the controller refused to stop stream {msg_id} (MAV_RESULT {result})")
+
     def request_params(self) -> None:
         """PARAM_REQUEST_LIST: every PARAM_VALUE lands in ``params`` (cleared first)."""
         self.params.clear()

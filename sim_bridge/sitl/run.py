@@ -80,6 +80,13 @@ MAX_CONTROLLER_RATE_HZ = 50  # FTC_RATE_HZ's upper limit
 DEFAULT_AUTO_START_LAMBDA = 0.5
 
 
+#: The controller's streams that the SITL's own ground-station client does not read (stopped in lockstep).
+UNREAD_STREAMS = (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mavlink.MAVLINK_MSG_ID_ATTITUDE,
+                  mavlink.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT,
+                  mavlink.MAVLINK_MSG_ID_SYS_STATUS, mavlink.MAVLINK_MSG_ID_BATTERY_STATUS,
+                  mavlink.MAVLINK_MSG_ID_HOME_POSITION, mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN)
+
+
 @dataclasses.dataclass
 class Options:
     """Everything a run needs besides the scenario (SI; wall-clock times marked)."""
@@ -250,6 +257,11 @@ class SitlRun:
         settings += [(name, value, real) for name, value in self.opt.controller_params]
         for name, value, kind in settings:
             self.settings_sent[name] = gs.set_param(name, value, kind)  # the value as the controller holds it
+        if not self.opt.realtime and gs.forward is None:
+            # Lockstep runs the controller's clock ~100x faster than the wall, and its streams with it; the SITL,
+            # the only ground station here, reads none of these (the lambda, the current estimate, texts, acks and
+            # heartbeats it does read). A relayed ground station keeps them all.
+            gs.stop_streams(UNREAD_STREAMS)
         self._prime(state, armed=False)  # navigation first, as on the vehicle
         self.say("parameters set: " + ", ".join(f"{n}={v:g}" for n, v, _ in settings)
                  + (" (FTC_LAMBDA -1: the controller's battery policy chooses)" if self.lam == "auto" else ""))

@@ -6,10 +6,10 @@ callback, ``on_command(time_usec, controls, mode, flags)``."""
 
 from __future__ import annotations
 
+import select
 import time
 from typing import Callable
 
-from firmware_py.service.socket_wait import wait_readable
 from sim_bridge.sitl.mavlink_io import (
     HIL_ACTUATOR_CONTROLS_ID,
     UdpLink,
@@ -41,13 +41,13 @@ class CommandReceiver:
         deadline = perf() + timeout_s
         got = False
         while not got:
-            remaining = deadline - perf()
-            if remaining <= 0.0:
-                break
-            if not wait_readable(sock, remaining):  # polls briefly first: the reply is near
-                continue
-            data = recv(remaining)  # there: at once
+            data = recv(0)  # what is queued already, without a wait
             if data is None:
+                remaining = deadline - perf()
+                if remaining <= 0.0:
+                    break
+                # sleep in select(), never poll: a poller keeps the core that the controller needs
+                select.select(sock, [], [], remaining)
                 continue
             for stamp, controls, mode, flags in self._commands(data):
                 if stamp == expected_us:

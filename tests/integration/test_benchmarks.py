@@ -18,7 +18,7 @@ FOLDERS = (ROOT / "benchmarks", ROOT / "experiments")
 #: script -> the arguments of its short run (seconds each on the CI machine).
 SMOKE = {
     "bench_foundation.py": ["--quick", "--trajectories", "256", "--duration", "10", "--repeats", "1"],
-    "bench_sitl.py": ["--runs", "1"],
+    "bench_sitl.py": ["--runs", "1", "--duration", "100", "--load", "1", "--parallel"],
     "bench_controller.py": ["--duration", "3", "--steps", "300", "--sched", "other"],
     "faults_sitl.py": ["--smoke"],
     "fuzz_service.py": ["--examples", "10", "--seconds", "2", "--rate", "500", "--no-sweep"],
