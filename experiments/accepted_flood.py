@@ -1,5 +1,5 @@
 """A flood of accepted ground-station traffic on the real homing-controller,
-the long run of tests/test_load.py's accepted-flood test: an allowed ground station (system 255,
+the long run of tests/integration/test_load.py's accepted-flood test: an allowed ground station (system 255,
 no key) floods the GCS socket while the service homes in real time, with requests that are all
 accepted and answered: no-op PARAM_SETs (each costs a PARAM_VALUE) and
 REQUEST_MESSAGE(AUTOPILOT_VERSION) (a COMMAND_ACK and an AUTOPILOT_VERSION each).
@@ -21,9 +21,9 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(ROOT / "benchmarks")]  # machine.py
+sys.path[:0] = [str(ROOT / "tests" / "support"), str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
-from load_driver import run_accepted_flood  # noqa: E402  (tests/load_driver.py)
+from load_driver import run_accepted_flood  # noqa: E402  (tests/support/load_driver.py)
 from machine import print_checks, print_run  # noqa: E402
 
 FLOODS = (("param_set", "no-op PARAM_SET", 2_000.0), ("request_message", "REQUEST_MESSAGE(AUTOPILOT_VERSION)", 30_000.0))

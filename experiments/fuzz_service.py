@@ -1,11 +1,11 @@
-"""Hostile input, the long run of tests/test_fuzz.py.
+"""Hostile input, the long run of tests/integration/test_fuzz.py.
 
-1. In-process, through the service's own input path (tests/fuzz_harness.py): the sweep of
+1. In-process, through the service's own input path (tests/support/fuzz_harness.py): the sweep of
    every field of every message at its extremes, then hypothesis sequences (random bytes,
    truncated / bit-flipped / padded / lying frames, well-formed messages with valid or
    extreme fields), in lockstep and real time, with and without a signing key.
 2. The real process, homing in real time at 20 Hz, fed hostile datagrams on both links
-   (tests/load_driver.py's generator) at --rate per link for --seconds: alive, jitter,
+   (tests/support/load_driver.py's generator) at --rate per link for --seconds: alive, jitter,
    navigation used at once, nothing unsafe.
 
     PYTHONPATH=. python experiments/fuzz_service.py                         # 4 x 5000 examples + 60 s
@@ -23,9 +23,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(ROOT / "benchmarks")]  # machine.py
+sys.path[:0] = [str(ROOT / "tests" / "support"), str(ROOT / "tests" / "integration"), str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
-import test_fuzz  # noqa: E402  (tests/test_fuzz.py: strategies, the sweep, play)
+import test_fuzz  # noqa: E402  (tests/integration/test_fuzz.py: strategies, the sweep, play)
 from fuzz_harness import Harness  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from load_driver import run_load  # noqa: E402
@@ -41,7 +41,7 @@ def in_process(examples: int, workdir: Path, sweep: bool = True) -> list[dict]:
             t0 = time.perf_counter()
             error = None
             try:
-                if sweep:  # tests/test_fuzz.py runs it too; the smoke run leaves it to them
+                if sweep:  # tests/integration/test_fuzz.py runs it too; the smoke run leaves it to them
                     test_fuzz.test_every_field_at_its_extremes(lambda *_: h, lockstep, key)
                 swept = h.datagrams
 

@@ -1,4 +1,4 @@
-"""Load on the real homing-controller, the long run of tests/test_load.py:
+"""Load on the real homing-controller, the long run of tests/integration/test_load.py:
 10,000 datagrams a second of irrelevant, malformed and unauthorised traffic on each link
 (random bytes, truncated / bit-flipped / lying frames, trailing garbage, messages the
 links do not act on, ODOMETRY from another system, DISARM and PARAM_SET from a system
@@ -22,9 +22,9 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "tests"), str(ROOT), str(ROOT / "benchmarks")]  # machine.py
+sys.path[:0] = [str(ROOT / "tests" / "support"), str(ROOT), str(ROOT / "benchmarks")]  # machine.py
 
-from load_driver import run_load  # noqa: E402  (tests/load_driver.py)
+from load_driver import run_load  # noqa: E402  (tests/support/load_driver.py)
 from machine import print_checks, print_run  # noqa: E402
 
 

@@ -14,7 +14,7 @@ sent before everything has validated. This module does not import numpy, nor
 pymavlink (only firmware_py.mavlink does).
 
 Hostile input: each message is handled on its own; an exception while handling
-one (never expected: see tests/test_fuzz.py) is logged, counted and survived,
+one (never expected: see tests/integration/test_fuzz.py) is logged, counted and survived,
 and a failed step commands 0. Input is handled in slices of INPUT_SLICE per link,
 between ticks only until the next tick is due, with the deadline checked before each
 message (its replies included), so a flood of any traffic, accepted requests too,

@@ -54,7 +54,7 @@ an uninterrupted run with the same budget in evaluations.
 The extended law (--rate-order, --surge-order, --hold; firmware_py.law.LawShape):
 the same problem over the vector theta ++ phi ++ psi of a law that also reads the yaw rate and
 the surge speed and is evaluated every --hold seconds; the batch kernels fly it exactly as the
-service does (tests/test_batch.py), and the table is schema homing-coefficients/3.
+service does (tests/unit/sim_bridge/eval/test_batch.py), and the table is schema homing-coefficients/3.
 
 Output: a homing-coefficients/1 YAML (3 for the extended law; the service loads it unchanged) whose
 rows carry their provenance, a JSON report, and with --plots DIR the Pareto

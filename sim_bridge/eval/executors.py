@@ -9,7 +9,7 @@ each case one closed-loop flight). Every executor calls the very same
 trajectories, with the backend resolved once on the client side, and the
 batch kernels integrate each trajectory independently of the others; so the
 arrays are bit-identical whatever the executor, the number of workers or the
-chunking (tests/test_design.py holds the three equal).
+chunking (tests/unit/sim_bridge/design/test_design.py holds the three equal).
 
 * ``LocalExecutor(workers=1)``: in this process; the numba kernel is already
   parallel over trajectories (prange) and uses every core. The default: on

@@ -21,7 +21,7 @@ Smoothing, in the power model only (its effect on J_E is what the MPC mispredict
 
 Measured mismatch against medusa.thruster_power (u in [-0.3, 1.2] m/s, r in
 [-0.8, 0.8] rad/s, a in [-60, 60] with a grid of 0.1 and tiny commands down to 1e-6;
-tests/test_mpc.py::test_power_model_matches_the_plant): at most 0.0174 W for a != 0 (at
+tests/integration/test_mpc.py::test_power_model_matches_the_plant): at most 0.0174 W for a != 0 (at
 |a| ~ 1, u = 1.2, r = -0.8: the tau smoothing acts below |a| ~ a_s sqrt(EPS_TAU) = 1.9),
 1.1e-4 relative where the plant draws more than 1 W, and 0.023 W at a = 0 (the disabled
 driver). For comparison, the thruster draws about 21-25 W at a = 60, and the hotel load
