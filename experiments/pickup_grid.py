@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     table, vehicle = load_table(args.coeffs), load_vehicle(args.vehicle)
     if args.quick:
-        grid = dict(starts=("B",), fractions=(0.9,), directions=(180.0,), horizon_factors=(1.1,),
+        grid = dict(starts=("B",), fractions=(0.5,), directions=(0.0,), horizon_factors=(1.1,),
                     battery_factors=(0.8,))
     else:
         grid = {}

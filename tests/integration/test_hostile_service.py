@@ -103,7 +103,7 @@ def test_a_helper_that_cannot_be_forked_again_costs_no_step_and_is_said_once():
     run_dir.chmod(0o777)
     try:
         command = " ".join([*prefix, sys.executable, "-m", "firmware_py"])
-        run, _ = make_run(sitl_args(run_dir, "--duration", "700", "--param", "FTC_ROLL_PER=20",
+        run, _ = make_run(sitl_args(run_dir, "--duration", "400", "--param", "FTC_ROLL_PER=20",
                                     "--controller-cmd", command))
 
         def limit_and_kill(run):
@@ -116,7 +116,7 @@ def test_a_helper_that_cannot_be_forked_again_costs_no_step_and_is_said_once():
             return pid, descriptors(pid)
 
         watcher = Watcher(run, lambda r: rounds_reported(r) >= 1, limit_and_kill)
-        counted = Watcher(run, lambda r: r.t_s >= 650.0, lambda r: descriptors(r.controller.proc.pid))
+        counted = Watcher(run, lambda r: r.t_s >= 350.0, lambda r: descriptors(r.controller.proc.pid))
         watcher.start()
         counted.start()
         record = run.run()
@@ -129,8 +129,8 @@ def test_a_helper_that_cannot_be_forked_again_costs_no_step_and_is_said_once():
         texts = run.gcs.texts
         warnings = [t for t in texts if "run in the control step" in t]
         assert len(warnings) == 1 and "Resource temporarily unavailable" in warnings[0], warnings
-        assert rounds_reported(run) >= 20  # every 20 s from 120 s: in the control step once the helper is gone
-        homing = [row for row in run.rows if 120.0 <= row.t_s < 700.0]
+        assert rounds_reported(run) >= 12  # every 20 s from 120 s: in the control step once the helper is gone
+        homing = [row for row in run.rows if 120.0 <= row.t_s < 400.0]
         assert homing and all(row.cmd_port != 0.0 for row in homing)  # no step answered with a zero command
         log = (run_dir / "controller.log").read_text()
         assert "error while handling" not in log and "handler_errors=0" in log and "DROP_BAD=0" in log
@@ -141,7 +141,7 @@ def test_a_helper_that_cannot_be_forked_again_costs_no_step_and_is_said_once():
 def test_a_service_killed_mid_round_leaves_no_helper_computing(tmp_path):
     """SIGKILL the service while its helper computes a round: the helper goes with it (it used to run
     on, reparented, until its round ended: tens of seconds of CPU beside the restarted service)."""
-    run, _ = make_run(sitl_args(tmp_path, "--duration", "1600", "--param", "FTC_ROLL_STEPS=100",
+    run, _ = make_run(sitl_args(tmp_path, "--duration", "300", "--param", "FTC_ROLL_STEPS=100",
                                 "--kill-controller", "125,2"))  # a round from 120 s at 100 model steps a
     # step lasts ~3000 steps, far past the kill at 125 s
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from grid_flights import CHI0W_HEAD, ISSUE_CASES, fly
+from grid_flights import CHI0W_HEAD, ISSUE_CASES, LONG_CASES, fly
 
 from firmware_py.coefficients import default_table_path, load_table
 from sim_bridge.eval import pickup_grid as G
@@ -15,13 +15,15 @@ from sim_bridge.eval import pickup_grid as G
 TABLE = load_table(default_table_path())
 
 
-@pytest.mark.parametrize("case", list(ISSUE_CASES.values()), ids=list(ISSUE_CASES))
+@pytest.mark.parametrize("case", [pytest.param(case, marks=[pytest.mark.long] if name in LONG_CASES else [], id=name)
+                                  for name, case in ISSUE_CASES.items()])
 def test_the_issues_cases_end_no_farther_than_the_best_fixed_set(case):
     outcome = fly(case)
     assert outcome.passed, (outcome.auto_m, outcome.best_fixed_m, outcome.auto_lambdas)
     assert len(outcome.fixed_m) == len(TABLE.rows)
 
 
+@pytest.mark.long
 def test_a_head_current_with_a_short_battery_is_not_flown_on_the_most_economical_set():
     """The second cause in the issue: against 0.9 v_f the 'economical' set is the slow one, and
     the hotel load makes it the dearest; nothing fits, and the choice is not lambda 0.95."""

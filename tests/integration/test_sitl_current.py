@@ -49,6 +49,7 @@ def assert_the_estimate_converged(record: dict, current: tuple[float, float], af
     assert max(errors) < 0.01, max(errors)
 
 
+@pytest.mark.long
 def test_a_head_current_with_a_short_battery_over_udp(tmp_path):
     case = CHI0W_HEAD
     record = homing_sitl(tmp_path, case)

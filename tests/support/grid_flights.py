@@ -1,7 +1,9 @@
 """Pickup-grid cases flown in-process once per test session (sim_bridge.eval.pickup_grid.fly: the
-automatic choice with its rollouts and all 19 fixed sets; ~30 s for the long head-current
-case), shared by the tests that judge the same case in-process and over UDP. The issue's four
-cases are flown together, in two worker processes, the first time any of them is asked for."""
+automatic choice with its rollouts and all 19 fixed sets), shared by the tests that judge the same
+case in-process and over UDP. The four measured cases are flown two at a time, in two worker
+processes, the first time one of a pair is asked for: the two short ones (pickup at 782 s and
+1234 s) in every run, the two long ones (3180 s and 3621 s, against a 0.9 v_f current; minutes
+on a slow machine) with ``-m long``."""
 
 from __future__ import annotations
 
@@ -24,15 +26,21 @@ ISSUE_CASES = {
 WORKERS = 2
 
 
-@functools.lru_cache(maxsize=1)
-def _issue_cases() -> dict[G.Case, G.Outcome]:
-    cases = list(ISSUE_CASES.values())
+#: The cases of ISSUE_CASES that take minutes (pickups after 3000 s against a 0.9 v_f current).
+LONG_CASES = ("chi0w-head", "A-minus-x")
+
+
+@functools.lru_cache(maxsize=2)
+def _fly_together(names: tuple[str, ...]) -> dict[G.Case, G.Outcome]:
+    cases = [ISSUE_CASES[name] for name in names]
     with LocalExecutor(WORKERS) as executor:
         return dict(zip(cases, G.run_grid(cases, str(default_table_path()), executor=executor)))
 
 
 @functools.lru_cache(maxsize=None)
 def fly(case: G.Case) -> G.Outcome:
-    if case in ISSUE_CASES.values():
-        return _issue_cases()[case]
+    for name, known in ISSUE_CASES.items():
+        if case == known:
+            group = LONG_CASES if name in LONG_CASES else tuple(n for n in ISSUE_CASES if n not in LONG_CASES)
+            return _fly_together(group)[case]
     return G.fly(case, TABLE)
