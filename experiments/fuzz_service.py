@@ -66,6 +66,10 @@ def in_process(examples: int, workdir: Path, sweep: bool = True) -> list[dict]:
     return out
 
 
+#: The speed target per datagram (ms of CPU): 99.9 % within, and the worst (the tests check five times these).
+P999_TARGET_MS, WORST_TARGET_MS = 5.0, 50.0
+
+
 def worst_kind(worst) -> str:
     """What the costliest input was: a step, or a datagram's first message type."""
     if worst is None:
@@ -99,10 +103,13 @@ def main(argv=None) -> int:
     for r in rows:
         unsafe = 0 if r["error"] is None or "Unsafe" not in r["error"] else 1
         failed |= r["error"] is not None
+        slow = r["p999_cpu_ms"] > P999_TARGET_MS or r["worst_cpu_ms"] > WORST_TARGET_MS
+        failed |= slow
         print(f"| in-process, {r['config']} | {r['swept']} | {r['examples']} | {r['datagrams']} | {r['commands']} | "
               f"{r['handler_errors'] + (1 if r['error'] and not unsafe else 0)} | {unsafe} | "
               f"{r['median_cpu_ms']:.2f} / {r['p999_cpu_ms']:.2f} / {r['worst_cpu_ms']:.2f} ms "
-              f"({worst_kind(r['worst_input'])}) |" + (f" {r['error']}" if r["error"] else ""))
+              f"({worst_kind(r['worst_input'])})" + (f", MISSED the target {P999_TARGET_MS:g} / {WORST_TARGET_MS:g} ms"
+                                                      if slow else "") + " |" + (f" {r['error']}" if r["error"] else ""))
     if process is not None:
         ok = (process["alive"] and process["exit_code"] == 0 and not process["nav_late"] and not process["unsafe"]
               and process["jitter_p99_ms_service"] <= 2.0 and process["armed_homing"])

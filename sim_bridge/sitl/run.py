@@ -71,6 +71,10 @@ DEFAULT_PLANT_URL = "udpout:127.0.0.1:4560"
 #: (--master=udpin:127.0.0.1:14550) and MAVSDK (udpin://0.0.0.0:14550) listen there.
 DEFAULT_GCS_FORWARD = "udpout:127.0.0.1:14550"
 DEFAULT_REPLY_TIMEOUT_S = 0.25  # wall
+#: s of wall time a lockstep step waits, past the reply timeout, for a spawned controller that is alive: a
+#: busy machine may hold up a live controller's reply (its rollouts' helper niced behind other jobs), and
+#: lockstep must not step on without it; a dead controller still costs only the reply timeout.
+LIVE_REPLY_TIMEOUT_S = 10.0
 DEFAULT_COMMAND_TIMEOUT_S = 0.5  # simulated
 DEFAULT_STARTUP_TIMEOUT_S = 30.0  # wall
 PROGRESS_PERIOD_S = 0.5  # wall
@@ -149,6 +153,7 @@ class SitlRun:
         self.t_s = 0.0
         self.rows: list[runlog.Row] = []
         self.replies_missed = 0
+        self.replies_slow = 0  # lockstep replies that came after the reply timeout, from a live controller
         self.replies = 0
         self.started = False
         self.finished = False
@@ -269,6 +274,11 @@ class SitlRun:
         self.armed_by_us = True
         self.say("controller armed (COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM)")
 
+    def _controller_alive(self) -> bool:
+        """A spawned controller that runs and is not being killed by a fault (an external one: unknown)."""
+        controller = self.controller
+        return controller is not None and controller.alive()
+
     def _no_controller(self, text: str) -> str:
         if self.controller is not None and not self.controller.alive():
             return f"the controller exited with status {self.controller.proc.returncode}: {self.controller.log_tail()}"
@@ -369,7 +379,10 @@ class SitlRun:
             if lockstep and sent is not None:
                 self._expected_us = sent[0]
                 if not receiver.await_reply(sent[0], opt.reply_timeout_s, on_command):
-                    self.replies_missed += 1
+                    if self._controller_alive() and receiver.await_reply(sent[0], LIVE_REPLY_TIMEOUT_S, on_command):
+                        self.replies_slow += 1
+                    else:
+                        self.replies_missed += 1
             links.deliver_due(i, plant.command)
             self.replies += self._replied
             self.rows.append(runlog.Row(*plant.step(), self._replied))
@@ -492,6 +505,7 @@ class SitlRun:
         battery = plant.battery
         record.update({
             "wall_s": self.wall_s, "steps": steps, "replies_missed": self.replies_missed,
+            "replies_slow": self.replies_slow,
             "real_time_factor": (steps * sc.dt / self.wall_s) if self.wall_s > 0 else None,
             "mode": "realtime" if self.opt.realtime else "lockstep",
             "speed": self.opt.speed if self.opt.realtime else None,

@@ -43,9 +43,11 @@ from hypothesis import strategies as st
 from firmware_py.service.param_registry import registry as param_defs
 
 KEY = bytes(range(100, 132))
-#: CPU time (s) per datagram: 99.9 % of them within 5 ms, none beyond 50 ms (the loop period is 20-100 ms;
-#: ~0.1 ms is typical, 7 ms the worst seen in 200,000, on a shared 2-core machine).
-CPU_P999, CPU_MAX = 0.005, 0.050
+#: CPU time (s) per datagram, a runaway detector (an input that loops or grows the work): 99.9 % of them
+#: within 25 ms, none beyond 250 ms, five times the speed target (p99.9 <= 5 ms, worst <= 50 ms, against a
+#: loop period of 20-100 ms; ~0.1 ms is typical) that experiments/fuzz_service.py checks, so that a machine
+#: five times slower, or one with another job beside the tests, passes.
+CPU_P999, CPU_MAX = 0.025, 0.250
 EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "100"))
 PARAM_NAMES = [d.name for d in param_defs()]
 COMMANDS = [mavlink.MAV_CMD_COMPONENT_ARM_DISARM, mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_CMD_DO_SET_HOME,

@@ -385,3 +385,32 @@ def test_a_stop_signal_during_start_up_exits_0_with_one_line(tmp_path, signum):
         lines = [line for line in err.splitlines() if line.strip()]
         assert len(lines) <= 1, (delay, err)  # the one line (during start-up), or none (stopped by the loop)
         assert not children(proc.pid)
+
+
+# --- a live controller held up on a busy machine -------------------------------------------------
+
+def test_a_live_controller_held_up_past_the_reply_timeout_is_waited_for_in_lockstep(tmp_path):
+    """Lockstep beside other jobs: a reply can come later than --reply-timeout (the rollouts' niced
+    helper behind a CPU-bound job). The plant stepped on without it, so the flight depended on the
+    machine's load (a test's two runs differed from the first round on). Now a spawned controller
+    that is alive is waited for (counted as slow, not missed), and the flight is the quiet one."""
+    args = ["--spawn-controller", "--x0", "chi0w", "--lambda", "0.05", "--duration", "60", "--no-plot",
+            "--no-tlog", "--quiet", "--reply-timeout", "0.05"]
+    quiet, _ = make_run([*args, "--run-dir", str(tmp_path / "quiet")])
+    expected = quiet.run()
+    held, _ = make_run([*args, "--run-dir", str(tmp_path / "held")])
+
+    def stop_for_a_while(run):  # SIGSTOP: alive, but no reply for 0.3 s, six reply timeouts
+        pid = run.controller.proc.pid
+        os.kill(pid, signal.SIGSTOP)
+        time.sleep(0.3)
+        os.kill(pid, signal.SIGCONT)
+
+    stopper = Watcher(held, lambda r: r.t_s >= 20.0 and r.controller is not None, stop_for_a_while)
+    stopper.start()
+    record = held.run()
+    stopper.done.wait(10)
+    assert stopper.error is None, stopper.error
+    assert record["replies_missed"] == 0 and record["replies_slow"] >= 1, record
+    assert [row.cmd_port for row in held.rows] == [row.cmd_port for row in quiet.rows]
+    assert record["j_ise"] == expected["j_ise"] and record["j_e"] == expected["j_e"]
