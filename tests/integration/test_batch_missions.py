@@ -67,7 +67,7 @@ def test_numba_equals_numpy():
                      Scenario(duration=300.0, failed_side=Side.PORT, current=(0.01, 0.02), target=(4.0, -3.0)),
                      Scenario(duration=200.0, integrator="rk4")):
         fast = evaluate_batch(x0, theta, scenario, backend="numba")
-        slow = evaluate_batch(x0, theta, scenario, backend="numpy", chunk_size=5)
+        slow = evaluate_batch(x0, theta, scenario, backend="numpy", chunk_size=9)  # two chunks
         np.testing.assert_allclose(fast.j_ise, slow.j_ise, rtol=1e-12)
         np.testing.assert_allclose(fast.j_e, slow.j_e, rtol=1e-12)
         np.testing.assert_array_equal(fast.t_reach_s, slow.t_reach_s)
@@ -86,7 +86,7 @@ def test_numba_equals_numpy():
 def test_thruster_dynamics_equal_the_scalar_plant(backend, integrator, side, actuator):
     """Every actuator term on (delay, dead zone, lag, rate limit), a current and an offset target:
     the batch kernels are the scalar plant's copies to 1e-9, including reach times."""
-    scenario = Scenario(duration=300.0, integrator=integrator, failed_side=side, current=(0.012, -0.02),
+    scenario = Scenario(duration=700.0, integrator=integrator, failed_side=side, current=(0.012, -0.02),
                         target=(3.0, -4.0), reach_radius=3.0, actuator=actuator)
     x0 = random_states(6, seed=11, radius=40.0)
     theta = THETAS[[0, 9, 18, 4, 12, 7]]

@@ -42,7 +42,7 @@ def test_the_envelope_is_the_closed_loop_under_each_current():
 def test_the_command_prints_the_table_draws_the_plot_and_writes_json(tmp_path, capsys):
     out = tmp_path / "env.json"
     assert EC.main(["--lambdas", "0.05,0.95", "--distances", "20", "--currents", "0.9", "--directions", "4",
-                   "--headings", "2", "--horizon", "2500", "--plot", str(tmp_path / "env.png"),
+                   "--headings", "2", "--horizon", "600", "--plot", str(tmp_path / "env.png"),
                    "--json", str(out), "--backend", "numpy"]) == 0
     text = capsys.readouterr().out
     assert "| 0.05 | 0.9 v_f |" in text and "| 0.95 | still |" in text and "180°" in text

@@ -147,8 +147,15 @@ def sweep_cases(kind: str):
             yield f"{kind}.{name}={value!r}", messages
 
 
-@MODES
-@KEYS
+#: The sweep in each timing once, signed in one and unsigned in the other; the two other pairings (the
+#: same sweep again, minutes on a slow machine) with -m long, and at length in experiments/fuzz_service.py.
+SWEEPS = pytest.mark.parametrize("lockstep, key", [
+    pytest.param(True, None, id="lockstep-no-key"), pytest.param(False, KEY, id="realtime-signed"),
+    pytest.param(True, KEY, id="lockstep-signed", marks=pytest.mark.long),
+    pytest.param(False, None, id="realtime-no-key", marks=pytest.mark.long)])
+
+
+@SWEEPS
 def test_every_field_at_its_extremes(harnesses, lockstep, key):
     h = harnesses(lockstep, key)
     h.reset_cpu()
@@ -191,7 +198,7 @@ def test_a_slow_input_fails_the_cpu_bound_when_fed_again_and_one_slow_measuremen
     h = harnesses(False, None)
     start_homing(h, None)
     h.reset_cpu()
-    h.worst_cpu, h.worst_input = 0.2, ("tick", 0.1)  # one measurement the host stole time from
+    h.worst_cpu, h.worst_input = 2 * CPU_MAX, ("tick", 0.1)  # one measurement the host stole time from
     assert_worst_cpu_bounded(h)
     real_tick = h.service.tick
 
@@ -202,7 +209,7 @@ def test_a_slow_input_fails_the_cpu_bound_when_fed_again_and_one_slow_measuremen
         real_tick(now)
 
     monkeypatch.setattr(h.service, "tick", slow_tick)
-    h.worst_cpu = 0.2
+    h.worst_cpu = 2 * CPU_MAX
     with pytest.raises(AssertionError, match="again"):
         assert_worst_cpu_bounded(h)
 

@@ -143,7 +143,7 @@ class Service:
 
     # -- ground-station side ---------------------------------------------------
 
-    def connect_gcs(self, timeout: float = 10.0):
+    def connect_gcs(self, timeout: float = 30.0):  # start-up: imports and tables, ~1-2 s of CPU, slower when busy
         """Wait for the first HEARTBEAT on the GCS link (so replies have an address)."""
         return self.gcs.wait("HEARTBEAT", timeout=timeout)
 
