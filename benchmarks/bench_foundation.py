@@ -44,12 +44,12 @@ from firmware_py.coefficients import load_table  # noqa: E402
 from firmware_py.hold import HoldGate  # noqa: E402
 from firmware_py.law import FourierLaw, SampledLaw, thruster_pair  # noqa: E402
 from firmware_py.model.plant import Plant, Scenario  # noqa: E402
+from firmware_py.model.rollout import automatic_law  # noqa: E402
 from firmware_py.model.vehicle import load_vehicle  # noqa: E402
 from firmware_py.navigation import PositionEstimator  # noqa: E402
 from firmware_py.planner import Standing  # noqa: E402
-from firmware_py.model.rollout import automatic_law  # noqa: E402
-from firmware_py.service.rollout_helper import HelperPlanner, RolloutHelper  # noqa: E402
 from firmware_py.sea_current_estimate import CurrentEstimator, in_line_of_sight  # noqa: E402
+from firmware_py.service.rollout_helper import HelperPlanner, RolloutHelper  # noqa: E402
 from sim_bridge.eval.batch import evaluate_batch, numba_available  # noqa: E402
 from sim_bridge.eval.evaluator import simulate  # noqa: E402
 from sim_bridge.world.sensors import SENSOR_PRESETS, NavigationSensors  # noqa: E402
@@ -96,10 +96,10 @@ def bench_law(repeats: int, number: int, law=None) -> float:
     return statistics.median(times) / (max(1, number // len(states)) * len(states)) * 1e6
 
 
-def bench_mission(repeats: int) -> float:
-    """Median wall time of one 1600 s mission from chi_0w (s)."""
+def bench_mission(repeats: int, duration: float = 1600.0) -> float:
+    """Median wall time of one mission from chi_0w, 1600 s unless ``duration`` (s)."""
     law = FourierLaw(load_table(coeffs.PAPER_TABLE).row(0.05).theta)
-    scenario = Scenario()
+    scenario = Scenario(duration=duration)
     times = []
     for _ in range(repeats):
         start = time.perf_counter()

@@ -27,6 +27,7 @@ import argparse
 import json
 import os
 import resource
+import select
 import socket
 import statistics
 import subprocess
@@ -40,11 +41,9 @@ from machine import describe, print_checks, print_run  # benchmarks/machine.py
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import coeffs  # noqa: E402
-from firmware_py.coefficients import load_table  # noqa: E402
-from firmware_py.law import FourierLaw  # noqa: E402
+from bench_foundation import bench_mission  # noqa: E402  (the in-process mission, as bench_foundation times it)
+
 from firmware_py.model.plant import Scenario  # noqa: E402
-from sim_bridge.eval.evaluator import simulate  # noqa: E402
 
 MISSION_S = 1600.0
 RATIO_IN_PROCESS_MAX = 15.0
@@ -97,18 +96,6 @@ def sitl_missions(tmp: Path, label: str, runs: int, at_once: int, duration: floa
     return records
 
 
-def in_process_mission(duration: float, repeats: int) -> float:
-    """Median wall time of the same mission in-process (s)."""
-    law = FourierLaw(load_table(coeffs.PAPER_TABLE).row(0.05).theta)
-    scenario = Scenario(duration=duration)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        simulate(law, scenario, 0.05)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
 ECHO = """
 import select, socket, sys
 s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("127.0.0.1", 0))
@@ -131,7 +118,6 @@ def ping_pong(round_trips: int) -> float:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.connect(("127.0.0.1", port))
         payload = bytes(60)
-        import select
         start = time.perf_counter()
         for _ in range(round_trips):
             sock.send(payload)
@@ -184,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with tempfile.TemporaryDirectory(prefix="bench-sitl-") as tmp:
             folder = Path(tmp)
-            in_process = in_process_mission(args.duration, max(3, args.runs))
+            in_process = bench_mission(max(3, args.runs), args.duration)
             floor = ping_pong(steps)
             quiet = sitl_missions(folder, "quiet", args.runs, 1, args.duration, args.timeout, extra)
             loaded = parallel = []

@@ -17,7 +17,7 @@ controller kept (parameters, armed state).
 
     PYTHONPATH=. python experiments/faults_sitl.py            # ~3 min on 2 cores
     PYTHONPATH=. python experiments/faults_sitl.py --quick    # 1 seed, fewer points
-    PYTHONPATH=. python experiments/faults_sitl.py --smoke    # the clean run and one fault (~10 s; a test runs it)
+    PYTHONPATH=. python experiments/faults_sitl.py --smoke    # the clean run and one fault on a 300 s mission (a test runs it)
     ... --realtime                                           # also real time x2, short mission
 
 Prints a markdown table (the README's "Reliability" table) and writes --json FILE.
@@ -117,7 +117,7 @@ def table(rows: list[dict], clean: dict) -> str:
              "|---|---|---|---|---|---|---|---|---|"]
     lines.append(f"| none (clean run) | - | 1 | yes, {clean['t_reach_s'] / 60:.2f} min | - | "
                  f"{clean['energy_to_reach_j'] / 1e3:.1f} kJ to reach | 0 of {clean['commands_checked']} | 0 | "
-                 f"J_E {clean['j_e']:.0f} J over 1600 s |")
+                 f"J_E {clean['j_e']:.0f} J over {clean['scenario']['duration_s']:g} s |")
     for r in rows:
         notes = []
         if r["lost"][0] or r["lost"][1]:
@@ -147,13 +147,14 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="faults-sitl-"))
     t0 = time.perf_counter()
-    clean = run(workdir, "clean", ())
+    mission = SHORT if args.smoke else MISSION  # the smoke: the 300 s mission, as short as says anything
+    clean = run(workdir, "clean", (), mission)
     if "error" in clean or clean["t_reach_s"] is None:
         print(f"the clean run failed: {clean.get('error', 'did not reach')}", file=sys.stderr)
         return 1
     rows = []
     for k, (fault, amount, runs) in enumerate(faults(args.quick or args.smoke)[:1 if args.smoke else None]):
-        records = [run(workdir, f"f{k}-{j}", a) for j, a in enumerate(runs)]
+        records = [run(workdir, f"f{k}-{j}", a, mission) for j, a in enumerate(runs)]
         rows.append(summarise(fault, amount, records, clean))
         print(f"{fault}: {rows[-1]['reached']}/{rows[-1]['runs']} reached, unsafe {rows[-1]['unsafe']}, "
               f"{rows[-1]['wall_s']:.0f} s", file=sys.stderr, flush=True)
@@ -166,7 +167,7 @@ def main(argv=None) -> int:
                                       [rdrop], rclean))
     info = describe()
     print_run("faults_sitl.py", argv, f"; {time.perf_counter() - t0:.0f} s wall")
-    print(f"Mission: homing-sitl --spawn-controller {' '.join(MISSION)} (lockstep, starboard failed, 1.5 m)")
+    print(f"Mission: homing-sitl --spawn-controller {' '.join(mission)} (lockstep, starboard failed, 1.5 m)")
     print()
     print(table(rows, clean))
     if realtime is not None:

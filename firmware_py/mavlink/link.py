@@ -10,6 +10,7 @@ from typing import Callable, Iterator
 
 from firmware_py.inputs import MALFORMED, UNSIGNED
 from firmware_py.mavlink.dialect import mavlink
+from firmware_py.mavlink.fast_decode import FrameDecoder
 from firmware_py.mavlink.identity import COMPONENT_ID
 from firmware_py.mavlink.signing import (
     SIG_BAD,
@@ -97,6 +98,8 @@ class UdpLink:
         self.sock.setblocking(False)
         self.mav = SigningMAVLink(self, sysid, COMPONENT_ID)
         self.mav.robust_parsing = True
+        #: decodes an unsigned frame without pymavlink's per-field loop (the lockstep's ODOMETRY), else pymavlink
+        self.frames = FrameDecoder(self.mav)
         self.send_errors = 0
         self.ignored = 0  # well-formed frames of messages this link does not act on
         #: Messages received but not handled yet (a receive() deadline came in the middle of a datagram).
@@ -131,13 +134,13 @@ class UdpLink:
             self.on_drop(MALFORMED)
         out = []
         accept = self.accept
-        decode = self.mav.decode
+        decode = self.frames.decode
         for start, end, msg_id in frames:
             if accept is not None and msg_id not in accept:
                 self.ignored += 1
                 continue
             try:
-                msg = decode(bytearray(data[start:end]))
+                msg = decode(data[start:end])
             except mavlink.MAVError as error:
                 if "signature" in error.message:
                     signed = data[start] == 0xFD and data[start + 2] & 0x01

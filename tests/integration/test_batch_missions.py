@@ -35,7 +35,7 @@ def test_full_mission_named_and_random_states_many_table_rows(backend):
     rows = [0, 9, 18]
     x0 = np.vstack([np.repeat(NAMED, len(rows), axis=0), random_states(10, seed=1)])
     theta = np.vstack([THETAS[rows * len(NAMED)], THETAS[np.random.default_rng(2).integers(0, len(THETAS), 10)]])
-    batch = check(x0, theta, Scenario(), backend, chunk_size=8)
+    batch = check(x0, theta, Scenario(), backend, chunk_size=11)  # two chunks
     assert batch.j_ise[0] == pytest.approx(3.78794e6, rel=1e-5)  # the paper's set-up (REPRODUCTION.md)
     assert batch.j_e[0] == pytest.approx(4.87766e4, rel=1e-5)
     assert np.isfinite(batch.t_reach_s).sum() >= 12

@@ -14,15 +14,18 @@ from firmware_py.model.plant import Scenario
 from firmware_py.model.vehicle import PAPER
 from sim_bridge.cli import envelope as EC
 from sim_bridge.eval import envelope as E
+from sim_bridge.eval.batch import numba_available
 from sim_bridge.eval.evaluator import simulate
 from sim_bridge.eval.executors import LocalExecutor
 from sim_bridge.eval.predictions import V_F
 
 TABLE = load_table(default_table_path())
+#: numba where it is installed (the kernels are tested equal in test_batch): 30x less CPU than numpy here
+BACKEND = "numba" if numba_available() else "numpy"
 
 
 def test_the_envelope_is_the_closed_loop_under_each_current():
-    with LocalExecutor(backend="numpy") as executor:
+    with LocalExecutor(backend=BACKEND) as executor:
         result = E.envelope(TABLE, PAPER, (0.5,), (25.0,), (0.9,), 4, 2, 3000.0, 3.0, executor)
     cells = {(c["current_fraction"], c["direction_deg"]): c for c in result["cells"]}
     assert set(cells) == {(0.0, 0.0), (0.9, 0.0), (0.9, 90.0), (0.9, 180.0), (0.9, 270.0)}
@@ -43,7 +46,7 @@ def test_the_command_prints_the_table_draws_the_plot_and_writes_json(tmp_path, c
     out = tmp_path / "env.json"
     assert EC.main(["--lambdas", "0.05,0.95", "--distances", "20", "--currents", "0.9", "--directions", "4",
                    "--headings", "2", "--horizon", "600", "--plot", str(tmp_path / "env.png"),
-                   "--json", str(out), "--backend", "numpy"]) == 0
+                   "--json", str(out), "--backend", BACKEND]) == 0
     text = capsys.readouterr().out
     assert "| 0.05 | 0.9 v_f |" in text and "| 0.95 | still |" in text and "180°" in text
     cells = json.loads(out.read_text())["cells"]

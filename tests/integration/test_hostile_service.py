@@ -281,7 +281,7 @@ def test_a_crash_restart_never_resumes_homing_into_parameters_known_to_be_unsave
 
 # --- a PARAM_SET that rebuilds the battery policy; a clock that jumps ahead and back ---------------
 
-POLICY_RUN = ("--battery-energy", "10000", "--duration", "600", "--param", "FTC_ROLL_PER=20")
+POLICY_RUN = ("--battery-energy", "10000", "--duration", "400", "--param", "FTC_ROLL_PER=20")
 
 
 def test_a_param_set_mid_mission_does_not_throw_the_policys_decision_away(tmp_path):

@@ -51,7 +51,8 @@ def controller_commands(scenario: Scenario, sensors, seed: int, params: dict) ->
     return commands
 
 
-@pytest.mark.parametrize("sensors", ["acoustic", "gnss"])
+# acoustic: latency, losses and outliers; GNSS (the same code on cleaner fixes) with -m long
+@pytest.mark.parametrize("sensors", ["acoustic", pytest.param("gnss", marks=pytest.mark.long)])
 def test_the_controller_core_and_the_closed_loop_command_alike_on_sensors_with_the_battery_policy(sensors):
     spec = SENSOR_PRESETS[sensors]
     scenario = Scenario(x0=CHI_0W, duration=1600.0, battery_energy_j=30_000.0, reach_radius=3.0,

@@ -10,19 +10,6 @@ from firmware_py.law import FourierLaw
 from firmware_py.model.battery import Battery, BatteryParams
 from firmware_py.model.plant import Plant, Scenario
 from sim_bridge.eval.evaluator import simulate
-from sim_bridge.sitl import mavlink_io as sitl_link
-
-
-def parser_for(sysid=1, compid=1):
-    return sitl_link.new_mavlink(sysid, compid)
-
-
-def roundtrip(frame: bytes):
-    messages = parser_for().parse_buffer(frame)
-    assert messages and len(messages) == 1
-    return messages[0]
-
-
 
 # --- battery ----------------------------------------------------------------------
 

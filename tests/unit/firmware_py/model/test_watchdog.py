@@ -5,19 +5,6 @@ from __future__ import annotations
 import pytest
 
 from firmware_py.model.plant import CommandWatchdog
-from sim_bridge.sitl import mavlink_io as sitl_link
-
-
-def parser_for(sysid=1, compid=1):
-    return sitl_link.new_mavlink(sysid, compid)
-
-
-def roundtrip(frame: bytes):
-    messages = parser_for().parse_buffer(frame)
-    assert messages and len(messages) == 1
-    return messages[0]
-
-
 
 # --- the thruster driver's watchdog -----------------------------------------------
 

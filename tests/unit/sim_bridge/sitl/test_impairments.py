@@ -4,21 +4,8 @@ from __future__ import annotations
 
 import math
 
-from sim_bridge.sitl import mavlink_io as sitl_link
 from sim_bridge.sitl.impairments import DelayLine, LinkImpairments, Loss
 from sim_bridge.world.sensors import SensorSpec
-
-
-def parser_for(sysid=1, compid=1):
-    return sitl_link.new_mavlink(sysid, compid)
-
-
-def roundtrip(frame: bytes):
-    messages = parser_for().parse_buffer(frame)
-    assert messages and len(messages) == 1
-    return messages[0]
-
-
 
 # --- navigation and link impairments ------------------------------------------------
 

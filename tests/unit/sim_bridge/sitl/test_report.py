@@ -4,20 +4,7 @@ from __future__ import annotations
 
 from firmware_py.model.paper import TABLE_4
 from firmware_py.model.plant import Scenario
-from sim_bridge.sitl import mavlink_io as sitl_link
 from sim_bridge.sitl.report import format_summary, table4_row
-
-
-def parser_for(sysid=1, compid=1):
-    return sitl_link.new_mavlink(sysid, compid)
-
-
-def roundtrip(frame: bytes):
-    messages = parser_for().parse_buffer(frame)
-    assert messages and len(messages) == 1
-    return messages[0]
-
-
 
 # --- summary -------------------------------------------------------------------
 

@@ -7,20 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from sim_bridge.sitl import mavlink_io as sitl_link
 from sim_bridge.sitl import runlog
-
-
-def parser_for(sysid=1, compid=1):
-    return sitl_link.new_mavlink(sysid, compid)
-
-
-def roundtrip(frame: bytes):
-    messages = parser_for().parse_buffer(frame)
-    assert messages and len(messages) == 1
-    return messages[0]
-
-
 
 # --- run folder -------------------------------------------------------------------
 

@@ -10,7 +10,6 @@ from repo import ROOT
 from firmware_py.model.paper import CHI_0W
 from firmware_py.side import Side
 from sim_bridge.cli.sitl import make_run, parse_args
-from sim_bridge.sitl import mavlink_io as sitl_link
 from sim_bridge.sitl.scenarios import (
     NAMED_SCENARIOS,
     ScenarioFileError,
@@ -18,18 +17,6 @@ from sim_bridge.sitl.scenarios import (
     parse_scenario,
     resolve_scenario,
 )
-
-
-def parser_for(sysid=1, compid=1):
-    return sitl_link.new_mavlink(sysid, compid)
-
-
-def roundtrip(frame: bytes):
-    messages = parser_for().parse_buffer(frame)
-    assert messages and len(messages) == 1
-    return messages[0]
-
-
 
 # --- scenarios -------------------------------------------------------------------
 
