@@ -64,7 +64,9 @@ SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 def load_without_aliases(text: str) -> Any:
     """yaml.safe_load, refusing any alias (*name): a billion-laughs document is refused on its first
     alias, before anything is expanded (anchors alone are harmless)."""
-    for event in yaml.parse(text, Loader=SAFE_LOADER):
+    # an alias needs its '*' indicator: a text without one (the coefficient tables) skips the scan,
+    # which costs half as much again as the load itself (0.18 s on Table B.8's 200 kB)
+    for event in yaml.parse(text, Loader=SAFE_LOADER) if "*" in text else ():
         if isinstance(event, yaml.AliasEvent):
             raise yaml.composer.ComposerError(None, None, "aliases (*name) are not allowed", event.start_mark)
     return yaml.load(text, Loader=SAFE_LOADER)  # noqa: S506 (a safe loader)
