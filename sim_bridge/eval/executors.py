@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import logging
 import multiprocessing
 import os
 import threading
@@ -228,8 +229,10 @@ class DaskExecutor(Executor):
         self._cluster = None
         if address is None:
             n = workers or usable_cores()
+            # silence_logs: a worker whose heartbeat meets the scheduler closing first logs an ERROR
+            # with a traceback (seen on a busy machine at every close); task errors still reach the caller
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                         dashboard_address=None)
+                                         dashboard_address=None, silence_logs=logging.CRITICAL)
             self._client = Client(self._cluster)
         else:
             self._client = Client(address)
