@@ -195,6 +195,9 @@ def fly_changing(changes=(), duration=600.0, energy=10_000.0, period=20.0, jump=
     return commands, events, law
 
 
+# a minute or more in-process; its twin over UDP with the real service runs every time
+# (tests/integration/test_hostile_service.py::test_a_param_set_mid_mission_does_not_throw_the_policys_decision_away)
+@pytest.mark.long
 def test_a_param_set_that_rebuilds_the_policy_keeps_its_decision_blend_and_schedule():
     """FTC_POL_HYST 500 -> 501 at 160 s rebuilt the automatic law: it started on its own choice at
     once (lambda 0.25 -> 0.95 without a blend, a step of 7 points in the command) and waited 120 s for
@@ -228,6 +231,9 @@ def test_after_the_clock_went_back_every_timer_of_the_policy_restarts():
     assert max(steps) < 5.0  # across the jumps: no step in the command
 
 
+# a minute or more in-process; its twin over UDP with the real service runs every time
+# (tests/integration/test_hostile_service.py::test_battery_reports_that_flap_are_not_believed_and_the_verdict_does_not_flap)
+@pytest.mark.long
 def test_battery_reports_that_flap_do_not_move_the_policy_nor_its_verdict():
     """battery_remaining alternating 100 % / 0 % every second from 100 s to 140 s: CRITICAL "nothing fits"
     texts and the system status toggled every second, and one 0 % at the end of a dwell moved lambda.

@@ -165,8 +165,12 @@ def test_the_service_starts_the_helper_and_stops_it_on_exit(tmp_path):
             time.sleep(0.1)
             helpers = children(service.pid)
         assert len(helpers) == 1, "no rollout helper"
-        with open(f"/proc/{helpers[0]}/comm") as comm:
-            assert comm.read().strip() == PROCESS_NAME
+        name, deadline = "", time.monotonic() + 10.0  # it names itself once forked (a busy machine: later)
+        while name != PROCESS_NAME and time.monotonic() < deadline:
+            with open(f"/proc/{helpers[0]}/comm") as comm:
+                name = comm.read().strip()
+            time.sleep(0.02)
+        assert name == PROCESS_NAME
         service.send_signal(signal.SIGTERM)
         assert service.wait(10.0) is not None
         deadline = time.monotonic() + 5.0
