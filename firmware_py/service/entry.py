@@ -10,7 +10,9 @@ from __future__ import annotations
 import signal
 import sys
 
-STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+# SIGTERM last: the interpreter itself catches SIGINT, so a caught SIGTERM (SigCgt in /proc) is the
+# outside sign that both are ours.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class EarlyStop:

@@ -353,31 +353,37 @@ def test_battery_reports_that_flap_are_not_believed_and_the_verdict_does_not_fla
 
 # --- signals during start-up --------------------------------------------------------------------
 
-def interpreter_start_s() -> float:
-    """How long this machine's interpreter takes to start and exit (the window before our handlers)."""
-    best = float("inf")
-    for _ in range(3):
-        started = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "pass"], check=True)
-        best = min(best, time.perf_counter() - started)
-    return best
+def wait_until_stop_signals_caught(pid: int, timeout_s: float = 60.0) -> None:
+    """Wait until process ``pid`` catches SIGTERM (its SigCgt mask in /proc), which the entry module
+    installs after SIGINT: the point from which it promises exit 0. Timing it instead (a guess at the
+    interpreter's start-up) sent the signal before that point on a busy machine. (SIGINT's own bit
+    says nothing: the interpreter catches SIGINT during its start-up.)"""
+    bit = 1 << (signal.SIGTERM - 1)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with open(f"/proc/{pid}/status") as status:
+            caught = next(int(line.split()[1], 16) for line in status if line.startswith("SigCgt:"))
+        if caught & bit:
+            return
+        time.sleep(0.001)
+    raise AssertionError(f"process {pid} never caught SIGTERM within {timeout_s} s")
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_stop_signal_during_start_up_exits_0_with_one_line(tmp_path, signum):
     """SIGINT in the first ~0.75 s printed a KeyboardInterrupt traceback and exited -2 (7 of 12 tries),
     SIGTERM in the first ~0.4 s exited -15. The entry module now takes both before anything else loads;
-    only the interpreter's own start-up (measured here: its bare start and exit) is before that."""
+    only the interpreter's own start-up is before that. Each try signals the process once it has the
+    handler, then later by steps of 80 ms, well into the service's start-up."""
     from helpers_mavlink import free_udp_port
 
-    window = interpreter_start_s()
-    delays = [2.0 * window + k * 0.08 for k in range(8)]  # from the window's end to well into our start-up
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    for delay in delays:
+    for delay in [k * 0.08 for k in range(8)]:
         proc = subprocess.Popen([sys.executable, "-m", "firmware_py", "--plant", f"udpin:127.0.0.1:{free_udp_port()}",
                                  "--gcs", f"udpout:127.0.0.1:{free_udp_port()}", "--param-file",
                                  str(tmp_path / "params.yaml")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True, env=env, cwd=ROOT)
+        wait_until_stop_signals_caught(proc.pid)
         time.sleep(delay)
         proc.send_signal(signum)
         out, err = proc.communicate(timeout=60)
