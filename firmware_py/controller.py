@@ -17,6 +17,8 @@ from typing import Callable, Iterator, Mapping
 
 from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
 from firmware_py.coefficients import CoefficientTable
+from firmware_py.fence import FenceError
+from firmware_py.geofence import Geofence
 from firmware_py.geo import Origin, to_local
 from firmware_py.inputs import (
     BAD_FRAME,
@@ -43,6 +45,7 @@ from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.navigation import NavigationSettings
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.persistence import Persistence
+from firmware_py.plan_file import Plan
 from firmware_py.planner import RolloutModel, RolloutPlanner
 from firmware_py.policy import usable_energy
 from firmware_py.policy_report import PolicyReport
@@ -82,6 +85,7 @@ class Controller:
                  origin: Origin, *, persist_params: Callable[[ParamStore], None] | None = None,
                  persist_armed: Callable[[bool], None] | None = None, saved_armed: bool | None = None,
                  mark_unsaved: Callable[[bool], None] | None = None,
+                 persist_plan: Callable[[Plan], None] | None = None,
                  rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None,
                  planners: Callable[..., RolloutPlanner] = RolloutPlanner) -> None:
         self.params = params
@@ -89,7 +93,10 @@ class Controller:
         self.laws = LawSelector(table, default_lambda, rollouts, planners)
         self.origin = origin
         #: The armed state, the parameters and the restart marker (firmware_py.persistence).
-        self.persistence = Persistence(self.emit, persist_params, persist_armed, mark_unsaved, saved_armed)
+        self.persistence = Persistence(self.emit, persist_params, persist_armed, mark_unsaved, saved_armed,
+                                       persist_plan)
+        #: The fence and rally points in force, and the breach verdict (firmware_py.geofence).
+        self.geofence = Geofence(origin)
         #: What the battery policy tells the operator (firmware_py.policy_report).
         self.report = PolicyReport(self.emit)
         self.nav: NavSample | None = None
@@ -306,7 +313,7 @@ class Controller:
             self.output, self.battery, self.battery_time is not None, self.battery_fresh(now), self.law_ok,
             tuple(self.counter_values()), self.drops[MALFORMED], self.current_estimate, self.outlook,
             home_of(params), (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]),
-            params.enum("FTC_FAIL_SIDE").working_channel)
+            params.enum("FTC_FAIL_SIDE").working_channel, self.geofence.report(bool(params["FTC_FENCE_EN"])))
         return self.status
 
     @property
@@ -348,6 +355,7 @@ class Controller:
         the battery policy and the law in it."""
         here = situation(self.nav, home_of(self.params))
         law = self._refresh(now, here)
+        self._watch_fence(now)
         if law is not None:
             self._observe(law, now, here, paced)
         mode = self.modes.mode
@@ -369,6 +377,32 @@ class Controller:
         self.output = out
         self.publish(now)
         return out
+
+    def _watch_fence(self, now: float) -> None:
+        """The breach verdict on the estimate in use (held while navigation is not valid)."""
+        params = self.params
+        valid = self.nav is not None and self.modes.nav_valid(now)
+        said = self.geofence.update(now, (self.nav.x, self.nav.y) if valid else None, bool(params["FTC_FENCE_EN"]),
+                                    params["FTC_FENCE_DEB"])
+        if said is not None:
+            self.emit("CRITICAL" if self.geofence.breached else "NOTICE", said, audit=True)
+
+    # -- the fence and rally points --------------------------------------------
+
+    def replace_plan(self, plan: Plan) -> None:
+        """Put the fence and rally points of ``plan`` in force and keep them (a save that fails is said
+        and retried, like a parameter change); FenceError (one line) and nothing changed if the plan
+        may not replace the one in force (firmware_py.geofence)."""
+        self.geofence.replace(plan, home_of(self.params))
+        fence = plan.fence
+        self.emit("INFO", f"Fence: {len(fence.polygons)} polygon(s), {len(fence.circles)} circle(s), "
+                          f"{len(plan.rally)} rally point(s) in force", audit=True)
+        self.persistence.save_plan(plan)
+        self._watch_fence(self.clock if self.clock is not None else 0.0)
+
+    def set_fence_enabled(self, enabled: bool) -> str:
+        """MAV_CMD_DO_FENCE_ENABLE: FTC_FENCE_EN."""
+        return "ACCEPTED" if self.set_param("FTC_FENCE_EN", 1 if enabled else 0) else "DENIED"
 
     # -- commands --------------------------------------------------------------
 
@@ -441,6 +475,12 @@ class Controller:
         """Validate and apply ``changes``; persisted only if a value changed (a change that cannot be
         saved stays in force: firmware_py.persistence)."""
         before = self.params.values
+        if "FTC_HOME_X" in changes or "FTC_HOME_Y" in changes:  # the recovery point stays outside every zone
+            try:
+                self.geofence.check_home(changes.get("FTC_HOME_X", before["FTC_HOME_X"]),
+                                         changes.get("FTC_HOME_Y", before["FTC_HOME_Y"]))
+            except FenceError as error:
+                raise ParamError(str(error)) from None
         self.params.update(changes)
         if self.params.values != before:
             self.persistence.save_params(self.params)

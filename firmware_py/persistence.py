@@ -4,7 +4,7 @@ are injected, OSError when they fail).
 - The armed state: written when it changes. A disarm that cannot be saved is CRITICAL and retried
   every second (a restart must not find the vehicle armed); a resume needs the state to be
   writable first (a disarm that could not be saved would come back armed after the next restart).
-- The parameters: a change that cannot be saved stays in force (a vehicle whose storage went
+- The parameters, and the fence and rally points (kept the same way): a change that cannot be saved stays in force (a vehicle whose storage went
   read-only must stay steerable), is said at once (CRITICAL), retried, and while it is unsaved a
   marker in a runtime folder that outlives the process says so; a restart that finds the marker
   does not resume homing into the older parameters it loaded.
@@ -25,17 +25,19 @@ class Persistence:
 
     def __init__(self, emit: Callable[..., None], persist_params: Callable | None = None,
                  persist_armed: Callable[[bool], None] | None = None, mark_unsaved: Callable[[bool], None] | None = None,
-                 saved_armed: bool | None = None) -> None:
+                 saved_armed: bool | None = None, persist_plan: Callable | None = None) -> None:
         self.emit = emit
         # None: nothing is kept (a core in a test, or in-process)
         self.persist_params = persist_params or _no_op
         self.persist_armed = persist_armed or _no_op
         self.mark_unsaved = mark_unsaved or _no_op
+        self.persist_plan = persist_plan or _no_op
         #: What the persisted armed state says, as far as we know (None: unknown): written only when
         #: it would change.
         self.saved_armed = saved_armed
         self.armed_unsaved = False  # the last save of the armed state failed: retried
         self.params_unsaved = False  # parameters in force that could not be saved: retried, marked
+        self.plan_unsaved = None  # the fence and rally points in force if they could not be saved: retried, marked
         #: This start found the marker: the loaded parameters are older than those in force before,
         #: so homing was not resumed; the marker stays until the disarm is saved.
         self.resume_blocked = False
@@ -96,10 +98,35 @@ class Persistence:
         if self.params_unsaved:  # this save took the earlier changes with it
             self._saved_now()
 
+    def save_plan(self, plan) -> None:
+        """Persist the fence and rally points in force; said (CRITICAL), marked and retried if not."""
+        try:
+            self.persist_plan(plan)
+        except OSError as error:
+            self.emit("CRITICAL", f"Fence and rally points NOT saved ({error.strerror or error}): in force now, "
+                                  f"lost by a restart; retrying every second")
+            self.plan_unsaved = plan
+            self._update_marker()
+            return
+        if self.plan_unsaved is not None:
+            self._plan_saved_now()
+
+    def _plan_saved_now(self) -> None:
+        self.plan_unsaved = None
+        self.emit("NOTICE", "Fence and rally points saved now", True)
+        self._update_marker()
+
     def retry(self, armed: bool, store) -> None:
         """Try again what the last attempt could not save (the service calls this every second)."""
         if self.armed_unsaved:
             self.save_armed(armed, retry=True)
+        if self.plan_unsaved is not None:
+            try:
+                self.persist_plan(self.plan_unsaved)
+            except OSError:
+                pass
+            else:
+                self._plan_saved_now()
         if self.params_unsaved:
             try:
                 self.persist_params(store)
@@ -117,7 +144,7 @@ class Persistence:
     def _update_marker(self) -> None:
         """The marker exists while a restart would find parameters older than those in force
         (unsaved), or while a refused resume is not yet recorded as a disarm."""
-        needed = self.params_unsaved or (self.resume_blocked and self.saved_armed is not False)
+        needed = self.params_unsaved or self.plan_unsaved is not None or (self.resume_blocked and self.saved_armed is not False)
         try:
             self.mark_unsaved(needed)
         except OSError as error:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from firmware_py.geofence import FenceReport
 from firmware_py.inputs import Battery, NavSample
 from firmware_py.modes import Mode
 from firmware_py.policy import Decision
@@ -32,3 +33,4 @@ class Status:
     home: tuple[float, float]  # m, local NED: the recovery point
     saturation: tuple[float, float]  # % (FTC_SAT_MIN, FTC_SAT_MAX)
     working_channel: int  # the working thruster's actuator channel (0 port, 1 starboard)
+    fence: FenceReport  # the fence in force and its breach verdict (firmware_py.geofence)

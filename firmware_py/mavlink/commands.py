@@ -1,7 +1,7 @@
 """The ground-station link's commands and modes: COMMAND_LONG and COMMAND_INT (every one addressed
 to us gets a COMMAND_ACK; arming, the custom and standard modes, the recovery point, message
-requests and intervals), SET_POSITION_TARGET_LOCAL_NED (the recovery point) and, until the
-vehicle keeps fences and rally points, the mission protocol's empty answers."""
+requests and intervals, the fence's switch), SET_POSITION_TARGET_LOCAL_NED (the recovery point).
+The mission protocol (fence and rally points) is firmware_py.mavlink.mission's."""
 
 from __future__ import annotations
 
@@ -162,6 +162,13 @@ class Commands:
         every.reset()
         return "ACCEPTED"
 
+    def cmd_fence_enable(self, p, frame: int | None) -> CommandOutcome:
+        """MAV_CMD_DO_FENCE_ENABLE: param1 1 on, 0 off (FTC_FENCE_EN); 2 (the floor only) is not ours."""
+        if p[0] not in (0.0, 1.0):
+            self.core.emit("WARNING", f"DO_FENCE_ENABLE: param1 {p[0]:g} (0 off, 1 on; there is no floor)")
+            return "DENIED", None
+        return self.core.set_fence_enabled(p[0] == 1.0), None
+
     def on_set_position_target_local_ned(self, msg) -> None:
         if not for_us(self.sysid, msg.target_system, msg.target_component):
             return
@@ -172,23 +179,6 @@ class Commands:
             self.core.emit("WARNING", "SET_POSITION_TARGET_LOCAL_NED: x/y ignored by type_mask")
             return
         self.core.set_home(msg.x, msg.y)
-
-    def on_mission_request_list(self, msg) -> None:
-        if for_us(self.sysid, msg.target_system, msg.target_component):
-            h = msg._header
-            self.mav.mission_count_send(h.srcSystem, h.srcComponent, 0, msg.mission_type)
-
-    def on_mission_count(self, msg) -> None:
-        if for_us(self.sysid, msg.target_system, msg.target_component):
-            h = msg._header
-            self.mav.mission_ack_send(h.srcSystem, h.srcComponent, mavlink.MAV_MISSION_UNSUPPORTED,
-                                      msg.mission_type)
-
-    def on_mission_clear_all(self, msg) -> None:
-        if for_us(self.sysid, msg.target_system, msg.target_component):
-            h = msg._header
-            self.mav.mission_ack_send(h.srcSystem, h.srcComponent, mavlink.MAV_MISSION_ACCEPTED,
-                                      msg.mission_type)
 
     #: COMMAND_LONG/INT handlers by MAV_CMD; any other command is UNSUPPORTED.
     commands = {
@@ -201,12 +191,10 @@ class Commands:
         mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: cmd_request_capabilities,
         mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: cmd_set_message_interval,
         mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: cmd_get_message_interval,
+        mavlink.MAV_CMD_DO_FENCE_ENABLE: cmd_fence_enable,
     }
     handlers = {
         mavlink.MAVLINK_MSG_ID_COMMAND_LONG: on_command_long,
         mavlink.MAVLINK_MSG_ID_COMMAND_INT: on_command_int,
         mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: on_set_position_target_local_ned,
-        mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: on_mission_request_list,
-        mavlink.MAVLINK_MSG_ID_MISSION_COUNT: on_mission_count,
-        mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: on_mission_clear_all,
     }

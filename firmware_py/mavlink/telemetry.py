@@ -51,8 +51,9 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
                 | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE  # counts of 0: QGC asks only if these are set
-                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT  # MAVSDK refuses the mission protocol without it
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE  # QGC downloads the fence and rally points only
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)  # if these are set
 #: PROTOCOL_VERSION: MAVLink 2 only (x100), from the first frame.
 MAVLINK_VERSION = 200
 #: SYS_STATUS bits. The navigation system's estimate stands for the sensors a ground station
@@ -84,6 +85,7 @@ class Telemetry:
         mavlink.MAVLINK_MSG_ID_ATTITUDE: 0.2,
         mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
         mavlink.MAVLINK_MSG_ID_CURRENT_MODE: 1.0,  # and at every mode change
+        mavlink.MAVLINK_MSG_ID_FENCE_STATUS: 1.0,  # while a fence is in force
     }
 
     def __init__(self, mav, sysid: int, origin: Origin, stats, status: Callable[[], Status],
@@ -108,6 +110,7 @@ class Telemetry:
             mavlink.MAVLINK_MSG_ID_ATTITUDE: self.send_attitude,
             mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: self.send_battery,
             mavlink.MAVLINK_MSG_ID_CURRENT_MODE: self.send_current_mode,
+            mavlink.MAVLINK_MSG_ID_FENCE_STATUS: self.send_fence_status,
             MAVLINK_MSG_ID_PROTOCOL_VERSION: self.send_protocol_version,
         }
         self.text_id = 0
@@ -135,16 +138,29 @@ class Telemetry:
         s = self.status()
         battery = mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
         prearm = mavlink.MAV_SYS_STATUS_PREARM_CHECK
-        present = NAV_SENSORS | CONTROL_SENSORS | prearm | (battery if s.battery_reported else 0)
+        fence = mavlink.MAV_SYS_STATUS_GEOFENCE  # as ArduPilot: present, monitored, not breached
+        present = (NAV_SENSORS | CONTROL_SENSORS | prearm | (battery if s.battery_reported else 0)
+                   | (fence if s.fence.present else 0))
+        enabled = present & ~(fence if not s.fence.enabled else 0)
         health = ((NAV_SENSORS if s.nav is not None else 0)
                   | (0 if s.mode == Mode.FAULT else CONTROL_SENSORS)
                   | (battery if s.battery_fresh else 0)
                   | (prearm if s.can_arm else 0)
-                  | mavlink.MAV_SYS_STATUS_GEOFENCE)
+                  | (0 if s.fence.breached else fence))
         b = s.battery
         malformed = min(s.malformed, UINT16_MAX)
-        self.mav.sys_status_send(present, present, health, permille(self.stats.load), voltage_mv(b.voltage),
+        self.mav.sys_status_send(present, enabled, health, permille(self.stats.load), voltage_mv(b.voltage),
                                  current_ca(b.current), percent(b.remaining), 0, malformed, 0, 0, 0, 0)
+
+    def send_fence_status(self) -> None:
+        """FENCE_STATUS while a fence is in force: the breach verdict, the count, the last breach's time."""
+        f = self.status().fence
+        if not f.present:
+            return
+        breach_ms = 0 if f.breach_time is None else to_boot_ms(f.breach_time)
+        self.mav.fence_status_send(1 if f.breached else 0, min(f.breach_count, UINT16_MAX),
+                                   mavlink.FENCE_BREACH_BOUNDARY if f.breached else mavlink.FENCE_BREACH_NONE,
+                                   breach_ms, mavlink.FENCE_MITIGATE_NONE)
 
     def send_attitude(self) -> None:
         """ATTITUDE from the navigation sample (roll and pitch 0: the plant is planar, 3 DOF)."""

@@ -19,6 +19,9 @@ Keys (all optional)::
     param_defaults: {FTC_RATE_HZ: 10, ...}   # defaults for parameters not in param_file
     vehicle: paper              # the vehicle model the battery policy's rollouts fly (firmware_py.planner):
                                 # a packaged vehicle (paper, dsor) or a vehicle file (PATH, .yaml)
+    fence: PATH                 # a QGroundControl .plan file whose fence and rally points are in force from
+                                # the first start until an operator uploads or clears them (the uploaded
+                                # ones are kept beside param_file, and win over this from then on)
     runtime_dir: PATH           # a folder that outlives the process but not the boot (a tmpfs such as /run):
                                 # the marker of parameters that could not be saved; default below
     log_level: INFO
@@ -57,7 +60,8 @@ DEFAULT_GCS_SYSIDS = tuple(range(245, 256))
 DEFAULT_LAMBDA = 0.5
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 KEYS = ("coefficients", "param_file", "default_lambda", "origin", "sysid", "gcs_sysids", "plant", "gcs",
-        "lockstep", "signing_key", "allow_unsigned_plant", "param_defaults", "log_level", "vehicle", "runtime_dir")
+        "lockstep", "signing_key", "allow_unsigned_plant", "param_defaults", "log_level", "vehicle", "runtime_dir",
+        "fence")
 
 
 class ConfigError(ValueError):
@@ -112,6 +116,12 @@ def state_file(param_file: str | Path) -> Path:
     return path.with_name(path.stem + ".state.yaml")
 
 
+def fence_file(param_file: str | Path) -> Path:
+    """The fence and rally points in force (a QGroundControl .plan file) next to the parameter file."""
+    path = Path(param_file)
+    return path.with_name(path.stem + ".fence.plan")
+
+
 def signing_state_file(param_file: str | Path) -> Path:
     """The signing-state file (timestamps of the signed streams) next to the parameter file."""
     path = Path(param_file)
@@ -135,6 +145,7 @@ class Config:
     log_level: str = "INFO"
     vehicle: str | Path = DEFAULT_VEHICLE  # a packaged vehicle's name or a vehicle file
     runtime_dir: Path = field(default_factory=default_runtime_dir)
+    fence: Path | None = None  # the deployment's .plan file (None: no fence until one is uploaded)
 
 
 def _number(value: Any) -> float | None:
@@ -170,7 +181,7 @@ def read(path: str | Path) -> dict[str, Any]:
     for key, value in document.items():
         if key not in KEYS:
             raise fail(str(key), f"unknown key (known: {', '.join(KEYS)})")
-        if key in ("coefficients", "param_file", "signing_key", "runtime_dir"):
+        if key in ("coefficients", "param_file", "signing_key", "runtime_dir", "fence"):
             out[key] = a_path(key, value)
         elif key == "default_lambda":
             if _number(value) is None or not 0.0 < value < 1.0:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from firmware_py import (
     battery_monitor,
+    geofence,
     law_selector,
     modes,
     navigation,
@@ -24,7 +25,8 @@ from firmware_py.service import config
 def registry() -> tuple[ParamDef, ...]:
     """Every parameter of the controller, in PARAM_VALUE index order."""
     defs = (*law_selector.PARAMS, *modes.PARAMS, *policy.PARAMS, *timing.PARAMS, *config.PARAMS, *navigation.PARAMS,
-            *sea_current_estimate.PARAMS, *planner.PARAMS, *battery_monitor.PARAMS)
+            *sea_current_estimate.PARAMS, *planner.PARAMS, *battery_monitor.PARAMS,
+            *geofence.PARAMS)
     names = [d.name for d in defs]
     if len(set(names)) != len(names):
         raise RuntimeError(f"duplicate parameter declarations in {names}")

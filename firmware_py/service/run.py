@@ -154,13 +154,13 @@ class Service:
                                       sign_outgoing=params["FTC_SIGN_PLANT"] == 1, timestamp=state.timestamp,
                                       streams=state.links.get("plant"))
         self.plant_link, self.gcs_link = plant_link, gcs_link
+        self.t0 = time.monotonic()  # the wall clock's zero (wall())
         self.plant = Plant(plant_link, core, config.sysid)
-        self.gcs = GroundStation(gcs_link, core, config.sysid, config.gcs_sysids, config.origin, self.stats)
+        self.gcs = GroundStation(gcs_link, core, config.sysid, config.gcs_sysids, config.origin, self.stats, self.wall)
         self.wake_r, self.wake_w = socket.socketpair()
         for s in (self.wake_r, self.wake_w):
             s.setblocking(False)
         self.fds = [plant_link.sock, gcs_link.sock, self.wake_r]
-        self.t0 = time.monotonic()
         # the wall clock's tasks (wall_tasks)
         self.heartbeats = Every(HEARTBEAT_PERIOD)
         self.stats_logs = Every(STATS_LOG_PERIOD, first=STATS_LOG_PERIOD)
@@ -218,12 +218,13 @@ class Service:
             self.log_stats()
         if self.security_reports.due(wall):
             self.security_report()
+        mission_due = self.gcs.mission.tick(wall)  # the upload's retries: on the wall clock, also in lockstep
         if self.signing_saves.due(wall):
             if self.key is not None and self.core.params["FTC_SIGN_PLANT"] == 1:
                 self.signing_dirty = True  # the plant's stream timestamps move all the time
             self.save_signing_state()
-        return min(every.next for every in (self.heartbeats, self.stats_logs, self.security_reports,
-                                            self.signing_saves))
+        return min(mission_due, *(every.next for every in (self.heartbeats, self.stats_logs, self.security_reports,
+                                                           self.signing_saves)))
 
     def _security_counts(self) -> dict[str, int]:
         counts: dict[str, int] = {}

@@ -7,6 +7,7 @@ defect is a StartupError with one line naming the file, the field and the value.
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
 from pathlib import Path
@@ -18,11 +19,14 @@ from firmware_py.coefficients import (
     load_table,
 )
 from firmware_py.controller import Controller
+from firmware_py.fence import FenceError
 from firmware_py.law_selector import param_fixups
 from firmware_py.params import ParamError, ParamStore
+from firmware_py.plan_file import PlanError, load_plan, plan_to_json
 from firmware_py.service.config import (
     ConfigError,
     build,
+    fence_file,
     on_loopback,
     signing_state_file,
     state_file,
@@ -119,6 +123,33 @@ def plant_link_fixup(exposed: bool):
     return fixup
 
 
+def put_fence_in_force(core: Controller, plan_path: Path, deployed: Path | None, config_path: str | None) -> bool:
+    """The fence and rally points kept beside the parameter file (the last upload), else the config's
+    ``fence`` file, put in force in ``core``. A config file that cannot be used is a StartupError; a
+    kept file that is damaged or no longer fits (the recovery point inside a zone) leaves no fence
+    in force, said CRITICAL: returns False, and homing is not resumed into an unknown fence."""
+    if os.path.lexists(plan_path):
+        try:
+            core.geofence.replace(load_plan(plan_path), core.status.home)
+        except (PlanError, FenceError) as error:
+            text = f"Fence not loaded ({error}): NO fence in force, homing not resumed; upload it again"
+            core.emit("CRITICAL", text, audit=True)  # (logged with the other events, once the service runs)
+            return False
+        source = plan_path
+    elif deployed is not None:
+        try:
+            core.geofence.replace(load_plan(deployed), core.status.home)
+        except (PlanError, FenceError) as error:
+            raise StartupError(f"{config_path or 'config'}: fence: {error}", 2) from None
+        source = deployed
+    else:
+        return True
+    plan = core.geofence.plan
+    log.info("fence from %s: %d polygon(s), %d circle(s), %d rally point(s)", source, len(plan.fence.polygons),
+             len(plan.fence.circles), len(plan.rally))
+    return True
+
+
 def prepare(args: argparse.Namespace):
     """Validate everything (config, coefficients, parameters, key); no socket is opened."""
     try:
@@ -158,7 +189,8 @@ def prepare(args: argparse.Namespace):
     except ParamError as error:
         raise StartupError(f"plant link {config.plant}: {error}", 2) from None
     armed_path = state_file(config.param_file)
-    for path in (config.param_file, armed_path, signing_state_file(config.param_file)):
+    plan_path = fence_file(config.param_file)
+    for path in (config.param_file, armed_path, signing_state_file(config.param_file), plan_path):
         for stale in params_mod.remove_stale_temporaries(path):
             log.info("%s: removed (left by an interrupted write)", stale)
 
@@ -198,10 +230,14 @@ def prepare(args: argparse.Namespace):
         core = Controller(store, table, config.default_lambda, config.origin,
                           persist_params=lambda s: params_mod.save(s, config.param_file),
                           persist_armed=persist_armed, saved_armed=saved_armed, mark_unsaved=mark_unsaved,
+                          persist_plan=lambda plan: params_mod.write_atomic(
+                              plan_path, json.dumps(plan_to_json(plan), indent=1) + "\n"),
                           rollouts=rollouts)
     except ValueError as error:
         raise StartupError(f"{args.config or 'config'}: default_lambda: {error}", 2) from None
     resume = bool(store["FTC_RESUME"]) and saved_armed is True
+    if not put_fence_in_force(core, plan_path, config.fence, args.config):
+        resume = False
     if os.path.lexists(marker):  # the last run changed parameters it never saved, then ended
         log.critical("%s: parameters changed before the restart were not saved%s", marker,
                      ": not resuming homing" if resume else "")

@@ -25,6 +25,7 @@ from firmware_py.service.param_registry import registry
 
 pytestmark = pytest.mark.sitl
 
+from helpers_mavlink import MavproxyConsole
 from repo import ROOT
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT) + (os.pathsep + os.environ["PYTHONPATH"]
@@ -150,19 +151,10 @@ def test_mavproxy_watches_and_commands_a_realtime_run(tmp_path):
     pexpect = pytest.importorskip("pexpect", reason="pexpect (the test extra) is not installed")
     pytest.importorskip("MAVProxy", reason="MAVProxy (the test extra) is not installed")
     sitl = start_sitl(tmp_path)
-    console = pexpect.spawn(
-        sys.executable, ["-m", "MAVProxy.mavproxy", f"--master=udpin:127.0.0.1:{GCS_PORT}", "--source-system=250",
-                         "--default-modules=param,mode,arm,misc,battery,fence,cmdlong",
-                         "--load-module=sim_bridge.sitl.mavproxy_modes", f"--state-basedir={tmp_path / 'mavproxy'}",
-                         "--nowait"],
-        cwd=str(tmp_path), env=ENV, encoding="utf-8", timeout=30, codec_errors="replace")
-    console.logfile_read = open(tmp_path / "mavproxy.log", "w")
-
-    def command(text: str, *expected: str, timeout: float = 10.0):
-        console.sendline(text)
-        for pattern in expected:
-            console.expect(pattern, timeout=timeout)
-
+    console = MavproxyConsole(pexpect, f"udpin:127.0.0.1:{GCS_PORT}", tmp_path,
+                              "param,mode,arm,misc,battery,fence,cmdlong",
+                              ("--load-module=sim_bridge.sitl.mavproxy_modes",), env=ENV)
+    command = console.command
     try:
         console.expect(r"Detected vehicle 1:1", timeout=40)
         console.expect(r"modes of system 1: STANDBY, HOMING, NAV_FAILSAFE, HOLD, FAULT")
@@ -170,7 +162,7 @@ def test_mavproxy_watches_and_commands_a_realtime_run(tmp_path):
         for _ in range(30):  # armed by the bridge: the mode by name, in the prompt
             if console.expect([r"HOMING> ", pexpect.TIMEOUT], timeout=1.0) == 0:
                 break
-            console.sendline("")
+            console.command("")
         else:
             raise AssertionError("no HOMING> prompt")
         command("param show FTC_LAMBDA", r"FTC_LAMBDA\s+0\.05")
@@ -194,8 +186,7 @@ def test_mavproxy_watches_and_commands_a_realtime_run(tmp_path):
         record = finish_sitl(sitl)
         command("exit")
     finally:
-        console.terminate(force=True)
-        console.logfile_read.close()
+        console.close()
         stop_sitl(sitl)
     log = (tmp_path / "mavproxy.log").read_text(errors="replace")
     assert "fence breach" not in log and "Unknown mode" not in log and "Mode HOMING" in log

@@ -205,3 +205,35 @@ class Service:
             self.proc.wait(5)
         self.gcs.close()
         self.plant.close()
+
+
+class MavproxyConsole:
+    """MAVProxy on ``master`` (a URL), driven on its console through pexpect (the module, passed in: a
+    test imports it with importorskip), logging what it prints to ``workdir``/mavproxy.log."""
+
+    def __init__(self, pexpect, master: str, workdir: Path, modules: str, extra: tuple[str, ...] = (),
+                 env: dict | None = None) -> None:
+        self.console = pexpect.spawn(
+            sys.executable, ["-m", "MAVProxy.mavproxy", f"--master={master}", "--source-system=250",
+                             f"--default-modules={modules}", *extra, f"--state-basedir={workdir / 'mavproxy'}",
+                             "--nowait"],
+            cwd=str(workdir), env=env, encoding="utf-8", timeout=30, codec_errors="replace")
+        self.log_path = workdir / "mavproxy.log"
+        self.console.logfile_read = open(self.log_path, "w")
+
+    def expect(self, pattern, timeout: float = 30.0):
+        return self.console.expect(pattern, timeout=timeout)
+
+    def command(self, text: str, *expected: str, timeout: float = 10.0) -> None:
+        """Type ``text``, then wait for each of ``expected`` (regular expressions) in turn."""
+        self.console.sendline(text)
+        for pattern in expected:
+            self.console.expect(pattern, timeout=timeout)
+
+    def close(self) -> None:
+        self.console.terminate(force=True)
+        self.console.logfile_read.close()
+
+    @property
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace")

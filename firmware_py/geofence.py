@@ -1,0 +1,157 @@
+"""The fence in force and its breach monitor (pure; time injected).
+
+The keep-out zones, the inclusion fence and the rally points an operator uploaded (or the
+deployment's config gave) are held twice: as uploaded, in degrees (firmware_py.plan_file), so a
+download gives back what was sent; and in the local frame as a precomputed index
+(firmware_py.fence), so the checks cost a few edge tests. A new set is checked whole before it
+replaces the old one: the zones themselves, the recovery point and every rally point outside
+every exclusion zone and inside the inclusion fence.
+
+A breach (the estimate inside an exclusion zone or outside the inclusion fence) is declared once
+it has held FTC_FENCE_DEB seconds, so navigation noise at a boundary does not flicker it; a start
+inside a zone is a breach like any other. Until the route planner lands, a breach is reported,
+not acted on: the law is unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from firmware_py.fence import Fence, FenceError, FenceIndex
+from firmware_py.geo import Origin, to_local
+from firmware_py.params import FLOAT, INT, ParamDef
+from firmware_py.plan_file import GeoFence, Plan, RallyPoint, to_local_fence
+
+PARAMS = (
+    ParamDef("FTC_FENCE_EN", INT, 1, 0, 1, "",
+             "1: the fence is monitored (a breach is said at once, CRITICAL, and counted in FENCE_STATUS); "
+             "0: not monitored. MAV_CMD_DO_FENCE_ENABLE sets it."),
+    ParamDef("FTC_FENCE_DEB", FLOAT, 1.0, 0.0, 60.0, "s",
+             "A breach, and its end, is declared once the estimate has stayed on that side of the boundary "
+             "this long (navigation noise at a boundary)."),
+)
+
+#: The most polygon vertices and circles a fence may have (MISSION_COUNT beyond it: NO_SPACE).
+MAX_FENCE_ITEMS = 250
+#: The most rally points.
+MAX_RALLY_POINTS = 100
+
+
+@dataclass(frozen=True)
+class FenceReport:
+    """What the ground-station side says about the fence (FENCE_STATUS, SYS_STATUS)."""
+
+    present: bool  # a fence with at least one zone is in force
+    enabled: bool  # and it is monitored (FTC_FENCE_EN)
+    breached: bool  # a breach is declared now
+    breach_count: int  # breaches declared since the start
+    breach_time: float | None  # s, controller clock: when the last one was declared
+    zone: str | None  # the zone of the breach declared now, e.g. "exclusion polygon 1"
+
+
+NO_FENCE = FenceReport(False, False, False, 0, None, None)
+
+
+def _allowed(index: FenceIndex | None, x: float, y: float, what: str) -> None:
+    """FenceError if the point (x, y) m is not allowed by ``index``'s fence; ``what`` names it."""
+    if index is None:
+        return
+    zone = index.breached_zone(x, y)
+    if zone is not None:
+        where = "outside" if zone.startswith("inclusion") else "inside"
+        raise FenceError(f"{what} (x={x:.1f} m, y={y:.1f} m) is {where} {zone}")
+
+
+class Geofence:
+    """The fence and rally points in force, in ``origin``'s local frame, and the breach verdict."""
+
+    def __init__(self, origin: Origin) -> None:
+        self.origin = origin
+        self.plan = Plan()
+        self.fence = Fence()
+        self.index: FenceIndex | None = None
+        self.rally: tuple[tuple[float, float], ...] = ()  # (x, y) m of each rally point
+        # the breach monitor
+        self.breached = False
+        self.zone: str | None = None
+        self.breach_count = 0
+        self.breach_time: float | None = None
+        self._since: float | None = None  # when the estimate went to the other side of the verdict
+
+    # -- what is in force ---------------------------------------------------------
+
+    def check(self, plan: Plan, home: tuple[float, float]) -> tuple[Fence, FenceIndex | None, tuple]:
+        """The local fence, its index and the local rally points of ``plan``, if it may replace the
+        one in force with the recovery point at ``home`` (m); FenceError (one line) if not."""
+        fence = to_local_fence(plan.fence, self.origin)
+        if len(fence.circles) + sum(len(p.vertices) for p in fence.polygons) > MAX_FENCE_ITEMS:
+            raise FenceError(f"more than {MAX_FENCE_ITEMS} fence items", "NO_SPACE")
+        if len(plan.rally) > MAX_RALLY_POINTS:
+            raise FenceError(f"more than {MAX_RALLY_POINTS} rally points", "NO_SPACE")
+        index = None if fence.empty else FenceIndex(fence)  # validates the zones
+        _allowed(index, home[0], home[1], "the recovery point")
+        rally = tuple(to_local(p.lat_deg, p.lon_deg, self.origin) for p in plan.rally)
+        for number, (x, y) in enumerate(rally):
+            _allowed(index, x, y, f"rally point {number}")
+        return fence, index, rally
+
+    def replace(self, plan: Plan, home: tuple[float, float]) -> None:
+        """Put ``plan`` in force (FenceError, and nothing changed, if it may not be); the breach
+        verdict starts again against the new zones (the count stays)."""
+        self.fence, self.index, self.rally = self.check(plan, home)
+        self.plan = plan
+        self.breached, self.zone, self._since = False, None, None
+
+    def with_fence(self, fence: GeoFence) -> Plan:
+        """The plan in force with its fence replaced by ``fence`` (rally points kept)."""
+        return Plan(fence=fence, rally=self.plan.rally)
+
+    def with_rally(self, rally: tuple[RallyPoint, ...]) -> Plan:
+        """The plan in force with its rally points replaced by ``rally`` (fence kept)."""
+        return Plan(fence=self.plan.fence, rally=tuple(rally))
+
+    def check_home(self, x: float, y: float) -> None:
+        """FenceError if the fence in force does not allow the recovery point at (x, y) m."""
+        _allowed(self.index, x, y, "the recovery point")
+
+    @property
+    def present(self) -> bool:
+        return self.index is not None
+
+    # -- the breach monitor -------------------------------------------------------
+
+    def update(self, now: float, position: tuple[float, float] | None, enabled: bool,
+               debounce_s: float) -> str | None:
+        """Judge the estimate ``position`` (m; None while navigation is not valid: the verdict holds)
+        at ``now``; returns the text of a breach declared or ended now, else None."""
+        if not (enabled and self.index is not None):
+            self.breached, self.zone, self._since = False, None, None
+            return None
+        if position is None:
+            return None
+        x, y = position
+        zone = self.index.breached_zone(x, y)
+        if (zone is not None) == self.breached:
+            self._since = None
+            if zone is not None:
+                self.zone = zone
+            return None
+        if self._since is None or now < self._since:  # (a clock that went back starts it again)
+            self._since = now
+        if now - self._since < debounce_s:
+            return None
+        self._since = None
+        if zone is not None:
+            self.breached, self.zone = True, zone
+            self.breach_count += 1
+            self.breach_time = now
+            where = "outside" if zone.startswith("inclusion") else "inside"
+            return f"FENCE BREACH: {where} {zone} at x={x:.1f} m, y={y:.1f} m"
+        self.breached, self.zone = False, None
+        return "Fence breach ended"
+
+    def report(self, enabled: bool) -> FenceReport:
+        if self.index is None:
+            return NO_FENCE if self.breach_count == 0 else FenceReport(
+                False, False, False, self.breach_count, self.breach_time, None)
+        return FenceReport(True, enabled, self.breached, self.breach_count, self.breach_time, self.zone)
