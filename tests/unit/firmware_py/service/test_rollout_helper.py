@@ -31,6 +31,10 @@ MODEL = RolloutFactory(Scenario(), TABLE.lower, TABLE.upper, (3.0, 6.0))
 SETTINGS = PlannerSettings(period_s=100.0, steps_per_tick=500, first_s=0.0)
 
 
+#: The stall limit where a stall is not what is tested: a runaway detector for the niced helper behind
+#: other jobs on a slow or busy machine (the service's own STALL_S is 10 s).
+BUSY_MACHINE_STALL_S = 120.0
+
 def standing(t=0.0, time_left=40.0, state=(40.0, 30.0, 1.0, 0.1, 0.0, 0.0)):
     return Standing(t, state, False, (0.02, -0.01), 20_000.0, time_left)
 
@@ -67,12 +71,16 @@ def run(planner, stand, in_force=THETAS[0.5], tick_s=0.0, longest=None, limit_s=
 
 def test_paced_rounds_give_the_in_process_outlook_at_the_same_step(helper):
     in_step = RolloutPlanner(MODEL, THETAS, SETTINGS)
-    offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper)
+    offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper, stall_s=BUSY_MACHINE_STALL_S)
     offloaded.paced = True
     expected, expected_ticks = run(in_step, standing())
     longest = []
+    started = time.perf_counter()
     outlook, ticks = run(offloaded, standing(), longest=longest)
-    assert longest[0] < 0.1  # each step waited for its share of the round only (~500 model steps)
+    whole = time.perf_counter() - started
+    # each step waited for its share of the round only (~500 model steps), not for the round: a ratio
+    # in this run, not a time (a niced helper beside other jobs is slow, and so is every share)
+    assert longest[0] < 0.5 * whole
     assert expected_ticks == -(-401 * (len(THETAS) + 1) // 500) == ticks  # 401 steps x (sets + coasting)
     assert outlook == expected and set(outlook.final_m) == {*THETAS, COAST}
     assert offloaded.rounds == 1 and offloaded.late_rounds == 0 and not offloaded.running
@@ -84,7 +92,7 @@ def test_paced_rounds_give_the_in_process_outlook_at_the_same_step(helper):
 
 def test_real_time_never_waits_and_takes_a_late_round_when_it_comes(helper):
     offloaded = HelperPlanner(MODEL, THETAS, PlannerSettings(period_s=100.0, steps_per_tick=100_000, first_s=0.0),
-                              helper)
+                              helper, stall_s=BUSY_MACHINE_STALL_S)
     assert offloaded.due(0.0)
     offloaded.begin(standing(time_left=300.0), THETAS[0.5], 30.0)  # one step's worth, ~30k model steps
     started = time.perf_counter()
@@ -104,7 +112,7 @@ def test_a_refused_state_abandons_the_round_with_the_in_process_error(helper):
     bad = standing(state=(float("nan"), 0.0, 0.0, 0.0, 0.0, 0.0))
     with pytest.raises(ValueError) as in_step:
         RolloutPlanner(MODEL, THETAS, SETTINGS).begin(bad)
-    offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper)
+    offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper, stall_s=BUSY_MACHINE_STALL_S)
     offloaded.paced = True
     offloaded.due(0.0)
     offloaded.begin(bad)
@@ -120,7 +128,7 @@ def test_a_dead_helper_abandons_its_round_and_the_next_round_restarts_it():
     helper.start()
     try:
         slow = PlannerSettings(period_s=100.0, steps_per_tick=100, first_s=0.0)
-        offloaded = HelperPlanner(MODEL, THETAS, slow, helper)
+        offloaded = HelperPlanner(MODEL, THETAS, slow, helper, stall_s=BUSY_MACHINE_STALL_S)
         offloaded.paced = True
         offloaded.due(0.0)
         offloaded.begin(standing(time_left=300.0))
@@ -193,7 +201,7 @@ def _is_zombie(pid: int) -> bool:
 
 def test_a_cancelled_round_is_dropped_and_the_next_paced_round_does_not_wait_for_it(helper):
     slow = PlannerSettings(period_s=100.0, steps_per_tick=200, first_s=0.0)
-    offloaded = HelperPlanner(MODEL, THETAS, slow, helper)
+    offloaded = HelperPlanner(MODEL, THETAS, slow, helper, stall_s=BUSY_MACHINE_STALL_S)
     offloaded.paced = True
     offloaded.due(0.0)
     offloaded.begin(standing(time_left=1500.0))  # ~300k model steps: about a second of the helper's CPU
@@ -227,6 +235,7 @@ def test_a_stuck_helper_gives_up_the_round_in_real_time_without_blocking_and_is_
                 time.sleep(0.01)
         assert worst < 0.5 and not stuck.is_alive() and not offloaded.running
         assert offloaded.due(100.0)  # the policy's rounds go on, with a new helper
+        offloaded.stall_s = 60.0  # (its start-up beside other jobs can take longer than the 1 s tested above)
         outlook, _ = run(offloaded, standing(t=100.0, time_left=10.0))
         assert outlook is not None and helper.starts == 2
     finally:
@@ -237,7 +246,8 @@ def test_a_stuck_helper_gives_up_the_round_in_real_time_without_blocking_and_is_
 def test_close_stops_a_busy_or_stopped_helper_at_once(state):
     helper = RolloutHelper()
     helper.start()
-    offloaded = HelperPlanner(MODEL, THETAS, PlannerSettings(period_s=100.0, steps_per_tick=100, first_s=0.0), helper)
+    offloaded = HelperPlanner(MODEL, THETAS, PlannerSettings(period_s=100.0, steps_per_tick=100, first_s=0.0), helper,
+                              stall_s=BUSY_MACHINE_STALL_S)
     offloaded.due(0.0)
     offloaded.begin(standing(time_left=1500.0))
     process = helper.process
@@ -291,7 +301,7 @@ def test_a_helper_that_cannot_be_forked_again_runs_the_rounds_in_the_step_and_is
         raise BlockingIOError(errno.EAGAIN, os.strerror(errno.EAGAIN))
 
     try:
-        offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper)
+        offloaded = HelperPlanner(MODEL, THETAS, SETTINGS, helper, stall_s=BUSY_MACHINE_STALL_S)
         offloaded.paced = True
         run(offloaded, standing())
         os.kill(helper.process.pid, signal.SIGKILL)
