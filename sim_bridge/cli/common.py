@@ -1,5 +1,5 @@
 """What the command lines share: the one-line error parser, the scenario options of homing-eval and
-homing-sitl (same names, same meanings), the plant and execution options."""
+homing-sitl (same names, same meanings), the obstacles (--plan), the plant and execution options."""
 
 from __future__ import annotations
 
@@ -12,10 +12,13 @@ from firmware_py.coefficients import (
     default_table_path,
     load_table,
 )
+from firmware_py.fence import FenceError, validate_fence
+from firmware_py.geo import Origin
 from firmware_py.law import ReferenceLaw
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import INTEGRATORS, Scenario
 from firmware_py.model.vehicle import DEFAULT_VEHICLE, load_vehicle, packaged_vehicles
+from firmware_py.plan_file import load_plan
 from firmware_py.side import SIDE_LABELS, Side
 from sim_bridge.values import (
     current_variation,
@@ -26,6 +29,7 @@ from sim_bridge.values import (
     positive_int,
     side_option,
 )
+from sim_bridge.world.obstacles import Obstacles, obstacles_of
 
 LAWS = ("fourier", "reference")
 
@@ -84,6 +88,33 @@ def add_plant_arguments(parser: argparse.ArgumentParser, reach_radius: bool = Tr
     parser.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME|FILE",
                         help=f"vehicle file, or a packaged vehicle: {', '.join(packaged_vehicles())} "
                              f"(default: {DEFAULT_VEHICLE}, the paper's Table 2 with ideal thrusters)")
+
+
+def add_obstacle_arguments(parser: argparse.ArgumentParser) -> None:
+    """--plan FILE: the obstacles (a QGroundControl .plan's fence and rally points); a homing-sitl
+    scenario file's ``obstacles`` mapping arrives as the ``obstacles`` default (a --plan wins)."""
+    parser.add_argument("--plan", default=None, metavar="FILE",
+                        help="a QGroundControl .plan file: its fence (keep-out and keep-in zones) is the sea's "
+                             "obstacles, judged at every step (collisions, min_clearance_m), and the controller's "
+                             "fence (default: open water)")
+    parser.set_defaults(obstacles=None)
+
+
+def obstacles_from_args(args: argparse.Namespace, origin: Origin) -> Obstacles | None:
+    """The obstacles of --plan (else a scenario file's ``obstacles``) in ``origin``'s local frame, or
+    None in open water; PlanError / FenceError (ValueErrors, one line naming the file) if unusable."""
+    if args.plan is not None:
+        plan, source = load_plan(args.plan), str(args.plan)
+    elif args.obstacles is not None:
+        plan, source = args.obstacles, "the scenario's obstacles"
+    else:
+        return None
+    obstacles = obstacles_of(plan, origin, source)
+    try:
+        validate_fence(obstacles.fence)  # what the plant's judge (firmware_py.fence.FenceIndex) accepts
+    except FenceError as error:
+        raise FenceError(f"{source}: {error}", error.result) from None
+    return obstacles
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:

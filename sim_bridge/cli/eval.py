@@ -11,17 +11,23 @@ from firmware_py.coefficients import (
     default_table_path,
     load_table,
 )
+from firmware_py.fence import FenceError
+from firmware_py.geo import DEFAULT_ORIGIN
+from firmware_py.geofence import Geofence
 from firmware_py.hold import HoldGate
 from firmware_py.model.rollout import automatic_law
+from firmware_py.plan_file import PlanError
 from sim_bridge.cli.common import (
     LAWS,
     OneLineParser,
+    add_obstacle_arguments,
     add_scenario_arguments,
     law_from_args,
+    obstacles_from_args,
     scenario_from_args,
 )
 from sim_bridge.eval.evaluator import simulate
-from sim_bridge.eval.records import result_record
+from sim_bridge.eval.records import collision_line, result_record
 from sim_bridge.mpc.settings import CONFIGURATIONS, configuration
 from sim_bridge.values import positive
 
@@ -45,6 +51,7 @@ def build_parser() -> OneLineParser:
     parser.add_argument("--hold-release", type=positive, default=None, metavar="M",
                         help="hold mode: thruster off inside the reach radius, homing again beyond this "
                              "radius in m (default: off, the paper's law keeps circling)")
+    add_obstacle_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
@@ -77,6 +84,8 @@ def format_table(record: dict) -> str:
         empty = record["battery_exhausted_s"]
         rows.append(("battery", f"{record['energy_left_j']:.0f} J left" if empty is None
                      else f"ran out at {empty:.1f} s"))
+    if "collisions" in record:
+        rows.append(("obstacles", collision_line(record)))
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
@@ -100,6 +109,7 @@ def mpc_law_from_args(args, parser: OneLineParser):
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    obstacles = None
     try:
         scenario = dataclasses.replace(scenario_from_args(args), battery_energy_j=args.battery_energy)
         law, lam = mpc_law_from_args(args, parser) if args.law == "mpc" else law_from_args(args)
@@ -108,13 +118,21 @@ def main(argv: list[str] | None = None) -> int:
             law = automatic_law(law.table, scenario, hold)
         if args.law == "mpc":
             law.check(scenario)
+        obstacles = obstacles_from_args(args, DEFAULT_ORIGIN)
+        if obstacles is not None:  # the service's own check: the zones, the recovery point and rally points
+            Geofence(obstacles.origin).check(obstacles.plan, scenario.target)
     except KeyError as error:  # lambda not in the table: the message lists what it has
         parser.error(error.args[0])
-    except (CoefficientFileError, ValueError) as error:
+    except FenceError as error:  # the fence refused as the service refuses it (a ValueError, said first)
+        parser.error(f"{obstacles.source}: fence refused: {error}" if obstacles is not None else str(error))
+    except (CoefficientFileError, PlanError, ValueError) as error:
         parser.error(str(error))
     auto = lam == "auto"
-    result = simulate(law, scenario, None if auto else lam, hold=hold)
+    judge = None if obstacles is None else obstacles.judge()
+    result = simulate(law, scenario, None if auto else lam, hold=hold, collisions=judge)
     record = result_record(result.summary(), scenario, args.law, lam)
+    if judge is not None:
+        record.update(judge.record())
     if auto:
         record["lambda_final"] = law.lam
         record["lambda_changes"] = [[t, value] for t, value in law.changes]

@@ -12,13 +12,18 @@ import signal
 import sys
 
 from firmware_py.coefficients import CoefficientFileError
+from firmware_py.fence import FenceError
+from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.hold import HoldGate
 from firmware_py.model.battery import DEFAULT_USABLE_ENERGY_J
 from firmware_py.model.rollout import automatic_law
+from firmware_py.plan_file import PlanError
 from sim_bridge.cli.common import (
     OneLineParser,
+    add_obstacle_arguments,
     add_scenario_arguments,
     law_from_args,
+    obstacles_from_args,
     scenario_from_args,
 )
 from sim_bridge.eval.evaluator import simulate
@@ -126,6 +131,7 @@ def build_parser() -> OneLineParser:
                         help="a scenario YAML file, or a named scenario: chi0w, A, B, C (the paper's initial "
                              "conditions, recovery point at 0,0); options given here win over the file")
     add_scenario_arguments(parser, x0_required=False)
+    add_obstacle_arguments(parser)
     link = parser.add_argument_group("links")
     link.add_argument("--plant", default=DEFAULT_PLANT_URL, metavar="URL",
                       help=f"the controller's plant link (default: {DEFAULT_PLANT_URL}; ignored with "
@@ -233,7 +239,9 @@ def gcs_forward(args: argparse.Namespace) -> str | None:
     return args.gcs_forward
 
 
-def options_from_args(args: argparse.Namespace) -> Options:
+def options_from_args(args: argparse.Namespace, obstacles=None) -> Options:
+    """The run's Options; ``obstacles``: the zones (sim_bridge.world.obstacles) at DEFAULT_ORIGIN, the origin
+    the spawned controller is given."""
     return Options(
         plant_url=args.plant, gcs_url=args.gcs, gcs_forward=gcs_forward(args), spawn=args.spawn_controller,
         controller_command=shlex.split(args.controller_cmd) if args.controller_cmd else None, sysid=args.sysid,
@@ -247,7 +255,8 @@ def options_from_args(args: argparse.Namespace) -> Options:
         configure=not args.no_configure, controller_params=tuple(args.param), controller_vehicle=args.vehicle,
         kill_at_s=None if args.kill_controller is None else args.kill_controller[0],
         kill_down_s=2.0 if args.kill_controller is None else args.kill_controller[1],
-        gcs_loss_s=args.gcs_loss, param_changes=tuple(args.param_at), clock_jump=args.clock_jump)
+        gcs_loss_s=args.gcs_loss, param_changes=tuple(args.param_at), clock_jump=args.clock_jump,
+        origin=DEFAULT_ORIGIN, obstacles=obstacles)
 
 
 def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, argparse.Namespace]:
@@ -269,11 +278,12 @@ def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, ar
         law, lam = law_from_args(args)
         if args.hold_release is not None:
             HoldGate(scenario.reach_radius, args.hold_release)  # validates the radii
+        obstacles = obstacles_from_args(args, DEFAULT_ORIGIN)  # the controller judges the recovery point itself
     except KeyError as error:
         parser.error(error.args[0])
-    except (CoefficientFileError, ValueError) as error:
+    except (CoefficientFileError, PlanError, FenceError, ValueError) as error:
         parser.error(str(error))
-    return SitlRun(scenario, lam, options_from_args(args), coeffs=args.coeffs, name=name, law=law,
+    return SitlRun(scenario, lam, options_from_args(args, obstacles), coeffs=args.coeffs, name=name, law=law,
                    out=None if args.quiet else out), args
 
 

@@ -1,7 +1,8 @@
 """homing-eval's closed loop: the ideal closed loop of the model (firmware_py.model.closed_loop),
 on the truth or on the simulator's navigation sensors (sim_bridge.world.sensors), with the
-paper's costs. homing-eval, the predictions and the tests run this; the SITL runs the same plant
-with the law in another process.
+paper's costs, and with obstacles the collision judge at every plant sample
+(sim_bridge.world.obstacles). homing-eval, the predictions and the tests run this; the SITL runs
+the same plant with the law in another process.
 """
 
 from __future__ import annotations
@@ -10,12 +11,14 @@ from firmware_py.hold import HoldGate
 from firmware_py.model.closed_loop import ClosedLoop, Law, Result, StateLaw
 from firmware_py.model.plant import Scenario
 from firmware_py.navigation import NavigationSettings
+from sim_bridge.world.obstacles import CollisionJudge
 from sim_bridge.world.sensors import NavigationSensors, SensorSpec
 
 
 def simulate(law: Law | StateLaw, scenario: Scenario, lam: float | None = None, record: bool = False,
              hold: HoldGate | None = None, sensors: SensorSpec | None = None,
-             navigation: NavigationSettings | None = None, seed: int = 0) -> Result:
+             navigation: NavigationSettings | None = None, seed: int = 0,
+             collisions: CollisionJudge | None = None) -> Result:
     """Run the closed loop from scenario.x0 and accumulate the paper's costs.
 
     With ``hold`` the thruster is off while the gate holds (firmware_py.hold).
@@ -31,9 +34,18 @@ def simulate(law: Law | StateLaw, scenario: Scenario, lam: float | None = None, 
     is off, as in the controller's NAV_FAILSAFE. The costs are always the truth's.
 
     A StateLaw (one with ``attach``) flies on the plant's own state, so not on sensors.
+
+    With ``collisions`` the judge sees the true position at every sample t_i (the loop is
+    advanced one period at a time; the run is the same).
     """
     loop = closed_loop(law, scenario, record, hold, sensors, navigation, seed)
-    loop.advance(scenario.steps + 1)
+    if collisions is None:
+        loop.advance(scenario.steps + 1)
+    else:
+        plant = loop.plant
+        while not loop.done:
+            collisions.observe(plant.t_s, plant.state[0], plant.state[1])
+            loop.advance(1)
     return loop.result(lam)
 
 

@@ -1,5 +1,5 @@
 """The JSON record of one run (homing-eval --json, homing-sitl --json): the costs with the law and
-the scenario."""
+the scenario; with obstacles, the collision judge's keys and their summary line."""
 
 from __future__ import annotations
 
@@ -20,3 +20,14 @@ def result_record(costs: dict, scenario, law_name: str, lam) -> dict:
                      dataclasses.asdict(scenario.current_variation)},
     })
     return record
+
+
+def collision_line(record: dict) -> str:
+    """The summary line of the collision judge's keys (sim_bridge.world.obstacles.CollisionJudge.record)."""
+    clearance = record["min_clearance_m"]
+    shown = "n/a (no zones)" if clearance is None else f"{clearance:.2f} m"
+    if not record["collisions"]:
+        return f"0 collisions with {record['obstacle_zones']} zone(s), least clearance {shown}"
+    return (f"{record['collisions']} collision(s) with {record['obstacle_zones']} zone(s): first at "
+            f"{record['first_collision_s']:.1f} s ({record['first_collision_zone']}), "
+            f"{record['collision_samples']} samples in collision, least clearance {shown}")

@@ -12,6 +12,7 @@ from pathlib import Path
 import yaml
 
 from firmware_py.coefficients import default_table_path
+from firmware_py.geo import DEFAULT_ORIGIN, Origin
 
 
 def project_root() -> Path:
@@ -35,7 +36,7 @@ class ControllerProcess:
 
     def __init__(self, run_dir: Path, plant_port: int, gcs_url: str, lockstep: bool, sysid: int,
                  coeffs: str | None, lam: float, rate_hz: int | None = None, command: list[str] | None = None,
-                 vehicle: str = "paper"):
+                 vehicle: str = "paper", origin: Origin = DEFAULT_ORIGIN):
         self.run_dir = Path(run_dir).resolve()  # the child runs in it: absolute paths only
         self.plant_port = plant_port
         self.gcs_url = gcs_url
@@ -44,6 +45,7 @@ class ControllerProcess:
         self.coeffs = coeffs
         self.lam = lam
         self.rate_hz = rate_hz
+        self.origin = origin  # the local frame's origin: the plant's, so both sides mean the same x, y
         # the vehicle model of the controller's rollouts: the simulated one (a file by absolute path)
         self.vehicle = str(Path(vehicle).resolve()) if "/" in vehicle or vehicle.endswith((".yaml", ".yml")) else vehicle
         self.command = command or [sys.executable, "-m", "firmware_py"]
@@ -65,6 +67,7 @@ class ControllerProcess:
             "default_lambda": self.lam,
             "gcs_sysids": list(range(245, 256)),  # the usual ground-station ids (ours is 255)
             "vehicle": self.vehicle,
+            "origin": {"lat_deg": self.origin.lat_deg, "lon_deg": self.origin.lon_deg, "alt_m": self.origin.alt_m},
         }
         if self.rate_hz is not None:
             config["param_defaults"] = {"FTC_RATE_HZ": self.rate_hz}

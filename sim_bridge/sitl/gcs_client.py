@@ -1,7 +1,8 @@
 """The bridge's ground-station client: it configures and arms the controller over
-its GCS link as an operator's ground station would (PARAM_SET, COMMAND_LONG),
-watches it (HEARTBEAT, PARAM_VALUE, COMMAND_ACK, NAMED_VALUE_FLOAT,
-STATUSTEXT) and can relay the link both ways to a real ground station."""
+its GCS link as an operator's ground station would (PARAM_SET, COMMAND_LONG, the
+mission protocol's upload of the fence and rally points), watches it (HEARTBEAT,
+PARAM_VALUE, COMMAND_ACK, NAMED_VALUE_FLOAT, STATUSTEXT) and can relay the link
+both ways to a real ground station."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from firmware_py.mavlink.mission import Item
+from firmware_py.mavlink.units import deg_e7
 from sim_bridge.sitl.mavlink_io import (
     ARMED_FLAG,
     UdpLink,
@@ -20,6 +23,8 @@ from sim_bridge.sitl.mavlink_io import (
 
 #: How often (simulated s) the run record keeps the controller's current estimate.
 CURRENT_RECORD_PERIOD_S = 10.0
+#: The mission types the client uploads, by name.
+MISSION_TYPE_NAMES = {mavlink.MAV_MISSION_TYPE_FENCE: "fence", mavlink.MAV_MISSION_TYPE_RALLY: "rally points"}
 
 
 class SetupError(RuntimeError):
@@ -33,7 +38,8 @@ class GcsClient:
 
     INTEREST = frozenset({mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_PARAM_VALUE,
                           mavlink.MAVLINK_MSG_ID_COMMAND_ACK, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
-                          mavlink.MAVLINK_MSG_ID_STATUSTEXT})
+                          mavlink.MAVLINK_MSG_ID_STATUSTEXT, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT,
+                          mavlink.MAVLINK_MSG_ID_MISSION_REQUEST, mavlink.MAVLINK_MSG_ID_MISSION_ACK})
     GLOBAL_POSITION_INT = mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
     NAMED_VALUE_FLOAT = mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
 
@@ -56,6 +62,9 @@ class GcsClient:
         #: one every CURRENT_RECORD_PERIOD_S.
         self.current_estimates: list[tuple[float, float, float, float]] = []
         self.texts: list[str] = []
+        #: The upload under way: (mission type, its items); the controller asks for them one by one.
+        self._upload: tuple[int, list[Item]] | None = None
+        self.mission_acks: dict[int, int] = {}  # mission type -> the MISSION_ACK result of its upload
         self._chunks: dict[int, list[str]] = {}
         self.positions = 0
         self._next_heartbeat = 0.0
@@ -121,12 +130,58 @@ class GcsClient:
                 now = self.clock()  # the three go out together, the sigma last
                 if not self.current_estimates or now >= self.current_estimates[-1][0] + CURRENT_RECORD_PERIOD_S:
                     self.current_estimates.append((now, self.named["FTC_CUR_N"], self.named["FTC_CUR_E"], msg.value))
+        elif kind in (mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST):
+            self._send_item(msg)
+        elif kind == mavlink.MAVLINK_MSG_ID_MISSION_ACK:
+            if self._upload is not None and msg.mission_type == self._upload[0] and self._for_us(msg):
+                self.mission_acks[msg.mission_type] = msg.type
         elif kind == mavlink.MAVLINK_MSG_ID_STATUSTEXT:
             text = self._statustext(msg)
             if text is not None:
                 self.texts.append(text)
                 if self.echo is not None:
                     self.echo(text)
+
+    def _for_us(self, msg) -> bool:
+        return msg.target_system == self.mav.srcSystem and msg.target_component in (0, self.mav.srcComponent)
+
+    def _send_item(self, msg) -> None:
+        """Answer the controller's MISSION_REQUEST_INT (or MISSION_REQUEST) of the upload under way."""
+        if self._upload is None or msg.mission_type != self._upload[0] or not self._for_us(msg):
+            return
+        mission_type, items = self._upload
+        if not 0 <= msg.seq < len(items):
+            return
+        item = items[msg.seq]
+        self.link.send(mavlink.MAVLink_mission_item_int_message(
+            self.sysid, 1, msg.seq, item.frame, item.command, 0, 1, item.param1, 0.0, 0.0, 0.0,
+            deg_e7(item.lat_deg), deg_e7(item.lon_deg), item.alt_m, mission_type).pack(self.mav))
+
+    def upload(self, mission_type: int, items: list[Item], attempts: int = 3, timeout: float = 5.0) -> None:
+        """The mission protocol's upload of ``items`` (firmware_py.mavlink.mission.items_of: the items the
+        controller itself gives on download) (MISSION_COUNT, then each MISSION_ITEM_INT as the
+        controller asks for it, until its MISSION_ACK); SetupError naming the result if it refuses, or
+        if it never answers."""
+        name = MISSION_TYPE_NAMES[mission_type]
+        start = len(self.texts)
+        self._upload = (mission_type, list(items))
+        try:
+            for _ in range(attempts):
+                self.mission_acks.pop(mission_type, None)
+                self.link.send(mavlink.MAVLink_mission_count_message(
+                    self.sysid, 1, len(items), mission_type).pack(self.mav))
+                if self._wait(lambda: mission_type in self.mission_acks, timeout):
+                    break
+            else:
+                raise SetupError(f"no MISSION_ACK for the {name} upload ({len(items)} items) after "
+                                 f"{attempts} MISSION_COUNT")
+        finally:
+            self._upload = None
+        result = self.mission_acks[mission_type]
+        if result != mavlink.MAV_MISSION_ACCEPTED:
+            results = mavlink.enums["MAV_MISSION_RESULT"]
+            label = results[result].name if result in results else f"MAV_MISSION_RESULT {result}"
+            raise SetupError(f"the controller refused the {name} upload ({label}){self._said_since(start, 'refused')}")
 
     def _statustext(self, msg) -> str | None:
         """The whole text once complete: MAVLink 2 splits long ones in 50-byte chunks

@@ -6,6 +6,7 @@ from __future__ import annotations
 from firmware_py.model.paper import CHI_0W, TABLE_4
 from firmware_py.model.plant import Scenario
 from firmware_py.side import Side
+from sim_bridge.eval.records import collision_line
 
 
 def table4_row(scenario: Scenario, lam: float) -> tuple[float, float, float] | None:
@@ -80,6 +81,10 @@ def format_summary(record: dict, scenario: Scenario, evaluated=None) -> str:
         lines.append(f"battery: {record['battery_remaining_pct']:.1f} % left ({record['energy_left_j'] / 1e3:.1f} kJ"
                      + ("" if usable is None else f" of {usable / 1e3:.1f} kJ") + ")"
                      + ("" if empty is None else f", ran out at {empty:.1f} s"))
+    if "collisions" in record:
+        reported = record.get("fence_breaches_reported")
+        lines.append("obstacles: " + collision_line(record)
+                     + ("" if reported is None else f"; the controller reported {reported} fence breach(es)"))
     if not record["completed"]:
         lines.append("the run was interrupted: the costs cover what was flown")
     lines.append(f"run folder: {record['run_dir']}")

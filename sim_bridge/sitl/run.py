@@ -19,8 +19,11 @@ here only moves data between it, the link impairments (impairments.py), the
 fault schedule (faults.py) and the plant link (transport.py). With
 --spawn-controller the bridge starts homing-controller (controller_process.py),
 sets its parameters and arms it over MAVLink as a ground station would
-(gcs_client.py), and stops it at the end. Every run writes a run folder
-(runlog.py: mavlink.tlog, states.csv, summary.json, trajectory.png).
+(gcs_client.py), and stops it at the end. With obstacles (sim_bridge.world.obstacles)
+the ground-station client uploads them as the controller's fence (and rally points)
+before arming, and the plant judges every sample against them (collisions,
+min_clearance_m). Every run writes a run folder (runlog.py: mavlink.tlog, states.csv,
+summary.json, trajectory.png).
 """
 
 from __future__ import annotations
@@ -34,6 +37,8 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from firmware_py.geo import DEFAULT_ORIGIN, Origin
+from firmware_py.mavlink.mission import FENCE, RALLY, items_of
 from firmware_py.model.battery import DEFAULT_USABLE_ENERGY_J
 from firmware_py.model.costs import standardised
 from firmware_py.model.plant import Plant, Scenario
@@ -64,6 +69,7 @@ from sim_bridge.sitl.mavlink_io import (
 from sim_bridge.sitl.report import progress_line
 from sim_bridge.sitl.safety_monitor import SafetyMonitor
 from sim_bridge.sitl.transport import CommandReceiver
+from sim_bridge.world.obstacles import Obstacles
 from sim_bridge.world.sensors import SensorSpec
 
 DEFAULT_PLANT_URL = "udpout:127.0.0.1:4560"
@@ -128,6 +134,8 @@ class Options:
     gcs_loss_s: float | None = None  # the ground station goes away at this simulated time
     param_changes: tuple[tuple[float, str, float], ...] = ()  # (t, NAME, value): PARAM_SET at simulated t
     clock_jump: tuple[float, float, float] | None = None  # (at, ahead, duration) s of the navigation clock
+    origin: Origin = DEFAULT_ORIGIN  # the local frame's origin, given to a spawned controller
+    obstacles: Obstacles | None = None  # the zones: judged at every sample, uploaded as the controller's fence
 
 
 class SitlRun:
@@ -150,6 +158,8 @@ class SitlRun:
         self.links = LinkImpairments(opt.sensors, self.scenario.dt, opt.nav_dropout, opt.loss_up, opt.loss_down,
                                      int(round(opt.delay_s / self.scenario.dt)), opt.seed, opt.clock_jump)
         self.monitor = SafetyMonitor(scenario.failed_side, getattr(law, "lower", -60.0), getattr(law, "upper", 60.0))
+        self.collisions = None if opt.obstacles is None else opt.obstacles.judge()
+        self.fence_uploaded = False
         self.t_s = 0.0
         self.rows: list[runlog.Row] = []
         self.replies_missed = 0
@@ -223,7 +233,7 @@ class SitlRun:
                 self.run_dir, self.plant_link.url.port, f"udpout:127.0.0.1:{self.gcs_link.url.port}",
                 lockstep=not opt.realtime, sysid=opt.sysid, coeffs=self.coeffs,
                 lam=DEFAULT_AUTO_START_LAMBDA if self.lam == "auto" else self.lam,
-                rate_hz=rate, command=opt.controller_command, vehicle=opt.controller_vehicle)
+                rate_hz=rate, command=opt.controller_command, vehicle=opt.controller_vehicle, origin=opt.origin)
             if rate is not None and opt.speed / rate > opt.command_timeout_s:
                 self.notes.append(
                     f"at --speed {opt.speed:g} the controller's loop ({rate} Hz wall at most) commands every "
@@ -262,6 +272,8 @@ class SitlRun:
         settings += [(name, value, real) for name, value in self.opt.controller_params]
         for name, value, kind in settings:
             self.settings_sent[name] = gs.set_param(name, value, kind)  # the value as the controller holds it
+        if self.opt.obstacles is not None:  # after FTC_HOME_X/Y: the controller checks the point against the zones
+            self._upload_obstacles(self.opt.obstacles)
         if not self.opt.realtime and gs.forward is None:
             # Lockstep runs the controller's clock ~100x faster than the wall, and its streams with it; the SITL,
             # the only ground station here, reads none of these (the lambda, the current estimate, texts, acks and
@@ -273,6 +285,18 @@ class SitlRun:
         gs.arm(True)
         self.armed_by_us = True
         self.say("controller armed (COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM)")
+
+    def _upload_obstacles(self, obstacles: Obstacles) -> None:
+        """The obstacles as the controller's fence (and its rally points), by the mission protocol."""
+        plan = obstacles.plan
+        for mission_type in (FENCE, RALLY):
+            items = items_of(mission_type, plan)
+            if items:
+                self.gcs.upload(mission_type, items)
+        self.fence_uploaded = True
+        fence = plan.fence
+        self.say(f"fence uploaded ({obstacles.source}): {len(fence.polygons)} polygon(s), {len(fence.circles)} "
+                 f"circle(s), {len(plan.rally)} rally point(s)")
 
     def _controller_alive(self) -> bool:
         """A spawned controller that runs and is not being killed by a fault (an external one: unknown)."""
@@ -353,6 +377,7 @@ class SitlRun:
         receiver = CommandReceiver(link, opt.sysid)
         odometry = OdometryEncoder(link.mav).pack
         lockstep, perf, on_command = not opt.realtime, time.perf_counter, self._on_command
+        judge = self.collisions
         period = self.scenario.dt / opt.speed
         # real time: a command is judged "without navigation" this long (simulated) after the last
         # ODOMETRY delivered: the controller's FTC_NAV_TOUT (1 s wall by default) plus 3 of its periods
@@ -385,7 +410,10 @@ class SitlRun:
                         self.replies_missed += 1
             links.deliver_due(i, plant.command)
             self.replies += self._replied
-            self.rows.append(runlog.Row(*plant.step(), self._replied))
+            sample = plant.step()
+            if judge is not None:  # the true position at t_i against the zones
+                judge.observe(t_s, sample.x_m, sample.y_m)
+            self.rows.append(runlog.Row(*sample, self._replied))
         self.wall_s = perf() - t0
         self.t_s = self.scenario.steps * self.scenario.dt
         self._progress(final=True)
@@ -522,6 +550,14 @@ class SitlRun:
             "run_dir": str(self.run_dir),
             "tlog": None if self.tlog_path is None else str(self.tlog_path),
         })
+        if self.collisions is not None:
+            record.update(self.collisions.record())
+            record["fence_uploaded"] = self.fence_uploaded
+            record["fence_breaches_reported"] = None if self.gcs is None else \
+                sum("FENCE BREACH" in text for text in self.gcs.texts)
+            if not self.fence_uploaded:
+                self.notes.append("the obstacles were not uploaded to the controller (no ground-station link, "
+                                  "or --no-configure): it flew without a fence")
         csv_path = self.run_dir / runlog.CSV_NAME
         runlog.write_csv(csv_path, self.rows)
         record["csv"] = str(csv_path)
@@ -529,7 +565,8 @@ class SitlRun:
         if self.opt.plot and self.rows:
             lam = self.lam if self.lam == "auto" else format(self.lam, "g")
             title = f"homing-sitl {self.name}: lambda = {lam}, {sc.failed_side} thruster failed, {record['mode']}"
-            plot = runlog.plot_run(self.run_dir / runlog.PLOT_NAME, self.rows, sc.target, sc.reach_radius, title)
+            plot = runlog.plot_run(self.run_dir / runlog.PLOT_NAME, self.rows, sc.target, sc.reach_radius, title,
+                                   None if self.opt.obstacles is None else self.opt.obstacles.fence)
             if plot is None:
                 self.notes.append("no plot: matplotlib is not installed (pip install 'auv-ftc-homing[plot]')")
         record["plot"] = plot

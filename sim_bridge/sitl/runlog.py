@@ -1,4 +1,5 @@
-"""The run folder of homing-sitl: states.csv, mavlink.tlog, summary.json, trajectory.png.
+"""The run folder of homing-sitl: states.csv, mavlink.tlog, summary.json, trajectory.png (with the
+obstacles' zones when there are any).
 
 Default location: ./runs/<YYYYmmdd-HHMMSS>-<scenario>/ (option --run-dir).
 The CSV is written once at the end from rows kept in memory (16,001 rows for
@@ -16,6 +17,7 @@ import time
 from pathlib import Path
 from typing import NamedTuple
 
+from firmware_py.fence import Fence
 from firmware_py.model.plant import Sample
 
 #: One control period of the run: the plant's Sample (firmware_py.model.plant) and whether the
@@ -100,10 +102,36 @@ def _emptiest_corner(us: list[float], vs: list[float], size: float = 0.38) -> tu
     return (best[0], best[1], size, size)
 
 
+def draw_zones(ax, zones: Fence) -> None:
+    """The zones on an x-y axes drawn east right, north up: exclusion zones filled and hatched,
+    inclusion zones outlined (dashed)."""
+    from matplotlib.patches import Circle, Polygon
+
+    def style(inclusion: bool, labelled: set) -> dict:
+        label = "keep-in zone" if inclusion else "keep-out zone"
+        common = {"label": None if label in labelled else label}
+        labelled.add(label)
+        if inclusion:
+            return {**common, "fill": False, "edgecolor": "tab:green", "ls": "--", "lw": 1.2}
+        return {**common, "facecolor": (0.84, 0.15, 0.16, 0.25), "edgecolor": "tab:red", "hatch": "//", "lw": 1.0}
+
+    labelled: set = set()
+    for polygon in zones.polygons:
+        ax.add_patch(Polygon([(y, x) for x, y in polygon.vertices], closed=True,
+                             **style(polygon.inclusion, labelled)))
+    for circle in zones.circles:
+        ax.add_patch(Circle((circle.centre[1], circle.centre[0]), circle.radius, **style(circle.inclusion, labelled)))
+    points = [(y, x) for p in zones.polygons for x, y in p.vertices]
+    points += [(c.centre[1] + s * c.radius, c.centre[0] + s * c.radius) for c in zones.circles for s in (-1, 1)]
+    if points:  # patches do not move the data limits: the zones' extent does
+        ax.update_datalim(points)
+        ax.autoscale_view()
+
+
 def plot_run(path: str | Path, rows: list[Row], target: tuple[float, float], reach_radius: float,
-             title: str = "") -> str | None:
-    """x-y trajectory (recovery point, reach circle), distance and thruster commands
-    against time. Returns the PNG's path, or None without matplotlib."""
+             title: str = "", zones: Fence | None = None) -> str | None:
+    """x-y trajectory (recovery point, reach circle, the obstacles' zones if any), distance and
+    thruster commands against time. Returns the PNG's path, or None without matplotlib."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -120,6 +148,8 @@ def plot_run(path: str | Path, rows: list[Row], target: tuple[float, float], rea
     grid = fig.add_gridspec(2, 2, width_ratios=(1.05, 1.0))
     ax_xy = fig.add_subplot(grid[:, 0])
     # NED: x north (up on the page), y east (right).
+    if zones is not None:
+        draw_zones(ax_xy, zones)
     ax_xy.plot(ys, xs, lw=0.9, color="tab:blue", label="trajectory")
     if rows:
         ax_xy.plot(ys[0], xs[0], "o", color="tab:green", label="start")

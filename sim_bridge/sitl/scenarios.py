@@ -30,6 +30,15 @@ optional; options given on the command line win over the file. Example::
     delay: 0.0                          # s, one way, each direction
     command_timeout: 0.5                # s of simulated time
     seed: 1
+    obstacles:                          # keep-out / keep-in zones, the plant's truth (uploaded to the
+      frame: local                      #   controller as its fence): local (x north, y east, m) or
+      polygons:                         #   geodetic (points are [lat, lon] in degrees)
+        - inclusion: false              # optional, default false: keep out; true: stay inside
+          vertices: [[40, -10], [40, 10], [60, 10], [60, -10]]   # at least 3, not closed
+      circles:
+        - {inclusion: false, centre: [20, 30], radius: 15}       # radius in m
+    # plan: fence.plan                  # or a QGroundControl .plan file (its fence and rally points),
+                                        #   relative to this file; not with obstacles
 
 Any defect raises ScenarioFileError with one line naming the file and the key.
 """
@@ -37,13 +46,17 @@ Any defect raises ScenarioFileError with one line naming the file and the key.
 from __future__ import annotations
 
 import argparse
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+from firmware_py.fence import CircleZone, Fence, FenceError, PolygonZone, validate_fence
+from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
-from firmware_py.model.plant import INTEGRATORS
+from firmware_py.model.plant import INTEGRATORS, MAGNITUDE_LIMIT
 from firmware_py.model.vehicle import packaged_vehicles
+from firmware_py.plan_file import GeoCircle, GeoFence, GeoPolygon, to_local_fence
 from firmware_py.yamlfile import read_yaml
 from sim_bridge.values import (
     current_variation,
@@ -121,10 +134,15 @@ FIELDS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "delay": ("delay", non_negative),
     "command_timeout": ("command_timeout", positive),
     "seed": ("seed", integer),
+    "plan": ("plan", str),
 }
 TEXT_FIELDS = ("schema", "name", "description")
+#: Settings that are a mapping, not a command-line value.
+MAPPING_FIELDS = ("obstacles",)
 #: Settings that name a file (a vehicle may also be a packaged vehicle's name).
-FILE_FIELDS = ("coeffs", "vehicle")
+FILE_FIELDS = ("coeffs", "vehicle", "plan")
+#: The frames of an obstacles mapping's points.
+OBSTACLE_FRAMES = ("local", "geodetic")
 
 
 @dataclass(frozen=True)
@@ -166,9 +184,10 @@ def parse_scenario(document: Any, path: str = "<memory>") -> ScenarioSpec:
     """Validate a parsed YAML document (a mapping) into a ScenarioSpec."""
     if not isinstance(document, dict):
         raise ScenarioFileError(f"{path}: top level: expected a mapping of settings")
-    unknown = sorted(set(document) - set(FIELDS) - set(TEXT_FIELDS), key=str)
+    unknown = sorted(set(document) - set(FIELDS) - set(TEXT_FIELDS) - set(MAPPING_FIELDS), key=str)
     if unknown:
-        raise ScenarioFileError(f"{path}: {unknown[0]}: unknown setting (known: {', '.join([*TEXT_FIELDS, *FIELDS])})")
+        known = ", ".join([*TEXT_FIELDS, *FIELDS, *MAPPING_FIELDS])
+        raise ScenarioFileError(f"{path}: {unknown[0]}: unknown setting (known: {known})")
     if "schema" in document and document["schema"] != SCHEMA:
         raise ScenarioFileError(f"{path}: schema: expected {SCHEMA!r}, got {document['schema']!r}")
     values: dict[str, Any] = {}
@@ -186,14 +205,91 @@ def parse_scenario(document: Any, path: str = "<memory>") -> ScenarioSpec:
         except argparse.ArgumentTypeError as error:
             raise ScenarioFileError(f"{path}: {key}: {error}") from None
         if key in FILE_FIELDS and path != "<memory>" and not Path(value).is_absolute() \
-                and (key == "coeffs" or value not in packaged_vehicles()):
+                and (key != "vehicle" or value not in packaged_vehicles()):
             value = str((Path(path).parent / value).resolve())  # a file named relative to the scenario file
         values[dest] = value
+    if "obstacles" in document:
+        if "plan" in document:
+            raise ScenarioFileError(f"{path}: plan: give the zones once, as obstacles or as a plan file, not both")
+        values["obstacles"] = obstacle_zones(document["obstacles"], path)
     name = document.get("name", Path(path).stem if path != "<memory>" else "scenario")
     if not isinstance(name, str) or not name.strip():
         raise ScenarioFileError(f"{path}: name: expected a non-empty text, got {name!r}")
     description = document.get("description", "")
     return ScenarioSpec(name.strip(), values, path, str(description))
+
+
+def _numbers(value: Any, count: int) -> bool:
+    return (isinstance(value, list) and len(value) == count
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value))
+
+
+def _point(value: Any, frame: str, where: str) -> tuple[float, float]:
+    """[x, y] in m (local) or [lat, lon] in degrees (geodetic); ScenarioFileError naming ``where``."""
+    shape = "[x, y] in m" if frame == "local" else "[lat, lon] in degrees"
+    if not _numbers(value, 2):
+        raise ScenarioFileError(f"{where}: expected {shape}, got {value!r}")
+    a, b = float(value[0]), float(value[1])
+    if frame == "local" and not (abs(a) <= MAGNITUDE_LIMIT and abs(b) <= MAGNITUDE_LIMIT):
+        raise ScenarioFileError(f"{where}: coordinates must be of magnitude <= {MAGNITUDE_LIMIT:g} m, got {value!r}")
+    if frame == "geodetic" and not (-90.0 <= a <= 90.0 and -180.0 <= b <= 180.0):
+        raise ScenarioFileError(f"{where}: latitude must be in [-90, 90], longitude in [-180, 180], got {value!r}")
+    return a, b
+
+
+def _zone_entries(section: dict, key: str, fields: tuple[str, ...], where: str) -> list[dict]:
+    entries = section.get(key, [])
+    if not isinstance(entries, list):
+        raise ScenarioFileError(f"{where}.{key}: expected a list, got {entries!r}")
+    for k, entry in enumerate(entries):
+        if not isinstance(entry, dict):
+            raise ScenarioFileError(f"{where}.{key}[{k}]: expected a mapping, got {entry!r}")
+        unknown = sorted(set(entry) - set(fields), key=str)
+        if unknown:
+            raise ScenarioFileError(f"{where}.{key}[{k}].{unknown[0]}: unknown key (known: {', '.join(fields)})")
+        if not isinstance(entry.get("inclusion", False), bool):
+            raise ScenarioFileError(f"{where}.{key}[{k}].inclusion: expected true or false, got {entry['inclusion']!r}")
+    return entries
+
+
+def obstacle_zones(section: Any, path: str) -> Fence | GeoFence:
+    """A scenario file's ``obstacles`` mapping: a Fence (frame local) or a GeoFence (frame geodetic),
+    whose zones firmware_py.fence.validate_fence accepts; ScenarioFileError (one line) otherwise."""
+    where = f"{path}: obstacles"
+    if not isinstance(section, dict):
+        raise ScenarioFileError(f"{where}: expected a mapping of frame, polygons, circles, got {section!r}")
+    unknown = sorted(set(section) - {"frame", "polygons", "circles"}, key=str)
+    if unknown:
+        raise ScenarioFileError(f"{where}.{unknown[0]}: unknown key (known: frame, polygons, circles)")
+    frame = section.get("frame")
+    if frame not in OBSTACLE_FRAMES:
+        raise ScenarioFileError(f"{where}.frame: expected one of {', '.join(OBSTACLE_FRAMES)}, got {frame!r}")
+    polygons, circles = [], []
+    for k, entry in enumerate(_zone_entries(section, "polygons", ("inclusion", "vertices"), where)):
+        vertices = entry.get("vertices")
+        if not isinstance(vertices, list):
+            raise ScenarioFileError(f"{where}.polygons[{k}].vertices: expected a list of points, got {vertices!r}")
+        points = tuple(_point(v, frame, f"{where}.polygons[{k}].vertices[{i}]") for i, v in enumerate(vertices))
+        polygons.append((points, entry.get("inclusion", False)))
+    for k, entry in enumerate(_zone_entries(section, "circles", ("inclusion", "centre", "radius"), where)):
+        centre = _point(entry.get("centre"), frame, f"{where}.circles[{k}].centre")
+        radius = entry.get("radius")
+        if not _numbers([radius], 1) or radius <= 0:
+            raise ScenarioFileError(f"{where}.circles[{k}].radius: expected a number of m > 0, got {radius!r}")
+        circles.append((centre, float(radius), entry.get("inclusion", False)))
+    if frame == "local":
+        zones: Fence | GeoFence = Fence(tuple(PolygonZone(p, inclusion) for p, inclusion in polygons),
+                                        tuple(CircleZone(c, r, inclusion) for c, r, inclusion in circles))
+        local = zones
+    else:
+        zones = GeoFence(tuple(GeoPolygon(p, inclusion) for p, inclusion in polygons),
+                         tuple(GeoCircle(c, r, inclusion) for c, r, inclusion in circles))
+        local = to_local_fence(zones, DEFAULT_ORIGIN)  # the shape's checks do not depend on the origin
+    try:
+        validate_fence(local)
+    except FenceError as error:
+        raise ScenarioFileError(f"{where}: {error}") from None
+    return zones
 
 
 def load_scenario_file(path: str | Path) -> ScenarioSpec:

@@ -35,3 +35,17 @@ def test_summary_shows_table4_with_j_ise_divided_by_ten():
     assert "runs/x/trajectory.png" in text and "16001 steps" in text
     other = format_summary(_record(lam=0.3), Scenario(x0=(1.0, 2.0, 0.0, 0.0, 0.0, 0.0)))
     assert "paper Table 4" not in other
+
+
+def test_summary_says_the_collisions_only_when_there_are_obstacles():
+    assert "obstacles" not in format_summary(_record(), Scenario())
+    hit = format_summary(_record(collisions=2, first_collision_s=82.9, first_collision_zone="exclusion polygon 0",
+                                 collision_samples=672, min_clearance_m=-2.8, obstacle_zones=1, fence_breaches_reported=1),
+                         Scenario())
+    line = next(line for line in hit.splitlines() if line.startswith("obstacles:"))
+    assert "2 collision(s)" in line and "82.9 s (exclusion polygon 0)" in line and "-2.80 m" in line
+    assert "the controller reported 1 fence breach(es)" in line
+    clear = format_summary(_record(collisions=0, first_collision_s=None, first_collision_zone=None,
+                                   collision_samples=0, min_clearance_m=16.79, obstacle_zones=1, fence_breaches_reported=0),
+                           Scenario())
+    assert "obstacles: 0 collisions with 1 zone(s), least clearance 16.79 m" in clear

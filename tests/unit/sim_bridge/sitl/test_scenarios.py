@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
 from repo import ROOT
 
+from firmware_py.fence import CircleZone, Fence, PolygonZone
+from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
 from firmware_py.model.paper import CHI_0W
+from firmware_py.plan_file import GeoFence, Plan, plan_to_json
 from firmware_py.side import Side
+from sim_bridge.cli.common import obstacles_from_args
 from sim_bridge.cli.sitl import make_run, parse_args
 from sim_bridge.sitl.scenarios import (
     NAMED_SCENARIOS,
@@ -60,6 +65,26 @@ def test_scenario_file_values_and_relative_coeffs(tmp_path):
     ("schema: other/1\n", "schema"),
     ("- 1\n- 2\n", "top level"),
     ("x0: [1, 2, 3\n", "line"),
+    ("obstacles: [1, 2]\n", "obstacles"),
+    ("obstacles: {polygons: []}\n", "obstacles.frame"),
+    ("obstacles: {frame: ned}\n", "obstacles.frame"),
+    ("obstacles: {frame: local, walls: []}\n", "obstacles.walls"),
+    ("obstacles: {frame: local, polygons: {vertices: []}}\n", "obstacles.polygons"),
+    ("obstacles: {frame: local, polygons: [[1, 2]]}\n", "obstacles.polygons[0]"),
+    ("obstacles: {frame: local, polygons: [{vertices: [[0, 0], [1, 0], [1, 1]], inclusion: no_way}]}\n",
+     "obstacles.polygons[0].inclusion"),
+    ("obstacles: {frame: local, polygons: [{points: [[0, 0], [1, 0], [1, 1]]}]}\n", "obstacles.polygons[0].points"),
+    ("obstacles: {frame: local, polygons: [{vertices: 3}]}\n", "obstacles.polygons[0].vertices"),
+    ("obstacles: {frame: local, polygons: [{vertices: [[0, 0], [1, 0], [1]]}]}\n",
+     "obstacles.polygons[0].vertices[2]"),
+    ("obstacles: {frame: local, polygons: [{vertices: [[0, 0], [1, 0]]}]}\n", "obstacles: polygon 0: 2 vertices"),
+    ("obstacles: {frame: local, polygons: [{vertices: [[0, 0], [1, 1], [0, 1], [1, 0]]}]}\n",
+     "obstacles: polygon 0: self-intersecting"),
+    ("obstacles: {frame: local, circles: [{centre: [0, 0]}]}\n", "obstacles.circles[0].radius"),
+    ("obstacles: {frame: local, circles: [{centre: [0, 0], radius: -2}]}\n", "obstacles.circles[0].radius"),
+    ("obstacles: {frame: local, circles: [{centre: [0, .nan], radius: 2}]}\n", "obstacles.circles[0].centre"),
+    ("obstacles: {frame: geodetic, circles: [{centre: [95, 0], radius: 2}]}\n", "obstacles.circles[0].centre"),
+    ("plan: f.plan\nobstacles: {frame: local}\n", "plan"),
 ])
 def test_scenario_file_errors_are_one_line_naming_file_and_key(tmp_path, text, key):
     path = tmp_path / "bad.yaml"
@@ -149,3 +174,63 @@ def test_parse_scenario_in_memory():
     assert spec.values["x0"][:2] == (-86.0, -19.0) and spec.values["current"] == (0.0, -0.0596)
     with pytest.raises(ScenarioFileError, match="<memory>: target"):
         parse_scenario({"target": "north"})
+
+
+# --- obstacles ----------------------------------------------------------------------
+
+LOCAL_OBSTACLES = """obstacles:
+  frame: local
+  polygons:
+    - vertices: [[17, -3], [17, 3], [23, 3], [23, -3]]
+    - {inclusion: true, vertices: [[-100, -100], [-100, 100], [100, 100], [100, -100]]}
+  circles:
+    - {centre: [5, 30], radius: 15}
+"""
+
+
+def test_scenario_obstacles_in_local_metres(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("x0: [30, 0, 3.14]\n" + LOCAL_OBSTACLES)
+    fence = load_scenario_file(path).values["obstacles"]
+    assert isinstance(fence, Fence)
+    assert fence.polygons[0] == PolygonZone(((17.0, -3.0), (17.0, 3.0), (23.0, 3.0), (23.0, -3.0)), False)
+    assert fence.polygons[1].inclusion and fence.circles == (CircleZone((5.0, 30.0), 15.0, False),)
+    args, _, _ = parse_args(["--scenario", str(path)])
+    obstacles = obstacles_from_args(args, DEFAULT_ORIGIN)
+    assert obstacles.fence == fence  # the truth as written; the upload is its geodetic equivalent
+    assert len(obstacles.plan.fence.polygons) == 2 and obstacles.plan.fence.circles[0].radius == 15.0
+
+
+def test_scenario_obstacles_in_degrees_and_a_plan_file_relative_to_the_scenario(tmp_path):
+    lat, lon = to_geodetic(20.0, 0.0, DEFAULT_ORIGIN)
+    path = tmp_path / "g.yaml"
+    path.write_text(f"obstacles:\n  frame: geodetic\n  circles:\n    - {{centre: [{lat!r}, {lon!r}], radius: 4}}\n")
+    zones = load_scenario_file(path).values["obstacles"]
+    assert isinstance(zones, GeoFence) and zones.circles[0].centre == (lat, lon)
+    args, _, _ = parse_args(["--scenario", str(path)])
+    local = obstacles_from_args(args, DEFAULT_ORIGIN).fence
+    assert local.circles[0].centre == pytest.approx((20.0, 0.0), abs=1e-6)
+    (tmp_path / "zones").mkdir()
+    plan = tmp_path / "zones" / "f.plan"
+    plan.write_text(json.dumps(plan_to_json(Plan(fence=zones))))
+    with_plan = tmp_path / "p.yaml"
+    with_plan.write_text("plan: zones/f.plan\n")
+    assert load_scenario_file(with_plan).values["plan"] == str(plan.resolve())
+    args, _, _ = parse_args(["--scenario", str(with_plan)])
+    assert obstacles_from_args(args, DEFAULT_ORIGIN).plan == Plan(fence=zones)
+    # --plan on the command line wins over the file's obstacles
+    args, _, _ = parse_args(["--scenario", str(tmp_path / "g.yaml"), "--plan", str(plan)])
+    assert obstacles_from_args(args, DEFAULT_ORIGIN).source == str(plan)
+    assert obstacles_from_args(parse_args([])[0], DEFAULT_ORIGIN) is None  # open water
+
+
+def test_a_plan_the_plant_cannot_use_is_one_line(tmp_path, capsys):
+    plan = tmp_path / "bad.plan"
+    plan.write_text('{"fileType": "Plan", "geoFence": {"version": 2, "circles": [{"inclusion": false, '
+                    '"circle": {"center": [38.69, -9.22], "radius": 0}}]}}')
+    for argv in (["--plan", str(plan)], ["--plan", str(tmp_path / "none.plan")]):
+        with pytest.raises(SystemExit) as stop:
+            make_run(argv)
+        assert stop.value.code == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("homing-sitl: error:") and argv[1] in err, err

@@ -1,0 +1,97 @@
+"""Obstacles end to end over real UDP on loopback: homing-sitl --spawn-controller uploads them as the real
+controller's fence (the mission protocol, before arming), judges every plant step against them, and
+homing-eval --plan gives the same verdict in-process. The controller does not avoid the zones (no route
+planner yet): it says FENCE BREACH. Short missions from close to the zone; every wait is bounded."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from repo import ROOT
+
+from firmware_py.fence import Fence, PolygonZone
+from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
+from firmware_py.plan_file import Plan, RallyPoint, plan_to_json, to_geo_fence
+
+pytestmark = pytest.mark.sitl
+
+ENV = {**os.environ, "PYTHONPATH": str(ROOT) + (os.pathsep + os.environ["PYTHONPATH"]
+                                                if os.environ.get("PYTHONPATH") else "")}
+#: From 30 m north, heading south to the point at the origin: the law's loops stay within 3 m of the line.
+MISSION = ("--x0", "30,0,3.14159265", "--duration", "150", "--lambda", "0.05")
+
+
+def square(cx: float, cy: float, half: float) -> PolygonZone:
+    return PolygonZone(((cx - half, cy - half), (cx - half, cy + half), (cx + half, cy + half),
+                        (cx + half, cy - half)), False)
+
+
+def write_plan(path: Path, fence: Fence, rally=()) -> str:
+    plan = Plan(fence=to_geo_fence(fence, DEFAULT_ORIGIN),
+                rally=tuple(RallyPoint(*to_geodetic(x, y, DEFAULT_ORIGIN)) for x, y in rally))
+    path.write_text(json.dumps(plan_to_json(plan)))
+    return str(path)
+
+
+def run(module: str, *args, timeout=120) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=timeout,
+                          env=ENV, cwd=ROOT)
+
+
+def homing_sitl(*args) -> dict:
+    proc = run("sim_bridge", "--spawn-controller", *MISSION, *args, "--json")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout)
+
+
+def homing_eval(*args) -> dict:
+    proc = run("sim_bridge.cli.eval", *MISSION, *args, "--json")
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+def test_a_zone_on_the_straight_line_is_a_collision_over_udp_and_in_process(tmp_path):
+    plan = write_plan(tmp_path / "on.plan", Fence((square(20.0, 0.0, 3.0),)), rally=[(10.0, -20.0)])
+    record = homing_sitl("--plan", plan, "--run-dir", str(tmp_path / "run"))
+    assert record["completed"] and record["steps"] == 1501 and record["unsafe_commands"] == 0
+    assert record["fence_uploaded"] is True
+    assert record["collisions"] >= 1 and record["min_clearance_m"] < 0
+    assert record["first_collision_zone"] == "exclusion polygon 0" and 0 < record["first_collision_s"] < 150
+    assert record["fence_breaches_reported"] >= 1  # the controller saw it too (FENCE BREACH)
+    log = (Path(record["run_dir"]) / "controller.log").read_text()
+    assert "1 polygon(s), 0 circle(s), 1 rally point(s) in force" in log  # the rally point uploaded too
+    expected = homing_eval("--plan", plan)
+    assert record["collisions"] == expected["collisions"]
+    assert record["first_collision_s"] == pytest.approx(expected["first_collision_s"], abs=0.5)
+    assert record["min_clearance_m"] == pytest.approx(expected["min_clearance_m"], abs=0.05)
+
+
+def test_a_zone_off_the_path_from_a_scenario_file_is_cleared(tmp_path):
+    scenario = tmp_path / "off.yaml"
+    scenario.write_text("obstacles:\n  frame: local\n  polygons:\n"
+                        "    - vertices: [[17, 17], [17, 23], [23, 23], [23, 17]]\n")
+    record = homing_sitl("--scenario", str(scenario), "--run-dir", str(tmp_path / "run"))
+    assert record["completed"] and record["fence_uploaded"] is True
+    assert record["collisions"] == 0 and record["first_collision_s"] is None
+    assert record["min_clearance_m"] > 10.0
+    assert record["fence_breaches_reported"] == 0
+    open_water = homing_sitl("--run-dir", str(tmp_path / "open"))
+    assert "collisions" not in open_water and "min_clearance_m" not in open_water
+    assert open_water["j_ise"] == pytest.approx(record["j_ise"], rel=1e-6)
+
+
+def test_a_fence_the_controller_refuses_is_a_setup_error_naming_the_result(tmp_path):
+    plan = write_plan(tmp_path / "home.plan", Fence((square(0.0, 0.0, 3.0),)))  # the recovery point inside
+    proc = run("sim_bridge", "--spawn-controller", *MISSION, "--plan", plan, "--run-dir", str(tmp_path / "run"),
+               "--quiet")
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "refused the fence upload (MAV_MISSION_ERROR)" in lines[0], lines
+    assert "recovery point" in lines[0]
+    refused = run("sim_bridge.cli.eval", *MISSION, "--plan", plan)
+    assert refused.returncode == 2 and "recovery point (x=0.0 m, y=0.0 m) is inside exclusion polygon 0" in refused.stderr
