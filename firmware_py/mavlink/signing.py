@@ -19,7 +19,10 @@ from firmware_py.yamlfile import read_regular, read_yaml
 SIGNED_ONLY = frozenset({
     mavlink.MAVLINK_MSG_ID_COMMAND_LONG, mavlink.MAVLINK_MSG_ID_COMMAND_INT,
     mavlink.MAVLINK_MSG_ID_PARAM_SET, mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED,
+    # the fence and rally points: every message that writes or ends an upload (an unsigned item could
+    # otherwise be slipped into a signed operator's upload under the operator's sysid)
     mavlink.MAVLINK_MSG_ID_MISSION_COUNT, mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL,
+    mavlink.MAVLINK_MSG_ID_MISSION_ITEM, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT, mavlink.MAVLINK_MSG_ID_MISSION_ACK,
 })
 #: 1 Jan 2015, the epoch of MAVLink signing timestamps (10 us units).
 SIGNING_EPOCH = 1420070400

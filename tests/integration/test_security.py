@@ -78,6 +78,25 @@ def test_unsigned_and_badly_signed_commands_rejected_reads_and_heartbeat_pass(gc
     assert gcs_link.sig_rejects == {"unsigned": 2, "bad": 1, "replayed": 0, "future": 0}
 
 
+def test_every_message_that_writes_the_fence_needs_a_signature_and_its_reads_do_not(gcs_link):
+    """MISSION_COUNT, ITEM(_INT), CLEAR_ALL and ACK write or end an upload: an unsigned one (a forged item
+    slipped into a signed operator's upload under the operator's sysid) is dropped; the downloads pass."""
+    plain, signed = encoder(), encoder(key=KEY)
+    writes = [mavlink.MAVLink_mission_count_message(1, 1, 1, 1),
+              mavlink.MAVLink_mission_item_int_message(1, 1, 0, 0, 5004, 0, 1, 10.0, 0, 0, 0, 386936000, -92208000,
+                                                       0.0, 1),
+              mavlink.MAVLink_mission_item_message(1, 1, 0, 0, 5004, 0, 1, 10.0, 0, 0, 0, 38.6936, -9.2208, 0.0, 1),
+              mavlink.MAVLink_mission_clear_all_message(1, 1, 1),
+              mavlink.MAVLink_mission_ack_message(1, 1, 15, 1)]
+    for msg in writes:
+        assert gcs_link.decode(pack(plain, msg)) == [], msg.get_type()
+        assert [m.get_type() for m in gcs_link.decode(pack(signed, msg))] == [msg.get_type()]
+    for msg in (mavlink.MAVLink_mission_request_list_message(1, 1, 1),
+                mavlink.MAVLink_mission_request_int_message(1, 1, 0, 1)):
+        assert len(gcs_link.decode(pack(plain, msg))) == 1
+    assert gcs_link.sig_rejects["unsigned"] == len(writes)
+
+
 def test_a_forged_frame_cannot_lock_the_real_ground_station_out(gcs_link):
     """pymavlink 2.4 stores a stream's timestamp before checking the signature: one forged frame
     with a timestamp near 2**48 would make every later frame of the real GCS look old."""
