@@ -9,6 +9,7 @@ the full parameter list, the mission, fence and rally counts, the home position.
 
 from __future__ import annotations
 
+import json
 import struct
 import time
 
@@ -37,8 +38,17 @@ def protocol_version(frame: bytes) -> tuple[int, int, int]:
     return struct.unpack_from("<HHH", payload)
 
 
-def test_qgroundcontrol_connect_sequence_finds_everything_it_waits_on(start):
-    s = start(config="param_defaults: {FTC_RATE_HZ: 20}\n")
+#: The site's fence as a deployment gives it (config ``fence``): a keep-out zone and a rally point.
+SITE_PLAN = {"fileType": "Plan", "version": 1,
+             "geoFence": {"version": 2, "circles": [], "polygons": [
+                 {"version": 1, "inclusion": False,
+                  "polygon": [[38.6940, -9.2210], [38.6940, -9.2200], [38.6945, -9.2200], [38.6945, -9.2210]]}]},
+             "rallyPoints": {"version": 2, "points": [[38.6930, -9.2215, 0.0]]}}
+
+
+def test_qgroundcontrol_connect_sequence_finds_everything_it_waits_on(start, tmp_path):
+    (tmp_path / "site.plan").write_text(json.dumps(SITE_PLAN))
+    s = start(config="param_defaults: {FTC_RATE_HZ: 20}\nfence: site.plan\n")
     hb = s.connect_gcs()
     assert hb.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1
 
@@ -85,13 +95,27 @@ def test_qgroundcontrol_connect_sequence_finds_everything_it_waits_on(start):
         params[m.param_index] = m
     assert sorted(params) == list(range(len(registry())))
     assert {m.param_count for m in params.values()} == {len(registry())}
-    # 5. mission, then fence and rally (the capabilities say both): counts with their mission_type
+    # 5. mission, then fence and rally (the capabilities say both): counts with their mission_type, then each
+    # item with MISSION_REQUEST_INT, and QGC's final ACK
+    downloaded = {}
     for mission_type in (mavlink.MAV_MISSION_TYPE_MISSION, mavlink.MAV_MISSION_TYPE_FENCE,
                          mavlink.MAV_MISSION_TYPE_RALLY):
         s.gcs.mav.mission_request_list_send(1, 1, mission_type)
         count = s.gcs.wait("MISSION_COUNT", lambda m: m.mission_type == mission_type, timeout=3.0)
-        assert count.count == 0
+        items = []
+        for seq in range(count.count):
+            s.gcs.mav.mission_request_int_send(1, 1, seq, mission_type)
+            item = s.gcs.wait("MISSION_ITEM_INT", lambda m: m.mission_type == mission_type and m.seq == seq,
+                              timeout=3.0)
+            items.append((item.command, item.param1, item.x, item.y))
+        downloaded[mission_type] = items
         s.gcs.mav.mission_ack_send(1, 1, mavlink.MAV_MISSION_ACCEPTED, mission_type)
+    vertex = mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+    assert downloaded == {
+        mavlink.MAV_MISSION_TYPE_MISSION: [],
+        mavlink.MAV_MISSION_TYPE_FENCE: [(vertex, 4.0, round(lat * 1e7), round(lon * 1e7))
+                                         for lat, lon in SITE_PLAN["geoFence"]["polygons"][0]["polygon"]],
+        mavlink.MAV_MISSION_TYPE_RALLY: [(mavlink.MAV_CMD_NAV_RALLY_POINT, 0.0, 386930000, -92215000)]}
     # 6. the home position, as QGC keeps asking until it has one
     request(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
     home = s.gcs.wait("HOME_POSITION", timeout=3.0)
@@ -107,7 +131,8 @@ def test_qgroundcontrol_connect_sequence_finds_everything_it_waits_on(start):
     unhealthy = (status.onboard_control_sensors_present & status.onboard_control_sensors_enabled
                  & ~status.onboard_control_sensors_health)
     assert unhealthy == 0, hex(unhealthy)
-    assert status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_GEOFENCE  # no fence, no breach
+    assert status.onboard_control_sensors_present & mavlink.MAV_SYS_STATUS_GEOFENCE  # the site's fence ...
+    assert status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_GEOFENCE  # ... not breached
     assert s.terminate() == 0
 
 
