@@ -79,12 +79,13 @@ def fifo_available() -> bool:
     return bool(chrt) and subprocess.run([chrt, "-f", "20", "true"], capture_output=True).returncode == 0
 
 
-def realtime_run(workdir: Path, duration: float, rate: int, fifo: bool) -> dict[str, float]:
+def realtime_run(workdir: Path, duration: float, rate: int, fifo: bool, extra_config: str = "") -> dict[str, float]:
+    """One real-time run of the armed service (``extra_config``: more config lines, e.g. a fence)."""
     launcher = [sys.executable, "-m", "firmware_py"]
     if fifo:
         launcher = ["chrt", "-f", "20", *launcher]  # as deploy/homing-controller.service runs it
     # FTC_BATT_J and a BATTERY_STATUS a second: the battery policy decides, as on a mission
-    s = Service(workdir, [], config=f"param_defaults: {{FTC_RATE_HZ: {rate}, FTC_BATT_J: 100000}}\n",
+    s = Service(workdir, [], config=f"param_defaults: {{FTC_RATE_HZ: {rate}, FTC_BATT_J: 100000}}\n{extra_config}",
                 launcher=launcher)
     try:
         s.connect_gcs()

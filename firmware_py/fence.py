@@ -328,7 +328,8 @@ class _PolygonIndex:
     point_in_polygon, with the same arithmetic, so the answers are identical)."""
 
     __slots__ = (
-        "distance",
+        "_distance",
+        "_slack",
         "edges",
         "inclusion",
         "inside_cells",
@@ -361,9 +362,8 @@ class _PolygonIndex:
                            for (xi, yi), (xj, yj) in ((vertices[k], vertices[k - 1]) for k in range(n)))
         self.unbounded_edges = tuple((0.0, *edge) for edge in self.edges)
         self._build_containment(slack)
-        # coarser: it serves only the depth of a breach
-        self.distance = _DistanceGrid(self.edges, (self.xmin, self.ymin, self.xmax, self.ymax),
-                                      (self.nx + 1) // 2, (self.ny + 1) // 2, slack)
+        self._slack = slack
+        self._distance: _DistanceGrid | None = None  # built at the first distance asked (the service never asks)
 
     def _build_containment(self, slack: float) -> None:
         nx, ny, edges = self.nx, self.ny, self.edges
@@ -433,7 +433,10 @@ class _PolygonIndex:
     def distance_squared(self, x: float, y: float) -> float:
         """The squared distance from (x, y) to the boundary: from the grid inside the bounding box,
         every edge outside it."""
-        found = self.distance.nearest_squared(x, y, math.inf)
+        if self._distance is None:  # coarser than the containment grid: it serves only the depth of a breach
+            self._distance = _DistanceGrid(self.edges, (self.xmin, self.ymin, self.xmax, self.ymax),
+                                           (self.nx + 1) // 2, (self.ny + 1) // 2, self._slack)
+        found = self._distance.nearest_squared(x, y, math.inf)
         return _nearest_squared(x, y, self.unbounded_edges, math.inf) if found is None else found
 
 
@@ -460,21 +463,27 @@ class FenceIndex:
                                     for k, p in enumerate(fence.polygons))
         self._circle_names = tuple(f"{'inclusion' if c.inclusion else 'exclusion'} circle {k}"
                                    for k, c in enumerate(fence.circles))
+        self._cell_m, self._slack = cell_m, slack
+        # the distance grids serve only clearance(): built at its first call (the service never asks;
+        # the breach verdict needs the containment grids alone, a fraction of the build)
         self._nearest: _DistanceGrid | None = None
+        self._nearest_built = False
+
+    def _build_nearest(self) -> None:
+        self._nearest_built = True
         if self._polygons:
             edges = [edge for polygon in self._polygons for edge in polygon.edges]
             xmin, xmax = min(p.xmin for p in self._polygons), max(p.xmax for p in self._polygons)
             ymin, ymax = min(p.ymin for p in self._polygons), max(p.ymax for p in self._polygons)
             pad_x, pad_y = (xmax - xmin) / 4, (ymax - ymin) / 4
             box = (xmin - pad_x, ymin - pad_y, xmax + pad_x, ymax + pad_y)
-            if cell_m is None:  # about 4 cells an edge, square
+            if self._cell_m is None:  # about 4 cells an edge, square
                 cell = math.sqrt((box[2] - box[0]) * (box[3] - box[1]) / (4 * len(edges)))
             else:
-                cell = cell_m
+                cell = self._cell_m
             nx = min(MAX_CELLS_PER_SIDE, max(1, math.ceil((box[2] - box[0]) / cell)))
             ny = min(MAX_CELLS_PER_SIDE, max(1, math.ceil((box[3] - box[1]) / cell)))
-            self._nearest = _DistanceGrid(edges, box, nx, ny, slack)
-
+            self._nearest = _DistanceGrid(edges, box, nx, ny, self._slack)
 
     @staticmethod
     def _finite(x: float, y: float) -> None:
@@ -518,6 +527,8 @@ class FenceIndex:
         for cx, cy, radius, _ in self._circles:
             best = min(best, abs(math.hypot(x - cx, y - cy) - radius))
         best *= best
+        if not self._nearest_built:
+            self._build_nearest()
         if self._nearest is not None:
             found = self._nearest.nearest_squared(x, y, best)
             if found is not None:

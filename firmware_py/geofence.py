@@ -77,6 +77,7 @@ class Geofence:
         self.breach_count = 0
         self.breach_time: float | None = None
         self._since: float | None = None  # when the estimate went to the other side of the verdict
+        self._report: FenceReport = NO_FENCE  # the last report, built again only when it changes
 
     # -- what is in force ---------------------------------------------------------
 
@@ -151,7 +152,10 @@ class Geofence:
         return "Fence breach ended"
 
     def report(self, enabled: bool) -> FenceReport:
-        if self.index is None:
-            return NO_FENCE if self.breach_count == 0 else FenceReport(
-                False, False, False, self.breach_count, self.breach_time, None)
-        return FenceReport(True, enabled, self.breached, self.breach_count, self.breach_time, self.zone)
+        """The report now (the core publishes one at every step: the last one is kept while it holds)."""
+        present = self.index is not None
+        wanted = (present, enabled and present, self.breached, self.breach_count, self.breach_time, self.zone)
+        last = self._report
+        if (last.present, last.enabled, last.breached, last.breach_count, last.breach_time, last.zone) != wanted:
+            self._report = FenceReport(*wanted)
+        return self._report

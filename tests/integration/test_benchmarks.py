@@ -20,6 +20,7 @@ SMOKE = {
     "bench_foundation.py": ["--quick", "--trajectories", "256", "--duration", "10", "--repeats", "1"],
     "bench_sitl.py": ["--runs", "1", "--duration", "100", "--load", "1", "--parallel"],
     "bench_controller.py": ["--duration", "3", "--steps", "300", "--sched", "other"],
+    "bench_fence.py": ["--steps", "1000", "--duration", "3"],
     "faults_sitl.py": ["--smoke"],
     "fuzz_service.py": ["--examples", "10", "--seconds", "2", "--rate", "500", "--no-sweep"],
     "load_service.py": ["--duration", "3", "--rate", "1000"],

@@ -1,0 +1,140 @@
+"""Benchmark: what a fence costs the controller, as ratios measured in one run.
+
+    PYTHONPATH=. python benchmarks/bench_fence.py              # 20,000 steps in-process, 60 s services
+    PYTHONPATH=. python benchmarks/bench_fence.py --quick      # 5,000 steps, 20 s services
+
+The fence is 10 polygons x 20 vertices (one keep-in polygon around the mission area, nine keep-out
+star-shaped polygons beside the track), the size of #26's target. Measured against the targets:
+
+* the control step (firmware_py.controller.Controller.lockstep: armed, homing, the breach verdict
+  on every step) with the fence <= 1.25 x the same step without one: the two cores are stepped in
+  turns, in blocks, over the same track, and the medians of the blocks compared;
+* the service's CPU at 10 Hz (the real process, real time, utime + stime from /proc) with the
+  fence (config ``fence:``) <= 1.2 x its CPU without one: the two runs back to back.
+
+Prints the machine and a markdown table; exits 1 if a target is missed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "support"))
+sys.path.insert(0, str(ROOT))
+
+from bench_controller import realtime_run  # noqa: E402  (benchmarks/)
+from helpers_core import TABLE, odometry  # noqa: E402
+from machine import print_checks, print_run  # noqa: E402
+
+from firmware_py import law_selector  # noqa: E402
+from firmware_py.controller import Controller  # noqa: E402
+from firmware_py.fence import Fence, PolygonZone  # noqa: E402
+from firmware_py.geo import DEFAULT_ORIGIN  # noqa: E402
+from firmware_py.params import ParamStore  # noqa: E402
+from firmware_py.plan_file import Plan, plan_to_json, to_geo_fence  # noqa: E402
+from firmware_py.service.param_registry import registry  # noqa: E402
+
+STEP_TARGET = 1.25
+CPU_TARGET = 1.2
+VERTICES = 20
+
+
+def star(cx: float, cy: float, radius: float, inclusion: bool = False) -> PolygonZone:
+    """A star-shaped polygon of VERTICES vertices around (cx, cy) m, radii between 0.6 and 1 x radius."""
+    points = []
+    for k in range(VERTICES):
+        angle = 2.0 * math.pi * k / VERTICES
+        r = radius * (1.0 if k % 2 == 0 else 0.6)
+        points.append((cx + r * math.cos(angle), cy + r * math.sin(angle)))
+    return PolygonZone(tuple(points), inclusion)
+
+
+def benchmark_fence() -> Fence:
+    """One keep-in polygon of 400 m radius around the origin, nine keep-out ones of 8 m radius in a
+    ring at 120 m (the χ0w track runs from (70, 70) to the origin, clear of them)."""
+    keep_out = [star(120.0 * math.cos(a), 120.0 * math.sin(a), 8.0)
+                for a in (2.0 * math.pi * (k + 0.5) / 9 for k in range(9))]
+    return Fence(polygons=(star(0.0, 0.0, 400.0, inclusion=True), *keep_out))
+
+
+def armed_core(plan: Plan | None) -> Controller:
+    store = ParamStore(registry(), law_selector.param_fixups(TABLE))
+    store.update({"FTC_LAMBDA": 0.05})  # a fixed set: the step, not the battery policy's rollouts
+    core = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN)
+    if plan is not None:
+        core.replace_plan(plan)
+    core.arm(0.0)
+    return core
+
+
+def track(steps: int) -> list:
+    """ODOMETRY samples along a closing spiral from χ0w towards the origin (what the step sees)."""
+    samples = []
+    for i in range(steps):
+        t = 0.1 * (i + 1)
+        radius = 99.4 * (1.0 - i / (1.2 * steps))
+        angle = 0.785 + 0.002 * i
+        samples.append(odometry(t, (radius * math.cos(angle), radius * math.sin(angle), 5.14 + 0.01 * i,
+                                    0.5, 0.0, 0.02)))
+    return samples
+
+
+def step_ratio(steps: int, block: int = 500) -> dict:
+    plan = Plan(fence=to_geo_fence(benchmark_fence(), DEFAULT_ORIGIN))
+    cores = {"open": armed_core(None), "fence": armed_core(plan)}
+    samples = track(steps)
+    times: dict[str, list[float]] = {"open": [], "fence": []}
+    for start in range(0, steps, block):
+        chunk = samples[start:start + block]
+        for name in (("open", "fence") if (start // block) % 2 == 0 else ("fence", "open")):
+            core = cores[name]
+            began = time.perf_counter()
+            for odo in chunk:
+                core.lockstep(odo)
+            times[name].append((time.perf_counter() - began) / len(chunk))
+    open_us, fence_us = (1e6 * statistics.median(times[n]) for n in ("open", "fence"))
+    assert cores["fence"].geofence.present and cores["fence"].status.fence.breach_count == 0
+    return {"open_us": open_us, "fence_us": fence_us, "ratio": fence_us / open_us}
+
+
+def cpu_ratio(duration: float) -> dict:
+    with tempfile.TemporaryDirectory() as folder:
+        workdir = Path(folder)
+        plan_path = workdir / "bench.plan"
+        plan_path.write_text(json.dumps(plan_to_json(Plan(fence=to_geo_fence(benchmark_fence(), DEFAULT_ORIGIN)))))
+        open_run = realtime_run(workdir / "open", duration, 10, fifo=False)
+        fence_run = realtime_run(workdir / "fence", duration, 10, fifo=False, extra_config=f"fence: {plan_path}\n")
+    return {"open_pct": open_run["service_cpu_pct"], "fence_pct": fence_run["service_cpu_pct"],
+            "ratio": fence_run["service_cpu_pct"] / open_run["service_cpu_pct"]}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--steps", type=int, default=20_000, help="in-process control steps per core (default 20000)")
+    parser.add_argument("--duration", type=float, default=60.0, help="each service run, s (default 60)")
+    parser.add_argument("--quick", action="store_true", help="5000 steps, 20 s services")
+    args = parser.parse_args(argv)
+    steps, duration = (5000, 20.0) if args.quick else (args.steps, args.duration)
+    print_run("bench_fence.py", argv)
+    step = step_ratio(steps)
+    cpu = cpu_ratio(duration)
+    return print_checks([
+        ("control step, no fence", f"{step['open_us']:.1f} us", "-", None),
+        ("control step, 10 x 20 fence", f"{step['fence_us']:.1f} us", "-", None),
+        ("control step with / without", f"{step['ratio']:.3f}x", f"<= {STEP_TARGET}x", step["ratio"] <= STEP_TARGET),
+        ("service CPU at 10 Hz, no fence", f"{cpu['open_pct']:.2f} %", "-", None),
+        ("service CPU at 10 Hz, 10 x 20 fence", f"{cpu['fence_pct']:.2f} %", "-", None),
+        ("service CPU with / without", f"{cpu['ratio']:.3f}x", f"<= {CPU_TARGET}x", cpu["ratio"] <= CPU_TARGET),
+    ])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
