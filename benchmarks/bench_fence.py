@@ -10,7 +10,10 @@ star-shaped polygons beside the track), the size of #26's target. Measured again
   on every step) with the fence <= 1.25 x the same step without one: the two cores are stepped in
   turns, in blocks, over the same track, and the medians of the blocks compared;
 * the service's CPU at 10 Hz (the real process, real time, utime + stime from /proc) with the
-  fence (config ``fence:``) <= 1.2 x its CPU without one: the two runs back to back.
+  fence (config ``fence:``) <= 1.2 x its CPU without one: the two runs back to back;
+* the loop while the largest fence the service takes (one 250-vertex star, radii 1000 m and 1 m:
+  the costliest index to build) is uploaded to it, homing at 10 Hz: no overrun, and the loop's
+  worst jitter against its p99 over the same run (the check runs in a worker thread).
 
 Prints the machine and a markdown table; exits 1 if a target is missed.
 """
@@ -20,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import statistics
 import sys
 import tempfile
@@ -32,12 +36,14 @@ sys.path.insert(0, str(ROOT))
 
 from bench_controller import realtime_run  # noqa: E402  (benchmarks/)
 from helpers_core import TABLE, odometry  # noqa: E402
+from helpers_mavlink import Service, mavlink  # noqa: E402
 from machine import print_checks, print_run  # noqa: E402
 
 from firmware_py import law_selector  # noqa: E402
 from firmware_py.controller import Controller  # noqa: E402
 from firmware_py.fence import Fence, PolygonZone  # noqa: E402
-from firmware_py.geo import DEFAULT_ORIGIN  # noqa: E402
+from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic  # noqa: E402
+from firmware_py.mavlink.units import deg_e7  # noqa: E402
 from firmware_py.params import ParamStore  # noqa: E402
 from firmware_py.plan_file import Plan, plan_to_json, to_geo_fence  # noqa: E402
 from firmware_py.service.param_registry import registry  # noqa: E402
@@ -116,6 +122,50 @@ def cpu_ratio(duration: float) -> dict:
             "ratio": fence_run["service_cpu_pct"] / open_run["service_cpu_pct"]}
 
 
+def largest_fence_upload(duration: float) -> dict:
+    """Upload the costliest fence (one keep-out star of 250 vertices, radii 1000 m and 1 m, around a
+    point 2 km away) to the real service homing at 10 Hz, the odometry flowing all along."""
+    n = 250
+    points = [(2000.0 + (1000.0 if k % 2 == 0 else 1.0) * math.cos(2 * math.pi * k / n),
+               (1000.0 if k % 2 == 0 else 1.0) * math.sin(2 * math.pi * k / n)) for k in range(n)]
+    items = [to_geodetic(x, y, DEFAULT_ORIGIN) for x, y in points]
+    with tempfile.TemporaryDirectory() as folder:
+        s = Service(Path(folder), [], config="param_defaults: {FTC_RATE_HZ: 10}\n",
+                    launcher=[sys.executable, "-m", "firmware_py"])
+        try:
+            s.connect_gcs()
+            s.arm()
+            x, end, acked_after = 70.0, time.monotonic() + duration, None
+            started = None
+            next_send = time.monotonic()
+            while time.monotonic() < end:
+                now = time.monotonic()
+                if now >= next_send:
+                    x -= 0.05
+                    s.send_odometry(x, 70.0, 3.9)
+                    next_send += 0.1
+                if started is None and now > end - 0.6 * duration:
+                    s.gcs.mav.mission_count_send(1, 1, n, mavlink.MAV_MISSION_TYPE_FENCE)
+                    started = now
+                for m in s.gcs.drain(0.0):
+                    if m.get_type() == "MISSION_REQUEST_INT" and m.mission_type == mavlink.MAV_MISSION_TYPE_FENCE:
+                        lat, lon = items[m.seq]
+                        s.gcs.mav.mission_item_int_send(1, 1, m.seq, 0, mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+                                                        0, 1, float(n), 0, 0, 0, deg_e7(lat), deg_e7(lon), 0.0,
+                                                        mavlink.MAV_MISSION_TYPE_FENCE)
+                    elif m.get_type() == "MISSION_ACK" and acked_after is None:
+                        assert m.type == mavlink.MAV_MISSION_ACCEPTED, m
+                        acked_after = time.monotonic() - started
+                s.plant.drain(0.0)
+                time.sleep(max(0.0, min(next_send, end, time.monotonic() + 0.002) - time.monotonic()))
+            assert s.terminate() == 0, s.stderr
+            p99, jmax, overruns = (float(v) for v in re.findall(
+                r"jitter_p99=([\d.]+)ms jitter_max=([\d.]+)ms overruns=(\d+)", s.stdout)[-1])
+        finally:
+            s.close()
+    return {"ack_s": acked_after, "p99_ms": p99, "max_ms": jmax, "overruns": int(overruns)}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=20_000, help="in-process control steps per core (default 20000)")
@@ -126,6 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     print_run("bench_fence.py", argv)
     step = step_ratio(steps)
     cpu = cpu_ratio(duration)
+    largest = largest_fence_upload(max(10.0, duration / 2))
     return print_checks([
         ("control step, no fence", f"{step['open_us']:.1f} us", "-", None),
         ("control step, 10 x 20 fence", f"{step['fence_us']:.1f} us", "-", None),
@@ -133,6 +184,10 @@ def main(argv: list[str] | None = None) -> int:
         ("service CPU at 10 Hz, no fence", f"{cpu['open_pct']:.2f} %", "-", None),
         ("service CPU at 10 Hz, 10 x 20 fence", f"{cpu['fence_pct']:.2f} %", "-", None),
         ("service CPU with / without", f"{cpu['ratio']:.3f}x", f"<= {CPU_TARGET}x", cpu["ratio"] <= CPU_TARGET),
+        ("largest fence upload: MISSION_COUNT to ACK", "never" if largest["ack_s"] is None
+         else f"{largest['ack_s']:.2f} s", "-", largest["ack_s"] is not None),
+        ("loop overruns during it", str(largest["overruns"]), "0", largest["overruns"] == 0),
+        ("loop jitter max / p99 over that run", f"{largest['max_ms']:.2f} / {largest['p99_ms']:.2f} ms", "-", None),
     ])
 
 

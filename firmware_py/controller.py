@@ -393,7 +393,26 @@ class Controller:
         """Put the fence and rally points of ``plan`` in force and keep them (a save that fails is said
         and retried, like a parameter change); FenceError (one line) and nothing changed if the plan
         may not replace the one in force (firmware_py.geofence)."""
-        self.geofence.replace(plan, home_of(self.params))
+        self.install_plan(plan, self.check_plan(plan))
+
+    def check_plan(self, plan: Plan) -> tuple:
+        """What ``plan`` is in the local frame, checked against the recovery point now (FenceError if it
+        may not be put in force). The costly part of a replacement (its index), and the only part that
+        may run off the control loop (firmware_py.mavlink.mission runs it in a thread)."""
+        return self.geofence.check(plan, home_of(self.params))
+
+    def install_plan(self, plan: Plan, checked: tuple) -> None:
+        """Put ``plan`` in force with what :meth:`check_plan` gave; the recovery point is judged again
+        against it (it may have moved since), FenceError and nothing changed if it is not allowed."""
+        index = checked[1]
+        if index is not None:
+            home = home_of(self.params)
+            zone = index.breached_zone(*home)
+            if zone is not None:
+                raise FenceError(f"the recovery point (x={home[0]:.1f} m, y={home[1]:.1f} m), moved while the "
+                                 f"fence was checked, is {'outside' if zone.startswith('inclusion') else 'inside'} "
+                                 f"{zone}")
+        self.geofence.install(plan, checked)
         fence = plan.fence
         self.emit("INFO", f"Fence: {len(fence.polygons)} polygon(s), {len(fence.circles)} circle(s), "
                           f"{len(plan.rally)} rally point(s) in force", audit=True)

@@ -15,6 +15,7 @@ not acted on: the law is unchanged.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from firmware_py.fence import Fence, FenceError, FenceIndex
@@ -56,6 +57,8 @@ def _allowed(index: FenceIndex | None, x: float, y: float, what: str) -> None:
     """FenceError if the point (x, y) m is not allowed by ``index``'s fence; ``what`` names it."""
     if index is None:
         return
+    if not (math.isfinite(x) and math.isfinite(y)):  # (no zone can judge it; refused, never raised)
+        raise FenceError(f"{what} ({x!r}, {y!r}) is not a finite point", "INVALID")
     zone = index.breached_zone(x, y)
     if zone is not None:
         where = "outside" if zone.startswith("inclusion") else "inside"
@@ -84,12 +87,15 @@ class Geofence:
     def check(self, plan: Plan, home: tuple[float, float]) -> tuple[Fence, FenceIndex | None, tuple]:
         """The local fence, its index and the local rally points of ``plan``, if it may replace the
         one in force with the recovery point at ``home`` (m); FenceError (one line) if not."""
-        fence = to_local_fence(plan.fence, self.origin)
-        if len(fence.circles) + sum(len(p.vertices) for p in fence.polygons) > MAX_FENCE_ITEMS:
-            raise FenceError(f"more than {MAX_FENCE_ITEMS} fence items", "NO_SPACE")
         if len(plan.rally) > MAX_RALLY_POINTS:
             raise FenceError(f"more than {MAX_RALLY_POINTS} rally points", "NO_SPACE")
-        index = None if fence.empty else FenceIndex(fence)  # validates the zones
+        if plan.fence == self.plan.fence:  # the zones in force (a rally-point change): their index serves
+            fence, index = self.fence, self.index
+        else:
+            fence = to_local_fence(plan.fence, self.origin)
+            if len(fence.circles) + sum(len(p.vertices) for p in fence.polygons) > MAX_FENCE_ITEMS:
+                raise FenceError(f"more than {MAX_FENCE_ITEMS} fence items", "NO_SPACE")
+            index = None if fence.empty else FenceIndex(fence)  # validates the zones
         _allowed(index, home[0], home[1], "the recovery point")
         rally = tuple(to_local(p.lat_deg, p.lon_deg, self.origin) for p in plan.rally)
         for number, (x, y) in enumerate(rally):
@@ -97,11 +103,21 @@ class Geofence:
         return fence, index, rally
 
     def replace(self, plan: Plan, home: tuple[float, float]) -> None:
-        """Put ``plan`` in force (FenceError, and nothing changed, if it may not be); the breach
-        verdict starts again against the new zones (the count stays)."""
-        self.fence, self.index, self.rally = self.check(plan, home)
+        """Put ``plan`` in force (FenceError, and nothing changed, if it may not be). A breach declared
+        holds: the next estimate is judged against the new zones, and the breach ends, or goes on, as
+        any other would (never ended unsaid, never counted twice)."""
+        checked = self.check(plan, home)
+        self.install(plan, checked)
+
+    def install(self, plan: Plan, checked: tuple) -> None:
+        """Put ``plan`` in force with what :meth:`check` gave for it."""
+        changed = plan.fence != self.plan.fence
+        self.fence, self.index, self.rally = checked
         self.plan = plan
-        self.breached, self.zone, self._since = False, None, None
+        if changed:
+            self._since = None
+            if self.index is None:
+                self.breached, self.zone = False, None
 
     def with_fence(self, fence: GeoFence) -> Plan:
         """The plan in force with its fence replaced by ``fence`` (rally points kept)."""
@@ -128,7 +144,8 @@ class Geofence:
         if not (enabled and self.index is not None):
             self.breached, self.zone, self._since = False, None, None
             return None
-        if position is None:
+        if position is None:  # the verdict holds; a change under way starts again after the gap
+            self._since = None
             return None
         x, y = position
         zone = self.index.breached_zone(x, y)

@@ -87,9 +87,15 @@ class _Reader:
         return value
 
     def number(self, value, path: str, what: str = "must be a finite number") -> float:
-        if not (isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)):
+        if not isinstance(value, Real) or isinstance(value, bool):
             raise self.fail(path, what, value)
-        return float(value)
+        try:
+            number = float(value)  # (a JSON integer of 400 digits is a Real that no float can hold)
+        except OverflowError:
+            raise self.fail(path, what, value) from None
+        if not math.isfinite(number):
+            raise self.fail(path, what, value)
+        return number
 
     def boolean(self, value, path: str) -> bool:
         if not isinstance(value, bool):

@@ -13,7 +13,7 @@ from firmware_py.inputs import UNEXPECTED_SYSTEM
 from firmware_py.mavlink.commands import Commands
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.link import UdpLink
-from firmware_py.mavlink.mission import MissionProtocol
+from firmware_py.mavlink.mission import BackgroundChecks, MissionProtocol
 from firmware_py.mavlink.parameters import Parameters
 from firmware_py.mavlink.telemetry import Telemetry
 
@@ -30,7 +30,7 @@ class GroundStation:
         self.telemetry = Telemetry(link.mav, sysid, origin, stats, lambda: core.status, core.emit)
         self.parameters = Parameters(link.mav, core, sysid)
         self.commands = Commands(link.mav, core, sysid, self.telemetry)
-        self.mission = MissionProtocol(link.mav, core, sysid, wall)
+        self.mission = MissionProtocol(link.mav, core, sysid, wall, BackgroundChecks())
         self.handlers = {**{msg_id: (self.parameters, fn) for msg_id, fn in Parameters.handlers.items()},
                          **{msg_id: (self.commands, fn) for msg_id, fn in Commands.handlers.items()},
                          **{msg_id: (self.mission, fn) for msg_id, fn in MissionProtocol.handlers.items()}}

@@ -15,6 +15,10 @@ upload is UNSUPPORTED.
   MISSION_REQUEST) is served as it comes, in any order and as often as asked (clients pipeline
   several; MAVProxy never sends the final MISSION_ACK).
 - Clear: MISSION_CLEAR_ALL of a type, or of all (255).
+- The check of a whole upload builds the zones' index (26 ms for 10 polygons x 20 vertices, up to
+  0.6 s for a 250-vertex star): it runs in a worker thread (BackgroundChecks) while the control
+  loop goes on, and the MISSION_ACK goes out when it is done; meanwhile another upload's
+  MISSION_COUNT and a clear are DENIED.
 
 Items: fence polygons are runs of vertices (MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION/EXCLUSION)
 whose param1 is the run's length; circles MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION/EXCLUSION with the
@@ -26,7 +30,9 @@ vehicle has one place to go, the recovery point.
 
 from __future__ import annotations
 
+import logging
 import math
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -46,6 +52,9 @@ TYPE_NAME = {FENCE: "Fence", RALLY: "Rally points", MISSION: "Mission"}
 #: cancelled (the protocol's defaults are 1.5 s and 5; MAVSDK waits 0.5 s x 5 for each answer).
 REQUEST_RETRY_S = 1.0
 REQUEST_RETRIES = 5
+#: s: how often a check under way in the background is looked at (wall clock).
+CHECK_POLL_S = 0.02
+log = logging.getLogger("homing-controller")
 LIMIT = {FENCE: MAX_FENCE_ITEMS, RALLY: MAX_RALLY_POINTS}
 
 VERTEX_INCLUSION = mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
@@ -160,6 +169,40 @@ def items_of(mission_type: int, plan: Plan) -> list[Item]:
     return items
 
 
+def run_now(check: Callable[[], tuple]) -> Future:
+    """Run ``check`` here and now (the pure core's tests, and anything without a loop to keep)."""
+    future: Future = Future()
+    try:
+        future.set_result(check())
+    except Exception as error:  # handed over as the Future's, as a thread's would be
+        future.set_exception(error)
+    return future
+
+
+class BackgroundChecks:
+    """Runs an upload's check in one worker thread, so that the control loop keeps its rate while a
+    large fence's index is built (the interpreter hands the loop the lock every few milliseconds)."""
+
+    def __init__(self) -> None:
+        self._pool: ThreadPoolExecutor | None = None
+
+    def __call__(self, check: Callable[[], tuple]) -> Future:
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="fence-check")
+        return self._pool.submit(check)
+
+
+@dataclass
+class Commit:
+    """A whole upload being checked: ``plan`` from ``partner``, its last item ``last_seq``."""
+
+    partner: tuple[int, int]
+    mission_type: int
+    plan: Plan
+    last_seq: int | None
+    checked: Future
+
+
 @dataclass
 class Upload:
     """An upload under way: from ``partner`` (sysid, compid), ``count`` items of ``mission_type``."""
@@ -176,12 +219,16 @@ class MissionProtocol:
     """The mission protocol on ``mav`` for ``core``'s fence (firmware_py.controller.Controller:
     ``geofence``, ``replace_plan``, ``emit``); ``wall()``: the wall clock (s)."""
 
-    def __init__(self, mav, core, sysid: int, wall: Callable[[], float]) -> None:
+    def __init__(self, mav, core, sysid: int, wall: Callable[[], float],
+                 run_check: Callable[[Callable[[], tuple]], Future] = run_now) -> None:
         self.mav, self.core, self.sysid, self.wall = mav, core, sysid, wall
+        self.run_check = run_check  # where an upload's check runs (BackgroundChecks in the service)
         self.uploads: dict[int, Upload] = {}  # by mission type
-        #: The last item of each type's last accepted upload and its partner: a repeat is acknowledged
-        #: again (the client missed our MISSION_ACK).
-        self.completed: dict[int, tuple[tuple[int, int], int]] = {}
+        self.commit: Commit | None = None  # the whole upload being checked
+        #: Each type's last finished upload: (partner, its last item's seq, the MISSION_ACK result it got).
+        #: A repeat of that item is answered with the same result again (the client missed our ACK);
+        #: a new MISSION_COUNT or a clear forgets it.
+        self.completed: dict[int, tuple[tuple[int, int], int, str]] = {}
 
     # -- what goes out ---------------------------------------------------------------
 
@@ -194,6 +241,7 @@ class MissionProtocol:
                                           upload.mission_type)
 
     def _refuse(self, partner, mission_type: int, error: FenceError, upload: bool = True) -> None:
+        self.completed.pop(mission_type, None)
         self.core.emit("WARNING", f"{TYPE_NAME.get(mission_type, 'Mission')} "
                                   f"{'upload' if upload else 'change'} refused: {error}")
         self._ack(partner, mission_type, error.result)
@@ -206,6 +254,11 @@ class MissionProtocol:
         partner, kind = _partner(msg), msg.mission_type
         if kind not in LIMIT:
             self._ack(partner, kind, "UNSUPPORTED")  # no flight plan (or an unknown type)
+            return
+        self.completed.pop(kind, None)
+        if self.commit is not None:
+            self.core.emit("WARNING", f"{TYPE_NAME[kind]} upload denied: the last one is still being checked")
+            self._ack(partner, kind, "DENIED")
             return
         running = self.uploads.get(kind)
         if running is not None and running.partner != partner:
@@ -230,8 +283,9 @@ class MissionProtocol:
         partner, kind = _partner(msg), msg.mission_type
         upload = self.uploads.get(kind)
         if upload is None or upload.partner != partner:
-            if self.completed.get(kind) == (partner, msg.seq):
-                self._ack(partner, kind, "ACCEPTED")  # the last item again: our ACK was lost
+            done = self.completed.get(kind)
+            if done is not None and done[:2] == (partner, msg.seq):
+                self._ack(partner, kind, done[2])  # the last item again: our ACK was lost
             return
         if msg.seq != len(upload.items):
             if msg.seq != len(upload.items) - 1:  # out of sequence: ask for the one expected again
@@ -253,22 +307,51 @@ class MissionProtocol:
         self._commit(partner, kind, upload.items)
 
     def _commit(self, partner, kind: int, items: list[Item]) -> None:
-        """The whole upload (``items``) checked and put in force, or refused (nothing changed)."""
+        """The whole upload (``items``) to be checked (run_check) and put in force, or refused (nothing
+        changed); the MISSION_ACK goes out when the check is done (_finish)."""
         core = self.core
+        last_seq = items[-1].seq if items else None
         try:
+            if self.commit is not None:
+                raise FenceError("the last upload is still being checked; upload again", "DENIED")
             plan = (core.geofence.with_fence(fence_of(items)) if kind == FENCE
                     else core.geofence.with_rally(rally_of(items)))
-            core.replace_plan(plan)
         except FenceError as error:
-            self._refuse(partner, kind, error)
+            self._refused(partner, kind, last_seq, error)
             return
-        if items:
-            self.completed[kind] = (partner, items[-1].seq)
+        self.commit = Commit(partner, kind, plan, last_seq, self.run_check(lambda: core.check_plan(plan)))
+        self._finish()
+
+    def _refused(self, partner, kind: int, last_seq: int | None, error: FenceError) -> None:
+        self._refuse(partner, kind, error)
+        if last_seq is not None:
+            self.completed[kind] = (partner, last_seq, error.result)
+
+    def _finish(self) -> None:
+        """Put the upload checked in force and acknowledge it, once its check is done."""
+        commit = self.commit
+        if commit is None or not commit.checked.done():
+            return
+        self.commit = None
+        partner, kind = commit.partner, commit.mission_type
+        try:
+            self.core.install_plan(commit.plan, commit.checked.result())
+        except FenceError as error:
+            self._refused(partner, kind, commit.last_seq, error)
+            return
+        except Exception as error:  # never expected: the check is pure; the fence in force stays
+            log.exception("fence check failed (survived; please report)")
+            self._refused(partner, kind, commit.last_seq, FenceError(f"check failed: {error}", "ERROR"))
+            return
+        if commit.last_seq is not None:
+            self.completed[kind] = (partner, commit.last_seq, "ACCEPTED")
         self._ack(partner, kind, "ACCEPTED")
 
     def tick(self, wall: float) -> float:
         """Repeat the unanswered requests due at ``wall``, cancel the uploads that ran out of retries;
-        returns when to be called again (inf: nothing under way)."""
+        returns when to be called again (inf: nothing under way). A check done in the background is
+        put in force here."""
+        self._finish()
         for kind, upload in list(self.uploads.items()):
             if wall - upload.asked_at < REQUEST_RETRY_S:
                 continue
@@ -281,7 +364,8 @@ class MissionProtocol:
                 continue
             upload.retries += 1
             self._request(upload)
-        return min((u.asked_at + REQUEST_RETRY_S for u in self.uploads.values()), default=math.inf)
+        due = min((u.asked_at + REQUEST_RETRY_S for u in self.uploads.values()), default=math.inf)
+        return min(due, wall + CHECK_POLL_S) if self.commit is not None else due
 
     # -- download ----------------------------------------------------------------------
 
@@ -311,8 +395,14 @@ class MissionProtocol:
         if not for_us(self.sysid, msg.target_system, msg.target_component):
             return
         partner, kind = _partner(msg), msg.mission_type
+        if kind not in LIMIT and kind not in (ALL, MISSION):
+            self._ack(partner, kind, "UNSUPPORTED")
+            return
         kinds = tuple(LIMIT) if kind == ALL else (kind,) if kind in LIMIT else ()
-        busy = [k for k in kinds if k in self.uploads]
+        for cleared in kinds:
+            self.completed.pop(cleared, None)
+        # (a check under way would put back what a clear took away: its plan was made before)
+        busy = [k for k in kinds if k in self.uploads or self.commit is not None]
         if busy:
             self.core.emit("WARNING", f"{TYPE_NAME[busy[0]]} not cleared: an upload is under way")
             self._ack(partner, kind, "DENIED")

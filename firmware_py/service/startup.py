@@ -131,7 +131,7 @@ def put_fence_in_force(core: Controller, plan_path: Path, deployed: Path | None,
     if os.path.lexists(plan_path):
         try:
             core.geofence.replace(load_plan(plan_path), core.status.home)
-        except (PlanError, FenceError) as error:
+        except (ValueError, ArithmeticError) as error:  # PlanError, FenceError, and whatever else a damaged file is
             text = f"Fence not loaded ({error}): NO fence in force, homing not resumed; upload it again"
             core.emit("CRITICAL", text, audit=True)  # (logged with the other events, once the service runs)
             return False

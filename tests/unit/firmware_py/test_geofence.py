@@ -148,3 +148,57 @@ def test_with_no_fence_the_core_flies_exactly_as_without_the_feature():
         ob = b.lockstep(odometry(0.1 * k + 0.1, state))
         assert (oa.a_port, oa.a_stbd, oa.mode) == (ob.a_port, ob.a_stbd, ob.mode)
     assert a.modes.mode == Mode.HOMING and not b.status.fence.present and math.isfinite(a.output.a_stbd)
+
+
+# --- found by a hostile review ------------------------------------------------------------
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+def test_a_non_finite_recovery_point_with_a_fence_is_refused_not_raised(value):
+    c = core()
+    c.replace_plan(ZONE)
+    assert c.set_param("FTC_HOME_X", value) is False
+    assert c.set_home(value, 0.0) == "DENIED"
+    assert (c.params["FTC_HOME_X"], c.params["FTC_HOME_Y"]) == (0.0, 0.0)
+
+
+def breached_core() -> Controller:
+    c = core(FTC_FENCE_DEB=0.5)
+    c.replace_plan(ZONE)
+    fly(c, 1.0, 95.0, 0.0)
+    fly(c, 1.6, 95.0, 0.0)
+    assert c.status.fence.breached and c.status.fence.breach_count == 1
+    return c
+
+
+def test_a_rally_change_or_the_same_fence_again_during_a_breach_neither_ends_nor_recounts_it():
+    c = breached_core()
+    c.replace_plan(c.geofence.with_rally((RallyPoint(*to_geodetic(-50.0, 0.0, DEFAULT_ORIGIN)),)))
+    c.replace_plan(c.geofence.plan)
+    texts(c)
+    assert c.geofence.report(True).breached
+    for k in range(10):
+        fly(c, 1.7 + 0.1 * k, 95.0, 0.0)
+    assert c.status.fence.breached and c.status.fence.breach_count == 1 and texts(c) == []
+
+
+def test_a_new_fence_during_a_breach_judges_the_estimate_against_it():
+    c = breached_core()
+    elsewhere = Plan(GeoFence(polygons=(geo_square(-100.0, 0.0, 10.0),)))
+    c.replace_plan(elsewhere)
+    texts(c)
+    assert c.status.fence.breached  # until its end is declared, as any end
+    fly(c, 1.7, 95.0, 0.0)
+    fly(c, 2.3, 95.0, 0.0)
+    assert not c.status.fence.breached and texts(c) == [("NOTICE", "Fence breach ended")]
+    assert c.status.fence.breach_count == 1
+
+
+def test_a_gap_in_navigation_starts_the_debounce_again():
+    c = core(FTC_FENCE_DEB=0.5, FTC_NAV_TOUT=0.3)
+    c.replace_plan(ZONE)
+    fly(c, 1.0, 95.0, 0.0)  # inside: the debounce starts
+    c.step(3.0)  # no navigation for 2 s
+    fly(c, 3.1, 95.0, 0.0)  # one sample after the gap is not 0.5 s inside
+    assert not c.status.fence.breached
+    fly(c, 3.7, 95.0, 0.0)
+    assert c.status.fence.breached

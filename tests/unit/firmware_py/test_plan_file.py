@@ -184,3 +184,11 @@ def test_the_example_fence_in_the_local_frame_is_accepted_by_the_index():
     assert index.breached_zone(0.0, 0.0) == "exclusion polygon 1"  # the origin is in the small triangle
     assert index.breached_zone(-1000.0, 0.0) == "inclusion polygon 0"
     assert index.breached(0.0, -80.0) is False
+
+
+def test_a_json_integer_no_float_can_hold_is_a_plan_error_naming_the_field(tmp_path):
+    path = tmp_path / "huge.plan"
+    path.write_text('{"fileType": "Plan", "geoFence": {"version": 2, "circles": [{"version": 1, "inclusion": false, '
+                    '"circle": {"center": [38.69, -9.22], "radius": 1' + "0" * 400 + '}}]}}')
+    with pytest.raises(PlanError, match=r"huge\.plan: geoFence\.circles\[0\]\.circle\.radius"):
+        load_plan(path)

@@ -340,3 +340,103 @@ def test_the_items_of_a_plan_put_together_again_are_the_plan():
     assert fence_of(items_of(FENCE, plan)) == plan.fence
     assert rally_of(items_of(RALLY, plan)) == plan.rally
     assert [item.seq for item in items_of(FENCE, plan)] == list(range(9))
+
+
+# --- found by a hostile review ------------------------------------------------------------
+
+def test_a_refusal_whose_ack_was_lost_is_answered_again_with_the_refusal_not_accepted():
+    wire = Wire()
+    assert ack(upload(wire, polygon_items(ZONE))) == "ACCEPTED"
+    before = wire.core.geofence.plan
+    around_home = polygon_items(square(0.0, 0.0, 10.0))  # the same size; refused at commit
+    assert ack(upload(wire, around_home)) == "ERROR"
+    # the client missed that ACK and sends its last item again, as the protocol tells it to
+    assert ack(wire.send("mission_item_int", *item_int(3, *around_home[3]))) == "ERROR"
+    assert wire.core.geofence.plan == before
+    wire.send("mission_count", 1, 1, 1, FENCE)  # a new upload forgets the last one's result
+    again = wire.send("mission_item_int", *item_int(3, *around_home[3]))
+    assert [m.get_type() for m in again] == ["MISSION_REQUEST_INT"] and again[0].seq == 0
+
+
+@pytest.mark.parametrize("kind", [3, 7, 254])
+def test_a_clear_of_a_type_we_do_not_keep_is_unsupported(kind):
+    wire = Wire()
+    upload(wire, [CIRCLE])
+    assert ack(wire.send("mission_clear_all", 1, 1, kind)) == "UNSUPPORTED"
+    assert wire.core.geofence.present
+
+
+class HeldCheck:
+    """A check that runs only when the test lets it: what the service's worker thread looks like from
+    the loop while a large fence's index is being built."""
+
+    def __init__(self) -> None:
+        self.waiting: list = []
+
+    def __call__(self, check):
+        from concurrent.futures import Future
+        future = Future()
+        self.waiting.append((check, future))
+        return future
+
+    def release(self) -> None:
+        for check, future in self.waiting:
+            try:
+                future.set_result(check())
+            except Exception as error:
+                future.set_exception(error)
+        self.waiting.clear()
+
+
+def test_the_check_of_an_upload_runs_apart_and_its_ack_waits_for_it():
+    wire = Wire()
+    held = HeldCheck()
+    wire.protocol.run_check = held
+    items = polygon_items(ZONE)
+    replies = upload(wire, items)
+    assert [m.get_type() for m in replies].count("MISSION_ACK") == 0 and len(held.waiting) == 1
+    assert not wire.core.geofence.present  # nothing in force before the check is done
+    assert ack(wire.send("mission_count", 1, 1, 1, RALLY)) == "DENIED"  # another upload waits
+    assert ack(wire.send("mission_clear_all", 1, 1, mavlink.MAV_MISSION_TYPE_ALL)) == "DENIED"
+    assert wire.send("mission_item_int", *item_int(3, *items[3])) == []  # the last item again: no answer yet
+    assert wire.protocol.tick(wire.clock) <= wire.clock + 0.1  # looked at again soon
+    held.release()
+    wire.protocol.tick(wire.clock)
+    assert ack(wire.replies()) == "ACCEPTED" and wire.core.geofence.present
+    assert wire.protocol.tick(wire.clock) == float("inf")
+
+
+def test_a_recovery_point_moved_into_the_new_zone_while_it_was_checked_refuses_it():
+    wire = Wire()
+    held = HeldCheck()
+    wire.protocol.run_check = held
+    upload(wire, polygon_items(ZONE))
+    held.release()  # the check is done (the recovery point at 0, 0 was allowed) ...
+    assert wire.core.set_home(200.0, 200.0) == "ACCEPTED"  # ... and then it moves, before the loop looks
+    wire.protocol.tick(wire.clock)
+    assert ack(wire.replies()) == "ERROR" and not wire.core.geofence.present
+    assert any("moved while the fence was checked" in text for _, text in wire.events())
+
+
+def test_the_service_checks_in_a_worker_thread_and_the_caller_goes_on():
+    import threading
+
+    from firmware_py.mavlink.mission import BackgroundChecks
+
+    wire = Wire()
+    wire.protocol.run_check = BackgroundChecks()
+    gate, seen = threading.Event(), []
+    check_plan = wire.core.check_plan
+
+    def slow_check(plan):
+        seen.append(threading.current_thread().name)
+        assert gate.wait(60.0)
+        return check_plan(plan)
+
+    wire.core.check_plan = slow_check
+    upload(wire, polygon_items(ZONE))  # returns while the check waits on the gate
+    assert wire.protocol.commit is not None and not wire.core.geofence.present
+    gate.set()
+    wire.protocol.commit.checked.result(timeout=60.0)
+    wire.protocol.tick(wire.clock)
+    assert ack(wire.replies()) == "ACCEPTED" and seen[0].startswith("fence-check")
