@@ -220,13 +220,15 @@ def test_a_param_set_that_rebuilds_the_policy_keeps_its_decision_blend_and_sched
 def test_after_the_clock_went_back_every_timer_of_the_policy_restarts():
     """The clock 3 h ahead for 5 s at 200 s, then back: the policy's next decision, its dwell, the blend
     and the rollouts' schedule stayed on the future clock (no decision, no round for 3 h). Now they go
-    on: decisions at once, a round first_s after the reset, and no step in the command."""
-    commands, events, law = fly_changing(jump=(200.0, 3 * 3600.0, 5.0))
+    on: decisions at once, a round first_s after the reset, and no step in the command. (A 400 s
+    mission: the round after the reset is due by 326 s; 600 s cost half as much again.)"""
+    duration = 400.0
+    commands, events, law = fly_changing(duration=duration, jump=(200.0, 3 * 3600.0, 5.0))
     texts = [e.text for e in events]
     reset = next(i for i, text in enumerate(texts) if text.startswith("Clock went back"))
     after = [text for text in texts[reset:] if text.startswith("Rollouts from")]
     assert after and float(after[0].split("t=")[1].split(" ")[0]) <= 205.0 + 120.0 + 1.0
-    assert law.last_decision is not None and law._next_decision_s <= 600.0 + 1.0  # decisions went on
+    assert law.last_decision is not None and law._next_decision_s <= duration + 1.0  # decisions went on
     steps = [abs(b - a) for a, b in zip(commands[1990:2100], commands[1991:2100])]
     assert max(steps) < 5.0  # across the jumps: no step in the command
 
