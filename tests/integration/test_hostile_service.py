@@ -282,15 +282,18 @@ def test_a_crash_restart_never_resumes_homing_into_parameters_known_to_be_unsave
 # --- a PARAM_SET that rebuilds the battery policy; a clock that jumps ahead and back ---------------
 
 POLICY_RUN = ("--battery-energy", "10000", "--duration", "400", "--param", "FTC_ROLL_PER=20")
+PARAM_SET_RUN = ("--battery-energy", "10000", "--duration", "300", "--param", "FTC_ROLL_PER=20")
 
 
 def test_a_param_set_mid_mission_does_not_throw_the_policys_decision_away(tmp_path):
     """Lockstep over UDP: FTC_POL_HYST 500 -> 501 at 160 s rebuilt the automatic law, which dropped the
     rollouts' choice (lambda 0.3 -> the policy's own at once, no blend) and waited 120 s for a round.
-    Now the flight is the one without the PARAM_SET, command for command."""
-    reference, _ = make_run(sitl_args(tmp_path / "reference", *POLICY_RUN))
+    Now the flight is the one without the PARAM_SET, command for command. (300 s, not POLICY_RUN's 400:
+    the rollouts' last choice before the change comes at 144 s, a round after it every 20 s; the last
+    100 s cost a third of the CPU.)"""
+    reference, _ = make_run(sitl_args(tmp_path / "reference", *PARAM_SET_RUN))
     expected = reference.run()
-    changed, _ = make_run(sitl_args(tmp_path / "changed", *POLICY_RUN, "--param-at", "160:FTC_POL_HYST=501"))
+    changed, _ = make_run(sitl_args(tmp_path / "changed", *PARAM_SET_RUN, "--param-at", "160:FTC_POL_HYST=501"))
     record = changed.run()
     assert record["params_set"] == [[160.0, "FTC_POL_HYST", 501.0]]
     assert [row.cmd_port for row in changed.rows] == [row.cmd_port for row in reference.rows]
