@@ -85,11 +85,14 @@ def test_numba_equals_numpy():
 ])
 def test_thruster_dynamics_equal_the_scalar_plant(backend, integrator, side, actuator):
     """Every actuator term on (delay, dead zone, lag, rate limit), a current and an offset target:
-    the batch kernels are the scalar plant's copies to 1e-9, including reach times."""
-    scenario = Scenario(duration=700.0, integrator=integrator, failed_side=side, current=(0.012, -0.02),
+    the batch kernels are the scalar plant's copies to 1e-9, including reach times (starts 20 m out,
+    300 s: five of the six arrive, between 164 and 224 s, and one does not; the numpy kernel's rk4
+    took 29 s of a loaded CI machine at 40 m and 700 s, for the same comparison)."""
+    scenario = Scenario(duration=300.0, integrator=integrator, failed_side=side, current=(0.012, -0.02),
                         target=(3.0, -4.0), reach_radius=3.0, actuator=actuator)
-    x0 = random_states(6, seed=11, radius=40.0)
+    x0 = random_states(6, seed=11, radius=20.0)
     theta = THETAS[[0, 9, 18, 4, 12, 7]]
     batch = evaluate_batch(x0, theta, scenario, backend=backend, chunk_size=4)
     assert_matches_scalar(batch, scalar_results(x0, theta, scenario))
-    assert not np.isnan(batch.t_reach_s).all()  # some arrive: the comparison covers the reach times too
+    reached = ~np.isnan(batch.t_reach_s)
+    assert reached.any() and not reached.all()  # the comparison covers reach times, and a miss too

@@ -54,20 +54,23 @@ def controller_commands(scenario: Scenario, sensors, seed: int, params: dict) ->
 # acoustic: latency, losses and outliers; GNSS (the same code on cleaner fixes) with -m long
 @pytest.mark.parametrize("sensors", ["acoustic", pytest.param("gnss", marks=pytest.mark.long)])
 def test_the_controller_core_and_the_closed_loop_command_alike_on_sensors_with_the_battery_policy(sensors):
+    # 800 s on 15 kJ, a round every 200 s: the battery runs out at 506 s after four choices of the policy
+    # (the 1600 s mission on 30 kJ, 1033 s and three choices, took 35 s of CPU for the same comparison)
     spec = SENSOR_PRESETS[sensors]
-    scenario = Scenario(x0=CHI_0W, duration=1600.0, battery_energy_j=30_000.0, reach_radius=3.0,
+    scenario = Scenario(x0=CHI_0W, duration=800.0, battery_energy_j=15_000.0, reach_radius=3.0,
                         current=(0.02, -0.03))
     hold = HoldGate(3.0, 6.0)
-    law = automatic_law(TABLE, scenario, hold, planner=PlannerSettings(period_s=300.0), initial_lambda=0.5)
+    law = automatic_law(TABLE, scenario, hold, planner=PlannerSettings(period_s=200.0), initial_lambda=0.5)
     evaluated = simulate(law, scenario, hold=hold, sensors=spec, seed=3, record=True)
     # until the battery is empty: from then on the plant drives nothing, and the closed loop no longer
     # evaluates the law (a controller cannot know; the flight is the same)
     assert evaluated.battery_exhausted_s is not None
     flown = int(round(evaluated.battery_exhausted_s / scenario.dt))
     expected = [sample.cmd_port for sample in evaluated.trajectory][:flown]
-    commands = controller_commands(scenario, spec, 3, dict(FTC_LAMBDA=-1.0, FTC_BATT_J=30_000.0, FTC_ARRIVE_R=3.0,
-                                                           FTC_HOLD_REL=6.0, FTC_TF=1600.0, FTC_ROLL_PER=300.0))[:flown]
+    commands = controller_commands(scenario, spec, 3, dict(FTC_LAMBDA=-1.0, FTC_BATT_J=15_000.0, FTC_ARRIVE_R=3.0,
+                                                           FTC_HOLD_REL=6.0, FTC_TF=800.0, FTC_ROLL_PER=200.0))[:flown]
     differing = [i for i, (a, b) in enumerate(zip(commands, expected)) if a != b]
-    assert len(commands) == len(expected) > 10_000 and not differing, \
+    assert len(law.changes) >= 3  # the policy chose, and changed its mind: its rollouts are in the comparison
+    assert len(commands) == len(expected) > 5_000 and not differing, \
         f"{len(differing)} steps differ, the first at t = {differing[0] * 0.1:.1f} s: {commands[differing[0]]} " \
         f"against {expected[differing[0]]}"
