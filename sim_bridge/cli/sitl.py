@@ -8,6 +8,7 @@ import dataclasses
 import json
 import math
 import shlex
+import faulthandler
 import signal
 import sys
 
@@ -292,6 +293,8 @@ def _interrupt(signum, _frame):
 
 
 def main(argv: list[str] | None = None) -> int:
+    # SIGUSR1 prints every thread's stack to stderr: how a run that does not stop can be asked where it is
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     run, args = make_run(argv)
     for signum in (signal.SIGTERM, signal.SIGHUP):  # stop like Ctrl-C: outputs written, controller stopped
         signal.signal(signum, _interrupt)

@@ -1,7 +1,8 @@
 """The stock ground-station clients, driven for real against the real processes over
 loopback UDP: MAVSDK-Python (its asyncio API and native library) and MAVProxy (through
 pexpect, on its console), each watching and commanding a ``homing-sitl --spawn-controller
---realtime`` run on UDP 14550, where a real-time run is relayed by default.
+--realtime`` run: MAVSDK on UDP 14550, where a real-time run is relayed by default, MAVProxy on a
+port of its own (the two may run at once).
 
 Both are test-only dependencies (the ``test`` extra pins them); a test is skipped, saying
 why, only if its client cannot be imported.
@@ -25,7 +26,7 @@ from firmware_py.service.param_registry import registry
 
 pytestmark = pytest.mark.sitl
 
-from helpers_mavlink import MavproxyConsole
+from helpers_mavlink import MavproxyConsole, free_udp_port
 from repo import ROOT
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT) + (os.pathsep + os.environ["PYTHONPATH"]
@@ -33,20 +34,31 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT) + (os.pathsep + os.environ["PYTHONP
 GCS_PORT = 14550  # where homing-sitl --realtime relays the controller's GCS link by default
 
 
-def start_sitl(tmp_path: Path, duration: float = 2000.0) -> subprocess.Popen:
-    """A real-time run at x10 with the spawned controller; no --gcs-forward: the default is tested.
-    The test ends it (finish_sitl) once its ground-station session is over: the duration only bounds it."""
+def start_sitl(tmp_path: Path, duration: float = 2000.0, forward: str | None = None) -> subprocess.Popen:
+    """A real-time run at x10 with the spawned controller; without ``forward`` (a --gcs-forward URL) the
+    default relay, UDP 14550, is tested. The test ends it (finish_sitl) once its ground-station session is
+    over: the duration only bounds it."""
+    relay = [] if forward is None else ["--gcs-forward", forward]
     return subprocess.Popen(
         [sys.executable, "-m", "sim_bridge", "--spawn-controller", "--realtime", "--speed", "10", "--x0", "60,40,2.0",
-         "--duration", str(duration), "--lambda", "0.05", "--run-dir", str(tmp_path / "run"), "--no-plot", "--json"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=tmp_path)
+         "--duration", str(duration), "--lambda", "0.05", "--run-dir", str(tmp_path / "run"), "--no-plot", "--json",
+         *relay], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=tmp_path)
 
 
 def finish_sitl(proc: subprocess.Popen, timeout: float = 90.0) -> dict:
-    """Interrupt the run (as an operator's Ctrl-C): homing-sitl stops it, says so and exits 130 with its record."""
+    """Interrupt the run (as an operator's Ctrl-C): homing-sitl stops it, says so and exits 130 with its record.
+    If it does not, it is asked for its stacks (SIGUSR1) and the failure shows where it was."""
     assert proc.poll() is None, "the run ended before the ground-station session did"
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=timeout)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGUSR1)
+        time.sleep(2.0)
+        proc.kill()
+        out, err = proc.communicate(timeout=30)
+        raise AssertionError(f"homing-sitl did not stop within {timeout} s of SIGINT; its stacks and last "
+                             f"lines:\n{err[-6000:]}") from None
     assert proc.returncode == 130, err[-3000:]
     record = json.loads(out)
     assert not record["completed"]
@@ -150,8 +162,9 @@ def test_mavsdk_watches_and_commands_a_realtime_run(tmp_path):
 def test_mavproxy_watches_and_commands_a_realtime_run(tmp_path):
     pexpect = pytest.importorskip("pexpect", reason="pexpect (the test extra) is not installed")
     pytest.importorskip("MAVProxy", reason="MAVProxy (the test extra) is not installed")
-    sitl = start_sitl(tmp_path)
-    console = MavproxyConsole(pexpect, f"udpin:127.0.0.1:{GCS_PORT}", tmp_path,
+    port = free_udp_port()  # its own: the MAVSDK test may listen on the default port at the same time
+    sitl = start_sitl(tmp_path, forward=f"udpout:127.0.0.1:{port}")
+    console = MavproxyConsole(pexpect, f"udpin:127.0.0.1:{port}", tmp_path,
                               "param,mode,arm,misc,battery,fence,cmdlong",
                               ("--load-module=sim_bridge.sitl.mavproxy_modes",), env=ENV)
     command = console.command

@@ -131,8 +131,11 @@ def test_lockstep_chi0w_matches_homing_eval_and_a_gcs_sees_it(tmp_path):
 
 
 def test_realtime_at_high_speed_reaches_the_point(tmp_path):
+    # (--gcs-forward off: a real-time run relays to UDP 14550 by default, where the ground-station client
+    # tests listen, in parallel with this one)
     record = homing_sitl("--spawn-controller", "--realtime", "--speed", "20", "--x0", "15,-10,1.0",
-                         "--duration", "210", "--lambda", "0.05", "--run-dir", str(tmp_path / "run"), "--no-plot")
+                         "--duration", "210", "--lambda", "0.05", "--run-dir", str(tmp_path / "run"), "--no-plot",
+                         "--gcs-forward", "off")
     assert record["mode"] == "realtime" and record["completed"]
     assert record["t_reach_s"] is not None, record
     assert record["final_distance_m"] < 4.0
