@@ -296,7 +296,9 @@ def main(argv: list[str] | None = None) -> int:
     # SIGUSR1 prints every thread's stack to stderr: how a run that does not stop can be asked where it is
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     run, args = make_run(argv)
-    for signum in (signal.SIGTERM, signal.SIGHUP):  # stop like Ctrl-C: outputs written, controller stopped
+    # stop like Ctrl-C: outputs written, controller stopped. SIGINT too, explicitly: started from a
+    # background job (a script's `cmd &`, a CI runner) it comes in ignored, and Python then leaves it so
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, _interrupt)
     try:
         record = run.run()

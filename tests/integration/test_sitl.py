@@ -361,3 +361,28 @@ def test_an_extended_law_flies_in_the_sitl_as_homing_eval_predicts(tmp_path):
     commands = [r["a_port_pct"] for r in rows[:50]]
     assert all(commands[5 * k] == commands[5 * k + j] for k in range(10) for j in range(5))  # held 0.5 s
     assert len(set(commands)) > 3
+
+
+def test_ctrl_c_stops_a_run_started_with_sigint_ignored(tmp_path):
+    """A background job (a script's `cmd &`, a CI runner) starts with SIGINT ignored, and Python leaves
+    it so: homing-sitl flew on through Ctrl-C, and a test waiting on it timed out. It takes SIGINT
+    itself now: outputs written, the controller stopped, exit 130 with the record."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sim_bridge", "--spawn-controller", "--realtime", "--speed", "10", "--x0", "60,40,2.0",
+         "--duration", "2000", "--lambda", "0.05", "--run-dir", str(tmp_path / "run"), "--no-plot", "--json",
+         "--gcs-forward", "off"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=tmp_path,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        deadline = time.monotonic() + 60.0
+        while not (tmp_path / "run" / "controller.log").exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(3.0)  # into the mission
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err[-2000:]
+    record = json.loads(out)
+    assert not record["completed"] and record["steps"] > 0
