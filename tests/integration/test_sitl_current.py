@@ -65,8 +65,10 @@ def test_a_head_current_with_a_short_battery_over_udp(tmp_path):
 
 
 def test_a_cross_current_on_gnss_over_udp(tmp_path):
-    """Across the way home from A, 0.9 v_f, the cheapest fixed set's need, on GNSS fixes."""
-    case = G.Case("A", 0.9, 90.0, G.current_vector(0.9, 90.0), 1535.9, 44300.7)
+    """Across the way home from A, 0.9 v_f, the cheapest fixed set's battery, on GNSS fixes: the SITL
+    against the same flight in-process. 800 s of the grid case's 1535.9 s horizon (the estimate has
+    converged by 120 s; the whole horizon cost 68 s of a loaded CI machine for the same comparison)."""
+    case = G.Case("A", 0.9, 90.0, G.current_vector(0.9, 90.0), 800.0, 44300.7)
     record = homing_sitl(tmp_path, case, "--sensors", "gnss", "--seed", "4")
     assert record["replies_missed"] == 0 and record["completed"]
     assert_the_estimate_converged(record, case.current)
