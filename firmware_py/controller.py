@@ -18,7 +18,7 @@ from typing import Callable, Iterator, Mapping
 from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.fence import FenceError
-from firmware_py.geofence import Geofence
+from firmware_py.geofence import Geofence, check_point
 from firmware_py.geo import Origin, to_local
 from firmware_py.inputs import (
     BAD_FRAME,
@@ -404,14 +404,7 @@ class Controller:
     def install_plan(self, plan: Plan, checked: tuple) -> None:
         """Put ``plan`` in force with what :meth:`check_plan` gave; the recovery point is judged again
         against it (it may have moved since), FenceError and nothing changed if it is not allowed."""
-        index = checked[1]
-        if index is not None:
-            home = home_of(self.params)
-            zone = index.breached_zone(*home)
-            if zone is not None:
-                raise FenceError(f"the recovery point (x={home[0]:.1f} m, y={home[1]:.1f} m), moved while the "
-                                 f"fence was checked, is {'outside' if zone.startswith('inclusion') else 'inside'} "
-                                 f"{zone}")
+        check_point(checked[1], *home_of(self.params), "the recovery point (moved while the fence was checked)")
         self.geofence.install(plan, checked)
         fence = plan.fence
         self.emit("INFO", f"Fence: {len(fence.polygons)} polygon(s), {len(fence.circles)} circle(s), "

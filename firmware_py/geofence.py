@@ -53,7 +53,12 @@ class FenceReport:
 NO_FENCE = FenceReport(False, False, False, 0, None, None)
 
 
-def _allowed(index: FenceIndex | None, x: float, y: float, what: str) -> None:
+def side_of(zone: str) -> str:
+    """Where a point that breaches ``zone`` (a breached_zone name) is: outside a keep-in, inside a keep-out."""
+    return "outside" if zone.startswith("inclusion") else "inside"
+
+
+def check_point(index: FenceIndex | None, x: float, y: float, what: str) -> None:
     """FenceError if the point (x, y) m is not allowed by ``index``'s fence; ``what`` names it."""
     if index is None:
         return
@@ -61,8 +66,7 @@ def _allowed(index: FenceIndex | None, x: float, y: float, what: str) -> None:
         raise FenceError(f"{what} ({x!r}, {y!r}) is not a finite point", "INVALID")
     zone = index.breached_zone(x, y)
     if zone is not None:
-        where = "outside" if zone.startswith("inclusion") else "inside"
-        raise FenceError(f"{what} (x={x:.1f} m, y={y:.1f} m) is {where} {zone}")
+        raise FenceError(f"{what} (x={x:.1f} m, y={y:.1f} m) is {side_of(zone)} {zone}")
 
 
 class Geofence:
@@ -96,10 +100,10 @@ class Geofence:
             if len(fence.circles) + sum(len(p.vertices) for p in fence.polygons) > MAX_FENCE_ITEMS:
                 raise FenceError(f"more than {MAX_FENCE_ITEMS} fence items", "NO_SPACE")
             index = None if fence.empty else FenceIndex(fence)  # validates the zones
-        _allowed(index, home[0], home[1], "the recovery point")
+        check_point(index, home[0], home[1], "the recovery point")
         rally = tuple(to_local(p.lat_deg, p.lon_deg, self.origin) for p in plan.rally)
         for number, (x, y) in enumerate(rally):
-            _allowed(index, x, y, f"rally point {number}")
+            check_point(index, x, y, f"rally point {number}")
         return fence, index, rally
 
     def replace(self, plan: Plan, home: tuple[float, float]) -> None:
@@ -129,7 +133,7 @@ class Geofence:
 
     def check_home(self, x: float, y: float) -> None:
         """FenceError if the fence in force does not allow the recovery point at (x, y) m."""
-        _allowed(self.index, x, y, "the recovery point")
+        check_point(self.index, x, y, "the recovery point")
 
     @property
     def present(self) -> bool:
@@ -163,8 +167,7 @@ class Geofence:
             self.breached, self.zone = True, zone
             self.breach_count += 1
             self.breach_time = now
-            where = "outside" if zone.startswith("inclusion") else "inside"
-            return f"FENCE BREACH: {where} {zone} at x={x:.1f} m, y={y:.1f} m"
+            return f"FENCE BREACH: {side_of(zone)} {zone} at x={x:.1f} m, y={y:.1f} m"
         self.breached, self.zone = False, None
         return "Fence breach ended"
 
