@@ -10,6 +10,7 @@ from firmware_py.inputs import (
     LocalPosition,
     Odometry,
 )
+from firmware_py.mavlink import fast_encode
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.identity import COMPONENT_ID, mode_flags, send_heartbeat
 from firmware_py.mavlink.link import UdpLink
@@ -33,6 +34,7 @@ PLANT_INPUTS = {
 #: Messages the plant link acts on (the inputs and the vehicle's HEARTBEAT); every other
 #: message id is skipped before it is decoded.
 PLANT_MESSAGES = frozenset(PLANT_INPUTS) | {mavlink.MAVLINK_MSG_ID_HEARTBEAT}
+_HIL_ACTUATOR_CONTROLS = mavlink.MAVLink_hil_actuator_controls_message
 
 
 class Plant:
@@ -93,10 +95,12 @@ class Plant:
         working = params.enum("FTC_FAIL_SIDE").working_channel
         command = out.a_port if working == 0 else out.a_stbd
         controls[working], controls[1 - working] = thrust_fraction(command, lower, upper), 0.0
-        self.link.mav.send(mavlink.MAVLink_hil_actuator_controls_message(time_usec, controls, mode_flags(armed),
-                                                                         flags))
+        mav = self.link.mav
+        if fast_encode.can_send_fast(mav):  # every step in lockstep: the same bytes, without the message object
+            fast_encode.send(mav, _HIL_ACTUATOR_CONTROLS, (time_usec, flags, *controls, mode_flags(armed)))
+        else:
+            mav.send(_HIL_ACTUATOR_CONTROLS(time_usec, controls, mode_flags(armed), flags))
 
     def send_zero(self, now: float) -> None:
         """The final command at ``now`` (s): all zero, disarmed flags, not a lockstep reply."""
-        self.link.mav.send(mavlink.MAVLink_hil_actuator_controls_message(
-            to_usec(now), [0.0] * 16, mode_flags(False), 0))
+        self.link.mav.send(_HIL_ACTUATOR_CONTROLS(to_usec(now), [0.0] * 16, mode_flags(False), 0))

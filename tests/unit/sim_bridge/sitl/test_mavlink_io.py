@@ -4,6 +4,7 @@ actuator decoder, frames and the tlog, URLs, the UDP link."""
 from __future__ import annotations
 
 import math
+import random
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
@@ -77,6 +78,25 @@ def test_odometry_encoding():
     # the encoder reuses its message object: a second pack is independent of the first
     second = roundtrip(encoder.pack(200_000, 1.0, 2.0, 0.0, 0.0, 0.0, 0.0))
     assert (second.time_usec, second.x, second.y) == (200_000, 1.0, 2.0)
+
+
+def test_odometry_is_the_frame_pymavlink_packs():
+    """The fast packing (firmware_py.mavlink.fast_encode) gives the bytes of pymavlink's own pack."""
+    rng = random.Random(3)
+    for seq in (0, 77):
+        mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+        mav.seq = seq
+        encoder = sitl_link.OdometryEncoder(mav)
+        for _ in range(200):
+            t_us = rng.getrandbits(50)
+            x, y, u, v, r = (rng.uniform(-300, 300) for _ in range(5))
+            psi = rng.uniform(-20, 20)
+            fast = encoder.pack(t_us, x, y, psi, u, v, r)
+            msg = encoder.msg
+            half = 0.5 * math.remainder(psi, 2 * math.pi)
+            msg.time_usec, msg.x, msg.y, msg.vx, msg.vy, msg.yawspeed = t_us, x, y, u, v, r
+            msg.q = [math.cos(half), 0.0, 0.0, math.sin(half)]
+            assert fast == msg.pack(mav)
 
 
 def test_battery_status_encoding():
