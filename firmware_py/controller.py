@@ -15,6 +15,7 @@ import dataclasses
 import math
 from typing import Callable, Iterator, Mapping
 
+from firmware_py.avoidance import Avoidance
 from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.fence import FenceError
@@ -97,6 +98,8 @@ class Controller:
                                        persist_plan)
         #: The fence and rally points in force, and the breach verdict (firmware_py.geofence).
         self.geofence = Geofence(origin)
+        #: The route round the fence that the law homes along (firmware_py.avoidance).
+        self.avoidance = Avoidance()
         #: What the battery policy tells the operator (firmware_py.policy_report).
         self.report = PolicyReport(self.emit)
         self.nav: NavSample | None = None
@@ -320,7 +323,7 @@ class Controller:
     def system_status(self) -> str:
         """MODE_STATUS of the mode, raised to CRITICAL while no coefficient set fits the battery."""
         status = MODE_STATUS[self.modes.mode]
-        if self.energy_critical and self.modes.armed and status == "ACTIVE":
+        if (self.energy_critical or self.avoidance.no_route) and self.modes.armed and status == "ACTIVE":
             return "CRITICAL"
         return status
 
@@ -364,7 +367,7 @@ class Controller:
             out = ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
         else:
             try:
-                out = control_step(now, mode, here, self.params, law, lam)
+                out = control_step(now, mode, here, self.params, law, lam, self._steer(now, here))
             except (ArithmeticError, ValueError) as error:  # never expected: input is validated
                 out = None
                 reason = f"control step failed: {error}"
@@ -377,6 +380,17 @@ class Controller:
         self.output = out
         self.publish(now)
         return out
+
+    def _steer(self, now: float, here: Situation) -> tuple[float, float] | None:
+        """The point the law homes to: the recovery point, or the route's next point round the fence
+        (None: hold, no route)."""
+        home = home_of(self.params)
+        nav, geofence = here.nav, self.geofence
+        if nav is None or (geofence.index is None and not self.avoidance.active):
+            return home
+        return self.avoidance.steer(now, geofence.fence, geofence.index, nav.x, nav.y, home, geofence.rally,
+                                    self.params, lambda severity, text: self.emit(severity, text, audit=True),
+                                    self.navigation.estimate)
 
     def _watch_fence(self, now: float) -> None:
         """The breach verdict on the estimate in use (held while navigation is not valid)."""

@@ -137,13 +137,15 @@ class ControlOutput:
     distance: float | None  # m to the recovery point
 
 
-def control_step(now: float, mode: Mode, here: Situation, params: Mapping[str, float], law, lam: float) -> ControlOutput:
-    """The controller core's command in ``mode``: the law in a driving mode (HOMING) with a navigation
-    sample, 0 in every other (law_command)."""
+def control_step(now: float, mode: Mode, here: Situation, params: Mapping[str, float], law, lam: float,
+                 steer: tuple[float, float] | None) -> ControlOutput:
+    """The controller core's command in ``mode``: the law homing to ``steer`` (the recovery point, or
+    the route's next point: firmware_py.avoidance) in a driving mode (HOMING) with a navigation sample;
+    0 in every other, and while ``steer`` is None (no route: hold) (law_command)."""
     nav = here.nav
-    drive = nav is not None and mode in DRIVING_MODES
+    drive = nav is not None and mode in DRIVING_MODES and steer is not None
     if drive:
-        a_port, a_stbd = law_command(law, True, nav.x, nav.y, nav.psi, nav.r, nav.u, home_of(params), now)
+        a_port, a_stbd = law_command(law, True, nav.x, nav.y, nav.psi, nav.r, nav.u, steer, now)
     else:
         a_port, a_stbd = law_command(law, False, 0.0, 0.0, 0.0, 0.0, 0.0, (0.0, 0.0), now)
     return ControlOutput(now, mode, a_port, a_stbd, lam, here.alpha, here.distance)

@@ -13,6 +13,9 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Protocol
 
+from firmware_py.avoidance import PARAMS as AVOIDANCE_PARAMS
+from firmware_py.avoidance import Avoidance
+from firmware_py.fence import Fence, FenceIndex
 from firmware_py.hold import HoldGate, hold_step
 from firmware_py.inputs import NavSample
 from firmware_py.model.costs import standardised
@@ -64,6 +67,21 @@ class Result:
         return {k: getattr(self, k) for k in keys}
 
 
+@dataclass(frozen=True)
+class RouteSetup:
+    """The fence the closed loop homes round as the controller does (firmware_py.avoidance): the zones,
+    their index, the rally points (local, m) and the avoidance parameters (FTC_OA_*; the defaults
+    where not given)."""
+
+    fence: Fence
+    index: FenceIndex
+    rally: tuple[tuple[float, float], ...] = ()
+    params: tuple[tuple[str, float], ...] = ()
+
+    def parameters(self) -> dict[str, float]:
+        return {**{d.name: d.default for d in AVOIDANCE_PARAMS}, **dict(self.params)}
+
+
 class _Attached:
     """A StateLaw's command function as a law (it reads the plant's state, not the arguments)."""
 
@@ -83,7 +101,8 @@ class ClosedLoop:
     the water, so the law is no longer evaluated (the command is 0; the rollouts fly on to T_f)."""
 
     def __init__(self, law: Law | StateLaw, scenario: Scenario, record: bool = False, hold: HoldGate | None = None,
-                 measure: Measure | None = None, navigation: NavigationSettings | None = None):
+                 measure: Measure | None = None, navigation: NavigationSettings | None = None,
+                 route: RouteSetup | None = None):
         if law.failed_side != scenario.failed_side:
             raise ValueError(f"law is for a failed {law.failed_side} thruster, scenario has {scenario.failed_side}")
         attach = getattr(law, "attach", None)  # a StateLaw (sim_bridge.mpc.law)
@@ -95,8 +114,14 @@ class ClosedLoop:
         self.trajectory: list[Sample] | None = [] if record else None
         self._measure = measure
         # the controller's own estimate of the sea only for a law that adapts (firmware_py.adaptive)
+        # (and for the route's margin, which widens with the current: firmware_py.avoidance)
         self.navigation = Navigation(navigation or NavigationSettings(),
-                                     CURRENT_TAU_S if hasattr(law, "observe") else None)
+                                     CURRENT_TAU_S if hasattr(law, "observe") or route is not None else None)
+        #: With ``route``: the route round its fence that the law homes along, as in the controller.
+        self.route = route
+        self.avoidance = Avoidance() if route is not None and not route.fence.empty else None
+        self._route_params = None if route is None else route.parameters()
+        self.said: list[tuple[float, str, str]] = []  # (t, severity, text) of what the avoidance said
 
     @property
     def done(self) -> bool:
@@ -105,6 +130,7 @@ class ClosedLoop:
     def advance(self, steps: int) -> int:
         """Run up to ``steps`` more control periods (fewer at the end); returns how many ran."""
         plant, hold, law, navigation = self.plant, self.hold, self._law, self.navigation
+        avoidance, route = self.avoidance, self.route
         home = self.scenario.target
         x_r, y_r = home
         horizon = self.scenario.duration
@@ -138,7 +164,14 @@ class ClosedLoop:
                     feed_policy(self.law, t_s, plant.energy_left_j, here, horizon - t_s, hold is not None, holding,
                                 navigation, home)
             drive = known and not holding and not (battery is not None and battery.depleted)
-            to_thrusters(*law_command(law, drive, x, y, psi, r, u, home, t_s))
+            steer = home
+            if avoidance is not None and known:
+                steer = avoidance.steer(t_s, route.fence, route.index, x, y, home, route.rally, self._route_params,
+                                        lambda severity, text: self.said.append((t_s, severity, text)),
+                                        navigation.estimate)
+                if steer is None:  # no route (yet): hold
+                    drive, steer = False, home
+            to_thrusters(*law_command(law, drive, x, y, psi, r, u, steer, t_s))
             sample = step(record)
             if record:
                 trajectory.append(sample)

@@ -8,6 +8,7 @@ all use, imports none of them).
 from __future__ import annotations
 
 from firmware_py import (
+    avoidance,
     battery_monitor,
     geofence,
     law_selector,
@@ -26,7 +27,7 @@ def registry() -> tuple[ParamDef, ...]:
     """Every parameter of the controller, in PARAM_VALUE index order."""
     defs = (*law_selector.PARAMS, *modes.PARAMS, *policy.PARAMS, *timing.PARAMS, *config.PARAMS, *navigation.PARAMS,
             *sea_current_estimate.PARAMS, *planner.PARAMS, *battery_monitor.PARAMS,
-            *geofence.PARAMS)
+            *geofence.PARAMS, *avoidance.PARAMS)
     names = [d.name for d in defs]
     if len(set(names)) != len(names):
         raise RuntimeError(f"duplicate parameter declarations in {names}")

@@ -56,7 +56,8 @@ def test_control_step_is_the_fourier_law_on_the_working_thruster(side_param, sid
     law = FourierLaw(TABLE.row(0.3).theta, -60.0, 60.0, side)
     for _ in range(200):
         x, y, psi = rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(-7, 7)
-        out = step.control_step(0.0, Mode.HOMING, step.situation(I.NavSample(0.0, x, y, psi), step.home_of(params)), params, law, 0.3)
+        out = step.control_step(0.0, Mode.HOMING, step.situation(I.NavSample(0.0, x, y, psi), step.home_of(params)), params, law, 0.3,
+                                step.home_of(params))
         assert (out.a_port, out.a_stbd) == expected(x, y, psi, 0.3, side, (5.0, -3.0))
         assert out.distance == pytest.approx(math.hypot(x - 5.0, y + 3.0))
         assert -math.pi <= out.alpha <= math.pi
@@ -66,9 +67,10 @@ def test_control_step_is_the_fourier_law_on_the_working_thruster(side_param, sid
 def test_every_mode_but_homing_commands_zero(mode):
     params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
     law = FourierLaw(TABLE.row(0.5).theta)
-    out = step.control_step(0.0, mode, step.situation(I.NavSample(0.0, 70.0, 70.0, 5.14), step.home_of(params)), params, law, 0.5)
+    out = step.control_step(0.0, mode, step.situation(I.NavSample(0.0, 70.0, 70.0, 5.14), step.home_of(params)), params, law, 0.5,
+                            (0.0, 0.0))
     assert (out.a_port, out.a_stbd) == (0.0, 0.0) and out.distance == pytest.approx(70.0 * math.sqrt(2))
-    out = step.control_step(0.0, Mode.HOMING, step.situation(None, step.home_of(params)), params, law, 0.5)
+    out = step.control_step(0.0, Mode.HOMING, step.situation(None, step.home_of(params)), params, law, 0.5, (0.0, 0.0))
     assert (out.a_port, out.a_stbd, out.alpha, out.distance) == (0.0, 0.0, None, None)
 
 

@@ -39,9 +39,10 @@ def fly(c: Controller, t: float, x: float, y: float) -> None:
 
 
 def texts(c: Controller):
-    """What the core said about the fence (the law's own notices left out)."""
+    """What the core said about the fence (the law's own notices, and the route's, left out)."""
     return [(e.severity, e.text) for e in c.take_events()
-            if "fence" in e.text.lower() or "recovery point" in e.text.lower()]
+            if ("fence" in e.text.lower() or "recovery point" in e.text.lower())
+            and not e.text.startswith(("Route to", "No route"))]
 
 
 def test_a_breach_is_declared_once_it_has_held_the_debounce_and_its_end_likewise():

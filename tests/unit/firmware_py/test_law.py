@@ -229,10 +229,12 @@ def test_the_control_step_resets_a_held_law_when_it_stops_driving():
     here = Situation(NavSample(0.0, 50.0, 0.0, 0.0), 50.0, 0.0)
     for pause in (Mode.STANDBY, Mode.HOLD, None):
         law = SampledLaw(CountingLaw(), 3.0)
-        assert control_step(0.0, Mode.HOMING, here, params, law, 0.5).a_port == 1.0
-        assert control_step(0.1, Mode.HOMING, here, params, law, 0.5).a_port == 1.0  # held
+        assert control_step(0.0, Mode.HOMING, here, params, law, 0.5, (0.0, 0.0)).a_port == 1.0
+        assert control_step(0.1, Mode.HOMING, here, params, law, 0.5, (0.0, 0.0)).a_port == 1.0  # held
         if pause is None:
-            control_step(0.2, Mode.HOMING, Situation(None, None, None), params, law, 0.5)  # navigation lost
+            control_step(0.2, Mode.HOMING, Situation(None, None, None), params, law, 0.5, (0.0, 0.0))  # nav lost
         else:
-            assert control_step(0.2, pause, here, params, law, 0.5).a_port == 0.0
-        assert control_step(0.3, Mode.HOMING, here, params, law, 0.5).a_port == 2.0, pause
+            assert control_step(0.2, pause, here, params, law, 0.5, (0.0, 0.0)).a_port == 0.0
+        if pause is Mode.HOLD:  # no route (firmware_py.avoidance): HOMING without a point to home to
+            assert control_step(0.25, Mode.HOMING, here, params, law, 0.5, None).a_port == 0.0
+        assert control_step(0.3, Mode.HOMING, here, params, law, 0.5, (0.0, 0.0)).a_port == 2.0, pause

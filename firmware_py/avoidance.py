@@ -1,0 +1,188 @@
+"""Obstacle avoidance: which point the law homes to while a fence is in force (pure; time injected; SI).
+
+With no fence, or FTC_OA_EN = 0, the law homes to the recovery point, exactly as without this
+module. With a fence, ``Avoidance.steer`` keeps a route (firmware_py.route) from the vehicle to the
+recovery point that keeps FTC_OA_MARGIN from every zone, and gives the route's next point. It plans
+afresh when the fence, the recovery point, the margin or the switch radius change, when the vehicle has
+been off its route by more than the margin (or FTC_OA_SWITCH, if that is more: the law's own loops are
+no reason to replan) for OFF_ROUTE_S, when the line from it to the point it homes to enters a zone
+(tested every LEG_CHECK_S, twice running), and (while there is no route) every REPLAN_NO_ROUTE_S. A search
+runs ROUTE_TESTS_PER_STEP segment tests per control step (firmware_py.route.RouteSearch), so a step
+never waits for a whole plan; meanwhile the vehicle flies the last valid route, or holds (thruster
+off) if it has none. When no route reaches the recovery point it tries the rally points, nearest
+first; with none reachable it holds, and says so (CRITICAL; ``no_route`` raises the system status).
+
+The margin is the law's measured excursion from its route, not a guess: FTC_OA_MARGIN in still water
+on exact navigation, FTC_OA_CUR_K s more per m/s of the estimated current, FTC_OA_NAV more for the
+navigation's error (``margin_for``). ``benchmarks/route_margin.py`` flies every row of the coefficient
+table round a pier in the closed loop, in still water and in currents, on exact and acoustic
+navigation, and derives the three; docs/avoidance.md gives the figures. A route keeps the margin of
+when it was planned; one that has grown by MARGIN_STEP_M since is planned afresh.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from firmware_py.fence import Fence, FenceIndex
+from firmware_py.params import FLOAT, INT, ParamDef
+from firmware_py.route import Point, Route, RouteGuidance, RouteSearch, Zones
+from firmware_py.sea_current_estimate import MAX_USABLE_SIGMA_MPS, CurrentEstimate
+
+PARAMS = (
+    ParamDef("FTC_OA_EN", INT, 1, 0, 1, "",
+             "1: with a fence in force, home along a route that keeps FTC_OA_MARGIN from every zone; "
+             "0: the straight line to the recovery point (as with no fence)."),
+    ParamDef("FTC_OA_MARGIN", FLOAT, 7.0, 0.0, 500.0, "m",
+             "The clearance a route keeps from every fence zone in still water on exact navigation: the law's "
+             "measured excursion from its route, loops and corners (docs/avoidance.md); the current and the "
+             "navigation add FTC_OA_CUR_K and FTC_OA_NAV."),
+    ParamDef("FTC_OA_CUR_K", FLOAT, 130.0, 0.0, 10000.0, "s",
+             "The margin grows by this many m per m/s of the estimated current (its speed plus one sigma): "
+             "the measured drift across the route (docs/avoidance.md)."),
+    ParamDef("FTC_OA_NAV", FLOAT, 0.0, 0.0, 500.0, "m",
+             "The margin grows by this allowance for the navigation's position error (0: exact; the acoustic "
+             "sensor preset needs 5 m, docs/avoidance.md)."),
+    ParamDef("FTC_OA_SWITCH", FLOAT, 4.0, 0.5, 100.0, "m",
+             "A route corner is passed once the vehicle is this close to it (or beyond it along the leg)."),
+)
+
+#: A route is planned afresh when the margin needed (the current estimate has grown) exceeds its own by this (m).
+MARGIN_STEP_M = 1.0
+#: Segment tests of a route search per control step (benchmarks/bench_route.py: well under a tenth of a period).
+ROUTE_TESTS_PER_STEP = 40
+#: While no route is found, a new search from where the vehicle has drifted to, this often (s).
+REPLAN_NO_ROUTE_S = 30.0
+#: Off the route for this long (s) before a replan: one outlying fix moves the estimate for a fix
+#: period, and a route planned from there would start where the vehicle is not.
+OFF_ROUTE_S = 3.0
+#: How often (s) the line from the vehicle to the point it homes to is tested against the zones; one
+#: that enters a zone (the vehicle pushed across its route, a route from a poor fix) is replanned at once.
+LEG_CHECK_S = 1.0
+
+
+def margin_for(params, current: CurrentEstimate | None) -> float:
+    """The margin a route keeps now (m): FTC_OA_MARGIN, plus FTC_OA_CUR_K s per m/s of the current
+    estimate's speed and sigma once it is usable, plus FTC_OA_NAV."""
+    margin = params["FTC_OA_MARGIN"] + params["FTC_OA_NAV"]
+    if current is not None and current.sigma_mps <= MAX_USABLE_SIGMA_MPS:
+        speed = math.hypot(current.north_mps, current.east_mps) + current.sigma_mps
+        if math.isfinite(speed):
+            margin += params["FTC_OA_CUR_K"] * speed
+    return margin
+
+
+class Avoidance:
+    """The route in force, the search under way and what to say about them."""
+
+    def __init__(self) -> None:
+        self.guidance: RouteGuidance | None = None  # the route flown
+        self.goal: Point | None = None  # the goal of the route flown (the recovery point or a rally point)
+        self.search: RouteSearch | None = None
+        self._key = None  # what the route flown (or searched for) was planned for
+        self._goals: list[Point] = []  # the goals still to try in the search under way, in order
+        self.no_route = False  # the last search found no route to any goal
+        self._no_route_since: float | None = None
+        self.replans = 0  # searches started
+        self.tests = 0  # segment tests done, all searches
+        self._off_since: float | None = None  # since when the vehicle has been off its route
+        self._next_leg_check = -math.inf
+        self._zones = None  # the fence's segment test, for the leg check (firmware_py.route)
+        self._crossings = 0  # leg checks running that found the line to the point homed to entering a zone
+
+    def reset(self) -> None:
+        self.__init__()
+
+    @property
+    def active(self) -> bool:
+        """Whether a route is kept (a fence in force, FTC_OA_EN = 1, since the last step)."""
+        return self._key is not None
+
+    @property
+    def route(self) -> Route | None:
+        return None if self.guidance is None else self.guidance.route
+
+    def steer(self, now: float, fence: Fence | None, index: FenceIndex | None, x: float, y: float,
+              home: Point, rally: Sequence[Point], params, say=None, current: CurrentEstimate | None = None
+              ) -> Point | None:
+        """The point the law homes to from (x, y) at ``now``: ``home`` without a fence or with FTC_OA_EN = 0;
+        else the route's next point, or None to hold (no route yet, or none at all). ``say(severity,
+        text)`` hears what an operator must: a route taken, no route."""
+        if index is None or fence is None or not params["FTC_OA_EN"]:
+            if self._key is not None:
+                self.reset()
+            return home
+        margin, switch = margin_for(params, current), params["FTC_OA_SWITCH"]
+        key = (fence, home, params["FTC_OA_MARGIN"], params["FTC_OA_CUR_K"], params["FTC_OA_NAV"], switch,
+               tuple(rally))
+        changed = key != self._key  # the same fence object, as a rule: compared by identity first
+        self._key = key  # an equal new fence: compared by identity from now on
+        if changed:
+            self._start(fence, index, (x, y), home, rally, margin)
+        elif self.search is None:
+            if self.guidance is not None and (self._astray(now, fence, x, y, max(margin, switch))
+                                              or margin > self.guidance.route.margin_m + MARGIN_STEP_M):
+                self._start(fence, index, (x, y), home, rally, margin)
+            elif self.no_route and now - self._no_route_since >= REPLAN_NO_ROUTE_S:
+                self._start(fence, index, (x, y), home, rally, margin)
+        if self.search is not None:
+            self._advance(now, fence, index, switch, margin, say)
+        return None if self.guidance is None else self.guidance.steer(x, y)
+
+    def _astray(self, now: float, fence: Fence, x: float, y: float, tolerance: float) -> bool:
+        """Whether to plan afresh from (x, y): off the route by more than ``tolerance`` for OFF_ROUTE_S, or
+        (tested every LEG_CHECK_S) the line to the point homed to enters a zone."""
+        if self.guidance.off_route(x, y) > tolerance:
+            if self._off_since is None:
+                self._off_since = now
+            if now - self._off_since >= OFF_ROUTE_S:
+                return True
+        else:
+            self._off_since = None
+        if now >= self._next_leg_check:
+            self._next_leg_check = now + LEG_CHECK_S
+            if self._zones is None or self._zones[0] is not fence:
+                self._zones = (fence, Zones(fence))
+            self.tests += 1
+            crossing = not self._zones[1].segment_clear((x, y), self.guidance.steer(x, y), 0.0)
+            self._crossings = self._crossings + 1 if crossing else 0
+            if self._crossings >= 2:  # two tests running (an outlying fix lasts one fix period)
+                return True
+        return False
+
+    def _start(self, fence: Fence, index: FenceIndex, start: Point, home: Point, rally: Sequence[Point],
+               margin: float) -> None:
+        by_distance = sorted(rally, key=lambda p: math.hypot(p[0] - start[0], p[1] - start[1]))
+        self._goals = [home, *by_distance]
+        self.search = RouteSearch(fence, start, self._goals.pop(0), margin, index)
+        self.replans += 1
+        self._off_since, self._crossings = None, 0
+
+    def _advance(self, now: float, fence: Fence, index: FenceIndex, switch: float, margin: float, say) -> None:
+        search = self.search
+        before = search.tests
+        result = search.advance(ROUTE_TESTS_PER_STEP)
+        self.tests += search.tests - before
+        if result is None:
+            return
+        self.search = None
+        if isinstance(result, Route):
+            rally = result.points[-1] != self._key[1]
+            self.guidance, self.goal = RouteGuidance(result, switch), result.points[-1]
+            if self.no_route or rally or len(result.points) > 2:
+                if say is not None:
+                    target = "rally point" if rally else "recovery point"
+                    say("CRITICAL" if rally else "INFO",
+                        f"Route to the {target}: {len(result.points) - 2} corner(s), {result.length_m:.0f} m, "
+                        f"{margin:.1f} m from the fence")
+            self.no_route = False
+            return
+        if self._goals:  # try the next rally point
+            self.search = RouteSearch(fence, search.start, self._goals.pop(0), margin, index)
+            return
+        first = not self.no_route
+        self.no_route, self._no_route_since = True, now
+        self.guidance = self.goal = None
+        if first and say is not None:
+            say("CRITICAL", f"No route: {result.reason}; holding (thruster off)")

@@ -1,0 +1,223 @@
+"""firmware_py.avoidance: the recovery point itself without a fence or with FTC_OA_EN = 0; a route
+planned in slices of ROUTE_TESTS_PER_STEP tests (hold until it comes, the old route meanwhile when a
+zone appears mid-flight); a replan off the route; no route said once, CRITICAL, and the rally point
+instead when one is reachable; and the controller: the law homes to the corner, system status
+CRITICAL without a route."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from firmware_py import avoidance as A
+from firmware_py.fence import Fence, FenceIndex, PolygonZone
+
+PARAMS = {d.name: d.default for d in A.PARAMS}
+WALL = Fence(polygons=(PolygonZone(((30.0, -30.0), (34.0, -30.0), (34.0, 30.0), (30.0, 30.0)), False),))
+HOME = (0.0, 0.0)
+#: The wall and ten small squares far off: more corners than one step's budget of tests reaches.
+FIELD = Fence(polygons=WALL.polygons + tuple(
+    PolygonZone(((300.0, y), (304.0, y), (304.0, y + 4.0), (300.0, y + 4.0)), False) for y in range(-200, 200, 40)))
+#: A box that the vehicle and the recovery point are in, split by the wall: no route with a margin of 40 m.
+BOXED = Fence(polygons=(PolygonZone(((-50.0, -50.0), (100.0, -50.0), (100.0, 50.0), (-50.0, 50.0)), True),
+                        WALL.polygons[0]))
+
+
+class Said:
+    def __init__(self):
+        self.lines: list[tuple[str, str]] = []
+
+    def __call__(self, severity: str, text: str) -> None:
+        self.lines.append((severity, text))
+
+
+def steer_until_route(av: A.Avoidance, fence: Fence, index: FenceIndex, x: float, y: float, say=None,
+                      params=PARAMS, rally=(), t0: float = 0.0, limit: int = 1000):
+    """Steps at 0.1 s until the avoidance has a route (or says there is none); the points it gave."""
+    given = []
+    for k in range(limit):
+        given.append(av.steer(t0 + 0.1 * k, fence, index, x, y, HOME, rally, params, say))
+        if av.search is None:
+            return given
+    raise AssertionError("no result")
+
+
+def test_without_a_fence_or_switched_off_the_law_homes_to_the_recovery_point():
+    av, said = A.Avoidance(), Said()
+    assert av.steer(0.0, None, None, 50.0, 0.0, HOME, (), PARAMS, said) == HOME
+    assert av.steer(0.1, WALL, FenceIndex(WALL), 50.0, 0.0, HOME, (), {**PARAMS, "FTC_OA_EN": 0}, said) == HOME
+    assert said.lines == [] and not av.active and av.replans == 0
+
+
+def test_a_route_is_planned_in_slices_and_the_vehicle_holds_until_it_comes():
+    av, said = A.Avoidance(), Said()
+    index = FenceIndex(FIELD)
+    given = steer_until_route(av, FIELD, index, 60.0, 0.0, said)
+    assert all(point is None for point in given[:-1]) and len(given) > 1  # more than one step's budget
+    assert av.tests <= A.ROUTE_TESTS_PER_STEP * len(given)
+    route = av.route
+    assert len(route.points) == 4 and route.margin_m == PARAMS["FTC_OA_MARGIN"]
+    assert given[-1] == route.points[1]  # the first corner, past the wall's end
+    assert abs(route.points[1][1]) > 30.0 + PARAMS["FTC_OA_MARGIN"]
+    assert said.lines == [("INFO", f"Route to the recovery point: 2 corner(s), {route.length_m:.0f} m, "
+                                   f"{PARAMS['FTC_OA_MARGIN']:.1f} m from the fence")]
+
+
+def test_a_zone_that_appears_mid_flight_is_planned_round_while_the_old_route_is_flown():
+    av = A.Avoidance()
+    empty_far = Fence(polygons=(PolygonZone(((500.0, 500.0), (510.0, 500.0), (510.0, 510.0)), False),))
+    steer_until_route(av, empty_far, FenceIndex(empty_far), 60.0, 0.0)
+    assert av.route.points == ((60.0, 0.0), HOME)  # nothing in the way: the straight line
+    index = FenceIndex(FIELD)
+    first = av.steer(10.0, FIELD, index, 60.0, 0.0, HOME, (), PARAMS)
+    assert av.search is not None and first == HOME  # still the old route's point
+    steer_until_route(av, FIELD, index, 60.0, 0.0, t0=10.1)
+    assert len(av.route.points) == 4 and av.replans == 2
+
+
+def test_off_the_route_by_more_than_the_margin_it_plans_again_from_where_it_is():
+    av = A.Avoidance()
+    index = FenceIndex(FIELD)
+    steer_until_route(av, FIELD, index, 60.0, 0.0)
+    (ax, ay), (bx, by) = av.route.points[:2]
+    margin = PARAMS["FTC_OA_MARGIN"]
+    mid = (0.5 * (ax + bx), 0.5 * (ay + by))
+    av.steer(50.0, FIELD, index, *mid, HOME, (), PARAMS)  # on the first leg: no replan
+    assert av.replans == 1 and av.search is None
+    length = math.hypot(bx - ax, by - ay)
+    off = (mid[0] + (by - ay) / length * (margin + 1.0), mid[1] - (bx - ax) / length * (margin + 1.0))
+    assert av.guidance.off_route(*off) == pytest.approx(margin + 1.0)
+    av.steer(51.0, FIELD, index, *off, HOME, (), PARAMS)
+    av.steer(51.0 + A.OFF_ROUTE_S - 0.1, FIELD, index, *off, HOME, (), PARAMS)
+    assert av.replans == 1  # one outlying fix is no reason
+    av.steer(51.0 + A.OFF_ROUTE_S, FIELD, index, *off, HOME, (), PARAMS)
+    assert av.replans == 2 and av.search is not None and av.search.start == off
+
+
+def test_a_margin_grown_with_the_current_estimate_plans_again():
+    from firmware_py.sea_current_estimate import CurrentEstimate
+    av = A.Avoidance()
+    index = FenceIndex(FIELD)
+    steer_until_route(av, FIELD, index, 60.0, 0.0)
+    assert av.route.margin_m == PARAMS["FTC_OA_MARGIN"]
+    start = av.route.points[0]
+    slow = CurrentEstimate(0.005, 0.0, 0.001, 50, True)  # 0.006 m/s: 0.78 m more, within MARGIN_STEP_M
+    av.steer(60.0, FIELD, index, *start, HOME, (), PARAMS, None, slow)
+    assert av.replans == 1
+    unsure = CurrentEstimate(0.5, 0.0, 0.2, 50, True)  # not usable yet (sigma): no margin from it
+    assert A.margin_for(PARAMS, unsure) == PARAMS["FTC_OA_MARGIN"]
+    fast = CurrentEstimate(0.03, 0.0, 0.003, 50, True)
+    expected = PARAMS["FTC_OA_MARGIN"] + PARAMS["FTC_OA_CUR_K"] * 0.033
+    assert A.margin_for(PARAMS, fast) == pytest.approx(expected)
+    av.steer(61.0, FIELD, index, *start, HOME, (), PARAMS, None, fast)
+    assert av.replans == 2 and av.search.margin == pytest.approx(expected)
+    assert A.margin_for({**PARAMS, "FTC_OA_NAV": 5.0}, None) == PARAMS["FTC_OA_MARGIN"] + 5.0
+
+
+def test_a_line_to_the_next_point_that_enters_a_zone_is_replanned_after_two_checks():
+    av = A.Avoidance()
+    index = FenceIndex(FIELD)
+    steer_until_route(av, FIELD, index, 60.0, 0.0)
+    corner = av.route.points[1]
+    behind = (20.0, 0.5 * corner[1])  # pushed across: the line to the corner goes through the wall
+    t = 100.0
+    av.steer(t, FIELD, index, *behind, HOME, (), PARAMS)
+    assert av.replans == 1
+    av.steer(t + A.LEG_CHECK_S, FIELD, index, *behind, HOME, (), PARAMS)
+    assert av.replans == 2 and av.search.start == behind
+
+
+def test_no_route_is_said_once_critical_held_and_tried_again_later():
+    av, said = A.Avoidance(), Said()
+    index = FenceIndex(BOXED)
+    params = {**PARAMS, "FTC_OA_MARGIN": 40.0}
+    given = steer_until_route(av, BOXED, index, 60.0, 0.0, said, params=params)
+    assert given[-1] is None and av.no_route and av.route is None
+    assert said.lines == [("CRITICAL", "No route: no route keeps 40.0 m from the fence zones; holding (thruster off)")]
+    av.steer(5.0, BOXED, index, 60.0, 0.0, HOME, (), params, said)
+    assert av.replans == 1  # not before REPLAN_NO_ROUTE_S
+    av.steer(A.REPLAN_NO_ROUTE_S + 1.0, BOXED, index, 60.0, 0.0, HOME, (), params, said)
+    assert av.replans == 2 and len(said.lines) == 1  # tried again, not said again
+
+
+def test_with_the_recovery_point_unreachable_the_nearest_reachable_rally_point_is_taken():
+    # the recovery point boxed in by a ring of walls with no gap wider than twice the margin
+    box = Fence(polygons=(PolygonZone(((-10.0, -10.0), (10.0, -10.0), (10.0, 10.0), (-10.0, 10.0)), False),))
+    av, said = A.Avoidance(), Said()
+    index = FenceIndex(box)
+    params = {**PARAMS, "FTC_OA_MARGIN": 5.0}
+    home_inside_margin = (0.0, 13.0)  # 3 m from the box: routes to it keep its own 3 m
+    rally = ((60.0, 40.0), (80.0, 0.0))
+    for k in range(1000):
+        point = av.steer(0.1 * k, box, index, 60.0, 0.0, home_inside_margin, rally, params, said)
+        if av.search is None:
+            break
+    assert av.goal == home_inside_margin  # reachable: no rally point
+    ring = Fence(polygons=tuple(PolygonZone(((x0, y0), (x0 + 4, y0), (x0 + 4, y0 + 4), (x0, y0 + 4)), False)
+                                for x0, y0 in ((-12, -12), (-12, -2), (-12, 8), (-2, 8), (8, 8), (8, -2), (8, -12),
+                                               (-2, -12))))
+    av, said = A.Avoidance(), Said()
+    index = FenceIndex(ring)
+    for k in range(5000):
+        point = av.steer(0.1 * k, ring, index, 60.0, 0.0, HOME, rally, params, said)
+        if av.search is None:
+            break
+    assert av.goal == (80.0, 0.0) and point == (80.0, 0.0)  # the nearer of the two, from (60, 0)
+    assert said.lines[-1][0] == "CRITICAL" and "rally point" in said.lines[-1][1]
+
+
+def controller(fence: Fence = WALL, **params):
+    from firmware_py import law_selector
+    from firmware_py.controller import Controller
+    from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
+    from firmware_py.params import ParamStore
+    from firmware_py.plan_file import GeoFence, GeoPolygon, Plan
+    from firmware_py.service.param_registry import registry
+    from helpers_core import TABLE
+
+    store = ParamStore(registry(), law_selector.param_fixups(TABLE))
+    store.update(params)
+    core = Controller(store, TABLE, 0.5, DEFAULT_ORIGIN)
+    zones = tuple(GeoPolygon(tuple(to_geodetic(x, y, DEFAULT_ORIGIN) for x, y in zone.vertices), zone.inclusion)
+                  for zone in fence.polygons)
+    core.replace_plan(Plan(GeoFence(polygons=zones)))
+    return core
+
+
+def fly_steps(core, steps: int, x: float = 60.0, y: float = 0.0, psi: float = math.pi):
+    from helpers_core import odometry
+    t = core.clock or 0.0
+    for _ in range(steps):
+        t += 0.1
+        core.lockstep(odometry(t, (x, y, psi, 0.05, 0.0, 0.0)))
+
+
+def test_the_controller_homes_to_the_route_s_corner():
+    from firmware_py.law import relative_angle
+    core = controller(FTC_LAMBDA=0.5)
+    assert core.arm(0.0) == "ACCEPTED"
+    fly_steps(core, 100)
+    route = core.avoidance.route
+    assert route is not None and len(route.points) == 4
+    corner = route.points[1]
+    out = core.output
+    assert out.alpha == relative_angle(60.0, 0.0, math.pi, *HOME)  # what is reported is the recovery point's
+    law = core.laws.get(core.params)
+    x, y, psi = core.nav.x, core.nav.y, core.nav.psi
+    assert out.a_port == law.command(x, y, psi, *corner, core.nav.r, core.nav.u, out.t) != \
+        law.command(x, y, psi, *HOME, core.nav.r, core.nav.u, out.t)
+    assert core.system_status == "ACTIVE"
+
+
+def test_the_controller_without_a_route_holds_and_is_critical():
+    core = controller(BOXED, FTC_LAMBDA=0.5, FTC_OA_MARGIN=40.0)
+    assert core.arm(0.0) == "ACCEPTED"
+    fly_steps(core, 300)
+    assert core.avoidance.no_route and core.output.a_port == 0.0 and core.output.a_stbd == 0.0
+    assert core.system_status == "CRITICAL"
+    said = [e.text for e in core.take_events() if e.text.startswith("No route")]
+    assert len(said) == 1
+    core.set_param("FTC_OA_EN", 0)  # avoidance off: the straight line again
+    fly_steps(core, 1)
+    assert not core.avoidance.no_route and core.output.a_port != 0.0 and core.system_status == "ACTIVE"

@@ -1,0 +1,181 @@
+"""firmware_py.route: routes of known length round a square and a circle, the margin kept (checked
+with the fence's own index along every segment), no route through a neck narrower than twice the
+margin, A* equal to an exhaustive search over the same graph, the search in slices equal to the
+search in one go, and the guidance along a route."""
+
+from __future__ import annotations
+
+import heapq
+import math
+import random
+
+import pytest
+
+from firmware_py.fence import CircleZone, Fence, FenceIndex, PolygonZone
+from firmware_py.route import (
+    CIRCLE_SIDES,
+    CORNER_SLACK,
+    NoRoute,
+    Route,
+    RouteGuidance,
+    RouteSearch,
+    _corners,
+    Zones,
+    plan_route,
+)
+
+SQUARE = Fence(polygons=(PolygonZone(((-10.0, -10.0), (10.0, -10.0), (10.0, 10.0), (-10.0, 10.0)), False),))
+
+
+def clearance_along(route: Route, index: FenceIndex, step_m: float = 0.25) -> float:
+    """The least clearance of points every ``step_m`` along the route (the fence's own index)."""
+    least = math.inf
+    for (ax, ay), (bx, by) in zip(route.points, route.points[1:]):
+        n = max(1, math.ceil(math.hypot(bx - ax, by - ay) / step_m))
+        for k in range(n + 1):
+            least = min(least, index.clearance(ax + (bx - ax) * k / n, ay + (by - ay) * k / n))
+    return least
+
+
+def test_a_clear_line_is_the_route():
+    route = plan_route(SQUARE, (-50.0, 30.0), (50.0, 30.0), 5.0)
+    assert route.points == ((-50.0, 30.0), (50.0, 30.0)) and route.length_m == pytest.approx(100.0)
+
+
+def test_round_a_square_the_route_bends_at_two_corners_moved_out_by_the_margin():
+    margin = 5.0
+    route = plan_route(SQUARE, (-50.0, 0.0), (50.0, 0.0), margin)
+    out = 10.0 + margin * CORNER_SLACK
+    assert len(route.points) == 4
+    assert [abs(p[1]) for p in route.points[1:3]] == pytest.approx([out, out])
+    assert [abs(p[0]) for p in route.points[1:3]] == pytest.approx([out, out])
+    assert route.length_m == pytest.approx(2 * math.hypot(50.0 - out, out) + 2 * out)
+    assert clearance_along(route, FenceIndex(SQUARE)) >= margin - 1e-6
+
+
+def test_round_a_circle_the_route_is_within_the_polygon_bound_of_the_true_shortest_path():
+    radius, margin, d = 10.0, 5.0, 50.0
+    fence = Fence(circles=(CircleZone((0.0, 0.0), radius, False),))
+    route = plan_route(fence, (-d, 0.0), (d, 0.0), margin)
+    r = radius + margin
+    tangent = math.sqrt(d * d - r * r)
+    shortest = 2 * tangent + r * (math.pi - 2 * math.acos(r / d))  # two tangents and the arc between
+    assert shortest <= route.length_m <= shortest * CORNER_SLACK / math.cos(math.pi / CIRCLE_SIDES)
+    assert clearance_along(route, FenceIndex(fence)) >= margin - 1e-6
+
+
+def dumbbell(neck_m: float) -> Fence:
+    """Two 40 m squares joined by a 20 m long neck ``neck_m`` wide: the allowed area (inclusion)."""
+    h = neck_m / 2
+    return Fence(polygons=(PolygonZone(((0, -20), (40, -20), (40, -h), (60, -h), (60, -20), (100, -20), (100, 20),
+                                        (60, 20), (60, h), (40, h), (40, 20), (0, 20)), True),))
+
+
+def test_no_route_through_a_neck_narrower_than_twice_the_margin_and_a_route_through_a_wider_one():
+    fence = dumbbell(8.0)
+    result = plan_route(fence, (10.0, 10.0), (90.0, -10.0), 5.0)
+    assert isinstance(result, NoRoute) and "5.0 m" in result.reason
+    route = plan_route(fence, (10.0, 10.0), (90.0, -10.0), 3.0)
+    assert isinstance(route, Route) and clearance_along(route, FenceIndex(fence)) >= 3.0 - 1e-6
+
+
+def test_a_start_or_goal_in_a_zone_has_no_route_and_one_within_the_margin_keeps_its_own_clearance():
+    assert "vehicle" in plan_route(SQUARE, (0.0, 0.0), (50.0, 0.0), 5.0).reason
+    assert "recovery point" in plan_route(SQUARE, (-50.0, 0.0), (0.0, 5.0), 5.0).reason
+    route = plan_route(SQUARE, (-50.0, 0.0), (12.0, 0.0), 5.0)  # the goal 2 m from the square
+    assert isinstance(route, Route) and route.points[-1] == (12.0, 0.0)
+    assert clearance_along(route, FenceIndex(SQUARE)) >= 2.0 - 1e-6
+
+
+def random_fence(rng: random.Random, polygons: int = 6, circles: int = 3) -> Fence:
+    zones = []
+    for _ in range(polygons):
+        cx, cy, n = rng.uniform(-80, 80), rng.uniform(-80, 80), rng.randrange(3, 12)
+        radii = [rng.uniform(4, 14) for _ in range(n)]
+        zones.append(PolygonZone(tuple((cx + r * math.cos(2 * math.pi * k / n), cy + r * math.sin(2 * math.pi * k / n))
+                                       for k, r in enumerate(radii)), False))
+    return Fence(polygons=tuple(zones), circles=tuple(CircleZone((rng.uniform(-80, 80), rng.uniform(-80, 80)),
+                                                                 rng.uniform(2, 8), False) for _ in range(circles)))
+
+
+def exhaustive(fence: Fence, start, goal, margin: float, index: FenceIndex) -> float:
+    """Dijkstra over every edge of the same graph (no heuristic, no pruning): the shortest length."""
+    zones = Zones(fence)
+    need_s, need_g = min(margin, index.clearance(*start)), min(margin, index.clearance(*goal))
+    corners = [c for c in _corners(fence, margin)
+               if not index.breached(*c) and index.clearance(*c) >= margin * (1 - 1e-9)]
+    nodes, need = [start, goal, *corners], [need_s, need_g] + [margin] * len(corners)
+    best, queue = {0: 0.0}, [(0.0, 0)]
+    while queue:
+        cost, k = heapq.heappop(queue)
+        if k == 1:
+            return cost
+        if cost > best[k]:
+            continue
+        for j in range(len(nodes)):
+            if j != k and zones.segment_clear(nodes[k], nodes[j], min(need[k], need[j])):
+                c = cost + math.dist(nodes[k], nodes[j])
+                if c < best.get(j, math.inf):
+                    best[j] = c
+                    heapq.heappush(queue, (c, j))
+    return math.inf
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_fences_the_route_keeps_the_margin_and_is_the_shortest_over_the_graph(seed):
+    rng = random.Random(seed)
+    fence = random_fence(rng)
+    index = FenceIndex(fence)
+    margin = rng.uniform(1.0, 6.0)
+    while True:
+        start = (rng.uniform(-120, -90), rng.uniform(-120, 120))  # across the field: the zones are in the way
+        goal = (rng.uniform(90, 120), rng.uniform(-120, 120))
+        if index.clearance(*start) > margin and index.clearance(*goal) > margin:
+            break
+    result = plan_route(fence, start, goal, margin, index)
+    shortest = exhaustive(fence, start, goal, margin, index)
+    if isinstance(result, NoRoute):
+        assert shortest == math.inf
+        return
+    assert result.points[0] == start and result.points[-1] == goal
+    assert result.length_m == pytest.approx(shortest, rel=1e-9)
+    assert result.length_m >= math.dist(start, goal) - 1e-9
+    assert clearance_along(result, index) >= margin - 1e-6
+
+
+def test_the_search_in_slices_is_the_search_in_one_go_and_keeps_its_budget():
+    rng = random.Random(5)
+    fence = random_fence(rng, polygons=10, circles=0)
+    index = FenceIndex(fence)
+    whole = RouteSearch(fence, (-130.0, -130.0), (130.0, 130.0), 4.0, index)
+    expected = whole.run()
+    sliced = RouteSearch(fence, (-130.0, -130.0), (130.0, 130.0), 4.0, index)
+    calls = 0
+    while True:
+        before = sliced.tests
+        result = sliced.advance(7)
+        assert sliced.tests - before <= 7
+        calls += 1
+        if result is not None:
+            break
+    assert result == expected and sliced.tests == whole.tests and calls >= whole.tests // 7
+
+
+def test_bad_margins_and_points_are_refused_with_one_line():
+    with pytest.raises(ValueError, match="margin"):
+        RouteSearch(SQUARE, (0.0, 50.0), (0.0, -50.0), math.nan)
+    with pytest.raises(ValueError, match="start"):
+        RouteSearch(SQUARE, (math.inf, 50.0), (0.0, -50.0), 1.0)
+
+
+def test_the_guidance_homes_to_each_corner_then_to_the_goal():
+    route = Route(((0.0, 0.0), (0.0, 100.0), (100.0, 100.0), (100.0, 0.0)), 300.0, 5.0)
+    guide = RouteGuidance(route, 4.0)
+    assert guide.steer(1.0, 10.0) == (0.0, 100.0)
+    assert guide.steer(2.0, 97.0) == (100.0, 100.0)  # within 4 m of the corner: the next one
+    assert guide.leg == 1 and not guide.final
+    assert guide.steer(101.0, 104.0) == (100.0, 0.0)  # beyond the corner along the leg (> 4 m off it)
+    assert guide.final and guide.steer(50.0, 50.0) == (100.0, 0.0)  # the goal itself, however near
+    assert guide.off_route(100.0, 50.0) == 0.0 and guide.off_route(90.0, 50.0) == pytest.approx(10.0)
+    with pytest.raises(ValueError, match="switch"):
+        RouteGuidance(route, 0.0)
