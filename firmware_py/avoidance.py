@@ -86,6 +86,7 @@ class Avoidance:
         self._no_route_since: float | None = None
         self.replans = 0  # searches started
         self.tests = 0  # segment tests done, all searches
+        self.leg_checks = 0  # segment tests of the line to the point homed to (LEG_CHECK_S)
         self._off_since: float | None = None  # since when the vehicle has been off its route
         self._next_leg_check = -math.inf
         self._zones = None  # the fence's segment test, for the leg check (firmware_py.route)
@@ -144,7 +145,7 @@ class Avoidance:
             self._next_leg_check = now + LEG_CHECK_S
             if self._zones is None or self._zones[0] is not fence:
                 self._zones = (fence, Zones(fence))
-            self.tests += 1
+            self.leg_checks += 1
             crossing = not self._zones[1].segment_clear((x, y), self.guidance.steer(x, y), 0.0)
             self._crossings = self._crossings + 1 if crossing else 0
             if self._crossings >= 2:  # two tests running (an outlying fix lasts one fix period)
