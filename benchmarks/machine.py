@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import platform
 import sys
+from pathlib import Path
 
 
 def cpu_model() -> str:
@@ -44,7 +45,10 @@ def print_run(script: str, argv: list[str] | None, extra: str = "") -> None:
     info = describe()
     print(f"Machine: {info['cpu']}, {info['usable_cores']} of {info['cores']} cores, {info['platform']}, "
           f"Python {info['python']}; load average {info['load_average_1min']}{extra}")
-    print(f"Command: python benchmarks/{script} {' '.join(argv if argv is not None else sys.argv[1:])}".rstrip())
+    here = Path(__file__).resolve().parent
+    folder = "experiments" if not (here / script).exists() and (here.parent / "experiments" / script).exists() \
+        else "benchmarks"  # the studies in experiments/ print their line through here too
+    print(f"Command: python {folder}/{script} {' '.join(argv if argv is not None else sys.argv[1:])}".rstrip())
 
 
 def print_checks(rows) -> int:
