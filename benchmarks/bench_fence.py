@@ -111,15 +111,18 @@ def step_ratio(steps: int, block: int = 500) -> dict:
     return {"open_us": open_us, "fence_us": fence_us, "ratio": fence_us / open_us}
 
 
-def cpu_ratio(duration: float) -> dict:
+def cpu_ratio(duration: float, fence: Fence | None = None) -> dict:
+    """The service's CPU at 10 Hz with ``fence`` (default: benchmark_fence) in force, against none."""
     with tempfile.TemporaryDirectory() as folder:
         workdir = Path(folder)
         plan_path = workdir / "bench.plan"
-        plan_path.write_text(json.dumps(plan_to_json(Plan(fence=to_geo_fence(benchmark_fence(), DEFAULT_ORIGIN)))))
+        zones = benchmark_fence() if fence is None else fence
+        plan_path.write_text(json.dumps(plan_to_json(Plan(fence=to_geo_fence(zones, DEFAULT_ORIGIN)))))
         open_run = realtime_run(workdir / "open", duration, 10, fifo=False)
         fence_run = realtime_run(workdir / "fence", duration, 10, fifo=False, extra_config=f"fence: {plan_path}\n")
     return {"open_pct": open_run["service_cpu_pct"], "fence_pct": fence_run["service_cpu_pct"],
-            "ratio": fence_run["service_cpu_pct"] / open_run["service_cpu_pct"]}
+            "ratio": fence_run["service_cpu_pct"] / open_run["service_cpu_pct"], "overruns": fence_run["overruns"],
+            "jitter_max_ms": fence_run["jitter_max_ms"]}
 
 
 def largest_fence_upload(duration: float) -> dict:

@@ -12,9 +12,10 @@ from firmware_py.coefficients import (
     load_table,
 )
 from firmware_py.fence import FenceError
-from firmware_py.geo import DEFAULT_ORIGIN
+from firmware_py.geo import DEFAULT_ORIGIN, to_local
 from firmware_py.geofence import Geofence
 from firmware_py.hold import HoldGate
+from firmware_py.model.closed_loop import RouteSetup
 from firmware_py.model.rollout import automatic_law
 from firmware_py.plan_file import PlanError
 from sim_bridge.cli.common import (
@@ -26,7 +27,7 @@ from sim_bridge.cli.common import (
     obstacles_from_args,
     scenario_from_args,
 )
-from sim_bridge.eval.evaluator import simulate
+from sim_bridge.eval.evaluator import closed_loop, run_closed_loop
 from sim_bridge.eval.records import collision_line, result_record
 from sim_bridge.mpc.settings import CONFIGURATIONS, configuration
 from sim_bridge.values import positive
@@ -52,6 +53,11 @@ def build_parser() -> OneLineParser:
                         help="hold mode: thruster off inside the reach radius, homing again beyond this "
                              "radius in m (default: off, the paper's law keeps circling)")
     add_obstacle_arguments(parser)
+    parser.add_argument("--avoid", choices=("on", "off"), default="on",
+                        help="with --plan: home along a route round the zones as the controller does (on, its "
+                             "FTC_OA_EN default), or along the straight line (off) (default: on)")
+    parser.add_argument("--oa-margin", type=float, default=None, metavar="M",
+                        help="the route's margin from the zones in m (default: the controller's FTC_OA_MARGIN)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
@@ -129,10 +135,21 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(error))
     auto = lam == "auto"
     judge = None if obstacles is None else obstacles.judge()
-    result = simulate(law, scenario, None if auto else lam, hold=hold, collisions=judge)
+    route = None
+    if obstacles is not None and args.avoid == "on":
+        rally = tuple(to_local(p.lat_deg, p.lon_deg, obstacles.origin) for p in obstacles.plan.rally)
+        margin = () if args.oa_margin is None else (("FTC_OA_MARGIN", args.oa_margin),)
+        route = RouteSetup(obstacles.fence, judge.index, rally, margin)
+    loop = closed_loop(law, scenario, hold=hold, route=route)
+    result = run_closed_loop(loop, scenario, None if auto else lam, judge)
     record = result_record(result.summary(), scenario, args.law, lam)
     if judge is not None:
         record.update(judge.record())
+    if route is not None:
+        avoidance = loop.avoidance
+        record["avoidance"] = {"replans": 0 if avoidance is None else avoidance.replans,
+                               "tests": 0 if avoidance is None else avoidance.tests,
+                               "said": [[t, severity, text] for t, severity, text in loop.said]}
     if auto:
         record["lambda_final"] = law.lam
         record["lambda_changes"] = [[t, value] for t, value in law.changes]

@@ -8,7 +8,7 @@ the same plant with the law in another process.
 from __future__ import annotations
 
 from firmware_py.hold import HoldGate
-from firmware_py.model.closed_loop import ClosedLoop, Law, Result, StateLaw
+from firmware_py.model.closed_loop import ClosedLoop, Law, Result, RouteSetup, StateLaw
 from firmware_py.model.plant import Scenario
 from firmware_py.navigation import NavigationSettings
 from sim_bridge.world.obstacles import CollisionJudge
@@ -18,7 +18,7 @@ from sim_bridge.world.sensors import NavigationSensors, SensorSpec
 def simulate(law: Law | StateLaw, scenario: Scenario, lam: float | None = None, record: bool = False,
              hold: HoldGate | None = None, sensors: SensorSpec | None = None,
              navigation: NavigationSettings | None = None, seed: int = 0,
-             collisions: CollisionJudge | None = None) -> Result:
+             collisions: CollisionJudge | None = None, route: RouteSetup | None = None) -> Result:
     """Run the closed loop from scenario.x0 and accumulate the paper's costs.
 
     With ``hold`` the thruster is off while the gate holds (firmware_py.hold).
@@ -36,9 +36,16 @@ def simulate(law: Law | StateLaw, scenario: Scenario, lam: float | None = None, 
     A StateLaw (one with ``attach``) flies on the plant's own state, so not on sensors.
 
     With ``collisions`` the judge sees the true position at every sample t_i (the loop is
-    advanced one period at a time; the run is the same).
+    advanced one period at a time; the run is the same). With ``route`` the law homes along a route
+    round its fence, as the controller does (firmware_py.avoidance); without, the straight line.
     """
-    loop = closed_loop(law, scenario, record, hold, sensors, navigation, seed)
+    return run_closed_loop(closed_loop(law, scenario, record, hold, sensors, navigation, seed, route), scenario, lam,
+                           collisions)
+
+
+def run_closed_loop(loop: ClosedLoop, scenario: Scenario, lam: float | None = None,
+                    collisions: CollisionJudge | None = None) -> Result:
+    """Run ``loop`` to its end (with ``collisions``: the judge at every sample) and give its result."""
     if collisions is None:
         loop.advance(scenario.steps + 1)
     else:
@@ -51,9 +58,9 @@ def simulate(law: Law | StateLaw, scenario: Scenario, lam: float | None = None, 
 
 def closed_loop(law: Law | StateLaw, scenario: Scenario, record: bool = False, hold: HoldGate | None = None,
                 sensors: SensorSpec | None = None, navigation: NavigationSettings | None = None,
-                seed: int = 0) -> ClosedLoop:
+                seed: int = 0, route: RouteSetup | None = None) -> ClosedLoop:
     """The closed loop, resumable (ClosedLoop.advance), on ``sensors`` (seeded by ``seed``) or the truth."""
     measure = None if sensors is None or sensors.ideal else NavigationSensors(sensors, scenario.dt, seed).measure
-    return ClosedLoop(law, scenario, record, hold, measure, navigation)
+    return ClosedLoop(law, scenario, record, hold, measure, navigation, route)
 
 

@@ -1,7 +1,8 @@
 """Obstacles end to end over real UDP on loopback: homing-sitl --spawn-controller uploads them as the real
 controller's fence (the mission protocol, before arming), judges every plant step against them, and
-homing-eval --plan gives the same verdict in-process. The controller does not avoid the zones (no route
-planner yet): it says FENCE BREACH. Short missions from close to the zone; every wait is bounded."""
+homing-eval --plan gives the same verdict in-process. With avoidance off (FTC_OA_EN = 0) the vehicle
+flies the straight line into a zone and the controller says FENCE BREACH; with it on (the default) the
+controller flies round a pier to the point. Short missions from close to the zone; every wait is bounded."""
 
 from __future__ import annotations
 
@@ -57,7 +58,7 @@ def homing_eval(*args) -> dict:
 
 def test_a_zone_on_the_straight_line_is_a_collision_over_udp_and_in_process(tmp_path):
     plan = write_plan(tmp_path / "on.plan", Fence((square(20.0, 0.0, 3.0),)), rally=[(10.0, -20.0)])
-    record = homing_sitl("--plan", plan, "--run-dir", str(tmp_path / "run"))
+    record = homing_sitl("--plan", plan, "--run-dir", str(tmp_path / "run"), "--param", "FTC_OA_EN=0")
     assert record["completed"] and record["steps"] == 1501 and record["unsafe_commands"] == 0
     assert record["fence_uploaded"] is True
     assert record["collisions"] >= 1 and record["min_clearance_m"] < 0
@@ -65,7 +66,7 @@ def test_a_zone_on_the_straight_line_is_a_collision_over_udp_and_in_process(tmp_
     assert record["fence_breaches_reported"] >= 1  # the controller saw it too (FENCE BREACH)
     log = (Path(record["run_dir"]) / "controller.log").read_text()
     assert "1 polygon(s), 0 circle(s), 1 rally point(s) in force" in log  # the rally point uploaded too
-    expected = homing_eval("--plan", plan)
+    expected = homing_eval("--plan", plan, "--avoid", "off")
     assert record["collisions"] == expected["collisions"]
     assert record["first_collision_s"] == pytest.approx(expected["first_collision_s"], abs=0.5)
     assert record["min_clearance_m"] == pytest.approx(expected["min_clearance_m"], abs=0.05)
@@ -95,3 +96,25 @@ def test_a_fence_the_controller_refuses_is_a_setup_error_naming_the_result(tmp_p
     assert "recovery point" in lines[0]
     refused = run("sim_bridge.cli.eval", *MISSION, "--plan", plan)
     assert refused.returncode == 2 and "recovery point (x=0.0 m, y=0.0 m) is inside exclusion polygon 0" in refused.stderr
+
+
+def test_the_controller_learns_a_pier_by_upload_and_flies_round_it_to_the_point(tmp_path):
+    """A 40 m pier across the line, 14-18 m from the point: the straight line goes through it; the
+    controller's route (2 corners, FTC_OA_MARGIN from the pier) does not, and arrives."""
+    pier = PolygonZone(((14.0, -20.0), (18.0, -20.0), (18.0, 20.0), (14.0, 20.0)), False)
+    plan = write_plan(tmp_path / "pier.plan", Fence((pier,)))
+    mission = ("--x0", "40,0,3.14159265", "--duration", "1100")
+    record = homing_sitl("--plan", plan, *mission, "--run-dir", str(tmp_path / "run"))
+    assert record["completed"] and record["fence_uploaded"] is True and record["unsafe_commands"] == 0
+    assert record["collisions"] == 0 and record["min_clearance_m"] > 0
+    assert record["t_reach_s"] is not None and record["fence_breaches_reported"] == 0
+    log = (Path(record["run_dir"]) / "controller.log").read_text()
+    assert "Route to the recovery point: 2 corner(s)" in log
+    expected = homing_eval("--plan", plan, *mission)  # the same avoidance in-process
+    assert expected["collisions"] == 0 and expected["avoidance"]["said"][0][2] in log
+    # the upload carries the pier in degE7 (about 1 cm), the .plan in full degrees: the corners move by
+    # that much, and the loops' phase with them
+    assert record["t_reach_s"] == pytest.approx(expected["t_reach_s"], rel=0.05)
+    assert record["min_clearance_m"] == pytest.approx(expected["min_clearance_m"], abs=1.0)
+    straight = homing_eval("--plan", plan, *mission, "--avoid", "off")
+    assert straight["collisions"] >= 1  # the route is what kept it out

@@ -1,0 +1,88 @@
+"""The avoidance study (sim_bridge.eval.obstacle_study): does any trajectory enter a zone? Four
+scenes (a pier across the line, the point inside a breakwater with a 30 m opening, five moored boats,
+a bending 40 m channel), both vehicles, currents of 0, 0.5 v_f from 8 directions and 0.9 v_f from 4,
+ideal and acoustic navigation; every start flown with the planner and its margin, the same planner
+with no margin, the straight line, and in open water.
+
+    python experiments/obstacle_study.py --starts 3                 # 4 x 2 x 13 x 2 x 3 = 624 starts (x4 flights)
+    python experiments/obstacle_study.py --starts 3 --json s.json   # and every flight's record
+    python experiments/obstacle_study.py --quick                    # 1 scene, 1 start, still water (the tests)
+
+Exit status 1 if the planner with its margin collides where the same start arrives in open water.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks")]  # machine.py
+
+from machine import print_run  # noqa: E402
+
+from firmware_py.avoidance import PARAMS  # noqa: E402
+from firmware_py.coefficients import default_table_path  # noqa: E402
+from sim_bridge.cli.common import add_executor_arguments  # noqa: E402
+from sim_bridge.eval import obstacle_study as S  # noqa: E402
+from sim_bridge.eval.executors import make_executor, usable_cores  # noqa: E402
+
+DEFAULTS = {d.name: d.default for d in PARAMS}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--coeffs", default=str(default_table_path()))
+    parser.add_argument("--starts", type=int, default=3, help="starts per scene, vehicle, sensor and current")
+    parser.add_argument("--margin", type=float, default=DEFAULTS["FTC_OA_MARGIN"],
+                        help="the planner's FTC_OA_MARGIN (default: the controller's)")
+    parser.add_argument("--seed", type=int, default=1)
+    add_executor_arguments(parser)
+    parser.add_argument("--quick", action="store_true", help="the pier, the paper vehicle, still water, 1 start")
+    parser.add_argument("--json", metavar="FILE", help="write every flight's record here")
+    args = parser.parse_args(argv)
+    if args.quick:
+        cases = S.cases(1, args.coeffs, scenes=("pier",), vehicles=("paper",), sensors=("ideal",),
+                        currents=((0.0, 0.0),), seed=args.seed)
+    else:
+        cases = S.cases(args.starts, args.coeffs, seed=args.seed)
+    started = time.perf_counter()
+    with make_executor(args.executor, args.workers or usable_cores(), args.scheduler, args.backend) as executor:
+        groups = executor.map(S.run_case, [(case, (("FTC_OA_MARGIN", args.margin),)) for case in cases])
+        where = executor.describe()
+    elapsed = time.perf_counter() - started
+    records = [r for group in groups for r in group]
+    print_run("obstacle_study.py", argv, f"; {len(cases)} starts, {len(records)} flights in {elapsed:.0f} s, {where}")
+    print(f"Table {Path(args.coeffs).name} (lambda {S.LAMBDA}), FTC_OA_MARGIN {args.margin:g} m + FTC_OA_CUR_K "
+          f"{DEFAULTS['FTC_OA_CUR_K']:g} s x current + FTC_OA_NAV ({', '.join(f'{k} {v:g} m' for k, v in S.NAV_ALLOWANCE_M.items())}), "
+          f"T_f {S.HORIZON_S:g} s, hold {S.ARRIVE_R:g} m / release {S.HOLD_REL:g} m")
+    print()
+    print("| scene | vehicle | planner | runs | collision | collision, cannot make way | no route | cannot make way "
+          "| arrived | not arrived | least clearance (m) | p5 | median | time / open water | energy / open water "
+          "| tests per replan (median, max) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+
+    def fmt(value, spec):
+        return "-" if value is None else format(value, spec)
+    rows = S.summary(records)
+    for row in rows:
+        print(f"| {row['scene']} | {row['vehicle']} | {row['planner']} | {row['runs']} | {row['collision']} "
+              f"| {row['collision, cannot make way']} | {row['no route']} | {row['cannot make way']} "
+              f"| {row['arrived']} | {row['not arrived']} "
+              f"| {row['clearance_min_m']:.2f} | {row['clearance_p5_m']:.2f} | {row['clearance_median_m']:.2f} "
+              f"| {fmt(row['time_ratio_median'], '.2f')} | {fmt(row['energy_ratio_median'], '.2f')} "
+              f"| {fmt(row['tests_per_replan_median'], '.0f')}, {fmt(row['tests_per_replan_max'], '.0f')} |")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"records": records, "summary": rows}))
+    collided = sum(row["collision"] for row in rows if row["planner"] == "route")  # where open water arrives
+    print()
+    print(f"planner with its margin: {collided} collision(s) in "
+          f"{sum(row['runs'] for row in rows if row['planner'] == 'route')} flights")
+    return 1 if collided else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
