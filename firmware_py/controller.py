@@ -98,8 +98,9 @@ class Controller:
                                        persist_plan)
         #: The fence and rally points in force, and the breach verdict (firmware_py.geofence).
         self.geofence = Geofence(origin)
-        #: The route round the fence that the law homes along (firmware_py.avoidance).
+        #: The route round the fence that the law homes along (firmware_py.avoidance), and its point now.
         self.avoidance = Avoidance()
+        self.route_target: tuple[float, float] | None = None
         #: What the battery policy tells the operator (firmware_py.policy_report).
         self.report = PolicyReport(self.emit)
         self.nav: NavSample | None = None
@@ -316,7 +317,8 @@ class Controller:
             self.output, self.battery, self.battery_time is not None, self.battery_fresh(now), self.law_ok,
             tuple(self.counter_values()), self.drops[MALFORMED], self.current_estimate, self.outlook,
             home_of(params), (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]),
-            params.enum("FTC_FAIL_SIDE").working_channel, self.geofence.report(bool(params["FTC_FENCE_EN"])))
+            params.enum("FTC_FAIL_SIDE").working_channel, self.geofence.report(bool(params["FTC_FENCE_EN"])),
+            self.route_target)
         return self.status
 
     @property
@@ -388,9 +390,13 @@ class Controller:
         nav, geofence = here.nav, self.geofence
         if nav is None or (geofence.index is None and not self.avoidance.active):
             return home
-        return self.avoidance.steer(now, geofence.fence, geofence.index, nav.x, nav.y, home, geofence.rally,
-                                    self.params, lambda severity, text: self.emit(severity, text, audit=True),
-                                    self.navigation.estimate)
+        self.route_target = None
+        steer = self.avoidance.steer(now, geofence.fence, geofence.index, nav.x, nav.y, home, geofence.rally,
+                                     self.params, lambda severity, text: self.emit(severity, text, audit=True),
+                                     self.navigation.estimate)
+        if self.avoidance.route is not None:
+            self.route_target = steer
+        return steer
 
     def _watch_fence(self, now: float) -> None:
         """The breach verdict on the estimate in use (held while navigation is not valid)."""

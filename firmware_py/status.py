@@ -34,3 +34,6 @@ class Status:
     saturation: tuple[float, float]  # % (FTC_SAT_MIN, FTC_SAT_MAX)
     working_channel: int  # the working thruster's actuator channel (0 port, 1 starboard)
     fence: FenceReport  # the fence in force and its breach verdict (firmware_py.geofence)
+    #: m, local NED: the point the law homes to along a route round the fence (firmware_py.avoidance),
+    #: None without one (no fence, FTC_OA_EN = 0, no route yet)
+    route_target: tuple[float, float] | None = None

@@ -69,6 +69,15 @@ CONTROL_SENSORS = mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mavlink.MA
 HEARTBEAT_INTERVAL = 1.0
 
 
+#: POSITION_TARGET_GLOBAL_INT's type_mask for a horizontal position alone (altitude, velocity,
+#: acceleration and yaw ignored).
+POSITION_ONLY = (mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE
+                 | mavlink.POSITION_TARGET_TYPEMASK_VY_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_VZ_IGNORE
+                 | mavlink.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_AY_IGNORE
+                 | mavlink.POSITION_TARGET_TYPEMASK_AZ_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+                 | mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+
+
 class Telemetry:
     """The streams and the messages sent on request, from the status ``status()`` returns (the core's
     latest snapshot); ``say`` queues a text event (firmware_py.modes.Event) for the operator."""
@@ -86,6 +95,7 @@ class Telemetry:
         mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
         mavlink.MAVLINK_MSG_ID_CURRENT_MODE: 1.0,  # and at every mode change
         mavlink.MAVLINK_MSG_ID_FENCE_STATUS: 1.0,  # while a fence is in force
+        mavlink.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: 1.0,  # while a route round the fence is flown
     }
 
     def __init__(self, mav, sysid: int, origin: Origin, stats, status: Callable[[], Status],
@@ -111,6 +121,7 @@ class Telemetry:
             mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: self.send_battery,
             mavlink.MAVLINK_MSG_ID_CURRENT_MODE: self.send_current_mode,
             mavlink.MAVLINK_MSG_ID_FENCE_STATUS: self.send_fence_status,
+            mavlink.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: self.send_route_target,
             MAVLINK_MSG_ID_PROTOCOL_VERSION: self.send_protocol_version,
         }
         self.text_id = 0
@@ -161,6 +172,16 @@ class Telemetry:
         self.mav.fence_status_send(1 if f.breached else 0, min(f.breach_count, UINT16_MAX),
                                    mavlink.FENCE_BREACH_BOUNDARY if f.breached else mavlink.FENCE_BREACH_NONE,
                                    breach_ms, mavlink.FENCE_MITIGATE_NONE)
+
+    def send_route_target(self) -> None:
+        """POSITION_TARGET_GLOBAL_INT while a route round the fence is flown: the point the law homes to
+        now (the next corner, or the recovery point on the last leg); position only."""
+        target = self.status().route_target
+        if target is None:
+            return
+        lat, lon = to_geodetic(target[0], target[1], self.origin)
+        self.mav.position_target_global_int_send(self.boot_ms(), mavlink.MAV_FRAME_GLOBAL_INT, POSITION_ONLY,
+                                                 deg_e7(lat), deg_e7(lon), 0.0, 0, 0, 0, 0, 0, 0, 0, 0)
 
     def send_attitude(self) -> None:
         """ATTITUDE from the navigation sample (roll and pitch 0: the plant is planar, 3 DOF)."""

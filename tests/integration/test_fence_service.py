@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import math
 import time
 
 import pytest
@@ -245,3 +246,92 @@ def test_mavproxy_loads_lists_and_clears_the_fence_and_rally_points(tmp_path):
         s.close()
     kept = json.loads((tmp_path / "params.fence.plan").read_text())
     assert kept["geoFence"]["polygons"] == [] and len(kept["rallyPoints"]["points"]) == 1
+
+
+#: A wall across the line from (150, 0) m to the recovery point: 50..54 m north, 80 m long.
+WALL = [geo(50.0, -40.0), geo(54.0, -40.0), geo(54.0, 40.0), geo(50.0, 40.0)]
+
+
+class Odometry:
+    """ODOMETRY at 10 Hz from (150, 0) m heading south, in a thread, while a test talks to the service."""
+
+    def __init__(self, s: Service):
+        import threading
+        self.s, self.stop = s, threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self.stop.is_set():
+            self.s.send_odometry(150.0, 0.0, math.pi)
+            self.stop.wait(0.1)
+
+    def close(self):
+        self.stop.set()
+        self.thread.join(5)
+
+
+def test_a_fence_uploaded_while_homing_gives_a_route_and_its_next_point(tmp_path):
+    """pymavlink uploads a wall across the line while the vehicle homes: the controller says the route
+    and reports the corner it homes to (POSITION_TARGET_GLOBAL_INT), not the recovery point."""
+    s = Service(tmp_path)
+    feed = None
+    try:
+        s.connect_gcs()
+        for _ in range(3):
+            s.send_odometry(150.0, 0.0, math.pi)
+            time.sleep(0.1)
+        s.arm()
+        feed = Odometry(s)
+        time.sleep(1.5)
+        assert not [m for m in s.gcs.drain(0.0) if m.get_type() == "POSITION_TARGET_GLOBAL_INT"]  # open water
+        assert upload(s, polygon(WALL)) == mavlink.MAV_MISSION_ACCEPTED
+        said = s.gcs.wait("STATUSTEXT", lambda m: m.text.startswith("Route to the recovery point"), timeout=10.0)
+        assert "2 corner(s)" in said.text and said.severity == mavlink.MAV_SEVERITY_INFO
+        text = said.text + s.gcs.wait("STATUSTEXT", lambda m: m.id == said.id and m.chunk_seq == 1).text  # 50 a chunk
+        target = s.gcs.wait("POSITION_TARGET_GLOBAL_INT", timeout=5.0)
+        lat, lon = target.lat_int / 1e7, target.lon_int / 1e7
+        from firmware_py.geo import to_local
+        x, y = to_local(lat, lon, DEFAULT_ORIGIN)
+        # the wall's near corner moved out by the margin said (the still vehicle's 0.2 m/s through the water
+        # reads as a current, which widens it: FTC_OA_CUR_K)
+        margin = float(text.split(" m from the fence")[0].rsplit(", ", 1)[1])
+        assert margin > 7.0
+        assert x == pytest.approx(54.0 + 1.02 * margin, abs=0.1) and abs(y) == pytest.approx(40.0 + 1.02 * margin, abs=0.1)
+        assert target.coordinate_frame == mavlink.MAV_FRAME_GLOBAL_INT
+    finally:
+        if feed is not None:
+            feed.close()
+        assert s.terminate() == 0
+        s.close()
+
+
+def test_mavproxy_uploads_a_fence_while_the_vehicle_homes_and_the_route_changes(tmp_path):
+    pexpect = pytest.importorskip("pexpect", reason="pexpect (the test extra) is not installed")
+    pytest.importorskip("MAVProxy", reason="MAVProxy (the test extra) is not installed")
+    rows = [f"{k}\t0\t3\t{mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION}\t4\t0\t0\t0\t{lat:.7f}\t{lon:.7f}\t0\t1"
+            for k, (lat, lon) in enumerate(WALL)]
+    (tmp_path / "wall.txt").write_text("QGC WPL 110\n" + "\n".join(rows) + "\n")
+    s = Service(tmp_path)
+    feed = console = None
+    try:
+        s.connect_gcs()
+        for _ in range(3):
+            s.send_odometry(150.0, 0.0, math.pi)
+            time.sleep(0.1)
+        s.arm()
+        feed = Odometry(s)
+        s.gcs.close()  # MAVProxy is the ground station from here on
+        console = MavproxyConsole(pexpect, f"udpin:127.0.0.1:{s.gcs_port}", tmp_path, "link,fence")
+        console.expect(r"online system 1", timeout=40)
+        console.command("fence load wall.txt", r"Got MISSION_ACK: TYPE_FENCE: ACCEPTED")
+        console.expect(r"Route to the recovery point: 2 corner", timeout=15)  # its STATUSTEXT, on MAVProxy's console
+        console.command("exit")
+    finally:
+        if console is not None:
+            console.close()
+        if feed is not None:
+            feed.close()
+        assert s.terminate() == 0
+        s.close()
+    assert "Route to the recovery point: 2 corner(s)" in s.stdout + s.stderr
