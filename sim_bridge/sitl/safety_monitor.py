@@ -20,6 +20,7 @@ class SafetyMonitor:
 
     def __init__(self, failed_side: Side | str, lower: float = -60.0, upper: float = 60.0):
         self.active = Side.parse(failed_side).working_channel
+        self._zeros = (0.0,) * 15  # every channel but the working one, as a safe command has them
         self.lower, self.upper = lower - 1e-3, upper + 1e-3
         self.commands = 0
         self.unsafe = 0
@@ -38,11 +39,13 @@ class SafetyMonitor:
         active = self.active
         a = controls[active]
         reasons = []
-        if not all(c == c and c not in (math.inf, -math.inf) for c in controls):
+        if a - a == 0.0 and tuple(controls[:active]) + tuple(controls[active + 1:]) == self._zeros:
+            pass  # the usual command: a finite value on the working channel, 0 on the rest (C speed; 0.0 == -0.0)
+        elif not all(c == c and c not in (math.inf, -math.inf) for c in controls):
             reasons.append("non-finite")
-        else:
-            if any(c != 0.0 for k, c in enumerate(controls) if k != active):
-                reasons.append("failed thruster or another channel")
+        elif any(c != 0.0 for k, c in enumerate(controls) if k != active):
+            reasons.append("failed thruster or another channel")
+        if not reasons or reasons[0] != "non-finite":
             if a != 0.0:
                 if not self.lower <= a * 100.0 <= self.upper:
                     reasons.append("outside the saturation")
