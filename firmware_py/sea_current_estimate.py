@@ -80,12 +80,15 @@ class _AxisFit:
         line = self.line()
         return None if line is None else line[0] + line[1] * (t - self.origin)
 
-    def add(self, t: float, y: float) -> None:
+    def add(self, t: float, y: float, predicted: float | None | bool = False) -> None:
+        """Take the point (t, y); ``predicted``: predict(t) on the fit as it stands, if the caller has it
+        (False: work it out here)."""
         if self.origin is None:
             self.origin = t
         tau = t - self.origin
         residual = None
-        predicted = self.predict(t)
+        if predicted is False:
+            predicted = self.predict(t)
         if predicted is not None:
             residual = y - predicted
             self.syy_residual += residual * residual
@@ -165,20 +168,23 @@ class CurrentEstimator:
             self.east.decay(factor)
         self.t_fit = t
         fits = (self.north, self.east)
+        predictions = [False, False]  # each fit's predict(t), once worked out (add() needs it too)
         if self.north.s0 >= SETTLED_WEIGHT:
             far = False
-            for fit, y in zip(fits, (y_north, y_east)):
+            for k, (fit, y) in enumerate(zip(fits, (y_north, y_east))):
                 predicted, var = fit.predict(t), fit.variance()
+                predictions[k] = predicted
                 spread = max(math.sqrt(var), MIN_RESIDUAL_SIGMA_M) if math.isfinite(var) else math.inf
                 if predicted is not None and abs(y - predicted) > OUTLIER_SIGMAS * spread:
                     far = True
             if far:
                 self.outliers += 1
                 return
-        for fit, y in zip(fits, (y_north, y_east)):
+        for k, (fit, y) in enumerate(zip(fits, (y_north, y_east))):
             if fit.origin is not None and t - fit.origin > 10.0 * self.tau:
                 fit.recentre(t)
-            fit.add(t, y)
+                predictions[k] = False  # the origin moved: work it out afresh
+            fit.add(t, y, predictions[k])
         self.fixes += 1
         north, east = self.north.line(), self.east.line()
         if north is not None and east is not None:
