@@ -110,3 +110,30 @@ def test_a_fix_older_than_the_fit_starts_it_afresh_instead_of_overflowing():
     for k in range(1, 40):
         est.update(1.0 + k, (-0.02 * k, 0.0), 0.0, 0.0, 0.0)
     assert est.estimate().north_mps == pytest.approx(-0.02, abs=1e-9)
+
+
+def test_the_prediction_handed_to_add_is_the_one_add_would_work_out(monkeypatch):
+    """The outlier test's predictions are reused by the fit (to save a second line fit per axis): the
+    estimates are those of a fit that works every prediction out afresh, to the bit, over a noisy
+    stream with outliers, gaps, lost velocities and time going back."""
+    import random
+
+    from firmware_py import sea_current_estimate as S
+
+    def stream(seed):
+        rng = random.Random(seed)
+        t, x, y = 0.0, 50.0, 20.0
+        for _ in range(6000):
+            t += 0.1 if rng.random() > 0.01 else rng.uniform(-5.0, 30.0)
+            x, y = x + rng.gauss(0, 0.05), y + rng.gauss(0, 0.05)
+            outlier = rng.gauss(0, 30) if rng.random() < 0.02 else rng.gauss(0, 1)
+            fix = None if rng.random() < 0.3 else (x + outlier, y + rng.gauss(0, 1))
+            yield t, fix, rng.uniform(-3, 3), None if rng.random() < 0.005 else rng.uniform(-0.3, 0.3), 0.01
+
+    for seed in range(3):
+        reused = [repr(e) for e in map(lambda s, est=S.CurrentEstimator(60.0): est.update(*s), stream(seed))]
+        add = S._AxisFit.add
+        with monkeypatch.context() as m:
+            m.setattr(S._AxisFit, "add", lambda self, t, y, predicted=False: add(self, t, y))  # always afresh
+            afresh = [repr(e) for e in map(lambda s, est=S.CurrentEstimator(60.0): est.update(*s), stream(seed))]
+        assert reused == afresh and len(set(reused)) > 100
