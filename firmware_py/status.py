@@ -4,7 +4,7 @@ core's insides. SI units; the wire's are firmware_py.mavlink's."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from firmware_py.geofence import FenceReport
 from firmware_py.inputs import Battery, NavSample
@@ -14,8 +14,9 @@ from firmware_py.sea_current_estimate import CurrentEstimate
 from firmware_py.step import ControlOutput
 
 
-@dataclass(frozen=True, slots=True)
-class Status:
+class Status(NamedTuple):
+    """Immutable (a named tuple: built once a step, it costs a fraction of a frozen dataclass)."""
+
     t: float  # s, the controller clock when it was published
     mode: Mode
     armed: bool

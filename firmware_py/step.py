@@ -18,8 +18,7 @@ The controller core adds what only it has: arming, the modes and their events, t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 from firmware_py.inputs import NavSample
 from firmware_py.law import relative_angle, thruster_pair
@@ -34,11 +33,11 @@ from firmware_py.sea_current_estimate import (
 )
 
 
-@dataclass(frozen=True, slots=True)
-class Situation:
+class Situation(NamedTuple):
     """Where the vehicle stands, computed once a step: the navigation sample in use, its distance
     (m) to the recovery point and its relative angle alpha (rad, not mirrored); all None without a
-    sample. The mode machine, the battery policy and the law all take it."""
+    sample. The mode machine, the battery policy and the law all take it. (Named tuples, this and
+    ControlOutput: immutable, and built every step at a fraction of a frozen dataclass's cost.)"""
 
     nav: NavSample | None
     distance: float | None
@@ -123,8 +122,7 @@ def law_command(law, drive: bool, x: float, y: float, psi: float, r: float, u: f
     return thruster_pair(law.command(x, y, psi, home[0], home[1], r, u, now), law.failed_side)
 
 
-@dataclass(frozen=True, slots=True)
-class ControlOutput:
+class ControlOutput(NamedTuple):
     """What a step of the controller core gave: its time, the mode, the command on each thruster, the
     lambda in use and where the vehicle stood (relative angle, distance; None without navigation)."""
 
