@@ -24,6 +24,7 @@ nav:
   - SITL and ground stations: sitl.md
   - Evaluation: evaluation.md
   - The battery policy: battery-policy.md
+  - Avoidance: avoidance.md
   - The design tool: design.md
   - Results:
       - Overview: results/index.md
@@ -37,6 +38,7 @@ nav:
       - The λ sweep: results/lambda-sweep.md
       - The MPC baseline (Table 4): results/table4-mpc.md
       - The extended law: results/extended-law.md
+      - Avoidance study: results/avoidance.md
   - Reliability: reliability.md
   - Performance: performance.md
   - Development: development.md

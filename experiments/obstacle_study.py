@@ -43,7 +43,12 @@ def main(argv: list[str] | None = None) -> int:
     add_executor_arguments(parser)
     parser.add_argument("--quick", action="store_true", help="the pier, the paper vehicle, still water, 1 start")
     parser.add_argument("--json", metavar="FILE", help="write every flight's record here")
+    parser.add_argument("--pictures", metavar="PNG", help="draw one start of each scene here, and stop")
     args = parser.parse_args(argv)
+    if args.pictures:
+        S.draw_scenes(args.pictures, args.seed)
+        print(f"wrote {args.pictures}")
+        return 0
     if args.quick:
         cases = S.cases(1, args.coeffs, scenes=("pier",), vehicles=("paper",), sensors=("ideal",),
                         currents=((0.0, 0.0),), seed=args.seed)

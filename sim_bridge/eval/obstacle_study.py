@@ -64,10 +64,10 @@ def start_of(case: Case) -> tuple[tuple[float, ...], random.Random]:
 NAV_ALLOWANCE_M = {"ideal": 0.0, "acoustic": 5.0}
 
 
-def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = ()) -> dict:
+def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), trace: list | None = None) -> dict:
     """One flight of ``case`` with ``planner``; its record. ``margin``: the avoidance parameters of
     ``route`` (the controller's defaults and the navigation's FTC_OA_NAV where not given); ``no-margin``
-    flies them all 0."""
+    flies them all 0. ``trace``: a list that gets the zones, the true track [(x, y)] and the last route."""
     x0, rng = start_of(case)
     fence = scene(case.scene, (x0[0], x0[1]), rng)
     table = load_table(case.coeffs)
@@ -83,7 +83,7 @@ def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = ()) ->
     elif planner == "no-margin":
         route = RouteSetup(fence, index, (), (("FTC_OA_MARGIN", 0.0), ("FTC_OA_CUR_K", 0.0), ("FTC_OA_NAV", 0.0)))
     sensors = None if case.sensors == "ideal" else sensor_spec(case.sensors)
-    loop = closed_loop(FourierLaw(row.theta, table.lower, table.upper), scenario, False,
+    loop = closed_loop(FourierLaw(row.theta, table.lower, table.upper), scenario, trace is not None,
                        HoldGate(ARRIVE_R, HOLD_REL), sensors, None, case.start, route)
     judge = CollisionJudge(fence)
     plant = loop.plant
@@ -93,6 +93,9 @@ def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = ()) ->
         loop.advance(1)
     result = loop.result(case.lam)
     avoidance = loop.avoidance
+    if trace is not None:
+        trace.extend((fence, [(sample.x_m, sample.y_m) for sample in result.trajectory],
+                      None if avoidance is None or avoidance.route is None else avoidance.route.points))
     return {"scene": case.scene, "vehicle": case.vehicle, "sensors": case.sensors, "current": list(case.current),
             "start": case.start, "lambda": case.lam, "planner": planner,
             "margin_m": None if avoidance is None or avoidance.route is None else avoidance.route.margin_m,
@@ -168,3 +171,37 @@ def summary(records: list[dict]) -> list[dict]:
                              "tests_per_replan_median": statistics.median(tests) if tests else None,
                              "tests_per_replan_max": max(tests) if tests else None})
     return rows
+
+
+def draw_scenes(path, seed: int = 1, start: int = 0) -> None:
+    """One start of each scene (the paper vehicle, still water, ideal navigation): the zones, the route
+    flown and the straight line's track, as a PNG at ``path`` (needs matplotlib, the ``plot`` extra)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from firmware_py.coefficients import default_table_path
+    from sim_bridge.sitl.runlog import draw_zones
+
+    figure, axes = plt.subplots(2, 2, figsize=(11, 11))
+    for ax, name in zip(axes.flat, SCENES):
+        case = Case(name, "paper", "ideal", (0.0, 0.0), start, seed, str(default_table_path()))
+        for planner, colour in (("straight", "tab:red"), ("route", "tab:blue")):
+            trace: list = []
+            record = fly(case, planner, (), trace)
+            fence, track, route = trace
+            ax.plot([y for _, y in track], [x for x, _ in track], color=colour, linewidth=0.8,
+                    label=f"{planner}: {record['collisions']} collision(s), least clearance "
+                          f"{record['min_clearance_m']:.1f} m")
+            if route is not None:
+                ax.plot([y for _, y in route], [x for x, _ in route], color=colour, linestyle=":", linewidth=1.2)
+        draw_zones(ax, fence)
+        ax.plot([0.0], [0.0], marker="*", color="k", markersize=10)
+        ax.set_title(name)
+        ax.set_aspect("equal")
+        ax.set_xlabel("east (m)")
+        ax.set_ylabel("north (m)")
+        ax.legend(loc="best", fontsize=8)
+    figure.tight_layout()
+    figure.savefig(path, dpi=90)
+    plt.close(figure)

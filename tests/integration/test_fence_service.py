@@ -297,7 +297,8 @@ def test_a_fence_uploaded_while_homing_gives_a_route_and_its_next_point(tmp_path
         # reads as a current, which widens it: FTC_OA_CUR_K)
         margin = float(text.split(" m from the fence")[0].rsplit(", ", 1)[1])
         assert margin > 7.0
-        assert x == pytest.approx(54.0 + 1.02 * margin, abs=0.1) and abs(y) == pytest.approx(40.0 + 1.02 * margin, abs=0.1)
+        assert x == pytest.approx(54.0 + 1.02 * margin, abs=0.1)
+        assert abs(y) == pytest.approx(40.0 + 1.02 * margin, abs=0.1)
         assert target.coordinate_frame == mavlink.MAV_FRAME_GLOBAL_INT
     finally:
         if feed is not None:
