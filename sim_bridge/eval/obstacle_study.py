@@ -172,36 +172,3 @@ def summary(records: list[dict]) -> list[dict]:
                              "tests_per_replan_max": max(tests) if tests else None})
     return rows
 
-
-def draw_scenes(path, seed: int = 1, start: int = 0) -> None:
-    """One start of each scene (the paper vehicle, still water, ideal navigation): the zones, the route
-    flown and the straight line's track, as a PNG at ``path`` (needs matplotlib, the ``plot`` extra)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from firmware_py.coefficients import default_table_path
-    from sim_bridge.sitl.runlog import draw_zones
-
-    figure, axes = plt.subplots(2, 2, figsize=(11, 11))
-    for ax, name in zip(axes.flat, SCENES):
-        case = Case(name, "paper", "ideal", (0.0, 0.0), start, seed, str(default_table_path()))
-        for planner, colour in (("straight", "tab:red"), ("route", "tab:blue")):
-            trace: list = []
-            record = fly(case, planner, (), trace)
-            fence, track, route = trace
-            ax.plot([y for _, y in track], [x for x, _ in track], color=colour, linewidth=0.8,
-                    label=f"{planner}: {record['collisions']} collision(s), least clearance "
-                          f"{record['min_clearance_m']:.1f} m")
-            if route is not None:
-                ax.plot([y for _, y in route], [x for x, _ in route], color=colour, linestyle=":", linewidth=1.2)
-        draw_zones(ax, fence)
-        ax.plot([0.0], [0.0], marker="*", color="k", markersize=10)
-        ax.set_title(name)
-        ax.set_aspect("equal")
-        ax.set_xlabel("east (m)")
-        ax.set_ylabel("north (m)")
-        ax.legend(loc="best", fontsize=8)
-    figure.tight_layout()
-    figure.savefig(path, dpi=90)
-    plt.close(figure)

@@ -144,18 +144,23 @@ ARGS = ["--x0", "30,0,3.14159265", "--duration", "150", "--lambda", "0.05", "--j
 
 
 def test_homing_eval_reports_collisions_only_with_a_plan(tmp_path, capsys):
+    """With avoidance off (the straight line): the judge's verdicts, the flight itself unchanged."""
     assert eval_cli.main(ARGS) == 0
     open_water = json.loads(capsys.readouterr().out)
     assert not {"collisions", "min_clearance_m", "first_collision_s"} & set(open_water)
-    assert eval_cli.main([*ARGS, "--plan", write_plan(tmp_path / "on.plan", KEEP_OUT)]) == 0
+    assert eval_cli.main([*ARGS, "--avoid", "off", "--plan", write_plan(tmp_path / "on.plan", KEEP_OUT)]) == 0
     on_path = json.loads(capsys.readouterr().out)
     assert on_path["collisions"] >= 1 and on_path["min_clearance_m"] < 0
     assert 0 < on_path["first_collision_s"] < 150 and on_path["first_collision_zone"] == "exclusion polygon 0"
-    assert eval_cli.main([*ARGS, "--plan", write_plan(tmp_path / "off.plan", Fence((square(20.0, 20.0, 3.0),)))]) == 0
+    off_plan = write_plan(tmp_path / "off.plan", Fence((square(20.0, 20.0, 3.0),)))
+    assert eval_cli.main([*ARGS, "--avoid", "off", "--plan", off_plan]) == 0
     off_path = json.loads(capsys.readouterr().out)
     assert off_path["collisions"] == 0 and off_path["min_clearance_m"] > 10.0
     costs = ("j_ise", "j_e", "t_reach_s", "final_distance_m")
-    assert all(open_water[k] == on_path[k] == off_path[k] for k in costs)  # the controller does not avoid them
+    assert all(open_water[k] == on_path[k] == off_path[k] for k in costs)  # the straight line, judged
+    assert eval_cli.main([*ARGS, "--plan", str(tmp_path / "on.plan")]) == 0  # avoidance on (the default)
+    avoided = json.loads(capsys.readouterr().out)
+    assert avoided["collisions"] == 0 and avoided["avoidance"]["replans"] >= 1
     assert eval_cli.main(ARGS[:-1] + ["--plan", str(tmp_path / "on.plan")]) == 0
     assert "obstacles" in capsys.readouterr().out
 
