@@ -48,7 +48,8 @@ PARAMS = (
              "A route corner is passed once the vehicle is this close to it (or beyond it along the leg)."),
 )
 
-#: A route is planned afresh when the margin needed (the current estimate has grown) exceeds its own by this (m).
+#: A route is planned afresh when the margin needed (the current estimate has grown) exceeds what it was
+#: planned for by this (m).
 MARGIN_STEP_M = 1.0
 #: Segment tests of a route search per control step (benchmarks/bench_route.py: well under a tenth of a period).
 ROUTE_TESTS_PER_STEP = 40
@@ -81,7 +82,8 @@ class Avoidance:
         self.goal: Point | None = None  # the goal of the route flown (the recovery point or a rally point)
         self.search: RouteSearch | None = None
         self._key = None  # what the route flown (or searched for) was planned for
-        self._goals: list[Point] = []  # the goals still to try in the search under way, in order
+        self._goals: list[tuple[float, Point]] = []  # (margin, goal) still to try in the search under way, in order
+        self._needed = 0.0  # the margin needed when the route flown (or searched for) was planned
         self.no_route = False  # the last search found no route to any goal
         self._no_route_since: float | None = None
         self.replans = 0  # searches started
@@ -115,18 +117,19 @@ class Avoidance:
                 self.reset()
             return home
         margin, switch = margin_for(params, current), params["FTC_OA_SWITCH"]
+        still = margin_for(params, None)  # the margin in still water (the current's share left out)
         key = (fence, home, params["FTC_OA_MARGIN"], params["FTC_OA_CUR_K"], params["FTC_OA_NAV"], switch,
                tuple(rally))
         changed = key != self._key  # the same fence object, as a rule: compared by identity first
         self._key = key  # an equal new fence: compared by identity from now on
         if changed:
-            self._start(fence, index, (x, y), home, rally, margin)
+            self._start(fence, index, (x, y), home, rally, margin, still)
         elif self.search is None:
             if self.guidance is not None and (self._astray(now, fence, x, y, max(margin, switch))
-                                              or margin > self.guidance.route.margin_m + MARGIN_STEP_M):
-                self._start(fence, index, (x, y), home, rally, margin)
+                                              or margin > self._needed + MARGIN_STEP_M):
+                self._start(fence, index, (x, y), home, rally, margin, still)
             elif self.no_route and now - self._no_route_since >= REPLAN_NO_ROUTE_S:
-                self._start(fence, index, (x, y), home, rally, margin)
+                self._start(fence, index, (x, y), home, rally, margin, still)
         if self.search is not None:
             self._advance(now, fence, index, switch, margin, say)
         return None if self.guidance is None else self.guidance.steer(x, y)
@@ -153,10 +156,16 @@ class Avoidance:
         return False
 
     def _start(self, fence: Fence, index: FenceIndex, start: Point, home: Point, rally: Sequence[Point],
-               margin: float) -> None:
+               margin: float, still: float) -> None:
         by_distance = sorted(rally, key=lambda p: math.hypot(p[0] - start[0], p[1] - start[1]))
-        self._goals = [home, *by_distance]
-        self.search = RouteSearch(fence, start, self._goals.pop(0), margin, index)
+        # the margin needed first; then, in a current, the margin without the current's share, before
+        # holding: a vehicle that holds drifts with the current, while a route with the still-water margin
+        # still covers its own loops (in still water holding does not drift: no second try)
+        ladder = [margin] + ([still] if still < margin - 1e-9 else [])
+        self._goals = [(m, goal) for m in ladder for goal in (home, *by_distance)]
+        self._needed = margin
+        first_margin, first_goal = self._goals.pop(0)
+        self.search = RouteSearch(fence, start, first_goal, first_margin, index)
         self.replans += 1
         self._off_since, self._crossings = None, 0
 
@@ -171,16 +180,18 @@ class Avoidance:
         if isinstance(result, Route):
             rally = result.points[-1] != self._key[1]
             self.guidance, self.goal = RouteGuidance(result, switch), result.points[-1]
-            if self.no_route or rally or len(result.points) > 2:
+            if self.no_route or rally or len(result.points) > 2 or result.margin_m < self._needed:
                 if say is not None:
                     target = "rally point" if rally else "recovery point"
-                    say("CRITICAL" if rally else "INFO",
+                    reduced = result.margin_m < self._needed
+                    say("CRITICAL" if rally else "WARNING" if reduced else "INFO",
                         f"Route to the {target}: {len(result.points) - 2} corner(s), {result.length_m:.0f} m, "
-                        f"{margin:.1f} m from the fence")
+                        f"{result.margin_m:.1f} m from the fence" + (f" ({self._needed:.1f} m needed)" if reduced else ""))
             self.no_route = False
             return
-        if self._goals:  # try the next rally point
-            self.search = RouteSearch(fence, search.start, self._goals.pop(0), margin, index)
+        if self._goals:  # the next rally point, or the next margin down
+            next_margin, goal = self._goals.pop(0)
+            self.search = RouteSearch(fence, search.start, goal, next_margin, index)
             return
         first = not self.no_route
         self.no_route, self._no_route_since = True, now

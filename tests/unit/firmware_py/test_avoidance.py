@@ -19,7 +19,8 @@ HOME = (0.0, 0.0)
 #: The wall and ten small squares far off: more corners than one step's budget of tests reaches.
 FIELD = Fence(polygons=WALL.polygons + tuple(
     PolygonZone(((300.0, y), (304.0, y), (304.0, y + 4.0), (300.0, y + 4.0)), False) for y in range(-200, 200, 40)))
-#: A box that the vehicle and the recovery point are in, split by the wall: no route with a margin of 40 m.
+#: A box that the vehicle and the recovery point are in, the wall across it but for 20 m at each end: a
+#: route at 40 m margin does not fit, one at less does.
 BOXED = Fence(polygons=(PolygonZone(((-50.0, -50.0), (100.0, -50.0), (100.0, 50.0), (-50.0, 50.0)), True),
                         WALL.polygons[0]))
 
@@ -139,6 +140,29 @@ def test_no_route_is_said_once_critical_held_and_tried_again_later():
     assert av.replans == 1  # not before REPLAN_NO_ROUTE_S
     av.steer(A.REPLAN_NO_ROUTE_S + 1.0, BOXED, index, 60.0, 0.0, HOME, (), params, said)
     assert av.replans == 2 and len(said.lines) == 1  # tried again, not said again
+
+
+def test_in_a_current_without_a_route_at_the_margin_needed_one_at_the_still_water_margin_is_flown():
+    """Holding in a current drifts: the route without the current's share of the margin is flown instead
+    (said, WARNING); in still water there is no second try (BOXED at 40 m: no route, hold)."""
+    from firmware_py.sea_current_estimate import CurrentEstimate
+    current = CurrentEstimate(0.03, 0.0, 0.003, 50, True)  # 0.033 m/s with its sigma: 33 m more at 1000 s
+    params = {**PARAMS, "FTC_OA_CUR_K": 1000.0}
+    av, said = A.Avoidance(), Said()
+    index = FenceIndex(BOXED)
+    for k in range(1000):
+        point = av.steer(0.1 * k, BOXED, index, 60.0, 0.0, HOME, (), params, said, current)
+        if av.search is None:
+            break
+    route = av.route
+    assert point == route.points[1] and not av.no_route and route.margin_m == PARAMS["FTC_OA_MARGIN"]
+    severity, text = said.lines[-1]
+    assert severity == "WARNING" and text.endswith(f"{route.margin_m:.1f} m from the fence (40.0 m needed)")
+    av.steer(100.0, BOXED, index, 60.0, 0.0, HOME, (), params, said, current)
+    assert av.replans == 1  # the margin needed has not grown: no replanning for it
+    still = A.Avoidance()
+    steer_until_route(still, BOXED, index, 60.0, 0.0, params={**PARAMS, "FTC_OA_MARGIN": 40.0})
+    assert still.no_route and still.route is None
 
 
 def test_with_the_recovery_point_unreachable_the_nearest_reachable_rally_point_is_taken():
