@@ -18,8 +18,11 @@ class FaultSchedule:
     def __init__(self, controller: ControllerProcess | None, gcs: GcsClient | None,
                  kill_at_s: float | None = None, kill_down_s: float = 2.0, gcs_loss_at_s: float | None = None,
                  say: Callable[[str], None] = lambda text: None,
-                 param_changes: tuple[tuple[float, str, float], ...] = ()):
+                 param_changes: tuple[tuple[float, str, float], ...] = (), await_restart_s: float | None = None):
         self.controller = controller
+        #: lockstep: wall s to wait for a restarted controller's HEARTBEAT before the next step (the
+        #: simulated world waits for it, as for the first start); None (real time): the world goes on
+        self.await_restart_s = await_restart_s
         self.gcs = gcs  # None once it is gone
         self.kill_at_s = kill_at_s if controller is not None else None
         self.kill_down_s = kill_down_s
@@ -53,11 +56,16 @@ class FaultSchedule:
                 self.killed_at_s = t_s
                 self.say(f"t {t_s:.1f} s: controller killed (SIGKILL)")
             elif self.killed_at_s is not None and not self.restarted and t_s >= self.kill_at_s + self.kill_down_s:
+                if gcs is not None:
+                    gcs.poll(0)  # the killed one's last heartbeats are not the new one's
                 controller.start()
                 self.restarted = True
                 self.restarts += 1
                 self._beats_at_restart = gcs.vehicle_heartbeats if gcs is not None else None
                 self.say(f"t {t_s:.1f} s: controller started again")
+                if self.await_restart_s is not None and gcs is not None:
+                    # otherwise this step's ODOMETRY reaches no socket and its reply is waited for in vain
+                    gcs.wait_heartbeat(self.await_restart_s, controller.alive, self._beats_at_restart)
         if self._beats_at_restart is not None and gcs is not None and gcs.vehicle_heartbeats > self._beats_at_restart:
             gcs.request_params()  # what the restarted controller holds
             self._beats_at_restart = None
@@ -75,4 +83,15 @@ class FaultSchedule:
         self.crashes += 1
         self.notes.append(f"the controller died at t = {t_s:.1f} s (status {controller.proc.returncode}); "
                           "started again")
+        gcs = self.gcs
+        if gcs is not None:
+            gcs.poll(0)
+        beats = gcs.vehicle_heartbeats if gcs is not None else 0
         controller.start()
+        if self.await_restart_s is not None and gcs is not None:
+            gcs.wait_heartbeat(self.await_restart_s, controller.alive, beats)
+
+    @property
+    def down(self) -> bool:
+        """Whether the controller is killed by this schedule and not yet started again (no reply can come)."""
+        return self.killed_at_s is not None and not self.restarted

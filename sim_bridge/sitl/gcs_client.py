@@ -210,8 +210,9 @@ class GcsClient:
             self.heartbeat(now)
             self.poll(min(0.05, deadline - now))
 
-    def wait_heartbeat(self, timeout: float, alive=None) -> bool:
-        return self._wait(lambda: self.vehicle_heartbeats > 0, timeout, alive)
+    def wait_heartbeat(self, timeout: float, alive=None, after: int = 0) -> bool:
+        """Whether a vehicle HEARTBEAT (more than ``after`` of them in all) came within ``timeout`` s."""
+        return self._wait(lambda: self.vehicle_heartbeats > after, timeout, alive)
 
     def _said_since(self, start: int, about: str | None = None, wait: float = 0.5) -> str:
         """"; it said: <text>" for the latest STATUSTEXT since ``texts[start]`` (mentioning ``about``),

@@ -244,7 +244,8 @@ class SitlRun:
             self.say(f"starting the controller: {' '.join(self.controller.argv())}")
             self.controller.start()
         self.faults = FaultSchedule(self.controller, self.gcs, opt.kill_at_s, opt.kill_down_s, opt.gcs_loss_s,
-                                    self.say, opt.param_changes)
+                                    self.say, opt.param_changes,
+                                    None if opt.realtime else opt.startup_timeout_s)
         if opt.param_changes and self.gcs is None:
             raise SetupError("--param-at needs a ground-station link (--gcs or --spawn-controller)")
 
@@ -403,7 +404,9 @@ class SitlRun:
             self._wall_tasks(t_s)
             if lockstep and sent is not None:
                 self._expected_us = sent[0]
-                if not receiver.await_reply(sent[0], opt.reply_timeout_s, on_command):
+                if faults.down:  # killed by the schedule: no one to wait for
+                    self.replies_missed += 1
+                elif not receiver.await_reply(sent[0], opt.reply_timeout_s, on_command):
                     if self._controller_alive() and receiver.await_reply(sent[0], LIVE_REPLY_TIMEOUT_S, on_command):
                         self.replies_slow += 1
                     else:

@@ -141,7 +141,7 @@ def test_a_helper_that_cannot_be_forked_again_costs_no_step_and_is_said_once():
 def test_a_service_killed_mid_round_leaves_no_helper_computing(tmp_path):
     """SIGKILL the service while its helper computes a round: the helper goes with it (it used to run
     on, reparented, until its round ended: tens of seconds of CPU beside the restarted service)."""
-    run, _ = make_run(sitl_args(tmp_path, "--duration", "300", "--param", "FTC_ROLL_STEPS=100",
+    run, _ = make_run(sitl_args(tmp_path, "--duration", "140", "--param", "FTC_ROLL_STEPS=100",
                                 "--kill-controller", "125,2"))  # a round from 120 s at 100 model steps a
     # step lasts ~3000 steps, far past the kill at 125 s
 
