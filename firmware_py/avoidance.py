@@ -9,8 +9,14 @@ no reason to replan) for OFF_ROUTE_S, when the line from it to the point it home
 (tested every LEG_CHECK_S, twice running), and (while there is no route) every REPLAN_NO_ROUTE_S. A search
 runs ROUTE_TESTS_PER_STEP segment tests per control step (firmware_py.route.RouteSearch), so a step
 never waits for a whole plan; meanwhile the vehicle flies the last valid route, or holds (thruster
-off) if it has none. When no route reaches the recovery point it tries the rally points, nearest
-first; with none reachable it holds, and says so (CRITICAL; ``no_route`` raises the system status).
+off) if it has none. A vehicle whose estimate is in a zone is routed out of it by the shortest way
+first (firmware_py.route). When no route reaches the recovery point it tries the rally points, nearest
+first; in a current, all of them again with the still-water margin (the current's share left out,
+said as WARNING). With none reachable it says so (CRITICAL; ``no_route`` raises the system status)
+and, in still water, holds (thruster off: nothing carries it anywhere); in a current, where a vehicle
+that holds drifts into whatever lies down-current, it keeps station at its ``refuge``: where it was
+when the search failed, or the nearest point out of the zone it was in. It searches again every
+REPLAN_NO_ROUTE_S from where it is, and takes the first route found.
 
 The margin is the law's measured excursion from its route, not a guess: FTC_OA_MARGIN in still water
 on exact navigation, FTC_OA_CUR_K s more per m/s of the estimated current, FTC_OA_NAV more for the
@@ -27,7 +33,7 @@ from typing import Sequence
 
 from firmware_py.fence import Fence, FenceIndex
 from firmware_py.params import FLOAT, INT, ParamDef
-from firmware_py.route import Point, Route, RouteGuidance, RouteSearch, Zones
+from firmware_py.route import Point, Route, RouteGuidance, RouteSearch, Zones, escape_points
 from firmware_py.sea_current_estimate import MAX_USABLE_SIGMA_MPS, CurrentEstimate
 
 PARAMS = (
@@ -84,7 +90,9 @@ class Avoidance:
         self._key = None  # what the route flown (or searched for) was planned for
         self._goals: list[tuple[float, Point]] = []  # (margin, goal) still to try in the search under way, in order
         self._needed = 0.0  # the margin needed when the route flown (or searched for) was planned
+        self._still = 0.0  # the same in still water (less than _needed: in a current)
         self.no_route = False  # the last search found no route to any goal
+        self.refuge: Point | None = None  # with no route in a current: the point the vehicle keeps station at
         self._no_route_since: float | None = None
         self.replans = 0  # searches started
         self.tests = 0  # segment tests done, all searches
@@ -125,16 +133,18 @@ class Avoidance:
         if changed:
             self._start(fence, index, (x, y), home, rally, margin, still)
         elif self.search is None:
-            if self.guidance is not None and (self._astray(now, fence, x, y, max(margin, switch))
+            if self.guidance is not None and (self._astray(now, fence, index, x, y, max(margin, switch))
                                               or margin > self._needed + MARGIN_STEP_M):
                 self._start(fence, index, (x, y), home, rally, margin, still)
             elif self.no_route and now - self._no_route_since >= REPLAN_NO_ROUTE_S:
                 self._start(fence, index, (x, y), home, rally, margin, still)
         if self.search is not None:
-            self._advance(now, fence, index, switch, margin, say)
-        return None if self.guidance is None else self.guidance.steer(x, y)
+            self._advance(now, fence, index, switch, say)
+        if self.guidance is None:
+            return self.refuge  # None: hold
+        return self.guidance.steer(x, y)
 
-    def _astray(self, now: float, fence: Fence, x: float, y: float, tolerance: float) -> bool:
+    def _astray(self, now: float, fence: Fence, index: FenceIndex, x: float, y: float, tolerance: float) -> bool:
         """Whether to plan afresh from (x, y): off the route by more than ``tolerance`` for OFF_ROUTE_S, or
         (tested every LEG_CHECK_S) the line to the point homed to enters a zone."""
         if self.guidance.off_route(x, y) > tolerance:
@@ -149,7 +159,9 @@ class Avoidance:
             if self._zones is None or self._zones[0] is not fence:
                 self._zones = (fence, Zones(fence))
             self.leg_checks += 1
-            crossing = not self._zones[1].segment_clear((x, y), self.guidance.steer(x, y), 0.0)
+            # the way out of a zone the vehicle is in crosses its boundary: that leg is the route itself
+            crossing = not (index.breached(x, y)
+                            or self._zones[1].segment_clear((x, y), self.guidance.steer(x, y), 0.0))
             self._crossings = self._crossings + 1 if crossing else 0
             if self._crossings >= 2:  # two tests running (an outlying fix lasts one fix period)
                 return True
@@ -163,13 +175,13 @@ class Avoidance:
         # still covers its own loops (in still water holding does not drift: no second try)
         ladder = [margin] + ([still] if still < margin - 1e-9 else [])
         self._goals = [(m, goal) for m in ladder for goal in (home, *by_distance)]
-        self._needed = margin
+        self._needed, self._still = margin, still
         first_margin, first_goal = self._goals.pop(0)
         self.search = RouteSearch(fence, start, first_goal, first_margin, index)
         self.replans += 1
         self._off_since, self._crossings = None, 0
 
-    def _advance(self, now: float, fence: Fence, index: FenceIndex, switch: float, margin: float, say) -> None:
+    def _advance(self, now: float, fence: Fence, index: FenceIndex, switch: float, say) -> None:
         search = self.search
         before = search.tests
         result = search.advance(ROUTE_TESTS_PER_STEP)
@@ -179,7 +191,7 @@ class Avoidance:
         self.search = None
         if isinstance(result, Route):
             rally = result.points[-1] != self._key[1]
-            self.guidance, self.goal = RouteGuidance(result, switch), result.points[-1]
+            self.guidance, self.goal, self.refuge = RouteGuidance(result, switch), result.points[-1], None
             if self.no_route or rally or len(result.points) > 2 or result.margin_m < self._needed:
                 if say is not None:
                     target = "rally point" if rally else "recovery point"
@@ -196,5 +208,15 @@ class Avoidance:
         first = not self.no_route
         self.no_route, self._no_route_since = True, now
         self.guidance = self.goal = None
-        if first and say is not None:
+        if self._still < self._needed - 1e-9:  # in a current: keep station where it is (or just out of its zone)
+            if self.refuge is None:
+                here = search.start
+                if index.breached(*here):
+                    ways = escape_points(fence, index, here, self._still)
+                    here = ways[0] if ways else here
+                self.refuge = here
+            if first and say is not None:
+                say("CRITICAL", f"No route: {result.reason}; keeping station at ({self.refuge[0]:.0f}, "
+                                f"{self.refuge[1]:.0f}) m (the current would carry a holding vehicle)")
+        elif first and say is not None:
             say("CRITICAL", f"No route: {result.reason}; holding (thruster off)")

@@ -394,7 +394,7 @@ class Controller:
         steer = self.avoidance.steer(now, geofence.fence, geofence.index, nav.x, nav.y, home, geofence.rally,
                                      self.params, lambda severity, text: self.emit(severity, text, audit=True),
                                      self.navigation.estimate)
-        if self.avoidance.route is not None:
+        if self.avoidance.route is not None or self.avoidance.refuge is not None:
             self.route_target = steer
         return steer
 

@@ -8,9 +8,12 @@ margin (an exclusion polygon's convex corners, an inclusion polygon's reflex cor
 circumscribing each exclusion circle) and whose edges are the segments that keep the margin. A segment
 is judged against the zones themselves (its distance to each, and which side it is on), so a route is
 valid by construction whatever the corners are. Where the start or the goal is already closer to a zone
-than the margin, the segments from it keep the clearance it has (never less). Shortest in distance, not
-in time under the current: the law's speed through the water is the same on every leg, and a route that
-is shortest in time would lean on a current estimate that may be wrong.
+than the margin, the segments from it keep the clearance it has (never less). Where the start is in a
+zone (a current or a poor fix carried the estimate there), the route begins with the shortest way out:
+to the nearest point past the zone's boundary that keeps the margin (or, where none does, the nearest
+point out), and on from there; that first leg crosses only the boundary of the zone the vehicle is in.
+Shortest in distance, not in time under the current: the law's speed through the water is the same on
+every leg, and a route that is shortest in time would lean on a current estimate that may be wrong.
 
 The search runs in slices (``RouteSearch.advance(budget)``, a budget of segment tests), so the control
 step does a bounded amount of it each period and the result comes after the same number of steps in
@@ -174,6 +177,60 @@ def _corners(fence: Fence, margin: float) -> list[Point]:
     return out
 
 
+def escape_points(fence: Fence, index: FenceIndex, start: Point, margin: float) -> list[Point]:
+    """Points out of every zone that ``start`` breaches, nearest first: per edge of a breached polygon
+    the foot of the perpendicular from ``start``, carried on past the boundary by the margin (or by
+    half, a quarter, ... of it, down to MIN_CORNER_OFFSET, where the margin runs into another zone);
+    per breached circle the same along its radius. Only points that breach no zone; those that keep the
+    margin from every zone first."""
+    sx, sy = start
+    ways = []  # (a point on the boundary, the unit direction out of the zone there)
+    for zone in fence.polygons:
+        vertices = [(float(x), float(y)) for x, y in zone.vertices]
+        if point_in_polygon(sx, sy, vertices) is zone.inclusion:
+            continue
+        n = len(vertices)
+        for k in range(n):
+            (ax, ay), (bx, by) = vertices[k], vertices[(k + 1) % n]
+            ex, ey = bx - ax, by - ay
+            length2 = ex * ex + ey * ey
+            if length2 == 0.0:
+                continue
+            t = max(0.0, min(1.0, ((sx - ax) * ex + (sy - ay) * ey) / length2))
+            fx, fy = ax + t * ex, ay + t * ey
+            dx, dy = fx - sx, fy - sy
+            d = math.hypot(dx, dy)
+            if d == 0.0:  # on the boundary: across the edge, either way (the breach test below keeps the right one)
+                dx, dy, d = -ey, ex, math.sqrt(length2)
+                ways.append(((fx, fy), (dx / d, dy / d)))
+                dx, dy = ey, -ex
+            ways.append(((fx, fy), (dx / d, dy / d)))
+    for c in fence.circles:
+        cx, cy, radius = float(c.centre[0]), float(c.centre[1]), float(c.radius)
+        r = math.hypot(sx - cx, sy - cy)
+        if (r <= radius) is c.inclusion:
+            continue
+        ux, uy = ((sx - cx) / r, (sy - cy) / r) if r > 0.0 else (1.0, 0.0)
+        if c.inclusion:  # outside an inclusion circle: in towards the centre
+            ways.append(((cx + radius * ux, cy + radius * uy), (-ux, -uy)))
+        else:
+            ways.append(((cx + radius * ux, cy + radius * uy), (ux, uy)))
+    out = []
+    for (fx, fy), (ux, uy) in ways:
+        offset = max(margin * CORNER_SLACK, MIN_CORNER_OFFSET)
+        while True:
+            point = (fx + offset * ux, fy + offset * uy)
+            if not index.breached(*point):
+                out.append(point)
+                break
+            if offset <= MIN_CORNER_OFFSET:
+                break
+            offset = max(offset / 2.0, MIN_CORNER_OFFSET)
+    # those that keep the margin first (a way out into a gap narrower than it leads nowhere), nearest first
+    out.sort(key=lambda p: (index.clearance(*p) < margin * (1.0 - 1e-9), math.hypot(p[0] - sx, p[1] - sy)))
+    return out
+
+
 class RouteSearch:
     """A* from ``start`` to ``goal`` over the visibility graph of ``fence`` with ``margin`` m, run in
     slices: ``advance(budget)`` does at most ``budget`` segment tests and returns the Route or NoRoute
@@ -212,14 +269,23 @@ class RouteSearch:
         return self._zones.segment_clear(a, b, clearance)
 
     def _search(self) -> Iterator[None]:
-        margin, start, goal, index = self.margin, self.start, self.goal, self.index
-        start_clear, goal_clear = index.clearance(*start), index.clearance(*goal)
-        if start_clear < 0.0 or index.breached(*start):
-            self.result = NoRoute(f"the vehicle ({start[0]:.1f}, {start[1]:.1f}) m is in a fence zone")
-            return
+        margin, goal, index = self.margin, self.goal, self.index
+        goal_clear = index.clearance(*goal)
         if goal_clear < 0.0 or index.breached(*goal):
             self.result = NoRoute(f"the recovery point ({goal[0]:.1f}, {goal[1]:.1f}) m is in a fence zone")
             return
+        # in a zone: out of it by the shortest way first, and the search from there
+        lead: tuple[Point, ...] = ()
+        start = self.start
+        if index.breached(*start):
+            escapes = escape_points(self.fence, index, start, margin)
+            if not escapes:
+                self.result = NoRoute(f"the vehicle ({start[0]:.1f}, {start[1]:.1f}) m is in a fence zone "
+                                      "with no way out")
+                return
+            lead, start = (start,), escapes[0]
+        lead_m = math.hypot(start[0] - self.start[0], start[1] - self.start[1])
+        start_clear = index.clearance(*start)
         self._zones = Zones(self.fence)
         yield
         start_need, goal_need = min(margin, start_clear), min(margin, goal_clear)
@@ -241,8 +307,8 @@ class RouteSearch:
                 path = [1]
                 while path[-1] != 0:
                     path.append(came[path[-1]])
-                points = tuple(nodes[j] for j in reversed(path))
-                self.result = Route(points, cost, margin)
+                points = lead + tuple(nodes[j] for j in reversed(path))
+                self.result = Route(points, lead_m + cost, margin)
                 return
             done.add(k)
             here = nodes[k]

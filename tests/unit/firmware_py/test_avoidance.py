@@ -34,11 +34,11 @@ class Said:
 
 
 def steer_until_route(av: A.Avoidance, fence: Fence, index: FenceIndex, x: float, y: float, say=None,
-                      params=PARAMS, rally=(), t0: float = 0.0, limit: int = 1000):
+                      params=PARAMS, rally=(), t0: float = 0.0, limit: int = 2000, current=None):
     """Steps at 0.1 s until the avoidance has a route (or says there is none); the points it gave."""
     given = []
     for k in range(limit):
-        given.append(av.steer(t0 + 0.1 * k, fence, index, x, y, HOME, rally, params, say))
+        given.append(av.steer(t0 + 0.1 * k, fence, index, x, y, HOME, rally, params, say, current))
         if av.search is None:
             return given
     raise AssertionError("no result")
@@ -150,10 +150,7 @@ def test_in_a_current_without_a_route_at_the_margin_needed_one_at_the_still_wate
     params = {**PARAMS, "FTC_OA_CUR_K": 1000.0}
     av, said = A.Avoidance(), Said()
     index = FenceIndex(BOXED)
-    for k in range(1000):
-        point = av.steer(0.1 * k, BOXED, index, 60.0, 0.0, HOME, (), params, said, current)
-        if av.search is None:
-            break
+    point = steer_until_route(av, BOXED, index, 60.0, 0.0, said, params, current=current)[-1]
     route = av.route
     assert point == route.points[1] and not av.no_route and route.margin_m == PARAMS["FTC_OA_MARGIN"]
     severity, text = said.lines[-1]
@@ -163,6 +160,47 @@ def test_in_a_current_without_a_route_at_the_margin_needed_one_at_the_still_wate
     still = A.Avoidance()
     steer_until_route(still, BOXED, index, 60.0, 0.0, params={**PARAMS, "FTC_OA_MARGIN": 40.0})
     assert still.no_route and still.route is None
+
+
+def test_in_a_current_with_no_route_at_all_the_vehicle_keeps_station_where_it_was_not_holds():
+    """A vehicle that holds in a current drifts into what lies down-current: with no route even at the
+    still-water margin it homes to where it was when the search failed (its refuge), said once; it
+    tries again every REPLAN_NO_ROUTE_S from where it is, and takes a route once there is one."""
+    from firmware_py.sea_current_estimate import CurrentEstimate
+    current = CurrentEstimate(0.03, 0.0, 0.003, 50, True)
+    params = {**PARAMS, "FTC_OA_MARGIN": 40.0}
+    av, said = A.Avoidance(), Said()
+    index = FenceIndex(BOXED)
+    given = steer_until_route(av, BOXED, index, 60.0, 0.0, said, params, current=current)
+    point = given[-1]
+    assert av.no_route and av.route is None and av.refuge == (60.0, 0.0) and point == (60.0, 0.0)
+    assert said.lines == [("CRITICAL", "No route: no route keeps 40.0 m from the fence zones; keeping station at "
+                                       "(60, 0) m (the current would carry a holding vehicle)")]
+    t = 0.1 * len(given)
+    drifted = (70.0, 10.0)
+    assert av.steer(t + 5.0, BOXED, index, *drifted, HOME, (), params, said, current) == (60.0, 0.0)
+    # the search again from where it has drifted: none; the refuge stays put
+    point = steer_until_route(av, BOXED, index, *drifted, said, params, t0=t + A.REPLAN_NO_ROUTE_S,
+                              current=current)[-1]
+    assert av.replans == 2 and point == (60.0, 0.0) and len(said.lines) == 1
+    # a margin that fits: the route, and no refuge
+    point = steer_until_route(av, BOXED, index, *drifted, said, PARAMS, t0=t + 100.0, current=current)[-1]
+    assert av.route is not None and av.refuge is None and not av.no_route and point == av.route.points[1]
+
+
+def test_a_vehicle_in_a_zone_is_routed_out_by_the_shortest_way_and_not_replanned_for_crossing_its_edge():
+    av, said = A.Avoidance(), Said()
+    index = FenceIndex(WALL)
+    inside = (31.0, 5.0)  # 1 m into the wall's near side (x = 30)
+    steer_until_route(av, WALL, index, *inside, said)
+    route = av.route
+    margin = PARAMS["FTC_OA_MARGIN"]
+    assert route.points[0] == inside and route.points[1] == pytest.approx((30.0 - margin * 1.02, 5.0))
+    assert route.points[-1] == HOME and not av.no_route
+    assert av.steer(10.0, WALL, index, *inside, HOME, (), PARAMS, said) == route.points[1]
+    for k in range(1, 4):  # the line out crosses the wall's edge: that is the route, not a reason to replan
+        av.steer(10.0 + k * A.LEG_CHECK_S, WALL, index, *inside, HOME, (), PARAMS, said)
+    assert av.replans == 1 and av.leg_checks >= 3
 
 
 def test_with_the_recovery_point_unreachable_the_nearest_reachable_rally_point_is_taken():

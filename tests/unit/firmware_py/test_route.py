@@ -19,8 +19,9 @@ from firmware_py.route import (
     Route,
     RouteGuidance,
     RouteSearch,
-    _corners,
     Zones,
+    _corners,
+    escape_points,
     plan_route,
 )
 
@@ -79,8 +80,7 @@ def test_no_route_through_a_neck_narrower_than_twice_the_margin_and_a_route_thro
     assert isinstance(route, Route) and clearance_along(route, FenceIndex(fence)) >= 3.0 - 1e-6
 
 
-def test_a_start_or_goal_in_a_zone_has_no_route_and_one_within_the_margin_keeps_its_own_clearance():
-    assert "vehicle" in plan_route(SQUARE, (0.0, 0.0), (50.0, 0.0), 5.0).reason
+def test_a_goal_in_a_zone_has_no_route_and_one_within_the_margin_keeps_its_own_clearance():
     assert "recovery point" in plan_route(SQUARE, (-50.0, 0.0), (0.0, 5.0), 5.0).reason
     route = plan_route(SQUARE, (-50.0, 0.0), (12.0, 0.0), 5.0)  # the goal 2 m from the square
     assert isinstance(route, Route) and route.points[-1] == (12.0, 0.0)
@@ -179,3 +179,57 @@ def test_the_guidance_homes_to_each_corner_then_to_the_goal():
     assert guide.off_route(100.0, 50.0) == 0.0 and guide.off_route(90.0, 50.0) == pytest.approx(10.0)
     with pytest.raises(ValueError, match="switch"):
         RouteGuidance(route, 0.0)
+
+
+def test_a_start_in_an_exclusion_zone_leaves_it_by_the_shortest_way_then_keeps_the_margin():
+    margin = 5.0
+    index = FenceIndex(SQUARE)
+    route = plan_route(SQUARE, (7.0, 2.0), (50.0, 0.0), margin, index)  # 3 m from the square's x = 10 side
+    assert isinstance(route, Route) and route.points[0] == (7.0, 2.0) and route.points[-1] == (50.0, 0.0)
+    way_out = route.points[1]
+    assert way_out == pytest.approx((10.0 + margin * CORNER_SLACK, 2.0))  # straight across the nearest side
+    assert index.clearance(*way_out) >= margin
+    rest = Route(route.points[1:], route.length_m - 3.0 - margin * CORNER_SLACK, margin)
+    assert clearance_along(rest, index) >= margin - 1e-6  # from there on, the margin
+    assert route.length_m == pytest.approx(sum(math.dist(a, b) for a, b in zip(route.points, route.points[1:])))
+    # on the far side the shortest way out is the other side, and the route goes round from there
+    other = plan_route(SQUARE, (-7.0, 2.0), (50.0, 0.0), margin, index)
+    assert other.points[1] == pytest.approx((-10.0 - margin * CORNER_SLACK, 2.0))
+    assert len(other.points) == 5  # out, two corners round the square, the goal
+
+
+def test_a_start_outside_an_inclusion_zone_or_in_a_circle_is_brought_back_in_or_out():
+    channel = Fence(polygons=(PolygonZone(((0.0, -20.0), (200.0, -20.0), (200.0, 20.0), (0.0, 20.0)), True),))
+    index = FenceIndex(channel)
+    route = plan_route(channel, (50.0, 26.0), (150.0, 0.0), 5.0, index)  # swept 6 m out of the channel
+    assert route.points[1] == pytest.approx((50.0, 20.0 - 5.0 * CORNER_SLACK))
+    assert not index.breached(*route.points[1])
+    ring = Fence(circles=(CircleZone((0.0, 0.0), 10.0, False),))
+    route = plan_route(ring, (0.0, 6.0), (0.0, 60.0), 3.0)
+    assert route.points[1] == pytest.approx((0.0, 10.0 + 3.0 * CORNER_SLACK))
+    # the nearest side opens on a 2 m gap to a neighbour, narrower than the margin: out by the next side,
+    # which keeps it (a way out into the gap would lead nowhere)
+    pair = Fence(polygons=(SQUARE.polygons[0],
+                           PolygonZone(((12.0, -10.0), (30.0, -10.0), (30.0, 10.0), (12.0, 10.0)), False)))
+    index = FenceIndex(pair)
+    route = plan_route(pair, (9.0, 2.0), (0.0, 60.0), 5.0, index)
+    assert isinstance(route, Route) and route.points[1] == pytest.approx((9.0, 10.0 + 5.0 * CORNER_SLACK))
+    # with a neighbour on every side, the nearest way out that is out at all: into the gap, by less
+    gaps = Fence(polygons=pair.polygons + tuple(PolygonZone(tuple((y, x) for x, y in zone.vertices), False)
+                                                for zone in pair.polygons[1:]) + (
+        PolygonZone(((-30.0, -10.0), (-12.0, -10.0), (-12.0, 10.0), (-30.0, 10.0)), False),
+        PolygonZone(((-10.0, -30.0), (10.0, -30.0), (10.0, -12.0), (-10.0, -12.0)), False)))
+    index = FenceIndex(gaps)
+    out = escape_points(gaps, index, (9.0, 2.0), 5.0)[0]
+    assert 10.0 < out[0] < 12.0 and out[1] == 2.0 and not index.breached(*out)
+
+
+def test_a_start_in_a_zone_with_no_way_out_has_no_route():
+    def box(x0, y0, x1, y1):
+        return PolygonZone(((x0, y0), (x1, y0), (x1, y1), (x0, y1)), False)
+    # the square walled in on every side by zones that touch it: every way out ends in another zone
+    walled = Fence(polygons=(SQUARE.polygons[0], box(-30, 10, 30, 30), box(-30, -30, 30, -10), box(10, -10, 30, 10),
+                             box(-30, -10, -10, 10)))
+    result = plan_route(walled, (0.0, 0.0), (100.0, 0.0), 2.0)
+    assert isinstance(result, NoRoute) and "no way out" in result.reason
+    assert isinstance(plan_route(Fence(polygons=walled.polygons[:4]), (0.0, 0.0), (100.0, 0.0), 2.0), Route)
