@@ -271,18 +271,24 @@ class Odometry:
         self.thread.join(5)
 
 
+def start_homing(s: Service) -> Odometry:
+    """The ground station connected, the vehicle armed at (150, 0) m heading south, and its ODOMETRY
+    feed running (the caller closes it)."""
+    s.connect_gcs()
+    for _ in range(3):
+        s.send_odometry(150.0, 0.0, math.pi)
+        time.sleep(0.1)
+    s.arm()
+    return Odometry(s)
+
+
 def test_a_fence_uploaded_while_homing_gives_a_route_and_its_next_point(tmp_path):
     """pymavlink uploads a wall across the line while the vehicle homes: the controller says the route
     and reports the corner it homes to (POSITION_TARGET_GLOBAL_INT), not the recovery point."""
     s = Service(tmp_path)
     feed = None
     try:
-        s.connect_gcs()
-        for _ in range(3):
-            s.send_odometry(150.0, 0.0, math.pi)
-            time.sleep(0.1)
-        s.arm()
-        feed = Odometry(s)
+        feed = start_homing(s)
         time.sleep(1.5)
         assert not [m for m in s.gcs.drain(0.0) if m.get_type() == "POSITION_TARGET_GLOBAL_INT"]  # open water
         assert upload(s, polygon(WALL)) == mavlink.MAV_MISSION_ACCEPTED
@@ -316,12 +322,7 @@ def test_mavproxy_uploads_a_fence_while_the_vehicle_homes_and_the_route_changes(
     s = Service(tmp_path)
     feed = console = None
     try:
-        s.connect_gcs()
-        for _ in range(3):
-            s.send_odometry(150.0, 0.0, math.pi)
-            time.sleep(0.1)
-        s.arm()
-        feed = Odometry(s)
+        feed = start_homing(s)
         s.gcs.close()  # MAVProxy is the ground station from here on
         console = MavproxyConsole(pexpect, f"udpin:127.0.0.1:{s.gcs_port}", tmp_path, "link,fence")
         console.expect(r"online system 1", timeout=40)
