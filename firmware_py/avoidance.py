@@ -11,12 +11,12 @@ runs ROUTE_TESTS_PER_STEP segment tests per control step (firmware_py.route.Rout
 never waits for a whole plan; meanwhile the vehicle flies the last valid route, or holds (thruster
 off) if it has none. A vehicle whose estimate is in a zone is routed out of it by the shortest way
 first (firmware_py.route). When no route reaches the recovery point it tries the rally points, nearest
-first; in a current, all of them again with the still-water margin (the current's share left out,
-said as WARNING). With none reachable it says so (CRITICAL; ``no_route`` raises the system status)
-and, in still water, holds (thruster off: nothing carries it anywhere); in a current, where a vehicle
-that holds drifts into whatever lies down-current, it keeps station at its ``refuge``: where it was
-when the search failed, or the nearest point out of the zone it was in. It searches again every
-REPLAN_NO_ROUTE_S from where it is, and takes the first route found.
+first, always at the margin needed. With none reachable it says so (CRITICAL; ``no_route`` raises the
+system status) and, in still water, holds (thruster off: nothing carries it anywhere); in a current,
+where a vehicle that holds drifts into whatever lies down-current, it keeps station at its ``refuge``
+(``refuge_near``: from where it was when the search failed, uphill in clearance until it has the
+margin, or as much as there is near). It searches again every REPLAN_NO_ROUTE_S from where it is, and
+takes the first route found.
 
 The margin is the law's measured excursion from its route, not a guess: FTC_OA_MARGIN in still water
 on exact navigation, FTC_OA_CUR_K s more per m/s of the estimated current, FTC_OA_NAV more for the
@@ -33,7 +33,7 @@ from typing import Sequence
 
 from firmware_py.fence import Fence, FenceIndex
 from firmware_py.params import FLOAT, INT, ParamDef
-from firmware_py.route import Point, Route, RouteGuidance, RouteSearch, Zones, escape_points
+from firmware_py.route import Point, Route, RouteGuidance, RouteSearch, Zones
 from firmware_py.sea_current_estimate import MAX_USABLE_SIGMA_MPS, CurrentEstimate
 
 PARAMS = (
@@ -80,6 +80,33 @@ def margin_for(params, current: CurrentEstimate | None) -> float:
     return margin
 
 
+#: The refuge search (``refuge_near``): the first probe step (m), and the most steps taken.
+REFUGE_STEP_M = 4.0
+REFUGE_STEPS = 40
+
+
+def refuge_near(index: FenceIndex, start: Point, want_m: float) -> Point:
+    """Where to keep station near ``start`` with no route: uphill in clearance (8 probes round the point,
+    REFUGE_STEP_M apart, halved when none gains, REFUGE_STEPS at most) until the clearance is ``want_m``;
+    from inside a zone, the clearance (minus the depth) rises out of it. At most 8 x REFUGE_STEPS point
+    queries of the fence's index (a few ms: once, when the search fails)."""
+    x, y = start
+    best, step = index.clearance(x, y), REFUGE_STEP_M
+    for _ in range(REFUGE_STEPS):
+        if best >= want_m or step < 0.25:
+            break
+        gain, px, py = max((index.clearance(x + step * dx, y + step * dy), x + step * dx, y + step * dy)
+                           for dx, dy in _PROBES)
+        if gain > best + 1e-9:
+            best, x, y = gain, px, py
+        else:
+            step /= 2.0
+    return x, y
+
+
+_PROBES = tuple((math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)) for k in range(8))
+
+
 class Avoidance:
     """The route in force, the search under way and what to say about them."""
 
@@ -93,6 +120,7 @@ class Avoidance:
         self._still = 0.0  # the same in still water (less than _needed: in a current)
         self.no_route = False  # the last search found no route to any goal
         self.refuge: Point | None = None  # with no route in a current: the point the vehicle keeps station at
+        self._label = "recovery point"  # what the goal is, for what is said
         self._no_route_since: float | None = None
         self.replans = 0  # searches started
         self.tests = 0  # segment tests done, all searches
@@ -114,12 +142,22 @@ class Avoidance:
     def route(self) -> Route | None:
         return None if self.guidance is None else self.guidance.route
 
+    def way(self, x: float, y: float) -> tuple[float, Point] | None:
+        """(m along the route flown from (x, y) to its goal, the point homed to); None without a route
+        (the battery policy then judges the straight line: firmware_py.step.feed_policy)."""
+        guidance = self.guidance
+        if guidance is None:
+            return None
+        return guidance.remaining_m(x, y), guidance.route.points[guidance.leg + 1]
+
     def steer(self, now: float, fence: Fence | None, index: FenceIndex | None, x: float, y: float,
-              home: Point, rally: Sequence[Point], params, say=None, current: CurrentEstimate | None = None
-              ) -> Point | None:
-        """The point the law homes to from (x, y) at ``now``: ``home`` without a fence or with FTC_OA_EN = 0;
-        else the route's next point, or None to hold (no route yet, or none at all). ``say(severity,
-        text)`` hears what an operator must: a route taken, no route."""
+              home: Point, rally: Sequence[Point], params, say=None, current: CurrentEstimate | None = None,
+              label: str = "recovery point") -> Point | None:
+        """The point the law homes to from (x, y) at ``now``: ``home`` (the recovery point, or the pickup
+        point the battery policy chose, which ``label`` names) without a fence or with FTC_OA_EN = 0;
+        else the route's next point, its refuge, or None to hold (no route yet, or none at all).
+        ``say(severity, text)`` hears what an operator must: a route taken, no route."""
+        self._label = label
         if index is None or fence is None or not params["FTC_OA_EN"]:
             if self._key is not None:
                 self.reset()
@@ -170,11 +208,9 @@ class Avoidance:
     def _start(self, fence: Fence, index: FenceIndex, start: Point, home: Point, rally: Sequence[Point],
                margin: float, still: float) -> None:
         by_distance = sorted(rally, key=lambda p: math.hypot(p[0] - start[0], p[1] - start[1]))
-        # the margin needed first; then, in a current, the margin without the current's share, before
-        # holding: a vehicle that holds drifts with the current, while a route with the still-water margin
-        # still covers its own loops (in still water holding does not drift: no second try)
-        ladder = [margin] + ([still] if still < margin - 1e-9 else [])
-        self._goals = [(m, goal) for m in ladder for goal in (home, *by_distance)]
+        # always the margin needed: a route with less, in a current, is one the vehicle is known to be
+        # swept off (the study: such routes collided where keeping station clear of the zones did not)
+        self._goals = [(margin, goal) for goal in (home, *(p for p in by_distance if p != home))]
         self._needed, self._still = margin, still
         first_margin, first_goal = self._goals.pop(0)
         self.search = RouteSearch(fence, start, first_goal, first_margin, index)
@@ -192,29 +228,22 @@ class Avoidance:
         if isinstance(result, Route):
             rally = result.points[-1] != self._key[1]
             self.guidance, self.goal, self.refuge = RouteGuidance(result, switch), result.points[-1], None
-            if self.no_route or rally or len(result.points) > 2 or result.margin_m < self._needed:
-                if say is not None:
-                    target = "rally point" if rally else "recovery point"
-                    reduced = result.margin_m < self._needed
-                    say("CRITICAL" if rally else "WARNING" if reduced else "INFO",
-                        f"Route to the {target}: {len(result.points) - 2} corner(s), {result.length_m:.0f} m, "
-                        f"{result.margin_m:.1f} m from the fence" + (f" ({self._needed:.1f} m needed)" if reduced else ""))
+            if (self.no_route or rally or len(result.points) > 2) and say is not None:
+                say("CRITICAL" if rally else "INFO",
+                    f"Route to the {'rally point' if rally else self._label}: {len(result.points) - 2} corner(s), "
+                    f"{result.length_m:.0f} m, {result.margin_m:.1f} m from the fence")
             self.no_route = False
             return
-        if self._goals:  # the next rally point, or the next margin down
+        if self._goals:  # the next rally point
             next_margin, goal = self._goals.pop(0)
             self.search = RouteSearch(fence, search.start, goal, next_margin, index)
             return
         first = not self.no_route
         self.no_route, self._no_route_since = True, now
         self.guidance = self.goal = None
-        if self._still < self._needed - 1e-9:  # in a current: keep station where it is (or just out of its zone)
+        if self._still < self._needed - 1e-9:  # in a current: keep station, as clear of the zones as it can
             if self.refuge is None:
-                here = search.start
-                if index.breached(*here):
-                    ways = escape_points(fence, index, here, self._still)
-                    here = ways[0] if ways else here
-                self.refuge = here
+                self.refuge = refuge_near(index, search.start, self._needed)
             if first and say is not None:
                 say("CRITICAL", f"No route: {result.reason}; keeping station at ({self.refuge[0]:.0f}, "
                                 f"{self.refuge[1]:.0f}) m (the current would carry a holding vehicle)")

@@ -142,30 +142,28 @@ def test_no_route_is_said_once_critical_held_and_tried_again_later():
     assert av.replans == 2 and len(said.lines) == 1  # tried again, not said again
 
 
-def test_in_a_current_without_a_route_at_the_margin_needed_one_at_the_still_water_margin_is_flown():
-    """Holding in a current drifts: the route without the current's share of the margin is flown instead
-    (said, WARNING); in still water there is no second try (BOXED at 40 m: no route, hold)."""
+def test_in_a_current_a_route_with_less_than_the_margin_needed_is_never_flown():
+    """BOXED: a route at the still-water margin exists, none at the margin the current needs: the vehicle
+    keeps station (a route with less margin is one the current is known to sweep it off), and in still
+    water the same margin needed gives no route and a hold."""
     from firmware_py.sea_current_estimate import CurrentEstimate
     current = CurrentEstimate(0.03, 0.0, 0.003, 50, True)  # 0.033 m/s with its sigma: 33 m more at 1000 s
     params = {**PARAMS, "FTC_OA_CUR_K": 1000.0}
     av, said = A.Avoidance(), Said()
     index = FenceIndex(BOXED)
     point = steer_until_route(av, BOXED, index, 60.0, 0.0, said, params, current=current)[-1]
-    route = av.route
-    assert point == route.points[1] and not av.no_route and route.margin_m == PARAMS["FTC_OA_MARGIN"]
-    severity, text = said.lines[-1]
-    assert severity == "WARNING" and text.endswith(f"{route.margin_m:.1f} m from the fence (40.0 m needed)")
-    av.steer(100.0, BOXED, index, 60.0, 0.0, HOME, (), params, said, current)
-    assert av.replans == 1  # the margin needed has not grown: no replanning for it
+    assert av.no_route and av.route is None and point == av.refuge and point is not None
+    assert [s for s, _ in said.lines] == ["CRITICAL"] and "keeping station" in said.lines[0][1]
+    assert index.clearance(*point) >= index.clearance(60.0, 0.0)  # no nearer a zone than where it was
     still = A.Avoidance()
-    steer_until_route(still, BOXED, index, 60.0, 0.0, params={**PARAMS, "FTC_OA_MARGIN": 40.0})
-    assert still.no_route and still.route is None
+    assert steer_until_route(still, BOXED, index, 60.0, 0.0, params={**PARAMS, "FTC_OA_MARGIN": 40.0})[-1] is None
+    assert still.no_route and still.route is None and still.refuge is None
 
 
-def test_in_a_current_with_no_route_at_all_the_vehicle_keeps_station_where_it_was_not_holds():
-    """A vehicle that holds in a current drifts into what lies down-current: with no route even at the
-    still-water margin it homes to where it was when the search failed (its refuge), said once; it
-    tries again every REPLAN_NO_ROUTE_S from where it is, and takes a route once there is one."""
+def test_in_a_current_with_no_route_the_vehicle_keeps_station_clear_of_the_zones_not_holds():
+    """A vehicle that holds in a current drifts into what lies down-current: with no route it homes to a
+    refuge found uphill in clearance from where it was when the search failed, said once; it tries
+    again every REPLAN_NO_ROUTE_S from where it is, and takes a route once there is one."""
     from firmware_py.sea_current_estimate import CurrentEstimate
     current = CurrentEstimate(0.03, 0.0, 0.003, 50, True)
     params = {**PARAMS, "FTC_OA_MARGIN": 40.0}
@@ -173,18 +171,26 @@ def test_in_a_current_with_no_route_at_all_the_vehicle_keeps_station_where_it_wa
     index = FenceIndex(BOXED)
     given = steer_until_route(av, BOXED, index, 60.0, 0.0, said, params, current=current)
     point = given[-1]
-    assert av.no_route and av.route is None and av.refuge == (60.0, 0.0) and point == (60.0, 0.0)
-    assert said.lines == [("CRITICAL", "No route: no route keeps 40.0 m from the fence zones; keeping station at "
-                                       "(60, 0) m (the current would carry a holding vehicle)")]
+    refuge = av.refuge
+    assert av.no_route and av.route is None and point == refuge
+    # uphill in clearance from (60, 0), 26 m from the wall and 40 m from the box's far side: towards the
+    # middle of the 66 m between them, and there it stops (no probe gains)
+    assert index.clearance(*refuge) > index.clearance(60.0, 0.0) + 5.0
+    assert refuge[0] == pytest.approx(67.0, abs=1.0)
+    needed = A.margin_for(params, current)
+    assert said.lines == [("CRITICAL", f"No route: no route keeps {needed:.1f} m from the fence zones; keeping "
+                                       f"station at ({refuge[0]:.0f}, {refuge[1]:.0f}) m (the current would carry a "
+                                       "holding vehicle)")]
     t = 0.1 * len(given)
     drifted = (70.0, 10.0)
-    assert av.steer(t + 5.0, BOXED, index, *drifted, HOME, (), params, said, current) == (60.0, 0.0)
+    assert av.steer(t + 5.0, BOXED, index, *drifted, HOME, (), params, said, current) == refuge
     # the search again from where it has drifted: none; the refuge stays put
     point = steer_until_route(av, BOXED, index, *drifted, said, params, t0=t + A.REPLAN_NO_ROUTE_S,
                               current=current)[-1]
-    assert av.replans == 2 and point == (60.0, 0.0) and len(said.lines) == 1
-    # a margin that fits: the route, and no refuge
-    point = steer_until_route(av, BOXED, index, *drifted, said, PARAMS, t0=t + 100.0, current=current)[-1]
+    assert av.replans == 2 and point == refuge and len(said.lines) == 1
+    # a margin that fits (the current's share off): the route, and no refuge
+    point = steer_until_route(av, BOXED, index, *drifted, said, {**PARAMS, "FTC_OA_CUR_K": 0.0}, t0=t + 100.0,
+                              current=current)[-1]
     assert av.route is not None and av.refuge is None and not av.no_route and point == av.route.points[1]
 
 
