@@ -1,19 +1,20 @@
 """How much of the route's margin the law uses, and the avoidance parameters that follow: every row
 of the coefficient table flown round the pier (sim_bridge.world.scenes) in the closed loop with the
-controller's avoidance and a fixed margin, in still water and in currents of 0.5 v_f from four sides,
-on ideal and acoustic navigation, in both vehicles. For each flight the excursion is the margin minus
+controller's avoidance and a fixed margin, in still water and in currents of 0.5 v_f and of 0.9 v_f from
+four sides each, on ideal and acoustic navigation, in both vehicles. For each flight the excursion is the margin minus
 the least clearance the vehicle kept from the zone: how far it strayed from its route towards the zone
 (its loops along the legs, its turns at the corners, the current's drift, the navigation error).
 
 The three parameters (firmware_py.avoidance.margin_for) are derived from the table, over the flights
 that kept clear of the pier:
 * FTC_OA_MARGIN: the largest excursion in still water on ideal navigation, + 1 m, up to a whole metre;
-* FTC_OA_CUR_K: the largest growth of a row's excursion from still water to the current, per m/s of
-  the current, up to 10 s;
+* FTC_OA_CUR_K: the largest growth of a row's excursion from still water to either current, per m/s
+  of that current, up to 10 s (the growth is steeper at 0.9 v_f, where the vehicle barely makes way:
+  the largest of the two covers both);
 * FTC_OA_NAV (acoustic): the largest growth from ideal to acoustic navigation, same row and current,
   up to a whole metre (the study sets it for acoustic navigation, as an operator would).
 
-    python benchmarks/route_margin.py                # 19 rows x 5 currents x 2 sensors x 2 vehicles, ~6 min on 2 cores
+    python benchmarks/route_margin.py                # 19 rows x 9 currents x 2 sensors x 2 vehicles, ~12 min on 2 cores
     python benchmarks/route_margin.py --quick        # 1 row, still water, ideal, paper (the tests run it)
 
 Exit status 1 if a default is below what the flights call for.
@@ -39,7 +40,8 @@ from sim_bridge.eval.executors import make_executor, usable_cores  # noqa: E402
 from sim_bridge.eval.obstacle_study import NAV_ALLOWANCE_M, V_F, Case, fly_route  # noqa: E402
 
 DEFAULTS = {d.name: d.default for d in PARAMS}
-FLOWN_MARGIN_M = 12.0  # wide enough for every condition here: the excursion, not the margin, is measured
+FLOWN_MARGIN_M = 20.0  # wide enough for every condition here: the excursion, not the margin, is measured
+FRACTIONS = (0.0, 0.5, 0.9)  # the currents' speeds, in v_f
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -52,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     table = load_table(args.coeffs)
     rows = [row.lam for row in table.rows]
-    currents = ((0.0, 0.0), (0.5, 0.0), (0.5, 90.0), (0.5, 180.0), (0.5, 270.0))
+    currents = ((0.0, 0.0),) + tuple((f, d) for f in FRACTIONS[1:] for d in (0.0, 90.0, 180.0, 270.0))
     sensors, vehicles = ("ideal", "acoustic"), ("paper", "dsor")
     if args.quick:
         rows, currents, sensors, vehicles = rows[:1], currents[:1], sensors[:1], vehicles[:1]
@@ -66,12 +68,13 @@ def main(argv: list[str] | None = None) -> int:
     print_run("route_margin.py", argv, f"; {len(cases)} flights in {elapsed:.0f} s")
     print(f"Table {Path(args.coeffs).name}, margin flown {args.margin:g} m; excursion = margin - least clearance (m)")
     print()
-    print("| lambda | vehicle | still, ideal | still, acoustic | 0.5 v_f, ideal | 0.5 v_f, acoustic |")
-    print("|---|---|---|---|---|---|")
-    excursion: dict[tuple, float] = {}  # (lambda, vehicle, still, sensors) -> the worst flight that kept clear
+    print("| lambda | vehicle | still, ideal | still, acoustic | 0.5 v_f, ideal | 0.5 v_f, acoustic "
+          "| 0.9 v_f, ideal | 0.9 v_f, acoustic |")
+    print("|---|---|---|---|---|---|---|---|")
+    excursion: dict[tuple, float] = {}  # (lambda, vehicle, v_f fraction, sensors) -> the worst flight that kept clear
     reached = []
     for r in records:
-        key = (r["lambda"], r["vehicle"], r["current"][0] == 0.0, r["sensors"])
+        key = (r["lambda"], r["vehicle"], r["current"][0], r["sensors"])
         if r["collisions"] or r["min_clearance_m"] <= 0.0:
             reached.append(key)
             continue
@@ -79,18 +82,18 @@ def main(argv: list[str] | None = None) -> int:
     for lam in rows:
         for vehicle in vehicles:
             cells = []
-            for still in (True, False):
+            for fraction in FRACTIONS:
                 for sensor in ("ideal", "acoustic"):
-                    key = (lam, vehicle, still, sensor)
+                    key = (lam, vehicle, fraction, sensor)
                     cells.append("zone reached" if key in reached else
                                  f"{excursion[key]:.2f}" if key in excursion else "-")
             print(f"| {lam:g} | {vehicle} | " + " | ".join(cells) + " |")
-    still_ideal = [v for (lam, veh, still, sen), v in excursion.items() if still and sen == "ideal"]
-    growth = [(excursion[(lam, veh, False, "ideal")] - v) / (0.5 * V_F)
-              for (lam, veh, still, sen), v in excursion.items()
-              if still and sen == "ideal" and (lam, veh, False, "ideal") in excursion]
-    nav = [excursion[(lam, veh, still, "acoustic")] - v for (lam, veh, still, sen), v in excursion.items()
-           if sen == "ideal" and (lam, veh, still, "acoustic") in excursion]
+    still_ideal = [v for (lam, veh, f, sen), v in excursion.items() if f == 0.0 and sen == "ideal"]
+    growth = [(excursion[(lam, veh, g, "ideal")] - v) / (g * V_F)
+              for (lam, veh, f, sen), v in excursion.items() for g in FRACTIONS[1:]
+              if f == 0.0 and sen == "ideal" and (lam, veh, g, "ideal") in excursion]
+    nav = [excursion[(lam, veh, f, "acoustic")] - v for (lam, veh, f, sen), v in excursion.items()
+           if sen == "ideal" and (lam, veh, f, "acoustic") in excursion]
     derived = {"FTC_OA_MARGIN": math.ceil(max(still_ideal) + 1.0) if still_ideal else None,
                "FTC_OA_CUR_K": 10.0 * math.ceil(max(growth) / 10.0) if growth else None,
                "FTC_OA_NAV (acoustic)": float(math.ceil(max(nav))) if nav else None}
@@ -105,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         low |= value is not None and shipped[name] < value
     print()
     print(f"flights that reached the pier (left out of the derivation): {len(reached)}"
-          + ("" if not reached else " (" + ", ".join(f"lambda {k[0]:g} {k[1]} {'still' if k[2] else '0.5 v_f'} {k[3]}"
+          + ("" if not reached else " (" + ", ".join(f"lambda {k[0]:g} {k[1]} {k[2]:g} v_f {k[3]}"
                                                      for k in sorted(set(reached))) + ")"))
     return 1 if low else 0
 

@@ -15,7 +15,7 @@ import dataclasses
 import math
 from typing import Callable, Iterator, Mapping
 
-from firmware_py.avoidance import Avoidance
+from firmware_py.avoidance import ROUTE_TESTS_PER_STEP, Avoidance, margin_for
 from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.fence import FenceError
@@ -46,6 +46,7 @@ from firmware_py.modes import MODE_STATUS, Event, Mode, ModeMachine
 from firmware_py.navigation import NavigationSettings
 from firmware_py.params import ParamError, ParamStore
 from firmware_py.persistence import Persistence
+from firmware_py.pickup import PickupChoice, pickup_predictor
 from firmware_py.plan_file import Plan
 from firmware_py.planner import RolloutModel, RolloutPlanner
 from firmware_py.policy import usable_energy
@@ -100,6 +101,8 @@ class Controller:
         self.geofence = Geofence(origin)
         #: The route round the fence that the law homes along (firmware_py.avoidance), and its point now.
         self.avoidance = Avoidance()
+        #: The pickup point the battery policy chose (firmware_py.pickup): the recovery point or a rally point.
+        self.pickup = PickupChoice()
         self.route_target: tuple[float, float] | None = None
         #: What the battery policy tells the operator (firmware_py.policy_report).
         self.report = PolicyReport(self.emit)
@@ -289,18 +292,48 @@ class Controller:
             if hasattr(law, "suspend"):
                 law.suspend()
             return
-        armed_at = self.modes.armed_at if self.modes.armed_at is not None else now
-        time_left = self.params["FTC_TF"] - (now - armed_at)
+        time_left = self.time_left(now)
         before, coasting = law.lam, law.coasting
         if law.planner is not None:  # lockstep: a helper's round keeps pace with the steps
             law.planner.paced = paced
+        way = None if here.nav is None else self.avoidance.way(here.nav.x, here.nav.y)
         decision = feed_policy(law, now, self.energy_left(now), here, time_left, bool(self.params["FTC_HOLD_EN"]),
-                               self.modes.hold, self.navigation, home_of(self.params))
+                               self.modes.hold, self.navigation, self.pickup.target(home_of(self.params)), way,
+                               self._fence_margin())
         self.report.rollouts(law)
         if decision is None:
             return
         self.outlook = decision
         self.report.decision(now, law, before, coasting, decision)
+
+    def time_left(self, now: float) -> float:
+        """s to the pickup horizon T_f (FTC_TF from arming)."""
+        armed_at = self.modes.armed_at if self.modes.armed_at is not None else now
+        return self.params["FTC_TF"] - (now - armed_at)
+
+    def _fence_margin(self) -> tuple | None:
+        """(fence, margin m, index) that routes keep now while avoidance is on with a fence; else None."""
+        geofence = self.geofence
+        if geofence.index is None or not self.params["FTC_OA_EN"]:
+            return None
+        return geofence.fence, margin_for(self.params, self.navigation.estimate), geofence.index
+
+    def _choose_pickup(self, now: float, law) -> None:
+        """The pickup point for the steps to come (firmware_py.pickup): judged by the battery policy's
+        predictions while armed with rally points; the recovery point otherwise."""
+        nav, params = self.nav, self.params
+        if nav is None or not (self.geofence.rally or self.pickup.active):
+            return  # no rally points: nothing to choose (the open-water step stays as it was)
+        policy = getattr(law, "policy", None) if self.modes.armed else None
+        predict = None if policy is None else pickup_predictor(
+            policy, self.energy_left(now), self.time_left(now), bool(params["FTC_HOLD_EN"]),
+            self.navigation.estimate, nav.x, nav.y)
+        geofence = self.geofence
+        fence_margin = self._fence_margin()
+        setup = None if fence_margin is None else (geofence.fence, geofence.index, fence_margin[1])
+        budget = ROUTE_TESTS_PER_STEP if self.avoidance.search is None else 0
+        self.pickup.update(now, nav.x, nav.y, home_of(params), geofence.rally, params, predict, setup, budget,
+                           lambda severity, text: self.emit(severity, text, audit=True))
 
     @property
     def energy_critical(self) -> bool:
@@ -358,11 +391,12 @@ class Controller:
     def _step(self, now: float, paced: bool) -> ControlOutput:
         """The step at ``now`` (the clock already there): the situation once, then the mode,
         the battery policy and the law in it."""
-        here = situation(self.nav, home_of(self.params))
+        here = situation(self.nav, self.pickup.target(home_of(self.params)))
         law = self._refresh(now, here)
         self._watch_fence(now)
         if law is not None:
             self._observe(law, now, here, paced)
+            self._choose_pickup(now, law)
         mode = self.modes.mode
         lam = self.laws.effective_lambda(self.params)
         if law is None:
@@ -387,13 +421,14 @@ class Controller:
         """The point the law homes to: the recovery point, or the route's next point round the fence
         (None: hold, no route)."""
         home = home_of(self.params)
+        target = self.pickup.target(home)
         nav, geofence = here.nav, self.geofence
+        self.route_target = None if target == home else target
         if nav is None or (geofence.index is None and not self.avoidance.active):
-            return home
-        self.route_target = None
-        steer = self.avoidance.steer(now, geofence.fence, geofence.index, nav.x, nav.y, home, geofence.rally,
+            return target
+        steer = self.avoidance.steer(now, geofence.fence, geofence.index, nav.x, nav.y, target, geofence.rally,
                                      self.params, lambda severity, text: self.emit(severity, text, audit=True),
-                                     self.navigation.estimate)
+                                     self.navigation.estimate, "recovery point" if target == home else "pickup point")
         if self.avoidance.route is not None or self.avoidance.refuge is not None:
             self.route_target = steer
         return steer

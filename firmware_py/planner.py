@@ -20,7 +20,7 @@ time. The finished ``Outlook`` is what the policy ranks the sets by
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Mapping, Protocol, Sequence
 
 from firmware_py.params import FLOAT, INT, ParamDef
@@ -64,6 +64,20 @@ class Standing:
     current_ne: tuple[float, float] | None  # the estimated current, m/s north and east (None: unknown)
     energy_left_j: float | None
     time_left_s: float  # to T_f
+    #: The point homed to (the recovery point, or the pickup point chosen: firmware_py.pickup); None: the
+    #: rollout model's own (the recovery point of its parameters).
+    target: tuple[float, float] | None = None
+    #: (fence, margin m, its FenceIndex or None) to home round, as the controller does
+    #: (firmware_py.avoidance), with the margin of now held for the whole rollout; None: no fence, the
+    #: straight line. The index is the controller's (a rollout in the step builds none); a helper process
+    #: gets the fence without it (``portable``) and builds its own once.
+    route: tuple | None = None
+
+    def portable(self) -> "Standing":
+        """This standing without the fence's index (what a helper process is sent)."""
+        if self.route is None or self.route[2] is None:
+            return self
+        return replace(self, route=(self.route[0], self.route[1], None))
 
 
 @dataclass(frozen=True)

@@ -238,6 +238,20 @@ class CoefficientPolicy:
         if self.last_change_s is not None and self.last_change_s > now_s:
             self.last_change_s += jump_s
 
+    def closest_at_horizon(self, distance_m: float, time_left_s: float, energy_left_j: float, hold: bool,
+                           current: tuple[float, float] | None = None) -> float:
+        """The least distance (m) from a point ``distance_m`` away (along the way the vehicle would fly)
+        that any set, or coasting, is predicted to leave the vehicle at T_f with ``energy_left_j``: 0
+        where a set gets there and waits. What the pickup choice (firmware_py.pickup) ranks points by."""
+        budget = max(energy_left_j - self.reserve_j, 0.0)
+        best = coasting_distance(distance_m, time_left_s, current)
+        for p in self.predictions:
+            reach, need = p.energy_needed(distance_m, time_left_s, hold, current)
+            if need <= budget and reach <= time_left_s:
+                return 0.0
+            best = min(best, p.distance_at_horizon(distance_m, time_left_s, energy_left_j, hold, current))
+        return best
+
     def _by_lambda(self, lam: float) -> SetPrediction:
         for p in self.predictions:
             if abs(p.lam - lam) <= 1e-9:

@@ -359,6 +359,15 @@ class RouteGuidance:
             return bx, by
         return points[-1]
 
+    def remaining_m(self, x: float, y: float) -> float:
+        """m still to fly from (x, y): to the point homed to, then along the legs after it."""
+        points = self.route.points
+        here = self.leg + 1  # the point homed to (the goal on the last leg)
+        way = math.hypot(points[here][0] - x, points[here][1] - y)
+        for k in range(here, len(points) - 1):
+            way += math.hypot(points[k + 1][0] - points[k][0], points[k + 1][1] - points[k][1])
+        return way
+
     def off_route(self, x: float, y: float) -> float:
         """m from (x, y) to the leg flown (the next one too: a corner just passed is not "off")."""
         points = self.route.points

@@ -92,19 +92,27 @@ class Navigation:
 
 
 def feed_policy(law, now: float, energy_j: float | None, here: Situation, time_left_s: float, hold_enabled: bool,
-                holding: bool, navigation: Navigation, home: tuple[float, float]):
+                holding: bool, navigation: Navigation, home: tuple[float, float],
+                way: tuple[float, tuple[float, float]] | None = None, fence_margin: tuple | None = None):
     """Feed the battery-driven law (firmware_py.adaptive) what the vehicle knows now; its decision, if
-    it took one. Where the vehicle stands (for the rollouts) is built only when a round starts."""
+    it took one. Where the vehicle stands (for the rollouts) is built only when a round starts.
+    ``home``: the point homed to (the recovery point or the pickup point). ``way``: (m along the route
+    flown, the point homed to) round a fence; the straight line to ``home`` without (the current's
+    components are taken along the line to the point homed to). ``fence_margin``: (fence, margin m,
+    index) the rollouts home round, as the avoidance does (firmware_py.planner.Standing.route); None: none."""
     nav = here.nav
     distance = math.inf if here.distance is None else here.distance
+    towards = home
+    if way is not None:
+        distance, towards = way
     current = None
     if nav is not None and navigation.estimate is not None:
-        current = in_line_of_sight(navigation.estimate, nav.x, nav.y, home[0], home[1])
+        current = in_line_of_sight(navigation.estimate, nav.x, nav.y, towards[0], towards[1])
     standing = None
     if nav is not None:
         def standing() -> Standing:
             return Standing(now, (nav.x, nav.y, nav.psi, nav.u, nav.v, nav.r), holding, navigation.current_ne,
-                            energy_j, time_left_s)
+                            energy_j, time_left_s, home, fence_margin)
     return law.observe(now, energy_j, distance, time_left_s, hold_enabled, current, standing)
 
 

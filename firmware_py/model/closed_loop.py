@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Callable, Protocol
 
 from firmware_py.avoidance import PARAMS as AVOIDANCE_PARAMS
-from firmware_py.avoidance import Avoidance
+from firmware_py.avoidance import ROUTE_TESTS_PER_STEP, Avoidance, margin_for
 from firmware_py.fence import Fence, FenceIndex
 from firmware_py.hold import HoldGate, hold_step
 from firmware_py.inputs import NavSample
@@ -22,6 +22,8 @@ from firmware_py.model.costs import standardised
 from firmware_py.model.medusa import State
 from firmware_py.model.plant import Plant, Sample, Scenario
 from firmware_py.navigation import NavigationSettings
+from firmware_py.pickup import PARAMS as PICKUP_PARAMS
+from firmware_py.pickup import PickupChoice, pickup_predictor
 from firmware_py.sea_current_estimate import DEFAULT_TAU_S as CURRENT_TAU_S
 from firmware_py.side import Side
 from firmware_py.step import Navigation, Situation, feed_policy, law_command
@@ -70,16 +72,19 @@ class Result:
 @dataclass(frozen=True)
 class RouteSetup:
     """The fence the closed loop homes round as the controller does (firmware_py.avoidance): the zones,
-    their index, the rally points (local, m) and the avoidance parameters (FTC_OA_*; the defaults
-    where not given)."""
+    their index, the rally points (local, m) and the avoidance and pickup parameters (FTC_OA_*,
+    FTC_PU_*; the defaults where not given)."""
 
     fence: Fence
     index: FenceIndex
     rally: tuple[tuple[float, float], ...] = ()
     params: tuple[tuple[str, float], ...] = ()
+    #: Whether the loop estimates the current for the margin (FTC_OA_CUR_K); a rollout, whose margin is
+    #: given, does not.
+    estimate_current: bool = True
 
     def parameters(self) -> dict[str, float]:
-        return {**{d.name: d.default for d in AVOIDANCE_PARAMS}, **dict(self.params)}
+        return {**{d.name: d.default for d in (*AVOIDANCE_PARAMS, *PICKUP_PARAMS)}, **dict(self.params)}
 
 
 class _Attached:
@@ -115,12 +120,14 @@ class ClosedLoop:
         self._measure = measure
         # the controller's own estimate of the sea only for a law that adapts (firmware_py.adaptive)
         # (and for the route's margin, which widens with the current: firmware_py.avoidance)
-        self.navigation = Navigation(navigation or NavigationSettings(),
-                                     CURRENT_TAU_S if hasattr(law, "observe") or route is not None else None)
+        estimate = hasattr(law, "observe") or (route is not None and route.estimate_current)
+        self.navigation = Navigation(navigation or NavigationSettings(), CURRENT_TAU_S if estimate else None)
         #: With ``route``: the route round its fence that the law homes along, as in the controller.
         self.route = route
         self.avoidance = Avoidance() if route is not None and not route.fence.empty else None
         self._route_params = None if route is None else route.parameters()
+        #: With rally points and a battery policy: the pickup point it homes to, as in the controller.
+        self.pickup = PickupChoice() if route is not None and route.rally and hasattr(law, "policy") else None
         self.said: list[tuple[float, str, str]] = []  # (t, severity, text) of what the avoidance said
 
     @property
@@ -130,9 +137,8 @@ class ClosedLoop:
     def advance(self, steps: int) -> int:
         """Run up to ``steps`` more control periods (fewer at the end); returns how many ran."""
         plant, hold, law, navigation = self.plant, self.hold, self._law, self.navigation
-        avoidance, route = self.avoidance, self.route
+        avoidance, route, pickup = self.avoidance, self.route, self.pickup
         home = self.scenario.target
-        x_r, y_r = home
         horizon = self.scenario.duration
         observe = getattr(self.law, "observe", None)
         to_thrusters, step, battery = plant.command, plant.step, plant.battery
@@ -153,29 +159,53 @@ class ClosedLoop:
                 known = position is not None
                 if known:
                     x, y = position
+            target = home if pickup is None else pickup.target(home)
             holding = False
             if observe is not None or hold is not None:
-                distance = math.hypot(x - x_r, y - y_r) if known else None
+                distance = math.hypot(x - target[0], y - target[1]) if known else None
                 if hold is not None:
                     holding = hold_step(hold, distance)
                 if observe is not None:
                     nav = NavSample(t_s, x, y, psi, 0.0, u, v, r) if known else None
                     here = Situation(nav, distance, None)
+                    way = fence_margin = None
+                    if avoidance is not None and self._route_params["FTC_OA_EN"]:
+                        way = avoidance.way(x, y) if known else None
+                        fence_margin = (route.fence, margin_for(self._route_params, navigation.estimate),
+                                        route.index)
                     feed_policy(self.law, t_s, plant.energy_left_j, here, horizon - t_s, hold is not None, holding,
-                                navigation, home)
+                                navigation, target, way, fence_margin)
+                    if pickup is not None and known:
+                        self._choose_pickup(t_s, x, y, horizon - t_s, hold is not None)
+                        target = pickup.target(home)
             drive = known and not holding and not (battery is not None and battery.depleted)
-            steer = home
+            steer = target
             if avoidance is not None and known:
-                steer = avoidance.steer(t_s, route.fence, route.index, x, y, home, route.rally, self._route_params,
-                                        lambda severity, text: self.said.append((t_s, severity, text)),
-                                        navigation.estimate)
+                steer = avoidance.steer(t_s, route.fence, route.index, x, y, target, route.rally, self._route_params,
+                                        self._say(t_s), navigation.estimate,
+                                        "recovery point" if target == home else "pickup point")
                 if steer is None:  # no route (yet): hold
-                    drive, steer = False, home
+                    drive, steer = False, target
             to_thrusters(*law_command(law, drive, x, y, psi, r, u, steer, t_s))
             sample = step(record)
             if record:
                 trajectory.append(sample)
         return count
+
+    def _say(self, t_s: float):
+        return lambda severity, text: self.said.append((t_s, severity, text))
+
+    def _choose_pickup(self, t_s: float, x: float, y: float, time_left_s: float, hold: bool) -> None:
+        """The pickup point from here, as the controller core chooses it (Controller._choose_pickup)."""
+        route, params, navigation = self.route, self._route_params, self.navigation
+        predict = pickup_predictor(self.law.policy, self.plant.energy_left_j, time_left_s, hold, navigation.estimate,
+                                   x, y)
+        setup = None
+        if self.avoidance is not None and params["FTC_OA_EN"]:
+            setup = (route.fence, route.index, margin_for(params, navigation.estimate))
+        budget = ROUTE_TESTS_PER_STEP if self.avoidance is None or self.avoidance.search is None else 0
+        self.pickup.update(t_s, x, y, self.scenario.target, route.rally, params, predict, setup, budget,
+                           self._say(t_s))
 
     def result(self, lam: float | None = None) -> Result:
         out = self.plant.outcome()

@@ -6,7 +6,9 @@ the onboard service runs it without numpy.
 The rollout starts with the thrusters at rest (their lag and delay states are not
 measured), in a constant current equal to the estimate (still water if there is none),
 with the battery at the energy left (unlimited if unknown), and with the hold gate of the
-service (arrival and release radii) in the state the vehicle is in.
+service (arrival and release radii) in the state the vehicle is in. It homes to the point the
+vehicle homes to (the recovery point, or the pickup point chosen) and, with a fence, round it by
+the controller's own avoidance at the margin of now (firmware_py.avoidance).
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.hold import HoldGate
 from firmware_py.law import saturated_command
-from firmware_py.model.closed_loop import ClosedLoop
+from firmware_py.fence import Fence, FenceIndex
+from firmware_py.model.closed_loop import ClosedLoop, RouteSetup
 from firmware_py.model.plant import MAGNITUDE_LIMIT, Scenario
 from firmware_py.model.vehicle import Vehicle
 from firmware_py.modes import DEFAULT_HOLD_RADII
@@ -63,9 +66,9 @@ class PlantRollout:
     """One rollout: the closed loop from a Standing to T_f."""
 
     def __init__(self, scenario: Scenario, hold: HoldGate | None, lower: float, upper: float,
-                 theta: Sequence[float] | None, lead: LeadIn | None):
+                 theta: Sequence[float] | None, lead: LeadIn | None, route: RouteSetup | None = None):
         law = LeadInLaw(scenario.failed_side, lower, upper, theta, lead, scenario.dt)
-        self.loop = ClosedLoop(law, scenario, hold=hold)
+        self.loop = ClosedLoop(law, scenario, hold=hold, route=route)
 
     @property
     def done(self) -> bool:
@@ -87,6 +90,20 @@ class RolloutFactory:
     def __init__(self, template: Scenario, lower: float, upper: float,
                  hold_radii: tuple[float, float] | None = DEFAULT_HOLD_RADII):
         self.template, self.lower, self.upper, self.hold_radii = template, lower, upper, hold_radii
+        self._index: tuple[Fence, FenceIndex] | None = None  # the last fence's index (a round flies nine)
+
+    def _route(self, standing: Standing) -> RouteSetup | None:
+        """The fence the rollout homes round, at the margin of the standing (its current share held:
+        the rollout's current is the constant estimate), or None."""
+        if standing.route is None:
+            return None
+        fence, margin, index = standing.route
+        if index is not None:
+            self._index = (fence, index)
+        elif self._index is None or not (self._index[0] is fence or self._index[0] == fence):
+            self._index = (fence, FenceIndex(fence))
+        return RouteSetup(fence, self._index[1], (), (("FTC_OA_MARGIN", margin), ("FTC_OA_CUR_K", 0.0),
+                                                      ("FTC_OA_NAV", 0.0)), estimate_current=False)
 
     def steps(self, standing: Standing) -> int:
         """Control periods of a rollout from ``standing``: to T_f and the sample there."""
@@ -101,12 +118,12 @@ class RolloutFactory:
         battery = None if energy is None or not math.isfinite(energy) else min(max(energy, 1e-6), MAGNITUDE_LIMIT)
         scenario = dataclasses.replace(self.template, x0=standing.state, duration=self._duration(standing),
                                        current=standing.current_ne or (0.0, 0.0), current_variation=None,
-                                       battery_energy_j=battery)
+                                       battery_energy_j=battery, target=standing.target or self.template.target)
         gate = None
         if self.hold_radii is not None:
             gate = HoldGate(*self.hold_radii)
             gate.holding = standing.holding
-        return PlantRollout(scenario, gate, self.lower, self.upper, theta, lead)
+        return PlantRollout(scenario, gate, self.lower, self.upper, theta, lead, self._route(standing))
 
 
 def planner_for(table: CoefficientTable, scenario: Scenario, hold: HoldGate | None,

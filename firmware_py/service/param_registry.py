@@ -14,6 +14,7 @@ from firmware_py import (
     law_selector,
     modes,
     navigation,
+    pickup,
     planner,
     policy,
     sea_current_estimate,
@@ -27,7 +28,7 @@ def registry() -> tuple[ParamDef, ...]:
     """Every parameter of the controller, in PARAM_VALUE index order."""
     defs = (*law_selector.PARAMS, *modes.PARAMS, *policy.PARAMS, *timing.PARAMS, *config.PARAMS, *navigation.PARAMS,
             *sea_current_estimate.PARAMS, *planner.PARAMS, *battery_monitor.PARAMS,
-            *geofence.PARAMS, *avoidance.PARAMS)
+            *geofence.PARAMS, *avoidance.PARAMS, *pickup.PARAMS)
     names = [d.name for d in defs]
     if len(set(names)) != len(names):
         raise RuntimeError(f"duplicate parameter declarations in {names}")

@@ -393,7 +393,7 @@ class HelperPlanner:
         lead = schedule.lead_in(standing, in_force, blend_s)
         round_id = self.helper.next_round()
         self._local = not self.helper.submit((round_id, schedule.model, schedule.thetas, schedule.settings,
-                                              standing, lead))
+                                              standing.portable(), lead))
         if self._local:  # no helper now: the round runs in the control step, as the in-process planner's
             schedule.start(standing, lead)
         self._round = (round_id, lead, schedule.round_steps(standing))

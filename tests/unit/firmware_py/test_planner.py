@@ -233,6 +233,39 @@ def test_the_lead_in_flies_the_set_in_force_until_the_round_ends():
     assert final(None, LeadIn(fast, 0, 5.0)) == final(None, None)  # coasting from the start
 
 
+def test_a_rollout_round_a_fence_is_the_closed_loop_s_flight_round_it_to_the_point_homed_to():
+    """With the fence (and the margin of now) in the standing, a rollout homes round it as the avoidance
+    does, to the standing's target (the pickup point), and ends where the closed loop flying the same
+    route ends; its index is built once for the rollouts of a round, or the controller's is used."""
+    from firmware_py.fence import Fence, FenceIndex, PolygonZone
+    import dataclasses
+
+    from firmware_py.model.closed_loop import RouteSetup
+    x0 = NAMED_INITIAL_CONDITIONS["A"]
+    target = (10.0, -5.0)
+    wall = Fence(polygons=(PolygonZone(((x0[0] / 2 - 2, -80.0), (x0[0] / 2 + 2, -80.0), (x0[0] / 2 + 2, 80.0),
+                                        (x0[0] / 2 - 2, 80.0)), False),))
+    scenario = Scenario.for_vehicle(PAPER, x0=x0, duration=2500.0, reach_radius=3.0)
+    theta = TABLE.row(0.5).theta
+    index = FenceIndex(wall)
+    setup = RouteSetup(wall, index, (), (("FTC_OA_MARGIN", 9.0), ("FTC_OA_CUR_K", 0.0), ("FTC_OA_NAV", 0.0)),
+                       estimate_current=False)
+    flown = simulate(FourierLaw(theta, TABLE.lower, TABLE.upper, scenario.failed_side),
+                     dataclasses.replace(scenario, target=target), route=setup)
+    model = RolloutFactory(scenario, TABLE.lower, TABLE.upper, None)
+    for given in (index, None):
+        rollout = model(Standing(0.0, x0, False, None, None, 2500.0, target, (wall, 9.0, given)), theta)
+        rollout.advance(10**6)
+        assert rollout.final_distance_m == flown.final_distance_m < 3.0
+        assert rollout.loop.avoidance.route is not None and len(rollout.loop.avoidance.route.points) > 2
+    straight = model(Standing(0.0, x0, False, None, None, 2500.0, target), theta)
+    straight.advance(10**6)
+    assert straight.loop.avoidance is None
+    own = model(Standing(0.0, x0, False, None, None, 2500.0), theta).loop.plant  # no target: the model's own
+    assert (own.x_r, own.y_r) == scenario.target
+    assert Standing(0.0, x0, False, None, None, 1.0, target, (wall, 9.0, index)).portable().route == (wall, 9.0, None)
+
+
 def test_the_automatic_law_abandons_a_round_it_cannot_start_and_keeps_flying():
     scenario = Scenario.for_vehicle(PAPER, duration=300.0, battery_energy_j=5000.0, reach_radius=3.0)
     law = automatic_law(TABLE, scenario, HoldGate(3.0, 6.0), planner=PlannerSettings(60.0, 100, 0.0))
