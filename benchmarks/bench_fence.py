@@ -2,13 +2,15 @@
 
     PYTHONPATH=. python benchmarks/bench_fence.py              # 20,000 steps in-process, 60 s services
     PYTHONPATH=. python benchmarks/bench_fence.py --quick      # 5,000 steps, 20 s services
+    PYTHONPATH=. python benchmarks/bench_fence.py --steps 1000 --duration 3 --upload-s 4   # the tests' smoke run
 
 The fence is 10 polygons x 20 vertices (one keep-in polygon around the mission area, nine keep-out
 star-shaped polygons beside the track), the size of #26's target. Measured against the targets:
 
 * the control step (firmware_py.controller.Controller.lockstep: armed, homing, the breach verdict
-  on every step) with the fence <= 1.25 x the same step without one: the two cores are stepped in
-  turns, in blocks, over the same track, and the medians of the blocks compared;
+  and the avoidance's steering round the fence on every step: firmware_py.avoidance) with the fence
+  <= 1.25 x the same step without one: the two cores are stepped in turns, in blocks, over the same
+  track, and the medians of the blocks compared;
 * the service's CPU at 10 Hz (the real process, real time, utime + stime from /proc) with the
   fence (config ``fence:``) <= 1.2 x its CPU without one: the two runs back to back;
 * the loop while the largest fence the service takes (one 250-vertex star, radii 1000 m and 1 m:
@@ -173,13 +175,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=20_000, help="in-process control steps per core (default 20000)")
     parser.add_argument("--duration", type=float, default=60.0, help="each service run, s (default 60)")
+    parser.add_argument("--upload-s", type=float, default=None,
+                        help="the largest fence's upload run, s (default: the larger of 10 and --duration / 2)")
     parser.add_argument("--quick", action="store_true", help="5000 steps, 20 s services")
     args = parser.parse_args(argv)
     steps, duration = (5000, 20.0) if args.quick else (args.steps, args.duration)
     print_run("bench_fence.py", argv)
     step = step_ratio(steps)
     cpu = cpu_ratio(duration)
-    largest = largest_fence_upload(max(10.0, duration / 2))
+    largest = largest_fence_upload(max(10.0, duration / 2) if args.upload_s is None else args.upload_s)
     return print_checks([
         ("control step, no fence", f"{step['open_us']:.1f} us", "-", None),
         ("control step, 10 x 20 fence", f"{step['fence_us']:.1f} us", "-", None),

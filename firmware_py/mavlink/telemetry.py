@@ -174,8 +174,9 @@ class Telemetry:
                                    breach_ms, mavlink.FENCE_MITIGATE_NONE)
 
     def send_route_target(self) -> None:
-        """POSITION_TARGET_GLOBAL_INT while a route round the fence is flown: the point the law homes to
-        now (the next corner, or the recovery point on the last leg); position only."""
+        """POSITION_TARGET_GLOBAL_INT while the law homes to anything but the recovery point itself: a
+        route's next corner (or its goal on the last leg), a refuge it keeps station at, a pickup point
+        (firmware_py.pickup); position only."""
         target = self.status().route_target
         if target is None:
             return

@@ -149,7 +149,9 @@ def main(argv: list[str] | None = None) -> int:
         avoidance = loop.avoidance
         record["avoidance"] = {"replans": 0 if avoidance is None else avoidance.replans,
                                "tests": 0 if avoidance is None else avoidance.tests,
-                               "said": [[t, severity, text] for t, severity, text in loop.said]}
+                               "said": [[t, severity, text] for t, severity, text in loop.said],
+                               "pickup": None if loop.pickup is None or loop.pickup.point is None
+                               else list(loop.pickup.point)}
     if auto:
         record["lambda_final"] = law.lam
         record["lambda_changes"] = [[t, value] for t, value in law.changes]

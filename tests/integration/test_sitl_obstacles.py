@@ -118,3 +118,29 @@ def test_the_controller_learns_a_pier_by_upload_and_flies_round_it_to_the_point(
     assert record["min_clearance_m"] == pytest.approx(expected["min_clearance_m"], abs=1.0)
     straight = homing_eval("--plan", plan, *mission, "--avoid", "off")
     assert straight["collisions"] >= 1  # the route is what kept it out
+
+
+def test_the_battery_policy_takes_a_rally_point_as_its_pickup_over_udp_as_in_process(tmp_path):
+    """chi0w on 25 kJ with T_f 300 s: the recovery point 99 m off is out of reach, a rally point 30 m
+    off, uploaded, is not. The real controller's battery policy takes it as its pickup (STATUSTEXT,
+    POSITION_TARGET_GLOBAL_INT), homes to it, and homing-eval --plan flies the same in-process."""
+    rally = (70.0, 40.0)
+    plan = write_plan(tmp_path / "rally.plan", Fence(), rally=[rally])
+    mission = ("--x0", "chi0w", "--lambda", "auto", "--battery-energy", "25000", "--duration", "300",
+               "--reach-radius", "3")
+    proc = run("sim_bridge", "--spawn-controller", *mission, "--plan", plan, "--run-dir", str(tmp_path / "run"),
+               "--json", "--no-plot")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    record = json.loads(proc.stdout)
+    assert record["completed"] and record["unsafe_commands"] == 0
+    log = (Path(record["run_dir"]) / "controller.log").read_text()
+    said = [line for line in log.splitlines() if "Pickup: rally point 1, predicted" in line]
+    assert len(said) == 1, log[-3000:]
+    expected = json.loads(run("sim_bridge.cli.eval", *mission, "--plan", plan, "--json").stdout)
+    assert expected["avoidance"]["pickup"] == pytest.approx(list(rally), abs=0.01)
+    assert any("Pickup: rally point 1" in text for _, _, text in expected["avoidance"]["said"])
+    # both head for the rally point, 99 m from the recovery point at the start and 81 m where it stands
+    assert record["final_distance_m"] == pytest.approx(expected["final_distance_m"], abs=1.0)
+    assert 75.0 < record["final_distance_m"] < 95.0
+    straight = json.loads(run("sim_bridge.cli.eval", *mission, "--json").stdout)  # no rally point
+    assert straight["final_distance_m"] < 75.0  # it would have headed for the recovery point
