@@ -14,6 +14,8 @@ that kept clear of the pier:
 * FTC_OA_NAV (acoustic): the largest growth from ideal to acoustic navigation, same row and current,
   up to a whole metre (the study sets it for acoustic navigation, as an operator would).
 
+The growths are taken only from flights that came within their margin of the pier (excursion >= 0).
+
     python benchmarks/route_margin.py                # 19 rows x 9 currents x 2 sensors x 2 vehicles, ~12 min on 2 cores
     python benchmarks/route_margin.py --quick        # 1 row, still water, ideal, paper (the tests run it)
 
@@ -89,11 +91,13 @@ def main(argv: list[str] | None = None) -> int:
                                  f"{excursion[key]:.2f}" if key in excursion else "-")
             print(f"| {lam:g} | {vehicle} | " + " | ".join(cells) + " |")
     still_ideal = [v for (lam, veh, f, sen), v in excursion.items() if f == 0.0 and sen == "ideal"]
+    # the growths from a flight that came within its margin of the pier (excursion >= 0): one that never
+    # came near it (a slow row the route took wide) measures no excursion to grow from
     growth = [(excursion[(lam, veh, g, "ideal")] - v) / (g * V_F)
               for (lam, veh, f, sen), v in excursion.items() for g in FRACTIONS[1:]
-              if f == 0.0 and sen == "ideal" and (lam, veh, g, "ideal") in excursion]
+              if f == 0.0 and sen == "ideal" and v >= 0.0 and (lam, veh, g, "ideal") in excursion]
     nav = [excursion[(lam, veh, f, "acoustic")] - v for (lam, veh, f, sen), v in excursion.items()
-           if sen == "ideal" and (lam, veh, f, "acoustic") in excursion]
+           if sen == "ideal" and v >= 0.0 and (lam, veh, f, "acoustic") in excursion]
     derived = {"FTC_OA_MARGIN": math.ceil(max(still_ideal) + 1.0) if still_ideal else None,
                "FTC_OA_CUR_K": 10.0 * math.ceil(max(growth) / 10.0) if growth else None,
                "FTC_OA_NAV (acoustic)": float(math.ceil(max(nav))) if nav else None}

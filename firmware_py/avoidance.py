@@ -40,16 +40,16 @@ PARAMS = (
     ParamDef("FTC_OA_EN", INT, 1, 0, 1, "",
              "1: with a fence in force, home along a route that keeps FTC_OA_MARGIN from every zone; "
              "0: the straight line to the recovery point (as with no fence)."),
-    ParamDef("FTC_OA_MARGIN", FLOAT, 7.0, 0.0, 500.0, "m",
+    ParamDef("FTC_OA_MARGIN", FLOAT, 8.0, 0.0, 500.0, "m",
              "The clearance a route keeps from every fence zone in still water on exact navigation: the law's "
              "measured excursion from its route, loops and corners (docs/avoidance.md); the current and the "
              "navigation add FTC_OA_CUR_K and FTC_OA_NAV."),
-    ParamDef("FTC_OA_CUR_K", FLOAT, 130.0, 0.0, 10000.0, "s",
+    ParamDef("FTC_OA_CUR_K", FLOAT, 240.0, 0.0, 10000.0, "s",
              "The margin grows by this many m per m/s of the estimated current (its speed plus one sigma): "
              "the measured drift across the route (docs/avoidance.md)."),
     ParamDef("FTC_OA_NAV", FLOAT, 0.0, 0.0, 500.0, "m",
              "The margin grows by this allowance for the navigation's position error (0: exact; the acoustic "
-             "sensor preset needs 5 m, docs/avoidance.md)."),
+             "sensor preset needs 6 m, docs/avoidance.md)."),
     ParamDef("FTC_OA_SWITCH", FLOAT, 4.0, 0.5, 100.0, "m",
              "A route corner is passed once the vehicle is this close to it (or beyond it along the leg)."),
 )

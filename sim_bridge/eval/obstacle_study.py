@@ -61,7 +61,7 @@ def start_of(case: Case) -> tuple[tuple[float, ...], random.Random]:
 
 
 #: FTC_OA_NAV for each navigation: the allowance benchmarks/route_margin.py measured for it (docs/avoidance.md).
-NAV_ALLOWANCE_M = {"ideal": 0.0, "acoustic": 5.0}
+NAV_ALLOWANCE_M = {"ideal": 0.0, "acoustic": 6.0}
 
 
 def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), trace: list | None = None) -> dict:

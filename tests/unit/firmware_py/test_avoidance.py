@@ -103,7 +103,8 @@ def test_a_margin_grown_with_the_current_estimate_plans_again():
     steer_until_route(av, FIELD, index, 60.0, 0.0)
     assert av.route.margin_m == PARAMS["FTC_OA_MARGIN"]
     start = av.route.points[0]
-    slow = CurrentEstimate(0.005, 0.0, 0.001, 50, True)  # 0.006 m/s: 0.78 m more, within MARGIN_STEP_M
+    within = 0.9 * A.MARGIN_STEP_M / PARAMS["FTC_OA_CUR_K"]  # m/s of current that add 0.9 MARGIN_STEP_M
+    slow = CurrentEstimate(within - 0.001, 0.0, 0.001, 50, True)
     av.steer(60.0, FIELD, index, *start, HOME, (), PARAMS, None, slow)
     assert av.replans == 1
     unsure = CurrentEstimate(0.5, 0.0, 0.2, 50, True)  # not usable yet (sigma): no margin from it
