@@ -33,7 +33,7 @@ from typing import Sequence
 
 from firmware_py.fence import Fence, FenceIndex
 from firmware_py.params import FLOAT, INT, ParamDef
-from firmware_py.route import Point, Route, RouteGuidance, RouteSearch, Zones
+from firmware_py.route import Point, Route, RouteGuidance, RouteSearch, Zones, climb
 from firmware_py.sea_current_estimate import MAX_USABLE_SIGMA_MPS, CurrentEstimate
 
 PARAMS = (
@@ -80,31 +80,13 @@ def margin_for(params, current: CurrentEstimate | None) -> float:
     return margin
 
 
-#: The refuge search (``refuge_near``): the first probe step (m), and the most steps taken.
-REFUGE_STEP_M = 4.0
-REFUGE_STEPS = 40
-
-
 def refuge_near(index: FenceIndex, start: Point, want_m: float) -> Point:
-    """Where to keep station near ``start`` with no route: uphill in clearance (8 probes round the point,
-    REFUGE_STEP_M apart, halved when none gains, REFUGE_STEPS at most) until the clearance is ``want_m``;
-    from inside a zone, the clearance (minus the depth) rises out of it. At most 8 x REFUGE_STEPS point
-    queries of the fence's index (a few ms: once, when the search fails)."""
-    x, y = start
-    best, step = index.clearance(x, y), REFUGE_STEP_M
-    for _ in range(REFUGE_STEPS):
-        if best >= want_m or step < 0.25:
-            break
-        gain, px, py = max((index.clearance(x + step * dx, y + step * dy), x + step * dx, y + step * dy)
-                           for dx, dy in _PROBES)
-        if gain > best + 1e-9:
-            best, x, y = gain, px, py
-        else:
-            step /= 2.0
-    return x, y
-
-
-_PROBES = tuple((math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)) for k in range(8))
+    """Where to keep station near ``start`` with no route: the end of a climb in clearance from it
+    (firmware_py.route.climb) until the clearance is ``want_m`` or no probe gains; from inside a zone,
+    out of it. At most 8 x CLIMB_STEPS point queries of the fence's index (a few ms: once, when the
+    search fails)."""
+    path = climb(index, start, want_m)
+    return path[-1] if path else start
 
 
 class Avoidance:
@@ -121,6 +103,7 @@ class Avoidance:
         self.no_route = False  # the last search found no route to any goal
         self.refuge: Point | None = None  # with no route in a current: the point the vehicle keeps station at
         self._label = "recovery point"  # what the goal is, for what is said
+        self._recovery: Point | None = None  # the recovery point (not the goal when the goal is a pickup point)
         self._no_route_since: float | None = None
         self.replans = 0  # searches started
         self.tests = 0  # segment tests done, all searches
@@ -152,11 +135,12 @@ class Avoidance:
 
     def steer(self, now: float, fence: Fence | None, index: FenceIndex | None, x: float, y: float,
               home: Point, rally: Sequence[Point], params, say=None, current: CurrentEstimate | None = None,
-              label: str = "recovery point") -> Point | None:
+              label: str = "recovery point", recovery: Point | None = None) -> Point | None:
         """The point the law homes to from (x, y) at ``now``: ``home`` (the recovery point, or the pickup
         point the battery policy chose, which ``label`` names) without a fence or with FTC_OA_EN = 0;
         else the route's next point, its refuge, or None to hold (no route yet, or none at all).
-        ``say(severity, text)`` hears what an operator must: a route taken, no route."""
+        ``say(severity, text)`` hears what an operator must: a route taken, no route. ``recovery``: the
+        recovery point when ``home`` is a pickup point, the first fallback when the pickup has no route."""
         self._label = label
         if index is None or fence is None or not params["FTC_OA_EN"]:
             if self._key is not None:
@@ -164,23 +148,52 @@ class Avoidance:
             return home
         margin, switch = margin_for(params, current), params["FTC_OA_SWITCH"]
         still = margin_for(params, None)  # the margin in still water (the current's share left out)
+        fallbacks = tuple(rally) if recovery is None or recovery == home else (recovery, *rally)
         key = (fence, home, params["FTC_OA_MARGIN"], params["FTC_OA_CUR_K"], params["FTC_OA_NAV"], switch,
-               tuple(rally))
+               fallbacks)
         changed = key != self._key  # the same fence object, as a rule: compared by identity first
         self._key = key  # an equal new fence: compared by identity from now on
+        self._recovery = recovery if recovery is not None else home
         if changed:
-            self._start(fence, index, (x, y), home, rally, margin, still)
+            self.refuge = None  # of the zones before: it may be in one now
+            self._start(fence, index, (x, y), home, fallbacks, margin, still)
         elif self.search is None:
             if self.guidance is not None and (self._astray(now, fence, index, x, y, max(margin, switch))
                                               or margin > self._needed + MARGIN_STEP_M):
-                self._start(fence, index, (x, y), home, rally, margin, still)
+                self._start(fence, index, (x, y), home, fallbacks, margin, still)
             elif self.no_route and now - self._no_route_since >= REPLAN_NO_ROUTE_S:
-                self._start(fence, index, (x, y), home, rally, margin, still)
+                self._start(fence, index, (x, y), home, fallbacks, margin, still)
         if self.search is not None:
             self._advance(now, fence, index, switch, say)
         if self.guidance is None:
-            return self.refuge  # None: hold
+            return self._to_refuge(fence, index, x, y)  # None: hold
         return self.guidance.steer(x, y)
+
+    def _to_refuge(self, fence: Fence, index: FenceIndex, x: float, y: float) -> Point | None:
+        """The refuge, if the line to it keeps out of every zone (tested every step while it is flown: the
+        vehicle may be far from it, after a jump of the estimate); else None (hold) this step, and after two
+        steps running a refuge found afresh from here."""
+        refuge = self.refuge
+        if refuge is None:
+            return None
+        if self._zones is None or self._zones[0] is not fence:
+            self._zones = (fence, Zones(fence))
+        self.leg_checks += 1
+        if index.breached(x, y) or self._zones[1].segment_clear((x, y), refuge, 0.0):
+            self._crossings = 0
+            return refuge
+        self._crossings += 1
+        if self._crossings >= 2:
+            self.refuge, self._crossings = refuge_near(index, (x, y), self._needed), 0
+        return None
+
+    def clock_reset(self, now: float, jump_s: float) -> None:
+        """The clock went back by ``-jump_s`` to ``now``: the timers stamped on the clock before move with it."""
+        if self._no_route_since is not None and self._no_route_since > now:
+            self._no_route_since += jump_s
+        if self._off_since is not None and self._off_since > now:
+            self._off_since += jump_s
+        self._next_leg_check = min(self._next_leg_check, now)
 
     def _astray(self, now: float, fence: Fence, index: FenceIndex, x: float, y: float, tolerance: float) -> bool:
         """Whether to plan afresh from (x, y): off the route by more than ``tolerance`` for OFF_ROUTE_S, or
@@ -205,9 +218,11 @@ class Avoidance:
                 return True
         return False
 
-    def _start(self, fence: Fence, index: FenceIndex, start: Point, home: Point, rally: Sequence[Point],
+    def _start(self, fence: Fence, index: FenceIndex, start: Point, home: Point, fallbacks: Sequence[Point],
                margin: float, still: float) -> None:
-        by_distance = sorted(rally, key=lambda p: math.hypot(p[0] - start[0], p[1] - start[1]))
+        recovery = self._recovery
+        # the recovery point first (when the goal is a pickup point), then the rally points nearest first
+        by_distance = sorted(fallbacks, key=lambda p: (p != recovery, math.hypot(p[0] - start[0], p[1] - start[1])))
         # always the margin needed: a route with less, in a current, is one the vehicle is known to be
         # swept off (the study: such routes collided where keeping station clear of the zones did not)
         self._goals = [(margin, goal) for goal in (home, *(p for p in by_distance if p != home))]
@@ -226,11 +241,13 @@ class Avoidance:
             return
         self.search = None
         if isinstance(result, Route):
-            rally = result.points[-1] != self._key[1]
-            self.guidance, self.goal, self.refuge = RouteGuidance(result, switch), result.points[-1], None
-            if (self.no_route or rally or len(result.points) > 2) and say is not None:
-                say("CRITICAL" if rally else "INFO",
-                    f"Route to the {'rally point' if rally else self._label}: {len(result.points) - 2} corner(s), "
+            goal = result.points[-1]
+            fallback = goal != self._key[1]
+            self.guidance, self.goal, self.refuge = RouteGuidance(result, switch), goal, None
+            if (self.no_route or fallback or len(result.points) > 2) and say is not None:
+                name = "recovery point" if goal == self._recovery else "rally point" if fallback else self._label
+                say("CRITICAL" if fallback else "INFO",
+                    f"Route to the {name}: {len(result.points) - 2} corner(s), "
                     f"{result.length_m:.0f} m, {result.margin_m:.1f} m from the fence")
             self.no_route = False
             return
@@ -247,5 +264,7 @@ class Avoidance:
             if first and say is not None:
                 say("CRITICAL", f"No route: {result.reason}; keeping station at ({self.refuge[0]:.0f}, "
                                 f"{self.refuge[1]:.0f}) m (the current would carry a holding vehicle)")
-        elif first and say is not None:
-            say("CRITICAL", f"No route: {result.reason}; holding (thruster off)")
+        else:
+            self.refuge = None  # still water: holding does not drift
+            if first and say is not None:
+                say("CRITICAL", f"No route: {result.reason}; holding (thruster off)")

@@ -258,6 +258,8 @@ class Controller:
             self.laws.clock_reset(now, now - self.clock)
             self.battery_monitor.reset_clock()
             self.report.clock_reset()
+            self.pickup.clock_reset(now, now - self.clock)
+            self.avoidance.clock_reset(now, now - self.clock)
             self.emit("NOTICE", f"Clock went back from {self.clock:.1f} s to {now:.1f} s: timers reset",
                       audit=True)
         self.clock = now
@@ -318,7 +320,7 @@ class Controller:
             return None
         return geofence.fence, margin_for(self.params, self.navigation.estimate), geofence.index
 
-    def _choose_pickup(self, now: float, law) -> None:
+    def _choose_pickup(self, now: float, law, budget: int) -> None:
         """The pickup point for the steps to come (firmware_py.pickup): judged by the battery policy's
         predictions while armed with rally points; the recovery point otherwise."""
         nav, params = self.nav, self.params
@@ -331,8 +333,7 @@ class Controller:
         geofence = self.geofence
         fence_margin = self._fence_margin()
         setup = None if fence_margin is None else (geofence.fence, geofence.index, fence_margin[1])
-        budget = ROUTE_TESTS_PER_STEP if self.avoidance.search is None else 0
-        self.pickup.update(now, nav.x, nav.y, home_of(params), geofence.rally, params, predict, setup, budget,
+        self.pickup.update(now, nav.x, nav.y, home_of(params), geofence.rally, params, predict, setup, max(budget, 0),
                            lambda severity, text: self.emit(severity, text, audit=True))
 
     @property
@@ -396,12 +397,12 @@ class Controller:
         self._watch_fence(now)
         if law is not None:
             self._observe(law, now, here, paced)
-            self._choose_pickup(now, law)
         mode = self.modes.mode
         lam = self.laws.effective_lambda(self.params)
         if law is None:
             out = ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
         else:
+            tests = self.avoidance.tests
             try:
                 out = control_step(now, mode, here, self.params, law, lam, self._steer(now, here))
             except (ArithmeticError, ValueError) as error:  # never expected: input is validated
@@ -413,6 +414,8 @@ class Controller:
                 self.modes.set_fault(reason)
                 self.events.extend(self.modes.update(now))
                 out = ControlOutput(now, self.modes.mode, 0.0, 0.0, lam, None, None)
+            # for the steps to come, with what is left of this step's segment tests
+            self._choose_pickup(now, law, ROUTE_TESTS_PER_STEP - (self.avoidance.tests - tests))
         self.output = out
         self.publish(now)
         return out
@@ -428,7 +431,8 @@ class Controller:
             return target
         steer = self.avoidance.steer(now, geofence.fence, geofence.index, nav.x, nav.y, target, geofence.rally,
                                      self.params, lambda severity, text: self.emit(severity, text, audit=True),
-                                     self.navigation.estimate, "recovery point" if target == home else "pickup point")
+                                     self.navigation.estimate, "recovery point" if target == home else "pickup point",
+                                     home)
         if self.avoidance.route is not None or self.avoidance.refuge is not None:
             self.route_target = steer
         return steer

@@ -78,6 +78,13 @@ class PickupChoice:
     def reset(self) -> None:
         self.__init__()
 
+    def clock_reset(self, now: float, jump_s: float) -> None:
+        """The clock went back by ``-jump_s`` to ``now``: the next survey is now, and the dwell runs on as
+        it would have."""
+        self._next_survey_s = min(self._next_survey_s, now)
+        if self._last_change_s is not None and self._last_change_s > now:
+            self._last_change_s += jump_s
+
     @property
     def active(self) -> bool:
         """Whether a choice is kept (rally points judged since the last reset)."""

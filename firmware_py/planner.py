@@ -70,7 +70,8 @@ class Standing:
     #: (fence, margin m, its FenceIndex or None) to home round, as the controller does
     #: (firmware_py.avoidance), with the margin of now held for the whole rollout; None: no fence, the
     #: straight line. The index is the controller's (a rollout in the step builds none); a helper process
-    #: gets the fence without it (``portable``) and builds its own once.
+    #: gets the fence without it (``portable``) and builds its own once a fence
+    #: (firmware_py.model.rollout.index_of).
     route: tuple | None = None
 
     def portable(self) -> "Standing":

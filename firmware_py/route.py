@@ -177,14 +177,16 @@ def _corners(fence: Fence, margin: float) -> list[Point]:
     return out
 
 
-def escape_points(fence: Fence, index: FenceIndex, start: Point, margin: float) -> list[Point]:
-    """Points out of every zone that ``start`` breaches, nearest first: per edge of a breached polygon
-    the foot of the perpendicular from ``start``, carried on past the boundary by the margin (or by
-    half, a quarter, ... of it, down to MIN_CORNER_OFFSET, where the margin runs into another zone);
-    per breached circle the same along its radius. Only points that breach no zone; those that keep the
-    margin from every zone first."""
+#: Breached first steps out (into a touching zone) that a way out is continued from, nearest first.
+ESCAPE_CHAIN = 3
+
+
+def _ways_out(fence: Fence, start: Point) -> list[tuple[Point, Point]]:
+    """(a point on the boundary, the unit direction out of the zone there) for every edge of every zone
+    that ``start`` breaches: the foot of the perpendicular from ``start``; per breached circle, along its
+    radius."""
     sx, sy = start
-    ways = []  # (a point on the boundary, the unit direction out of the zone there)
+    ways = []
     for zone in fence.polygons:
         vertices = [(float(x), float(y)) for x, y in zone.vertices]
         if point_in_polygon(sx, sy, vertices) is zone.inclusion:
@@ -200,7 +202,7 @@ def escape_points(fence: Fence, index: FenceIndex, start: Point, margin: float) 
             fx, fy = ax + t * ex, ay + t * ey
             dx, dy = fx - sx, fy - sy
             d = math.hypot(dx, dy)
-            if d == 0.0:  # on the boundary: across the edge, either way (the breach test below keeps the right one)
+            if d == 0.0:  # on the boundary: across the edge, either way (the breach test keeps the right one)
                 dx, dy, d = -ey, ex, math.sqrt(length2)
                 ways.append(((fx, fy), (dx / d, dy / d)))
                 dx, dy = ey, -ex
@@ -211,24 +213,108 @@ def escape_points(fence: Fence, index: FenceIndex, start: Point, margin: float) 
         if (r <= radius) is c.inclusion:
             continue
         ux, uy = ((sx - cx) / r, (sy - cy) / r) if r > 0.0 else (1.0, 0.0)
-        if c.inclusion:  # outside an inclusion circle: in towards the centre
-            ways.append(((cx + radius * ux, cy + radius * uy), (-ux, -uy)))
+        sign = -1.0 if c.inclusion else 1.0  # outside an inclusion circle: in towards the centre
+        ways.append(((cx + radius * ux, cy + radius * uy), (sign * ux, sign * uy)))
+    return ways
+
+
+def _others(fence: Fence, start: Point) -> Zones:
+    """The zones that ``start`` does not breach (a way out may cross only the boundaries of those it does)."""
+    sx, sy = start
+    polygons = tuple(z for z in fence.polygons
+                     if point_in_polygon(sx, sy, [(float(x), float(y)) for x, y in z.vertices]) is z.inclusion)
+    circles = tuple(c for c in fence.circles
+                    if (math.hypot(sx - float(c.centre[0]), sy - float(c.centre[1])) <= float(c.radius)) is c.inclusion)
+    return Zones(Fence(polygons, circles))
+
+
+#: The climb in clearance (``climb``): the first probe step (m), and the most steps taken.
+CLIMB_STEP_M = 4.0
+CLIMB_STEPS = 40
+_PROBES = tuple((math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)) for k in range(8))
+
+
+def climb(index: FenceIndex, start: Point, want_m: float) -> list[Point]:
+    """The points of a climb in clearance from ``start`` (itself left out): 8 probes round the point,
+    CLIMB_STEP_M apart, the best taken while it gains, the step halved when none does, CLIMB_STEPS at
+    most, until the clearance is ``want_m``. From inside a zone the clearance (minus the depth) rises
+    out of it, round what is in the way. At most 8 x CLIMB_STEPS point queries of the index."""
+    x, y = start
+    best, step = index.clearance(x, y), CLIMB_STEP_M
+    path = []
+    for _ in range(CLIMB_STEPS):
+        if best >= want_m or step < 0.25:
+            break
+        gain, px, py = max((index.clearance(x + step * dx, y + step * dy), x + step * dx, y + step * dy)
+                           for dx, dy in _PROBES)
+        if gain > best + 1e-9:
+            best, x, y = gain, px, py
+            path.append((x, y))
         else:
-            ways.append(((cx + radius * ux, cy + radius * uy), (ux, uy)))
-    out = []
-    for (fx, fy), (ux, uy) in ways:
+            step /= 2.0
+    return path
+
+
+def _escapes(fence: Fence, index: FenceIndex, start: Point, margin: float) -> tuple[list[Point], list]:
+    """(the points out of every zone, those that keep the margin first, nearest first; the first steps
+    out that end in another zone, with the point just short of the boundary there, nearest first)."""
+    sx, sy = start
+    others = _others(fence, start)
+    free, blocked = [], []
+    for (fx, fy), (ux, uy) in _ways_out(fence, start):
         offset = max(margin * CORNER_SLACK, MIN_CORNER_OFFSET)
         while True:
             point = (fx + offset * ux, fy + offset * uy)
             if not index.breached(*point):
-                out.append(point)
+                if others.segment_clear(start, point, 0.0):  # not through a zone it is not in
+                    free.append(point)
                 break
             if offset <= MIN_CORNER_OFFSET:
+                # just past the boundary, in a zone that touches this one; and the point just short of the
+                # boundary, which the leg to it must reach through no other zone
+                blocked.append((point, (fx - MIN_CORNER_OFFSET * ux, fy - MIN_CORNER_OFFSET * uy)))
                 break
             offset = max(offset / 2.0, MIN_CORNER_OFFSET)
     # those that keep the margin first (a way out into a gap narrower than it leads nowhere), nearest first
-    out.sort(key=lambda p: (index.clearance(*p) < margin * (1.0 - 1e-9), math.hypot(p[0] - sx, p[1] - sy)))
-    return out
+    free.sort(key=lambda p: (index.clearance(*p) < margin * (1.0 - 1e-9), math.hypot(p[0] - sx, p[1] - sy)))
+    blocked.sort(key=lambda b: math.hypot(b[0][0] - sx, b[0][1] - sy))
+    return free, blocked
+
+
+def escape_points(fence: Fence, index: FenceIndex, start: Point, margin: float) -> list[Point]:
+    """Points out of every zone that ``start`` breaches, nearest first: per edge of a breached polygon
+    the foot of the perpendicular from ``start``, carried on past the boundary by the margin (or by
+    half, a quarter, ... of it, down to MIN_CORNER_OFFSET, where the margin runs into another zone);
+    per breached circle the same along its radius. Only points that breach no zone, reached by a leg
+    that enters no zone ``start`` is not in; those that keep the margin from every zone first."""
+    return _escapes(fence, index, start, margin)[0]
+
+
+def escape_path(fence: Fence, index: FenceIndex, start: Point, margin: float) -> tuple[Point, ...] | None:
+    """The way out of the zones ``start`` breaches (the points after ``start``): the first of
+    ``escape_points``; where every way out ends in a zone that touches this one, the shortest way on
+    out of it, from the ESCAPE_CHAIN nearest such steps; else the points of a ``climb`` in clearance,
+    if it ends out of every zone; None when there is none."""
+    free, blocked = _escapes(fence, index, start, margin)
+    if free:
+        return (free[0],)
+    best = None
+    others = _others(fence, start)
+    for step, short in blocked[:ESCAPE_CHAIN]:
+        if not others.segment_clear(start, short, 0.0):
+            continue  # the boundary is reached through another zone: not a zone touching this one
+        onward = escape_points(fence, index, step, margin)
+        if onward:
+            length = math.dist(start, step) + math.dist(step, onward[0])
+            if best is None or length < best[0]:
+                best = (length, (step, onward[0]))
+    if best is not None:
+        return best[1]
+    # round what is in the way: a climb in clearance, which rises out of the zones it is in
+    path = climb(index, start, margin)
+    if path and not index.breached(*path[-1]):
+        return tuple(path)
+    return None
 
 
 class RouteSearch:
@@ -278,13 +364,13 @@ class RouteSearch:
         lead: tuple[Point, ...] = ()
         start = self.start
         if index.breached(*start):
-            escapes = escape_points(self.fence, index, start, margin)
-            if not escapes:
+            path = escape_path(self.fence, index, start, margin)
+            if path is None:
                 self.result = NoRoute(f"the vehicle ({start[0]:.1f}, {start[1]:.1f}) m is in a fence zone "
                                       "with no way out")
                 return
-            lead, start = (start,), escapes[0]
-        lead_m = math.hypot(start[0] - self.start[0], start[1] - self.start[1])
+            lead, start = (start, *path[:-1]), path[-1]
+        lead_m = sum(math.dist(a, b) for a, b in zip((*lead, start), (*lead, start)[1:]))
         start_clear = index.clearance(*start)
         self._zones = Zones(self.fence)
         yield

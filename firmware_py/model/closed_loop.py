@@ -175,17 +175,18 @@ class ClosedLoop:
                                         route.index)
                     feed_policy(self.law, t_s, plant.energy_left_j, here, horizon - t_s, hold is not None, holding,
                                 navigation, target, way, fence_margin)
-                    if pickup is not None and known:
-                        self._choose_pickup(t_s, x, y, horizon - t_s, hold is not None)
-                        target = pickup.target(home)
             drive = known and not holding and not (battery is not None and battery.depleted)
             steer = target
+            tests = 0 if avoidance is None else avoidance.tests
             if avoidance is not None and known:
                 steer = avoidance.steer(t_s, route.fence, route.index, x, y, target, route.rally, self._route_params,
                                         self._say(t_s), navigation.estimate,
-                                        "recovery point" if target == home else "pickup point")
+                                        "recovery point" if target == home else "pickup point", home)
                 if steer is None:  # no route (yet): hold
                     drive, steer = False, target
+            if pickup is not None and known:  # for the steps to come, as the controller core (Controller._step)
+                spent = 0 if avoidance is None else avoidance.tests - tests
+                self._choose_pickup(t_s, x, y, horizon - t_s, hold is not None, ROUTE_TESTS_PER_STEP - spent)
             to_thrusters(*law_command(law, drive, x, y, psi, r, u, steer, t_s))
             sample = step(record)
             if record:
@@ -195,7 +196,7 @@ class ClosedLoop:
     def _say(self, t_s: float):
         return lambda severity, text: self.said.append((t_s, severity, text))
 
-    def _choose_pickup(self, t_s: float, x: float, y: float, time_left_s: float, hold: bool) -> None:
+    def _choose_pickup(self, t_s: float, x: float, y: float, time_left_s: float, hold: bool, budget: int) -> None:
         """The pickup point from here, as the controller core chooses it (Controller._choose_pickup)."""
         route, params, navigation = self.route, self._route_params, self.navigation
         predict = pickup_predictor(self.law.policy, self.plant.energy_left_j, time_left_s, hold, navigation.estimate,
@@ -203,8 +204,7 @@ class ClosedLoop:
         setup = None
         if self.avoidance is not None and params["FTC_OA_EN"]:
             setup = (route.fence, route.index, margin_for(params, navigation.estimate))
-        budget = ROUTE_TESTS_PER_STEP if self.avoidance is None or self.avoidance.search is None else 0
-        self.pickup.update(t_s, x, y, self.scenario.target, route.rally, params, predict, setup, budget,
+        self.pickup.update(t_s, x, y, self.scenario.target, route.rally, params, predict, setup, max(budget, 0),
                            self._say(t_s))
 
     def result(self, lam: float | None = None) -> Result:

@@ -90,7 +90,6 @@ class RolloutFactory:
     def __init__(self, template: Scenario, lower: float, upper: float,
                  hold_radii: tuple[float, float] | None = DEFAULT_HOLD_RADII):
         self.template, self.lower, self.upper, self.hold_radii = template, lower, upper, hold_radii
-        self._index: tuple[Fence, FenceIndex] | None = None  # the last fence's index (a round flies nine)
 
     def _route(self, standing: Standing) -> RouteSetup | None:
         """The fence the rollout homes round, at the margin of the standing (its current share held:
@@ -98,12 +97,9 @@ class RolloutFactory:
         if standing.route is None:
             return None
         fence, margin, index = standing.route
-        if index is not None:
-            self._index = (fence, index)
-        elif self._index is None or not (self._index[0] is fence or self._index[0] == fence):
-            self._index = (fence, FenceIndex(fence))
-        return RouteSetup(fence, self._index[1], (), (("FTC_OA_MARGIN", margin), ("FTC_OA_CUR_K", 0.0),
-                                                      ("FTC_OA_NAV", 0.0)), estimate_current=False)
+        return RouteSetup(fence, index if index is not None else index_of(fence), (),
+                          (("FTC_OA_MARGIN", margin), ("FTC_OA_CUR_K", 0.0), ("FTC_OA_NAV", 0.0)),
+                          estimate_current=False)
 
     def steps(self, standing: Standing) -> int:
         """Control periods of a rollout from ``standing``: to T_f and the sample there."""
@@ -124,6 +120,18 @@ class RolloutFactory:
             gate = HoldGate(*self.hold_radii)
             gate.holding = standing.holding
         return PlantRollout(scenario, gate, self.lower, self.upper, theta, lead, self._route(standing))
+
+
+#: The index of the last fence a rollout was given without one (a helper process: one per fence, not
+#: per round; kept here, not in a factory, whose copy goes to the helper with every round).
+_LAST_INDEX: list = []
+
+
+def index_of(fence: Fence) -> FenceIndex:
+    """The fence's index, built once for as long as the fence is the same."""
+    if not _LAST_INDEX or not (_LAST_INDEX[0] is fence or _LAST_INDEX[0] == fence):
+        _LAST_INDEX[:] = [fence, FenceIndex(fence)]
+    return _LAST_INDEX[1]
 
 
 def planner_for(table: CoefficientTable, scenario: Scenario, hold: HoldGate | None,

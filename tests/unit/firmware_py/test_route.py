@@ -15,6 +15,7 @@ from firmware_py.fence import CircleZone, Fence, FenceIndex, PolygonZone
 from firmware_py.route import (
     CIRCLE_SIDES,
     CORNER_SLACK,
+    MIN_CORNER_OFFSET,
     NoRoute,
     Route,
     RouteGuidance,
@@ -224,12 +225,33 @@ def test_a_start_outside_an_inclusion_zone_or_in_a_circle_is_brought_back_in_or_
     assert 10.0 < out[0] < 12.0 and out[1] == 2.0 and not index.breached(*out)
 
 
-def test_a_start_in_a_zone_with_no_way_out_has_no_route():
+def test_a_start_in_a_zone_walled_in_by_touching_zones_goes_out_through_one_and_no_further():
     def box(x0, y0, x1, y1):
         return PolygonZone(((x0, y0), (x1, y0), (x1, y1), (x0, y1)), False)
-    # the square walled in on every side by zones that touch it: every way out ends in another zone
-    walled = Fence(polygons=(SQUARE.polygons[0], box(-30, 10, 30, 30), box(-30, -30, 30, -10), box(10, -10, 30, 10),
-                             box(-30, -10, -10, 10)))
-    result = plan_route(walled, (0.0, 0.0), (100.0, 0.0), 2.0)
+    # the square walled in on every side by zones that touch it: every first step out ends in one of them,
+    # and the way out goes on through the nearest (the start is 2 m from the square's x = 10 side)
+    ring = (box(-30, 10, 30, 30), box(-30, -30, 30, -10), box(10, -10, 30, 10), box(-30, -10, -10, 10))
+    walled = Fence(polygons=(SQUARE.polygons[0], *ring))
+    index = FenceIndex(walled)
+    route = plan_route(walled, (8.0, 0.0), (100.0, 0.0), 2.0, index)
+    assert isinstance(route, Route) and route.points[0] == (8.0, 0.0)
+    step, out = route.points[1], route.points[2]
+    assert index.breached(*step) and step[0] == pytest.approx(10.0 + MIN_CORNER_OFFSET)  # just into the wall
+    assert not index.breached(*out) and out[0] == pytest.approx(30.0 + 2.0 * CORNER_SLACK)  # and out of it
+    # a second ring round the first: no way out within two zones
+    second = (box(-50, 30, 50, 50), box(-50, -50, 50, -30), box(30, -30, 50, 30), box(-50, -30, -30, 30))
+    result = plan_route(Fence(polygons=(*walled.polygons, *second)), (8.0, 0.0), (100.0, 0.0), 2.0)
     assert isinstance(result, NoRoute) and "no way out" in result.reason
-    assert isinstance(plan_route(Fence(polygons=walled.polygons[:4]), (0.0, 0.0), (100.0, 0.0), 2.0), Route)
+
+
+def test_the_way_out_never_crosses_a_zone_the_vehicle_is_not_in():
+    # outside the keep-in area, a pier straddling its boundary between the vehicle and the nearest way in
+    area = PolygonZone(((0.0, 0.0), (100.0, 0.0), (100.0, 100.0), (0.0, 100.0)), True)
+    pier = PolygonZone(((-5.0, 45.0), (5.0, 45.0), (5.0, 55.0), (-5.0, 55.0)), False)
+    fence = Fence(polygons=(area, pier))
+    index = FenceIndex(fence)
+    route = plan_route(fence, (-10.0, 50.0), (50.0, 50.0), 2.0, index)
+    assert isinstance(route, Route)
+    first = Route(route.points[:2], 0.0, 0.0)
+    others = Zones(Fence(polygons=(pier,)))
+    assert others.segment_clear(*first.points, 0.0)  # not through the pier
