@@ -7,6 +7,7 @@ with no margin, the straight line, and in open water.
     python experiments/obstacle_study.py --starts 3                 # 4 x 2 x 13 x 2 x 3 = 624 starts (x4 flights)
     python experiments/obstacle_study.py --starts 3 --json s.json   # and every flight's record
     python experiments/obstacle_study.py --quick                    # 1 scene, 1 start, still water (the tests)
+    python experiments/obstacle_study.py --policy 48 --starts 0     # only the battery policy's seeded subset
 
 Exit status 1 if the planner with its margin collides where the same start arrives in open water.
 """
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import random
 import sys
 import time
 from pathlib import Path
@@ -76,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     add_executor_arguments(parser)
     parser.add_argument("--quick", action="store_true", help="the pier, the paper vehicle, still water, 1 start")
+    parser.add_argument("--policy", type=int, default=0, metavar="N",
+                        help="and N starts drawn (seeded) from the study's, flown with the battery policy on the route")
     parser.add_argument("--json", metavar="FILE", help="write every flight's record here")
     parser.add_argument("--pictures", metavar="PNG", help="draw one start of each scene here, and stop")
     args = parser.parse_args(argv)
@@ -88,13 +92,21 @@ def main(argv: list[str] | None = None) -> int:
                         currents=((0.0, 0.0),), seed=args.seed)
     else:
         cases = S.cases(args.starts, args.coeffs, seed=args.seed)
+    drawn = []
+    if args.policy:
+        pool = S.cases(max(args.starts, 3), args.coeffs, seed=args.seed)
+        drawn = random.Random(f"policy/{args.seed}").sample(pool, min(args.policy, len(pool)))
+    margin = (("FTC_OA_MARGIN", args.margin),)
     started = time.perf_counter()
     with make_executor(args.executor, args.workers or usable_cores(), args.scheduler, args.backend) as executor:
-        groups = executor.map(S.run_case, [(case, (("FTC_OA_MARGIN", args.margin),)) for case in cases])
+        groups = executor.map(S.run_case, [(case, margin) for case in cases])
+        policy_groups = executor.map(S.fly_policy, [(case, margin) for case in drawn]) if drawn else []
         where = executor.describe()
     elapsed = time.perf_counter() - started
     records = [r for group in groups for r in group]
-    print_run("obstacle_study.py", argv, f"; {len(cases)} starts, {len(records)} flights in {elapsed:.0f} s, {where}")
+    policy_records = [r for group in policy_groups for r in group]
+    print_run("obstacle_study.py", argv, f"; {len(cases)} starts, {len(records)} flights"
+              + (f", and {len(drawn)} starts with the battery policy" if drawn else "") + f" in {elapsed:.0f} s, {where}")
     print(f"Table {Path(args.coeffs).name} (lambda {S.LAMBDA}), FTC_OA_MARGIN {args.margin:g} m + FTC_OA_CUR_K "
           f"{DEFAULTS['FTC_OA_CUR_K']:g} s x current + FTC_OA_NAV ({', '.join(f'{k} {v:g} m' for k, v in S.NAV_ALLOWANCE_M.items())}), "
           f"T_f {S.HORIZON_S:g} s, hold {S.ARRIVE_R:g} m / release {S.HOLD_REL:g} m")
@@ -106,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def fmt(value, spec):
         return "-" if value is None else format(value, spec)
-    rows = S.summary(records)
+    rows = S.summary(records) + S.summary(policy_records, ("policy",))
     for row in rows:
         print(f"| {row['scene']} | {row['vehicle']} | {row['planner']} | {row['runs']} | {row['collision']} "
               f"| {row['collision, cannot make way']} | {row['no route']} | {row['cannot make way']} "
@@ -114,8 +126,15 @@ def main(argv: list[str] | None = None) -> int:
               f"| {row['clearance_min_m']:.2f} | {row['clearance_p5_m']:.2f} | {row['clearance_median_m']:.2f} "
               f"| {fmt(row['time_ratio_median'], '.2f')} | {fmt(row['energy_ratio_median'], '.2f')} "
               f"| {fmt(row['tests_per_replan_median'], '.0f')}, {fmt(row['tests_per_replan_max'], '.0f')} |")
+    if drawn:
+        flown = [r for r in policy_records if r["planner"] == "policy"]
+        print()
+        print(f"battery policy (route, FTC_LAMBDA -1, {S.POLICY_BATTERY_J / 1000:g} kJ): {len(flown)} flights, "
+              f"{sum(r['collisions'] > 0 for r in flown)} with a collision, "
+              f"{sum(r['battery_exhausted_s'] is not None for r in flown)} ran dry, "
+              f"{sum(r['lambda_changes'] > 1 for r in flown)} changed lambda")
     if args.json:
-        Path(args.json).write_text(json.dumps({"records": records, "summary": rows}))
+        Path(args.json).write_text(json.dumps({"records": records + policy_records, "summary": rows}))
     collided = sum(row["collision"] for row in rows if row["planner"] == "route")  # where open water arrives
     print()
     print(f"planner with its margin: {collided} collision(s) in "

@@ -19,6 +19,7 @@ import random
 import statistics
 from dataclasses import dataclass
 
+from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.coefficients import load_table
 from firmware_py.fence import FenceIndex
 from firmware_py.hold import HoldGate
@@ -62,12 +63,16 @@ def start_of(case: Case) -> tuple[tuple[float, ...], random.Random]:
 
 #: FTC_OA_NAV for each navigation: the allowance benchmarks/route_margin.py measured for it (docs/avoidance.md).
 NAV_ALLOWANCE_M = {"ideal": 0.0, "acoustic": 6.0}
+#: The battery of the ``policy`` planner's flights (the route with the battery policy choosing the set).
+POLICY_BATTERY_J = 80_000.0
 
 
 def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), trace: list | None = None) -> dict:
     """One flight of ``case`` with ``planner``; its record. ``margin``: the avoidance parameters of
     ``route`` (the controller's defaults and the navigation's FTC_OA_NAV where not given); ``no-margin``
-    flies them all 0. ``trace``: a list that gets the zones, the true track [(x, y)] and the last route."""
+    flies them all 0; ``policy`` is ``route`` with the battery policy choosing the set (FTC_LAMBDA = -1,
+    its predictions, no rollouts) on POLICY_BATTERY_J. ``trace``: a list that gets the zones, the true
+    track [(x, y)] and the last route."""
     x0, rng = start_of(case)
     fence = scene(case.scene, (x0[0], x0[1]), rng)
     table = load_table(case.coeffs)
@@ -75,16 +80,20 @@ def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), tr
     fraction, direction = case.current
     current = (fraction * V_F * math.cos(math.radians(direction)), fraction * V_F * math.sin(math.radians(direction)))
     vehicle = load_vehicle(case.vehicle)
-    scenario = Scenario.for_vehicle(vehicle, x0=x0, duration=HORIZON_S, current=current, reach_radius=ARRIVE_R)
+    policy = planner == "policy"
+    scenario = Scenario.for_vehicle(vehicle, x0=x0, duration=HORIZON_S, current=current, reach_radius=ARRIVE_R,
+                                    battery_energy_j=POLICY_BATTERY_J if policy else None)
     index = FenceIndex(fence)
     route = None
-    if planner == "route":
+    if planner in ("route", "policy"):
         route = RouteSetup(fence, index, (), (("FTC_OA_NAV", NAV_ALLOWANCE_M[case.sensors]), *margin))
     elif planner == "no-margin":
         route = RouteSetup(fence, index, (), (("FTC_OA_MARGIN", 0.0), ("FTC_OA_CUR_K", 0.0), ("FTC_OA_NAV", 0.0)))
     sensors = None if case.sensors == "ideal" else sensor_spec(case.sensors)
-    loop = closed_loop(FourierLaw(row.theta, table.lower, table.upper), scenario, trace is not None,
-                       HoldGate(ARRIVE_R, HOLD_REL), sensors, None, case.start, route)
+    law = (AdaptiveFourierLaw(table, scenario.failed_side, initial_lambda=case.lam) if policy
+           else FourierLaw(row.theta, table.lower, table.upper))
+    loop = closed_loop(law, scenario, trace is not None, HoldGate(ARRIVE_R, HOLD_REL), sensors, None, case.start,
+                       route)
     judge = CollisionJudge(fence)
     plant = loop.plant
     while not loop.done:
@@ -103,8 +112,16 @@ def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), tr
             "final_distance_m": result.final_distance_m, "collisions": judge.collisions if planner != "open" else 0,
             "min_clearance_m": judge.min_clearance_m if planner != "open" else None,
             "no_route": any("No route" in text for _, _, text in loop.said),
+            "battery_exhausted_s": result.battery_exhausted_s,
+            "lambda_changes": len(law.changes) if policy else 0,
             "replans": 0 if avoidance is None else avoidance.replans,
             "tests": 0 if avoidance is None else avoidance.tests}
+
+
+def fly_policy(args: tuple[Case, tuple]) -> list[dict]:
+    """The route with the battery policy, and the same start in open water (top level, for the executors)."""
+    case, margin = args
+    return [fly(case, "policy", margin), fly(case, "open", margin)]
 
 
 def fly_route(args: tuple[Case, tuple]) -> dict:
@@ -138,7 +155,7 @@ def outcome(record: dict, open_water: dict) -> str:
 OUTCOMES = ("collision", "collision, cannot make way", "no route", "cannot make way", "arrived", "not arrived")
 
 
-def summary(records: list[dict]) -> list[dict]:
+def summary(records: list[dict], planners: tuple[str, ...] = PLANNERS[:-1]) -> list[dict]:
     """One row per scene, vehicle and planner (open water aside): the outcomes, the minimum clearance's
     distribution, and the time and energy against the same start in open water (arrived pairs)."""
     open_water = {(r["scene"], r["vehicle"], r["sensors"], tuple(r["current"]), r["start"]): r
@@ -146,7 +163,7 @@ def summary(records: list[dict]) -> list[dict]:
     rows = []
     for scene_name in dict.fromkeys(r["scene"] for r in records):
         for vehicle in dict.fromkeys(r["vehicle"] for r in records):
-            for planner in PLANNERS[:-1]:
+            for planner in planners:
                 group = [r for r in records if r["scene"] == scene_name and r["vehicle"] == vehicle
                          and r["planner"] == planner]
                 if not group:
@@ -163,6 +180,7 @@ def summary(records: list[dict]) -> list[dict]:
                 clearances.sort()
                 tests = [r["tests"] / r["replans"] for r in group if r["replans"]]
                 rows.append({"scene": scene_name, "vehicle": vehicle, "planner": planner, "runs": len(group),
+                             "battery_exhausted": sum(r.get("battery_exhausted_s") is not None for r in group),
                              **counts, "clearance_min_m": clearances[0],
                              "clearance_p5_m": clearances[int(0.05 * (len(clearances) - 1))],
                              "clearance_median_m": statistics.median(clearances),

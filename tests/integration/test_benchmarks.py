@@ -23,7 +23,7 @@ SMOKE = {
     "bench_fence.py": ["--steps", "1000", "--duration", "3", "--upload-s", "4"],
     "bench_route.py": ["--searches", "1", "--duration", "3"],
     "route_margin.py": ["--quick"],
-    "obstacle_study.py": ["--quick", "--workers", "2"],
+    "obstacle_study.py": ["--quick", "--workers", "2", "--policy", "1"],
     "faults_sitl.py": ["--smoke"],
     "fuzz_service.py": ["--examples", "10", "--seconds", "2", "--rate", "500", "--no-sweep"],
     "load_service.py": ["--duration", "3", "--rate", "1000"],
