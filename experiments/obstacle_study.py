@@ -106,7 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     records = [r for group in groups for r in group]
     policy_records = [r for group in policy_groups for r in group]
     also = f", and {len(drawn)} starts with the battery policy" if drawn else ""
-    print_run("obstacle_study.py", argv, f"; {len(cases)} starts, {len(records)} flights{also} in {elapsed:.0f} s, {where}")
+    print_run("obstacle_study.py", argv,
+              f"; {len(cases)} starts, {len(records)} flights{also} in {elapsed:.0f} s, {where}")
     print(f"Table {Path(args.coeffs).name} (lambda {S.LAMBDA}), FTC_OA_MARGIN {args.margin:g} m + FTC_OA_CUR_K "
           f"{DEFAULTS['FTC_OA_CUR_K']:g} s x current + FTC_OA_NAV ({', '.join(f'{k} {v:g} m' for k, v in S.NAV_ALLOWANCE_M.items())}), "
           f"T_f {S.HORIZON_S:g} s, hold {S.ARRIVE_R:g} m / release {S.HOLD_REL:g} m")
