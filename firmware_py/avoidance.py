@@ -207,12 +207,18 @@ class Avoidance:
             self._off_since = None
         if now >= self._next_leg_check:
             self._next_leg_check = now + LEG_CHECK_S
-            if self._zones is None or self._zones[0] is not fence:
-                self._zones = (fence, Zones(fence))
-            self.leg_checks += 1
-            # the way out of a zone the vehicle is in crosses its boundary: that leg is the route itself
-            crossing = not (index.breached(x, y)
-                            or self._zones[1].segment_clear((x, y), self.guidance.steer(x, y), 0.0))
+            guidance = self.guidance
+            target = guidance.steer(x, y)
+            # within the leg's clearance of the leg, the line to its end cannot enter a zone (the distance to a
+            # segment is convex along a segment): no test needed; the way out of a zone the vehicle is in
+            # crosses its boundary: that leg is the route itself
+            if guidance.off_leg(x, y) < guidance.leg_clearance() or index.breached(x, y):
+                crossing = False
+            else:
+                if self._zones is None or self._zones[0] is not fence:
+                    self._zones = (fence, Zones(fence))
+                self.leg_checks += 1
+                crossing = not self._zones[1].segment_clear((x, y), target, 0.0)
             self._crossings = self._crossings + 1 if crossing else 0
             if self._crossings >= 2:  # two tests running (an outlying fix lasts one fix period)
                 return True

@@ -53,6 +53,8 @@ class Route:
     points: tuple[Point, ...]
     length_m: float
     margin_m: float
+    #: The clearance each leg was judged to keep (m; 0 for the legs out of a zone); () where not known.
+    clearances: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -393,8 +395,10 @@ class RouteSearch:
                 path = [1]
                 while path[-1] != 0:
                     path.append(came[path[-1]])
-                points = lead + tuple(nodes[j] for j in reversed(path))
-                self.result = Route(points, lead_m + cost, margin)
+                order = tuple(reversed(path))
+                points = lead + tuple(nodes[j] for j in order)
+                clearances = (0.0,) * len(lead) + tuple(min(need[a], need[b]) for a, b in zip(order, order[1:]))
+                self.result = Route(points, lead_m + cost, margin, clearances)
                 return
             done.add(k)
             here = nodes[k]
@@ -453,6 +457,16 @@ class RouteGuidance:
         for k in range(here, len(points) - 1):
             way += math.hypot(points[k + 1][0] - points[k][0], points[k + 1][1] - points[k][1])
         return way
+
+    def leg_clearance(self) -> float:
+        """The clearance the leg flown was judged to keep (m; 0 when not known)."""
+        clearances = self.route.clearances
+        return clearances[self.leg] if self.leg < len(clearances) else 0.0
+
+    def off_leg(self, x: float, y: float) -> float:
+        """m from (x, y) to the leg flown."""
+        points = self.route.points
+        return _point_seg(x, y, *points[self.leg], *points[self.leg + 1])
 
     def off_route(self, x: float, y: float) -> float:
         """m from (x, y) to the leg flown (the next one too: a corner just passed is not "off")."""

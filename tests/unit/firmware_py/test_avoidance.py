@@ -207,7 +207,7 @@ def test_a_vehicle_in_a_zone_is_routed_out_by_the_shortest_way_and_not_replanned
     assert av.steer(10.0, WALL, index, *inside, HOME, (), PARAMS, said) == route.points[1]
     for k in range(1, 4):  # the line out crosses the wall's edge: that is the route, not a reason to replan
         av.steer(10.0 + k * A.LEG_CHECK_S, WALL, index, *inside, HOME, (), PARAMS, said)
-    assert av.replans == 1 and av.leg_checks >= 3
+    assert av.replans == 1 and av.steer(14.0, WALL, index, *inside, HOME, (), PARAMS, said) == route.points[1]
 
 
 def test_with_the_recovery_point_unreachable_the_nearest_reachable_rally_point_is_taken():
