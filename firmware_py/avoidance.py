@@ -147,7 +147,6 @@ class Avoidance:
                 self.reset()
             return home
         margin, switch = margin_for(params, current), params["FTC_OA_SWITCH"]
-        still = margin_for(params, None)  # the margin in still water (the current's share left out)
         fallbacks = tuple(rally) if recovery is None or recovery == home else (recovery, *rally)
         key = (fence, home, params["FTC_OA_MARGIN"], params["FTC_OA_CUR_K"], params["FTC_OA_NAV"], switch,
                fallbacks)
@@ -156,13 +155,13 @@ class Avoidance:
         self._recovery = recovery if recovery is not None else home
         if changed:
             self.refuge = None  # of the zones before: it may be in one now
-            self._start(fence, index, (x, y), home, fallbacks, margin, still)
+            self._start(fence, index, (x, y), home, fallbacks, margin, params)
         elif self.search is None:
             if self.guidance is not None and (self._astray(now, fence, index, x, y, max(margin, switch))
                                               or margin > self._needed + MARGIN_STEP_M):
-                self._start(fence, index, (x, y), home, fallbacks, margin, still)
+                self._start(fence, index, (x, y), home, fallbacks, margin, params)
             elif self.no_route and now - self._no_route_since >= REPLAN_NO_ROUTE_S:
-                self._start(fence, index, (x, y), home, fallbacks, margin, still)
+                self._start(fence, index, (x, y), home, fallbacks, margin, params)
         if self.search is not None:
             self._advance(now, fence, index, switch, say)
         if self.guidance is None:
@@ -198,7 +197,8 @@ class Avoidance:
     def _astray(self, now: float, fence: Fence, index: FenceIndex, x: float, y: float, tolerance: float) -> bool:
         """Whether to plan afresh from (x, y): off the route by more than ``tolerance`` for OFF_ROUTE_S, or
         (tested every LEG_CHECK_S) the line to the point homed to enters a zone."""
-        if self.guidance.off_route(x, y) > tolerance:
+        guidance = self.guidance
+        if guidance.off_leg(x, y) > tolerance and guidance.off_route(x, y) > tolerance:  # the next leg too
             if self._off_since is None:
                 self._off_since = now
             if now - self._off_since >= OFF_ROUTE_S:
@@ -225,7 +225,8 @@ class Avoidance:
         return False
 
     def _start(self, fence: Fence, index: FenceIndex, start: Point, home: Point, fallbacks: Sequence[Point],
-               margin: float, still: float) -> None:
+               margin: float, params) -> None:
+        still = margin_for(params, None)  # the margin in still water (the current's share left out)
         recovery = self._recovery
         # the recovery point first (when the goal is a pickup point), then the rally points nearest first
         by_distance = sorted(fallbacks, key=lambda p: (p != recovery, math.hypot(p[0] - start[0], p[1] - start[1])))
