@@ -363,7 +363,7 @@ class _PolygonIndex:
         self.unbounded_edges = tuple((0.0, *edge) for edge in self.edges)
         self._build_containment(slack)
         self._slack = slack
-        self._distance: _DistanceGrid | None = None  # built at the first distance asked (the service never asks)
+        self._distance: _DistanceGrid | None = None  # built at the first distance asked, or prepared
 
     def _build_containment(self, slack: float) -> None:
         nx, ny, edges = self.nx, self.ny, self.edges
@@ -430,12 +430,15 @@ class _PolygonIndex:
         ey = self.ymin - y if y < self.ymin else y - self.ymax if y > self.ymax else 0.0
         return ex * ex + ey * ey
 
-    def distance_squared(self, x: float, y: float) -> float:
-        """The squared distance from (x, y) to the boundary: from the grid inside the bounding box,
-        every edge outside it."""
+    def prepare_distance(self) -> None:
         if self._distance is None:  # coarser than the containment grid: it serves only the depth of a breach
             self._distance = _DistanceGrid(self.edges, (self.xmin, self.ymin, self.xmax, self.ymax),
                                            (self.nx + 1) // 2, (self.ny + 1) // 2, self._slack)
+
+    def distance_squared(self, x: float, y: float) -> float:
+        """The squared distance from (x, y) to the boundary: from the grid inside the bounding box,
+        every edge outside it."""
+        self.prepare_distance()
         found = self._distance.nearest_squared(x, y, math.inf)
         return _nearest_squared(x, y, self.unbounded_edges, math.inf) if found is None else found
 
@@ -464,8 +467,8 @@ class FenceIndex:
         self._circle_names = tuple(f"{'inclusion' if c.inclusion else 'exclusion'} circle {k}"
                                    for k, c in enumerate(fence.circles))
         self._cell_m, self._slack = cell_m, slack
-        # the distance grids serve only clearance(): built at its first call (the service never asks;
-        # the breach verdict needs the containment grids alone, a fraction of the build)
+        # the distance grids serve only clearance(): built at its first call, or by prepare_clearance()
+        # (the breach verdict needs the containment grids alone, a fraction of the build)
         self._nearest: _DistanceGrid | None = None
         self._nearest_built = False
 
@@ -484,6 +487,14 @@ class FenceIndex:
             nx = min(MAX_CELLS_PER_SIDE, max(1, math.ceil((box[2] - box[0]) / cell)))
             ny = min(MAX_CELLS_PER_SIDE, max(1, math.ceil((box[3] - box[1]) / cell)))
             self._nearest = _DistanceGrid(edges, box, nx, ny, self._slack)
+
+    def prepare_clearance(self) -> None:
+        """Build the distance grids now (``clearance`` builds them at its first call otherwise): where the
+        index is made off the control loop, so that the loop's first route search does not build them."""
+        if not self._nearest_built:
+            self._build_nearest()
+        for polygon in self._polygons:  # the depth of a breach (a way out of a zone, a refuge)
+            polygon.prepare_distance()
 
     @staticmethod
     def _finite(x: float, y: float) -> None:

@@ -100,6 +100,8 @@ class Geofence:
             if len(fence.circles) + sum(len(p.vertices) for p in fence.polygons) > MAX_FENCE_ITEMS:
                 raise FenceError(f"more than {MAX_FENCE_ITEMS} fence items", "NO_SPACE")
             index = None if fence.empty else FenceIndex(fence)  # validates the zones
+            if index is not None:
+                index.prepare_clearance()  # here (the upload's check thread), not in the avoidance's first step
         check_point(index, home[0], home[1], "the recovery point")
         rally = tuple(to_local(p.lat_deg, p.lon_deg, self.origin) for p in plan.rally)
         for number, (x, y) in enumerate(rally):

@@ -203,3 +203,13 @@ def test_a_gap_in_navigation_starts_the_debounce_again():
     assert not c.status.fence.breached
     fly(c, 3.7, 95.0, 0.0)
     assert c.status.fence.breached
+
+
+def test_a_checked_fence_s_index_has_its_distance_grids_built_off_the_loop():
+    """The avoidance asks the index for clearances (a route search, a way out of a zone, a refuge): its
+    distance grids, built lazily at the first ask, are built by the check (the upload's worker thread),
+    so the first route search in a control step builds nothing (it was 85 ms for a 250-vertex star)."""
+    square = [to_geodetic(x, y, DEFAULT_ORIGIN) for x, y in ((40, -10), (60, -10), (60, 10), (40, 10))]
+    fence, index, _ = Geofence(DEFAULT_ORIGIN).check(Plan(GeoFence(polygons=(GeoPolygon(tuple(square), False),))),
+                                                     (0.0, 0.0))
+    assert index._nearest_built and all(polygon._distance is not None for polygon in index._polygons)
