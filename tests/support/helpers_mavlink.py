@@ -224,8 +224,9 @@ class MavproxyConsole:
     def expect(self, pattern, timeout: float = 30.0):
         return self.console.expect(pattern, timeout=timeout)
 
-    def command(self, text: str, *expected: str, timeout: float = 10.0) -> None:
-        """Type ``text``, then wait for each of ``expected`` (regular expressions) in turn."""
+    def command(self, text: str, *expected: str, timeout: float = 30.0) -> None:
+        """Type ``text``, then wait for each of ``expected`` (regular expressions) in turn. The timeout is a
+        hang detector: a fresh-clone CI run beside another worker once took MAVProxy over 10 s to answer."""
         self.console.sendline(text)
         for pattern in expected:
             self.console.expect(pattern, timeout=timeout)
