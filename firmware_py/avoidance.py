@@ -207,7 +207,6 @@ class Avoidance:
             self._off_since = None
         if now >= self._next_leg_check:
             self._next_leg_check = now + LEG_CHECK_S
-            guidance = self.guidance
             target = guidance.steer(x, y)
             # within the leg's clearance of the leg, the line to its end cannot enter a zone (the distance to a
             # segment is convex along a segment): no test needed; the way out of a zone the vehicle is in

@@ -11,7 +11,8 @@ valid by construction whatever the corners are. Where the start or the goal is a
 than the margin, the segments from it keep the clearance it has (never less). Where the start is in a
 zone (a current or a poor fix carried the estimate there), the route begins with the shortest way out:
 to the nearest point past the zone's boundary that keeps the margin (or, where none does, the nearest
-point out), and on from there; that first leg crosses only the boundary of the zone the vehicle is in.
+point out), by a leg that enters no other zone; through a zone that touches it where every way out ends
+in one; else along a climb in clearance (``escape_path``); and on from there.
 Shortest in distance, not in time under the current: the law's speed through the water is the same on
 every leg, and a route that is shortest in time would lean on a current estimate that may be wrong.
 
@@ -257,11 +258,13 @@ def climb(index: FenceIndex, start: Point, want_m: float) -> list[Point]:
     return path
 
 
-def _escapes(fence: Fence, index: FenceIndex, start: Point, margin: float) -> tuple[list[Point], list]:
+def _escapes(fence: Fence, index: FenceIndex, start: Point, margin: float,
+             others: Zones | None = None) -> tuple[list[Point], list]:
     """(the points out of every zone, those that keep the margin first, nearest first; the first steps
-    out that end in another zone, with the point just short of the boundary there, nearest first)."""
+    out that end in another zone, with the point just short of the boundary there, nearest first).
+    ``others``: ``_others(fence, start)``, if the caller has it."""
     sx, sy = start
-    others = _others(fence, start)
+    others = _others(fence, start) if others is None else others
     free, blocked = [], []
     for (fx, fy), (ux, uy) in _ways_out(fence, start):
         offset = max(margin * CORNER_SLACK, MIN_CORNER_OFFSET)
@@ -297,11 +300,11 @@ def escape_path(fence: Fence, index: FenceIndex, start: Point, margin: float) ->
     ``escape_points``; where every way out ends in a zone that touches this one, the shortest way on
     out of it, from the ESCAPE_CHAIN nearest such steps; else the points of a ``climb`` in clearance,
     if it ends out of every zone; None when there is none."""
-    free, blocked = _escapes(fence, index, start, margin)
+    others = _others(fence, start)
+    free, blocked = _escapes(fence, index, start, margin, others)
     if free:
         return (free[0],)
     best = None
-    others = _others(fence, start)
     for step, short in blocked[:ESCAPE_CHAIN]:
         if not others.segment_clear(start, short, 0.0):
             continue  # the boundary is reached through another zone: not a zone touching this one
