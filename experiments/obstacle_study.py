@@ -9,7 +9,8 @@ with no margin, the straight line, and in open water.
     python experiments/obstacle_study.py --quick                    # 1 scene, 1 start, still water (the tests)
     python experiments/obstacle_study.py --policy 48 --starts 0     # only the battery policy's seeded subset
 
-Exit status 1 if the planner with its margin collides where the same start arrives in open water.
+Exit status 1 if the planner with its margin (with or without the battery policy) collides with energy
+left where the same start arrives in open water.
 """
 
 from __future__ import annotations
@@ -112,17 +113,17 @@ def main(argv: list[str] | None = None) -> int:
           f"{DEFAULTS['FTC_OA_CUR_K']:g} s x current + FTC_OA_NAV ({', '.join(f'{k} {v:g} m' for k, v in S.NAV_ALLOWANCE_M.items())}), "
           f"T_f {S.HORIZON_S:g} s, hold {S.ARRIVE_R:g} m / release {S.HOLD_REL:g} m")
     print()
-    print("| scene | vehicle | planner | runs | collision | collision, cannot make way | no route | cannot make way "
-          "| arrived | not arrived | least clearance (m) | p5 | median | time / open water | energy / open water "
-          "| tests per replan (median, max) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| scene | vehicle | planner | runs | collision | collision, battery empty | collision, cannot make way "
+          "| no route | cannot make way | arrived | not arrived | least clearance (m) | p5 | median | time / open water "
+          "| energy / open water | tests per replan (median, max) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
     def fmt(value, spec):
         return "-" if value is None else format(value, spec)
     rows = S.summary(records) + S.summary(policy_records, ("policy",))
     for row in rows:
         print(f"| {row['scene']} | {row['vehicle']} | {row['planner']} | {row['runs']} | {row['collision']} "
-              f"| {row['collision, cannot make way']} | {row['no route']} | {row['cannot make way']} "
+              f"| {row['collision, battery empty']} | {row['collision, cannot make way']} | {row['no route']} | {row['cannot make way']} "
               f"| {row['arrived']} | {row['not arrived']} "
               f"| {row['clearance_min_m']:.2f} | {row['clearance_p5_m']:.2f} | {row['clearance_median_m']:.2f} "
               f"| {fmt(row['time_ratio_median'], '.2f')} | {fmt(row['energy_ratio_median'], '.2f')} "
@@ -136,10 +137,11 @@ def main(argv: list[str] | None = None) -> int:
               f"{sum(r['lambda_changes'] > 1 for r in flown)} changed lambda")
     if args.json:
         Path(args.json).write_text(json.dumps({"records": records + policy_records, "summary": rows}))
-    collided = sum(row["collision"] for row in rows if row["planner"] == "route")  # where open water arrives
+    # with energy left, where open water arrives: the planner's and the battery policy's on the route
+    collided = sum(row["collision"] for row in rows if row["planner"] in ("route", "policy"))
     print()
-    print(f"planner with its margin: {collided} collision(s) in "
-          f"{sum(row['runs'] for row in rows if row['planner'] == 'route')} flights")
+    print(f"planner with its margin: {collided} collision(s) with energy left in "
+          f"{sum(row['runs'] for row in rows if row['planner'] in ('route', 'policy'))} flights")
     return 1 if collided else 0
 
 

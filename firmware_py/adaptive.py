@@ -60,11 +60,12 @@ class AdaptiveFourierLaw:
 
     def observe(self, now_s: float, energy_left_j: float | None, distance_m: float, time_left_s: float,
                 hold: bool = False, current: tuple[float, float] | None = None,
-                standing: Callable[[], Standing | None] | None = None) -> Decision | None:
+                standing: Callable[[], Standing | None] | None = None, fenced: bool = False) -> Decision | None:
         """Feed the latest readings (``current``: the estimate along and across the line of sight,
         firmware_py.sea_current_estimate.in_line_of_sight; None: unknown; ``standing``: says where
         the vehicle is, for the rollouts, called only when a round starts (a Standing is built
         once a round, not every step); None, or it returns None: unknown, no round starts);
+        ``fenced``: a fence is in force and the vehicle homes round it (CoefficientPolicy.allowed);
         returns the policy's decision when one was taken now."""
         if self.planner is not None:
             self._plan(now_s, energy_left_j, standing)
@@ -72,7 +73,7 @@ class AdaptiveFourierLaw:
         if now_s >= self._next_decision_s:
             self._next_decision_s = now_s + self.settings.period_s
             decision = self.policy.update(now_s, energy_left_j, distance_m, time_left_s, hold, current,
-                                          self.outlook)
+                                          self.outlook, fenced)
             self.coasting = self.policy.coasting
             if decision.changed:
                 theta = self.table.row(decision.lam).theta

@@ -327,11 +327,11 @@ class Controller:
         if nav is None or not (self.geofence.rally or self.pickup.active):
             return  # no rally points: nothing to choose (the open-water step stays as it was)
         policy = getattr(law, "policy", None) if self.modes.armed else None
-        predict = None if policy is None else pickup_predictor(
-            policy, self.energy_left(now), self.time_left(now), bool(params["FTC_HOLD_EN"]),
-            self.navigation.estimate, nav.x, nav.y)
         geofence = self.geofence
         fence_margin = self._fence_margin()
+        predict = None if policy is None else pickup_predictor(
+            policy, self.energy_left(now), self.time_left(now), bool(params["FTC_HOLD_EN"]),
+            self.navigation.estimate, nav.x, nav.y, fence_margin is not None)
         setup = None if fence_margin is None else (geofence.fence, geofence.index, fence_margin[1])
         self.pickup.update(now, nav.x, nav.y, home_of(params), geofence.rally, params, predict, setup, max(budget, 0),
                            lambda severity, text: self.emit(severity, text, audit=True))

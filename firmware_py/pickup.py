@@ -40,15 +40,16 @@ SURVEY_PERIOD_S = 30.0
 
 
 def pickup_predictor(policy, energy_left_j: float | None, time_left_s: float, hold: bool, estimate,
-                     x: float, y: float) -> Callable[[Point, float], float | None]:
+                     x: float, y: float, fenced: bool = False) -> Callable[[Point, float], float | None]:
     """``predict(point, way_m)`` for PickupChoice.update from the battery policy (a CoefficientPolicy):
     m from ``point`` at T_f over ``way_m``, with the current's components along the line from (x, y)
-    to it (the controller core and the closed loop both judge with this)."""
+    to it, by the sets the policy may take (``fenced``: round a fence; the controller core and the
+    closed loop both judge with this)."""
     def predict(point: Point, way_m: float) -> float | None:
         if energy_left_j is None or not math.isfinite(energy_left_j):
             return None
         current = None if estimate is None else in_line_of_sight(estimate, x, y, point[0], point[1])
-        return policy.closest_at_horizon(way_m, time_left_s, energy_left_j, hold, current)
+        return policy.closest_at_horizon(way_m, time_left_s, energy_left_j, hold, current, fenced)
     return predict
 
 

@@ -55,6 +55,9 @@ PARAMS = (
              "Minimum time between two changes of the coefficient set."),
     ParamDef("FTC_BLEND_S", FLOAT, 5.0, 0.0, 120.0, "s",
              "Time over which the coefficients move from one set to the next (no step in the command)."),
+    ParamDef("FTC_POL_XCUR_K", FLOAT, 2.0, 0.0, 10.0, "",
+             "With a fence in force, the policy takes only sets predicted to hold their line across a "
+             "current this many times the estimate's speed (the strongest sets, if none); 0: any set."),
 )
 _DEFAULTS = {d.name: d.default for d in PARAMS}
 
@@ -68,11 +71,13 @@ class PolicySettings:
     min_dwell_s: float = _DEFAULTS["FTC_POL_DWELL"]  # s between two changes
     blend_s: float = _DEFAULTS["FTC_BLEND_S"]  # s to move theta from one set to the next
     period_s: float = 1.0  # s between two policy decisions (not a parameter)
+    cross_current_k: float = _DEFAULTS["FTC_POL_XCUR_K"]  # with a fence: sets must hold across k x the current
 
     @classmethod
     def from_params(cls, params: Mapping[str, float]) -> "PolicySettings":
         return cls(reserve_j=params["FTC_RESERVE_J"], hysteresis_j=params["FTC_POL_HYST"],
-                   min_dwell_s=params["FTC_POL_DWELL"], blend_s=params["FTC_BLEND_S"])
+                   min_dwell_s=params["FTC_POL_DWELL"], blend_s=params["FTC_BLEND_S"],
+                   cross_current_k=params["FTC_POL_XCUR_K"])
 
 
 @dataclass(frozen=True)
@@ -219,6 +224,10 @@ class CoefficientPolicy:
         self.reserve_j = reserve_j
         self.hysteresis_j = hysteresis_j
         self.min_dwell_s = min_dwell_s
+        self.cross_current_k = settings.cross_current_k
+        # how hard a cross current each set holds its line against (inf: a table without current predictions)
+        self._holds = {p.lam: (p.current.holds_across_mps() if p.current is not None else math.inf)
+                       for p in self.predictions}
         economical = min(self.predictions, key=lambda p: (p.homing_power_w, -p.lam))
         start = initial_lambda if initial_lambda is not None else economical.lam
         self.current = self._by_lambda(start)
@@ -238,14 +247,26 @@ class CoefficientPolicy:
         if self.last_change_s is not None and self.last_change_s > now_s:
             self.last_change_s += jump_s
 
+    def allowed(self, current: tuple[float, float] | None, fenced: bool) -> tuple[SetPrediction, ...]:
+        """The sets the policy may take. Round a fence (``fenced``), only those predicted to hold their
+        line across a current FTC_POL_XCUR_K times the estimate's speed, or, where none is, the ones
+        that hold the strongest: a set that drifts sideways off its route leaves the margin the route
+        keeps (benchmarks/route_margin.py: the dsor vehicle's lambda 0.9 and 0.95 reach the pier at
+        0.5 v_f with 20 m of margin). Any set in open water or with the current unknown."""
+        if not fenced or current is None or self.cross_current_k <= 0.0:
+            return self.predictions
+        need = self.cross_current_k * math.hypot(*current)
+        need = min(need, max(self._holds.values()))
+        return tuple(p for p in self.predictions if self._holds[p.lam] >= need)
+
     def closest_at_horizon(self, distance_m: float, time_left_s: float, energy_left_j: float, hold: bool,
-                           current: tuple[float, float] | None = None) -> float:
+                           current: tuple[float, float] | None = None, fenced: bool = False) -> float:
         """The least distance (m) from a point ``distance_m`` away (along the way the vehicle would fly)
         that any set, or coasting, is predicted to leave the vehicle at T_f with ``energy_left_j``: 0
         where a set gets there and waits. What the pickup choice (firmware_py.pickup) ranks points by."""
         budget = max(energy_left_j - self.reserve_j, 0.0)
         best = coasting_distance(distance_m, time_left_s, current)
-        for p in self.predictions:
+        for p in self.allowed(current, fenced):
             reach, need = p.energy_needed(distance_m, time_left_s, hold, current)
             if need <= budget and reach <= time_left_s:
                 return 0.0
@@ -260,13 +281,17 @@ class CoefficientPolicy:
 
     def update(self, now_s: float, energy_left_j: float | None, distance_m: float, time_left_s: float,
                hold: bool = False, current: tuple[float, float] | None = None,
-               outlook: Outlook | None = None) -> Decision:
+               outlook: Outlook | None = None, fenced: bool = False) -> Decision:
+        """The set to fly now (``fenced``: a fence is in force and the vehicle homes round it: only
+        ``allowed`` sets are taken, and a set in force that is not allowed is left at once, dwell or no)."""
         chosen = self.current
         if energy_left_j is None or not math.isfinite(energy_left_j) or energy_left_j < 0 \
                 or not math.isfinite(distance_m) or not math.isfinite(time_left_s):
             return Decision(chosen.lam, None, None, None, False, "energy unknown: keeping the current set",
                             self.coasting)
         budget = energy_left_j - self.reserve_j
+        candidates = self.allowed(current, fenced)
+        barred = chosen not in candidates  # the set in force cannot hold its line round the fence
         needs = {p.lam: p.energy_needed(distance_m, time_left_s, hold, current) for p in self.predictions}
 
         # The current set fits as it is, another must fit with the hysteresis margin; after a
@@ -275,7 +300,7 @@ class CoefficientPolicy:
         def margin(p: SetPrediction) -> float:
             return self.hysteresis_j if (p is not chosen or self.short or self.coasting) else 0.0
 
-        fitting = [p for p in self.predictions if needs[p.lam][1] + margin(p) <= budget]
+        fitting = [p for p in candidates if needs[p.lam][1] + margin(p) <= budget]
         coast = False
         if fitting:
             fits = True
@@ -284,19 +309,20 @@ class CoefficientPolicy:
         else:  # nothing fits: where does each set, or coasting, leave it at T_f?
             fits = False
             final = {p.lam: p.distance_at_horizon(distance_m, time_left_s, energy_left_j, hold, current)
-                     for p in self.predictions}
+                     for p in candidates}
             # Within COAST_MARGIN_M of the closest, the one that needs least (the most margin on a
             # prediction that may be wrong); ties (identical rows) go to the larger lambda.
             best = min(final.values())
-            close = [p for p in self.predictions if final[p.lam] <= best + COAST_MARGIN_M]
+            close = [p for p in candidates if final[p.lam] <= best + COAST_MARGIN_M]
             choice = min(close, key=lambda p: (needs[p.lam][1], -p.lam))
             drifting = coasting_distance(distance_m, time_left_s, current)
             coast = drifting + (0.0 if self.coasting else COAST_MARGIN_M) < best + (COAST_MARGIN_M if self.coasting else 0.0)
         overruled = None  # the rollout's distance at T_f when the outlook overrules the predictions
         if outlook is not None:
-            choice, coast, overruled = self._by_outlook(outlook, choice, coast)
+            choice, coast, overruled = self._by_outlook(outlook, choice, coast, candidates)
 
-        in_dwell = self.last_change_s is not None and now_s - self.last_change_s < self.min_dwell_s
+        in_dwell = (self.last_change_s is not None and now_s - self.last_change_s < self.min_dwell_s
+                    and not barred)
         changed = choice is not chosen or coast != self.coasting
         if changed and in_dwell:
             reach, need = needs[chosen.lam]
@@ -313,6 +339,10 @@ class CoefficientPolicy:
         if overruled is not None:
             final_m = overruled
             reason = "rollouts: " + ("coasting" if coast else f"lambda {choice.lam:g}") + " ends closest at T_f"
+        elif barred and changed and not coast:
+            final_m = 0.0 if fits and reach <= time_left_s else choice.distance_at_horizon(
+                distance_m, time_left_s, energy_left_j, hold, current)
+            reason = "fence: the set in force cannot hold its line across the current"
         elif coast:
             final_m = coasting_distance(distance_m, time_left_s, current)
             reason = "no set fits the energy left: coasting, the current carries it closest"
@@ -326,13 +356,17 @@ class CoefficientPolicy:
                 if changed else "keeping the current set"
         return Decision(choice.lam, fits, need, reach, changed, reason, coast, final_m, arrival)
 
-    def _by_outlook(self, outlook: Outlook, choice: SetPrediction, coast: bool) -> tuple[SetPrediction, bool, float | None]:
+    def _by_outlook(self, outlook: Outlook, choice: SetPrediction, coast: bool,
+                    candidates: Sequence[SetPrediction]) -> tuple[SetPrediction, bool, float | None]:
         """The set in force (or coasting) if its rollout ends within ROLLOUT_MARGIN_M of the closest
         (the rollouts assumed it is kept), else the predictions' choice if that does, else the
-        closest; the third item is the rollout's distance at T_f when the outlook decided (None
-        when it is the predictions' choice)."""
-        final = outlook.final_m
-        limit = outlook.best() + ROLLOUT_MARGIN_M
+        closest; only ``candidates`` (and coasting) are taken. The third item is the rollout's
+        distance at T_f when the outlook decided (None when it is the predictions' choice)."""
+        known = {p.lam for p in candidates}
+        final = {k: v for k, v in outlook.final_m.items() if k == COAST or k in known}
+        if not final:
+            return choice, coast, None
+        limit = min(final.values()) + ROLLOUT_MARGIN_M
         proposed = COAST if coast else choice.lam
         in_force = COAST if self.coasting else self.current.lam
         if final.get(in_force, math.inf) <= limit:  # the rollouts flew it unchanged: keep it so
@@ -340,8 +374,7 @@ class CoefficientPolicy:
         elif final.get(proposed, math.inf) <= limit:
             return choice, coast, None
         else:
-            known = {p.lam for p in self.predictions}
-            key = min((k for k in final if k == COAST or k in known), key=final.__getitem__)
+            key = min(final, key=final.__getitem__)
         if key == COAST:
             return self.current, True, final[key]
         return self._by_lambda(key), False, final[key]

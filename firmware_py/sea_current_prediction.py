@@ -92,6 +92,20 @@ class CurrentEnvelope:
             out.append(INF if a == INF or b == INF else a + w * (b - a))
         return out[0], out[1]
 
+    def holds_across_mps(self) -> float:
+        """The fastest current across the line of sight (m/s, on the grid, from either side, none
+        along it) in which the set still reaches the point from the grid's farthest distance: how
+        hard a cross current it can hold its line against (0: none but still water)."""
+        ka, wa = _cell(self.along_mps, 0.0, True)
+        far = self.reach_time_s[-1]
+        held = 0.0
+        for speed in sorted({abs(v) for v in self.across_mps}):
+            sides = [self._at(far, ka, wa, *_cell(self.across_mps, side, True)) for side in (speed, -speed)]
+            if INF in sides:
+                break
+            held = speed
+        return held
+
     def hold_power(self, speed_mps: float) -> float:
         """Mean power (W) while waiting in hold mode in a current of this speed (clamped to the grid)."""
         k, w = _cell(self.hold_speeds_mps, abs(speed_mps), True)

@@ -113,7 +113,7 @@ def feed_policy(law, now: float, energy_j: float | None, here: Situation, time_l
         def standing() -> Standing:
             return Standing(now, (nav.x, nav.y, nav.psi, nav.u, nav.v, nav.r), holding, navigation.current_ne,
                             energy_j, time_left_s, home, fence_margin)
-    return law.observe(now, energy_j, distance, time_left_s, hold_enabled, current, standing)
+    return law.observe(now, energy_j, distance, time_left_s, hold_enabled, current, standing, fence_margin is not None)
 
 
 def law_command(law, drive: bool, x: float, y: float, psi: float, r: float, u: float, home: tuple[float, float],

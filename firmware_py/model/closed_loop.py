@@ -199,11 +199,11 @@ class ClosedLoop:
     def _choose_pickup(self, t_s: float, x: float, y: float, time_left_s: float, hold: bool, budget: int) -> None:
         """The pickup point from here, as the controller core chooses it (Controller._choose_pickup)."""
         route, params, navigation = self.route, self._route_params, self.navigation
-        predict = pickup_predictor(self.law.policy, self.plant.energy_left_j, time_left_s, hold, navigation.estimate,
-                                   x, y)
         setup = None
         if self.avoidance is not None and params["FTC_OA_EN"]:
             setup = (route.fence, route.index, margin_for(params, navigation.estimate))
+        predict = pickup_predictor(self.law.policy, self.plant.energy_left_j, time_left_s, hold, navigation.estimate,
+                                   x, y, setup is not None)
         self.pickup.update(t_s, x, y, self.scenario.target, route.rally, params, predict, setup, max(budget, 0),
                            self._say(t_s))
 

@@ -63,8 +63,10 @@ def start_of(case: Case) -> tuple[tuple[float, ...], random.Random]:
 
 #: FTC_OA_NAV for each navigation: the allowance benchmarks/route_margin.py measured for it (docs/avoidance.md).
 NAV_ALLOWANCE_M = {"ideal": 0.0, "acoustic": 6.0}
-#: The battery of the ``policy`` planner's flights (the route with the battery policy choosing the set).
-POLICY_BATTERY_J = 80_000.0
+#: The battery of the ``policy`` planner's flights (the route with the battery policy choosing the set):
+#: where the choice matters. Waiting out T_f draws about 105 kJ; from 60-200 m, lambda 0.05's whole need
+#: is 107-120 kJ and lambda 0.95's 105-112 kJ (Table B.8's predictions, 0.5 v_f), with 2 kJ kept in reserve.
+POLICY_BATTERY_J = 112_000.0
 
 
 def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), trace: list | None = None) -> dict:
@@ -111,6 +113,7 @@ def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), tr
             "t_reach_s": result.t_reach_s, "j_e": result.j_e,
             "final_distance_m": result.final_distance_m, "collisions": judge.collisions if planner != "open" else 0,
             "min_clearance_m": judge.min_clearance_m if planner != "open" else None,
+            "first_collision_s": judge.first_collision_s if planner != "open" else None,
             "no_route": any("No route" in text for _, _, text in loop.said),
             "battery_exhausted_s": result.battery_exhausted_s,
             "lambda_changes": len(law.changes) if policy else 0,
@@ -143,7 +146,10 @@ def cases(starts: int, coeffs: str, scenes=SCENES, vehicles=("paper", "dsor"), s
 
 
 def outcome(record: dict, open_water: dict) -> str:
-    if record["collisions"]:  # said as it is; apart where even open water does not arrive
+    if record["collisions"]:  # said as it is; apart where the battery was empty or even open water does not arrive
+        dry = record.get("battery_exhausted_s")
+        if dry is not None and record.get("first_collision_s") is not None and record["first_collision_s"] >= dry:
+            return "collision, battery empty"
         return "collision" if open_water["t_reach_s"] is not None else "collision, cannot make way"
     if record["no_route"] and record["t_reach_s"] is None:
         return "no route"
@@ -152,7 +158,8 @@ def outcome(record: dict, open_water: dict) -> str:
     return "cannot make way" if open_water["t_reach_s"] is None else "not arrived"
 
 
-OUTCOMES = ("collision", "collision, cannot make way", "no route", "cannot make way", "arrived", "not arrived")
+OUTCOMES = ("collision", "collision, battery empty", "collision, cannot make way", "no route", "cannot make way",
+            "arrived", "not arrived")
 
 
 def summary(records: list[dict], planners: tuple[str, ...] = PLANNERS[:-1]) -> list[dict]:

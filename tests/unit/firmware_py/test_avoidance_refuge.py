@@ -1,5 +1,4 @@
 """Refuge (station keeping) state that outlives what it was computed for."""
-import math
 
 from firmware_py import avoidance as A
 from firmware_py.fence import Fence, FenceIndex, PolygonZone

@@ -1,6 +1,5 @@
 """The controller core with rally points as pickups (firmware_py.controller: _choose_pickup, _steer,
 advance)."""
-import math
 
 from helpers_core import TABLE, odometry
 

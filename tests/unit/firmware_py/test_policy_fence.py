@@ -1,0 +1,78 @@
+"""Round a fence the battery policy takes only sets that hold their line across the current
+(firmware_py.policy.CoefficientPolicy.allowed): the avoidance study's one collision with energy left
+was the policy's lambda 0.95, which the dsor vehicle cannot hold against 0.5 v_f round the channel."""
+
+import math
+
+import pytest
+
+from firmware_py.coefficients import default_table_path, load_table
+from firmware_py.planner import COAST, Outlook
+from firmware_py.policy import CoefficientPolicy, PolicySettings
+
+V_F = 0.0662  # m/s, the paper's v_f: the predictions' current grid is in steps of v_f / 4
+TABLE = load_table(default_table_path())
+PREDICTIONS = [row.prediction for row in TABLE.rows]
+ACROSS_HALF = (0.0, 0.5 * V_F)  # 0.5 v_f across the line of sight
+
+
+def policy(initial_lambda=0.5, **settings):
+    return CoefficientPolicy(PREDICTIONS, PolicySettings(**settings), initial_lambda)
+
+
+def test_how_hard_a_cross_current_each_set_holds_against_comes_from_its_predictions():
+    holds = {row.lam: row.prediction.current.holds_across_mps() for row in TABLE.rows}
+    # Table B.8's two most economical rows do not reach the point across v_f; the others do.
+    assert holds[0.9] == pytest.approx(0.75 * V_F) and holds[0.95] == pytest.approx(0.75 * V_F)
+    assert all(holds[lam] == pytest.approx(V_F) for lam in holds if lam <= 0.85)
+
+
+def test_round_a_fence_the_sets_that_cannot_hold_twice_the_current_are_left_out():
+    p = policy()
+    every = {q.lam for q in PREDICTIONS}
+    assert {q.lam for q in p.allowed(ACROSS_HALF, fenced=True)} == every - {0.9, 0.95}
+    assert {q.lam for q in p.allowed(ACROSS_HALF, fenced=False)} == every  # open water: any set
+    assert {q.lam for q in p.allowed(None, fenced=True)} == every  # the current unknown: any set
+    assert {q.lam for q in p.allowed((0.0, 0.3 * V_F), fenced=True)} == every  # 0.6 v_f: all hold 0.75
+    assert {q.lam for q in policy(cross_current_k=0.0).allowed(ACROSS_HALF, fenced=True)} == every
+    # Stronger than any set holds: the strongest, never none.
+    assert {q.lam for q in p.allowed((-0.9 * V_F, 0.0), fenced=True)} == every - {0.9, 0.95}
+
+
+@pytest.mark.parametrize("energy_j", [60_000.0, 100_000.0])
+def test_short_of_energy_round_a_fence_the_policy_takes_no_set_that_drifts(energy_j):
+    open_water = policy().update(0.0, energy_j, 100.0, 4000.0, True, ACROSS_HALF)
+    fenced = policy().update(0.0, energy_j, 100.0, 4000.0, True, ACROSS_HALF, None, True)
+    assert open_water.lam == 0.95  # what the study's flight chose: the most economical
+    assert fenced.lam == 0.85 and not fenced.fits  # the most economical of the sets that hold
+
+
+def test_a_set_in_force_that_cannot_hold_is_left_at_once_dwell_or_no():
+    p = policy(initial_lambda=0.5, min_dwell_s=60.0)
+    assert p.update(0.0, 80_000.0, 100.0, 4000.0, True, ACROSS_HALF).lam == 0.95  # no fence yet
+    kept = p.update(10.0, 80_000.0, 100.0, 4000.0, True, (0.0, 0.0), None, False)
+    assert kept.lam == 0.95 and not kept.changed
+    # A fence comes into force 20 s after the last change, inside the 60 s dwell.
+    d = p.update(20.0, 80_000.0, 100.0, 4000.0, True, ACROSS_HALF, None, True)
+    assert d.changed and d.lam == 0.85 and "cannot hold its line" in d.reason
+    # Inside the dwell again, it does not go back to a barred set when the fence stays.
+    assert p.update(30.0, 80_000.0, 100.0, 4000.0, True, ACROSS_HALF, None, True).lam == 0.85
+
+
+def test_the_rollouts_cannot_bring_back_a_set_that_drifts():
+    finals = {q.lam: 40.0 for q in PREDICTIONS}
+    finals.update({0.95: 5.0, 0.9: 5.0, 0.5: 20.0, COAST: 60.0})  # the predictions' own choice is 0.85
+    outlook = Outlook(0.0, finals, 1)
+    unfenced = policy().update(0.0, 80_000.0, 100.0, 4000.0, True, ACROSS_HALF, outlook)
+    fenced = policy().update(0.0, 80_000.0, 100.0, 4000.0, True, ACROSS_HALF, outlook, True)
+    assert unfenced.lam in (0.9, 0.95)
+    assert fenced.lam == 0.5 and fenced.predicted_final_m == 20.0 and fenced.reason.startswith("rollouts")
+
+
+def test_the_pickup_survey_ranks_by_the_sets_the_policy_may_take():
+    p = policy()
+    # 0.9 v_f across: only the strongest sets reach; judged by them the vehicle gets closer, not farther.
+    across = (0.0, 0.9 * V_F)
+    fenced = p.closest_at_horizon(100.0, 4000.0, 60_000.0, True, across, fenced=True)
+    unfenced = p.closest_at_horizon(100.0, 4000.0, 60_000.0, True, across, fenced=False)
+    assert math.isfinite(fenced) and fenced >= unfenced
