@@ -7,7 +7,8 @@ with no margin, the straight line, and in open water.
     python experiments/obstacle_study.py --starts 3                 # 4 x 2 x 13 x 2 x 3 = 624 starts (x4 flights)
     python experiments/obstacle_study.py --starts 3 --json s.json   # and every flight's record
     python experiments/obstacle_study.py --quick                    # 1 scene, 1 start, still water (the tests)
-    python experiments/obstacle_study.py --policy 48 --starts 0     # only the battery policy's seeded subset
+    python experiments/obstacle_study.py --policy 96 --starts 0     # only the battery policy's seeded subset
+    python experiments/obstacle_study.py --policy 96 --starts 0 --policy-xcur-k 0   # ... taking any set round a fence
 
 Exit status 1 if the planner with its margin (with or without the battery policy) collides with energy
 left where the same start arrives in open water.
@@ -29,6 +30,7 @@ from machine import print_run  # noqa: E402
 
 from firmware_py.avoidance import PARAMS  # noqa: E402
 from firmware_py.coefficients import default_table_path  # noqa: E402
+from firmware_py.policy import PolicySettings  # noqa: E402
 from sim_bridge.cli.common import add_executor_arguments  # noqa: E402
 from sim_bridge.eval import obstacle_study as S  # noqa: E402
 from sim_bridge.eval.executors import make_executor, usable_cores  # noqa: E402
@@ -81,6 +83,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="the pier, the paper vehicle, still water, 1 start")
     parser.add_argument("--policy", type=int, default=0, metavar="N",
                         help="and N starts drawn (seeded) from the study's, flown with the battery policy on the route")
+    parser.add_argument("--policy-xcur-k", type=float, default=PolicySettings().cross_current_k, metavar="K",
+                        help="the battery policy's FTC_POL_XCUR_K (0: any set round a fence, as before it existed)")
+    parser.add_argument("--policy-kj", type=float, default=S.POLICY_BATTERY_J / 1000.0, metavar="KJ",
+                        help="the battery of the policy's flights (kJ)")
     parser.add_argument("--json", metavar="FILE", help="write every flight's record here")
     parser.add_argument("--pictures", metavar="PNG", help="draw one start of each scene here, and stop")
     args = parser.parse_args(argv)
@@ -97,11 +103,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.policy:
         pool = S.cases(max(args.starts, 3), args.coeffs, seed=args.seed)
         drawn = random.Random(f"policy/{args.seed}").sample(pool, min(args.policy, len(pool)))
-    margin = (("FTC_OA_MARGIN", args.margin),)
+    margin = (("FTC_OA_MARGIN", args.margin), ("FTC_POL_XCUR_K", args.policy_xcur_k))
     started = time.perf_counter()
     with make_executor(args.executor, args.workers or usable_cores(), args.scheduler, args.backend) as executor:
         groups = executor.map(S.run_case, [(case, margin) for case in cases])
-        policy_groups = executor.map(S.fly_policy, [(case, margin) for case in drawn]) if drawn else []
+        policy_groups = (executor.map(S.fly_policy, [(case, margin, args.policy_kj * 1000.0) for case in drawn])
+                         if drawn else [])
         where = executor.describe()
     elapsed = time.perf_counter() - started
     records = [r for group in groups for r in group]
@@ -111,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
               f"; {len(cases)} starts, {len(records)} flights{also} in {elapsed:.0f} s, {where}")
     print(f"Table {Path(args.coeffs).name} (lambda {S.LAMBDA}), FTC_OA_MARGIN {args.margin:g} m + FTC_OA_CUR_K "
           f"{DEFAULTS['FTC_OA_CUR_K']:g} s x current + FTC_OA_NAV ({', '.join(f'{k} {v:g} m' for k, v in S.NAV_ALLOWANCE_M.items())}), "
-          f"T_f {S.HORIZON_S:g} s, hold {S.ARRIVE_R:g} m / release {S.HOLD_REL:g} m")
+          f"T_f {S.HORIZON_S:g} s, hold {S.ARRIVE_R:g} m / release {S.HOLD_REL:g} m"
+          + (f"; battery policy FTC_POL_XCUR_K {args.policy_xcur_k:g}" if drawn else ""))
     print()
     print("| scene | vehicle | planner | runs | collision | collision, battery empty | collision, cannot make way "
           "| no route | cannot make way | arrived | not arrived | least clearance (m) | p5 | median | time / open water "
@@ -131,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     if drawn:
         flown = [r for r in policy_records if r["planner"] == "policy"]
         print()
-        print(f"battery policy (route, FTC_LAMBDA -1, {S.POLICY_BATTERY_J / 1000:g} kJ): {len(flown)} flights, "
+        print(f"battery policy (route, FTC_LAMBDA -1, {args.policy_kj:g} kJ): {len(flown)} flights, "
               f"{sum(r['collisions'] > 0 for r in flown)} with a collision, "
               f"{sum(r['battery_exhausted_s'] is not None for r in flown)} ran dry, "
               f"{sum(r['lambda_changes'] > 1 for r in flown)} changed lambda")

@@ -265,7 +265,7 @@ class CoefficientPolicy:
         that any set, or coasting, is predicted to leave the vehicle at T_f with ``energy_left_j``: 0
         where a set gets there and waits. What the pickup choice (firmware_py.pickup) ranks points by."""
         budget = max(energy_left_j - self.reserve_j, 0.0)
-        best = coasting_distance(distance_m, time_left_s, current)
+        best = math.inf if fenced else coasting_distance(distance_m, time_left_s, current)
         for p in self.allowed(current, fenced):
             reach, need = p.energy_needed(distance_m, time_left_s, hold, current)
             if need <= budget and reach <= time_left_s:
@@ -283,7 +283,9 @@ class CoefficientPolicy:
                hold: bool = False, current: tuple[float, float] | None = None,
                outlook: Outlook | None = None, fenced: bool = False) -> Decision:
         """The set to fly now (``fenced``: a fence is in force and the vehicle homes round it: only
-        ``allowed`` sets are taken, and a set in force that is not allowed is left at once, dwell or no)."""
+        ``allowed`` sets are taken, a set in force that is not allowed is left at once, dwell or no,
+        and there is no coasting: with the thruster off the current carries the vehicle across the
+        zones the route goes round, which the predictions do not know of)."""
         chosen = self.current
         if energy_left_j is None or not math.isfinite(energy_left_j) or energy_left_j < 0 \
                 or not math.isfinite(distance_m) or not math.isfinite(time_left_s):
@@ -291,7 +293,9 @@ class CoefficientPolicy:
                             self.coasting)
         budget = energy_left_j - self.reserve_j
         candidates = self.allowed(current, fenced)
-        barred = chosen not in candidates  # the set in force cannot hold its line round the fence
+        # what is in force cannot be flown round the fence: a set that cannot hold its line, or coasting
+        was_coasting = self.coasting
+        barred = (fenced and was_coasting) or chosen not in candidates
         needs = {p.lam: p.energy_needed(distance_m, time_left_s, hold, current) for p in self.predictions}
 
         # The current set fits as it is, another must fit with the hysteresis margin; after a
@@ -316,10 +320,11 @@ class CoefficientPolicy:
             close = [p for p in candidates if final[p.lam] <= best + COAST_MARGIN_M]
             choice = min(close, key=lambda p: (needs[p.lam][1], -p.lam))
             drifting = coasting_distance(distance_m, time_left_s, current)
-            coast = drifting + (0.0 if self.coasting else COAST_MARGIN_M) < best + (COAST_MARGIN_M if self.coasting else 0.0)
+            coast = not fenced and (drifting + (0.0 if self.coasting else COAST_MARGIN_M)
+                                    < best + (COAST_MARGIN_M if self.coasting else 0.0))
         overruled = None  # the rollout's distance at T_f when the outlook overrules the predictions
         if outlook is not None:
-            choice, coast, overruled = self._by_outlook(outlook, choice, coast, candidates)
+            choice, coast, overruled = self._by_outlook(outlook, choice, coast, candidates, fenced)
 
         in_dwell = (self.last_change_s is not None and now_s - self.last_change_s < self.min_dwell_s
                     and not barred)
@@ -342,7 +347,8 @@ class CoefficientPolicy:
         elif barred and changed and not coast:
             final_m = 0.0 if fits and reach <= time_left_s else choice.distance_at_horizon(
                 distance_m, time_left_s, energy_left_j, hold, current)
-            reason = "fence: the set in force cannot hold its line across the current"
+            reason = ("fence: no coasting round a fence" if was_coasting
+                      else "fence: the set in force cannot hold its line across the current")
         elif coast:
             final_m = coasting_distance(distance_m, time_left_s, current)
             reason = "no set fits the energy left: coasting, the current carries it closest"
@@ -357,13 +363,13 @@ class CoefficientPolicy:
         return Decision(choice.lam, fits, need, reach, changed, reason, coast, final_m, arrival)
 
     def _by_outlook(self, outlook: Outlook, choice: SetPrediction, coast: bool,
-                    candidates: Sequence[SetPrediction]) -> tuple[SetPrediction, bool, float | None]:
+                    candidates: Sequence[SetPrediction], fenced: bool) -> tuple[SetPrediction, bool, float | None]:
         """The set in force (or coasting) if its rollout ends within ROLLOUT_MARGIN_M of the closest
         (the rollouts assumed it is kept), else the predictions' choice if that does, else the
-        closest; only ``candidates`` (and coasting) are taken. The third item is the rollout's
+        closest; only ``candidates`` (and coasting, but not round a fence) are taken. The third item is the rollout's
         distance at T_f when the outlook decided (None when it is the predictions' choice)."""
         known = {p.lam for p in candidates}
-        final = {k: v for k, v in outlook.final_m.items() if k == COAST or k in known}
+        final = {k: v for k, v in outlook.final_m.items() if (k == COAST and not fenced) or k in known}
         if not final:
             return choice, coast, None
         limit = min(final.values()) + ROLLOUT_MARGIN_M

@@ -27,6 +27,7 @@ from firmware_py.law import FourierLaw
 from firmware_py.model.closed_loop import RouteSetup
 from firmware_py.model.plant import Scenario
 from firmware_py.model.vehicle import load_vehicle
+from firmware_py.policy import PolicySettings
 from sim_bridge.eval.evaluator import closed_loop
 from sim_bridge.world.obstacles import CollisionJudge
 from sim_bridge.world.scenes import SCENES, scene
@@ -69,12 +70,16 @@ NAV_ALLOWANCE_M = {"ideal": 0.0, "acoustic": 6.0}
 POLICY_BATTERY_J = 112_000.0
 
 
-def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), trace: list | None = None) -> dict:
+def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), trace: list | None = None,
+        battery_j: float = POLICY_BATTERY_J) -> dict:
     """One flight of ``case`` with ``planner``; its record. ``margin``: the avoidance parameters of
-    ``route`` (the controller's defaults and the navigation's FTC_OA_NAV where not given); ``no-margin``
+    ``route`` (the controller's defaults and the navigation's FTC_OA_NAV where not given; FTC_POL_XCUR_K
+    among them goes to the battery policy); ``no-margin``
     flies them all 0; ``policy`` is ``route`` with the battery policy choosing the set (FTC_LAMBDA = -1,
-    its predictions, no rollouts) on POLICY_BATTERY_J. ``trace``: a list that gets the zones, the true
+    its predictions, no rollouts) on ``battery_j``. ``trace``: a list that gets the zones, the true
     track [(x, y)] and the last route."""
+    policy_k = dict(margin).get("FTC_POL_XCUR_K", PolicySettings().cross_current_k)
+    margin = tuple((name, value) for name, value in margin if name != "FTC_POL_XCUR_K")
     x0, rng = start_of(case)
     fence = scene(case.scene, (x0[0], x0[1]), rng)
     table = load_table(case.coeffs)
@@ -84,7 +89,7 @@ def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), tr
     vehicle = load_vehicle(case.vehicle)
     policy = planner == "policy"
     scenario = Scenario.for_vehicle(vehicle, x0=x0, duration=HORIZON_S, current=current, reach_radius=ARRIVE_R,
-                                    battery_energy_j=POLICY_BATTERY_J if policy else None)
+                                    battery_energy_j=battery_j if policy else None)
     index = FenceIndex(fence)
     route = None
     if planner in ("route", "policy"):
@@ -92,7 +97,8 @@ def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), tr
     elif planner == "no-margin":
         route = RouteSetup(fence, index, (), (("FTC_OA_MARGIN", 0.0), ("FTC_OA_CUR_K", 0.0), ("FTC_OA_NAV", 0.0)))
     sensors = None if case.sensors == "ideal" else sensor_spec(case.sensors)
-    law = (AdaptiveFourierLaw(table, scenario.failed_side, initial_lambda=case.lam) if policy
+    law = (AdaptiveFourierLaw(table, scenario.failed_side, PolicySettings(cross_current_k=policy_k),
+                              initial_lambda=case.lam) if policy
            else FourierLaw(row.theta, table.lower, table.upper))
     loop = closed_loop(law, scenario, trace is not None, HoldGate(ARRIVE_R, HOLD_REL), sensors, None, case.start,
                        route)
@@ -121,10 +127,11 @@ def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), tr
             "tests": 0 if avoidance is None else avoidance.tests}
 
 
-def fly_policy(args: tuple[Case, tuple]) -> list[dict]:
-    """The route with the battery policy, and the same start in open water (top level, for the executors)."""
-    case, margin = args
-    return [fly(case, "policy", margin), fly(case, "open", margin)]
+def fly_policy(args: tuple[Case, tuple, float]) -> list[dict]:
+    """The route with the battery policy on a battery of ``battery_j``, and the same start in open water
+    (top level, for the executors)."""
+    case, margin, battery_j = args
+    return [fly(case, "policy", margin, battery_j=battery_j), fly(case, "open", margin)]
 
 
 def fly_route(args: tuple[Case, tuple]) -> dict:

@@ -76,3 +76,24 @@ def test_the_pickup_survey_ranks_by_the_sets_the_policy_may_take():
     fenced = p.closest_at_horizon(100.0, 4000.0, 60_000.0, True, across, fenced=True)
     unfenced = p.closest_at_horizon(100.0, 4000.0, 60_000.0, True, across, fenced=False)
     assert math.isfinite(fenced) and fenced >= unfenced
+
+
+def test_round_a_fence_the_policy_never_coasts():
+    # Far, little energy, a current towards the point: coasting is predicted to end closest.
+    towards = (0.5 * V_F, 0.0)
+    open_water = policy().update(0.0, 20_000.0, 130.0, 4000.0, True, towards)
+    assert open_water.coast
+    fenced = policy().update(0.0, 20_000.0, 130.0, 4000.0, True, towards, None, True)
+    assert not fenced.coast and fenced.lam <= 0.85
+    # Coasting when a fence comes into force, inside the dwell: the thruster is back at once.
+    p = policy(min_dwell_s=60.0)
+    assert p.update(0.0, 20_000.0, 130.0, 4000.0, True, towards).coast
+    d = p.update(10.0, 20_000.0, 130.0, 4000.0, True, towards, None, True)
+    assert d.changed and not d.coast and not p.coasting and d.reason == "fence: no coasting round a fence"
+    # Nor do the rollouts bring it back, nor does the pickup survey count on it.
+    outlook = Outlook(0.0, {**{q.lam: 150.0 for q in PREDICTIONS}, COAST: 20.0}, 1)
+    assert policy().update(0.0, 20_000.0, 130.0, 4000.0, True, towards, outlook).coast
+    assert not policy().update(0.0, 20_000.0, 130.0, 4000.0, True, towards, outlook, True).coast
+    q = policy()
+    assert q.closest_at_horizon(130.0, 4000.0, 20_000.0, True, towards, fenced=True) > \
+        q.closest_at_horizon(130.0, 4000.0, 20_000.0, True, towards, fenced=False)
