@@ -13,7 +13,11 @@ trip per 0.1 s step, BATTERY_STATUS at 1 Hz, the GCS link in use, the tlog and t
 plot. Its figure is the mission's wall time (first ODOMETRY to last reply, homing-sitl's wall_s)
 and both processes' CPU time. The in-process mission is ``simulate()`` of the same scenario and law
 in this process; the ping-pong is the same number of round trips between two processes that each
-sleep in select(). A CPU-bound job is ``python -c 'while True: pass'``.
+sleep in select(); the controller's step is the controller core (``Controller.lockstep``, no I/O)
+stepped in this process through the first quiet mission's own states (its states.csv). The floor
+and the step together are what no SITL of this design can go below: their sum against the
+in-process mission says how far the 15x target is from reach on this machine.
+A CPU-bound job is ``python -c 'while True: pass'``.
 
 Targets (checked, exit 1 if one is missed; 2 if a run fails or misses replies):
 * SITL mission <= 15x the in-process mission (medians);
@@ -40,6 +44,7 @@ from machine import describe, print_checks, print_run  # benchmarks/machine.py
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests" / "support"))  # helpers_core (for the controller's step)
 
 from bench_foundation import bench_mission  # noqa: E402  (the in-process mission, as bench_foundation times it)
 
@@ -141,6 +146,26 @@ def stop_hogs(hogs: list[subprocess.Popen]) -> None:
         hog.wait()
 
 
+def controller_steps(states_csv: Path) -> float:
+    """Wall time (s) of the controller core's lockstep steps through a mission's true states (ideal
+    sensors: what its ODOMETRY carried), armed, lambda 0.05, in this process: the controller's own
+    share of a SITL step, without the link."""
+    import csv
+
+    from bench_fence import armed_core
+    from helpers_core import odometry
+
+    with states_csv.open() as f:
+        rows = [(float(r["t_s"]), tuple(float(r[k]) for k in ("x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps")))
+                for r in csv.DictReader(f)]
+    samples = [odometry(t, state) for t, state in rows]  # step i's ODOMETRY: the state at t_i, stamped t_i
+    core = armed_core(None)
+    start = time.perf_counter()
+    for odo in samples:
+        core.lockstep(odo)
+    return time.perf_counter() - start
+
+
 def check_replies(records: list[dict]) -> bool:
     return all(r["replies_missed"] <= 5 for r in records)
 
@@ -173,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
             in_process = bench_mission(max(3, args.runs), args.duration)
             floor = ping_pong(steps)
             quiet = sitl_missions(folder, "quiet", args.runs, 1, args.duration, args.timeout, extra)
+            core_step = controller_steps(folder / "quiet0-0" / "states.csv")
             loaded = parallel = []
             if args.load:
                 hogs = start_hogs(args.load)
@@ -199,6 +225,8 @@ def main(argv: list[str] | None = None) -> int:
         "median_real_time_factor": args.duration / quiet_wall,
         "ratio_to_in_process": quiet_wall / in_process,
         "ratio_to_ping_pong": quiet_wall / floor,
+        "controller_steps_wall_s": core_step,
+        "floor_and_step_ratio_to_in_process": (floor + core_step) / in_process,
         "replies_missed": [r["replies_missed"] for r in quiet + loaded + parallel],
         "j_ise": quiet[0]["j_ise"],
         "j_e": quiet[0]["j_e"],
@@ -209,7 +237,10 @@ def main(argv: list[str] | None = None) -> int:
              f"{quiet_wall:.2f} ({result['median_cpu_s']:.2f})", "-", None),
             ("SITL / in-process", f"{result['ratio_to_in_process']:.1f}x", f"<= {RATIO_IN_PROCESS_MAX:g}x",
              result["ratio_to_in_process"] <= RATIO_IN_PROCESS_MAX),
-            ("SITL / ping-pong floor", f"{result['ratio_to_ping_pong']:.1f}x", "-", None)]
+            ("SITL / ping-pong floor", f"{result['ratio_to_ping_pong']:.1f}x", "-", None),
+            (f"the controller core's {steps} steps alone, in this process (s)", f"{core_step:.3f}", "-", None),
+            ("(ping-pong + the controller's steps) / in-process: the design's floor",
+             f"{result['floor_and_step_ratio_to_in_process']:.1f}x", "-", None)]
     if loaded:
         ratio = median(loaded) / quiet_wall
         result.update({"load_jobs": args.load, "loaded_wall_s": [r["wall_s"] for r in loaded],
