@@ -86,7 +86,7 @@ class Controller:
     def __init__(self, params: ParamStore, table: CoefficientTable, default_lambda: float,
                  origin: Origin, *, persist_params: Callable[[ParamStore], None] | None = None,
                  persist_armed: Callable[[bool], None] | None = None, saved_armed: bool | None = None,
-                 mark_unsaved: Callable[[bool], None] | None = None,
+                 mark_unsaved: Callable[[str], None] | None = None,
                  persist_plan: Callable[[Plan], None] | None = None,
                  rollouts: Callable[[Mapping[str, float], float, float], RolloutModel] | None = None,
                  planners: Callable[..., RolloutPlanner] = RolloutPlanner) -> None:
@@ -521,9 +521,9 @@ class Controller:
         """Try again to save what could not be saved (the service calls this every second)."""
         self.persistence.retry(self.modes.armed, self.params)
 
-    def unsaved_before_restart(self, was_armed: bool) -> None:
-        """The last run's restart marker survived its end (firmware_py.persistence)."""
-        self.persistence.unsaved_before_restart(was_armed)
+    def unsaved_before_restart(self, was_armed: bool, what: str = "parameters") -> None:
+        """The last run's restart marker survived its end, saying ``what`` was not saved (firmware_py.persistence)."""
+        self.persistence.unsaved_before_restart(was_armed, what)
 
     def set_mode(self, custom_mode: int, now: float) -> str:
         if custom_mode == Mode.STANDBY:

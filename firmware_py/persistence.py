@@ -24,7 +24,7 @@ class Persistence:
     tells the operator."""
 
     def __init__(self, emit: Callable[..., None], persist_params: Callable | None = None,
-                 persist_armed: Callable[[bool], None] | None = None, mark_unsaved: Callable[[bool], None] | None = None,
+                 persist_armed: Callable[[bool], None] | None = None, mark_unsaved: Callable[[str], None] | None = None,
                  saved_armed: bool | None = None, persist_plan: Callable | None = None) -> None:
         self.emit = emit
         # None: nothing is kept (a core in a test, or in-process)
@@ -41,6 +41,7 @@ class Persistence:
         #: This start found the marker: the loaded parameters are older than those in force before,
         #: so homing was not resumed; the marker stays until the disarm is saved.
         self.resume_blocked = False
+        self.blocked_by = ""  # what the marker said the last run did not save
 
     # -- the armed state --------------------------------------------------------
 
@@ -141,25 +142,40 @@ class Persistence:
 
     # -- the restart marker -------------------------------------------------------
 
+    def unsaved(self) -> str:
+        """What a restart would find older than what is in force ("" if nothing): "parameters", "the
+        fence and rally points", or both; while a refused resume is not yet recorded as a disarm, what
+        the last run's marker said."""
+        parts = [what for what, unsaved in (("parameters", self.params_unsaved),
+                                            ("the fence and rally points", self.plan_unsaved is not None)) if unsaved]
+        if not parts and self.resume_blocked and self.saved_armed is not False:
+            return self.blocked_by or "parameters"
+        return " and ".join(parts)
+
     def _update_marker(self) -> None:
-        """The marker exists while a restart would find parameters older than those in force
-        (unsaved), or while a refused resume is not yet recorded as a disarm."""
-        needed = self.params_unsaved or self.plan_unsaved is not None or (self.resume_blocked and self.saved_armed is not False)
+        """The marker exists while a restart would find parameters (or the fence and rally points) older
+        than those in force, or while a refused resume is not yet recorded as a disarm; it says which
+        (``mark_unsaved(what)``, "" to remove it)."""
+        what = self.unsaved()
+        needed = bool(what)
         try:
-            self.mark_unsaved(needed)
+            self.mark_unsaved(what)
         except OSError as error:
             if needed:
                 self.emit("CRITICAL", f"Restart marker not written ({error.strerror or error}): a restart may resume "
                                       f"homing with the older parameters")
 
-    def unsaved_before_restart(self, was_armed: bool) -> None:
-        """The last run's marker survived its end: parameters changed then were never saved, and what
-        this start loaded is older (the recovery point, the law). Homing is not resumed into them."""
-        self.resume_blocked = True
+    def unsaved_before_restart(self, was_armed: bool, what: str = "parameters") -> None:
+        """The last run's marker survived its end: ``what`` (its words: parameters, the fence and rally
+        points) changed then was never saved, and what this start loaded is older (the recovery point,
+        the law, the zones). Homing is not resumed into it."""
+        self.resume_blocked, self.blocked_by = True, what or "parameters"
+        what = self.blocked_by
         if was_armed:
-            self.emit("CRITICAL", "Not resuming homing: parameters changed before the restart were not saved (the "
-                                  "recovery point or law in force then may differ); disarmed")
+            self.emit("CRITICAL", f"Not resuming homing: {what} changed before the restart were not saved (what "
+                                  "was in force then may differ); disarmed")
             self.save_armed(False)
         else:
-            self.emit("WARNING", "Parameters changed before the restart were not saved: the older ones are loaded")
+            self.emit("WARNING", f"{what[0].upper()}{what[1:]} changed before the restart were not saved: the older "
+                                 "ones are loaded")
         self._update_marker()

@@ -79,6 +79,18 @@ def rollout_planners():
     return HelperPlanners(helper)
 
 
+def unsaved_in_marker(marker: Path) -> str:
+    """What the last run's restart marker says it did not save (its second line); "parameters" for a
+    marker without one (written before the marker said which) or one that cannot be read."""
+    try:
+        lines = marker.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return "parameters"
+    what = lines[1].strip() if len(lines) > 1 else ""
+    known = {"parameters", "the fence and rally points", "parameters and the fence and rally points"}
+    return what if what in known else "parameters"
+
+
 def read_armed_state(path: Path) -> bool | None:
     """The persisted armed flag: False for a missing file, None for an unreadable or bad one
     (logged; the service starts disarmed)."""
@@ -213,11 +225,12 @@ def prepare(args: argparse.Namespace):
 
     marker = unsaved_marker(config.runtime_dir, config.param_file)
 
-    def mark_unsaved(unsaved: bool) -> None:
-        """The restart marker of parameters in force that are not saved (OSError if it cannot be written)."""
-        if unsaved:
+    def mark_unsaved(what: str) -> None:
+        """The restart marker of what is in force and not saved (parameters, the fence and rally points;
+        "": none, the marker goes; OSError if it cannot be written). Its lines: the parameter file, what."""
+        if what:
             marker.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
-            params_mod.write_atomic(marker, f"{config.param_file}\n")
+            params_mod.write_atomic(marker, f"{config.param_file}\n{what}\n")
         else:
             try:
                 os.unlink(marker)
@@ -238,9 +251,10 @@ def prepare(args: argparse.Namespace):
     resume = bool(store["FTC_RESUME"]) and saved_armed is True
     if not put_fence_in_force(core, plan_path, config.fence, args.config):
         resume = False
-    if os.path.lexists(marker):  # the last run changed parameters it never saved, then ended
-        log.critical("%s: parameters changed before the restart were not saved%s", marker,
+    if os.path.lexists(marker):  # the last run changed what it never saved, then ended
+        what = unsaved_in_marker(marker)
+        log.critical("%s: %s changed before the restart were not saved%s", marker, what,
                      ": not resuming homing" if resume else "")
-        core.unsaved_before_restart(was_armed=saved_armed is True)
+        core.unsaved_before_restart(was_armed=saved_armed is True, what=what)
         resume = False
     return config, core, key, resume

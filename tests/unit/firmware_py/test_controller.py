@@ -307,7 +307,7 @@ def test_a_change_that_cannot_be_saved_is_in_force_said_retried_and_marked_for_a
     assert c.set_home(10.0, -250.0) == "ACCEPTED" and c.params["FTC_HOME_Y"] == -250.0  # in force
     events = c.take_events()
     assert [e.severity for e in events if "NOT saved" in e.text] == ["CRITICAL"], events
-    assert marker == [True] and c.persistence.params_unsaved
+    assert marker == ["parameters"] and c.persistence.params_unsaved
     assert c.set_param("FTC_ARRIVE_R", 4.0)  # a second change: said, not CRITICAL again
     assert [e.severity for e in c.take_events() if "not saved" in e.text] == ["WARNING"]
     c.retry_saving()
@@ -315,9 +315,9 @@ def test_a_change_that_cannot_be_saved_is_in_force_said_retried_and_marked_for_a
     disk["writable"] = True
     c.retry_saving()
     assert disk["saved"]["FTC_HOME_Y"] == -250.0 and disk["saved"]["FTC_ARRIVE_R"] == 4.0
-    assert [e.text for e in c.take_events()] == ["Parameters saved now"] and marker == [True, True, False]
+    assert [e.text for e in c.take_events()] == ["Parameters saved now"] and marker == ["parameters", "parameters", ""]
     c.retry_saving()
-    assert c.take_events() == [] and marker == [True, True, False]
+    assert c.take_events() == [] and marker == ["parameters", "parameters", ""]
 
 
 def test_a_restart_that_finds_the_marker_does_not_resume_and_clears_it_once_disarmed():
@@ -327,7 +327,7 @@ def test_a_restart_that_finds_the_marker_does_not_resume_and_clears_it_once_disa
     c.unsaved_before_restart(was_armed=True)
     event = c.take_events()[0]
     assert event.severity == "CRITICAL" and event.text.startswith("Not resuming homing: parameters changed")
-    assert armed == [False] and set(marker) == {False} and not c.modes.armed  # the disarm saved: the marker goes
+    assert armed == [False] and set(marker) == {""} and not c.modes.armed  # the disarm saved: the marker goes
     # the armed state cannot be saved: the marker stays until the disarm is
     c = core()
     disk = {"writable": False}
@@ -340,10 +340,10 @@ def test_a_restart_that_finds_the_marker_does_not_resume_and_clears_it_once_disa
     c.persistence.persist_armed, c.persistence.mark_unsaved = persist, marker.append
     marker.clear()
     c.unsaved_before_restart(was_armed=True)
-    assert marker == [True]
+    assert marker == ["parameters"]
     disk["writable"] = True
     c.retry_saving()
-    assert marker[0] is True and marker[-1] is False and armed[-1] is False
+    assert marker[0] == "parameters" and marker[-1] == "" and armed[-1] is False
 
 
 def test_arming_is_denied_without_a_coefficient_row():
@@ -436,3 +436,41 @@ def test_service_modules_do_not_import_numpy():
             "import firmware_py.service.run, firmware_py.mavlink.ground_station, firmware_py.mavlink.plant\n"
             "assert 'pymavlink.mavutil' not in sys.modules\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+
+
+def test_the_restart_marker_says_what_was_not_saved_and_the_next_start_names_it():
+    """A fence that could not be saved marks a restart with the fence's words, not "parameters"."""
+    from firmware_py.fence import CircleZone, Fence
+    from firmware_py.plan_file import Plan, to_geo_fence
+
+    marker = []
+    c = core()
+
+    def persist_plan(plan) -> None:
+        raise OSError(28, "No space left on device")
+
+    c.persistence.persist_plan, c.persistence.mark_unsaved = persist_plan, marker.append
+    c.persistence.save_plan(Plan(fence=to_geo_fence(Fence(circles=(CircleZone((20.0, 0.0), 5.0, False),)), c.origin)))
+    assert marker == ["the fence and rally points"]
+    # the next start finds that marker: it names the fence, not the parameters
+    armed = []
+    c = core()
+    c.persistence.persist_armed, c.persistence.mark_unsaved = armed.append, marker.append
+    c.unsaved_before_restart(was_armed=True, what=marker[-1])
+    event = c.take_events()[0]
+    assert event.severity == "CRITICAL"
+    assert event.text.startswith("Not resuming homing: the fence and rally points changed before the restart")
+    assert armed == [False] and marker[-1] == ""
+
+
+def test_the_start_reads_what_a_marker_says_and_falls_back_to_parameters(tmp_path):
+    from firmware_py.service.startup import unsaved_in_marker
+
+    marker = tmp_path / "params-unsaved-0"
+    marker.write_text("/var/lib/params.yaml\nthe fence and rally points\n")
+    assert unsaved_in_marker(marker) == "the fence and rally points"
+    marker.write_text("/var/lib/params.yaml\n")  # a marker from before it said which
+    assert unsaved_in_marker(marker) == "parameters"
+    marker.write_text("/var/lib/params.yaml\nrm -rf /\n")  # not words it writes: never echoed
+    assert unsaved_in_marker(marker) == "parameters"
+    assert unsaved_in_marker(tmp_path / "missing") == "parameters"
