@@ -163,7 +163,7 @@ class Persistence:
         except OSError as error:
             if needed:
                 self.emit("CRITICAL", f"Restart marker not written ({error.strerror or error}): a restart may resume "
-                                      f"homing with the older parameters")
+                                      f"homing with the older {what.removeprefix('the ')}")
 
     def unsaved_before_restart(self, was_armed: bool, what: str = "parameters") -> None:
         """The last run's marker survived its end: ``what`` (its words: parameters, the fence and rally

@@ -165,6 +165,13 @@ class SetPrediction:
         return math.hypot(remaining - along * drift, across * drift)
 
 
+def known_current(current: tuple[float, float] | None) -> tuple[float, float] | None:
+    """The current's components, or None (unknown: still-water predictions) where one is not finite."""
+    if current is None or not all(math.isfinite(c) for c in current):
+        return None
+    return current
+
+
 def coasting_distance(distance_m: float, time_left_s: float, current: tuple[float, float] | None) -> float:
     """Where the current carries a vehicle with its thruster off from now, at T_f (m from the point)."""
     along, across = current or (0.0, 0.0)
@@ -206,6 +213,9 @@ class Decision:
 COAST_MARGIN_M = 2.0
 #: A rollout must end this much (m) closer at T_f than the choice's, or the set in force's, to overrule it.
 ROLLOUT_MARGIN_M = 2.0
+#: Round a fence, a set barred for the current is taken again only once it holds this many times what is
+#: needed (so an estimate that hovers at the threshold does not make the policy flap).
+REALLOW_FACTOR = 1.25
 
 
 class CoefficientPolicy:
@@ -224,10 +234,14 @@ class CoefficientPolicy:
         self.reserve_j = reserve_j
         self.hysteresis_j = hysteresis_j
         self.min_dwell_s = min_dwell_s
+        if not (math.isfinite(settings.cross_current_k) and settings.cross_current_k >= 0):
+            raise ValueError(f"cross_current_k must be finite and >= 0, got {settings.cross_current_k!r}")
         self.cross_current_k = settings.cross_current_k
-        # how hard a cross current each set holds its line against (inf: a table without current predictions)
-        self._holds = {p.lam: (p.current.holds_across_mps() if p.current is not None else math.inf)
+        # how hard a cross current each set holds its line against; 0 for a row without predictions under
+        # a current: never preferred to a row predicted to hold (all rows alike in a still-water table)
+        self._holds = {p.lam: (p.current.holds_across_mps() if p.current is not None else 0.0)
                        for p in self.predictions}
+        self._barred: frozenset[float] = frozenset()  # the sets barred round a fence at the last update
         economical = min(self.predictions, key=lambda p: (p.homing_power_w, -p.lam))
         start = initial_lambda if initial_lambda is not None else economical.lam
         self.current = self._by_lambda(start)
@@ -252,18 +266,26 @@ class CoefficientPolicy:
         line across a current FTC_POL_XCUR_K times the estimate's speed, or, where none is, the ones
         that hold the strongest: a set that drifts sideways off its route leaves the margin the route
         keeps (benchmarks/route_margin.py: the dsor vehicle's lambda 0.9 and 0.95 reach the pier at
-        0.5 v_f with 20 m of margin). Any set in open water or with the current unknown."""
-        if not fenced or current is None or self.cross_current_k <= 0.0:
+        0.5 v_f with 20 m of margin). A set barred at the last update must hold REALLOW_FACTOR times
+        as much to be taken again; with the current unknown, the sets barred stay barred. Any set in
+        open water."""
+        if not fenced or self.cross_current_k <= 0.0:
             return self.predictions
-        need = self.cross_current_k * math.hypot(*current)
-        need = min(need, max(self._holds.values()))
-        return tuple(p for p in self.predictions if self._holds[p.lam] >= need)
+        strongest = max(self._holds.values())
+        speed = None if current is None else math.hypot(*current)
+        if speed is None or not math.isfinite(speed):  # unknown: what was barred stays barred
+            return tuple(p for p in self.predictions if p.lam not in self._barred) or self.predictions
+        need = min(self.cross_current_k * speed, strongest)
+        return tuple(p for p in self.predictions
+                     if self._holds[p.lam] >= (min(need * REALLOW_FACTOR, strongest) if p.lam in self._barred
+                                               else need))
 
     def closest_at_horizon(self, distance_m: float, time_left_s: float, energy_left_j: float, hold: bool,
                            current: tuple[float, float] | None = None, fenced: bool = False) -> float:
         """The least distance (m) from a point ``distance_m`` away (along the way the vehicle would fly)
         that any set, or coasting, is predicted to leave the vehicle at T_f with ``energy_left_j``: 0
         where a set gets there and waits. What the pickup choice (firmware_py.pickup) ranks points by."""
+        current = known_current(current)
         budget = max(energy_left_j - self.reserve_j, 0.0)
         best = math.inf if fenced else coasting_distance(distance_m, time_left_s, current)
         for p in self.allowed(current, fenced):
@@ -287,21 +309,33 @@ class CoefficientPolicy:
         and there is no coasting: with the thruster off the current carries the vehicle across the
         zones the route goes round, which the predictions do not know of)."""
         chosen = self.current
-        if energy_left_j is None or not math.isfinite(energy_left_j) or energy_left_j < 0 \
-                or not math.isfinite(distance_m) or not math.isfinite(time_left_s):
-            return Decision(chosen.lam, None, None, None, False, "energy unknown: keeping the current set",
-                            self.coasting)
-        budget = energy_left_j - self.reserve_j
+        current = known_current(current)
         candidates = self.allowed(current, fenced)
+        self._barred = frozenset(p.lam for p in self.predictions if p not in candidates)
         # what is in force cannot be flown round the fence: a set that cannot hold its line, or coasting
         was_coasting = self.coasting
         barred = (fenced and was_coasting) or chosen not in candidates
+        if energy_left_j is None or not math.isfinite(energy_left_j) or energy_left_j < 0 \
+                or not math.isfinite(distance_m) or not math.isfinite(time_left_s):
+            if not barred:
+                return Decision(chosen.lam, None, None, None, False, "energy unknown: keeping the current set",
+                                self.coasting)
+            # the fence's rule needs no energy: the nearest set that may be flown, with the thruster on
+            choice = chosen if chosen in candidates else min(candidates, key=lambda p: (abs(p.lam - chosen.lam), p.lam))
+            self.current, self.coasting, self.last_change_s = choice, False, now_s
+            why = "no coasting round a fence" if was_coasting and choice is chosen else \
+                "the set in force cannot hold its line across the current"
+            return Decision(choice.lam, None, None, None, True, f"fence: {why} (energy unknown)", False)
+        budget = energy_left_j - self.reserve_j
         needs = {p.lam: p.energy_needed(distance_m, time_left_s, hold, current) for p in self.predictions}
 
         # The current set fits as it is, another must fit with the hysteresis margin; after a
         # "nothing fits" even the current one needs the margin, so the verdict does not flap
         # while the battery figure steps down and the predicted need slides under it.
+        # A change forced by the fence is no choice to hedge: its replacement needs no margin either.
         def margin(p: SetPrediction) -> float:
+            if barred:
+                return 0.0
             return self.hysteresis_j if (p is not chosen or self.short or self.coasting) else 0.0
 
         fitting = [p for p in candidates if needs[p.lam][1] + margin(p) <= budget]

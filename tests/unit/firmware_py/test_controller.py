@@ -474,3 +474,19 @@ def test_the_start_reads_what_a_marker_says_and_falls_back_to_parameters(tmp_pat
     marker.write_text("/var/lib/params.yaml\nrm -rf /\n")  # not words it writes: never echoed
     assert unsaved_in_marker(marker) == "parameters"
     assert unsaved_in_marker(tmp_path / "missing") == "parameters"
+
+
+def test_a_marker_that_cannot_be_written_is_said_in_the_words_of_what_is_unsaved():
+    from firmware_py.persistence import Persistence
+
+    said = []
+
+    def fail(*_args):
+        raise OSError(30, "Read-only file system")
+
+    p = Persistence(lambda severity, text, *audit: said.append((severity, text)), persist_plan=fail,
+                    mark_unsaved=fail)
+    p.save_plan(object())
+    critical = [text for severity, text in said if text.startswith("Restart marker not written")]
+    assert critical == ["Restart marker not written (Read-only file system): a restart may resume homing with "
+                        "the older fence and rally points"]

@@ -97,3 +97,69 @@ def test_round_a_fence_the_policy_never_coasts():
     q = policy()
     assert q.closest_at_horizon(130.0, 4000.0, 20_000.0, True, towards, fenced=True) > \
         q.closest_at_horizon(130.0, 4000.0, 20_000.0, True, towards, fenced=False)
+
+
+# -- from a hostile review of the rule (2026-12-24) -------------------------------------------------
+
+THRESHOLD = 0.75 * V_F / 2.0  # the speed at which lambda 0.9 and 0.95 stop holding K (2) x the current
+
+
+def test_a_current_that_is_not_a_number_is_unknown_never_an_exception():
+    for fenced in (False, True):
+        d = policy().update(0.0, 80_000.0, 100.0, 4000.0, True, (math.nan, 0.5 * V_F), None, fenced)
+        assert d.lam in {q.lam for q in PREDICTIONS} and not d.coast
+    assert policy().allowed((0.0, math.inf), fenced=True)
+    with pytest.raises(ValueError, match="cross_current_k"):
+        policy(cross_current_k=math.inf)
+
+
+def test_with_the_energy_unknown_the_fence_still_bars_coasting_and_drifting_sets():
+    towards = (0.5 * V_F, 0.0)
+    p = policy(min_dwell_s=60.0)
+    assert p.update(0.0, 20_000.0, 130.0, 4000.0, True, towards).coast
+    for t, energy in ((10.0, None), (11.0, math.nan), (200.0, None)):
+        d = p.update(t, energy, 130.0, 4000.0, True, towards, None, True)
+        assert not d.coast and not p.coasting and d.fits is None
+    p = policy(min_dwell_s=60.0)
+    assert p.update(0.0, 80_000.0, 100.0, 4000.0, True, ACROSS_HALF).lam == 0.95
+    d = p.update(20.0, None, 100.0, 4000.0, True, ACROSS_HALF, None, True)
+    assert d.changed and d.lam == 0.85 and d.reason.endswith("(energy unknown)")
+
+
+def test_an_estimate_hovering_at_the_threshold_does_not_make_the_policy_flap():
+    p = policy()
+    changes = []
+    for t in range(300):
+        speed = THRESHOLD * (1.02 if t % 2 == 0 else 0.98)  # +-2 % on the estimate
+        d = p.update(float(t), 80_000.0, 100.0, 4000.0, True, (0.0, speed), None, True)
+        if d.changed:
+            changes.append((t, d.lam))
+    assert len(changes) <= 2, changes
+    # well below the threshold (by more than REALLOW_FACTOR) the barred sets are taken again
+    assert {0.9, 0.95} <= {q.lam for q in p.allowed((0.0, 0.7 * THRESHOLD), fenced=True)}
+    assert not {0.9, 0.95} & {q.lam for q in p.allowed((0.0, 0.9 * THRESHOLD), fenced=True)}
+    # and with the current unknown what was barred stays barred
+    assert not {0.9, 0.95} & {q.lam for q in p.allowed(None, fenced=True)}
+
+
+def test_a_forced_change_to_a_set_that_fits_is_said_to_fit():
+    energy = 2000.0 + 108_400.0  # reserve + a budget lambda 0.85 fits by 203 J here
+    p = policy()
+    assert p.update(0.0, energy, 100.0, 4000.0, True, ACROSS_HALF).lam in (0.9, 0.95)
+    forced = p.update(20.0, energy, 100.0, 4000.0, True, ACROSS_HALF, None, True)
+    assert forced.changed and forced.lam <= 0.85 and forced.fits
+    later = p.update(60.0, energy, 100.0, 4000.0, True, ACROSS_HALF, None, True)
+    assert later.fits and "no set fits" not in later.reason
+
+
+def test_a_row_without_predictions_under_a_current_is_never_the_strongest():
+    import yaml
+
+    from firmware_py.coefficients import parse_table
+
+    doc = yaml.safe_load(default_table_path().read_text(encoding="utf-8"))
+    del doc["rows"][-1]["prediction"]["current"]  # lambda 0.95: still-water predictions only
+    table = parse_table(doc, "mixed")
+    p = CoefficientPolicy([row.prediction for row in table.rows], PolicySettings(), 0.5)
+    assert {q.lam for q in p.allowed((0.0, 0.9 * V_F), fenced=True)} == {q.lam for q in PREDICTIONS} - {0.9, 0.95}
+    assert p.update(0.0, 80_000.0, 100.0, 4000.0, True, (0.0, 0.9 * V_F), None, True).lam != 0.95
