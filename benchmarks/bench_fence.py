@@ -15,6 +15,8 @@ star-shaped polygons beside the track), the size of #26's target. Measured again
   OFF_ROUTE_S);
 * the service's CPU at 10 Hz (the real process, real time, utime + stime from /proc) with the
   fence (config ``fence:``) <= 1.2 x its CPU without one: the two runs back to back;
+* the check of the largest fence (firmware_py.fence.validate_fence: the exact self-intersection test of
+  one 250-vertex star) <= 50 ms, the median of 5;
 * the loop while the largest fence the service takes (one 250-vertex star, radii 1000 m and 1 m:
   the costliest index to build) is uploaded to it, homing at 10 Hz: no overrun, and the loop's
   worst jitter against its p99 over the same run (the check runs in a worker thread).
@@ -45,7 +47,7 @@ from machine import print_checks, print_run  # noqa: E402
 
 from firmware_py import law_selector  # noqa: E402
 from firmware_py.controller import Controller  # noqa: E402
-from firmware_py.fence import Fence, PolygonZone  # noqa: E402
+from firmware_py.fence import Fence, PolygonZone, validate_fence  # noqa: E402
 from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic  # noqa: E402
 from firmware_py.mavlink.units import deg_e7  # noqa: E402
 from firmware_py.params import ParamStore  # noqa: E402
@@ -54,6 +56,7 @@ from firmware_py.service.param_registry import registry  # noqa: E402
 
 STEP_TARGET = 1.25
 CPU_TARGET = 1.2
+VALIDATE_TARGET_MS = 50.0
 VERTICES = 20
 
 
@@ -142,12 +145,28 @@ def cpu_ratio(duration: float, fence: Fence | None = None) -> dict:
             "jitter_max_ms": fence_run["jitter_max_ms"]}
 
 
+def largest_star(n: int = 250) -> list[tuple[float, float]]:
+    """The costliest fence the service takes: one star of ``n`` vertices, radii 1000 m and 1 m, around
+    a point 2 km away (local m)."""
+    return [(2000.0 + (1000.0 if k % 2 == 0 else 1.0) * math.cos(2 * math.pi * k / n),
+             (1000.0 if k % 2 == 0 else 1.0) * math.sin(2 * math.pi * k / n)) for k in range(n)]
+
+
+def validate_ms(repeats: int = 5) -> float:
+    """Median wall time (ms) of validate_fence on the largest star (the exact self-intersection test)."""
+    fence = Fence(polygons=(PolygonZone(tuple(largest_star()), False),))
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        validate_fence(fence)
+        times.append(1e3 * (time.perf_counter() - started))
+    return statistics.median(times)
+
+
 def largest_fence_upload(duration: float) -> dict:
-    """Upload the costliest fence (one keep-out star of 250 vertices, radii 1000 m and 1 m, around a
-    point 2 km away) to the real service homing at 10 Hz, the odometry flowing all along."""
-    n = 250
-    points = [(2000.0 + (1000.0 if k % 2 == 0 else 1.0) * math.cos(2 * math.pi * k / n),
-               (1000.0 if k % 2 == 0 else 1.0) * math.sin(2 * math.pi * k / n)) for k in range(n)]
+    """Upload the costliest fence (largest_star) to the real service homing at 10 Hz, the odometry
+    flowing all along."""
+    points = largest_star()
     items = [to_geodetic(x, y, DEFAULT_ORIGIN) for x, y in points]
     with tempfile.TemporaryDirectory() as folder:
         s = Service(Path(folder), [], config="param_defaults: {FTC_RATE_HZ: 10}\n",
@@ -199,6 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     step = step_ratio(steps)
     swept = step_ratio(steps, path=track)
     cpu = cpu_ratio(duration)
+    checked_ms = validate_ms()
     largest = largest_fence_upload(max(10.0, duration / 2) if args.upload_s is None else args.upload_s)
     return print_checks([
         ("control step, no fence", f"{step['open_us']:.1f} us", "-", None),
@@ -209,6 +229,8 @@ def main(argv: list[str] | None = None) -> int:
         ("service CPU at 10 Hz, no fence", f"{cpu['open_pct']:.2f} %", "-", None),
         ("service CPU at 10 Hz, 10 x 20 fence", f"{cpu['fence_pct']:.2f} %", "-", None),
         ("service CPU with / without", f"{cpu['ratio']:.3f}x", f"<= {CPU_TARGET}x", cpu["ratio"] <= CPU_TARGET),
+        ("largest fence's check (250-vertex star), median of 5", f"{checked_ms:.1f} ms",
+         f"<= {VALIDATE_TARGET_MS:g} ms", checked_ms <= VALIDATE_TARGET_MS),
         ("largest fence upload: MISSION_COUNT to ACK", "never" if largest["ack_s"] is None
          else f"{largest['ack_s']:.2f} s", "-", largest["ack_s"] is not None),
         ("loop overruns during it", str(largest["overruns"]), "0", largest["overruns"] == 0),

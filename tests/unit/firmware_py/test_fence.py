@@ -124,12 +124,13 @@ def test_good_fences_pass_and_the_default_result_is_error():
     assert Fence((PolygonZone(SQUARE, True),), (CircleZone((0.0, 0.0), 1.0, True),) * 2).zone_count == 3
 
 
-def test_self_intersection_is_exact_and_fast_for_200_vertices():
+def test_self_intersection_is_exact_and_ends_for_200_vertices():
     rng = random.Random(4)
     vertices = star(rng, 0.0, 0.0, 1000.0, 200, 0.6)
     started = time.perf_counter()
     validate_fence(Fence((PolygonZone(vertices, True),)))
-    assert time.perf_counter() - started < 0.25  # 50 ms target, 5x for a slow machine
+    # a hang detector only (50x the 50 ms target): the speed is benchmarks/bench_fence.py's
+    assert time.perf_counter() - started < 2.5
     assert polygon_is_simple(vertices)
     # two touching edges, the touch exactly representable only as rationals: (0.1, 0.1) on (0, 0)-(0.3, 0.3)
     assert not polygon_is_simple(((0.0, 0.0), (0.3, 0.3), (0.3, 0.0), (0.1, 0.1), (0.0, 0.3)))

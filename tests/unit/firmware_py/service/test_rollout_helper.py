@@ -94,17 +94,20 @@ def test_real_time_never_waits_and_takes_a_late_round_when_it_comes(helper):
     offloaded = HelperPlanner(MODEL, THETAS, PlannerSettings(period_s=100.0, steps_per_tick=100_000, first_s=0.0),
                               helper, stall_s=BUSY_MACHINE_STALL_S)
     assert offloaded.due(0.0)
+    expected = RolloutPlanner(MODEL, THETAS, PlannerSettings(steps_per_tick=100_000))
+    expected.begin(standing(time_left=300.0), THETAS[0.5], 30.0)
+    started = time.perf_counter()
+    in_step = expected.advance()  # the same round in the step: what the loop would have waited for
+    round_s = time.perf_counter() - started
     offloaded.begin(standing(time_left=300.0), THETAS[0.5], 30.0)  # one step's worth, ~30k model steps
     started = time.perf_counter()
-    assert offloaded.advance() is None  # its step: not done yet, and the loop did not wait
-    assert time.perf_counter() - started < 0.05
+    assert offloaded.advance() is None  # its step: not done yet, and the loop did not wait for it
+    assert time.perf_counter() - started < 0.5 * round_s  # a ratio in this run, not a time
     outlook = None
     while outlook is None and time.perf_counter() - started < 30.0:
         time.sleep(0.01)
         outlook = offloaded.advance()
-    expected = RolloutPlanner(MODEL, THETAS, PlannerSettings(steps_per_tick=100_000))
-    expected.begin(standing(time_left=300.0), THETAS[0.5], 30.0)
-    assert outlook == expected.advance()
+    assert outlook == in_step
     assert offloaded.late_rounds == 1
 
 
