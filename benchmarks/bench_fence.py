@@ -167,6 +167,7 @@ def largest_fence_upload(duration: float) -> dict:
     """Upload the costliest fence (largest_star) to the real service homing at 10 Hz, the odometry
     flowing all along."""
     points = largest_star()
+    n = len(points)
     items = [to_geodetic(x, y, DEFAULT_ORIGIN) for x, y in points]
     with tempfile.TemporaryDirectory() as folder:
         s = Service(Path(folder), [], config="param_defaults: {FTC_RATE_HZ: 10}\n",
