@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from firmware_py.geo import Origin
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import MAGNITUDE_LIMIT
 from firmware_py.side import Side
@@ -104,3 +105,14 @@ def lambda_choice(text: str) -> float | str:
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number or 'auto', got {text!r}") from None
+
+
+def origin(text: str) -> Origin:
+    """LAT,LON[,ALT] (deg, deg, m) as an Origin; argparse's one-line error otherwise."""
+    try:
+        values = [float(v) for v in text.split(",")]
+        if len(values) not in (2, 3):
+            raise ValueError("give LAT,LON or LAT,LON,ALT")
+        return Origin(*values)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(f"{text!r}: {error}") from None

@@ -13,7 +13,7 @@ from firmware_py.coefficients import (
     load_table,
 )
 from firmware_py.fence import FenceError, validate_fence
-from firmware_py.geo import Origin
+from firmware_py.geo import DEFAULT_ORIGIN, Origin
 from firmware_py.law import ReferenceLaw
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import INTEGRATORS, Scenario
@@ -24,6 +24,7 @@ from sim_bridge.values import (
     current_variation,
     initial_state,
     lambda_choice,
+    origin,
     pair,
     positive,
     positive_int,
@@ -92,11 +93,16 @@ def add_plant_arguments(parser: argparse.ArgumentParser, reach_radius: bool = Tr
 
 def add_obstacle_arguments(parser: argparse.ArgumentParser) -> None:
     """--plan FILE: the obstacles (a QGroundControl .plan's fence and rally points); a homing-sitl
-    scenario file's ``obstacles`` mapping arrives as the ``obstacles`` default (a --plan wins)."""
+    scenario file's ``obstacles`` mapping arrives as the ``obstacles`` default (a --plan wins).
+    --origin: the local frame's origin the plan is placed in."""
     parser.add_argument("--plan", default=None, metavar="FILE",
                         help="a QGroundControl .plan file: its fence (keep-out and keep-in zones) is the sea's "
                              "obstacles, judged at every step (collisions, min_clearance_m), and the controller's "
                              "fence (default: open water)")
+    parser.add_argument("--origin", type=origin, default=DEFAULT_ORIGIN, metavar="LAT,LON[,ALT]",
+                        help="the geodetic origin of the local frame (x north, y east in m), where a .plan's "
+                             "zones are placed and, in homing-sitl, the spawned controller's origin "
+                             f"(default: {DEFAULT_ORIGIN.lat_deg:g},{DEFAULT_ORIGIN.lon_deg:g})")
     parser.set_defaults(obstacles=None)
 
 

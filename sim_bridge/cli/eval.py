@@ -12,7 +12,7 @@ from firmware_py.coefficients import (
     load_table,
 )
 from firmware_py.fence import FenceError
-from firmware_py.geo import DEFAULT_ORIGIN, to_local
+from firmware_py.geo import to_local
 from firmware_py.geofence import Geofence
 from firmware_py.hold import HoldGate
 from firmware_py.model.closed_loop import RouteSetup
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
             law = automatic_law(law.table, scenario, hold)
         if args.law == "mpc":
             law.check(scenario)
-        obstacles = obstacles_from_args(args, DEFAULT_ORIGIN)
+        obstacles = obstacles_from_args(args, args.origin)
         if obstacles is not None:  # the service's own check: the zones, the recovery point and rally points
             Geofence(obstacles.origin).check(obstacles.plan, scenario.target)
     except KeyError as error:  # lambda not in the table: the message lists what it has

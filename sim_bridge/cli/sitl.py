@@ -14,7 +14,6 @@ import sys
 
 from firmware_py.coefficients import CoefficientFileError
 from firmware_py.fence import FenceError
-from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.hold import HoldGate
 from firmware_py.model.battery import DEFAULT_USABLE_ENERGY_J
 from firmware_py.model.rollout import automatic_law
@@ -241,8 +240,8 @@ def gcs_forward(args: argparse.Namespace) -> str | None:
 
 
 def options_from_args(args: argparse.Namespace, obstacles=None) -> Options:
-    """The run's Options; ``obstacles``: the zones (sim_bridge.world.obstacles) at DEFAULT_ORIGIN, the origin
-    the spawned controller is given."""
+    """The run's Options; ``obstacles``: the zones (sim_bridge.world.obstacles) in the frame of --origin,
+    the origin the spawned controller is given."""
     return Options(
         plant_url=args.plant, gcs_url=args.gcs, gcs_forward=gcs_forward(args), spawn=args.spawn_controller,
         controller_command=shlex.split(args.controller_cmd) if args.controller_cmd else None, sysid=args.sysid,
@@ -257,7 +256,7 @@ def options_from_args(args: argparse.Namespace, obstacles=None) -> Options:
         kill_at_s=None if args.kill_controller is None else args.kill_controller[0],
         kill_down_s=2.0 if args.kill_controller is None else args.kill_controller[1],
         gcs_loss_s=args.gcs_loss, param_changes=tuple(args.param_at), clock_jump=args.clock_jump,
-        origin=DEFAULT_ORIGIN, obstacles=obstacles)
+        origin=args.origin, obstacles=obstacles)
 
 
 def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, argparse.Namespace]:
@@ -279,7 +278,7 @@ def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, ar
         law, lam = law_from_args(args)
         if args.hold_release is not None:
             HoldGate(scenario.reach_radius, args.hold_release)  # validates the radii
-        obstacles = obstacles_from_args(args, DEFAULT_ORIGIN)  # the controller judges the recovery point itself
+        obstacles = obstacles_from_args(args, args.origin)  # the controller judges the recovery point itself
     except KeyError as error:
         parser.error(error.args[0])
     except (CoefficientFileError, PlanError, FenceError, ValueError) as error:

@@ -63,6 +63,7 @@ from sim_bridge.values import (
     initial_state,
     lambda_choice,
     non_negative,
+    origin,
     pair,
     positive,
     side_option,
@@ -135,6 +136,7 @@ FIELDS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "command_timeout": ("command_timeout", positive),
     "seed": ("seed", integer),
     "plan": ("plan", str),
+    "origin": ("origin", origin),
 }
 TEXT_FIELDS = ("schema", "name", "description")
 #: Settings that are a mapping, not a command-line value.

@@ -16,7 +16,7 @@ import pytest
 from repo import ROOT
 
 from firmware_py.fence import Fence, PolygonZone
-from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
+from firmware_py.geo import DEFAULT_ORIGIN, Origin, to_geodetic
 from firmware_py.plan_file import Plan, RallyPoint, plan_to_json, to_geo_fence
 
 pytestmark = pytest.mark.sitl
@@ -70,6 +70,22 @@ def test_a_zone_on_the_straight_line_is_a_collision_over_udp_and_in_process(tmp_
     assert record["collisions"] == expected["collisions"]
     assert record["first_collision_s"] == pytest.approx(expected["first_collision_s"], abs=0.5)
     assert record["min_clearance_m"] == pytest.approx(expected["min_clearance_m"], abs=0.05)
+
+
+def test_a_plan_elsewhere_is_flown_in_the_frame_of_origin(tmp_path):
+    """A .plan drawn round another harbour (Porto, ~270 km from the default origin): with --origin
+    there, its zone is on the straight line, over UDP and in-process; without, it lies far away."""
+    porto = Origin(41.1450, -8.6700, 0.0)
+    plan = Plan(fence=to_geo_fence(Fence((square(20.0, 0.0, 3.0),)), porto))
+    path = tmp_path / "porto.plan"
+    path.write_text(json.dumps(plan_to_json(plan)))
+    where = ("--origin", f"{porto.lat_deg},{porto.lon_deg}")
+    record = homing_sitl("--plan", str(path), *where, "--run-dir", str(tmp_path / "run"), "--param", "FTC_OA_EN=0")
+    assert record["completed"] and record["fence_uploaded"] is True and record["collisions"] >= 1
+    expected = homing_eval("--plan", str(path), *where, "--avoid", "off")
+    assert record["first_collision_s"] == pytest.approx(expected["first_collision_s"], abs=0.5)
+    elsewhere = homing_eval("--plan", str(path), "--avoid", "off")  # the default origin: 270 km away
+    assert elsewhere["collisions"] == 0 and elsewhere["min_clearance_m"] > 100_000.0
 
 
 def test_a_zone_off_the_path_from_a_scenario_file_is_cleared(tmp_path):
