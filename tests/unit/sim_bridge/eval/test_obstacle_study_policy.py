@@ -20,7 +20,7 @@ def clear_while_powered(record: dict) -> bool:
 def test_the_channel_flight_no_longer_takes_a_set_the_dsor_vehicle_cannot_hold():
     """dsor, ideal navigation, 0.5 v_f towards 135 deg: with any set allowed the policy flew lambda
     0.95 and entered the channel's wall at 642 s with energy left; with FTC_POL_XCUR_K 2 it arrives."""
-    case = S.Case("channel", "dsor", "ideal", (0.5, 135.0), 2, 1, TABLE)
+    case = S.Case("channel", "dsor", "ideal", (0.5, 135.0), 0, 1, TABLE)  # the study's flight
     barred = policy_flight(case, 2.0)
     assert clear_while_powered(barred) and barred["t_reach_s"] is not None
     anything = policy_flight(case, 0.0)
