@@ -165,6 +165,12 @@ class SetPrediction:
         return math.hypot(remaining - along * drift, across * drift)
 
 
+def fence_reason(coasting: bool) -> str:
+    """Why a fence forced the policy off what was in force: coasting, or a set that drifts."""
+    return ("fence: no coasting round a fence" if coasting
+            else "fence: the set in force cannot hold its line across the current")
+
+
 def known_current(current: tuple[float, float] | None) -> tuple[float, float] | None:
     """The current's components, or None (unknown: still-water predictions) where one is not finite."""
     if current is None or not all(math.isfinite(c) for c in current):
@@ -323,9 +329,8 @@ class CoefficientPolicy:
             # the fence's rule needs no energy: the nearest set that may be flown, with the thruster on
             choice = chosen if chosen in candidates else min(candidates, key=lambda p: (abs(p.lam - chosen.lam), p.lam))
             self.current, self.coasting, self.last_change_s = choice, False, now_s
-            why = "no coasting round a fence" if was_coasting and choice is chosen else \
-                "the set in force cannot hold its line across the current"
-            return Decision(choice.lam, None, None, None, True, f"fence: {why} (energy unknown)", False)
+            return Decision(choice.lam, None, None, None, True,
+                            f"{fence_reason(was_coasting and choice is chosen)} (energy unknown)", False)
         budget = energy_left_j - self.reserve_j
         needs = {p.lam: p.energy_needed(distance_m, time_left_s, hold, current) for p in self.predictions}
 
@@ -381,8 +386,7 @@ class CoefficientPolicy:
         elif barred and changed and not coast:
             final_m = 0.0 if fits and reach <= time_left_s else choice.distance_at_horizon(
                 distance_m, time_left_s, energy_left_j, hold, current)
-            reason = ("fence: no coasting round a fence" if was_coasting
-                      else "fence: the set in force cannot hold its line across the current")
+            reason = fence_reason(was_coasting)
         elif coast:
             final_m = coasting_distance(distance_m, time_left_s, current)
             reason = "no set fits the energy left: coasting, the current carries it closest"
