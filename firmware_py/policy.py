@@ -257,9 +257,11 @@ class CoefficientPolicy:
 
     def take_over(self, old: "CoefficientPolicy") -> None:
         """Carry ``old``'s state into this policy (the same law's, rebuilt with other settings): the
-        set in force, coasting, the last change (the dwell) and the "nothing fits" verdict."""
+        set in force, coasting, the last change (the dwell), the "nothing fits" verdict and the sets
+        barred round a fence (so a rebuild does not cut the way back short of REALLOW_FACTOR)."""
         self.current = self._by_lambda(old.current.lam)
         self.coasting, self.last_change_s, self.short = old.coasting, old.last_change_s, old.short
+        self._barred = frozenset(lam for lam in old._barred if lam in self._holds)
 
     def clock_reset(self, now_s: float, jump_s: float) -> None:
         """The clock went back by ``-jump_s`` to ``now_s``: a last change stamped on the clock before

@@ -163,3 +163,15 @@ def test_a_row_without_predictions_under_a_current_is_never_the_strongest():
     p = CoefficientPolicy([row.prediction for row in table.rows], PolicySettings(), 0.5)
     assert {q.lam for q in p.allowed((0.0, 0.9 * V_F), fenced=True)} == {q.lam for q in PREDICTIONS} - {0.9, 0.95}
     assert p.update(0.0, 80_000.0, 100.0, 4000.0, True, (0.0, 0.9 * V_F), None, True).lam != 0.95
+
+
+def test_a_rebuilt_policy_keeps_the_sets_barred_round_the_fence():
+    """A PARAM_SET rebuilds the policy (firmware_py.law_selector): what was barred stays barred until it
+    holds REALLOW_FACTOR times what is needed, as without the rebuild."""
+    old = policy()
+    old.update(0.0, 80_000.0, 100.0, 4000.0, True, (0.0, 1.02 * THRESHOLD), None, True)  # 0.9 and 0.95 barred
+    new = policy(hysteresis_j=501.0)
+    new.take_over(old)
+    near = (0.0, 0.98 * THRESHOLD)  # just under the threshold: not far enough under to come back
+    assert not {0.9, 0.95} & {q.lam for q in new.allowed(near, fenced=True)}
+    assert {q.lam for q in new.allowed(near, fenced=True)} == {q.lam for q in old.allowed(near, fenced=True)}
