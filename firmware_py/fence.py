@@ -9,6 +9,10 @@ Local frame: x north, y east, metres (firmware_py.geo.to_local). The rules:
 - The vehicle must be outside every exclusion zone and inside every inclusion zone: with several
   inclusion zones, their intersection is the allowed area (ArduPilot's rule).
 - No zone at all: never breached.
+
+Every query counts its work on the index's ``WorkMeter`` (one unit: one point-edge or point-circle
+distance, one edge of a ray cast, one zone looked at), so a caller that must bound its work per control
+step (the route search, firmware_py.route) can; the count costs one addition per query.
 """
 
 from __future__ import annotations
@@ -37,6 +41,16 @@ class FenceError(ValueError):
     def __init__(self, message: str, result: str = "ERROR"):
         super().__init__(message)
         self.result = result
+
+
+class WorkMeter:
+    """Units of geometric work done (a count that only grows): one point-edge or point-circle distance,
+    one edge of a ray cast or of an exact on-edge test, one zone or grid cell looked at."""
+
+    __slots__ = ("units",)
+
+    def __init__(self) -> None:
+        self.units = 0
 
 
 @dataclass(frozen=True)
@@ -290,7 +304,7 @@ class _DistanceGrid:
                         candidates.append((max(bound, 0.0) ** 2, k))
                 self.cells.append(tuple((bound, *edges[k]) for bound, k in sorted(candidates)))
 
-    def nearest_squared(self, x: float, y: float, best: float) -> float | None:
+    def nearest_squared(self, x: float, y: float, best: float, meter: WorkMeter) -> float | None:
         """min(best, the squared distance from (x, y) to the nearest edge), or None outside the box."""
         if not (self.xmin <= x <= self.xmax and self.ymin <= y <= self.ymax):
             return None
@@ -298,15 +312,17 @@ class _DistanceGrid:
         j = int((y - self.ymin) * self.y_scale)
         nx = self.nx
         return _nearest_squared(x, y, self.cells[(j if j < self.ny else self.ny - 1) * nx + (i if i < nx else nx - 1)],
-                                best)
+                                best, meter)
 
 
-def _nearest_squared(x: float, y: float, edges, best: float) -> float:
+def _nearest_squared(x: float, y: float, edges, best: float, meter: WorkMeter) -> float:
     """min(best, the squared distance from (x, y) to the edges): (bound, *edge) tuples in order of
-    their lower bounds, measured until the next bound reaches the best."""
+    their lower bounds, measured until the next bound reaches the best (each one measured a unit)."""
+    measured = 1
     for bound, ax, ay, bx, by, dx, dy, inverse in edges:
         if bound >= best:
             break
+        measured += 1
         t = ((x - ax) * dx + (y - ay) * dy) * inverse
         if t <= 0.0:
             ex, ey = x - ax, y - ay
@@ -317,6 +333,7 @@ def _nearest_squared(x: float, y: float, edges, best: float) -> float:
         squared = ex * ex + ey * ey
         if squared < best:  # noqa: PLR1730 (min() is a call, dearer in this loop)
             best = squared
+    meter.units += measured
     return best
 
 
@@ -329,6 +346,7 @@ class _PolygonIndex:
 
     __slots__ = (
         "_distance",
+        "_meter",
         "_slack",
         "edges",
         "inclusion",
@@ -344,8 +362,9 @@ class _PolygonIndex:
         "ymin",
     )
 
-    def __init__(self, zone: PolygonZone, cell_m: float | None, slack: float):
+    def __init__(self, zone: PolygonZone, cell_m: float | None, slack: float, meter: WorkMeter):
         vertices = [(float(x), float(y)) for x, y in zone.vertices]
+        self._meter = meter
         n = len(vertices)
         self.inclusion = zone.inclusion
         xs, ys = [v[0] for v in vertices], [v[1] for v in vertices]
@@ -405,14 +424,17 @@ class _PolygonIndex:
     def contains(self, x: float, y: float) -> bool:
         """point_in_polygon(x, y), from the grid."""
         if x < self.xmin or x > self.xmax or y < self.ymin or y > self.ymax:
+            self._meter.units += 1
             return False
         i = int((x - self.xmin) * self.x_scale)
         j = int((y - self.ymin) * self.y_scale)
         nx = self.nx
         cell = self.inside_cells[(j if j < self.ny else self.ny - 1) * nx + (i if i < nx else nx - 1)]
         if cell is True or cell is False:
+            self._meter.units += 1
             return cell
         crossing, ray = cell
+        self._meter.units += 1 + len(crossing) + len(ray)
         for ax, ay, bx, by in crossing:
             if ((ax <= x <= bx or bx <= x <= ax) and (ay <= y <= by or by <= y <= ay)
                     and _orientation(ax, ay, bx, by, x, y) == 0):
@@ -439,8 +461,57 @@ class _PolygonIndex:
         """The squared distance from (x, y) to the boundary: from the grid inside the bounding box,
         every edge outside it."""
         self.prepare_distance()
-        found = self._distance.nearest_squared(x, y, math.inf)
-        return _nearest_squared(x, y, self.unbounded_edges, math.inf) if found is None else found
+        found = self._distance.nearest_squared(x, y, math.inf, self._meter)
+        return _nearest_squared(x, y, self.unbounded_edges, math.inf, self._meter) if found is None else found
+
+
+#: Exclusion circles beyond this many are found through a grid (_CircleGrid) rather than a scan of all.
+CIRCLE_SCAN_MAX = 8
+
+
+class _CircleGrid:
+    """The exclusion circles near each cell of a uniform grid over their bounding box padded by a quarter
+    each way, about 4 cells a circle: per cell, ``cover``, the circles whose disk comes within the slack of
+    the cell (in their order: a point's breach verdict), and ``near``, (lower bound, x, y, r) of each circle
+    that may hold the nearest boundary from a point of the cell outside every circle, nearest bound first
+    (a query measures them until the next bound passes the best, as _DistanceGrid does edges)."""
+
+    __slots__ = ("cover", "near", "nx", "ny", "x_scale", "xmax", "xmin", "y_scale", "ymax", "ymin")
+
+    def __init__(self, circles: tuple, slack: float):
+        xmin, xmax = min(c[1] - c[3] for c in circles), max(c[1] + c[3] for c in circles)
+        ymin, ymax = min(c[2] - c[3] for c in circles), max(c[2] + c[3] for c in circles)
+        pad_x, pad_y = (xmax - xmin) / 4, (ymax - ymin) / 4
+        self.xmin, self.xmax, self.ymin, self.ymax = xmin - pad_x, xmax + pad_x, ymin - pad_y, ymax + pad_y
+        cell = math.sqrt((self.xmax - self.xmin) * (self.ymax - self.ymin) / (4 * len(circles)))
+        self.nx = min(MAX_CELLS_PER_SIDE, max(1, math.ceil((self.xmax - self.xmin) / cell)))
+        self.ny = min(MAX_CELLS_PER_SIDE, max(1, math.ceil((self.ymax - self.ymin) / cell)))
+        cell_w, cell_h = (self.xmax - self.xmin) / self.nx, (self.ymax - self.ymin) / self.ny
+        self.x_scale, self.y_scale = 1.0 / cell_w, 1.0 / cell_h
+        # the squared gap between a cell's box and a centre, a column part plus a row part
+        columns = [[max(cx - (x0 + cell_w), x0 - cx, 0.0) ** 2 for _, cx, _, _ in circles]
+                   for x0 in (self.xmin + i * cell_w for i in range(self.nx))]
+        rows = [[max(cy - (y0 + cell_h), y0 - cy, 0.0) ** 2 for _, _, cy, _ in circles]
+                for y0 in (self.ymin + j * cell_h for j in range(self.ny))]
+        self.cover, self.near = [], []
+        for j, row in enumerate(rows):
+            y0, y1 = self.ymin + j * cell_h, self.ymin + (j + 1) * cell_h
+            for i, column in enumerate(columns):
+                x0, x1 = self.xmin + i * cell_w, self.xmin + (i + 1) * cell_w
+                gaps = [math.sqrt(g) - c[3] for g, c in zip(map(operator.add, column, row), circles)]
+                self.cover.append(tuple(c for gap, c in zip(gaps, circles) if gap <= slack))
+                _, cx, cy, r = circles[gaps.index(min(gaps))]
+                reach = max(math.hypot(px - cx, py - cy) - r for px, py in ((x0, y0), (x1, y0), (x0, y1), (x1, y1)))
+                reach += slack
+                self.near.append(tuple(sorted((max(gap - slack, 0.0), c[1], c[2], c[3])
+                                              for gap, c in zip(gaps, circles) if gap - slack <= reach)))
+
+    def cell(self, x: float, y: float) -> int | None:
+        """The cell of (x, y), None outside the grid."""
+        if not (self.xmin <= x <= self.xmax and self.ymin <= y <= self.ymax):
+            return None
+        i, j = int((x - self.xmin) * self.x_scale), int((y - self.ymin) * self.y_scale)
+        return (j if j < self.ny else self.ny - 1) * self.nx + (i if i < self.nx else self.nx - 1)
 
 
 class FenceIndex:
@@ -449,19 +520,28 @@ class FenceIndex:
     step). Per polygon, a containment grid over its bounding box, about 2*sqrt(n) cells a side (or
     ``cell_m`` m cells, at most MAX_CELLS_PER_SIDE a side), and a distance grid for the depth of a
     breach; over all the polygons, a distance grid of the nearest edges of any of them over their
-    bounding box padded by a quarter each way; circles are a distance check. Beyond the padding, the
-    clearance measures the edges of the polygons whose bounding box is nearer than the best so far."""
+    bounding box padded by a quarter each way; over the exclusion circles (more than CIRCLE_SCAN_MAX),
+    a grid of those covering and those nearest each cell (_CircleGrid); the inclusion circles, a scan.
+    Beyond the padding, the clearance measures the edges of the polygons whose bounding box is nearer
+    than the best so far, and every exclusion circle. ``meter`` counts the work of every query."""
 
     def __init__(self, fence: Fence, cell_m: float | None = None):
         validate_fence(fence)
         if cell_m is not None and not (_is_number(cell_m) and math.isfinite(cell_m) and cell_m > 0):
             raise ValueError(f"cell_m must be a finite number of m > 0, got {cell_m!r}")
         self.fence = fence
+        self.meter = WorkMeter()
         coordinates = [abs(float(c)) for zone in fence.polygons for vertex in zone.vertices for c in vertex]
         slack = CELL_SLACK * max(1.0, *coordinates) if coordinates else 0.0
-        self._polygons = tuple(_PolygonIndex(zone, cell_m, slack) for zone in fence.polygons)
-        self._circles = tuple((float(c.centre[0]), float(c.centre[1]), float(c.radius), c.inclusion)
-                              for c in fence.circles)
+        self._polygons = tuple(_PolygonIndex(zone, cell_m, slack, self.meter) for zone in fence.polygons)
+        # (number, x, y, radius) of the circles of each kind, in their order
+        circles = [(k, float(c.centre[0]), float(c.centre[1]), float(c.radius)) for k, c in enumerate(fence.circles)]
+        self._inclusion_circles = tuple(c for c in circles if fence.circles[c[0]].inclusion)
+        self._exclusion_circles = tuple(c for c in circles if not fence.circles[c[0]].inclusion)
+        self._circle_grid: _CircleGrid | None = None
+        if len(self._exclusion_circles) > CIRCLE_SCAN_MAX:
+            magnitude = max(abs(c) for _, x, y, r in self._exclusion_circles for c in (x, y, r))
+            self._circle_grid = _CircleGrid(self._exclusion_circles, CELL_SLACK * max(1.0, magnitude))
         self._polygon_names = tuple(f"{'inclusion' if p.inclusion else 'exclusion'} polygon {k}"
                                     for k, p in enumerate(fence.polygons))
         self._circle_names = tuple(f"{'inclusion' if c.inclusion else 'exclusion'} circle {k}"
@@ -471,6 +551,8 @@ class FenceIndex:
         # (the breach verdict needs the containment grids alone, a fraction of the build)
         self._nearest: _DistanceGrid | None = None
         self._nearest_built = False
+        #: The route planner's segment test of this fence (firmware_py.route.zones_of), built once.
+        self.zones = None
 
     def _build_nearest(self) -> None:
         self._nearest_built = True
@@ -501,6 +583,14 @@ class FenceIndex:
         if not (math.isfinite(x) and math.isfinite(y)):
             raise ValueError(f"fence query point must be finite, got ({x!r}, {y!r})")
 
+    def _covering(self, x: float, y: float) -> tuple:
+        """The exclusion circles that may contain (x, y) (all of them beyond the grid, or without one)."""
+        grid = self._circle_grid
+        cell = None if grid is None else grid.cell(x, y)
+        circles = self._exclusion_circles if cell is None else grid.cover[cell]
+        self.meter.units += 1 + len(circles)
+        return circles
+
     def breached(self, x: float, y: float) -> bool:
         """True when (x, y) m is inside (or on the boundary of) any exclusion zone, or outside any
         inclusion zone (on its boundary is inside). Never for an empty fence. ValueError for a
@@ -514,10 +604,19 @@ class FenceIndex:
         for polygon, name in zip(self._polygons, self._polygon_names):
             if polygon.contains(x, y) is not polygon.inclusion:
                 return name
-        for (cx, cy, radius, inclusion), name in zip(self._circles, self._circle_names):
-            if ((x - cx) ** 2 + (y - cy) ** 2 <= radius * radius) is not inclusion:
-                return name
-        return None
+        first = None
+        for k, cx, cy, radius in self._covering(x, y):
+            if (x - cx) ** 2 + (y - cy) ** 2 <= radius * radius:
+                first = k
+                break
+        self.meter.units += len(self._inclusion_circles)
+        for k, cx, cy, radius in self._inclusion_circles:
+            if first is not None and k > first:
+                break
+            if (x - cx) ** 2 + (y - cy) ** 2 > radius * radius:
+                first = k
+                break
+        return None if first is None else self._circle_names[first]
 
     def clearance(self, x: float, y: float) -> float:
         """m from (x, y) to the nearest zone boundary, positive on the allowed side; when breached,
@@ -525,28 +624,48 @@ class FenceIndex:
         furthest). 0 on a boundary (breached() says which side that is); +inf for an empty fence.
         Exact to float precision: the minimum over the zones of each one's signed distance."""
         self._finite(x, y)
+        meter = self.meter
         depth = -1.0  # the deepest breach so far; < 0: none
         for polygon in self._polygons:
             if polygon.contains(x, y) is not polygon.inclusion:
                 depth = max(depth, math.sqrt(polygon.distance_squared(x, y)))
-        for cx, cy, radius, inclusion in self._circles:
-            if ((x - cx) ** 2 + (y - cy) ** 2 <= radius * radius) is not inclusion:
+        for _, cx, cy, radius in self._covering(x, y):
+            if (x - cx) ** 2 + (y - cy) ** 2 <= radius * radius:
+                depth = max(depth, abs(math.hypot(x - cx, y - cy) - radius))
+        meter.units += len(self._inclusion_circles)
+        for _, cx, cy, radius in self._inclusion_circles:
+            if (x - cx) ** 2 + (y - cy) ** 2 > radius * radius:
                 depth = max(depth, abs(math.hypot(x - cx, y - cy) - radius))
         if depth >= 0.0:
             return -depth
         best = math.inf
-        for cx, cy, radius, _ in self._circles:
+        for _, cx, cy, radius in self._inclusion_circles:
             best = min(best, abs(math.hypot(x - cx, y - cy) - radius))
+        grid = self._circle_grid
+        cell = None if grid is None else grid.cell(x, y)
+        if cell is None:
+            meter.units += len(self._exclusion_circles)
+            for _, cx, cy, radius in self._exclusion_circles:
+                best = min(best, abs(math.hypot(x - cx, y - cy) - radius))
+        else:  # the cell's candidates, nearest lower bound first, until the next bound passes the best
+            measured = 1
+            for bound, cx, cy, radius in grid.near[cell]:
+                if bound >= best:
+                    break
+                measured += 1
+                best = min(best, abs(math.hypot(x - cx, y - cy) - radius))
+            meter.units += measured
         best *= best
         if not self._nearest_built:
             self._build_nearest()
         if self._nearest is not None:
-            found = self._nearest.nearest_squared(x, y, best)
+            found = self._nearest.nearest_squared(x, y, best, meter)
             if found is not None:
                 return math.sqrt(found)
             # beyond the grid: the polygons whose bounding box is nearer than the best so far, nearest first
+            meter.units += len(self._polygons)
             for outside, _, polygon in sorted((p.outside_squared(x, y), k, p) for k, p in enumerate(self._polygons)):
                 if outside >= best:
                     break
-                best = _nearest_squared(x, y, polygon.unbounded_edges, best)
+                best = _nearest_squared(x, y, polygon.unbounded_edges, best, meter)
         return math.sqrt(best)

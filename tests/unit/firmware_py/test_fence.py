@@ -295,3 +295,51 @@ else:
         for x, y in [*unit_points, *vertices]:
             assert index.breached(x, y) == brute_breached(fence, x, y)
             assert index.clearance(x, y) == pytest.approx(brute_clearance(fence, x, y), rel=1e-9, abs=1e-12)
+
+
+def scanned_circles(fence, x, y):
+    """(clearance, first breached zone) of a fence of circles by a scan of every circle, in the index's
+    own arithmetic: what the circle grid must give to the bit."""
+    depth, best, first = -1.0, math.inf, None
+    for k, c in enumerate(fence.circles):
+        cx, cy, radius = c.centre[0], c.centre[1], c.radius
+        if ((x - cx) ** 2 + (y - cy) ** 2 <= radius * radius) is not c.inclusion:
+            depth = max(depth, abs(math.hypot(x - cx, y - cy) - radius))
+            first = k if first is None else first
+        best = min(best, abs(math.hypot(x - cx, y - cy) - radius))
+    name = None if first is None else f"{'inclusion' if fence.circles[first].inclusion else 'exclusion'} circle {first}"
+    return (-depth if depth >= 0.0 else math.sqrt(best * best)), name
+
+
+def test_many_circles_through_their_grid_equal_a_scan_of_every_circle_to_the_bit():
+    rng = random.Random(11)
+    grid = [CircleZone((20.0 + 10.0 * i, -50.0 + 10.0 * j), 1.0, False) for i in range(25) for j in range(10)]
+    strewn = [CircleZone((rng.uniform(-300, 300), rng.uniform(-300, 300)), rng.uniform(0.5, 40.0), False)
+              for _ in range(60)]
+    for circles in (grid, strewn, [CircleZone((0.0, 0.0), 500.0, True), *strewn[:30],
+                                   CircleZone((10.0, 10.0), 420.0, True)]):
+        fence = Fence(circles=tuple(circles))
+        index = FenceIndex(fence)
+        points = [(rng.uniform(-400, 400), rng.uniform(-400, 400)) for _ in range(1500)]
+        points += [(rng.uniform(-5000, 5000), rng.uniform(-5000, 5000)) for _ in range(100)]  # beyond the grid
+        for c in circles[:40]:  # on, just inside and just outside each boundary
+            a = rng.uniform(0.0, 2.0 * math.pi)
+            for r in (c.radius, c.radius * (1 - 1e-12), c.radius * (1 + 1e-12), c.radius + 0.3):
+                points.append((c.centre[0] + r * math.cos(a), c.centre[1] + r * math.sin(a)))
+        for x, y in points:
+            clearance, zone = scanned_circles(fence, x, y)
+            assert index.clearance(x, y) == clearance, (x, y)
+            assert index.breached_zone(x, y) == zone, (x, y)
+
+
+def test_a_query_among_many_circles_costs_the_circles_near_it_not_all():
+    circles = tuple(CircleZone((20.0 + 10.0 * i, -50.0 + 10.0 * j), 1.0, False) for i in range(25) for j in range(10))
+    index = FenceIndex(Fence(circles=circles))
+    rng = random.Random(3)
+    before = index.meter.units
+    for _ in range(1000):
+        x, y = rng.uniform(20, 260), rng.uniform(-50, 40)
+        index.clearance(x, y)
+        index.breached(x, y)
+    per_query = (index.meter.units - before) / 2000
+    assert 1 <= per_query < 25, per_query  # a scan would be 250 a query
