@@ -37,7 +37,8 @@ from machine import print_checks, print_run  # noqa: E402
 
 from firmware_py.avoidance import PARAMS, ROUTE_TESTS_PER_STEP  # noqa: E402
 from firmware_py.fence import Fence, FenceIndex, PolygonZone  # noqa: E402
-from firmware_py.route import Route, RouteSearch  # noqa: E402
+from firmware_py.route import Route  # noqa: E402
+from firmware_py.route_search import RouteSearch  # noqa: E402
 
 PERIOD_S = 0.1
 SLICE_TARGET = 0.1  # of a control period

@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print("| scene | vehicle | planner | runs | collision | collision, battery empty | collision, cannot make way "
           "| no route | cannot make way | arrived | not arrived | least clearance (m) | p5 | median | time / open water "
-          "| energy / open water | tests per replan (median, max) |")
+          "| energy / open water | work per replan (units; median, max) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
     def fmt(value, spec):
@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
               f"| {row['arrived']} | {row['not arrived']} "
               f"| {row['clearance_min_m']:.2f} | {row['clearance_p5_m']:.2f} | {row['clearance_median_m']:.2f} "
               f"| {fmt(row['time_ratio_median'], '.2f')} | {fmt(row['energy_ratio_median'], '.2f')} "
-              f"| {fmt(row['tests_per_replan_median'], '.0f')}, {fmt(row['tests_per_replan_max'], '.0f')} |")
+              f"| {fmt(row['work_per_replan_median'], '.0f')}, {fmt(row['work_per_replan_max'], '.0f')} |")
     if drawn:
         flown = [r for r in policy_records if r["planner"] == "policy"]
         print()

@@ -7,16 +7,18 @@ afresh when the fence, the recovery point, the margin or the switch radius chang
 been off its route by more than the margin (or FTC_OA_SWITCH, if that is more: the law's own loops are
 no reason to replan) for OFF_ROUTE_S, when the line from it to the point it homes to enters a zone
 (tested every LEG_CHECK_S, twice running), and (while there is no route) every REPLAN_NO_ROUTE_S. A search
-runs ROUTE_TESTS_PER_STEP segment tests per control step (firmware_py.route.RouteSearch), so a step
-never waits for a whole plan; meanwhile the vehicle flies the last valid route, or holds (thruster
-off) if it has none. A vehicle whose estimate is in a zone is routed out of it by the shortest way
+does ROUTE_WORK_PER_STEP units of work per control step (firmware_py.route.RouteSearch: one unit a
+point-edge distance, every part of the search counted, the leg check's work taken from the step's
+share first), so a step never waits for a whole plan, whatever the fence; meanwhile the vehicle flies
+the last valid route, or holds (thruster off) if it has none. A search that has not ended after
+FTC_OA_SRCH s of this work ends as no route. A vehicle whose estimate is in a zone is routed out of it by the shortest way
 first (firmware_py.route). When no route reaches the recovery point it tries the rally points, nearest
 first, always at the margin needed. With none reachable it says so (CRITICAL; ``no_route`` raises the
 system status) and, in still water, holds (thruster off: nothing carries it anywhere); in a current,
 where a vehicle that holds drifts into whatever lies down-current, it keeps station at its ``refuge``
-(``refuge_near``: from where it was when the search failed, uphill in clearance until it has the
-margin, or as much as there is near). It searches again every REPLAN_NO_ROUTE_S from where it is, and
-takes the first route found.
+(firmware_py.route.Climb: from where it was when the search failed, uphill in clearance until it has the
+margin, or as much as there is near; done in the same slices of work). It searches again every
+REPLAN_NO_ROUTE_S from where it is, and takes the first route found.
 
 The margin is the law's measured excursion from its route, not a guess: FTC_OA_MARGIN in still water
 on exact navigation, FTC_OA_CUR_K s more per m/s of the estimated current, FTC_OA_NAV more for the
@@ -33,7 +35,10 @@ from typing import Sequence
 
 from firmware_py.fence import Fence, FenceIndex
 from firmware_py.params import FLOAT, INT, ParamDef
-from firmware_py.route import Point, Route, RouteGuidance, RouteSearch, Zones, climb
+from firmware_py.route import Point, Route, RouteGuidance
+from firmware_py.route_escape import Climb
+from firmware_py.route_search import RouteSearch
+from firmware_py.route_zones import zones_of
 from firmware_py.sea_current_estimate import MAX_USABLE_SIGMA_MPS, CurrentEstimate
 
 PARAMS = (
@@ -52,13 +57,19 @@ PARAMS = (
              "sensor preset needs 6 m, docs/avoidance.md)."),
     ParamDef("FTC_OA_SWITCH", FLOAT, 4.0, 0.5, 100.0, "m",
              "A route corner is passed once the vehicle is this close to it (or beyond it along the leg)."),
+    ParamDef("FTC_OA_SRCH", FLOAT, 60.0, 5.0, 600.0, "s",
+             "A route search not ended after this long at 10 Hz (its work: this x 10 x ROUTE_WORK_PER_STEP units; "
+             "at another FTC_RATE_HZ the time scales) ends as no route, said as any other."),
 )
 
 #: A route is planned afresh when the margin needed (the current estimate has grown) exceeds what it was
 #: planned for by this (m).
 MARGIN_STEP_M = 1.0
-#: Segment tests of a route search per control step (benchmarks/bench_route.py: well under a tenth of a period).
-ROUTE_TESTS_PER_STEP = 40
+#: Units of a route search's work per control step (firmware_py.fence.WorkMeter; benchmarks/bench_route.py
+#: measures the slice it makes on the costliest legal fences against a tenth of a period).
+ROUTE_WORK_PER_STEP = 4000
+#: The control rate FTC_OA_SRCH is stated at (its work bound: FTC_OA_SRCH x this x ROUTE_WORK_PER_STEP).
+SEARCH_BOUND_RATE_HZ = 10.0
 #: While no route is found, a new search from where the vehicle has drifted to, this often (s).
 REPLAN_NO_ROUTE_S = 30.0
 #: Off the route for this long (s) before a replan: one outlying fix moves the estimate for a fix
@@ -80,15 +91,6 @@ def margin_for(params, current: CurrentEstimate | None) -> float:
     return margin
 
 
-def refuge_near(index: FenceIndex, start: Point, want_m: float) -> Point:
-    """Where to keep station near ``start`` with no route: the end of a climb in clearance from it
-    (firmware_py.route.climb) until the clearance is ``want_m`` or no probe gains; from inside a zone,
-    out of it. At most 8 x CLIMB_STEPS point queries of the fence's index (a few ms: once, when the
-    search fails)."""
-    path = climb(index, start, want_m)
-    return path[-1] if path else start
-
-
 class Avoidance:
     """The route in force, the search under way and what to say about them."""
 
@@ -106,12 +108,14 @@ class Avoidance:
         self._recovery: Point | None = None  # the recovery point (not the goal when the goal is a pickup point)
         self._no_route_since: float | None = None
         self.replans = 0  # searches started
-        self.tests = 0  # segment tests done, all searches
+        self.work = 0  # units of work done (firmware_py.fence.WorkMeter): searches, climbs, leg checks
+        self.step_work_max = 0  # the most done in one step
         self.leg_checks = 0  # segment tests of the line to the point homed to (LEG_CHECK_S)
+        self.climb: Climb | None = None  # the refuge being found (after no route, or afresh)
         self._off_since: float | None = None  # since when the vehicle has been off its route
         self._next_leg_check = -math.inf
-        self._zones = None  # the fence's segment test, for the leg check (firmware_py.route)
         self._crossings = 0  # leg checks running that found the line to the point homed to entering a zone
+        self._no_route_reason = ""  # of the search that ended in no route, while its refuge is found
 
     def reset(self) -> None:
         self.__init__()
@@ -146,44 +150,54 @@ class Avoidance:
             if self._key is not None:
                 self.reset()
             return home
+        meter = index.meter
+        entry = meter.units
         margin, switch = margin_for(params, current), params["FTC_OA_SWITCH"]
         fallbacks = tuple(rally) if recovery is None or recovery == home else (recovery, *rally)
         key = (fence, home, params["FTC_OA_MARGIN"], params["FTC_OA_CUR_K"], params["FTC_OA_NAV"], switch,
-               fallbacks)
+               fallbacks, params["FTC_OA_SRCH"])
         changed = key != self._key  # the same fence object, as a rule: compared by identity first
         self._key = key  # an equal new fence: compared by identity from now on
         self._recovery = recovery if recovery is not None else home
         if changed:
             self.refuge = None  # of the zones before: it may be in one now
+            self.climb = None
             self._start(fence, index, (x, y), home, fallbacks, margin, params)
-        elif self.search is None:
-            if self.guidance is not None and (self._astray(now, fence, index, x, y, max(margin, switch))
+        elif self.search is None and self.climb is None:
+            if self.guidance is not None and (self._astray(now, index, x, y, max(margin, switch))
                                               or margin > self._needed + MARGIN_STEP_M):
                 self._start(fence, index, (x, y), home, fallbacks, margin, params)
             elif self.no_route and now - self._no_route_since >= REPLAN_NO_ROUTE_S:
                 self._start(fence, index, (x, y), home, fallbacks, margin, params)
+        # the step's share of work, less what the leg check took
+        budget = ROUTE_WORK_PER_STEP - (meter.units - entry)
         if self.search is not None:
-            self._advance(now, fence, index, switch, say)
+            self._advance(now, fence, index, switch, say, budget)
+        elif self.climb is not None:
+            self._advance_climb(budget, say)
         if self.guidance is None:
-            return self._to_refuge(fence, index, x, y)  # None: hold
-        return self.guidance.steer(x, y)
+            target = self._to_refuge(index, x, y)  # None: hold
+        else:
+            target = self.guidance.steer(x, y)
+        spent = meter.units - entry
+        self.work += spent
+        self.step_work_max = max(self.step_work_max, spent)
+        return target
 
-    def _to_refuge(self, fence: Fence, index: FenceIndex, x: float, y: float) -> Point | None:
+    def _to_refuge(self, index: FenceIndex, x: float, y: float) -> Point | None:
         """The refuge, if the line to it keeps out of every zone (tested every step while it is flown: the
         vehicle may be far from it, after a jump of the estimate); else None (hold) this step, and after two
-        steps running a refuge found afresh from here."""
+        steps running a refuge found afresh from here (a Climb, in the steps' slices of work)."""
         refuge = self.refuge
         if refuge is None:
             return None
-        if self._zones is None or self._zones[0] is not fence:
-            self._zones = (fence, Zones(fence))
         self.leg_checks += 1
-        if index.breached(x, y) or self._zones[1].segment_clear((x, y), refuge, 0.0):
+        if index.breached(x, y) or zones_of(index).segment_clear((x, y), refuge, 0.0):
             self._crossings = 0
             return refuge
         self._crossings += 1
-        if self._crossings >= 2:
-            self.refuge, self._crossings = refuge_near(index, (x, y), self._needed), 0
+        if self._crossings >= 2 and self.climb is None:
+            self.climb, self._crossings = Climb(index, (x, y), self._needed), 0
         return None
 
     def clock_reset(self, now: float, jump_s: float) -> None:
@@ -194,7 +208,7 @@ class Avoidance:
             self._off_since += jump_s
         self._next_leg_check = min(self._next_leg_check, now)
 
-    def _astray(self, now: float, fence: Fence, index: FenceIndex, x: float, y: float, tolerance: float) -> bool:
+    def _astray(self, now: float, index: FenceIndex, x: float, y: float, tolerance: float) -> bool:
         """Whether to plan afresh from (x, y): off the route by more than ``tolerance`` for OFF_ROUTE_S, or
         (tested every LEG_CHECK_S) the line to the point homed to enters a zone."""
         guidance = self.guidance
@@ -214,10 +228,8 @@ class Avoidance:
             if guidance.off_leg(x, y) < guidance.leg_clearance() or index.breached(x, y):
                 crossing = False
             else:
-                if self._zones is None or self._zones[0] is not fence:
-                    self._zones = (fence, Zones(fence))
                 self.leg_checks += 1
-                crossing = not self._zones[1].segment_clear((x, y), target, 0.0)
+                crossing = not zones_of(index).segment_clear((x, y), target, 0.0)
             self._crossings = self._crossings + 1 if crossing else 0
             if self._crossings >= 2:  # two tests running (an outlying fix lasts one fix period)
                 return True
@@ -233,18 +245,20 @@ class Avoidance:
         # swept off (the study: such routes collided where keeping station clear of the zones did not)
         self._goals = [(margin, goal) for goal in (home, *(p for p in by_distance if p != home))]
         self._needed, self._still = margin, still
+        self._max_work = search_work_bound(params)
         first_margin, first_goal = self._goals.pop(0)
-        self.search = RouteSearch(fence, start, first_goal, first_margin, index)
+        self.search = RouteSearch(fence, start, first_goal, first_margin, index, self._max_work)
+        self.climb = None
         self.replans += 1
         self._off_since, self._crossings = None, 0
 
-    def _advance(self, now: float, fence: Fence, index: FenceIndex, switch: float, say) -> None:
+    def _advance(self, now: float, fence: Fence, index: FenceIndex, switch: float, say, budget: int) -> None:
         search = self.search
-        before = search.tests
-        result = search.advance(ROUTE_TESTS_PER_STEP)
-        self.tests += search.tests - before
+        before = index.meter.units
+        result = search.advance(budget)
         if result is None:
             return
+        budget -= index.meter.units - before
         self.search = None
         if isinstance(result, Route):
             goal = result.points[-1]
@@ -259,18 +273,37 @@ class Avoidance:
             return
         if self._goals:  # the next rally point
             next_margin, goal = self._goals.pop(0)
-            self.search = RouteSearch(fence, search.start, goal, next_margin, index)
+            self.search = RouteSearch(fence, search.start, goal, next_margin, index, self._max_work)
             return
         first = not self.no_route
         self.no_route, self._no_route_since = True, now
         self.guidance = self.goal = None
         if self._still < self._needed - 1e-9:  # in a current: keep station, as clear of the zones as it can
-            if self.refuge is None:
-                self.refuge = refuge_near(index, search.start, self._needed)
-            if first and say is not None:
+            if self.refuge is None:  # found in the steps' slices of work, then said
+                self.climb = Climb(index, search.start, self._needed)
+                self._no_route_reason = result.reason if first else ""
+                self._advance_climb(budget, say)
+            elif first and say is not None:
                 say("CRITICAL", f"No route: {result.reason}; keeping station at ({self.refuge[0]:.0f}, "
                                 f"{self.refuge[1]:.0f}) m (the current would carry a holding vehicle)")
         else:
             self.refuge = None  # still water: holding does not drift
             if first and say is not None:
                 say("CRITICAL", f"No route: {result.reason}; holding (thruster off)")
+
+    def _advance_climb(self, budget: int, say) -> None:
+        """The refuge's climb, a slice; once it ends, the refuge (and, after a search that found no route,
+        what is said of it)."""
+        refuge = self.climb.advance(budget)
+        if refuge is None:
+            return
+        self.climb, self.refuge = None, refuge
+        if self._no_route_reason and say is not None:
+            say("CRITICAL", f"No route: {self._no_route_reason}; keeping station at ({refuge[0]:.0f}, "
+                            f"{refuge[1]:.0f}) m (the current would carry a holding vehicle)")
+        self._no_route_reason = ""
+
+
+def search_work_bound(params) -> int:
+    """The most work a route search may do (units): FTC_OA_SRCH s of ROUTE_WORK_PER_STEP at SEARCH_BOUND_RATE_HZ."""
+    return int(params["FTC_OA_SRCH"] * SEARCH_BOUND_RATE_HZ * ROUTE_WORK_PER_STEP)

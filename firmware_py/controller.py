@@ -15,12 +15,12 @@ import dataclasses
 import math
 from typing import Callable, Iterator, Mapping
 
-from firmware_py.avoidance import ROUTE_TESTS_PER_STEP, Avoidance, margin_for
+from firmware_py.avoidance import ROUTE_WORK_PER_STEP, Avoidance, margin_for
 from firmware_py.battery_monitor import BatteryCheckSettings, BatteryMonitor
 from firmware_py.coefficients import CoefficientTable
 from firmware_py.fence import FenceError
-from firmware_py.geofence import Geofence, check_point
 from firmware_py.geo import Origin, to_local
+from firmware_py.geofence import Geofence, check_point
 from firmware_py.inputs import (
     BAD_FRAME,
     DROP_REASONS,
@@ -104,6 +104,7 @@ class Controller:
         #: The pickup point the battery policy chose (firmware_py.pickup): the recovery point or a rally point.
         self.pickup = PickupChoice()
         self.route_target: tuple[float, float] | None = None
+        self.route_work_max = 0  # the most fence work in one step (Status.route_work_max)
         #: What the battery policy tells the operator (firmware_py.policy_report).
         self.report = PolicyReport(self.emit)
         self.nav: NavSample | None = None
@@ -352,7 +353,7 @@ class Controller:
             tuple(self.counter_values()), self.drops[MALFORMED], self.current_estimate, self.outlook,
             home_of(params), (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]),
             params.enum("FTC_FAIL_SIDE").working_channel, self.geofence.report(bool(params["FTC_FENCE_EN"])),
-            self.route_target)
+            self.route_target, self.route_work_max)
         return self.status
 
     @property
@@ -394,6 +395,8 @@ class Controller:
         the battery policy and the law in it."""
         here = situation(self.nav, self.pickup.target(home_of(self.params)))
         law = self._refresh(now, here)
+        meter = None if self.geofence.index is None else self.geofence.index.meter
+        work = 0 if meter is None else meter.units
         self._watch_fence(now)
         if law is not None:
             self._observe(law, now, here, paced)
@@ -402,7 +405,7 @@ class Controller:
         if law is None:
             out = ControlOutput(now, mode, 0.0, 0.0, lam, None, None)
         else:
-            tests = self.avoidance.tests
+            avoidance_work = self.avoidance.work
             try:
                 out = control_step(now, mode, here, self.params, law, lam, self._steer(now, here))
             except (ArithmeticError, ValueError) as error:  # never expected: input is validated
@@ -414,8 +417,10 @@ class Controller:
                 self.modes.set_fault(reason)
                 self.events.extend(self.modes.update(now))
                 out = ControlOutput(now, self.modes.mode, 0.0, 0.0, lam, None, None)
-            # for the steps to come, with what is left of this step's segment tests
-            self._choose_pickup(now, law, ROUTE_TESTS_PER_STEP - (self.avoidance.tests - tests))
+            # for the steps to come, with what is left of this step's work
+            self._choose_pickup(now, law, ROUTE_WORK_PER_STEP - (self.avoidance.work - avoidance_work))
+        if meter is not None:
+            self.route_work_max = max(self.route_work_max, meter.units - work)
         self.output = out
         self.publish(now)
         return out

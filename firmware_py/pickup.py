@@ -5,8 +5,8 @@ With rally points and the battery policy (FTC_LAMBDA = -1, firmware_py.adaptive)
 the candidates (the recovery point and each rally point) are judged by the policy's own predictions:
 where would the vehicle be at T_f, flying the best set (or coasting) along the way to each, with the
 energy and time it has left (``CoefficientPolicy.closest_at_horizon``)? The way is the route round the
-fence (firmware_py.route, searched in slices of ROUTE_TESTS_PER_STEP tests, one candidate after the
-other, only in steps where the avoidance is not searching itself) or, with no fence, the straight
+fence (firmware_py.route, searched in the step's slice of work left by the avoidance, one candidate after
+the other, each bounded as the avoidance's own searches are: FTC_OA_SRCH) or, with no fence, the straight
 line. The pickup in force changes only to a point predicted FTC_PU_HYST closer at T_f, and at most once
 every FTC_PU_DWELL, so the choice does not flip; each change is said (NOTICE). The recovery point stays
 the operator's home (HOME_POSITION, FTC_HOME_X/Y): a ground station sees the pickup in the STATUSTEXT
@@ -21,8 +21,10 @@ from __future__ import annotations
 import math
 from typing import Callable, Sequence
 
+from firmware_py.avoidance import search_work_bound
 from firmware_py.params import FLOAT, INT, ParamDef
-from firmware_py.route import Point, Route, RouteSearch
+from firmware_py.route import Point, Route
+from firmware_py.route_search import RouteSearch
 from firmware_py.sea_current_estimate import in_line_of_sight
 
 PARAMS = (
@@ -67,7 +69,7 @@ class PickupChoice:
         self.predicted: dict[Point, float] = {}  # the last judgement: point -> m from it at T_f
         self.changes = 0
         self.surveys = 0
-        self.tests = 0  # segment tests of the surveys' route searches
+        self.work = 0  # units of work of the surveys' route searches (firmware_py.fence.WorkMeter)
         self._key = None
         self._last_change_s: float | None = None
         self._next_survey_s = -math.inf
@@ -100,7 +102,7 @@ class PickupChoice:
         """The point to home to from (x, y) at ``now``. ``predict(point, way_m)``: m from ``point`` at
         T_f over a way of ``way_m`` (None: unknown, e.g. the energy); None: no battery policy.
         ``route_setup``: (fence, index, margin) while avoidance is on with a fence, else None;
-        ``budget``: the segment tests this step may spend on the survey's routes."""
+        ``budget``: the units of work this step may spend on the survey's routes."""
         if not rally or predict is None or not params["FTC_PU_EN"]:
             if self.point is not None or self._key is not None:
                 self.reset()
@@ -117,13 +119,13 @@ class PickupChoice:
             self._pending, self._lengths, self._from = [home, *rally], {}, (x, y)
             self.surveys += 1
         if self._pending or self._search is not None:
-            if not self._measure(route_setup, budget):
+            if not self._measure(route_setup, budget, params):
                 return self.target(home)
             self._judge(now, home, rally, params, predict, say)
         return self.target(home)
 
-    def _measure(self, route_setup, budget: int) -> bool:
-        """Measure the way to the candidates, within ``budget`` tests; whether all are measured."""
+    def _measure(self, route_setup, budget: int, params) -> bool:
+        """Measure the way to the candidates, within ``budget`` units of work; whether all are measured."""
         sx, sy = self._from
         if route_setup is None:
             for point in self._pending:
@@ -131,13 +133,14 @@ class PickupChoice:
             self._pending = []
             return True
         fence, index, margin = route_setup
+        max_work = search_work_bound(params)
         while budget > 0 and (self._pending or self._search is not None):
             if self._search is None:
-                self._search = RouteSearch(fence, self._from, self._pending.pop(0), margin, index)
-            before = self._search.tests
+                self._search = RouteSearch(fence, self._from, self._pending.pop(0), margin, index, max_work)
+            before = index.meter.units
             result = self._search.advance(budget)
-            spent = self._search.tests - before
-            self.tests += spent
+            spent = index.meter.units - before
+            self.work += spent
             budget -= max(spent, 1)
             if result is not None:
                 self._lengths[self._search.goal] = result.length_m if isinstance(result, Route) else math.inf

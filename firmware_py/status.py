@@ -38,3 +38,6 @@ class Status(NamedTuple):
     #: m, local NED: the point the law homes to along a route round the fence (firmware_py.avoidance),
     #: None without one (no fence, FTC_OA_EN = 0, no route yet)
     route_target: tuple[float, float] | None = None
+    #: units, the most geometric work one control step has done round the fence (firmware_py.fence.WorkMeter:
+    #: the breach verdict, the route search, the leg checks, the pickup survey)
+    route_work_max: int = 0

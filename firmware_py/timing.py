@@ -159,6 +159,7 @@ class FixedRate:
         self.overruns = 0
         self.ticks = 0
         self.busy = 0.0  # seconds of work in the last tick
+        self.busy_max = 0.0  # ... in the longest tick so far
         self._started = now
 
     def wait_time(self, now: float) -> float:
@@ -173,6 +174,7 @@ class FixedRate:
 
     def finish(self, now: float) -> None:
         self.busy = now - self._started
+        self.busy_max = max(self.busy_max, self.busy)
         if now > self.next:
             self.overruns += 1
             missed = math.ceil((now - self.next) / self.period)

@@ -103,7 +103,7 @@ class Telemetry:
         self.mav = mav
         self.sysid = sysid
         self.origin = origin
-        self.stats = stats  # object with jitter_p99, jitter_max (s), overruns, load (0..1)
+        self.stats = stats  # object with jitter_p99, jitter_max, step_max (s), overruns, load (0..1)
         self.status = status
         self.say = say
         self.streams = {msg_id: Every(period) for msg_id, period in self.DEFAULT_INTERVALS.items()}
@@ -257,8 +257,10 @@ class Telemetry:
         for name, value in self.status().counters:
             send(t, name.encode(), min(value, INT32_MAX))
         send(t, b"FTC_OVRUN", min(self.stats.overruns, INT32_MAX))
+        send(t, b"FTC_OA_WMX", min(self.status().route_work_max, INT32_MAX))
         self.mav.named_value_float_send(t, b"FTC_JIT99", to_ms(self.stats.jitter_p99))
         self.mav.named_value_float_send(t, b"FTC_JITMX", to_ms(self.stats.jitter_max))
+        self.mav.named_value_float_send(t, b"FTC_STEPMX", to_ms(self.stats.step_max))
 
     def send_actuator_status(self) -> None:
         s = self.status()

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Callable, Protocol
 
 from firmware_py.avoidance import PARAMS as AVOIDANCE_PARAMS
-from firmware_py.avoidance import ROUTE_TESTS_PER_STEP, Avoidance, margin_for
+from firmware_py.avoidance import ROUTE_WORK_PER_STEP, Avoidance, margin_for
 from firmware_py.fence import Fence, FenceIndex
 from firmware_py.hold import HoldGate, hold_step
 from firmware_py.inputs import NavSample
@@ -177,7 +177,7 @@ class ClosedLoop:
                                 navigation, target, way, fence_margin)
             drive = known and not holding and not (battery is not None and battery.depleted)
             steer = target
-            tests = 0 if avoidance is None else avoidance.tests
+            work = 0 if avoidance is None else avoidance.work
             if avoidance is not None and known:
                 steer = avoidance.steer(t_s, route.fence, route.index, x, y, target, route.rally, self._route_params,
                                         self._say(t_s), navigation.estimate,
@@ -185,8 +185,8 @@ class ClosedLoop:
                 if steer is None:  # no route (yet): hold
                     drive, steer = False, target
             if pickup is not None and known:  # for the steps to come, as the controller core (Controller._step)
-                spent = 0 if avoidance is None else avoidance.tests - tests
-                self._choose_pickup(t_s, x, y, horizon - t_s, hold is not None, ROUTE_TESTS_PER_STEP - spent)
+                spent = 0 if avoidance is None else avoidance.work - work
+                self._choose_pickup(t_s, x, y, horizon - t_s, hold is not None, ROUTE_WORK_PER_STEP - spent)
             to_thrusters(*law_command(law, drive, x, y, psi, r, u, steer, t_s))
             sample = step(record)
             if record:

@@ -81,6 +81,7 @@ class LoopStats:
     def __init__(self) -> None:
         self.schedule: FixedRate | None = None
         self.load = 0.0
+        self.lockstep_max = 0.0  # s, the longest lockstep step (sample in to command out)
 
     @property
     def jitter_p99(self) -> float:
@@ -93,6 +94,12 @@ class LoopStats:
     @property
     def overruns(self) -> int:
         return self.schedule.overruns if self.schedule else 0
+
+    @property
+    def step_max(self) -> float:
+        """s, the longest step so far (real time: a tick's work; lockstep: a sample to its command). Not
+        the jitter, which is how late a tick starts."""
+        return self.schedule.busy_max if self.schedule else self.lockstep_max
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -267,7 +274,8 @@ class Service:
         timing = ""
         if self.stats.schedule is not None:
             timing = (f" ticks={self.stats.schedule.ticks} jitter_p99={self.stats.jitter_p99 * 1e3:.2f}ms"
-                      f" jitter_max={self.stats.jitter_max * 1e3:.2f}ms overruns={self.stats.overruns}")
+                      f" jitter_max={self.stats.jitter_max * 1e3:.2f}ms overruns={self.stats.overruns}"
+                      f" step_max={self.stats.step_max * 1e3:.2f}ms")
         nav = core.navigation.position
         extra = timing + f" fixes={nav.fixes} fixes_rejected={nav.rejected}"
         estimate = core.current_estimate
@@ -322,12 +330,14 @@ class Service:
             return
         if item is None:
             return
+        began = time.perf_counter()
         try:
             out = core.lockstep(item)
         except Exception:
             self._handler_failed("a lockstep step", bad_input=False)
             out = self._zero_output(item.t)
         self.plant.reply(out, core.modes.armed, core.params)
+        self.stats.lockstep_max = max(self.stats.lockstep_max, time.perf_counter() - began)
         try:
             self.gcs.telemetry_due(out.t)
         except Exception:

@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     if route is not None:
         avoidance = loop.avoidance
         record["avoidance"] = {"replans": 0 if avoidance is None else avoidance.replans,
-                               "tests": 0 if avoidance is None else avoidance.tests,
+                               "work": 0 if avoidance is None else avoidance.work,
                                "said": [[t, severity, text] for t, severity, text in loop.said],
                                "pickup": None if loop.pickup is None or loop.pickup.point is None
                                else list(loop.pickup.point)}

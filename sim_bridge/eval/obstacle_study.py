@@ -124,7 +124,7 @@ def fly(case: Case, planner: str, margin: tuple[tuple[str, float], ...] = (), tr
             "battery_exhausted_s": result.battery_exhausted_s,
             "lambda_changes": len(law.changes) if policy else 0,
             "replans": 0 if avoidance is None else avoidance.replans,
-            "tests": 0 if avoidance is None else avoidance.tests}
+            "work": 0 if avoidance is None else avoidance.work}
 
 
 def fly_policy(args: tuple[Case, tuple, float]) -> list[dict]:
@@ -192,7 +192,7 @@ def summary(records: list[dict], planners: tuple[str, ...] = PLANNERS[:-1]) -> l
                         time_ratio.append(r["t_reach_s"] / base["t_reach_s"])
                         energy_ratio.append(r["j_e"] / base["j_e"])
                 clearances.sort()
-                tests = [r["tests"] / r["replans"] for r in group if r["replans"]]
+                work = [r["work"] / r["replans"] for r in group if r["replans"]]
                 rows.append({"scene": scene_name, "vehicle": vehicle, "planner": planner, "runs": len(group),
                              "battery_exhausted": sum(r.get("battery_exhausted_s") is not None for r in group),
                              **counts, "clearance_min_m": clearances[0],
@@ -200,7 +200,7 @@ def summary(records: list[dict], planners: tuple[str, ...] = PLANNERS[:-1]) -> l
                              "clearance_median_m": statistics.median(clearances),
                              "time_ratio_median": statistics.median(time_ratio) if time_ratio else None,
                              "energy_ratio_median": statistics.median(energy_ratio) if energy_ratio else None,
-                             "tests_per_replan_median": statistics.median(tests) if tests else None,
-                             "tests_per_replan_max": max(tests) if tests else None})
+                             "work_per_replan_median": statistics.median(work) if work else None,
+                             "work_per_replan_max": max(work) if work else None})
     return rows
 

@@ -1,5 +1,5 @@
 """firmware_py.avoidance: the recovery point itself without a fence or with FTC_OA_EN = 0; a route
-planned in slices of ROUTE_TESTS_PER_STEP tests (hold until it comes, the old route meanwhile when a
+planned in slices of ROUTE_WORK_PER_STEP units of work (hold until it comes, the old route meanwhile when a
 zone appears mid-flight); a replan off the route; no route said once, CRITICAL, and the rally point
 instead when one is reachable; and the controller: the law homes to the corner, system status
 CRITICAL without a route."""
@@ -12,13 +12,14 @@ import pytest
 
 from firmware_py import avoidance as A
 from firmware_py.fence import Fence, FenceIndex, PolygonZone
+from firmware_py.sliced_work import PIECE_MAX_UNITS
 
 PARAMS = {d.name: d.default for d in A.PARAMS}
 WALL = Fence(polygons=(PolygonZone(((30.0, -30.0), (34.0, -30.0), (34.0, 30.0), (30.0, 30.0)), False),))
 HOME = (0.0, 0.0)
-#: The wall and ten small squares far off: more corners than one step's budget of tests reaches.
+#: The wall and sixty small squares far off: more corners than one step's budget of work reaches.
 FIELD = Fence(polygons=WALL.polygons + tuple(
-    PolygonZone(((300.0, y), (304.0, y), (304.0, y + 4.0), (300.0, y + 4.0)), False) for y in range(-200, 200, 40)))
+    PolygonZone(((300.0, y), (304.0, y), (304.0, y + 4.0), (300.0, y + 4.0)), False) for y in range(-600, 600, 20)))
 #: A box that the vehicle and the recovery point are in, the wall across it but for 20 m at each end: a
 #: route at 40 m margin does not fit, one at less does.
 BOXED = Fence(polygons=(PolygonZone(((-50.0, -50.0), (100.0, -50.0), (100.0, 50.0), (-50.0, 50.0)), True),
@@ -56,7 +57,7 @@ def test_a_route_is_planned_in_slices_and_the_vehicle_holds_until_it_comes():
     index = FenceIndex(FIELD)
     given = steer_until_route(av, FIELD, index, 60.0, 0.0, said)
     assert all(point is None for point in given[:-1]) and len(given) > 1  # more than one step's budget
-    assert av.tests <= A.ROUTE_TESTS_PER_STEP * len(given)
+    assert av.work <= (A.ROUTE_WORK_PER_STEP + PIECE_MAX_UNITS) * len(given)
     route = av.route
     assert len(route.points) == 4 and route.margin_m == PARAMS["FTC_OA_MARGIN"]
     assert given[-1] == route.points[1]  # the first corner, past the wall's end

@@ -2,7 +2,7 @@
 
 from firmware_py import avoidance as A
 from firmware_py.fence import Fence, FenceIndex, PolygonZone
-from firmware_py.route import Zones
+from firmware_py.route_zones import Zones
 from firmware_py.sea_current_estimate import CurrentEstimate
 
 PARAMS = {**{d.name: d.default for d in A.PARAMS}, "FTC_OA_MARGIN": 40.0}

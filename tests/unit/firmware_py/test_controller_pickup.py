@@ -5,7 +5,7 @@ from helpers_core import TABLE, odometry
 
 from firmware_py import inputs as I
 from firmware_py import law_selector
-from firmware_py.avoidance import ROUTE_TESTS_PER_STEP
+from firmware_py.avoidance import ROUTE_WORK_PER_STEP
 from firmware_py.controller import Controller
 from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
 from firmware_py.model.paper import CHI_0W
@@ -13,6 +13,7 @@ from firmware_py.model.plant import Plant, Scenario
 from firmware_py.params import ParamStore
 from firmware_py.plan_file import GeoFence, GeoPolygon, Plan, RallyPoint
 from firmware_py.service.param_registry import registry
+from firmware_py.sliced_work import PIECE_MAX_UNITS
 
 RALLY = (70.0, 40.0)
 ENERGY = 25_000.0
@@ -41,7 +42,7 @@ SCATTER = tuple(((x, y), (x + 4.0, y), (x + 4.0, y + 4.0), (x, y + 4.0))
                 for x in (12.0, 32.0, 52.0) for y in (8.0, 24.0, 52.0) if (x, y) != (52.0, 52.0))
 
 
-def test_one_control_step_spends_at_most_one_budget_of_segment_tests():
+def test_one_control_step_spends_at_most_one_budget_of_route_work():
     """The survey runs "only in steps where the avoidance is not searching itself"; but the budget is
     judged before _steer, so the step in which the pickup changes (the avoidance plans afresh for it)
     does both: the survey's last slice and the avoidance's first."""
@@ -52,15 +53,16 @@ def test_one_control_step_spends_at_most_one_budget_of_segment_tests():
     for _ in range(600):
         t = plant.t_s
         battery(core, plant, t)
-        p0, a0, changes = core.pickup.tests, core.avoidance.tests, core.pickup.changes
+        p0, a0, changes = core.pickup.work, core.avoidance.work, core.pickup.changes
         out = core.lockstep(odometry(t, plant.state))
-        spent = max(core.pickup.tests - p0, 0) + core.avoidance.tests - a0
+        spent = max(core.pickup.work - p0, 0) + core.avoidance.work - a0
         if spent > worst[0]:
             worst = (spent, (t, core.pickup.changes > changes))
         plant.command(out.a_port, out.a_stbd)
         plant.step()
     assert core.pickup.point is not None  # the rally point was taken
-    assert worst[0] <= ROUTE_TESTS_PER_STEP, f"{worst[0]} segment tests in one step (t, pickup changed) = {worst[1]}"
+    # the budget, and at most the piece under way beyond it
+    assert worst[0] <= ROUTE_WORK_PER_STEP + PIECE_MAX_UNITS, f"{worst[0]} units in one step (t, pickup changed) = {worst[1]}"
 
 
 def test_a_clock_that_went_back_does_not_stop_the_pickup_surveys():
@@ -109,7 +111,7 @@ def test_with_the_pickup_point_unreachable_the_recovery_point_is_still_a_fallbac
         out = core.lockstep(odometry(t, plant.state))
         plant.command(out.a_port, out.a_stbd)
         plant.step()
-    from firmware_py.route import plan_route
+    from firmware_py.route_search import plan_route
     reachable = plan_route(core.geofence.fence, (core.nav.x, core.nav.y), (0.0, 0.0), 7.0, core.geofence.index)
     assert hasattr(reachable, "points")  # the recovery point is reachable from where the vehicle is
     assert not core.avoidance.no_route, (f"no route and {core.system_status}: holding at "

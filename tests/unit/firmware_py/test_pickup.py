@@ -11,9 +11,11 @@ import math
 import pytest
 
 from firmware_py import pickup as P
+from firmware_py.avoidance import PARAMS as AVOIDANCE_PARAMS
 from firmware_py.fence import Fence, FenceIndex, PolygonZone
+from firmware_py.sliced_work import PIECE_MAX_UNITS
 
-PARAMS = {d.name: d.default for d in P.PARAMS}
+PARAMS = {d.name: d.default for d in (*P.PARAMS, *AVOIDANCE_PARAMS)}
 HOME = (0.0, 0.0)
 RALLY = ((100.0, 0.0), (0.0, 100.0))
 
@@ -86,19 +88,19 @@ WALL = Fence(polygons=(PolygonZone(((40.0, -60.0), (44.0, -60.0), (44.0, 60.0), 
 
 def test_round_a_fence_the_way_is_the_route_measured_within_the_step_budget():
     """A wall between the vehicle and the recovery point: its way is the route round the wall (longer than
-    the line), measured over steps of at most ``budget`` segment tests; rally point 1, on the vehicle's
-    side, wins."""
+    the line), measured over steps of at most ``budget`` units of work (and the piece under way); rally point
+    1, on the vehicle's side, wins."""
     index = FenceIndex(WALL)
     choice = P.PickupChoice()
     given, steps = [], 0
     while True:
-        given.append(choice.update(0.1 * steps, 90.0, 0.0, HOME, RALLY, PARAMS, by_way, (WALL, index, 5.0), 5))
+        given.append(choice.update(0.1 * steps, 90.0, 0.0, HOME, RALLY, PARAMS, by_way, (WALL, index, 5.0), 40))
         steps += 1
         if choice.predicted:
             break
         assert steps < 500
     assert all(point == HOME for point in given[:-1]) and given[-1] == RALLY[0] and steps > 1
-    assert choice.tests <= 5 * steps
+    assert choice.work <= (40 + PIECE_MAX_UNITS) * steps
     # the recovery point's way bends round the wall's end: at least the two legs via its corner
     round_wall = math.hypot(90.0 - 44.0, 65.0) + math.hypot(44.0, 65.0)
     assert choice.predicted[HOME] >= round_wall - 50.0 - 1.0 > 90.0 - 50.0

@@ -5,26 +5,18 @@ search in one go, and the guidance along a route."""
 
 from __future__ import annotations
 
-import heapq
 import math
 import random
 
 import pytest
+from route_checks import exhaustive, random_fence
 
 from firmware_py.fence import CircleZone, Fence, FenceIndex, PolygonZone
-from firmware_py.route import (
-    CIRCLE_SIDES,
-    CORNER_SLACK,
-    MIN_CORNER_OFFSET,
-    NoRoute,
-    Route,
-    RouteGuidance,
-    RouteSearch,
-    Zones,
-    _corners,
-    escape_points,
-    plan_route,
-)
+from firmware_py.route import NoRoute, Route, RouteGuidance
+from firmware_py.route_escape import CORNER_SLACK, MIN_CORNER_OFFSET, escape_points
+from firmware_py.route_search import CIRCLE_SIDES, RouteSearch, plan_route
+from firmware_py.route_zones import Zones
+from firmware_py.sliced_work import PIECE_MAX_UNITS
 
 SQUARE = Fence(polygons=(PolygonZone(((-10.0, -10.0), (10.0, -10.0), (10.0, 10.0), (-10.0, 10.0)), False),))
 
@@ -88,40 +80,6 @@ def test_a_goal_in_a_zone_has_no_route_and_one_within_the_margin_keeps_its_own_c
     assert clearance_along(route, FenceIndex(SQUARE)) >= 2.0 - 1e-6
 
 
-def random_fence(rng: random.Random, polygons: int = 6, circles: int = 3) -> Fence:
-    zones = []
-    for _ in range(polygons):
-        cx, cy, n = rng.uniform(-80, 80), rng.uniform(-80, 80), rng.randrange(3, 12)
-        radii = [rng.uniform(4, 14) for _ in range(n)]
-        zones.append(PolygonZone(tuple((cx + r * math.cos(2 * math.pi * k / n), cy + r * math.sin(2 * math.pi * k / n))
-                                       for k, r in enumerate(radii)), False))
-    return Fence(polygons=tuple(zones), circles=tuple(CircleZone((rng.uniform(-80, 80), rng.uniform(-80, 80)),
-                                                                 rng.uniform(2, 8), False) for _ in range(circles)))
-
-
-def exhaustive(fence: Fence, start, goal, margin: float, index: FenceIndex) -> float:
-    """Dijkstra over every edge of the same graph (no heuristic, no pruning): the shortest length."""
-    zones = Zones(fence)
-    need_s, need_g = min(margin, index.clearance(*start)), min(margin, index.clearance(*goal))
-    corners = [c for c in _corners(fence, margin)
-               if not index.breached(*c) and index.clearance(*c) >= margin * (1 - 1e-9)]
-    nodes, need = [start, goal, *corners], [need_s, need_g] + [margin] * len(corners)
-    best, queue = {0: 0.0}, [(0.0, 0)]
-    while queue:
-        cost, k = heapq.heappop(queue)
-        if k == 1:
-            return cost
-        if cost > best[k]:
-            continue
-        for j in range(len(nodes)):
-            if j != k and zones.segment_clear(nodes[k], nodes[j], min(need[k], need[j])):
-                c = cost + math.dist(nodes[k], nodes[j])
-                if c < best.get(j, math.inf):
-                    best[j] = c
-                    heapq.heappush(queue, (c, j))
-    return math.inf
-
-
 @pytest.mark.parametrize("seed", range(12))
 def test_random_fences_the_route_keeps_the_margin_and_is_the_shortest_over_the_graph(seed):
     rng = random.Random(seed)
@@ -153,13 +111,14 @@ def test_the_search_in_slices_is_the_search_in_one_go_and_keeps_its_budget():
     sliced = RouteSearch(fence, (-130.0, -130.0), (130.0, 130.0), 4.0, index)
     calls = 0
     while True:
-        before = sliced.tests
-        result = sliced.advance(7)
-        assert sliced.tests - before <= 7
+        before = index.meter.units
+        result = sliced.advance(300)
+        assert index.meter.units - before <= 300 + PIECE_MAX_UNITS
         calls += 1
         if result is not None:
             break
-    assert result == expected and sliced.tests == whole.tests and calls >= whole.tests // 7
+    assert result == expected and sliced.work == whole.work and calls >= whole.work // (300 + PIECE_MAX_UNITS)
+    assert calls > 5
 
 
 def test_bad_margins_and_points_are_refused_with_one_line():

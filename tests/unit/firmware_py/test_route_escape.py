@@ -1,6 +1,8 @@
 """The way out of a zone (firmware_py.route: escape_points, RouteSearch start-in-a-zone)."""
 from firmware_py.fence import Fence, FenceIndex, PolygonZone
-from firmware_py.route import Route, Zones, plan_route
+from firmware_py.route import Route
+from firmware_py.route_search import plan_route
+from firmware_py.route_zones import Zones
 
 
 def test_the_way_back_into_the_operating_area_does_not_cross_a_keep_out_zone():
