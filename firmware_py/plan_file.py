@@ -62,6 +62,25 @@ class PlanError(ValueError):
     """A .plan that cannot be read; one line: "<file>: <field path>: <what> (<value>)"."""
 
 
+#: A JSON integer of more digits than this is read as a _LongInteger, which no field takes, so the field's
+#: check names it (Python refuses to make an int of over 4300 digits, with an error that names nothing).
+MAX_INTEGER_DIGITS = 400
+
+
+class _LongInteger:
+    """A JSON integer too long to be any field's value; it says how long it is where the field names it."""
+
+    def __init__(self, digits: int):
+        self.digits = digits
+
+    def __repr__(self) -> str:
+        return f"an integer of {self.digits} digits"
+
+
+def _integer(text: str):
+    return int(text) if len(text) <= MAX_INTEGER_DIGITS else _LongInteger(len(text.lstrip("-")))
+
+
 def _quote(value) -> str:
     text = repr(value)
     return text if len(text) <= MAX_QUOTED else text[:MAX_QUOTED - 3] + "..."
@@ -180,13 +199,15 @@ def load_plan(path) -> Plan:
     if len(data) > MAX_FILE_BYTES:
         raise PlanError(f"{path}: cannot read: larger than {MAX_FILE_BYTES} bytes")
     try:
-        document = json.loads(data.decode("utf-8"))
+        document = json.loads(data.decode("utf-8"), parse_int=_integer)
     except UnicodeDecodeError as failure:
         raise PlanError(f"{path}: not UTF-8 text (byte {data[failure.start]:#04x} at {failure.start})") from None
     except json.JSONDecodeError as failure:
         raise PlanError(f"{path}: line {failure.lineno}: not valid JSON ({failure.msg})") from None
     except RecursionError:
         raise PlanError(f"{path}: not a plan (JSON nested too deeply)") from None
+    except ValueError as failure:  # (never expected: whatever else the parser refuses, still one line)
+        raise PlanError(f"{path}: not valid JSON ({' '.join(str(failure).split())})") from None
     return parse_plan(document, str(path))
 
 

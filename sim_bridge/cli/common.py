@@ -14,6 +14,7 @@ from firmware_py.coefficients import (
 )
 from firmware_py.fence import FenceError, validate_fence
 from firmware_py.geo import DEFAULT_ORIGIN, Origin
+from firmware_py.geofence import MAX_FENCE_ITEMS
 from firmware_py.law import ReferenceLaw
 from firmware_py.model.paper import NAMED_INITIAL_CONDITIONS
 from firmware_py.model.plant import INTEGRATORS, Scenario
@@ -116,6 +117,11 @@ def obstacles_from_args(args: argparse.Namespace, origin: Origin) -> Obstacles |
     else:
         return None
     obstacles = obstacles_of(plan, origin, source)
+    fence = obstacles.fence
+    items = len(fence.circles) + sum(len(p.vertices) for p in fence.polygons)
+    if items > MAX_FENCE_ITEMS:  # counted first: the check below is quadratic in a polygon's vertices
+        raise FenceError(f"{source}: {items} fence items (polygon vertices and circles), more than the "
+                         f"controller takes ({MAX_FENCE_ITEMS})", "NO_SPACE")
     try:
         validate_fence(obstacles.fence)  # what the plant's judge (firmware_py.fence.FenceIndex) accepts
     except FenceError as error:

@@ -192,3 +192,26 @@ def test_a_json_integer_no_float_can_hold_is_a_plan_error_naming_the_field(tmp_p
                     '"circle": {"center": [38.69, -9.22], "radius": 1' + "0" * 400 + '}}]}}')
     with pytest.raises(PlanError, match=r"huge\.plan: geoFence\.circles\[0\]\.circle\.radius"):
         load_plan(path)
+
+
+@pytest.mark.parametrize("where, field", [
+    ('"radius": {n}', r"geoFence\.circles\[0\]\.circle\.radius: must be a finite number of m \(an integer of 5000"),
+    ('"radius": 5, "extra": {n}', None),  # a field nobody reads: the plan is read as it is
+    ('"radius": -{n}', r"geoFence\.circles\[0\]\.circle\.radius: .*an integer of 5000 digits"),
+])
+def test_an_integer_of_thousands_of_digits_is_a_plan_error_naming_the_file_and_the_field(tmp_path, where, field):
+    """Python refuses to make an int of over 4300 digits, with a bare "Exceeds the limit" that named
+    neither the file nor the field."""
+    path = tmp_path / "long.plan"
+    circle = '{"center": [38.69, -9.22], ' + where.format(n="7" * 5000) + "}"
+    path.write_text('{"fileType": "Plan", "geoFence": {"version": 2, "circles": [{"version": 1, "inclusion": false, '
+                    f'"circle": {circle}}}]}}}}')
+    if field is None:
+        assert load_plan(path).fence.circles[0].radius == 5.0
+        return
+    with pytest.raises(PlanError, match=r"long\.plan: " + field):
+        load_plan(path)
+    version = tmp_path / "version.plan"
+    version.write_text('{"fileType": "Plan", "geoFence": {"version": ' + "2" * 5000 + "}}")
+    with pytest.raises(PlanError, match=r"version\.plan: geoFence\.version: unsupported.*integer of 5000 digits"):
+        load_plan(version)

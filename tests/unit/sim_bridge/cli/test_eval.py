@@ -53,3 +53,31 @@ def test_bad_arguments_exit_2_with_one_line(args, fragment):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and fragment in lines[0]
+
+
+def test_a_plan_of_100000_vertices_is_refused_at_once_naming_the_file_and_the_count(tmp_path):
+    """It hung homing-eval for minutes (the whole fence's quadratic self-intersection check ran before the
+    250-item limit was looked at); the 60 s timeout is the hang detector."""
+    import math
+
+    from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
+    n = 100_000
+    ring = [list(to_geodetic(200.0 * math.cos(2 * math.pi * k / n), 200.0 * math.sin(2 * math.pi * k / n),
+                             DEFAULT_ORIGIN)) for k in range(n)]
+    path = tmp_path / "huge.plan"
+    path.write_text(json.dumps({"fileType": "Plan", "geoFence": {"version": 2, "polygons": [
+        {"version": 1, "inclusion": False, "polygon": ring}]}}))
+    proc = homing_eval("--x0", "A", "--duration", "10", "--plan", str(path))
+    assert proc.returncode == 2
+    line = proc.stderr.strip().splitlines()[-1]
+    assert str(path) in line and "100000 fence items" in line and "250" in line
+
+
+def test_a_plan_with_an_integer_of_5000_digits_names_the_file_and_the_field(tmp_path):
+    path = tmp_path / "long.plan"
+    path.write_text('{"fileType": "Plan", "geoFence": {"version": 2, "circles": [{"version": 1, "inclusion": false, '
+                    '"circle": {"center": [38.69, -9.22], "radius": ' + "9" * 5000 + '}}]}}')
+    proc = homing_eval("--x0", "A", "--duration", "10", "--plan", str(path))
+    assert proc.returncode == 2
+    line = proc.stderr.strip().splitlines()[-1]
+    assert str(path) in line and "geoFence.circles[0].circle.radius" in line and "5000 digits" in line
