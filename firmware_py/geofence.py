@@ -9,8 +9,9 @@ every exclusion zone and inside the inclusion fence.
 
 A breach (the estimate inside an exclusion zone or outside the inclusion fence) is declared once
 it has held FTC_FENCE_DEB seconds, so navigation noise at a boundary does not flicker it; a start
-inside a zone is a breach like any other. Until the route planner lands, a breach is reported,
-not acted on: the law is unchanged.
+inside a zone is a breach like any other; a breach ends, said, when the estimate is back on the
+allowed side, when the fence is cleared, or when it is no longer monitored. A breach is reported here,
+not acted on: the route round the zones (firmware_py.avoidance) is what keeps the vehicle out.
 """
 
 from __future__ import annotations
@@ -122,10 +123,8 @@ class Geofence:
         changed = plan.fence != self.plan.fence
         self.fence, self.index, self.rally = checked
         self.plan = plan
-        if changed:
+        if changed:  # a breach declared ends, if it does, at the next update (said, as any end)
             self._since = None
-            if self.index is None:
-                self.breached, self.zone = False, None
 
     def with_fence(self, fence: GeoFence) -> Plan:
         """The plan in force with its fence replaced by ``fence`` (rally points kept)."""
@@ -150,7 +149,10 @@ class Geofence:
         """Judge the estimate ``position`` (m; None while navigation is not valid: the verdict holds)
         at ``now``; returns the text of a breach declared or ended now, else None."""
         if not (enabled and self.index is not None):
+            was = self.breached
             self.breached, self.zone, self._since = False, None, None
+            if was:  # never ended unsaid
+                return "Fence breach ended: " + ("no fence in force" if self.index is None else "fence not monitored")
             return None
         if position is None:  # the verdict holds; a change under way starts again after the gap
             self._since = None

@@ -128,6 +128,7 @@ class Telemetry:
         self.now = 0.0
         self.home_sent: tuple[float, float] | None = None
         self.mode_sent: Mode | None = None  # the mode of the last CURRENT_MODE
+        self.breach_sent = False  # the last FENCE_STATUS said breached
 
     def telemetry(self, now: float) -> None:
         """Send whatever stream is due at ``now`` (controller clock); cheap when nothing is."""
@@ -164,10 +165,12 @@ class Telemetry:
                                  current_ca(b.current), percent(b.remaining), 0, malformed, 0, 0, 0, 0)
 
     def send_fence_status(self) -> None:
-        """FENCE_STATUS while a fence is in force: the breach verdict, the count, the last breach's time."""
+        """FENCE_STATUS while a fence is in force: the breach verdict, the count, the last breach's time; and
+        once after a fence that was breached is cleared, not breached, so a station's last one is true."""
         f = self.status().fence
-        if not f.present:
+        if not f.present and not self.breach_sent:
             return
+        self.breach_sent = f.breached
         breach_ms = 0 if f.breach_time is None else to_boot_ms(f.breach_time)
         self.mav.fence_status_send(1 if f.breached else 0, min(f.breach_count, UINT16_MAX),
                                    mavlink.FENCE_BREACH_BOUNDARY if f.breached else mavlink.FENCE_BREACH_NONE,

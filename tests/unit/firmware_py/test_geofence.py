@@ -213,3 +213,20 @@ def test_a_checked_fence_s_index_has_its_distance_grids_built_off_the_loop():
     fence, index, _ = Geofence(DEFAULT_ORIGIN).check(Plan(GeoFence(polygons=(GeoPolygon(tuple(square), False),))),
                                                      (0.0, 0.0))
     assert index._nearest_built and all(polygon._distance is not None for polygon in index._polygons)
+
+
+def test_a_breach_ends_said_when_the_fence_is_cleared_or_no_longer_monitored():
+    """A clear (MISSION_CLEAR_ALL) or FTC_FENCE_EN = 0 during a breach ended it unsaid: a ground station's
+    last word was the breach."""
+    for end, said in ((lambda c: c.replace_plan(Plan()), "Fence breach ended: no fence in force"),
+                      (lambda c: c.set_fence_enabled(False), "Fence breach ended: fence not monitored")):
+        c = core(FTC_FENCE_DEB=0.0)
+        c.replace_plan(ZONE)
+        fly(c, 1.0, 96.0, 0.0)
+        assert c.status.fence.breached
+        texts(c)
+        end(c)
+        fly(c, 1.1, 96.0, 0.0)
+        assert not c.status.fence.breached and ("NOTICE", said) in texts(c)
+        fly(c, 1.2, 96.0, 0.0)
+        assert texts(c) == []  # once
