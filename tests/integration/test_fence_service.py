@@ -13,57 +13,15 @@ import time
 
 import pytest
 
-from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
+from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.units import deg_e7
 from helpers_mavlink import MavproxyConsole, Service
+from helpers_mission import RALLY, ZONE, download, geo, polygon, square, upload
 
 pytestmark = pytest.mark.slow
 
-FENCE, RALLY = mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY
 GEOFENCE_BIT = mavlink.MAV_SYS_STATUS_GEOFENCE
-
-
-def geo(x: float, y: float) -> tuple[float, float]:
-    return to_geodetic(x, y, DEFAULT_ORIGIN)
-
-
-def square(cx: float, cy: float, half: float):
-    return [geo(cx - half, cy - half), geo(cx - half, cy + half), geo(cx + half, cy + half), geo(cx + half, cy - half)]
-
-
-ZONE = square(100.0, 0.0, 10.0)  # an exclusion zone 90..110 m north
-
-
-def upload(s: Service, items, kind=FENCE, timeout=5.0) -> int:
-    """Upload ``items`` ((command, param1, lat_deg, lon_deg)) with pymavlink; the MISSION_ACK result."""
-    mav = s.gcs.mav
-    mav.mission_count_send(1, 1, len(items), kind)
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        msg = s.gcs.wait(("MISSION_REQUEST_INT", "MISSION_ACK"), lambda m: m.mission_type == kind, timeout)
-        if msg.get_type() == "MISSION_ACK":
-            return msg.type
-        command, p1, lat, lon = items[msg.seq]
-        mav.mission_item_int_send(1, 1, msg.seq, mavlink.MAV_FRAME_GLOBAL, command, 0, 1, p1, 0, 0, 0,
-                                  deg_e7(lat), deg_e7(lon), 0.0, kind)
-    raise AssertionError("upload did not end")
-
-
-def download(s: Service, kind=FENCE):
-    s.gcs.mav.mission_request_list_send(1, 1, kind)
-    count = s.gcs.wait("MISSION_COUNT", lambda m: m.mission_type == kind).count
-    for seq in range(count):  # all requests at once, as MAVProxy pipelines them
-        s.gcs.mav.mission_request_int_send(1, 1, seq, kind)
-    items = {}
-    while len(items) < count:
-        item = s.gcs.wait("MISSION_ITEM_INT", lambda m: m.mission_type == kind)
-        items[item.seq] = (item.command, item.param1, item.x, item.y)
-    return [items[k] for k in range(count)]
-
-
-def polygon(points, command=mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION):
-    return [(command, float(len(points)), lat, lon) for lat, lon in points]
 
 
 def test_a_fence_is_uploaded_reported_breached_switched_and_kept_across_a_restart(tmp_path):
@@ -77,10 +35,10 @@ def test_a_fence_is_uploaded_reported_breached_switched_and_kept_across_a_restar
         status = s.gcs.wait("SYS_STATUS")
         assert not status.onboard_control_sensors_present & GEOFENCE_BIT  # no fence yet
         items = polygon(ZONE) + [(mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, 12.0, *geo(-60.0, 40.0))]
-        assert upload(s, items) == mavlink.MAV_MISSION_ACCEPTED
-        assert download(s) == [(c, p1, deg_e7(lat), deg_e7(lon)) for c, p1, lat, lon in items]
+        assert upload(s.gcs, items) == mavlink.MAV_MISSION_ACCEPTED
+        assert download(s.gcs) == [(c, p1, deg_e7(lat), deg_e7(lon)) for c, p1, lat, lon in items]
         rally = [(mavlink.MAV_CMD_NAV_RALLY_POINT, 0.0, *geo(30.0, 30.0))]
-        assert upload(s, rally, RALLY) == mavlink.MAV_MISSION_ACCEPTED
+        assert upload(s.gcs, rally, RALLY) == mavlink.MAV_MISSION_ACCEPTED
         # the recovery point cannot be moved into a zone
         s.gcs.mav.param_set_send(1, 1, b"FTC_HOME_X", 100.0, mavlink.MAV_PARAM_TYPE_REAL32)
         s.gcs.wait("STATUSTEXT", lambda m: m.text.startswith("FTC_HOME_X=100 rejected"))  # (in 50-character chunks)
@@ -108,11 +66,11 @@ def test_a_fence_is_uploaded_reported_breached_switched_and_kept_across_a_restar
     s = Service(tmp_path)
     try:
         s.connect_gcs()
-        assert download(s) == [(c, p1, deg_e7(lat), deg_e7(lon)) for c, p1, lat, lon in items]
-        assert len(download(s, RALLY)) == 1
+        assert download(s.gcs) == [(c, p1, deg_e7(lat), deg_e7(lon)) for c, p1, lat, lon in items]
+        assert len(download(s.gcs, RALLY)) == 1
         s.gcs.mav.mission_clear_all_send(1, 1, mavlink.MAV_MISSION_TYPE_ALL)
         assert s.gcs.wait("MISSION_ACK").type == mavlink.MAV_MISSION_ACCEPTED
-        assert download(s) == [] and download(s, RALLY) == []
+        assert download(s.gcs) == [] and download(s.gcs, RALLY) == []
         assert s.terminate() == 0
     finally:
         s.close()
@@ -128,7 +86,7 @@ def test_a_damaged_fence_file_starts_with_no_fence_says_so_and_does_not_resume(t
                   timeout=10.0)
         heartbeat = s.gcs.wait("HEARTBEAT")
         assert not heartbeat.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED  # not resumed
-        assert download(s) == []
+        assert download(s.gcs) == []
         assert s.proc.poll() is None
         assert s.terminate() == 0
     finally:
@@ -144,7 +102,7 @@ def test_a_deployment_config_fence_is_in_force_and_a_bad_one_does_not_start(tmp_
     s = Service(tmp_path, config="fence: site.plan\n")
     try:
         s.connect_gcs()
-        assert len(download(s)) == 4
+        assert len(download(s.gcs)) == 4
         assert s.terminate() == 0
     finally:
         s.close()
@@ -291,7 +249,7 @@ def test_a_fence_uploaded_while_homing_gives_a_route_and_its_next_point(tmp_path
         feed = start_homing(s)
         time.sleep(1.5)
         assert not [m for m in s.gcs.drain(0.0) if m.get_type() == "POSITION_TARGET_GLOBAL_INT"]  # open water
-        assert upload(s, polygon(WALL)) == mavlink.MAV_MISSION_ACCEPTED
+        assert upload(s.gcs, polygon(WALL)) == mavlink.MAV_MISSION_ACCEPTED
         said = s.gcs.wait("STATUSTEXT", lambda m: m.text.startswith("Route to the recovery point"), timeout=10.0)
         assert "2 corner(s)" in said.text and said.severity == mavlink.MAV_SEVERITY_INFO
         text = said.text + s.gcs.wait("STATUSTEXT", lambda m: m.id == said.id and m.chunk_seq == 1).text  # 50 a chunk

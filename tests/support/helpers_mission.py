@@ -1,0 +1,58 @@
+"""Test-side helpers for the fence and rally points on the real service: zones in degrees, and an
+upload and a download by pymavlink over one ground station's Link (helpers_mavlink)."""
+
+from __future__ import annotations
+
+import time
+
+from helpers_mavlink import Link, mavlink
+
+from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
+from firmware_py.mavlink.units import deg_e7
+
+FENCE, RALLY = mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY
+
+
+def geo(x: float, y: float) -> tuple[float, float]:
+    return to_geodetic(x, y, DEFAULT_ORIGIN)
+
+
+def square(cx: float, cy: float, half: float):
+    return [geo(cx - half, cy - half), geo(cx - half, cy + half), geo(cx + half, cy + half), geo(cx + half, cy - half)]
+
+
+ZONE = square(100.0, 0.0, 10.0)  # an exclusion zone 90..110 m north
+
+
+def polygon(points, command=mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION):
+    return [(command, float(len(points)), lat, lon) for lat, lon in points]
+
+
+def send_item(gcs: Link, items, seq: int, kind=FENCE) -> None:
+    command, p1, lat, lon = items[seq]
+    gcs.mav.mission_item_int_send(1, 1, seq, mavlink.MAV_FRAME_GLOBAL, command, 0, 1, p1, 0, 0, 0,
+                                  deg_e7(lat), deg_e7(lon), 0.0, kind)
+
+
+def upload(gcs: Link, items, kind=FENCE, timeout=5.0) -> int:
+    """Upload ``items`` ((command, param1, lat_deg, lon_deg)) with pymavlink; the MISSION_ACK result."""
+    gcs.mav.mission_count_send(1, 1, len(items), kind)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        msg = gcs.wait(("MISSION_REQUEST_INT", "MISSION_ACK"), lambda m: m.mission_type == kind, timeout)
+        if msg.get_type() == "MISSION_ACK":
+            return msg.type
+        send_item(gcs, items, msg.seq, kind)
+    raise AssertionError("upload did not end")
+
+
+def download(gcs: Link, kind=FENCE):
+    gcs.mav.mission_request_list_send(1, 1, kind)
+    count = gcs.wait("MISSION_COUNT", lambda m: m.mission_type == kind).count
+    for seq in range(count):  # all requests at once, as MAVProxy pipelines them
+        gcs.mav.mission_request_int_send(1, 1, seq, kind)
+    items = {}
+    while len(items) < count:
+        item = gcs.wait("MISSION_ITEM_INT", lambda m: m.mission_type == kind)
+        items[item.seq] = (item.command, item.param1, item.x, item.y)
+    return [items[k] for k in range(count)]
