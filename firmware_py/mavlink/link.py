@@ -187,9 +187,12 @@ class UdpLink:
                 pending.extend((msg, addr) for msg in messages)
 
     def enable_signing(self, key: bytes, allow_unsigned: Callable[[object, int], bool],
-                       sign_outgoing: bool = True, streams: dict | None = None, timestamp: int = 0) -> None:
+                       sign_outgoing: bool = True, streams: dict | None = None, timestamp: int = 0,
+                       floor: int = 0) -> None:
         """Verify incoming signatures with ``key`` (``allow_unsigned(mav, msg_id)`` decides what
-        may come without one), sign what we send, and resume from persisted signing state."""
+        may come without one), sign what we send, and resume from persisted signing state (``floor``:
+        SigningMAVLink.replay_floor)."""
+        self.mav.replay_floor = floor
         signing = self.mav.signing
         signing.secret_key = key
         signing.sign_outgoing = sign_outgoing

@@ -52,12 +52,16 @@ class SigningMAVLink(mavlink.MAVLink):
     first (in constant time); only then is the timestamp compared with the
     stream's last one (equal or older: a replay) or, for a new stream, with
     our own clock (more than 60 s behind: a replay), and recorded. A timestamp
-    more than 5 minutes ahead of our wall clock is refused (SIG_FUTURE).
+    more than 5 minutes ahead of our wall clock is refused (SIG_FUTURE), and one
+    not after ``replay_floor`` is a replay whatever its stream.
     """
 
     def __init__(self, file, srcSystem: int = 0, srcComponent: int = 0) -> None:
         super().__init__(file, srcSystem, srcComponent)
         self.sig_failure = SIG_BAD  # why the last check_signature() failed
+        #: Signed frames stamped at or before this are replays, on any stream: set at a start whose last
+        #: run could not save its signing state (what it accepted is newer than what was loaded).
+        self.replay_floor = 0
 
     def check_signature(self, msgbuf, srcSystem: int, srcComponent: int) -> bool:
         signing = self.signing
@@ -69,6 +73,9 @@ class SigningMAVLink(mavlink.MAVLink):
         timestamp = low | (high << 32)
         if timestamp > signing_now() + SIGNING_FUTURE_WINDOW:
             self.sig_failure = SIG_FUTURE
+            return False
+        if timestamp <= self.replay_floor:
+            self.sig_failure = SIG_REPLAY
             return False
         key = (msgbuf[-13], srcSystem, srcComponent)
         streams = signing.stream_timestamps
@@ -128,11 +135,13 @@ def load_signing_key(path: str) -> bytes:
 
 class SigningState(NamedTuple):
     """What read_signing_state found: our timestamp, {link name: {(link_id, sysid, compid):
-    timestamp}}, and what was wrong with the file (None if nothing was)."""
+    timestamp}}, what was wrong with the file (None if nothing was), and the replay floor
+    (SigningMAVLink.replay_floor; 0: none)."""
 
     timestamp: int
     links: dict[str, dict]
     problem: str | None = None
+    floor: int = 0
 
 
 def _timestamp(value: object) -> int:
@@ -170,6 +179,9 @@ def read_signing_state(path: Path, wall: float | None = None) -> SigningState:
         timestamp = _timestamp(document.get("timestamp", 0))
         if timestamp > latest:
             timestamp, dropped = 0, 1
+        floor = _timestamp(document.get("floor", 0))
+        if floor > latest:
+            floor, dropped = 0, dropped + 1
         links = {}
         for name in ("gcs", "plant"):
             entries = document.get(name) or {}
@@ -186,13 +198,15 @@ def read_signing_state(path: Path, wall: float | None = None) -> SigningState:
     except ValueError as error:
         return SigningState(0, {}, f"damaged ({path}: {error})")
     if dropped:
-        return SigningState(timestamp, links, f"{path}: {dropped} timestamp(s) from the future dropped")
-    return SigningState(timestamp, links)
+        return SigningState(timestamp, links, f"{path}: {dropped} timestamp(s) from the future dropped", floor)
+    return SigningState(timestamp, links, floor=floor)
 
 
-def signing_state_text(timestamp: int, links: dict[str, dict]) -> str:
+def signing_state_text(timestamp: int, links: dict[str, dict], floor: int = 0) -> str:
     lines = ["# homing-controller: last timestamps of signed MAVLink streams (replay protection).",
              f"schema: {SIGNING_STATE_SCHEMA}", f"timestamp: {timestamp}"]
+    if floor:  # (only after a start that found its signing state unsaved)
+        lines.append(f"floor: {floor}")
     for name, streams in links.items():
         lines.append(f"{name}:" if streams else f"{name}: {{}}")
         lines += [f"  {a}/{b}/{c}: {value}" for (a, b, c), value in sorted(streams.items())]
@@ -202,8 +216,8 @@ def signing_state_text(timestamp: int, links: dict[str, dict]) -> str:
 def write_signing_state(path: Path, links: Iterable) -> None:
     """Persist the signing state of ``links`` (UdpLinks, by their names) atomically; OSError if
     it cannot be written."""
-    timestamp, streams = 0, {}
+    timestamp, floor, streams = 0, 0, {}
     for link in links:
         link_timestamp, streams[link.name] = link.signing_state()
-        timestamp = max(timestamp, link_timestamp)
-    write_atomic(path, signing_state_text(timestamp, streams), private=True)
+        timestamp, floor = max(timestamp, link_timestamp), max(floor, link.mav.replay_floor)
+    write_atomic(path, signing_state_text(timestamp, streams, floor), private=True)

@@ -23,7 +23,8 @@ Keys (all optional)::
                                 # the first start until an operator uploads or clears them (the uploaded
                                 # ones are kept beside param_file, and win over this from then on)
     runtime_dir: PATH           # a folder that outlives the process but not the boot (a tmpfs such as /run):
-                                # the marker of parameters that could not be saved; default below
+                                # the marker of what could not be saved (parameters, the fence, the signing
+                                # state); default below
     log_level: INFO
 
 Relative paths are relative to the config file. Any defect raises ConfigError

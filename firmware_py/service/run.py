@@ -22,7 +22,9 @@ cannot delay the loop. Rejected input (no valid
 signature, unknown system) is reported by STATUSTEXT at most every 10 s, and
 STATUSTEXT itself is rate limited. With a signing key, the last timestamps of
 the signed streams persist next to the parameter file (params.signing.yaml),
-so a recorded command is still a replay after a restart.
+so a recorded command is still a replay after a restart; a save that fails is
+retried (firmware_py.persistence), and a restart before it succeeds refuses
+every signed frame stamped before that restart.
 """
 
 from __future__ import annotations
@@ -120,6 +122,8 @@ class Service:
             allow_unsigned,
             plant_allow_unsigned,
             read_signing_state,
+            signing_now,
+            write_signing_state,
         )
 
         self.config = config
@@ -144,15 +148,26 @@ class Service:
         self.signing_dirty = False
         self.signing_saves = Every(SIGNING_SAVE_PERIOD, first=SIGNING_SAVE_PERIOD)
         if key is not None:
+            persistence = core.persistence
             state = read_signing_state(self.signing_path)
             if state.problem is not None:  # our own file: never a reason not to start, but said
                 core.emit("WARNING", f"Signing state {state.problem}: replays are judged by the clock alone",
                           audit=True)
-            gcs_link.enable_signing(key, allow_unsigned, timestamp=state.timestamp, streams=state.links.get("gcs"))
+            floor = state.floor
+            if persistence.signing_older:  # the last run accepted signed frames newer than those loaded
+                floor = max(floor, state.timestamp, signing_now())
+                core.emit("WARNING", "Signing state not saved before the restart: signed frames stamped before "
+                                     "this start are refused", audit=True)
+            gcs_link.enable_signing(key, allow_unsigned, timestamp=state.timestamp, streams=state.links.get("gcs"),
+                                    floor=floor)
             params = core.params
             plant_link.enable_signing(key, plant_allow_unsigned(lambda: params["FTC_SIGN_PLANT"] == 1),
                                       sign_outgoing=params["FTC_SIGN_PLANT"] == 1, timestamp=state.timestamp,
-                                      streams=state.links.get("plant"))
+                                      streams=state.links.get("plant"), floor=floor)
+            links = (gcs_link, plant_link)
+            persistence.persist_signing = lambda: write_signing_state(self.signing_path, links)
+            if persistence.signing_older:
+                persistence.save_signing()  # with its floor, so that the next restart refuses them too
         self.plant_link, self.gcs_link = plant_link, gcs_link
         self.t0 = time.monotonic()  # the wall clock's zero (wall())
         self.plant = Plant(plant_link, core, config.sysid)
@@ -250,16 +265,12 @@ class Service:
 
     def save_signing_state(self) -> None:
         """Persist the signed streams' timestamps (atomically) if they changed: after a restart,
-        a recorded command is still a replay."""
+        a recorded command is still a replay. One that cannot be saved is said and retried with the
+        rest (core.retry_saving), and marked for a restart (firmware_py.persistence)."""
         if not self.signing_dirty or self.key is None:
             return
         self.signing_dirty = False
-        from firmware_py.mavlink.signing import write_signing_state
-
-        try:
-            write_signing_state(self.signing_path, (self.gcs_link, self.plant_link))
-        except OSError as error:
-            log.error("%s: signing state not saved: %s", self.signing_path, error.strerror or error)
+        self.core.persistence.save_signing()
 
     def log_stats(self) -> None:
         core = self.core
@@ -463,6 +474,7 @@ class Service:
         text = f"homing-controller stopping ({reason}): thrusters 0"
         self.gcs.statustext("NOTICE", text)
         log.info("%s", text)
+        self.signing_dirty |= self.core.persistence.signing_unsaved  # a last try
         self.save_signing_state()
         self.log_stats()
         for link in (self.plant_link, self.gcs_link):

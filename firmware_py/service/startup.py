@@ -22,6 +22,7 @@ from firmware_py.controller import Controller
 from firmware_py.fence import FenceError
 from firmware_py.law_selector import param_fixups
 from firmware_py.params import ParamError, ParamStore
+from firmware_py.persistence import PARAMETERS, SIGNING, marker_parts
 from firmware_py.plan_file import PlanError, load_plan, plan_to_json
 from firmware_py.service.config import (
     ConfigError,
@@ -80,15 +81,15 @@ def rollout_planners():
 
 
 def unsaved_in_marker(marker: Path) -> str:
-    """What the last run's restart marker says it did not save (its second line); "parameters" for a
-    marker without one (written before the marker said which) or one that cannot be read."""
+    """What the last run's restart marker says it did not save (its second line: firmware_py.persistence's
+    MARKER_PARTS); "parameters" for a marker without one (written before the marker said which) or one
+    that cannot be read."""
     try:
         lines = marker.read_text(encoding="utf-8", errors="replace").splitlines()
     except OSError:
-        return "parameters"
+        return PARAMETERS
     what = lines[1].strip() if len(lines) > 1 else ""
-    known = {"parameters", "the fence and rally points", "parameters and the fence and rally points"}
-    return what if what in known else "parameters"
+    return what if marker_parts(what) else PARAMETERS
 
 
 def read_armed_state(path: Path) -> bool | None:
@@ -252,9 +253,13 @@ def prepare(args: argparse.Namespace):
     if not put_fence_in_force(core, plan_path, config.fence, args.config):
         resume = False
     if os.path.lexists(marker):  # the last run changed what it never saved, then ended
-        what = unsaved_in_marker(marker)
-        log.critical("%s: %s changed before the restart were not saved%s", marker, what,
-                     ": not resuming homing" if resume else "")
-        core.unsaved_before_restart(was_armed=saved_armed is True, what=what)
-        resume = False
+        parts = marker_parts(unsaved_in_marker(marker))
+        if SIGNING in parts:  # (first: the marker written next names it too)
+            core.persistence.signing_unsaved_before_restart()
+        what = " and ".join(part for part in parts if part != SIGNING)
+        if what:  # what homing would resume into
+            log.critical("%s: %s changed before the restart were not saved%s", marker, what,
+                         ": not resuming homing" if resume else "")
+            core.unsaved_before_restart(was_armed=saved_armed is True, what=what)
+            resume = False
     return config, core, key, resume

@@ -19,11 +19,13 @@ import time
 import pytest
 from helpers_files import LAUGHS, Tmpfs, armed_on
 from helpers_mavlink import mavlink
+from helpers_mission import FENCE, ZONE, download, polygon, upload
 from helpers_reliability import key_file, signing_now
 
 INT32, REAL32 = mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_REAL32
 ARM, ACCEPTED = mavlink.MAV_CMD_COMPONENT_ARM_DISARM, mavlink.MAV_RESULT_ACCEPTED
 ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+MISSION_ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
 #: A start must be this quick whatever the files hold (it is ~0.5 s).
 START_TIMEOUT = 10.0
 
@@ -192,3 +194,94 @@ def test_a_disarm_on_a_full_file_system_removes_the_armed_state(start, state_fs)
     assert not any(m.get_type() == "STATUSTEXT" and "Resuming" in m.text for m in s2.gcs.seen)
     assert s2.terminate() == 0
     assert "the file is removed instead, which means disarmed" in s.stdout
+
+
+# --- the signing state on a full file system ----------------------------------------------------
+
+@pytest.fixture
+def small_fs(tmp_path):
+    fs = Tmpfs(tmp_path / "state", size="64k")
+    yield fs
+    fs.close()
+
+
+def signed_on(start, fs, tmp_path):
+    """The service with a key and its files on ``fs`` (the runtime folder elsewhere), and a ground
+    station that signs everything as link 0: (service, key)."""
+    key_path = tmp_path / "signing.key"
+    key = key_path.read_bytes() if key_path.exists() else key_file(key_path)
+    s = start("--signing-key", str(key_path), param_file=fs.path / "params.yaml",
+              config=f"runtime_dir: {tmp_path / 'run'}\n")
+    s.connect_gcs()
+    s.gcs.conn.setup_signing(key, sign_outgoing=True, link_id=0)
+    return s
+
+
+def sent_and_kept(s, msg) -> bytes:
+    """``msg`` signed and sent by the ground station, its bytes kept (what an eavesdropper records)."""
+    mav = s.gcs.mav
+    frame = bytes(msg.pack(mav))
+    mav.seq = (mav.seq + 1) % 256
+    s.gcs.conn.write(frame)
+    return frame
+
+
+def clear_fence_recorded(s) -> bytes:
+    """The operator's signed MISSION_CLEAR_ALL of the fence (ACCEPTED), as recorded."""
+    frame = sent_and_kept(s, s.gcs.mav.mission_clear_all_encode(1, 1, FENCE))
+    assert s.gcs.wait("MISSION_ACK", lambda m: m.mission_type == FENCE).type == MISSION_ACCEPTED
+    assert download(s.gcs) == []
+    return frame
+
+
+def replayed_after_restart(start, fs, tmp_path, frame: bytes):
+    """A new service on the same files; the recorded ``frame`` sent again: (service, fence items in force
+    after it)."""
+    s2 = signed_on(start, fs, tmp_path)
+    s2.gcs.conn.write(frame)
+    return s2, len(download(s2.gcs))  # (read after it: the same socket, in order)
+
+
+def test_a_signing_state_saved_late_still_makes_a_recorded_command_a_replay(start, small_fs, tmp_path):
+    """The disk full: a signed clear and a signed upload were ACCEPTED and the signing state was never
+    saved again (its save was not retried, an ERROR per slice); after a restart the recorded clear
+    cleared the fence. Now its save is retried like the fence's: said once, saved once there is room."""
+    s = signed_on(start, small_fs, tmp_path)
+    assert upload(s.gcs, polygon(ZONE)) == MISSION_ACCEPTED
+    small_fs.fill()
+    recorded = clear_fence_recorded(s)
+    assert upload(s.gcs, polygon(ZONE)) == MISSION_ACCEPTED
+    (small_fs.path / "filler").unlink()
+    s.gcs.wait("STATUSTEXT", lambda m: m.text == "Fence and rally points saved now", timeout=5.0)
+    s.gcs.saw("STATUSTEXT", lambda m: m.text == "Signing state saved now", timeout=5.0)
+    assert s.terminate() == 0
+    s2, in_force = replayed_after_restart(start, small_fs, tmp_path, recorded)
+    assert in_force == 4  # the replay refused: the fence stays
+    assert s2.terminate() == 0
+    assert "sig_replayed=1" in s2.stdout
+    said = [line for line in s.stdout.splitlines() if "Signing state" in line or "signing state" in line]
+    assert len(said) == 2, said  # once each, not once per signed command
+    assert "CRITICAL Signing state NOT saved (No space left on device)" in said[0], said
+    assert "INFO Signing state saved now" in said[1], said
+
+
+def test_a_restart_before_the_signing_state_is_saved_refuses_what_was_signed_before_it(start, small_fs, tmp_path):
+    """The disk full, a signed clear ACCEPTED, SIGKILL: the restart loaded the older signing state and
+    the recorded clear cleared the fence again. Now the restart marker says the signing state was not
+    saved, and the restart refuses every signed frame stamped before it; the operator's next command
+    (stamped after it) is obeyed."""
+    s = signed_on(start, small_fs, tmp_path)
+    assert upload(s.gcs, polygon(ZONE)) == MISSION_ACCEPTED
+    small_fs.fill()
+    recorded = clear_fence_recorded(s)
+    s.gcs.saw("STATUSTEXT", lambda m: m.text.startswith("Signing state NOT saved"))
+    s.proc.send_signal(signal.SIGKILL)
+    s.proc.wait(10)
+    s2, in_force = replayed_after_restart(start, small_fs, tmp_path, recorded)
+    assert in_force == 4  # (the kept fence: the clear was never saved either)
+    s2.gcs.mav.mission_clear_all_send(1, 1, FENCE)  # the operator's own, fresh
+    assert s2.gcs.wait("MISSION_ACK", lambda m: m.mission_type == FENCE).type == MISSION_ACCEPTED
+    assert download(s2.gcs) == []
+    assert s2.terminate() == 0
+    assert "sig_replayed=1" in s2.stdout
+    assert "signed frames stamped before this start are refused" in s2.stdout

@@ -31,7 +31,7 @@ from firmware_py.inputs import MALFORMED, UNSIGNED
 from firmware_py.mavlink.ground_station import GroundStation
 from firmware_py.mavlink.link import UdpLink
 from firmware_py.mavlink.plant import PLANT_MESSAGES
-from firmware_py.mavlink.signing import allow_unsigned, load_signing_key
+from firmware_py.mavlink.signing import allow_unsigned, load_signing_key, read_signing_state, write_signing_state
 
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 REAL32, INT32 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32
@@ -165,6 +165,27 @@ def test_persisted_stream_timestamps_make_old_frames_replays_after_a_restart():
         assert len(restarted.decode(arm_frame(gcs))) == 1
     finally:
         restarted.close()
+
+
+def test_a_replay_floor_refuses_what_was_signed_before_it_on_every_stream_and_persists(tmp_path):
+    """A start whose last run could not save its signing state refuses every signed frame stamped before
+    it (a known stream's and a new one's, which the 60 s window would let in), obeys those after it, and
+    keeps that floor in the state it writes."""
+    known, new = encoder(key=KEY), encoder(254, 190, key=KEY)
+    recorded_known, recorded_new = arm_frame(known), arm_frame(new)
+    floor = signing_now() + 1
+    link = UdpLink(f"udpin:127.0.0.1:{free_udp_port()}", 1, "gcs", GroundStation.MESSAGES)
+    try:
+        link.enable_signing(KEY, allow_unsigned, streams={(0, 255, 190): 5}, floor=floor)
+        assert link.decode(recorded_known) == [] and link.decode(recorded_new) == []
+        assert link.sig_rejects["replayed"] == 2
+        assert len(link.decode(arm_frame(encoder(key=KEY, timestamp=floor + 1)))) == 1
+        write_signing_state(tmp_path / "signing.yaml", [link])
+    finally:
+        link.close()
+    state = read_signing_state(tmp_path / "signing.yaml")
+    assert state.floor == floor and state.problem is None
+    assert read_signing_state(tmp_path / "missing.yaml").floor == 0
 
 
 def test_each_datagram_is_decoded_on_its_own():

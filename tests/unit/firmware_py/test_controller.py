@@ -473,6 +473,10 @@ def test_the_start_reads_what_a_marker_says_and_falls_back_to_parameters(tmp_pat
     assert unsaved_in_marker(marker) == "parameters"
     marker.write_text("/var/lib/params.yaml\nrm -rf /\n")  # not words it writes: never echoed
     assert unsaved_in_marker(marker) == "parameters"
+    marker.write_text("/var/lib/params.yaml\nparameters and the fence and rally points and the signing state\n")
+    assert unsaved_in_marker(marker) == "parameters and the fence and rally points and the signing state"
+    marker.write_text("/var/lib/params.yaml\nthe signing state and parameters\n")  # not in the order it writes
+    assert unsaved_in_marker(marker) == "parameters"
     assert unsaved_in_marker(tmp_path / "missing") == "parameters"
 
 
@@ -490,3 +494,71 @@ def test_a_marker_that_cannot_be_written_is_said_in_the_words_of_what_is_unsaved
     critical = [text for severity, text in said if text.startswith("Restart marker not written")]
     assert critical == ["Restart marker not written (Read-only file system): a restart may resume homing with "
                         "the older fence and rally points"]
+
+
+def test_a_signing_state_that_cannot_be_saved_is_said_once_retried_and_marked_until_it_is():
+    """The signing state's save only logged an OSError and was never tried again: a restart then trusted
+    the older timestamps. Now it is said once (CRITICAL), retried quietly, marked meanwhile, and said
+    once when saved."""
+    from firmware_py.persistence import Persistence
+
+    said, marker, disk = [], [], {"full": True, "writes": 0}
+
+    def persist() -> None:
+        if disk["full"]:
+            raise OSError(28, "No space left on device")
+        disk["writes"] += 1
+
+    p = Persistence(lambda severity, text, *audit: said.append((severity, text)), mark_unsaved=marker.append)
+    p.persist_signing = persist
+    p.save_signing()
+    p.save_signing()  # the next signed command: tried at once, not said again
+    assert said == [("CRITICAL", "Signing state NOT saved (No space left on device): a restart refuses signed "
+                                 "frames stamped before it; retrying every second")]
+    assert marker == ["the signing state"]
+    p.retry(False, None)
+    assert len(said) == 1 and disk["writes"] == 0
+    disk["full"] = False
+    p.retry(False, None)
+    assert said[1:] == [("NOTICE", "Signing state saved now")] and marker[-1] == "" and disk["writes"] == 1
+    p.retry(False, None)
+    p.save_signing()
+    assert len(said) == 2 and disk["writes"] == 2 and marker[-1] == ""
+
+
+def test_the_signing_state_named_by_the_last_runs_marker_keeps_it_until_saved_and_does_not_block_a_resume():
+    from firmware_py.persistence import Persistence, marker_parts
+
+    said, marker = [], []
+    p = Persistence(lambda severity, text, *audit: said.append((severity, text)), mark_unsaved=marker.append)
+    p.signing_unsaved_before_restart()
+    p.save_params(None)  # (another save meanwhile rewrites the marker: the signing state stays named)
+    assert p.unsaved() == "the signing state" and not p.resume_blocked
+    p.save_plan(object())
+    p.params_unsaved = True
+    assert marker_parts(p.unsaved()) == ("parameters", "the signing state")
+    p.params_unsaved = False
+    p.save_signing()  # saved (with the start's floor): nothing more to say, the marker goes
+    assert p.unsaved() == "" and marker[-1] == "" and said == []
+    assert marker_parts("the fence and rally points and the signing state") == ("the fence and rally points",
+                                                                                "the signing state")
+    assert marker_parts("") is None and marker_parts("the signing state and parameters") is None
+
+
+def test_a_marker_that_cannot_be_written_for_the_signing_state_says_what_a_restart_may_do():
+    from firmware_py.persistence import Persistence
+
+    said = []
+
+    def fail(*_args):
+        raise OSError(30, "Read-only file system")
+
+    p = Persistence(lambda severity, text, *audit: said.append((severity, text)), persist_params=fail,
+                    mark_unsaved=fail)
+    p.persist_signing = fail
+    p.save_signing()
+    assert said[-1] == ("CRITICAL", "Restart marker not written (Read-only file system): a restart may obey "
+                                    "recorded signed commands")
+    p.save_params(None)
+    assert said[-1] == ("CRITICAL", "Restart marker not written (Read-only file system): a restart may resume "
+                                    "homing with the older parameters; a restart may obey recorded signed commands")
