@@ -1,5 +1,6 @@
 """One MAVLink 2 link over UDP: datagrams in (each decoded on its own, messages the link
-does not act on skipped undecoded), frames out, and the link's signing state."""
+does not act on skipped undecoded), frames out (to the peers it has heard, on a listening link),
+and the link's signing state."""
 
 from __future__ import annotations
 
@@ -23,6 +24,11 @@ from firmware_py.mavlink.signing import (
 )
 
 MAX_DATAGRAM = 65535
+#: A listening link's peers: at most this many addresses heard from are sent to (the ground-station
+#: link's; the plant link keeps one, the last heard: its thruster commands go to one place), and one
+#: silent this long (s) is forgotten when another is heard.
+GCS_PEERS = 8
+PEER_TIMEOUT_S = 30.0
 
 
 def parse_udp_url(url: str) -> tuple[str, str, int]:
@@ -76,21 +82,28 @@ class UdpLink:
     truncated frame or garbage is dropped with its datagram and can never
     swallow the frames of the next one, as a byte-stream parser's leftover
     buffer would. Message ids outside ``accept`` are skipped undecoded.
+
+    A listening link sends everything to each of the last ``peers`` addresses it has heard
+    (learn_peer), as pymavlink's udpin does: a reply sent later than its request (an upload's
+    MISSION_ACK, a repeated item request) reaches the station that asked, whoever spoke since.
     """
 
-    def __init__(self, url: str, sysid: int, name: str, accept: frozenset[int] | None = None) -> None:
+    def __init__(self, url: str, sysid: int, name: str, accept: frozenset[int] | None = None, peers: int = 1,
+                 clock: Callable[[], float] = time.monotonic) -> None:
         kind, host, port = parse_udp_url(url)
         self.url = url
         self.name = name
         self.listening = kind == "in"
         self.accept = accept
+        self.max_peers, self.clock = peers, clock
+        #: Where frames go: {address: when last heard (s, ``clock``)}, the last heard last.
+        self.peers: dict[tuple[str, int], float] = {}
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             if self.listening:
                 self.sock.bind((host, port))
-                self.peer: tuple[str, int] | None = None
             else:
-                self.peer = (socket.gethostbyname(host), port)
+                self.peers[(socket.gethostbyname(host), port)] = 0.0
                 self.sock.bind(("0.0.0.0", 0))
         except OSError:
             self.sock.close()
@@ -112,20 +125,27 @@ class UdpLink:
 
     # pymavlink calls write() from MAVLink.send()
     def write(self, buf: bytes) -> None:
-        peer = self.peer
-        if peer is None:
-            return
-        try:
-            self.sock.sendto(buf, peer)
-        except OSError:
-            self.send_errors += 1
+        for peer in self.peers:
+            try:
+                self.sock.sendto(buf, peer)
+            except OSError:
+                self.send_errors += 1
 
     def fileno(self) -> int:
         return self.sock.fileno()
 
     def learn_peer(self, addr: tuple[str, int]) -> None:
-        if self.listening:
-            self.peer = addr
+        """``addr`` was heard (a listening link sends to it from now on)."""
+        if not self.listening:
+            return
+        peers, now = self.peers, self.clock()
+        if peers.pop(addr, None) is None and len(peers) >= self.max_peers:
+            del peers[next(iter(peers))]  # the one heard from longest ago
+        peers[addr] = now
+        oldest = next(iter(peers))
+        while now - peers[oldest] > PEER_TIMEOUT_S:  # (never the one just heard)
+            del peers[oldest]
+            oldest = next(iter(peers))
 
     def decode(self, data: bytes) -> list:
         """The messages of one datagram this link acts on; the rest is counted, not returned."""

@@ -116,7 +116,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 class Service:
     def __init__(self, config, core: Controller, key: bytes | None, early=None) -> None:
         from firmware_py.mavlink.ground_station import GroundStation
-        from firmware_py.mavlink.link import UdpLink
+        from firmware_py.mavlink.link import GCS_PEERS, UdpLink
         from firmware_py.mavlink.plant import PLANT_MESSAGES, Plant
         from firmware_py.mavlink.signing import (
             allow_unsigned,
@@ -135,7 +135,7 @@ class Service:
         gcs_link = plant_link = None
         try:
             what = f"gcs link {config.gcs}"
-            gcs_link = UdpLink(config.gcs, config.sysid, "gcs", GroundStation.MESSAGES)
+            gcs_link = UdpLink(config.gcs, config.sysid, "gcs", GroundStation.MESSAGES, peers=GCS_PEERS)
             what = f"plant link {config.plant}"
             plant_link = UdpLink(config.plant, config.sysid, "plant", PLANT_MESSAGES)
         except OSError as error:

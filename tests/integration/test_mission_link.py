@@ -1,0 +1,62 @@
+"""The fence's mission protocol on the real service's ground-station link, over loopback UDP with
+pymavlink on both ends: two ground stations on a listening link (``--gcs udpin:``), each on its own
+socket; how soon an upload's MISSION_ACK follows its last item, in real time and in lockstep; and
+a clear of nothing, which writes and says nothing."""
+
+from __future__ import annotations
+
+import pytest
+from helpers_mavlink import Link, free_udp_port, mavlink
+from helpers_mission import FENCE, ZONE, download, polygon, send_item, upload
+
+pytestmark = pytest.mark.slow
+
+ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
+
+
+def hello(station: Link) -> None:
+    """``station`` speaks (a HEARTBEAT, then a parameter read it waits for): the last one heard."""
+    station.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    station.mav.param_request_read_send(1, 1, b"FTC_RATE_HZ", -1)
+    station.wait("PARAM_VALUE", lambda m: m.param_id == "FTC_RATE_HZ")
+
+
+def listening(start, *args: str):
+    """The service listening for ground stations, and two of them on their own sockets, A (255:190)
+    and B (255:191), both heard, B last: (service, A, B)."""
+    port = free_udp_port()
+    s = start("--gcs", f"udpin:127.0.0.1:{port}", *args)
+    s.gcs.close()  # (the helper's own station: these two take its place)
+    a, b = (Link(f"udpout:127.0.0.1:{port}", 255, compid) for compid in (190, 191))
+    for station in (a, b):
+        for _ in range(60):  # until the service is up (its start: ~1-2 s of CPU, slower when busy)
+            station.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            if station.recv(0.5) is not None:
+                break
+        hello(station)
+    return s, a, b
+
+
+def test_on_a_listening_link_a_second_station_does_not_take_the_replies_of_the_first(start):
+    """The link kept one peer, the last station heard: B's HEARTBEAT took A's telemetry, the repeat of
+    A's unanswered item request, and (in 2 of 3 uploads) A's MISSION_ACK. Now whatever goes out goes to
+    every station heard, as pymavlink's own udpin does."""
+    s, a, b = listening(start)
+    try:
+        a.wait("HEARTBEAT")  # B spoke last; A still hears the vehicle
+        items = polygon(ZONE)
+        a.mav.mission_count_send(1, 1, len(items), FENCE)
+        a.wait("MISSION_REQUEST_INT", lambda m: m.mission_type == FENCE and m.seq == 0)
+        hello(b)  # B speaks while A's request waits for its answer
+        a.wait("MISSION_REQUEST_INT", lambda m: m.mission_type == FENCE and m.seq == 0)  # the repeat, to A
+        for seq in range(len(items)):
+            send_item(a, items, seq)
+            hello(b)
+        assert a.wait("MISSION_ACK", lambda m: m.mission_type == FENCE).type == ACCEPTED
+        assert len(download(a)) == len(items)
+        assert upload(b, []) == ACCEPTED  # B's own clear: its ACK reaches B
+        assert download(a) == []
+        assert s.terminate() == 0
+    finally:
+        a.close()
+        b.close()
