@@ -2,7 +2,7 @@
 
     PYTHONPATH=. python benchmarks/bench_fence.py              # 20,000 steps in-process, 60 s services
     PYTHONPATH=. python benchmarks/bench_fence.py --quick      # 5,000 steps, 20 s services
-    PYTHONPATH=. python benchmarks/bench_fence.py --steps 1000 --duration 3 --upload-s 4   # the tests' smoke run
+    PYTHONPATH=. python benchmarks/bench_fence.py --steps 1000 --duration 3 --upload-s 4 --acks 3   # the tests' smoke run
 
 The fence is 10 polygons x 20 vertices (one keep-in polygon around the mission area, nine keep-out
 star-shaped polygons beside the track), the size of #26's target. Measured against the targets:
@@ -19,7 +19,10 @@ star-shaped polygons beside the track), the size of #26's target. Measured again
   one 250-vertex star) <= 50 ms, the median of 5;
 * the loop while the largest fence the service takes (one 250-vertex star, radii 1000 m and 1 m:
   the costliest index to build) is uploaded to it, homing at 10 Hz: no overrun, and the loop's
-  worst jitter against its p99 over the same run (the check runs in a worker thread).
+  worst jitter against its p99 over the same run (the check runs in a worker thread);
+* a small upload's MISSION_ACK (a 4-vertex square, and a clear by MISSION_COUNT 0), each sent just
+  after a HEARTBEAT (the start of the service's 1 Hz round), in real time at 10 Hz and in lockstep:
+  the last item to the ACK <= one control period (100 ms), the worst of --acks of each.
 
 Prints the machine and a markdown table; exits 1 if a target is missed.
 """
@@ -43,6 +46,7 @@ sys.path.insert(0, str(ROOT))
 from bench_controller import realtime_run  # noqa: E402  (benchmarks/)
 from helpers_core import TABLE, odometry  # noqa: E402
 from helpers_mavlink import Service, mavlink  # noqa: E402
+from helpers_mission import ZONE, last_item_to_ack, polygon  # noqa: E402
 from machine import print_checks, print_run  # noqa: E402
 
 from firmware_py import law_selector  # noqa: E402
@@ -57,6 +61,7 @@ from firmware_py.service.param_registry import registry  # noqa: E402
 STEP_TARGET = 1.25
 CPU_TARGET = 1.2
 VALIDATE_TARGET_MS = 50.0
+ACK_TARGET_MS = 100.0  # one control period at 10 Hz
 VERTICES = 20
 
 
@@ -206,12 +211,32 @@ def largest_fence_upload(duration: float) -> dict:
     return {"ack_s": acked_after, "p99_ms": p99, "max_ms": jmax, "overruns": int(overruns)}
 
 
+def small_upload_acks(repeats: int, lockstep: bool) -> dict:
+    """The s from the last item to the MISSION_ACK of ``repeats`` uploads of a 4-vertex square and as
+    many clears by MISSION_COUNT 0, in turns, to the real service (real time at 10 Hz, or lockstep)."""
+    with tempfile.TemporaryDirectory() as folder:
+        s = Service(Path(folder), ["--lockstep"] if lockstep else [], config="param_defaults: {FTC_RATE_HZ: 10}\n",
+                    launcher=[sys.executable, "-m", "firmware_py"])
+        try:
+            s.connect_gcs()
+            times = {"square": [], "clear": []}
+            for _ in range(repeats):
+                times["square"].append(last_item_to_ack(s.gcs, polygon(ZONE)))
+                times["clear"].append(last_item_to_ack(s.gcs, []))
+            assert s.terminate() == 0, s.stderr
+        finally:
+            s.close()
+    return {name: (1e3 * statistics.median(t), 1e3 * max(t)) for name, t in times.items()}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=20_000, help="in-process control steps per core (default 20000)")
     parser.add_argument("--duration", type=float, default=60.0, help="each service run, s (default 60)")
     parser.add_argument("--upload-s", type=float, default=None,
                         help="the largest fence's upload run, s (default: the larger of 10 and --duration / 2)")
+    parser.add_argument("--acks", type=int, default=10,
+                        help="uploads of a small fence (and as many clears) timed to their ACK, each mode (default 10)")
     parser.add_argument("--quick", action="store_true", help="5000 steps, 20 s services")
     args = parser.parse_args(argv)
     steps, duration = (5000, 20.0) if args.quick else (args.steps, args.duration)
@@ -221,6 +246,11 @@ def main(argv: list[str] | None = None) -> int:
     cpu = cpu_ratio(duration)
     checked_ms = validate_ms()
     largest = largest_fence_upload(max(10.0, duration / 2) if args.upload_s is None else args.upload_s)
+    acks = {mode: small_upload_acks(args.acks, mode == "lockstep") for mode in ("real time", "lockstep")}
+    what = {"square": "a 4-vertex square's last item", "clear": "a MISSION_COUNT 0"}
+    ack_rows = [(f"{mode}: {what[name]} to its ACK, median / worst of {args.acks}", f"{median:.1f} / {worst:.1f} ms",
+                 f"<= {ACK_TARGET_MS:g} ms", worst <= ACK_TARGET_MS)
+                for mode, figures in acks.items() for name, (median, worst) in figures.items()]
     return print_checks([
         ("control step, no fence", f"{step['open_us']:.1f} us", "-", None),
         ("control step, 10 x 20 fence", f"{step['fence_us']:.1f} us", "-", None),
@@ -236,6 +266,7 @@ def main(argv: list[str] | None = None) -> int:
          else f"{largest['ack_s']:.2f} s", "-", largest["ack_s"] is not None),
         ("loop overruns during it", str(largest["overruns"]), "0", largest["overruns"] == 0),
         ("loop jitter max / p99 over that run", f"{largest['max_ms']:.2f} / {largest['p99_ms']:.2f} ms", "-", None),
+        *ack_rows,
     ])
 
 

@@ -52,8 +52,9 @@ TYPE_NAME = {FENCE: "Fence", RALLY: "Rally points", MISSION: "Mission"}
 #: cancelled (the protocol's defaults are 1.5 s and 5; MAVSDK waits 0.5 s x 5 for each answer).
 REQUEST_RETRY_S = 1.0
 REQUEST_RETRIES = 5
-#: s: how often a check under way in the background is looked at (wall clock).
-CHECK_POLL_S = 0.02
+#: s: how often a check under way in the background is looked at (wall clock): a quarter of the
+#: shortest control period (FTC_RATE_HZ 50), so the MISSION_ACK follows the check within one.
+CHECK_POLL_S = 0.005
 log = logging.getLogger("homing-controller")
 LIMIT = {FENCE: MAX_FENCE_ITEMS, RALLY: MAX_RALLY_POINTS}
 
@@ -364,6 +365,11 @@ class MissionProtocol:
                 continue
             upload.retries += 1
             self._request(upload)
+        return self.due(wall)
+
+    def due(self, wall: float) -> float:
+        """When tick should be called next (wall clock; inf: nothing under way): a request's retry, and
+        within CHECK_POLL_S while a check runs."""
         due = min((u.asked_at + REQUEST_RETRY_S for u in self.uploads.values()), default=math.inf)
         return min(due, wall + CHECK_POLL_S) if self.commit is not None else due
 

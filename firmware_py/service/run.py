@@ -180,6 +180,7 @@ class Service:
         self.heartbeats = Every(HEARTBEAT_PERIOD)
         self.stats_logs = Every(STATS_LOG_PERIOD, first=STATS_LOG_PERIOD)
         self.security_reports = Every(SECURITY_REPORT_PERIOD, first=SECURITY_REPORT_PERIOD)
+        self.next_wall = 0.0  # when wall_tasks is due next (wall clock)
         self.reported = self._security_counts()
         #: Exceptions caught while handling one input message or step (never expected; see the fuzz tests).
         self.handler_errors = 0
@@ -314,6 +315,8 @@ class Service:
     def drain_gcs(self, now: float, deadline: float | None = None) -> None:
         for msg, addr in self.gcs_link.receive(deadline, self.wall):
             self.on_gcs_message(msg, addr, now)
+        # an upload's check started (or an item asked for): looked at within CHECK_POLL_S, not at the next round
+        self.next_wall = min(self.next_wall, self.gcs.mission.due(self.wall()))
         if self.key is not None:
             self.plant_link.sign_output(self.core.params["FTC_SIGN_PLANT"] == 1)
             self.save_signing_state()  # if a signed command was accepted: at once, so it stays a replay
@@ -392,10 +395,9 @@ class Service:
         core = self.core
         plant_sock, gcs_sock = self.plant_link.sock, self.gcs_link.sock
         receive, on_plant = self.plant_link.receive, self.on_plant_lockstep
-        next_wall = 0.0
         gcs_pending = self.gcs_link.pending
         while self.stop is None:
-            timeout = 0.0 if gcs_pending else max(0.0, next_wall - self.wall())
+            timeout = 0.0 if gcs_pending else max(0.0, self.next_wall - self.wall())
             # sleeping in select(), never polling: a poller keeps the core that the plant, its peer, needs
             # (docs/performance.md: 3.4x slower beside one other job, and no faster on a quiet machine)
             ready, _, _ = select.select(self.fds, [], [], timeout)
@@ -406,7 +408,7 @@ class Service:
                 self.drain_gcs(core.clock or 0.0, self.wall() + INPUT_SLICE)
             if self.wake_r in ready:
                 self.drain_wake()
-            next_wall = self.wall_tasks(self.wall())
+            self.next_wall = self.wall_tasks(self.wall())
 
     def run_realtime(self) -> None:
         params = self.core.params
@@ -415,12 +417,11 @@ class Service:
         schedule = FixedRate(1.0 / params["FTC_RATE_HZ"], clock())
         self.stats.schedule = schedule
         plant_pending, gcs_pending = self.plant_link.pending, self.gcs_link.pending
-        next_wall = 0.0
         while self.stop is None:
             now = clock()
             wait = schedule.wait_time(now)
             if wait > 0.0:
-                timeout = 0.0 if plant_pending or gcs_pending else min(wait, max(0.0, next_wall - now))
+                timeout = 0.0 if plant_pending or gcs_pending else min(wait, max(0.0, self.next_wall - now))
                 ready, _, _ = select.select(self.fds, [], [], timeout)
                 now = clock()
                 # Input between ticks is handled as it comes, a slice of each link in turn and never
@@ -432,8 +433,8 @@ class Service:
                     self.drain_gcs(now, min(schedule.next, clock() + INPUT_SLICE))
                 if self.wake_r in ready:
                     self.drain_wake()
-                if now >= next_wall:
-                    next_wall = self.wall_tasks(now)
+                if now >= self.next_wall:
+                    self.next_wall = self.wall_tasks(now)
                 continue
             schedule.start(now)
             self.tick(now)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 from helpers_mavlink import Link, free_udp_port, mavlink
-from helpers_mission import FENCE, ZONE, download, polygon, send_item, upload
+from helpers_mission import FENCE, ZONE, download, last_item_to_ack, polygon, send_item, upload
 
 pytestmark = pytest.mark.slow
 
@@ -60,3 +60,21 @@ def test_on_a_listening_link_a_second_station_does_not_take_the_replies_of_the_f
     finally:
         a.close()
         b.close()
+
+
+#: A hang bound (s) on an upload's last item -> MISSION_ACK, generous: one control period (0.1 s at
+#: 10 Hz) and the check (~1 ms) on a machine 5x slower. (It waited for the next 1 Hz round: 1 s
+#: after an item sent just after a HEARTBEAT.) The figure itself: benchmarks/bench_fence.py.
+ACK_HANG_S = 0.5
+
+
+@pytest.mark.parametrize("lockstep", [False, True], ids=["realtime", "lockstep"])
+def test_an_uploads_ack_follows_its_last_item_within_a_control_period(start, lockstep):
+    """In real time the MISSION_ACK waited for the next 1 Hz round (median 575 ms, a clear by
+    MISSION_COUNT 0 1.00 s), as the loop's next due time was not brought forward when the check
+    started."""
+    s = start(*(["--lockstep"] if lockstep else []))
+    s.connect_gcs()
+    for items in (polygon(ZONE), [], polygon(ZONE)):
+        assert last_item_to_ack(s.gcs, items) < ACK_HANG_S
+    assert s.terminate() == 0

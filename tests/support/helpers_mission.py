@@ -1,5 +1,6 @@
 """Test-side helpers for the fence and rally points on the real service: zones in degrees, and an
-upload and a download by pymavlink over one ground station's Link (helpers_mavlink)."""
+upload and a download by pymavlink over one ground station's Link (helpers_mavlink); how soon an
+upload's MISSION_ACK comes. Also used by benchmarks/bench_fence.py."""
 
 from __future__ import annotations
 
@@ -56,3 +57,19 @@ def download(gcs: Link, kind=FENCE):
         item = gcs.wait("MISSION_ITEM_INT", lambda m: m.mission_type == kind)
         items[item.seq] = (item.command, item.param1, item.x, item.y)
     return [items[k] for k in range(count)]
+
+
+def last_item_to_ack(gcs: Link, items, kind=FENCE) -> float:
+    """Upload ``items`` (none: a MISSION_COUNT 0) all at once just after a HEARTBEAT, at the start of the
+    service's 1 Hz round; the s from the last item (or the count) to the MISSION_ACK (ACCEPTED)."""
+    gcs.drain(0.0)
+    gcs.wait("HEARTBEAT")
+    sent = time.monotonic()
+    gcs.mav.mission_count_send(1, 1, len(items), kind)
+    for seq in range(len(items)):
+        gcs.wait("MISSION_REQUEST_INT", lambda m: m.mission_type == kind and m.seq == seq)
+        sent = time.monotonic()
+        send_item(gcs, items, seq, kind)
+    ack = gcs.wait("MISSION_ACK", lambda m: m.mission_type == kind)
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack
+    return time.monotonic() - sent
