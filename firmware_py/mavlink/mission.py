@@ -14,7 +14,8 @@ upload is UNSUPPORTED.
 - Download: MISSION_REQUEST_LIST -> MISSION_COUNT, then each MISSION_REQUEST_INT (or
   MISSION_REQUEST) is served as it comes, in any order and as often as asked (clients pipeline
   several; MAVProxy never sends the final MISSION_ACK).
-- Clear: MISSION_CLEAR_ALL of a type, or of all (255).
+- Clear: MISSION_CLEAR_ALL of a type, or of all (255), or a MISSION_COUNT 0 of a type; a clear of
+  nothing is ACCEPTED and changes, writes and says nothing.
 - The check of a whole upload builds the zones' index (26 ms for 10 polygons x 20 vertices, up to
   0.6 s for a 250-vertex star): it runs in a worker thread (BackgroundChecks) while the control
   loop goes on, and the MISSION_ACK goes out when it is done; meanwhile another upload's
@@ -271,8 +272,8 @@ class MissionProtocol:
         if msg.count > LIMIT[kind]:
             self._refuse(partner, kind, FenceError(f"{msg.count} items, at most {LIMIT[kind]}", "NO_SPACE"))
             return
-        if msg.count == 0:
-            self._commit(partner, kind, [])
+        if msg.count == 0:  # the protocol's other clear: the same (a clear of nothing writes and says nothing)
+            self._clear(partner, kind, (kind,))
             return
         upload = Upload(partner, kind, msg.count, 0.0)
         self.uploads[kind] = upload
@@ -413,6 +414,11 @@ class MissionProtocol:
             self.core.emit("WARNING", f"{TYPE_NAME[busy[0]]} not cleared: an upload is under way")
             self._ack(partner, kind, "DENIED")
             return
+        self._clear(partner, kind, kinds)
+
+    def _clear(self, partner, kind: int, kinds: tuple[int, ...]) -> None:
+        """Clear ``kinds`` (of the fence and rally points) and acknowledge ``kind``: only a change is put in
+        force, kept and said."""
         plan = self.core.geofence.plan
         if FENCE in kinds:
             plan = Plan(fence=GeoFence(), rally=plan.rally)

@@ -78,3 +78,27 @@ def test_an_uploads_ack_follows_its_last_item_within_a_control_period(start, loc
     for items in (polygon(ZONE), [], polygon(ZONE)):
         assert last_item_to_ack(s.gcs, items) < ACK_HANG_S
     assert s.terminate() == 0
+
+
+def test_a_clear_of_nothing_writes_and_says_nothing(start):
+    """A MISSION_COUNT 0 with nothing in force rewrote the kept fence file (with an fsync) and said "Fence: 0
+    polygon(s) … in force" every time, past both rate limits; MISSION_CLEAR_ALL of the same nothing did
+    neither. Now a count of 0 is that clear."""
+    s = start()
+    s.connect_gcs()
+    kept = s.param_file.with_name("params.fence.plan")
+    for _ in range(8):
+        assert upload(s.gcs, []) == ACCEPTED
+    assert not kept.exists()
+    assert upload(s.gcs, polygon(ZONE)) == ACCEPTED
+    assert upload(s.gcs, []) == ACCEPTED  # a real clear: written, said
+    written = kept.stat()
+    for _ in range(3):
+        assert upload(s.gcs, []) == ACCEPTED
+        s.gcs.mav.mission_clear_all_send(1, 1, FENCE)
+        assert s.gcs.wait("MISSION_ACK", lambda m: m.mission_type == FENCE).type == ACCEPTED
+    assert (kept.stat().st_ino, kept.stat().st_mtime_ns) == (written.st_ino, written.st_mtime_ns)
+    said = [m.text for m in s.gcs.seen + s.gcs.drain(0.5) if m.get_type() == "STATUSTEXT" and "Fence:" in m.text]
+    assert len(said) == 2, said  # the upload and the one real clear
+    assert s.terminate() == 0
+    assert s.stdout.count("Fence: 0 polygon(s)") == 1

@@ -295,6 +295,19 @@ def test_a_count_of_zero_clears_and_a_plain_mission_is_empty_and_unsupported():
     assert ack(wire.send("mission_count", 1, 1, 3, mavlink.MAV_MISSION_TYPE_MISSION)) == "UNSUPPORTED"
 
 
+def test_a_count_of_zero_of_nothing_in_force_changes_writes_and_says_nothing_as_a_clear_all():
+    wire = Wire()
+    for message, fields in (("mission_count", (1, 1, 0, FENCE)), ("mission_clear_all", (1, 1, FENCE)),
+                            ("mission_count", (1, 1, 0, RALLY))):
+        for _ in range(3):
+            assert ack(wire.send(message, *fields)) == "ACCEPTED"
+    assert wire.saved == [] and wire.events() == []
+    upload(wire, [CIRCLE])
+    wire.events()
+    assert ack(wire.send("mission_count", 1, 1, 0, RALLY)) == "ACCEPTED"  # no rally points: the fence stays
+    assert len(wire.saved) == 1 and wire.events() == [] and wire.core.geofence.present
+
+
 def test_a_request_beyond_the_count_is_invalid_sequence():
     wire = Wire()
     upload(wire, [CIRCLE])
