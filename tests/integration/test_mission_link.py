@@ -7,7 +7,15 @@ from __future__ import annotations
 
 import pytest
 from helpers_mavlink import Link, free_udp_port, mavlink
-from helpers_mission import FENCE, ZONE, download, last_item_to_ack, polygon, send_item, upload
+from helpers_mission import (
+    FENCE,
+    ZONE,
+    download,
+    last_item_to_ack,
+    polygon,
+    send_item,
+    upload,
+)
 
 pytestmark = pytest.mark.slow
 

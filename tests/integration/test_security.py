@@ -31,7 +31,12 @@ from firmware_py.inputs import MALFORMED, UNSIGNED
 from firmware_py.mavlink.ground_station import GroundStation
 from firmware_py.mavlink.link import UdpLink
 from firmware_py.mavlink.plant import PLANT_MESSAGES
-from firmware_py.mavlink.signing import allow_unsigned, load_signing_key, read_signing_state, write_signing_state
+from firmware_py.mavlink.signing import (
+    allow_unsigned,
+    load_signing_key,
+    read_signing_state,
+    write_signing_state,
+)
 
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 REAL32, INT32 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32

@@ -67,7 +67,7 @@ def last_item_to_ack(gcs: Link, items, kind=FENCE) -> float:
     sent = time.monotonic()
     gcs.mav.mission_count_send(1, 1, len(items), kind)
     for seq in range(len(items)):
-        gcs.wait("MISSION_REQUEST_INT", lambda m: m.mission_type == kind and m.seq == seq)
+        gcs.wait("MISSION_REQUEST_INT", lambda m, seq=seq: m.mission_type == kind and m.seq == seq)
         sent = time.monotonic()
         send_item(gcs, items, seq, kind)
     ack = gcs.wait("MISSION_ACK", lambda m: m.mission_type == kind)

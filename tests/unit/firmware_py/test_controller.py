@@ -494,6 +494,15 @@ def test_a_marker_that_cannot_be_written_is_said_in_the_words_of_what_is_unsaved
     critical = [text for severity, text in said if text.startswith("Restart marker not written")]
     assert critical == ["Restart marker not written (Read-only file system): a restart may resume homing with "
                         "the older fence and rally points"]
+    p.persist_signing = fail
+    p.save_signing()
+    assert said[-1] == ("CRITICAL", ("Restart marker not written (Read-only file system): a restart may resume homing "
+                                     "with the older fence and rally points; a restart may obey recorded signed "
+                                     "commands"))
+    p.persist_plan = lambda plan: None
+    p.retry(False, None)  # the fence saved, the signing state not
+    assert said[-1] == ("CRITICAL", ("Restart marker not written (Read-only file system): a restart may obey "
+                                     "recorded signed commands"))
 
 
 def test_a_signing_state_that_cannot_be_saved_is_said_once_retried_and_marked_until_it_is():
@@ -513,8 +522,8 @@ def test_a_signing_state_that_cannot_be_saved_is_said_once_retried_and_marked_un
     p.persist_signing = persist
     p.save_signing()
     p.save_signing()  # the next signed command: tried at once, not said again
-    assert said == [("CRITICAL", "Signing state NOT saved (No space left on device): a restart refuses signed "
-                                 "frames stamped before it; retrying every second")]
+    assert said == [("CRITICAL", ("Signing state NOT saved (No space left on device): a restart refuses signed "
+                                  "frames stamped before it; retrying every second"))]
     assert marker == ["the signing state"]
     p.retry(False, None)
     assert len(said) == 1 and disk["writes"] == 0
@@ -543,22 +552,3 @@ def test_the_signing_state_named_by_the_last_runs_marker_keeps_it_until_saved_an
     assert marker_parts("the fence and rally points and the signing state") == ("the fence and rally points",
                                                                                 "the signing state")
     assert marker_parts("") is None and marker_parts("the signing state and parameters") is None
-
-
-def test_a_marker_that_cannot_be_written_for_the_signing_state_says_what_a_restart_may_do():
-    from firmware_py.persistence import Persistence
-
-    said = []
-
-    def fail(*_args):
-        raise OSError(30, "Read-only file system")
-
-    p = Persistence(lambda severity, text, *audit: said.append((severity, text)), persist_params=fail,
-                    mark_unsaved=fail)
-    p.persist_signing = fail
-    p.save_signing()
-    assert said[-1] == ("CRITICAL", "Restart marker not written (Read-only file system): a restart may obey "
-                                    "recorded signed commands")
-    p.save_params(None)
-    assert said[-1] == ("CRITICAL", "Restart marker not written (Read-only file system): a restart may resume "
-                                    "homing with the older parameters; a restart may obey recorded signed commands")
