@@ -14,7 +14,8 @@ upload is UNSUPPORTED.
 - Download: MISSION_REQUEST_LIST -> MISSION_COUNT, then each MISSION_REQUEST_INT (or
   MISSION_REQUEST) is served as it comes, in any order and as often as asked (clients pipeline
   several; MAVProxy never sends the final MISSION_ACK).
-- Clear: MISSION_CLEAR_ALL of a type, or of all (255).
+- Clear: MISSION_CLEAR_ALL of a type, or of all (255), or a MISSION_COUNT 0 of a type; a clear of
+  nothing is ACCEPTED and changes, writes and says nothing.
 - The check of a whole upload builds the zones' index (26 ms for 10 polygons x 20 vertices, up to
   0.6 s for a 250-vertex star): it runs in a worker thread (BackgroundChecks) while the control
   loop goes on, and the MISSION_ACK goes out when it is done; meanwhile another upload's
@@ -52,8 +53,9 @@ TYPE_NAME = {FENCE: "Fence", RALLY: "Rally points", MISSION: "Mission"}
 #: cancelled (the protocol's defaults are 1.5 s and 5; MAVSDK waits 0.5 s x 5 for each answer).
 REQUEST_RETRY_S = 1.0
 REQUEST_RETRIES = 5
-#: s: how often a check under way in the background is looked at (wall clock).
-CHECK_POLL_S = 0.02
+#: s: how often a check under way in the background is looked at (wall clock): a quarter of the
+#: shortest control period (FTC_RATE_HZ 50), so the MISSION_ACK follows the check within one.
+CHECK_POLL_S = 0.005
 log = logging.getLogger("homing-controller")
 LIMIT = {FENCE: MAX_FENCE_ITEMS, RALLY: MAX_RALLY_POINTS}
 
@@ -270,8 +272,8 @@ class MissionProtocol:
         if msg.count > LIMIT[kind]:
             self._refuse(partner, kind, FenceError(f"{msg.count} items, at most {LIMIT[kind]}", "NO_SPACE"))
             return
-        if msg.count == 0:
-            self._commit(partner, kind, [])
+        if msg.count == 0:  # the protocol's other clear: the same (a clear of nothing writes and says nothing)
+            self._clear(partner, kind, (kind,))
             return
         upload = Upload(partner, kind, msg.count, 0.0)
         self.uploads[kind] = upload
@@ -364,6 +366,11 @@ class MissionProtocol:
                 continue
             upload.retries += 1
             self._request(upload)
+        return self.due(wall)
+
+    def due(self, wall: float) -> float:
+        """When tick should be called next (wall clock; inf: nothing under way): a request's retry, and
+        within CHECK_POLL_S while a check runs."""
         due = min((u.asked_at + REQUEST_RETRY_S for u in self.uploads.values()), default=math.inf)
         return min(due, wall + CHECK_POLL_S) if self.commit is not None else due
 
@@ -407,6 +414,11 @@ class MissionProtocol:
             self.core.emit("WARNING", f"{TYPE_NAME[busy[0]]} not cleared: an upload is under way")
             self._ack(partner, kind, "DENIED")
             return
+        self._clear(partner, kind, kinds)
+
+    def _clear(self, partner, kind: int, kinds: tuple[int, ...]) -> None:
+        """Clear ``kinds`` (of the fence and rally points) and acknowledge ``kind``: only a change is put in
+        force, kept and said."""
         plan = self.core.geofence.plan
         if FENCE in kinds:
             plan = Plan(fence=GeoFence(), rally=plan.rally)

@@ -22,7 +22,9 @@ cannot delay the loop. Rejected input (no valid
 signature, unknown system) is reported by STATUSTEXT at most every 10 s, and
 STATUSTEXT itself is rate limited. With a signing key, the last timestamps of
 the signed streams persist next to the parameter file (params.signing.yaml),
-so a recorded command is still a replay after a restart.
+so a recorded command is still a replay after a restart; a save that fails is
+retried (firmware_py.persistence), and a restart before it succeeds refuses
+every signed frame stamped before that restart.
 """
 
 from __future__ import annotations
@@ -121,12 +123,14 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 class Service:
     def __init__(self, config, core: Controller, key: bytes | None, early=None) -> None:
         from firmware_py.mavlink.ground_station import GroundStation
-        from firmware_py.mavlink.link import UdpLink
+        from firmware_py.mavlink.link import GCS_PEERS, UdpLink
         from firmware_py.mavlink.plant import PLANT_MESSAGES, Plant
         from firmware_py.mavlink.signing import (
             allow_unsigned,
             plant_allow_unsigned,
             read_signing_state,
+            signing_now,
+            write_signing_state,
         )
 
         self.config = config
@@ -138,7 +142,7 @@ class Service:
         gcs_link = plant_link = None
         try:
             what = f"gcs link {config.gcs}"
-            gcs_link = UdpLink(config.gcs, config.sysid, "gcs", GroundStation.MESSAGES)
+            gcs_link = UdpLink(config.gcs, config.sysid, "gcs", GroundStation.MESSAGES, peers=GCS_PEERS)
             what = f"plant link {config.plant}"
             plant_link = UdpLink(config.plant, config.sysid, "plant", PLANT_MESSAGES)
         except OSError as error:
@@ -151,15 +155,26 @@ class Service:
         self.signing_dirty = False
         self.signing_saves = Every(SIGNING_SAVE_PERIOD, first=SIGNING_SAVE_PERIOD)
         if key is not None:
+            persistence = core.persistence
             state = read_signing_state(self.signing_path)
             if state.problem is not None:  # our own file: never a reason not to start, but said
                 core.emit("WARNING", f"Signing state {state.problem}: replays are judged by the clock alone",
                           audit=True)
-            gcs_link.enable_signing(key, allow_unsigned, timestamp=state.timestamp, streams=state.links.get("gcs"))
+            floor = state.floor
+            if persistence.signing_older:  # the last run accepted signed frames newer than those loaded
+                floor = max(floor, state.timestamp, signing_now())
+                core.emit("WARNING", "Signing state not saved before the restart: signed frames stamped before "
+                                     "this start are refused", audit=True)
+            gcs_link.enable_signing(key, allow_unsigned, timestamp=state.timestamp, streams=state.links.get("gcs"),
+                                    floor=floor)
             params = core.params
             plant_link.enable_signing(key, plant_allow_unsigned(lambda: params["FTC_SIGN_PLANT"] == 1),
                                       sign_outgoing=params["FTC_SIGN_PLANT"] == 1, timestamp=state.timestamp,
-                                      streams=state.links.get("plant"))
+                                      streams=state.links.get("plant"), floor=floor)
+            links = (gcs_link, plant_link)
+            persistence.persist_signing = lambda: write_signing_state(self.signing_path, links)
+            if persistence.signing_older:
+                persistence.save_signing()  # with its floor, so that the next restart refuses them too
         self.plant_link, self.gcs_link = plant_link, gcs_link
         self.t0 = time.monotonic()  # the wall clock's zero (wall())
         self.plant = Plant(plant_link, core, config.sysid)
@@ -172,6 +187,7 @@ class Service:
         self.heartbeats = Every(HEARTBEAT_PERIOD)
         self.stats_logs = Every(STATS_LOG_PERIOD, first=STATS_LOG_PERIOD)
         self.security_reports = Every(SECURITY_REPORT_PERIOD, first=SECURITY_REPORT_PERIOD)
+        self.next_wall = 0.0  # when wall_tasks is due next (wall clock)
         self.reported = self._security_counts()
         #: Exceptions caught while handling one input message or step (never expected; see the fuzz tests).
         self.handler_errors = 0
@@ -257,16 +273,12 @@ class Service:
 
     def save_signing_state(self) -> None:
         """Persist the signed streams' timestamps (atomically) if they changed: after a restart,
-        a recorded command is still a replay."""
+        a recorded command is still a replay. One that cannot be saved is said and retried with the
+        rest (core.retry_saving), and marked for a restart (firmware_py.persistence)."""
         if not self.signing_dirty or self.key is None:
             return
         self.signing_dirty = False
-        from firmware_py.mavlink.signing import write_signing_state
-
-        try:
-            write_signing_state(self.signing_path, (self.gcs_link, self.plant_link))
-        except OSError as error:
-            log.error("%s: signing state not saved: %s", self.signing_path, error.strerror or error)
+        self.core.persistence.save_signing()
 
     def log_stats(self) -> None:
         core = self.core
@@ -311,6 +323,8 @@ class Service:
     def drain_gcs(self, now: float, deadline: float | None = None) -> None:
         for msg, addr in self.gcs_link.receive(deadline, self.wall):
             self.on_gcs_message(msg, addr, now)
+        # an upload's check started (or an item asked for): looked at within CHECK_POLL_S, not at the next round
+        self.next_wall = min(self.next_wall, self.gcs.mission.due(self.wall()))
         if self.key is not None:
             self.plant_link.sign_output(self.core.params["FTC_SIGN_PLANT"] == 1)
             self.save_signing_state()  # if a signed command was accepted: at once, so it stays a replay
@@ -391,10 +405,9 @@ class Service:
         core = self.core
         plant_sock, gcs_sock = self.plant_link.sock, self.gcs_link.sock
         receive, on_plant = self.plant_link.receive, self.on_plant_lockstep
-        next_wall = 0.0
         gcs_pending = self.gcs_link.pending
         while self.stop is None:
-            timeout = 0.0 if gcs_pending else max(0.0, next_wall - self.wall())
+            timeout = 0.0 if gcs_pending else max(0.0, self.next_wall - self.wall())
             # sleeping in select(), never polling: a poller keeps the core that the plant, its peer, needs
             # (docs/performance.md: 3.4x slower beside one other job, and no faster on a quiet machine)
             ready, _, _ = select.select(self.fds, [], [], timeout)
@@ -405,7 +418,7 @@ class Service:
                 self.drain_gcs(core.clock or 0.0, self.wall() + INPUT_SLICE)
             if self.wake_r in ready:
                 self.drain_wake()
-            next_wall = self.wall_tasks(self.wall())
+            self.next_wall = self.wall_tasks(self.wall())
 
     def run_realtime(self) -> None:
         params = self.core.params
@@ -414,12 +427,11 @@ class Service:
         schedule = FixedRate(1.0 / params["FTC_RATE_HZ"], clock())
         self.stats.schedule = schedule
         plant_pending, gcs_pending = self.plant_link.pending, self.gcs_link.pending
-        next_wall = 0.0
         while self.stop is None:
             now = clock()
             wait = schedule.wait_time(now)
             if wait > 0.0:
-                timeout = 0.0 if plant_pending or gcs_pending else min(wait, max(0.0, next_wall - now))
+                timeout = 0.0 if plant_pending or gcs_pending else min(wait, max(0.0, self.next_wall - now))
                 ready, _, _ = select.select(self.fds, [], [], timeout)
                 now = clock()
                 # Input between ticks is handled as it comes, a slice of each link in turn and never
@@ -431,8 +443,8 @@ class Service:
                     self.drain_gcs(now, min(schedule.next, clock() + INPUT_SLICE))
                 if self.wake_r in ready:
                     self.drain_wake()
-                if now >= next_wall:
-                    next_wall = self.wall_tasks(now)
+                if now >= self.next_wall:
+                    self.next_wall = self.wall_tasks(now)
                 continue
             schedule.start(now)
             self.tick(now)
@@ -473,6 +485,7 @@ class Service:
         text = f"homing-controller stopping ({reason}): thrusters 0"
         self.gcs.statustext("NOTICE", text)
         log.info("%s", text)
+        self.signing_dirty |= self.core.persistence.signing_unsaved  # a last try
         self.save_signing_state()
         self.log_stats()
         for link in (self.plant_link, self.gcs_link):
