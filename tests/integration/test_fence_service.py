@@ -17,7 +17,7 @@ from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.mavlink.dialect import mavlink
 from firmware_py.mavlink.units import deg_e7
 from helpers_mavlink import MavproxyConsole, Service
-from helpers_mission import RALLY, ZONE, download, geo, polygon, square, upload
+from helpers_mission import RALLY, ZONE, download, geo, polygon, square, start_homing, upload
 
 pytestmark = pytest.mark.slow
 
@@ -208,36 +208,6 @@ def test_mavproxy_loads_lists_and_clears_the_fence_and_rally_points(tmp_path):
 
 #: A wall across the line from (150, 0) m to the recovery point: 50..54 m north, 80 m long.
 WALL = [geo(50.0, -40.0), geo(54.0, -40.0), geo(54.0, 40.0), geo(50.0, 40.0)]
-
-
-class Odometry:
-    """ODOMETRY at 10 Hz from (150, 0) m heading south, in a thread, while a test talks to the service."""
-
-    def __init__(self, s: Service):
-        import threading
-        self.s, self.stop = s, threading.Event()
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
-
-    def _run(self):
-        while not self.stop.is_set():
-            self.s.send_odometry(150.0, 0.0, math.pi)
-            self.stop.wait(0.1)
-
-    def close(self):
-        self.stop.set()
-        self.thread.join(5)
-
-
-def start_homing(s: Service) -> Odometry:
-    """The ground station connected, the vehicle armed at (150, 0) m heading south, and its ODOMETRY
-    feed running (the caller closes it)."""
-    s.connect_gcs()
-    for _ in range(3):
-        s.send_odometry(150.0, 0.0, math.pi)
-        time.sleep(0.1)
-    s.arm()
-    return Odometry(s)
 
 
 def test_a_fence_uploaded_while_homing_gives_a_route_and_its_next_point(tmp_path):

@@ -1,12 +1,15 @@
 """Test-side helpers for the fence and rally points on the real service: zones in degrees, and an
 upload and a download by pymavlink over one ground station's Link (helpers_mavlink); how soon an
-upload's MISSION_ACK comes. Also used by benchmarks/bench_fence.py."""
+upload's MISSION_ACK comes; a vehicle armed and homing with its ODOMETRY fed from a thread. Also used
+by benchmarks/bench_fence.py."""
 
 from __future__ import annotations
 
+import math
+import threading
 import time
 
-from helpers_mavlink import Link, mavlink
+from helpers_mavlink import Link, Service, mavlink
 
 from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
 from firmware_py.mavlink.units import deg_e7
@@ -73,3 +76,32 @@ def last_item_to_ack(gcs: Link, items, kind=FENCE) -> float:
     ack = gcs.wait("MISSION_ACK", lambda m: m.mission_type == kind)
     assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack
     return time.monotonic() - sent
+
+
+class Odometry:
+    """ODOMETRY at 10 Hz at (x, y) m heading ``psi``, in a thread, while a test talks to the service."""
+
+    def __init__(self, s: Service, x: float = 150.0, y: float = 0.0, psi: float = math.pi):
+        self.s, self.where, self.stop = s, (x, y, psi), threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self.stop.is_set():
+            self.s.send_odometry(*self.where)
+            self.stop.wait(0.1)
+
+    def close(self):
+        self.stop.set()
+        self.thread.join(5)
+
+
+def start_homing(s: Service, x: float = 150.0, y: float = 0.0, psi: float = math.pi) -> Odometry:
+    """The ground station connected, the vehicle armed at (x, y) m heading ``psi`` (south), and its
+    ODOMETRY feed running (the caller closes it)."""
+    s.connect_gcs()
+    for _ in range(3):
+        s.send_odometry(x, y, psi)
+        time.sleep(0.1)
+    s.arm()
+    return Odometry(s, x, y, psi)
