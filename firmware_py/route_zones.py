@@ -72,12 +72,13 @@ class Zones:
             near = (not (hi_x < x0 or lo_x > x1 or hi_y < y0 or lo_y > y1)
                     and point_segment_distance(mid_x, mid_y, ax, ay, bx, by) <= reach + clearance)
             if near:
-                # measured: an edge's box test costs about a quarter of a segment distance, the midpoint's
-                # ray cast about half a unit an edge (benchmarks/bench_route.py gives the us a unit)
+                # measured: an edge's box test costs about a quarter of a point-edge distance, the midpoint's
+                # ray cast about half a unit an edge, a segment-segment distance four (four point-edge
+                # distances; benchmarks/bench_route.py gives the us a unit)
                 measured = 1 + (3 * len(edges)) // 4
                 for cx, cy, dx, dy in edges:
                     if max(cx, dx) >= lo_x and min(cx, dx) <= hi_x and max(cy, dy) >= lo_y and min(cy, dy) <= hi_y:
-                        measured += 1
+                        measured += 4
                         distance = _seg_seg_distance(ax, ay, bx, by, cx, cy, dx, dy)
                         if distance < clearance or distance == 0.0:  # never onto a boundary, even at no margin
                             meter.units += measured
@@ -97,8 +98,9 @@ class Zones:
         if self._buckets is None:
             circles = self.exclusion_circles
         else:
-            circles, cells = self._buckets.near(ax, ay, bx, by, clearance)
+            near, cells = self._buckets.near(ax, ay, bx, by, clearance)
             meter.units += cells
+            circles = [self.exclusion_circles[k] for k in near]
         meter.units += len(circles)
         for cx, cy, radius in circles:
             if point_segment_distance(cx, cy, ax, ay, bx, by) < radius + clearance:
@@ -143,31 +145,36 @@ class _CircleBuckets:
     def _row(self, y: float) -> int:
         return min(self.ny - 1, max(0, math.floor((y - self.y0) / self.cell)))
 
-    def near(self, ax: float, ay: float, bx: float, by: float, distance: float) -> tuple[list, int]:
+    def near(self, ax: float, ay: float, bx: float, by: float, distance: float) -> tuple[set, int]:
         """(the circles registered in the cells that come within ``distance`` (per axis) of the segment a-b,
-        each once, in their order: every circle whose disk comes within ``distance`` of it among them; the
-        cells looked at)."""
+        each once: every circle whose disk comes within ``distance`` of it among them; the cells and columns
+        looked at, the work)."""
         w = distance + self.slack
-        cell, x0, cells = self.cell, self.x0, self.cells
+        cell, x0, y0, nx, ny, cells = self.cell, self.x0, self.y0, self.nx, self.ny, self.cells
         found: set[int] = set()
-        looked = 0
         lo_x, hi_x = min(ax, bx) - w, max(ax, bx) + w
-        for i in range(self._column(lo_x), self._column(hi_x) + 1):
-            # the segment's points over the column (widened by w), their y extent, widened by w
-            left, right = max(lo_x, x0 + i * cell - w), min(hi_x, x0 + (i + 1) * cell + w)
-            if ax == bx:
-                low, high = min(ay, by), max(ay, by)
-            else:
-                t0, t1 = (left - ax) / (bx - ax), (right - ax) / (bx - ax)
-                t0, t1 = max(0.0, min(t0, t1)), min(1.0, max(t0, t1))
+        first = min(nx - 1, max(0, math.floor((lo_x - x0) / cell)))
+        last = min(nx - 1, max(0, math.floor((hi_x - x0) / cell)))
+        dx, dy = bx - ax, by - ay
+        low, high = min(ay, by), max(ay, by)  # a segment along the columns: all of it in each
+        looked = 0
+        for i in range(first, last + 1):
+            if dx != 0.0:  # the segment's points over the column (widened by w), their y extent
+                t0 = (max(lo_x, x0 + i * cell - w) - ax) / dx
+                t1 = (min(hi_x, x0 + (i + 1) * cell + w) - ax) / dx
+                if t0 > t1:
+                    t0, t1 = t1, t0
+                t0, t1 = max(t0, 0.0), min(t1, 1.0)
                 if t0 > t1:
                     continue
-                low, high = sorted((ay + t0 * (by - ay), ay + t1 * (by - ay)))
-            rows = range(self._row(low - w), self._row(high + w) + 1)
-            looked += len(rows)
-            for j in rows:
-                bucket = cells.get(j * self.nx + i)
+                low, high = ay + t0 * dy, ay + t1 * dy
+                if low > high:
+                    low, high = high, low
+            row0 = min(ny - 1, max(0, math.floor((low - w - y0) / cell)))
+            row1 = min(ny - 1, max(0, math.floor((high + w - y0) / cell)))
+            looked += row1 - row0 + 2
+            for key in range(row0 * nx + i, row1 * nx + i + 1, nx):
+                bucket = cells.get(key)
                 if bucket is not None:
                     found.update(bucket)
-        circles = self.circles
-        return [circles[k] for k in sorted(found)], looked
+        return found, looked
