@@ -9,6 +9,7 @@ fly the ones that have no route.
 - ``narrow_harbour``: a C-shaped breakwater round the point (an 82-vertex polygon, radii 30 and 35 m)
   whose mouth is ``mouth_m`` wide, and 100 buoys strewn outside (182 items);
 - ``stars``: five 50-vertex star polygons across the way home (250 vertices);
+- ``star``: one 250-vertex star across the way home, radii 70 and 25 m (125 corners to bend round);
 - ``mixed``: three 40-vertex stars, a 40-vertex keep-in polygon round everything and 90 buoys.
 """
 
@@ -58,14 +59,19 @@ def narrow_harbour(mouth_m: float = 12.0, seed: int = 1) -> Fence:
                  circles=tuple(_strewn(random.Random(seed), 100, 45.0, 250.0)))
 
 
-def _star(cx: float, cy: float, radius: float, vertices: int, inclusion: bool = False) -> PolygonZone:
-    return PolygonZone(tuple((cx + radius * (1.0 if k % 2 == 0 else 0.6) * math.cos(2 * math.pi * k / vertices),
-                              cy + radius * (1.0 if k % 2 == 0 else 0.6) * math.sin(2 * math.pi * k / vertices))
+def _star(cx: float, cy: float, radius: float, vertices: int, inclusion: bool = False,
+          radii: tuple[float, float] = (1.0, 0.6)) -> PolygonZone:
+    return PolygonZone(tuple((cx + radius * radii[k % 2] * math.cos(2 * math.pi * k / vertices),
+                              cy + radius * radii[k % 2] * math.sin(2 * math.pi * k / vertices))
                              for k in range(vertices)), inclusion)
 
 
 def stars() -> Fence:
     return Fence(polygons=tuple(_star(40.0 + 50.0 * k, (-1) ** k * 8.0, 18.0, 50) for k in range(5)))
+
+
+def star() -> Fence:
+    return Fence(polygons=(_star(150.0, 0.0, 70.0, 250, radii=(1.0, 25.0 / 70.0)),))
 
 
 def mixed(seed: int = 1) -> Fence:
@@ -76,4 +82,4 @@ def mixed(seed: int = 1) -> Fence:
 
 #: name -> builder, for the benchmark.
 COSTLY = {"buoy grid": buoy_grid, "buoy ring": buoy_ring, "narrow harbour": narrow_harbour, "stars": stars,
-          "mixed": mixed}
+          "star": star, "mixed": mixed}
