@@ -7,16 +7,17 @@ afresh when the fence, the recovery point, the margin or the switch radius chang
 been off its route by more than the margin (or FTC_OA_SWITCH, if that is more: the law's own loops are
 no reason to replan) for OFF_ROUTE_S, when the line from it to the point it homes to enters a zone
 (tested every LEG_CHECK_S, twice running), and (while there is no route) every REPLAN_NO_ROUTE_S. A search
-does ROUTE_WORK_PER_STEP units of work per control step (firmware_py.route.RouteSearch: one unit a
-point-edge distance, every part of the search counted, the leg check's work taken from the step's
+does ROUTE_WORK_PER_STEP units of work per control step (firmware_py.route_search.RouteSearch: one unit
+a point-edge distance, every part of the search counted, the leg check's work taken from the step's
 share first), so a step never waits for a whole plan, whatever the fence; meanwhile the vehicle flies
-the last valid route, or holds (thruster off) if it has none. A search that has not ended after
-FTC_OA_SRCH s of this work ends as no route. A vehicle whose estimate is in a zone is routed out of it by the shortest way
-first (firmware_py.route). When no route reaches the recovery point it tries the rally points, nearest
+the last valid route, or holds (thruster off) if it has none. A decision (the recovery point, then the
+rally points) that has not ended after FTC_OA_SRCH s of this work ends as no route: the first goal may
+take half of it where fallbacks follow, each fallback an equal share of the rest. A vehicle whose
+estimate is in a zone is routed out of it by the shortest way first (firmware_py.route_escape). When no route reaches the recovery point it tries the rally points, nearest
 first, always at the margin needed. With none reachable it says so (CRITICAL; ``no_route`` raises the
 system status) and, in still water, holds (thruster off: nothing carries it anywhere); in a current,
 where a vehicle that holds drifts into whatever lies down-current, it keeps station at its ``refuge``
-(firmware_py.route.Climb: from where it was when the search failed, uphill in clearance until it has the
+(firmware_py.route_escape.Climb: from where it was when the search failed, uphill in clearance until it has the
 margin, or as much as there is near; done in the same slices of work). It searches again every
 REPLAN_NO_ROUTE_S from where it is, and takes the first route found.
 
@@ -35,7 +36,7 @@ from typing import Sequence
 
 from firmware_py.fence import Fence, FenceIndex
 from firmware_py.params import FLOAT, INT, ParamDef
-from firmware_py.route import Point, Route, RouteGuidance
+from firmware_py.route import NoRoute, Point, Route, RouteGuidance
 from firmware_py.route_escape import Climb
 from firmware_py.route_search import RouteSearch
 from firmware_py.route_zones import zones_of
@@ -58,8 +59,9 @@ PARAMS = (
     ParamDef("FTC_OA_SWITCH", FLOAT, 4.0, 0.5, 100.0, "m",
              "A route corner is passed once the vehicle is this close to it (or beyond it along the leg)."),
     ParamDef("FTC_OA_SRCH", FLOAT, 60.0, 5.0, 600.0, "s",
-             "A route search not ended after this long at 10 Hz (its work: this x 10 x ROUTE_WORK_PER_STEP units; "
-             "at another FTC_RATE_HZ the time scales) ends as no route, said as any other."),
+             "A route decision (the recovery point, then the rally points) not ended after this long at 10 Hz (its "
+             "work: this x 10 x ROUTE_WORK_PER_STEP units; at another FTC_RATE_HZ the time scales) ends as no "
+             "route, said as any other; a pickup survey's searches share the same bound."),
 )
 
 #: A route is planned afresh when the margin needed (the current estimate has grown) exceeds what it was
@@ -101,6 +103,8 @@ class Avoidance:
         self._key = None  # what the route flown (or searched for) was planned for
         self._goals: list[tuple[float, Point]] = []  # (margin, goal) still to try in the search under way, in order
         self._needed = 0.0  # the margin needed when the route flown (or searched for) was planned
+        self._work_left = 0  # of the bound on the decision under way (FTC_OA_SRCH), units
+        self._bound_s = 0.0  # FTC_OA_SRCH when it was taken
         self._still = 0.0  # the same in still water (less than _needed: in a current)
         self.no_route = False  # the last search found no route to any goal
         self.refuge: Point | None = None  # with no route in a current: the point the vehicle keeps station at
@@ -245,21 +249,36 @@ class Avoidance:
         # swept off (the study: such routes collided where keeping station clear of the zones did not)
         self._goals = [(margin, goal) for goal in (home, *(p for p in by_distance if p != home))]
         self._needed, self._still = margin, still
-        self._max_work = search_work_bound(params)
+        # one bound for the whole decision: the first goal up to half of it where fallbacks follow, each
+        # fallback an equal share of what is left (a hundred rally points may not hold the vehicle longer)
+        self._work_left, self._bound_s = search_work_bound(params), params["FTC_OA_SRCH"]
         first_margin, first_goal = self._goals.pop(0)
-        self.search = RouteSearch(fence, start, first_goal, first_margin, index, self._max_work)
+        self.search = RouteSearch(fence, start, first_goal, first_margin, index, self._share(first=True))
         self.climb = None
         self.replans += 1
         self._off_since, self._crossings = None, 0
 
     def _advance(self, now: float, fence: Fence, index: FenceIndex, switch: float, say, budget: int) -> None:
-        search = self.search
-        before = index.meter.units
-        result = search.advance(budget)
-        if result is None:
-            return
-        budget -= index.meter.units - before
-        self.search = None
+        """The search's slice of ``budget`` units; the next goal's search goes on in the same slice, with
+        what is left of it, when one ends in no route (a hundred rally points take their work, not a step
+        each)."""
+        while True:
+            search = self.search
+            before = index.meter.units
+            result = search.advance(budget)
+            if result is None:
+                return
+            budget -= index.meter.units - before
+            self.search = None
+            if isinstance(result, Route):
+                break
+            self._work_left -= search.work
+            if not (self._goals and self._work_left > 0):
+                break
+            next_margin, goal = self._goals.pop(0)  # the next rally point
+            self.search = RouteSearch(fence, search.start, goal, next_margin, index, self._share(first=False))
+            if budget <= 0:
+                return
         if isinstance(result, Route):
             goal = result.points[-1]
             fallback = goal != self._key[1]
@@ -271,10 +290,8 @@ class Avoidance:
                     f"{result.length_m:.0f} m, {result.margin_m:.1f} m from the fence")
             self.no_route = False
             return
-        if self._goals:  # the next rally point
-            next_margin, goal = self._goals.pop(0)
-            self.search = RouteSearch(fence, search.start, goal, next_margin, index, self._max_work)
-            return
+        if search.exhausted or (self._goals and self._work_left <= 0):  # the decision's bound, not a verdict
+            result = NoRoute(f"none found within FTC_OA_SRCH ({self._bound_s:g} s)")
         first = not self.no_route
         self.no_route, self._no_route_since = True, now
         self.guidance = self.goal = None
@@ -290,6 +307,14 @@ class Avoidance:
             self.refuge = None  # still water: holding does not drift
             if first and say is not None:
                 say("CRITICAL", f"No route: {result.reason}; holding (thruster off)")
+
+    def _share(self, first: bool) -> int:
+        """The work the search of the goal just taken may do: all that is left for the last goal, half of it
+        for the first of several, else an equal share among it and the goals after it."""
+        left, after = self._work_left, len(self._goals)
+        if after == 0:
+            return left
+        return left // 2 if first else left // (after + 1)
 
     def _advance_climb(self, budget: int, say) -> None:
         """The refuge's climb, a slice; once it ends, the refuge (and, after a search that found no route,

@@ -23,6 +23,12 @@ from dataclasses import dataclass
 from fractions import Fraction
 from numbers import Real
 
+#: The farthest a zone's point may be from the origin, and its largest radius (m: a quarter of the
+#: Earth's circumference; beyond, no index could hold it: a NaN cell), and the shortest edge and the
+#: smallest radius (m: a MAVLink fence item's resolution is about 1 cm; below, an edge's 1 / length^2
+#: overflows).
+MAX_DISTANCE_M = 1.0e7
+MIN_SIZE_M = 1.0e-6
 #: The most cells a side of a polygon's grid has (cell_m given): bounds the index's memory.
 MAX_CELLS_PER_SIDE = 256
 #: How far (relative to the coordinates' magnitude) the index's cell tests look beyond a cell, so
@@ -187,6 +193,9 @@ def _check_point(point, label: str, what: str) -> None:
     for axis, value, result in (("x", point[0], "INVALID_PARAM5_X"), ("y", point[1], "INVALID_PARAM6_Y")):
         if not math.isfinite(value):
             raise FenceError(f"{label}: {what} {axis} is not finite ({value!r})", result)
+        if abs(value) > MAX_DISTANCE_M:
+            raise FenceError(f"{label}: {what} {axis} is {value:g} m from the origin, more than {MAX_DISTANCE_M:g}",
+                             result)
 
 
 def _check_inclusion(zone, label: str) -> None:
@@ -207,10 +216,14 @@ def _validate_polygon(zone, label: str) -> None:
         _check_point(vertex, label, f"vertex {k}")
     n = len(vertices)
     for k in range(n):
-        if tuple(vertices[k]) == tuple(vertices[(k + 1) % n]):
+        (ax, ay), (bx, by) = vertices[k], vertices[(k + 1) % n]
+        if (ax, ay) == (bx, by):
             closing = " (the first vertex is not repeated at the end)" if k == n - 1 else ""
             raise FenceError(f"{label}: vertices {k} and {(k + 1) % n} are the same point "
-                             f"({vertices[k][0]:g}, {vertices[k][1]:g}){closing}", "ERROR")
+                             f"({ax:g}, {ay:g}){closing}", "ERROR")
+        if math.hypot(bx - ax, by - ay) < MIN_SIZE_M:
+            raise FenceError(f"{label}: vertices {k} and {(k + 1) % n} are {math.hypot(bx - ax, by - ay):g} m apart, "
+                             f"less than {MIN_SIZE_M:g}", "ERROR")
     crossing = _first_self_intersection([tuple(v) for v in vertices])
     if crossing is not None:
         i, j = crossing
@@ -226,12 +239,16 @@ def _validate_circle(zone, label: str) -> None:
     _check_point(zone.centre, label, "centre")
     if not (_is_number(zone.radius) and math.isfinite(zone.radius) and zone.radius > 0):
         raise FenceError(f"{label}: radius must be a finite number of m > 0 (got {zone.radius!r})", "INVALID_PARAM1")
+    if not MIN_SIZE_M <= zone.radius <= MAX_DISTANCE_M:
+        raise FenceError(f"{label}: radius must be from {MIN_SIZE_M:g} to {MAX_DISTANCE_M:g} m (got {zone.radius!r})",
+                         "INVALID_PARAM1")
 
 
 def validate_fence(fence: Fence) -> None:
     """FenceError (one line, with the MISSION_ACK result) for the first zone that cannot be accepted:
-    a polygon of fewer than 3 vertices, a non-finite coordinate, two consecutive equal vertices
-    (last == first included), a self-intersecting polygon; a circle radius not finite or <= 0."""
+    a polygon of fewer than 3 vertices, a non-finite coordinate or one more than MAX_DISTANCE_M from the
+    origin, two consecutive vertices equal (last == first included) or closer than MIN_SIZE_M, a
+    self-intersecting polygon; a circle radius not finite, or outside [MIN_SIZE_M, MAX_DISTANCE_M]."""
     for k, zone in enumerate(fence.polygons):
         _validate_polygon(zone, f"polygon {k}")
     for k, zone in enumerate(fence.circles):
@@ -434,7 +451,7 @@ class _PolygonIndex:
             self._meter.units += 1
             return cell
         crossing, ray = cell
-        self._meter.units += 1 + len(crossing) + len(ray)
+        self._meter.units += 1 + len(crossing) + len(ray) // 4  # (an edge of a ray cast: a quarter of a distance)
         for ax, ay, bx, by in crossing:
             if ((ax <= x <= bx or bx <= x <= ax) and (ay <= y <= by or by <= y <= ay)
                     and _orientation(ax, ay, bx, by, x, y) == 0):
@@ -467,6 +484,9 @@ class _PolygonIndex:
 
 #: Exclusion circles beyond this many are found through a grid (_CircleGrid) rather than a scan of all.
 CIRCLE_SCAN_MAX = 8
+#: The units a point query costs whatever the fence (the call, the checks, the lookups: measured, as the
+#: rest of the counts are, by the us per unit of each kind of work; benchmarks/bench_route.py).
+QUERY_UNITS = 4
 
 
 class _CircleGrid:
@@ -588,7 +608,7 @@ class FenceIndex:
         grid = self._circle_grid
         cell = None if grid is None else grid.cell(x, y)
         circles = self._exclusion_circles if cell is None else grid.cover[cell]
-        self.meter.units += 1 + len(circles)
+        self.meter.units += 1 + len(circles) // 3  # (a point-in-circle test: a third of a distance)
         return circles
 
     def breached(self, x: float, y: float) -> bool:
@@ -601,6 +621,7 @@ class FenceIndex:
         """None, or the name of the first zone (polygons, then circles) that (x, y) m breaches, e.g.
         "exclusion polygon 1", "inclusion circle 0"."""
         self._finite(x, y)
+        self.meter.units += QUERY_UNITS
         for polygon, name in zip(self._polygons, self._polygon_names):
             if polygon.contains(x, y) is not polygon.inclusion:
                 return name
@@ -625,6 +646,7 @@ class FenceIndex:
         Exact to float precision: the minimum over the zones of each one's signed distance."""
         self._finite(x, y)
         meter = self.meter
+        meter.units += QUERY_UNITS
         depth = -1.0  # the deepest breach so far; < 0: none
         for polygon in self._polygons:
             if polygon.contains(x, y) is not polygon.inclusion:

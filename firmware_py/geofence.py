@@ -23,7 +23,7 @@ from firmware_py.fence import Fence, FenceError, FenceIndex
 from firmware_py.geo import Origin, to_local
 from firmware_py.params import FLOAT, INT, ParamDef
 from firmware_py.plan_file import GeoFence, Plan, RallyPoint, to_local_fence
-from firmware_py.route_zones import zones_of
+from firmware_py.route_zones import prepared
 
 PARAMS = (
     ParamDef("FTC_FENCE_EN", INT, 1, 0, 1, "",
@@ -103,8 +103,7 @@ class Geofence:
                 raise FenceError(f"more than {MAX_FENCE_ITEMS} fence items", "NO_SPACE")
             index = None if fence.empty else FenceIndex(fence)  # validates the zones
             if index is not None:  # here (the upload's check thread), not in the avoidance's first step
-                index.prepare_clearance()
-                zones_of(index)
+                prepared(index)
         check_point(index, home[0], home[1], "the recovery point")
         rally = tuple(to_local(p.lat_deg, p.lon_deg, self.origin) for p in plan.rally)
         for number, (x, y) in enumerate(rally):

@@ -5,8 +5,8 @@ With rally points and the battery policy (FTC_LAMBDA = -1, firmware_py.adaptive)
 the candidates (the recovery point and each rally point) are judged by the policy's own predictions:
 where would the vehicle be at T_f, flying the best set (or coasting) along the way to each, with the
 energy and time it has left (``CoefficientPolicy.closest_at_horizon``)? The way is the route round the
-fence (firmware_py.route, searched in the step's slice of work left by the avoidance, one candidate after
-the other, each bounded as the avoidance's own searches are: FTC_OA_SRCH) or, with no fence, the straight
+fence (firmware_py.route_search, searched in the step's slice of work left by the avoidance, one candidate
+after the other, all of them within one bound, FTC_OA_SRCH, in equal shares) or, with no fence, the straight
 line. The pickup in force changes only to a point predicted FTC_PU_HYST closer at T_f, and at most once
 every FTC_PU_DWELL, so the choice does not flip; each change is said (NOTICE). The recovery point stays
 the operator's home (HOME_POSITION, FTC_HOME_X/Y): a ground station sees the pickup in the STATUSTEXT
@@ -133,10 +133,10 @@ class PickupChoice:
             self._pending = []
             return True
         fence, index, margin = route_setup
-        max_work = search_work_bound(params)
         while budget > 0 and (self._pending or self._search is not None):
-            if self._search is None:
-                self._search = RouteSearch(fence, self._from, self._pending.pop(0), margin, index, max_work)
+            if self._search is None:  # the survey's candidates share one search's bound, equally
+                share = search_work_bound(params) // (len(self._lengths) + len(self._pending))
+                self._search = RouteSearch(fence, self._from, self._pending.pop(0), margin, index, share)
             before = index.meter.units
             result = self._search.advance(budget)
             spent = index.meter.units - before

@@ -79,7 +79,7 @@ def _others(fence: Fence, start: Point, meter: WorkMeter) -> Zones:
                      if point_in_polygon(sx, sy, [(float(x), float(y)) for x, y in z.vertices]) is z.inclusion)
     circles = tuple(c for c in fence.circles
                     if (math.hypot(sx - float(c.centre[0]), sy - float(c.centre[1])) <= float(c.radius)) is c.inclusion)
-    zones = Zones(Fence(polygons, circles), meter)
+    zones = Zones(Fence(polygons, circles), meter, buckets=False)  # a few segments: no buckets to build
     meter.units += zones.build_units
     return zones
 
@@ -98,9 +98,11 @@ def climb_work(index: FenceIndex, start: Point, want_m: float) -> Iterator[None]
     for _ in range(CLIMB_STEPS):
         if best >= want_m or step < 0.25:
             break
-        yield
-        gain, px, py = max((index.clearance(x + step * dx, y + step * dy), x + step * dx, y + step * dy)
-                           for dx, dy in _PROBES)
+        probes = []
+        for dx, dy in _PROBES:  # a piece a probe (one index query)
+            yield
+            probes.append((index.clearance(x + step * dx, y + step * dy), x + step * dx, y + step * dy))
+        gain, px, py = max(probes)
         if gain > best + 1e-9:
             best, x, y = gain, px, py
             path.append((x, y))

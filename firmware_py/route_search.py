@@ -160,6 +160,12 @@ class RouteSearch(SlicedWork):
         self._zones = zones_of(index)
         yield
         start_need, goal_need = min(margin, start_clear), min(margin, goal_clear)
+        direct = min(start_need, goal_need)
+        if self._clear(start, goal, direct):  # the straight line, the shortest of all: no graph needed
+            self.result = Route((*lead, start, goal), lead_m + math.dist(start, goal), margin,
+                                (0.0,) * len(lead) + (direct,))
+            return
+        yield
         offset = corner_offset(margin)
         corners = []
         keep = margin * (1.0 - 1e-9)
@@ -167,9 +173,11 @@ class RouteSearch(SlicedWork):
         zones += [(c, _circle_corners) for c in self.fence.circles if not c.inclusion]
         for zone, corners_of in zones:
             candidates = corners_of(zone, offset)
-            meter.units += len(candidates) + 1
+            meter.units += len(getattr(zone, "vertices", candidates)) + len(candidates)
             for corner in candidates:
-                if not index.breached(*corner) and index.clearance(*corner) >= keep:
+                # at a margin over 0 a clearance of at least it is outside every zone (a breached point's
+                # clearance is at most 0): one query; at 0 a point on a keep-out boundary has 0 too
+                if index.clearance(*corner) >= keep and (keep > 0.0 or not index.breached(*corner)):
                     corners.append(corner)
                 yield
         nodes = [start, goal, *corners]  # 0: start, 1: goal
@@ -214,8 +222,11 @@ class RouteSearch(SlicedWork):
         meter, margin = self.meter, self.margin
         gx, gy = self.goal
         count = len(nodes)
-        heuristic = [math.hypot(x - gx, y - gy) for x, y in nodes]
-        meter.units += count
+        heuristic = []
+        for chunk in range(0, count, NODE_CHUNK):
+            heuristic += [math.hypot(x - gx, y - gy) for x, y in nodes[chunk:chunk + NODE_CHUNK]]
+            meter.units += min(count, chunk + NODE_CHUNK) - chunk
+            yield
         best = {0: 0.0}  # the least cost known of each node (tentative until it is done)
         came: dict[int, int] = {}
         done: dict[int, float] = {}  # the nodes done, and their cost: final

@@ -13,6 +13,9 @@ from firmware_py.fence import CIRCLE_SCAN_MAX, Fence, FenceIndex, WorkMeter, poi
 
 Point = tuple[float, float]
 
+#: The units a segment test costs whatever the fence (the call, its box), beside its edges and circles.
+SEGMENT_UNITS = 4
+
 
 def _seg_seg_distance(ax, ay, bx, by, cx, cy, dx, dy) -> float:
     """The distance between segments a-b and c-d (0 when they meet)."""
@@ -39,9 +42,10 @@ class Zones:
     (a segment is tested against those in the cells it passes within its clearance of, not every one).
     ``meter`` counts the work of the tests (firmware_py.fence.WorkMeter: the index's, so that a search counts
     in one place); ``build_units``: the work of building them (one unit a vertex, a circle and a bucket
-    entry), which whoever builds them counts (those of a fence in force are built off the loop: zones_of)."""
+    entry), which whoever builds them counts (those of a fence in force are built off the loop: zones_of).
+    ``buckets`` False: the circles scanned, for a test built for a few segments (no build to speak of)."""
 
-    def __init__(self, fence: Fence, meter: WorkMeter | None = None):
+    def __init__(self, fence: Fence, meter: WorkMeter | None = None, buckets: bool = True):
         self.meter = meter = WorkMeter() if meter is None else meter
         self.polygons = []
         for zone in fence.polygons:
@@ -57,7 +61,7 @@ class Zones:
         self.inclusion_circles = tuple(c[:3] for c in circles if c[3])
         self.exclusion_circles = tuple(c[:3] for c in circles if not c[3])
         self._buckets: _CircleBuckets | None = None
-        if len(self.exclusion_circles) > CIRCLE_SCAN_MAX:
+        if buckets and len(self.exclusion_circles) > CIRCLE_SCAN_MAX:
             self._buckets = _CircleBuckets(self.exclusion_circles)
             self.build_units += self._buckets.registered
 
@@ -68,6 +72,7 @@ class Zones:
         lo_x, hi_x = min(ax, bx) - clearance, max(ax, bx) + clearance
         lo_y, hi_y = min(ay, by) - clearance, max(ay, by) + clearance
         meter = self.meter
+        meter.units += SEGMENT_UNITS
         for vertices, edges, (x0, y0, x1, y1), mid_x, mid_y, reach, inclusion in self.polygons:
             near = (not (hi_x < x0 or lo_x > x1 or hi_y < y0 or lo_y > y1)
                     and point_segment_distance(mid_x, mid_y, ax, ay, bx, by) <= reach + clearance)
@@ -95,16 +100,20 @@ class Zones:
             inner = radius - clearance
             if math.hypot(ax - cx, ay - cy) > inner or math.hypot(bx - cx, by - cy) > inner:
                 return False
+        circles = self.exclusion_circles
         if self._buckets is None:
-            circles = self.exclusion_circles
+            near = range(len(circles))
         else:
-            near, cells = self._buckets.near(ax, ay, bx, by, clearance)
-            meter.units += cells
-            circles = [self.exclusion_circles[k] for k in near]
-        meter.units += len(circles)
-        for cx, cy, radius in circles:
+            near, looked = self._buckets.near(ax, ay, bx, by, clearance)
+            meter.units += looked
+        tested = 0
+        for k in near:
+            tested += 1
+            cx, cy, radius = circles[k]
             if point_segment_distance(cx, cy, ax, ay, bx, by) < radius + clearance:
+                meter.units += tested
                 return False
+        meter.units += tested
         return True
 
 
@@ -117,13 +126,26 @@ def zones_of(index: FenceIndex) -> Zones:
     return index.zones
 
 
+def prepared(index: FenceIndex) -> FenceIndex:
+    """``index`` with its distance grids and its segment test built (what a route search would otherwise
+    build, uncounted, in its first slice): where an index is made outside the control step."""
+    index.prepare_clearance()
+    zones_of(index)
+    return index
+
+
+#: A circle's bucket entries at most (beyond, it is met by every segment: _CircleBuckets.large).
+LARGE_CELLS = 64
+
+
 class _CircleBuckets:
     """Exclusion circles in a uniform grid of buckets, each circle in every cell its bounding box meets,
-    cells about the circles' mean spacing: ``near`` gives those in the cells within a distance of a
-    segment, each once. ``registered``: the entries made (the build's work)."""
+    cells about the circles' mean spacing; a circle that would fill more than LARGE_CELLS cells is kept
+    apart, in ``large``, and every segment meets it (so the entries stay under LARGE_CELLS a circle):
+    ``near`` gives those in the cells within a distance of a segment and the large ones, each once.
+    ``registered``: the entries made (the build's work)."""
 
     def __init__(self, circles: tuple):
-        self.circles = circles
         xmin, xmax = min(x - r for x, _, r in circles), max(x + r for x, _, r in circles)
         ymin, ymax = min(y - r for _, y, r in circles), max(y + r for _, y, r in circles)
         magnitude = max(1.0, *(abs(v) for v in (xmin, xmax, ymin, ymax)))
@@ -132,12 +154,19 @@ class _CircleBuckets:
         self.x0, self.y0, self.cell = xmin, ymin, cell
         self.nx, self.ny = math.floor((xmax - xmin) / cell) + 1, math.floor((ymax - ymin) / cell) + 1
         self.cells: dict[int, list[int]] = {}
+        self.large: list[int] = []
         self.registered = 0
         for k, (x, y, r) in enumerate(circles):
-            for j in range(self._row(y - r - self.slack), self._row(y + r + self.slack) + 1):
-                for i in range(self._column(x - r - self.slack), self._column(x + r + self.slack) + 1):
+            rows = range(self._row(y - r - self.slack), self._row(y + r + self.slack) + 1)
+            columns = range(self._column(x - r - self.slack), self._column(x + r + self.slack) + 1)
+            self.registered += 1
+            if len(rows) * len(columns) > LARGE_CELLS:
+                self.large.append(k)
+                continue
+            for j in rows:
+                for i in columns:
                     self.cells.setdefault(j * self.nx + i, []).append(k)
-                    self.registered += 1
+            self.registered += len(rows) * len(columns)
 
     def _column(self, x: float) -> int:
         return min(self.nx - 1, max(0, math.floor((x - self.x0) / self.cell)))
@@ -146,12 +175,12 @@ class _CircleBuckets:
         return min(self.ny - 1, max(0, math.floor((y - self.y0) / self.cell)))
 
     def near(self, ax: float, ay: float, bx: float, by: float, distance: float) -> tuple[set, int]:
-        """(the circles registered in the cells that come within ``distance`` (per axis) of the segment a-b,
-        each once: every circle whose disk comes within ``distance`` of it among them; the cells and columns
-        looked at, the work)."""
+        """(the numbers of the circles registered in the cells that come within ``distance`` (per axis) of the
+        segment a-b, each once: every circle whose disk comes within ``distance`` of it among them; the work
+        of finding them, units)."""
         w = distance + self.slack
         cell, x0, y0, nx, ny, cells = self.cell, self.x0, self.y0, self.nx, self.ny, self.cells
-        found: set[int] = set()
+        found: set[int] = set(self.large)
         lo_x, hi_x = min(ax, bx) - w, max(ax, bx) + w
         first = min(nx - 1, max(0, math.floor((lo_x - x0) / cell)))
         last = min(nx - 1, max(0, math.floor((hi_x - x0) / cell)))
@@ -172,9 +201,10 @@ class _CircleBuckets:
                     low, high = high, low
             row0 = min(ny - 1, max(0, math.floor((low - w - y0) / cell)))
             row1 = min(ny - 1, max(0, math.floor((high + w - y0) / cell)))
-            looked += row1 - row0 + 2
+            looked += 2 * (row1 - row0) + 3  # (a cell looked at: about two distances)
             for key in range(row0 * nx + i, row1 * nx + i + 1, nx):
                 bucket = cells.get(key)
                 if bucket is not None:
                     found.update(bucket)
+                    looked += len(bucket) // 8  # (an entry gathered: an eighth)
         return found, looked

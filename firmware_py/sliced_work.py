@@ -39,6 +39,7 @@ class SlicedWork:
         self.meter, self.max_work = meter, max_work
         self.work = 0
         self.result = None
+        self.exhausted = False  # it ended at max_work
         self._entry = 0
         self._pieces: Iterator[None] = self._run()
 
@@ -61,7 +62,7 @@ class SlicedWork:
             limit = None if self.max_work is None else entry + self.max_work - self.work
             for _ in self._pieces:
                 if limit is not None and meter.units >= limit and self.result is None:
-                    self.result = self.too_long()
+                    self.result, self.exhausted = self.too_long(), True
                     self._pieces.close()
                     break
                 if meter.units >= stop:

@@ -22,6 +22,7 @@ from firmware_py.model.costs import standardised
 from firmware_py.model.medusa import State
 from firmware_py.model.plant import Plant, Sample, Scenario
 from firmware_py.navigation import NavigationSettings
+from firmware_py.route_zones import prepared
 from firmware_py.pickup import PARAMS as PICKUP_PARAMS
 from firmware_py.pickup import PickupChoice, pickup_predictor
 from firmware_py.sea_current_estimate import DEFAULT_TAU_S as CURRENT_TAU_S
@@ -125,6 +126,8 @@ class ClosedLoop:
         #: With ``route``: the route round its fence that the law homes along, as in the controller.
         self.route = route
         self.avoidance = Avoidance() if route is not None and not route.fence.empty else None
+        if self.avoidance is not None:
+            prepared(route.index)  # here, not in the first step's slice (as the service's upload check does)
         self._route_params = None if route is None else route.parameters()
         #: With rally points and a battery policy: the pickup point it homes to, as in the controller.
         self.pickup = PickupChoice() if route is not None and route.rally and hasattr(law, "policy") else None

@@ -28,6 +28,7 @@ from firmware_py.model.vehicle import Vehicle
 from firmware_py.modes import DEFAULT_HOLD_RADII
 from firmware_py.planner import LeadIn, PlannerSettings, RolloutPlanner, Standing
 from firmware_py.policy import CoefficientBlend, PolicySettings
+from firmware_py.route_zones import prepared
 from firmware_py.side import Side
 
 
@@ -130,7 +131,7 @@ _LAST_INDEX: list = []
 def index_of(fence: Fence) -> FenceIndex:
     """The fence's index, built once for as long as the fence is the same."""
     if not _LAST_INDEX or not (_LAST_INDEX[0] is fence or _LAST_INDEX[0] == fence):
-        _LAST_INDEX[:] = [fence, FenceIndex(fence)]
+        _LAST_INDEX[:] = [fence, prepared(FenceIndex(fence))]
     return _LAST_INDEX[1]
 
 

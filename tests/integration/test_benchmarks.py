@@ -21,7 +21,7 @@ SMOKE = {
     "bench_sitl.py": ["--runs", "1", "--duration", "100", "--load", "1", "--parallel"],
     "bench_controller.py": ["--duration", "3", "--steps", "300", "--sched", "other"],
     "bench_fence.py": ["--steps", "1000", "--duration", "3", "--upload-s", "4", "--acks", "3"],
-    "bench_route.py": ["--searches", "1", "--duration", "3"],
+    "bench_route.py": ["--searches", "1", "--slices", "50", "--duration", "3", "--upload-s", "4"],
     "route_margin.py": ["--quick"],
     "obstacle_study.py": ["--quick", "--workers", "2", "--policy", "1"],
     "faults_sitl.py": ["--smoke"],

@@ -128,7 +128,8 @@ def test_a_line_to_the_next_point_that_enters_a_zone_is_replanned_after_two_chec
     av.steer(t, FIELD, index, *behind, HOME, (), PARAMS)
     assert av.replans == 1
     av.steer(t + A.LEG_CHECK_S, FIELD, index, *behind, HOME, (), PARAMS)
-    assert av.replans == 2 and av.search.start == behind
+    assert av.replans == 2  # from where it is (the straight line home is clear from there: found at once)
+    assert (av.search.start if av.search is not None else av.route.points[0]) == behind
 
 
 def test_no_route_is_said_once_critical_held_and_tried_again_later():

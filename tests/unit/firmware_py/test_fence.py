@@ -343,3 +343,19 @@ def test_a_query_among_many_circles_costs_the_circles_near_it_not_all():
         index.breached(x, y)
     per_query = (index.meter.units - before) / 2000
     assert 1 <= per_query < 25, per_query  # a scan would be 250 a query
+
+
+@pytest.mark.parametrize("fence, fragment", [
+    (Fence(circles=(*(CircleZone((10.0 * k, 0.0), 1.0, False) for k in range(8)), CircleZone((0.0, 0.0), 1e308, False))),
+     "circle 8: radius must be from 1e-06 to 1e+07 m"),
+    (Fence(polygons=(PolygonZone(((0.0, 0.0), (1e-200, 0.0), (1.0, 1.0)), False),)),
+     "polygon 0: vertices 0 and 1 are 1e-200 m apart, less than 1e-06"),
+    (Fence(polygons=(PolygonZone(((0.0, 0.0), (1e8, 0.0), (1.0, 1.0)), False),)),
+     "polygon 0: vertex 1 x is 1e+08 m from the origin, more than 1e+07"),
+])
+def test_a_fence_no_index_could_hold_is_refused_with_one_line(fence, fragment):
+    """A radius of 1e308 gave the circle grid a NaN cell (ValueError), an edge of 1e-200 m a division by
+    zero: both passed the validation, and a config's fence then stopped the service with a traceback."""
+    with pytest.raises(FenceError) as refused:
+        FenceIndex(fence)
+    assert fragment in str(refused.value) and "\n" not in str(refused.value)

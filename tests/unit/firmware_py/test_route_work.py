@@ -11,7 +11,7 @@ import pytest
 from route_checks import exhaustive, point_segment_distance
 
 from firmware_py import avoidance as A
-from firmware_py.fence import CircleZone, Fence, FenceIndex
+from firmware_py.fence import CircleZone, Fence, FenceIndex, PolygonZone
 from firmware_py.geofence import MAX_FENCE_ITEMS
 from firmware_py.route import Route
 from firmware_py.route_search import RouteSearch, walled_in
@@ -77,7 +77,7 @@ def test_a_search_that_proves_nothing_ends_as_no_route_at_its_bound_and_says_so(
     params = {**PARAMS, "FTC_OA_MARGIN": 2.0, "FTC_OA_SRCH": 5.0}
     steps, said, av = steps_to_an_end(C.buoy_grid(), C.START, params)
     assert av.no_route and 50 <= steps <= 52, steps
-    assert len(said) == 1 and said[0][0] == "CRITICAL" and "within the search's bound" in said[0][1]
+    assert said == [("CRITICAL", "No route: none found within FTC_OA_SRCH (5 s); holding (thruster off)")]
     assert av.work <= A.search_work_bound(params) + 2 * PIECE_MAX_UNITS
 
 
@@ -178,3 +178,68 @@ def test_a_polygon_fence_too_is_searched_within_the_bound():
     search = RouteSearch(fence, C.START, HOME, 8.0, FenceIndex(fence), A.search_work_bound(PARAMS))
     assert isinstance(search.run(), Route)
     assert search.work < A.search_work_bound(PARAMS) / 4
+
+
+def box(x0, y0, x1, y1):
+    return PolygonZone(((x0, y0), (x1, y0), (x1, y1), (x0, y1)), False)
+
+
+#: A hostile review's fences (2026-12-25): a start in a circle beside 249 circles of 1 km; a start in a
+#: square walled in by four touching boxes, 230 circles of 1 km beyond; the buoy grid at margins where the
+#: A*'s set-up fell inside a slice.
+HOSTILE = {
+    "in a circle beside big circles": (Fence(circles=(CircleZone((0.0, 0.0), 1.0, False), *(
+        CircleZone((1100.0 + 0.04 * k, 0.04 * k), 1000.0, False) for k in range(249)))), (0.0, 0.0), (-200.0, 0.0), 8.0),
+    "walled in beside big circles": (Fence(polygons=(box(-5, -5, 5, 5), box(5, -5, 9, 5), box(-9, -5, -5, 5),
+                                                     box(-5, 5, 5, 9), box(-5, -9, 5, -5)),
+                                           circles=tuple(CircleZone((0.0, 1100.0 + 0.01 * k), 1000.0, False)
+                                                         for k in range(230))), (1.0, 0.5), (0.0, -60.0), 2.0),
+    "buoy grid, margin 1.5": (C.buoy_grid(), C.START, HOME, 1.5),
+    "buoy grid, margin 2.55": (C.buoy_grid(), C.START, HOME, 2.55),
+}
+
+
+@pytest.mark.parametrize("name", sorted(HOSTILE))
+@pytest.mark.parametrize("budget", [777, 3333, A.ROUTE_WORK_PER_STEP])
+def test_no_slice_passes_its_budget_by_more_than_one_piece_from_a_zone_or_at_any_budget(name, budget):
+    """Each once did 7,950 to 64,000 units in one slice of 4,000: the way out built buckets for 230 circles
+    of 1 km in one piece; the A*'s heuristic for 4,000 nodes was one piece."""
+    fence, start, goal, margin = HOSTILE[name]
+    index = FenceIndex(fence)
+    search = RouteSearch(fence, start, goal, margin, index, 200_000)
+    while True:
+        before = index.meter.units
+        result = search.advance(budget)
+        assert index.meter.units - before <= budget + PIECE_MAX_UNITS
+        if result is not None:
+            break
+    assert search.work <= 200_000 + PIECE_MAX_UNITS  # the bound too, overshot by one piece at most
+
+
+def test_a_decision_with_a_hundred_rally_points_ends_within_its_one_bound():
+    """Each rally point had a whole FTC_OA_SRCH of its own, one after the other: 101 minutes of silence at
+    the defaults with 100 rally points. Now the decision shares one bound, and is said within it."""
+    from firmware_py.sea_current_estimate import CurrentEstimate
+    params = {**PARAMS, "FTC_OA_MARGIN": 2.0, "FTC_OA_SRCH": 5.0}
+    current = CurrentEstimate(0.02, 0.0, 0.002, 50, True)
+    fence = C.buoy_grid()
+    index = FenceIndex(fence)
+    rally = tuple((-5.0 - 3.0 * k, 10.0) for k in range(100))
+    av, said = A.Avoidance(), []
+    for step in range(200):
+        av.steer(0.1 * step, fence, index, *C.START, HOME, rally, params, lambda *line: said.append(line), current)
+        if said:
+            break
+    bound_steps = params["FTC_OA_SRCH"] * A.SEARCH_BOUND_RATE_HZ
+    assert step < bound_steps + 5, step
+    assert said[0][0] == "CRITICAL" and said[0][1].startswith("No route: none found within FTC_OA_SRCH (5 s)")
+
+
+def test_a_clear_straight_line_home_is_taken_at_once_beside_a_costly_fence():
+    """250 coincident circles off to the side, the line home clear: 50 s of searching (the corners' filter
+    first); the straight line is tested first now."""
+    fence = Fence(circles=tuple(CircleZone((300.0 + 0.001 * k, 300.0), 200.0, False) for k in range(250)))
+    search = RouteSearch(fence, (0.0, 50.0), (-200.0, 0.0), 8.0, FenceIndex(fence))
+    assert search.advance(A.ROUTE_WORK_PER_STEP) == Route(((0.0, 50.0), (-200.0, 0.0)), math.dist((0.0, 50.0),
+                                                                                                  (-200.0, 0.0)),
+                                                           8.0, (8.0,))
