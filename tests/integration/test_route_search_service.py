@@ -30,9 +30,8 @@ def buoy_grid_items():
 
 
 def named_int(s: Service, name: str) -> int:
-    ack = s.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT)
-    assert ack.result == mavlink.MAV_RESULT_ACCEPTED
-    return s.gcs.wait("NAMED_VALUE_INT", lambda m: m.name == name).value
+    """The service's NAMED_VALUE_INT ``name`` (the stream's next one, 0.5 Hz; the waits are hang detectors)."""
+    return s.gcs.wait("NAMED_VALUE_INT", lambda m: m.name == name, timeout=15.0).value
 
 
 def test_a_fence_of_250_buoys_uploaded_while_homing_never_stalls_the_loop(tmp_path):
