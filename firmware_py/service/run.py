@@ -3,6 +3,11 @@ controller core and the MAVLink links (firmware_py.mavlink), after firmware_py.s
 validated everything; runs the real-time or
 lockstep loop.
 
+Under systemd (Type=notify, firmware_py.service.sd_notify) it says READY=1 once its links are
+open and homing is resumed or not, WATCHDOG=1 from the loop itself (real time: after a control
+step; lockstep: each turn of the loop, which waits on the plant), so a loop that stalls stops the
+pings and the watchdog restarts the service; STATUS= with the mode, STOPPING=1 at the end.
+
     homing-controller [--plant URL] [--gcs URL] [--config FILE] [--lockstep]
                       [--sysid N] [--signing-key FILE] [--param-file FILE]
 
@@ -46,6 +51,7 @@ from firmware_py.controller import COUNTER_NAMES, Controller
 from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.service.config import signing_state_file
+from firmware_py.service.sd_notify import Notifier
 from firmware_py.service.startup import StartupError, prepare, rollout_planners
 from firmware_py.timing import Every, FixedRate, TokenBucket
 
@@ -121,7 +127,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 
 class Service:
-    def __init__(self, config, core: Controller, key: bytes | None, early=None) -> None:
+    def __init__(self, config, core: Controller, key: bytes | None, early=None,
+                 notifier: Notifier | None = None) -> None:
+        """``notifier``: the service manager's (None: as the environment says; nothing without NOTIFY_SOCKET)."""
         from firmware_py.mavlink.ground_station import GroundStation
         from firmware_py.mavlink.link import GCS_PEERS, UdpLink
         from firmware_py.mavlink.plant import PLANT_MESSAGES, Plant
@@ -193,6 +201,7 @@ class Service:
         self.handler_errors = 0
         self.text_budget = TokenBucket(EVENT_BURST, EVENT_RATE)
         self.log_budget = TokenBucket(LOG_BURST, LOG_RATE)
+        self.notifier = notifier if notifier is not None else Notifier.from_environment()
 
     # -- plumbing ----------------------------------------------------------------
 
@@ -233,6 +242,7 @@ class Service:
         if self.heartbeats.due(wall):
             self.gcs.send_heartbeat()
             self.plant.send_heartbeat()
+            self.notifier.status(self.status_text())  # (only when it changed)
             for link in (self.gcs_link, self.plant_link):
                 link.tick_signing_clock()
             self.core.retry_saving()  # a disarm or parameters not saved yet (a read-only or full disk)
@@ -279,6 +289,12 @@ class Service:
             return
         self.signing_dirty = False
         self.core.persistence.save_signing()
+
+    def status_text(self) -> str:
+        """What systemctl status shows of us (STATUS=): the mode, armed or not, and the loop."""
+        modes = self.core.modes
+        loop = "lockstep" if self.config.lockstep else f"real-time {self.core.params['FTC_RATE_HZ']:g} Hz"
+        return f"{modes.mode.name} ({'armed' if modes.armed else 'disarmed'}), {loop}"
 
     def log_stats(self) -> None:
         core = self.core
@@ -406,6 +422,7 @@ class Service:
         plant_sock, gcs_sock = self.plant_link.sock, self.gcs_link.sock
         receive, on_plant = self.plant_link.receive, self.on_plant_lockstep
         gcs_pending = self.gcs_link.pending
+        notifier = self.notifier
         while self.stop is None:
             timeout = 0.0 if gcs_pending else max(0.0, self.next_wall - self.wall())
             # sleeping in select(), never polling: a poller keeps the core that the plant, its peer, needs
@@ -418,7 +435,11 @@ class Service:
                 self.drain_gcs(core.clock or 0.0, self.wall() + INPUT_SLICE)
             if self.wake_r in ready:
                 self.drain_wake()
-            self.next_wall = self.wall_tasks(self.wall())
+            wall = self.wall()
+            # A turn of the loop is its sign of life: in lockstep the plant may rightly say nothing for
+            # a while (a paused simulation), but a step that hangs keeps the loop from coming round.
+            notifier.ping(wall)
+            self.next_wall = min(self.wall_tasks(wall), notifier.next_ping)
 
     def run_realtime(self) -> None:
         params = self.core.params
@@ -427,6 +448,7 @@ class Service:
         schedule = FixedRate(1.0 / params["FTC_RATE_HZ"], clock())
         self.stats.schedule = schedule
         plant_pending, gcs_pending = self.plant_link.pending, self.gcs_link.pending
+        ping = self.notifier.ping
         while self.stop is None:
             now = clock()
             wait = schedule.wait_time(now)
@@ -450,6 +472,7 @@ class Service:
             self.tick(now)
             end = clock()
             schedule.finish(end)
+            ping(end)  # only a control step that ends feeds the watchdog
             self.stats.load = schedule.busy / schedule.period
             schedule.set_period(1.0 / params["FTC_RATE_HZ"], end)
 
@@ -469,6 +492,9 @@ class Service:
         # Everything loaded so far lives as long as the process: keep it out of the
         # cyclic GC, whose full passes over it (~5 ms) would show up as loop jitter.
         gc.freeze()
+        # Start-up's checks have passed and both links are open: up, for systemd (and the watchdog's
+        # clock starts; a start that never gets here is ended by TimeoutStartSec instead).
+        self.notifier.ready(self.status_text())
         try:
             if config.lockstep:
                 self.run_lockstep()
@@ -480,6 +506,7 @@ class Service:
 
     def shutdown(self) -> None:
         reason = self.stop or "error"
+        self.notifier.stopping(f"stopping ({reason}): thrusters 0")
         clock = self.core.clock if self.config.lockstep else self.wall()
         self.plant.send_zero(clock or 0.0)
         text = f"homing-controller stopping ({reason}): thrusters 0"
@@ -490,6 +517,7 @@ class Service:
         self.log_stats()
         for link in (self.plant_link, self.gcs_link):
             link.close()
+        self.notifier.close()
 
 
 def fail(error: StartupError) -> int:

@@ -27,6 +27,8 @@ ROOT = Path(__file__).resolve().parents[2]
 #: (the flight code stands alone: tests/test_flight_code_stands_alone.py).
 NO_NUMPY_LAUNCHER = ("import sys; sys.modules['numpy'] = None; sys.modules['sim_bridge'] = None; import runpy; "
                      "runpy.run_module('firmware_py', run_name='__main__', alter_sys=True)")
+#: What systemd hands a Type=notify service (sd_notify(3)); a Service gets them only from its ``env``.
+SYSTEMD_NOTIFY_VARIABLES = ("NOTIFY_SOCKET", "WATCHDOG_USEC", "WATCHDOG_PID")
 PLANT_SYSID, PLANT_COMPID = 1, 200
 GCS_SYSID, GCS_COMPID = 255, 190
 
@@ -110,7 +112,10 @@ class Service:
     """The homing-controller as a child process, with a plant and a GCS link to it."""
 
     def __init__(self, workdir: Path, args: list[str] = (), config: str | None = None,
-                 launcher: list[str] | None = None, param_file: Path | None = None) -> None:
+                 launcher: list[str] | None = None, param_file: Path | None = None,
+                 env: dict[str, str] | None = None) -> None:
+        """``env``: variables for the service on top of the tests' own environment, less systemd's
+        notification variables (a test runner that is itself a systemd service must not lend them)."""
         self.workdir = Path(workdir)
         self.workdir.mkdir(parents=True, exist_ok=True)
         self.plant_port, self.gcs_port = free_udp_port(), free_udp_port()
@@ -127,10 +132,11 @@ class Service:
         self.plant = Link(f"udpout:127.0.0.1:{self.plant_port}", PLANT_SYSID, PLANT_COMPID)
         self.stdout_path = self.workdir / f"stdout-{self.plant_port}.log"
         self.stderr_path = self.workdir / f"stderr-{self.plant_port}.log"
-        env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
-                   PYTHONUNBUFFERED="1")
+        inherited = {k: v for k, v in os.environ.items() if k not in SYSTEMD_NOTIFY_VARIABLES}
+        environment = dict(inherited, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+                           PYTHONUNBUFFERED="1", **(env or {}))
         with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
-            self.proc = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=str(ROOT), env=env)
+            self.proc = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=str(ROOT), env=environment)
         self.t_usec = 0
 
     @property

@@ -279,6 +279,21 @@ def test_example_config_in_deploy_is_valid():
     assert s["FTC_RATE_HZ"] >= 1
 
 
+def test_systemd_unit_is_notify_with_a_watchdog_a_healthy_loop_never_trips():
+    from firmware_py.service.sd_notify import PING_SHARE
+    from firmware_py.timing import PARAMS as TIMING_PARAMS
+
+    unit = (ROOT / "deploy" / "homing-controller.service").read_text()
+    lines = [line.strip() for line in unit.splitlines() if line.strip() and not line.startswith("#")]
+    assert "Type=notify" in lines and "NotifyAccess=main" in lines  # the helper it forks never speaks for it
+    watchdog_s = float(next(line for line in lines if line.startswith("WatchdogSec=")).split("=")[1].rstrip("s"))
+    # a ping is asked for at the end of each control step, the slowest every 1/FTC_RATE_HZ's minimum: the
+    # longest gap of a healthy loop leaves at least a second before the kill
+    slowest_step = 1.0 / next(d for d in TIMING_PARAMS if d.name == "FTC_RATE_HZ").min
+    assert watchdog_s * PING_SHARE + slowest_step + 1.0 <= watchdog_s
+    assert "Restart=always" in lines
+
+
 def test_systemd_unit_runs_unprivileged_and_logs_to_stdout(tmp_path):
     import shutil
     import subprocess
