@@ -511,6 +511,20 @@ class Controller:
         if that state can still be written (firmware_py.persistence). True if resumed."""
         return self.persistence.resume_allowed() and self.arm(now, resume=True) == "ACCEPTED"
 
+    def restarted_by_watchdog(self, was_armed: bool, resumed: bool) -> None:
+        """Say that the service manager's watchdog ended the last run (its control loop had stalled: no
+        ping for WatchdogSec) and restarted it: CRITICAL if it was armed, with whether homing resumed
+        (under FTC_RESUME 1 only, and only if the checks of a resume passed, each said by its own text)."""
+        text = "Restarted by the watchdog: the control loop had stalled"
+        if not was_armed:
+            self.emit("WARNING", text, audit=True)
+        elif resumed:
+            self.emit("CRITICAL", f"{text} while armed; homing resumed (FTC_RESUME 1)")
+        elif not self.params["FTC_RESUME"]:
+            self.emit("CRITICAL", f"{text} while armed; not resumed (FTC_RESUME 0)")
+        else:
+            self.emit("CRITICAL", f"{text} while armed; homing not resumed")
+
     def disarm(self, now: float) -> str:
         was_armed = self.modes.armed
         self.modes.disarm(now)

@@ -43,7 +43,8 @@ PARAMS = (
     ParamDef("FTC_HOLD_REL", FLOAT, 6.0, 0.2, 2000.0, "m",
              "Hold release radius: homing re-engages beyond it (must exceed FTC_ARRIVE_R)."),
     ParamDef("FTC_RESUME", INT, 1, 0, 1, "",
-             "1: after an unexpected restart, resume homing if the controller was armed."),
+             "1: after an unexpected restart (a crash, a kill, systemd's watchdog), resume homing if the "
+             "controller was armed (a watchdog restart while armed is said CRITICAL either way)."),
 )
 _DEFAULTS = {d.name: d.default for d in PARAMS}
 #: The hold gate's radii by default (m): FTC_ARRIVE_R and FTC_HOLD_REL's defaults.

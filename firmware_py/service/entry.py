@@ -3,10 +3,13 @@ stop signals are taken before anything else is imported, so that from here on SI
 means exit 0 with one line, also while the service is still starting (loading, validating,
 forking its helper). Before this runs, in the interpreter's own start-up (a few tens of
 milliseconds), the default behaviour applies (SIGINT: KeyboardInterrupt; SIGTERM: killed).
+A fatal signal (SIGABRT, which systemd's watchdog sends a stalled service; SIGSEGV, ...) writes
+every thread's Python stack to stderr (the journal) before the process dies of it.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 
@@ -33,6 +36,9 @@ class EarlyStop:
 def main(argv: list[str] | None = None) -> int:
     early = EarlyStop()
     early.install()
+    # Where a stalled loop was when the watchdog killed it: written by a C-level handler, so even a
+    # loop stuck inside a system call says it; the signal then does what it would have done.
+    faulthandler.enable()
     from firmware_py.service.run import (
         main as service_main,  # the modules load with the handlers in place
     )

@@ -52,7 +52,7 @@ from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.service.config import signing_state_file
 from firmware_py.service.sd_notify import Notifier
-from firmware_py.service.startup import StartupError, prepare, rollout_planners
+from firmware_py.service.startup import Restart, StartupError, prepare, rollout_planners
 from firmware_py.timing import Every, FixedRate, TokenBucket
 
 log = logging.getLogger("homing-controller")
@@ -476,7 +476,7 @@ class Service:
             self.stats.load = schedule.busy / schedule.period
             schedule.set_period(1.0 / params["FTC_RATE_HZ"], end)
 
-    def run(self, resume: bool) -> int:
+    def run(self, restart: Restart) -> int:
         self.install_signals()
         config, core = self.config, self.core
         mode = "lockstep" if config.lockstep else f"real-time {self.core.params['FTC_RATE_HZ']:g} Hz"
@@ -485,8 +485,9 @@ class Service:
         log.info("homing-controller %s: sysid %d, plant %s, gcs %s, %s, params %s, signing %s", __version__,
                  config.sysid, config.plant, config.gcs, mode, config.param_file, signing)
         core.emit("INFO", f"homing-controller {__version__} up ({mode})", audit=True)
-        if resume:
-            core.resume(0.0)
+        resumed = restart.resume and core.resume(0.0)
+        if restart.by_watchdog:
+            core.restarted_by_watchdog(restart.was_armed, resumed)
         core.publish()
         self.flush_events()
         # Everything loaded so far lives as long as the process: keep it out of the
@@ -542,7 +543,7 @@ def main(argv: list[str] | None = None, early=None) -> int:
     fmt = "%(levelname)s %(message)s" if os.environ.get("INVOCATION_ID") else "%(asctime)s %(levelname)s %(message)s"
     logging.basicConfig(stream=sys.stdout, level=logging.INFO, format=fmt)
     try:
-        config, core, key, resume = prepare(args)
+        config, core, key, restart = prepare(args)
     except StartupError as error:
         return fail(error)
     except Exception as error:  # a defect no loader names: still one line, and nothing sent
@@ -558,7 +559,7 @@ def main(argv: list[str] | None = None, early=None) -> int:
             service = Service(config, core, key, early)
         except StartupError as error:
             return fail(error)
-        return service.run(resume)
+        return service.run(restart)
     finally:
         core.close()  # the rollout helper
 

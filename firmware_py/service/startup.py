@@ -1,7 +1,8 @@
 """Start-up of the homing-controller service: everything validated before any socket opens
 (config, coefficient table, signing key, parameters with their cross-checks, the parameter
-file and the persisted armed state), and the persistence the controller core is given. A
-defect is a StartupError with one line naming the file, the field and the value.
+file and the persisted armed state), the persistence the controller core is given, and what
+the last run left for this one (whether to resume homing, and whether systemd's watchdog ended
+it). A defect is a StartupError with one line naming the file, the field and the value.
 """
 
 from __future__ import annotations
@@ -10,7 +11,9 @@ import argparse
 import json
 import logging
 import os
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Mapping
 
 from firmware_py import params as params_mod
 from firmware_py.coefficients import (
@@ -34,9 +37,26 @@ from firmware_py.service.config import (
     unsaved_marker,
 )
 from firmware_py.service.param_registry import registry
-from firmware_py.yamlfile import read_yaml
+from firmware_py.yamlfile import read_regular, read_yaml
 
 log = logging.getLogger("homing-controller")
+
+#: The file in the unit's RuntimeDirectory where its ExecStopPost writes how the last run ended
+#: (systemd's $SERVICE_RESULT, which only ExecStop= and ExecStopPost= commands are given): "watchdog"
+#: after the watchdog's kill. RuntimeDirectoryPreserve=restart keeps it for the restart.
+SERVICE_RESULT_FILE = "service-result"
+RESULT_BYTES = 64  # one word ("start-limit-hit" is the longest systemd writes)
+
+
+@dataclass(frozen=True)
+class Restart:
+    """What the last run left for this start: resume homing (FTC_RESUME, the vehicle armed when it
+    ended, nothing unsaved that homing would resume into), whether it was armed, and whether
+    systemd's watchdog ended it (its control loop had stalled)."""
+
+    resume: bool
+    was_armed: bool = False
+    by_watchdog: bool = False
 
 
 class StartupError(Exception):
@@ -90,6 +110,31 @@ def unsaved_in_marker(marker: Path) -> str:
         return PARAMETERS
     what = lines[1].strip() if len(lines) > 1 else ""
     return what if marker_parts(what) else PARAMETERS
+
+
+def last_service_result(env: Mapping[str, str] | None = None) -> str | None:
+    """How systemd says the last run of the unit ended, as its ExecStopPost recorded it in
+    $RUNTIME_DIRECTORY (SERVICE_RESULT_FILE): "watchdog", "signal", "exit-code", "success", ...;
+    None without a record (not under systemd, the first start since boot). The record is removed,
+    so that it speaks of one run only (a record that cannot be removed is ignored: it may be stale)."""
+    runtime = (os.environ if env is None else env).get("RUNTIME_DIRECTORY")
+    if not runtime:
+        return None
+    path = Path(runtime.split(":")[0]) / SERVICE_RESULT_FILE
+    try:
+        data, _ = read_regular(path, max_bytes=RESULT_BYTES)
+    except FileNotFoundError:
+        return None
+    except OSError as error:
+        log.warning("%s: unreadable (%s): how the last run ended is unknown", path, error.strerror or error)
+        data = b""
+    try:
+        os.unlink(path)
+    except OSError as error:
+        log.warning("%s: not removed (%s): how the last run ended is unknown", path, error.strerror or error)
+        return None
+    words = data.decode("ascii", "replace").split()
+    return words[0] if len(words) == 1 and len(data) <= RESULT_BYTES else None
 
 
 def read_armed_state(path: Path) -> bool | None:
@@ -249,6 +294,7 @@ def prepare(args: argparse.Namespace):
                           rollouts=rollouts)
     except ValueError as error:
         raise StartupError(f"{args.config or 'config'}: default_lambda: {error}", 2) from None
+    by_watchdog = last_service_result() == "watchdog"
     resume = bool(store["FTC_RESUME"]) and saved_armed is True
     if not put_fence_in_force(core, plan_path, config.fence, args.config):
         resume = False
@@ -262,4 +308,4 @@ def prepare(args: argparse.Namespace):
                          ": not resuming homing" if resume else "")
             core.unsaved_before_restart(was_armed=saved_armed is True, what=what)
             resume = False
-    return config, core, key, resume
+    return config, core, key, Restart(resume, saved_armed is True, by_watchdog)

@@ -1,7 +1,8 @@
 """The systemd watchdog, with the real homing-controller process and a real NOTIFY_SOCKET (a bound
 AF_UNIX datagram socket standing in for the service manager): READY=1 once the links are open,
 WATCHDOG=1 from the control loop at half of WATCHDOG_USEC, none while the process is stopped,
-STOPPING=1 at the end.
+STOPPING=1 at the end; and a restart after the watchdog's kill, as the unit's ExecStopPost records
+it for the next start.
 
 Every wait is a hang detector sized for a machine 5x slower than the CI's; rates are checked
 loosely (at least, and at most, so many pings in a window). The figures are in
@@ -12,19 +13,28 @@ from __future__ import annotations
 
 import errno
 import os
+import shlex
 import signal
 import socket
+import subprocess
+import sys
 import tempfile
 import threading
 import time
 
 import pytest
+from helpers_mavlink import NO_NUMPY_LAUNCHER, ROOT, mavlink
 
 pytestmark = pytest.mark.sitl
 
 #: The tests' WatchdogSec: pings every 0.5 s.
 WATCHDOG_S = 1.0
 READY, WATCHDOG, STOPPING = "READY=1", "WATCHDOG=1", "STOPPING=1"
+INT32 = mavlink.MAV_PARAM_TYPE_INT32
+UNIT = ROOT / "deploy" / "homing-controller.service"
+#: The service with core dumps off (SIGABRT, the watchdog's signal, would write one into the tree).
+NO_CORE_LAUNCHER = [sys.executable, "-c",
+                    "import resource; resource.setrlimit(resource.RLIMIT_CORE, (0, 0)); " + NO_NUMPY_LAUNCHER]
 
 
 class NotifySocket:
@@ -191,3 +201,57 @@ def test_a_watchdog_pid_that_is_not_the_service_gets_no_pings_but_ready_comes(st
     assert notify.wait(READY, 30.0)[0] == READY
     assert notify.count(WATCHDOG, 2.0) == 0
     assert s.terminate() == 0
+
+
+def run_exec_stop_post(result: str, runtime_dir) -> None:
+    """What systemd does once the unit's process has ended: run its ExecStopPost with $SERVICE_RESULT
+    and $RUNTIME_DIRECTORY set. The line holds only "$$" (systemd's escape of a literal "$"), so
+    undoing that escape is all of systemd's expansion it needs."""
+    lines = [line for line in UNIT.read_text().splitlines() if line.startswith("ExecStopPost=")]
+    assert len(lines) == 1, lines
+    command = lines[0].removeprefix("ExecStopPost=").removeprefix("-")
+    assert "$" not in command.replace("$$", ""), command
+    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "SERVICE_RESULT": result,
+           "RUNTIME_DIRECTORY": str(runtime_dir)}
+    subprocess.run(shlex.split(command.replace("$$", "$")), env=env, check=True, timeout=30)
+
+
+def log_lines(s, text: str) -> list[str]:
+    return [line for line in s.stdout.splitlines() if text in line]
+
+
+@pytest.mark.parametrize("result, ftc_resume", [("watchdog", 1), ("watchdog", 0), ("signal", 1)])
+def test_a_restart_by_the_watchdog_while_armed_is_critical_and_resumes_only_under_ftc_resume(
+        start, tmp_path, result, ftc_resume):
+    runtime = tmp_path / "run"
+    runtime.mkdir(mode=0o700)
+    env = {"RUNTIME_DIRECTORY": str(runtime)}  # the unit's RuntimeDirectory, kept across its restarts
+    s = start(launcher=NO_CORE_LAUNCHER, env=env)
+    s.connect_gcs()
+    if not ftc_resume:
+        assert s.set_param("FTC_RESUME", 0, INT32).param_value == 0
+    s.arm()
+    if result == "watchdog":  # systemd's kill when no ping came for WatchdogSec: SIGABRT, then SIGCONT
+        os.kill(s.proc.pid, signal.SIGABRT)
+        assert s.proc.wait(30) == -signal.SIGABRT
+        assert "Fatal Python error: Aborted" in s.stderr  # where the loop was is in the journal
+    else:  # killed otherwise (an OOM kill, an operator's SIGKILL)
+        s.proc.kill()
+        s.proc.wait(30)
+    run_exec_stop_post(result, runtime)
+
+    s2 = start(param_file=s.param_file, env=env)
+    hb = s2.connect_gcs()
+    armed = bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+    said = log_lines(s2, "Restarted by the watchdog")
+    if result == "watchdog":
+        assert armed == bool(ftc_resume)
+        assert len(said) == 1 and " CRITICAL Restarted" in said[0], s2.stdout
+        assert ("homing resumed (FTC_RESUME 1)" if ftc_resume else "not resumed (FTC_RESUME 0)") in said[0]
+        s2.gcs.saw("STATUSTEXT", lambda m: m.text.startswith("Restarted by the watchdog")
+                   and m.severity == mavlink.MAV_SEVERITY_CRITICAL)
+    else:
+        assert armed and not said, s2.stdout  # an ordinary restart resumes as before, said as a NOTICE
+        assert log_lines(s2, "Resuming homing after a restart")
+    assert not (runtime / "service-result").exists()  # said once: the next restart is judged afresh
+    assert s2.terminate() == 0

@@ -288,6 +288,20 @@ def test_a_disarm_that_cannot_be_saved_is_critical_retried_and_a_resume_needs_a_
     assert again.resume(0.0) is True and again.modes.armed
 
 
+def test_a_restart_by_the_watchdog_is_said_critical_if_it_was_armed_with_whether_homing_resumed():
+    def said(c, was_armed, resumed):
+        c.take_events()
+        c.restarted_by_watchdog(was_armed, resumed)
+        return [(e.severity, e.text.split("; ")[-1]) for e in c.take_events()]
+
+    stalled = "Restarted by the watchdog: the control loop had stalled"
+    assert said(core(), False, False) == [("WARNING", stalled)]  # nothing to resume: a defect, said
+    assert said(core(), True, True) == [("CRITICAL", "homing resumed (FTC_RESUME 1)")]
+    assert said(core(FTC_RESUME=0), True, False) == [("CRITICAL", "not resumed (FTC_RESUME 0)")]
+    # FTC_RESUME 1, yet a check of the resume failed (the armed state not writable, parameters unsaved)
+    assert said(core(), True, False) == [("CRITICAL", "homing not resumed")]
+
+
 def test_a_change_that_cannot_be_saved_is_in_force_said_retried_and_marked_for_a_restart():
     """A read-only parameter folder: the change is applied and acknowledged, CRITICAL says it is not
     saved, the save is retried until it works ("saved now"), and a restart marker exists meanwhile."""

@@ -281,6 +281,7 @@ def test_example_config_in_deploy_is_valid():
 
 def test_systemd_unit_is_notify_with_a_watchdog_a_healthy_loop_never_trips():
     from firmware_py.service.sd_notify import PING_SHARE
+    from firmware_py.service.startup import SERVICE_RESULT_FILE
     from firmware_py.timing import PARAMS as TIMING_PARAMS
 
     unit = (ROOT / "deploy" / "homing-controller.service").read_text()
@@ -291,6 +292,10 @@ def test_systemd_unit_is_notify_with_a_watchdog_a_healthy_loop_never_trips():
     # longest gap of a healthy loop leaves at least a second before the kill
     slowest_step = 1.0 / next(d for d in TIMING_PARAMS if d.name == "FTC_RATE_HZ").min
     assert watchdog_s * PING_SHARE + slowest_step + 1.0 <= watchdog_s
+    stop_post = [line for line in lines if line.startswith("ExecStopPost=")]
+    assert len(stop_post) == 1 and "$$SERVICE_RESULT" in stop_post[0]
+    assert f"$$RUNTIME_DIRECTORY/{SERVICE_RESULT_FILE}" in stop_post[0]
+    assert "RuntimeDirectoryPreserve=restart" in lines  # the record outlives the restart it is for
     assert "Restart=always" in lines
 
 
