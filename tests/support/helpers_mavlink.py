@@ -133,8 +133,8 @@ class Service:
         self.stdout_path = self.workdir / f"stdout-{self.plant_port}.log"
         self.stderr_path = self.workdir / f"stderr-{self.plant_port}.log"
         inherited = {k: v for k, v in os.environ.items() if k not in SYSTEMD_NOTIFY_VARIABLES}
-        environment = dict(inherited, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
-                           PYTHONUNBUFFERED="1", **(env or {}))
+        environment = {**inherited, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+                       "PYTHONUNBUFFERED": "1", **(env or {})}
         with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
             self.proc = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=str(ROOT), env=environment)
         self.t_usec = 0
