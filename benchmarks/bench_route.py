@@ -10,7 +10,8 @@ Measured against the targets:
   several starts at margins of 2, 8 and 16 m, sliced as the control step slices them
   (ROUTE_WORK_PER_STEP units a step), until at least ``--slices`` slices a fence: the slowest slice (max
   and p99.9) <= a tenth of the control period (10 ms at 10 Hz), the microseconds a unit of work costs,
-  and each search's steps and total time (the bound FTC_OA_SRCH caps it);
+  and each search's steps and total time (the bound FTC_OA_SRCH caps it); beside the wall time of a slice,
+  its CPU time (what the machine's other jobs do not change);
 * each costly fence uploaded to the real service homing at 10 Hz in real time: no overrun, the longest
   step (FTC_STEPMX) and the most fence work in a step (FTC_OA_WMX) over the run;
 * ten 20-vertex stars strewn along the line from (110, 110) m to the recovery point: a whole search
@@ -25,6 +26,7 @@ Prints the machine and a markdown table; exits 1 if a target is missed.
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import random
 import re
@@ -113,17 +115,19 @@ def costly_slices(min_slices: int) -> list[dict]:
         index = FenceIndex(fence)
         index.prepare_clearance()  # as the upload's check thread does
         zones_of(index)
-        slices, searches, outcomes, units = [], [], {}, 0
+        gc.freeze()  # what the service does once it has started: the index lives as long as the process
+        slices, cpu, searches, outcomes, units = [], [], [], {}, 0
         while len(slices) < min_slices:
             for start in COSTLY_STARTS:
                 for margin in COSTLY_MARGINS:
                     search = RouteSearch(fence, start, GOAL, margin, index, bound)
                     took, steps = 0.0, 0
                     while True:
-                        began = time.perf_counter()
+                        began, began_cpu = time.perf_counter(), time.thread_time()
                         done = search.advance(ROUTE_WORK_PER_STEP)
                         spent = time.perf_counter() - began
                         slices.append(spent)
+                        cpu.append(time.thread_time() - began_cpu)
                         took, steps = took + spent, steps + 1
                         if done is not None:
                             break
@@ -131,9 +135,10 @@ def costly_slices(min_slices: int) -> list[dict]:
                     searches.append((took, steps))
                     kind = "route" if isinstance(done, Route) else "bound" if "bound" in done.reason else "no route"
                     outcomes[kind] = outcomes.get(kind, 0) + 1
-        ordered = sorted(slices)
+        ordered, cpu = sorted(slices), sorted(cpu)
         rows.append({"fence": name, "slices": len(slices), "max_s": ordered[-1],
                      "p999_s": ordered[min(len(ordered) - 1, int(0.999 * len(ordered)))],
+                     "cpu_max_s": cpu[-1], "cpu_p999_s": cpu[min(len(cpu) - 1, int(0.999 * len(cpu)))],
                      "median_s": statistics.median(ordered), "us_per_unit": 1e6 * sum(slices) / units,
                      "search_median_s": statistics.median(t for t, _ in searches),
                      "search_max_s": max(t for t, _ in searches), "steps_max": max(n for _, n in searches),
@@ -214,7 +219,8 @@ def main(argv: list[str] | None = None) -> int:
         slice_ms, p999_ms = 1e3 * row["max_s"], 1e3 * row["p999_s"]
         outcomes = ", ".join(f"{n} {kind}" for kind, n in sorted(row["outcomes"].items()))
         rows += [
-            (f"{row['fence']}: slowest slice, p99.9 ({row['slices']} slices; median {1e3 * row['median_s']:.2f} ms)",
+            (f"{row['fence']}: slowest slice, p99.9 ({row['slices']} slices; median {1e3 * row['median_s']:.2f} ms; "
+             f"CPU {1e3 * row['cpu_max_s']:.2f} ms, {1e3 * row['cpu_p999_s']:.2f} ms)",
              f"{slice_ms:.2f} ms, {p999_ms:.2f} ms", f"<= {1e3 * SLICE_TARGET * PERIOD_S:g} ms",
              slice_ms <= 1e3 * SLICE_TARGET * PERIOD_S and p999_ms <= 1e3 * SLICE_TARGET * PERIOD_S),
             (f"{row['fence']}: us a unit of work; a search's time (median, max) and most steps ({outcomes})",
