@@ -1,7 +1,8 @@
 """Obstacle avoidance: which point the law homes to while a fence is in force (pure; time injected; SI).
 
 With no fence, or FTC_OA_EN = 0, the law homes to the recovery point, exactly as without this
-module. With a fence, ``Avoidance.steer`` keeps a route (firmware_py.route) from the vehicle to the
+module. With a fence, ``Avoidance.steer`` (built with what it reads: the fence and rally points in
+force, the parameters, the current estimate, and whom to tell) keeps a route (firmware_py.route) from the vehicle to the
 recovery point that keeps FTC_OA_MARGIN from every zone, and gives the route's next point. It plans
 afresh when the fence, the recovery point, the margin or the switch radius change, when the vehicle has
 been off its route by more than the margin (or FTC_OA_SWITCH, if that is more: the law's own loops are
@@ -29,12 +30,17 @@ when it was planned; one that has grown by MARGIN_STEP_M since is planned afresh
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import TYPE_CHECKING, Callable, NamedTuple, Sequence
 
 from firmware_py.fence import Fence, FenceIndex
+from firmware_py.law_selector import home_of
 from firmware_py.params import FLOAT, INT, ParamDef
 from firmware_py.route import Point, Route, RouteGuidance, RouteSearch, Zones, climb
 from firmware_py.sea_current_estimate import MAX_USABLE_SIGMA_MPS, CurrentEstimate
+
+if TYPE_CHECKING:
+    from firmware_py.geofence import PlanInForce
+    from firmware_py.step import Navigation
 
 PARAMS = (
     ParamDef("FTC_OA_EN", INT, 1, 0, 1, "",
@@ -80,6 +86,24 @@ def margin_for(params, current: CurrentEstimate | None) -> float:
     return margin
 
 
+class RouteFence(NamedTuple):
+    """The fence routes keep clear of now: its zones, the margin (m, margin_for) and their index (None:
+    to be built where it is used: a helper process's rollouts, firmware_py.model.rollout.index_of)."""
+
+    fence: Fence
+    margin_m: float
+    index: FenceIndex | None
+
+
+def route_fence(plan: PlanInForce, params, current: CurrentEstimate | None) -> RouteFence | None:
+    """The fence routes keep clear of now, at the margin of ``current`` (the battery policy's rollouts and
+    the pickup's survey home round it); None without a fence in force or with FTC_OA_EN = 0."""
+    index = plan.index
+    if index is None or not params["FTC_OA_EN"]:
+        return None
+    return RouteFence(plan.fence, margin_for(params, current), index)
+
+
 def refuge_near(index: FenceIndex, start: Point, want_m: float) -> Point:
     """Where to keep station near ``start`` with no route: the end of a climb in clearance from it
     (firmware_py.route.climb) until the clearance is ``want_m`` or no probe gains; from inside a zone,
@@ -90,9 +114,17 @@ def refuge_near(index: FenceIndex, start: Point, want_m: float) -> Point:
 
 
 class Avoidance:
-    """The route in force, the search under way and what to say about them."""
+    """The route in force, the search under way and what to say about them. It reads the fence and rally
+    points in force (``plan``: firmware_py.geofence.Geofence), the parameters (FTC_OA_*, and the
+    recovery point), the current estimate (``navigation.estimate``: firmware_py.step.Navigation) and
+    tells ``say(severity, text)`` (None: nobody) what an operator must hear: a route taken, no route."""
 
-    def __init__(self) -> None:
+    def __init__(self, plan: PlanInForce, params, navigation: Navigation,
+                 say: Callable[[str, str], None] | None) -> None:
+        self._plan, self._params, self._navigation, self._say = plan, params, navigation, say
+        self._clear()
+
+    def _clear(self) -> None:
         self.guidance: RouteGuidance | None = None  # the route flown
         self.goal: Point | None = None  # the goal of the route flown (the recovery point or a rally point)
         self.search: RouteSearch | None = None
@@ -114,7 +146,7 @@ class Avoidance:
         self._crossings = 0  # leg checks running that found the line to the point homed to entering a zone
 
     def reset(self) -> None:
-        self.__init__()
+        self._clear()
 
     @property
     def active(self) -> bool:
@@ -133,26 +165,27 @@ class Avoidance:
             return None
         return guidance.remaining_m(x, y), guidance.route.points[guidance.leg + 1]
 
-    def steer(self, now: float, fence: Fence | None, index: FenceIndex | None, x: float, y: float,
-              home: Point, rally: Sequence[Point], params, say=None, current: CurrentEstimate | None = None,
-              label: str = "recovery point", recovery: Point | None = None) -> Point | None:
+    def steer(self, now: float, x: float, y: float, home: Point) -> Point | None:
         """The point the law homes to from (x, y) at ``now``: ``home`` (the recovery point, or the pickup
-        point the battery policy chose, which ``label`` names) without a fence or with FTC_OA_EN = 0;
-        else the route's next point, its refuge, or None to hold (no route yet, or none at all).
-        ``say(severity, text)`` hears what an operator must: a route taken, no route. ``recovery``: the
-        recovery point when ``home`` is a pickup point, the first fallback when the pickup has no route."""
-        self._label = label
-        if index is None or fence is None or not params["FTC_OA_EN"]:
+        point the battery policy chose) without a fence or with FTC_OA_EN = 0; else the route's next point,
+        its refuge, or None to hold (no route yet, or none at all). When ``home`` is a pickup point, the
+        recovery point is the first fallback if the pickup has no route, then the rally points."""
+        plan, params = self._plan, self._params
+        fence, index = plan.fence, plan.index
+        recovery = home_of(params)
+        self._label = "recovery point" if home == recovery else "pickup point"
+        if index is None or not params["FTC_OA_EN"]:
             if self._key is not None:
                 self.reset()
             return home
+        current = self._navigation.estimate
         margin, switch = margin_for(params, current), params["FTC_OA_SWITCH"]
-        fallbacks = tuple(rally) if recovery is None or recovery == home else (recovery, *rally)
+        fallbacks = tuple(plan.rally) if recovery == home else (recovery, *plan.rally)
         key = (fence, home, params["FTC_OA_MARGIN"], params["FTC_OA_CUR_K"], params["FTC_OA_NAV"], switch,
                fallbacks)
         changed = key != self._key  # the same fence object, as a rule: compared by identity first
         self._key = key  # an equal new fence: compared by identity from now on
-        self._recovery = recovery if recovery is not None else home
+        self._recovery = recovery
         if changed:
             self.refuge = None  # of the zones before: it may be in one now
             self._start(fence, index, (x, y), home, fallbacks, margin, params)
@@ -163,7 +196,7 @@ class Avoidance:
             elif self.no_route and now - self._no_route_since >= REPLAN_NO_ROUTE_S:
                 self._start(fence, index, (x, y), home, fallbacks, margin, params)
         if self.search is not None:
-            self._advance(now, fence, index, switch, say)
+            self._advance(now, fence, index, switch, self._say)
         if self.guidance is None:
             return self._to_refuge(fence, index, x, y)  # None: hold
         return self.guidance.steer(x, y)

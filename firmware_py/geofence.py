@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple, Protocol, Sequence
 
 from firmware_py.fence import Fence, FenceError, FenceIndex
-from firmware_py.geo import Origin, to_local
+from firmware_py.geo import Origin, to_geodetic, to_local
 from firmware_py.params import FLOAT, INT, ParamDef
-from firmware_py.plan_file import GeoFence, Plan, RallyPoint, to_local_fence
+from firmware_py.plan_file import GeoFence, Plan, RallyPoint, to_geo_fence, to_local_fence
 
 PARAMS = (
     ParamDef("FTC_FENCE_EN", INT, 1, 0, 1, "",
@@ -53,6 +54,25 @@ class FenceReport:
 NO_FENCE = FenceReport(False, False, False, 0, None, None)
 
 
+class CheckedPlan(NamedTuple):
+    """A plan found fit to be put in force (Geofence.check, Geofence.check_local): as uploaded, and in the
+    local frame (m): its zones, their index (None: no zone) and its rally points."""
+
+    plan: Plan
+    fence: Fence
+    index: FenceIndex | None
+    rally: tuple[tuple[float, float], ...]
+
+
+class PlanInForce(Protocol):
+    """What the avoidance and the pickup read of the plan in force (a Geofence): the local zones, their
+    index (None: no zone) and the rally points (m)."""
+
+    fence: Fence
+    index: FenceIndex | None
+    rally: tuple[tuple[float, float], ...]
+
+
 def side_of(zone: str) -> str:
     """Where a point that breaches ``zone`` (a breached_zone name) is: outside a keep-in, inside a keep-out."""
     return "outside" if zone.startswith("inclusion") else "inside"
@@ -67,6 +87,12 @@ def check_point(index: FenceIndex | None, x: float, y: float, what: str) -> None
     zone = index.breached_zone(x, y)
     if zone is not None:
         raise FenceError(f"{what} (x={x:.1f} m, y={y:.1f} m) is {side_of(zone)} {zone}")
+
+
+def check_size(fence: Fence) -> None:
+    """FenceError (NO_SPACE) if ``fence`` has more than MAX_FENCE_ITEMS polygon vertices and circles."""
+    if len(fence.circles) + sum(len(p.vertices) for p in fence.polygons) > MAX_FENCE_ITEMS:
+        raise FenceError(f"more than {MAX_FENCE_ITEMS} fence items", "NO_SPACE")
 
 
 class Geofence:
@@ -88,38 +114,62 @@ class Geofence:
 
     # -- what is in force ---------------------------------------------------------
 
-    def check(self, plan: Plan, home: tuple[float, float]) -> tuple[Fence, FenceIndex | None, tuple]:
-        """The local fence, its index and the local rally points of ``plan``, if it may replace the
-        one in force with the recovery point at ``home`` (m); FenceError (one line) if not."""
+    def check(self, plan: Plan, home: tuple[float, float]) -> CheckedPlan:
+        """``plan`` in the local frame, if it may replace the one in force with the recovery point at
+        ``home`` (m); FenceError (one line) if not."""
         if len(plan.rally) > MAX_RALLY_POINTS:
             raise FenceError(f"more than {MAX_RALLY_POINTS} rally points", "NO_SPACE")
         if plan.fence == self.plan.fence:  # the zones in force (a rally-point change): their index serves
             fence, index = self.fence, self.index
         else:
             fence = to_local_fence(plan.fence, self.origin)
-            if len(fence.circles) + sum(len(p.vertices) for p in fence.polygons) > MAX_FENCE_ITEMS:
-                raise FenceError(f"more than {MAX_FENCE_ITEMS} fence items", "NO_SPACE")
-            index = None if fence.empty else FenceIndex(fence)  # validates the zones
-            if index is not None:
-                index.prepare_clearance()  # here (the upload's check thread), not in the avoidance's first step
-        check_point(index, home[0], home[1], "the recovery point")
+            index = self._index(fence)
         rally = tuple(to_local(p.lat_deg, p.lon_deg, self.origin) for p in plan.rally)
+        return self._checked(plan, fence, index, rally, home)
+
+    def check_local(self, fence: Fence, rally: Sequence[tuple[float, float]], home: tuple[float, float],
+                    index: FenceIndex | None = None) -> CheckedPlan:
+        """A plan drawn in the local frame (the simulator's scenes, a rollout's fence), ``index`` its
+        zones' if it is at hand: the same checks as :meth:`check`, the zones kept as they are (m), and the
+        plan in degrees about the origin beside them."""
+        if len(rally) > MAX_RALLY_POINTS:
+            raise FenceError(f"more than {MAX_RALLY_POINTS} rally points", "NO_SPACE")
+        check_size(fence)
+        if index is None:
+            index = self.index if fence == self.fence else self._index(fence)
+        rally = tuple(rally)
+        plan = Plan(to_geo_fence(fence, self.origin),
+                    tuple(RallyPoint(*to_geodetic(x, y, self.origin)) for x, y in rally))
+        return self._checked(plan, fence, None if fence.empty else index, rally, home)
+
+    @staticmethod
+    def _index(fence: Fence) -> FenceIndex | None:
+        """The index of ``fence``'s zones (validating them), its clearance prepared; None without a zone."""
+        check_size(fence)
+        if fence.empty:
+            return None
+        index = FenceIndex(fence)  # validates the zones
+        index.prepare_clearance()  # here (the upload's check thread), not in the avoidance's first step
+        return index
+
+    @staticmethod
+    def _checked(plan: Plan, fence: Fence, index: FenceIndex | None, rally: tuple, home: tuple[float, float]):
+        check_point(index, home[0], home[1], "the recovery point")
         for number, (x, y) in enumerate(rally):
             check_point(index, x, y, f"rally point {number}")
-        return fence, index, rally
+        return CheckedPlan(plan, fence, index, rally)
 
     def replace(self, plan: Plan, home: tuple[float, float]) -> None:
         """Put ``plan`` in force (FenceError, and nothing changed, if it may not be). A breach declared
         holds: the next estimate is judged against the new zones, and the breach ends, or goes on, as
         any other would (never ended unsaid, never counted twice)."""
-        checked = self.check(plan, home)
-        self.install(plan, checked)
+        self.install(self.check(plan, home))
 
-    def install(self, plan: Plan, checked: tuple) -> None:
-        """Put ``plan`` in force with what :meth:`check` gave for it."""
+    def install(self, checked: CheckedPlan) -> None:
+        """Put in force the plan :meth:`check` (or :meth:`check_local`) found fit."""
+        plan = checked.plan
         changed = plan.fence != self.plan.fence
-        self.fence, self.index, self.rally = checked
-        self.plan = plan
+        self.plan, self.fence, self.index, self.rally = checked
         if changed:
             self._since = None
             if self.index is None:

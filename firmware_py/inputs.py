@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 #: Position limit (m) in the local frame; farther is not a homing mission.
 POSITION_LIMIT = 1.0e6
@@ -51,13 +52,14 @@ class Odometry:
     r: float  # rad/s yaw rate
 
 
-@dataclass(frozen=True, slots=True)
-class NavSample:
+class NavSample(NamedTuple):
     """A validated navigation sample: the paper's x, y, psi (+ extras for telemetry).
 
     As check_odometry returns it, x and y are both NaN when the sample carries no position
     fix (heading and velocities only, between acoustic fixes); the controller's position
-    estimator fills them in, and only a sample with a position becomes ``Controller.nav``."""
+    estimator fills them in, and only a sample with a position becomes ``Controller.nav``.
+    (A named tuple: immutable, and built every step, by the core and the closed loop, at a fraction
+    of a frozen dataclass's cost.)"""
 
     t: float  # s, source clock
     x: float

@@ -220,7 +220,7 @@ class SampledLaw:
     are a little late or early holds round(hold_s / period_s) periods all the same (the batch
     kernels' hold, which needs hold_s to be whole periods). A clock that goes back, a new
     recovery point and the first call evaluate at once; the controller resets the law whenever
-    it stops driving (firmware_py.law_selector.control_step), so a resumed flight never flies a
+    it stops driving (firmware_py.step.control_output), so a resumed flight never flies a
     command computed before the break."""
 
     def __init__(self, law: FourierLaw, hold_s: float, period_s: float = 0.1):

@@ -1,7 +1,8 @@
 """The law in use (pure; SI units): the control parameters (lambda, failed side, recovery
 point, saturation) and their cross-checks, and :class:`LawSelector`, which builds the law they call
 for (a table's row, or the battery policy's automatic law) and carries the policy's state over
-when a parameter rebuilds it. The step that flies it is firmware_py.step's.
+when a parameter rebuilds it; :class:`GivenLaw` serves a law given whole (the evaluators') the same
+way. The step that flies either is firmware_py.control_step's.
 """
 
 from __future__ import annotations
@@ -45,6 +46,11 @@ PARAMS = (
     ParamDef("FTC_SAT_MAX", FLOAT, 60.0, -100.0, 100.0, "%",
              "Upper saturation of the thruster command (must be > FTC_SAT_MIN)."),
 )
+
+
+def home_of(params: Mapping[str, float]) -> tuple[float, float]:
+    """The recovery point of the parameters (FTC_HOME_X, FTC_HOME_Y; m, local NED)."""
+    return params["FTC_HOME_X"], params["FTC_HOME_Y"]
 
 
 def table_lambda(table: CoefficientTable, value: float) -> float | None:
@@ -159,3 +165,29 @@ class LawSelector:
         which = "automatic (battery policy)" if lam == "auto" else f"{lam:g}"
         return (f"Coefficients: lambda={which} ({self.table.name}), saturation [{lower:g}, {upper:g}], "
                 f"{law.failed_side} failed, driving {law.failed_side.other}")
+
+
+class GivenLaw:
+    """A law given whole (homing-eval's row of a table, the reference law, an MPC, a rollout's law) as a
+    step's law source, in LawSelector's place: the same law whatever the parameters, never rebuilt."""
+
+    def __init__(self, law) -> None:
+        self.law = law
+
+    def get(self, params: Mapping[str, float]):
+        return self.law
+
+    def take_change(self) -> bool:
+        return False  # never rebuilt: nothing to say
+
+    def describe(self) -> str:
+        return f"Law: {type(self.law).__name__}, {self.law.failed_side} failed, driving {self.law.failed_side.other}"
+
+    def effective_lambda(self, params: Mapping[str, float]) -> float | None:
+        """The lambda the law flies, if it has one (the battery policy's; a row's law does not say)."""
+        return getattr(self.law, "lam", None)
+
+    def clock_reset(self, now: float, jump: float) -> None:
+        reset = getattr(self.law, "clock_reset", None)
+        if reset is not None:
+            reset(now, jump)

@@ -131,13 +131,18 @@ class ModeMachine:
 
     # -- inputs --------------------------------------------------------------
 
-    def arm(self, now: float) -> None:
+    def arm(self, now: float, holding: bool = False) -> None:
+        """Armed at ``now``; ``holding``: inside the hold gate already (a rollout from a vehicle that holds:
+        it stays off until it drifts past FTC_HOLD_REL)."""
         if not self.armed:
             self.armed = True
             self.armed_at = now
             self.arrived = False
             self.horizon_passed = False
             self.homed = False
+            if holding and self.params["FTC_HOLD_EN"]:
+                self._gate = HoldGate(self.params["FTC_ARRIVE_R"], self.params["FTC_HOLD_REL"])
+                self._gate.holding = True
 
     def disarm(self, now: float) -> None:
         self.armed = False
@@ -179,16 +184,17 @@ class ModeMachine:
         Returns the events (mode changes, arrival, horizon) since the last call.
         """
         events: list[Event] = []
-        nav_ok = self.nav_valid(now)
-        radius = self.params["FTC_ARRIVE_R"]
-        if not (self.armed and self.params["FTC_HOLD_EN"]):
+        params, last_nav = self.params, self.last_nav
+        nav_ok = last_nav is not None and now - last_nav <= params["FTC_NAV_TOUT"]  # (nav_valid)
+        radius = params["FTC_ARRIVE_R"]
+        if not (self.armed and params["FTC_HOLD_EN"]):
             self._gate = None
             self.hold = False
         else:
-            release = self.params["FTC_HOLD_REL"]
-            if self._gate is None or (self._gate.arrive_radius_m, self._gate.release_radius_m) != (radius, release):
-                self._gate = HoldGate(radius, release)
-            self.hold = hold_step(self._gate, distance if nav_ok else None)
+            release, gate = params["FTC_HOLD_REL"], self._gate
+            if gate is None or gate.arrive_radius_m != radius or gate.release_radius_m != release:
+                gate = self._gate = HoldGate(radius, release)
+            self.hold = hold_step(gate, distance if nav_ok else None)
 
         if not self.armed:
             mode = Mode.STANDBY

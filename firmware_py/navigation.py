@@ -116,8 +116,8 @@ class PositionEstimator:
         if not self.have_position:
             self.x, self.y, self.have_position = x, y, True
         else:
-            innovation = math.hypot(x - self.x, y - self.y)
-            if s.gate_m > 0.0 and innovation > s.gate_m and self.rejected_in_a_row < FIX_GATE_RETRIES:
+            if s.gate_m > 0.0 and math.hypot(x - self.x, y - self.y) > s.gate_m \
+                    and self.rejected_in_a_row < FIX_GATE_RETRIES:
                 self.rejected_in_a_row += 1
                 self.rejected += 1
                 return

@@ -19,11 +19,16 @@ point, and rally points are only the avoidance's fallback when it has no route (
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
+from firmware_py.law_selector import home_of
 from firmware_py.params import FLOAT, INT, ParamDef
 from firmware_py.route import Point, Route, RouteSearch
 from firmware_py.sea_current_estimate import in_line_of_sight
+
+if TYPE_CHECKING:
+    from firmware_py.avoidance import RouteFence
+    from firmware_py.geofence import PlanInForce
 
 PARAMS = (
     ParamDef("FTC_PU_EN", INT, 1, 0, 1, "",
@@ -60,9 +65,15 @@ def describe(point: Point, home: Point, rally: Sequence[Point]) -> str:
 
 
 class PickupChoice:
-    """The pickup point in force (``point``: None until a choice is made, i.e. the recovery point)."""
+    """The pickup point in force (``point``: None until a choice is made, i.e. the recovery point). It
+    reads the rally points in force (``plan``: firmware_py.geofence.Geofence), the parameters (FTC_PU_*,
+    the recovery point) and tells ``say(severity, text)`` (None: nobody) each change."""
 
-    def __init__(self) -> None:
+    def __init__(self, plan: PlanInForce, params, say: Callable[[str, str], None] | None) -> None:
+        self._plan, self._params, self._say = plan, params, say
+        self._clear()
+
+    def _clear(self) -> None:
         self.point: Point | None = None
         self.predicted: dict[Point, float] = {}  # the last judgement: point -> m from it at T_f
         self.changes = 0
@@ -77,7 +88,7 @@ class PickupChoice:
         self._from: Point | None = None
 
     def reset(self) -> None:
-        self.__init__()
+        self._clear()
 
     def clock_reset(self, now: float, jump_s: float) -> None:
         """The clock went back by ``-jump_s`` to ``now``: the next survey is now, and the dwell runs on as
@@ -94,18 +105,19 @@ class PickupChoice:
     def target(self, home: Point) -> Point:
         return home if self.point is None else self.point
 
-    def update(self, now: float, x: float, y: float, home: Point, rally: Sequence[Point], params,
-               predict: Callable[[Point, float], float | None] | None, route_setup=None,
-               budget: int = 0, say=None) -> Point:
+    def update(self, now: float, x: float, y: float, predict: Callable[[Point, float], float | None] | None,
+               route_fence: RouteFence | None, budget: int) -> Point:
         """The point to home to from (x, y) at ``now``. ``predict(point, way_m)``: m from ``point`` at
         T_f over a way of ``way_m`` (None: unknown, e.g. the energy); None: no battery policy.
-        ``route_setup``: (fence, index, margin) while avoidance is on with a fence, else None;
-        ``budget``: the segment tests this step may spend on the survey's routes."""
+        ``route_fence``: the fence the way keeps clear of (firmware_py.avoidance.route_fence), None for
+        the straight line; ``budget``: the segment tests this step may spend on the survey's routes."""
+        params, rally, say = self._params, self._plan.rally, self._say
+        home = home_of(params)
         if not rally or predict is None or not params["FTC_PU_EN"]:
             if self.point is not None or self._key is not None:
                 self.reset()
             return home
-        key = (home, tuple(rally), None if route_setup is None else route_setup[0])
+        key = (home, tuple(rally), None if route_fence is None else route_fence.fence)
         if key != self._key:  # a new set of candidates: judged afresh at once, the recovery point meanwhile
             was = self.point
             self.reset()
@@ -117,20 +129,20 @@ class PickupChoice:
             self._pending, self._lengths, self._from = [home, *rally], {}, (x, y)
             self.surveys += 1
         if self._pending or self._search is not None:
-            if not self._measure(route_setup, budget):
+            if not self._measure(route_fence, budget):
                 return self.target(home)
             self._judge(now, home, rally, params, predict, say)
         return self.target(home)
 
-    def _measure(self, route_setup, budget: int) -> bool:
+    def _measure(self, route_fence: RouteFence | None, budget: int) -> bool:
         """Measure the way to the candidates, within ``budget`` tests; whether all are measured."""
         sx, sy = self._from
-        if route_setup is None:
+        if route_fence is None:
             for point in self._pending:
                 self._lengths[point] = math.hypot(point[0] - sx, point[1] - sy)
             self._pending = []
             return True
-        fence, index, margin = route_setup
+        fence, margin, index = route_fence
         while budget > 0 and (self._pending or self._search is not None):
             if self._search is None:
                 self._search = RouteSearch(fence, self._from, self._pending.pop(0), margin, index)

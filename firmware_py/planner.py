@@ -21,9 +21,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Mapping, Protocol, Sequence
+from typing import TYPE_CHECKING, Mapping, Protocol, Sequence
 
 from firmware_py.params import FLOAT, INT, ParamDef
+
+if TYPE_CHECKING:
+    from firmware_py.avoidance import RouteFence
 
 PARAMS = (
     ParamDef("FTC_ROLL_PER", FLOAT, 300.0, 0.0, 3600.0, "s",
@@ -67,18 +70,17 @@ class Standing:
     #: The point homed to (the recovery point, or the pickup point chosen: firmware_py.pickup); None: the
     #: rollout model's own (the recovery point of its parameters).
     target: tuple[float, float] | None = None
-    #: (fence, margin m, its FenceIndex or None) to home round, as the controller does
-    #: (firmware_py.avoidance), with the margin of now held for the whole rollout; None: no fence, the
-    #: straight line. The index is the controller's (a rollout in the step builds none); a helper process
-    #: gets the fence without it (``portable``) and builds its own once a fence
-    #: (firmware_py.model.rollout.index_of).
-    route: tuple | None = None
+    #: The fence to home round (firmware_py.avoidance.RouteFence: the zones, the margin of now, held for the
+    #: whole rollout, and the index); None: no fence, the straight line. The index is the controller's (a
+    #: rollout in the step builds none); a helper process gets the fence without it (``portable``) and
+    #: builds its own once a fence (firmware_py.model.rollout.index_of).
+    route: RouteFence | None = None
 
     def portable(self) -> "Standing":
         """This standing without the fence's index (what a helper process is sent)."""
-        if self.route is None or self.route[2] is None:
+        if self.route is None or self.route.index is None:
             return self
-        return replace(self, route=(self.route[0], self.route[1], None))
+        return replace(self, route=self.route._replace(index=None))
 
 
 @dataclass(frozen=True)

@@ -1,24 +1,21 @@
-"""What one control step decides, defined once (pure; SI; time injected). The controller core
-(firmware_py.controller, on validated input from the links) and the in-process closed loop
-(firmware_py.model.closed_loop, on the plant's sensors or its truth: homing-eval, the
-predictions, the rollouts) both decide through here:
+"""What the stages of a control step compute (pure; SI; time injected). The step itself, the
+stages in their order, is firmware_py.control_step's, which the controller core and the in-process
+closed loop both fly:
 
 - ``Navigation``: the position between fixes and the sea's current, fed once per sample (a
   position is valid while its fix is fresh: otherwise the NAV failsafe, thruster off);
-- ``firmware_py.hold.hold_step``: the hold gate, which moves with the distance while there is a
-  position and lets go without one (it judges afresh when the position returns);
+- ``situation``: where the vehicle stands relative to the point it homes to, once a step;
 - ``feed_policy``: the battery policy fed what the vehicle knows (the energy left, the distance,
   the time to T_f, the current along the line of sight, and where it stands, for the rollouts);
-- ``law_command``: the law's command on the working thruster while it may drive, 0 otherwise (a
-  held law starts afresh when driving resumes).
-
-The controller core adds what only it has: arming, the modes and their events, the parameters.
+- ``control_output``: the law's command on the working thruster while it may drive, 0 otherwise
+  (a held law starts afresh when driving resumes), and the actuator command the wire carries
+  (``thrust_fraction``: finite, inside the saturation, 0 stays 0).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Mapping, NamedTuple
+from typing import TYPE_CHECKING, Mapping, NamedTuple
 
 from firmware_py.inputs import NavSample
 from firmware_py.law import relative_angle, thruster_pair
@@ -31,6 +28,10 @@ from firmware_py.sea_current_estimate import (
     CurrentEstimator,
     in_line_of_sight,
 )
+from firmware_py.side import Side
+
+if TYPE_CHECKING:
+    from firmware_py.avoidance import RouteFence
 
 
 class Situation(NamedTuple):
@@ -93,13 +94,14 @@ class Navigation:
 
 def feed_policy(law, now: float, energy_j: float | None, here: Situation, time_left_s: float, hold_enabled: bool,
                 holding: bool, navigation: Navigation, home: tuple[float, float],
-                way: tuple[float, tuple[float, float]] | None = None, fence_margin: tuple | None = None):
+                way: tuple[float, tuple[float, float]] | None, route_fence: RouteFence | None):
     """Feed the battery-driven law (firmware_py.adaptive) what the vehicle knows now; its decision, if
     it took one. Where the vehicle stands (for the rollouts) is built only when a round starts.
     ``home``: the point homed to (the recovery point or the pickup point). ``way``: (m along the route
     flown, the point homed to) round a fence; the straight line to ``home`` without (the current's
-    components are taken along the line to the point homed to). ``fence_margin``: (fence, margin m,
-    index) the rollouts home round, as the avoidance does (firmware_py.planner.Standing.route); None: none."""
+    components are taken along the line to the point homed to). ``route_fence``: the fence routes keep
+    clear of now (firmware_py.avoidance.RouteFence), which the rollouts home round too
+    (firmware_py.planner.Standing.route); None: none."""
     nav = here.nav
     distance = math.inf if here.distance is None else here.distance
     towards = home
@@ -112,51 +114,83 @@ def feed_policy(law, now: float, energy_j: float | None, here: Situation, time_l
     if nav is not None:
         def standing() -> Standing:
             return Standing(now, (nav.x, nav.y, nav.psi, nav.u, nav.v, nav.r), holding, navigation.current_ne,
-                            energy_j, time_left_s, home, fence_margin)
-    return law.observe(now, energy_j, distance, time_left_s, hold_enabled, current, standing, fence_margin is not None)
+                            energy_j, time_left_s, home, route_fence)
+    return law.observe(now, energy_j, distance, time_left_s, hold_enabled, current, standing, route_fence is not None)
 
 
-def law_command(law, drive: bool, x: float, y: float, psi: float, r: float, u: float, home: tuple[float, float],
-                now: float) -> tuple[float, float]:
-    """(a_port, a_starboard): the law's command on the working thruster at the navigation sample's
-    (x, y, psi, r, u) while it may ``drive``, else 0 (the vehicle is positively buoyant: 0 is safe);
-    a held law (firmware_py.law.SampledLaw) starts afresh whenever it does not drive, so a resumed
-    flight never flies a command from before the break."""
-    if not drive:
-        reset = getattr(law, "reset", None)
-        if reset is not None:
-            reset()
-        return 0.0, 0.0
-    return thruster_pair(law.command(x, y, psi, home[0], home[1], r, u, now), law.failed_side)
+def thrust_percent(value: float, lower: float, upper: float) -> float:
+    """A thruster command (%) as it may be sent: finite, inside the saturation [lower, upper] (and
+    [-100, 100]), 0 stays 0 (the safe command, whatever the saturation)."""
+    if value != value or value in (math.inf, -math.inf) or value == 0.0:
+        return 0.0
+    value = upper if value > upper else lower if value < lower else value
+    return 100.0 if value > 100.0 else -100.0 if value < -100.0 else value
+
+
+def thrust_fraction(value: float, lower: float, upper: float) -> float:
+    """A thruster command (%) as an actuator value in [-1, 1], checked by thrust_percent."""
+    return thrust_percent(value, lower, upper) * 0.01
+
+
+class ActuatorCommand(NamedTuple):
+    """What the thrusters are sent: the working thruster's actuator channel (0 port, 1 starboard:
+    firmware_py.side.Side.working_channel) and its command as a fraction of full thrust in [-1, 1],
+    saturated (thrust_fraction); the failed thruster's channel is 0. The MAVLink adapter encodes it,
+    and still sends 0 on the failed channel and 0 outside the driving modes, whatever it says."""
+
+    channel: int
+    fraction: float
 
 
 class ControlOutput(NamedTuple):
-    """What a step of the controller core gave: its time, the mode, the command on each thruster, the
-    lambda in use and where the vehicle stood (relative angle, distance; None without navigation)."""
+    """What a step gave: its time, the mode, the command on each thruster (%), the lambda in use (None:
+    a law given whole that has none), where the vehicle stood (relative angle, distance; None without
+    navigation), the working thruster's channel and the saturation (%, FTC_SAT_MIN and FTC_SAT_MAX),
+    which make the actuator command the wire carries (``actuator``)."""
 
     t: float
     mode: Mode
     a_port: float  # [-100, 100]
     a_stbd: float
-    lam: float  # the lambda in use
+    lam: float | None  # the lambda in use
     alpha: float | None  # rad, relative angle (None without navigation)
-    distance: float | None  # m to the recovery point
+    distance: float | None  # m to the point homed to
+    working_channel: int
+    saturation: tuple[float, float]
+
+    @property
+    def actuator(self) -> ActuatorCommand:
+        """The actuator command: the working thruster's command saturated, as a fraction (made when it
+        is read: the closed loop's plant takes the command in %, the controller's link this)."""
+        channel = self.working_channel
+        lower, upper = self.saturation
+        return ActuatorCommand(channel, thrust_fraction(self.a_port if channel == 0 else self.a_stbd, lower, upper))
 
 
-def control_step(now: float, mode: Mode, here: Situation, params: Mapping[str, float], law, lam: float,
-                 steer: tuple[float, float] | None) -> ControlOutput:
-    """The controller core's command in ``mode``: the law homing to ``steer`` (the recovery point, or
-    the route's next point: firmware_py.avoidance) in a driving mode (HOMING) with a navigation sample;
-    0 in every other, and while ``steer`` is None (no route: hold) (law_command)."""
+def idle_output(now: float, mode: Mode, lam: float | None, working: Side,
+                saturation: tuple[float, float]) -> ControlOutput:
+    """0 on both thrusters at ``now`` in ``mode`` (no law, a failed step, or before the first step)."""
+    return ControlOutput(now, mode, 0.0, 0.0, lam, None, None, working.working_channel, saturation)
+
+
+def control_output(now: float, mode: Mode, here: Situation, params: Mapping[str, float], law, lam: float | None,
+                   steer: tuple[float, float] | None, battery_empty: bool) -> ControlOutput:
+    """The command in ``mode``: the law homing to ``steer`` (the recovery point, the pickup point, or
+    the route's next point: firmware_py.avoidance) on the working thruster in a driving mode (HOMING)
+    with a navigation sample; 0 (the vehicle is positively buoyant: 0 is safe) in every other, while
+    ``steer`` is None (no route: hold) and once the battery is empty (nothing commanded reaches the
+    water: the law is not evaluated). A held law (firmware_py.law.SampledLaw) starts afresh whenever it
+    does not drive, so a resumed flight never flies a command from before the break. The actuator
+    command is the working thruster's, saturated to FTC_SAT_MIN/MAX (ControlOutput.actuator)."""
     nav = here.nav
-    drive = nav is not None and mode in DRIVING_MODES and steer is not None
-    if drive:
-        a_port, a_stbd = law_command(law, True, nav.x, nav.y, nav.psi, nav.r, nav.u, steer, now)
+    if nav is not None and mode in DRIVING_MODES and steer is not None and not battery_empty:
+        command = law.command(nav.x, nav.y, nav.psi, steer[0], steer[1], nav.r, nav.u, now)
     else:
-        a_port, a_stbd = law_command(law, False, 0.0, 0.0, 0.0, 0.0, 0.0, (0.0, 0.0), now)
-    return ControlOutput(now, mode, a_port, a_stbd, lam, here.alpha, here.distance)
-
-
-def home_of(params: Mapping[str, float]) -> tuple[float, float]:
-    """The recovery point of the parameters (FTC_HOME_X, FTC_HOME_Y)."""
-    return params["FTC_HOME_X"], params["FTC_HOME_Y"]
+        reset = getattr(law, "reset", None)
+        if reset is not None:
+            reset()
+        command = 0.0
+    side = law.failed_side
+    a_port, a_stbd = thruster_pair(command, side)
+    return ControlOutput(now, mode, a_port, a_stbd, lam, here.alpha, here.distance, side.working_channel,
+                         (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]))

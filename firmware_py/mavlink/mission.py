@@ -194,11 +194,11 @@ class BackgroundChecks:
 
 @dataclass
 class Commit:
-    """A whole upload being checked: ``plan`` from ``partner``, its last item ``last_seq``."""
+    """A whole upload from ``partner`` being checked (``checked``: its CheckedPlan, firmware_py.geofence),
+    its last item ``last_seq``."""
 
     partner: tuple[int, int]
     mission_type: int
-    plan: Plan
     last_seq: int | None
     checked: Future
 
@@ -319,7 +319,7 @@ class MissionProtocol:
         except FenceError as error:
             self._refused(partner, kind, last_seq, error)
             return
-        self.commit = Commit(partner, kind, plan, last_seq, self.run_check(lambda: core.check_plan(plan)))
+        self.commit = Commit(partner, kind, last_seq, self.run_check(lambda: core.check_plan(plan)))
         self._finish()
 
     def _refused(self, partner, kind: int, last_seq: int | None, error: FenceError) -> None:
@@ -335,7 +335,7 @@ class MissionProtocol:
         self.commit = None
         partner, kind = commit.partner, commit.mission_type
         try:
-            self.core.install_plan(commit.plan, commit.checked.result())
+            self.core.install_plan(commit.checked.result())
         except FenceError as error:
             self._refused(partner, kind, commit.last_seq, error)
             return

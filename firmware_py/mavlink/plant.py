@@ -1,5 +1,6 @@
 """The plant link's protocol: navigation and battery input from the vehicle's system
-(converted to SI), HIL_ACTUATOR_CONTROLS out (checked and clamped right before encoding)."""
+(converted to SI), HIL_ACTUATOR_CONTROLS out: the step's actuator command encoded, behind an
+interlock of its own (the failed thruster's channel 0, and 0 unless armed in a driving mode)."""
 
 from __future__ import annotations
 
@@ -19,7 +20,6 @@ from firmware_py.mavlink.units import (
     battery_report_si,
     local_position_si,
     odometry_si,
-    thrust_fraction,
     to_usec,
 )
 from firmware_py.modes import DRIVING_MODES
@@ -87,14 +87,14 @@ class Plant:
                             params)
 
     def _send_controls(self, out, armed: bool, time_usec: int, flags: int, params) -> None:
-        lower, upper = params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]
-        if not armed or out.mode not in DRIVING_MODES:  # 0 in every other mode, whatever out says
-            lower = upper = 0.0
+        """``out.actuator`` (firmware_py.step.ActuatorCommand) as it is, on the working channel that
+        FTC_FAIL_SIDE names; 0 on the failed one, and 0 on both unless armed in a driving mode, whatever
+        the command says."""
         controls = self._controls
-        # Only the working thruster may be non-zero: starboard failed -> port (channel 0).
-        working = params.enum("FTC_FAIL_SIDE").working_channel
-        command = out.a_port if working == 0 else out.a_stbd
-        controls[working], controls[1 - working] = thrust_fraction(command, lower, upper), 0.0
+        working = params.enum("FTC_FAIL_SIDE").working_channel  # the interlock's own reading
+        command = out.actuator
+        driving = armed and out.mode in DRIVING_MODES and command.channel == working
+        controls[working], controls[1 - working] = command.fraction if driving else 0.0, 0.0
         mav = self.link.mav
         if fast_encode.can_send_fast(mav):  # every step in lockstep: the same bytes, without the message object
             fast_encode.send(mav, _HIL_ACTUATOR_CONTROLS, (time_usec, flags, *controls, mode_flags(armed)))

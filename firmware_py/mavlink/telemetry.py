@@ -33,7 +33,6 @@ from firmware_py.mavlink.units import (
     heading_cdeg,
     percent,
     permille,
-    thrust_fraction,
     to_boot_ms,
     to_cm_s,
     to_mm,
@@ -262,11 +261,9 @@ class Telemetry:
 
     def send_actuator_status(self) -> None:
         s = self.status()
-        out = s.output
-        lower, upper = s.saturation
+        command = s.output.actuator
         values = [0.0] * 32
-        values[0] = thrust_fraction(out.a_port, lower, upper)
-        values[1] = thrust_fraction(out.a_stbd, lower, upper)
+        values[command.channel] = command.fraction
         self.mav.actuator_output_status_send(to_usec(self.now), 1 << s.working_channel, values)
 
     def send_home(self) -> None:

@@ -5,8 +5,8 @@ the two against each other.)
 
 In: q -> yaw (rad), us and ms -> s, degE7 -> deg, BATTERY_STATUS's mV, cA, %, hJ, mAh
 -> V, A, fraction, J, C. Out: s -> us and ms, deg -> degE7, m -> mm, m/s -> cm/s,
-rad -> cdeg, V -> mV, A -> cA, C -> mAh, J -> hJ, fraction -> % and d%, thruster
-command % -> [-1, 1].
+rad -> cdeg, V -> mV, A -> cA, C -> mAh, J -> hJ, fraction -> % and d% (the thruster command
+is a fraction already: firmware_py.step.ActuatorCommand).
 """
 
 from __future__ import annotations
@@ -154,16 +154,3 @@ def percent(fraction: float | None) -> int:
 def permille(fraction: float) -> int:
     """Fraction -> d% (0.1 %) in [0, 1000], e.g. SYS_STATUS.load."""
     return max(0, min(1000, int(round(fraction * 1000.0))))
-
-
-def thrust_percent(value: float, lower: float, upper: float) -> float:
-    """Last line of defence before encoding: finite, inside the saturation, 0 stays 0 (%)."""
-    if value != value or value in (math.inf, -math.inf) or value == 0.0:
-        return 0.0
-    value = upper if value > upper else lower if value < lower else value
-    return 100.0 if value > 100.0 else -100.0 if value < -100.0 else value
-
-
-def thrust_fraction(value: float, lower: float, upper: float) -> float:
-    """A thruster command (%) as an actuator value in [-1, 1], checked by thrust_percent."""
-    return thrust_percent(value, lower, upper) * 0.01

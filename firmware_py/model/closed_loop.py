@@ -1,32 +1,34 @@
-"""The ideal closed loop: a homing law (firmware_py.law, firmware_py.adaptive) stepping the one
-plant model (firmware_py.model.plant), with the paper's costs: J_ISE (20), J_E (21), their
-standardised forms and J_Tot(std) (REPRODUCTION in the docs), the time of first entry into a
+"""The ideal closed loop: the control step (firmware_py.control_step, the controller core's own)
+flying the one plant model (firmware_py.model.plant), with the paper's costs: J_ISE (20), J_E (21),
+their standardised forms and J_Tot(std) (REPRODUCTION in the docs), the time of first entry into a
 reach radius, the final distance. Pure Python: the service's rollouts fly it
-(firmware_py.model.rollout), and homing-eval and the predictions run it through
+(firmware_py.model.rollout), and homing-eval, the avoidance study and the predictions run it through
 sim_bridge.eval.evaluator.simulate, which adds the simulator's navigation sensors (``measure``:
 what the controller gets instead of the truth).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Callable, Protocol, Sequence
 
-from firmware_py.avoidance import PARAMS as AVOIDANCE_PARAMS
-from firmware_py.avoidance import ROUTE_TESTS_PER_STEP, Avoidance, margin_for
+from firmware_py.avoidance import Avoidance
+from firmware_py.control_step import ControlStep, step_parameters
 from firmware_py.fence import Fence, FenceIndex
-from firmware_py.hold import HoldGate, hold_step
+from firmware_py.geo import DEFAULT_ORIGIN
+from firmware_py.hold import HoldGate
 from firmware_py.inputs import NavSample
+from firmware_py.law_selector import GivenLaw, home_of
 from firmware_py.model.costs import standardised
 from firmware_py.model.medusa import State
 from firmware_py.model.plant import Plant, Sample, Scenario
 from firmware_py.navigation import NavigationSettings
-from firmware_py.pickup import PARAMS as PICKUP_PARAMS
-from firmware_py.pickup import PickupChoice, pickup_predictor
-from firmware_py.sea_current_estimate import DEFAULT_TAU_S as CURRENT_TAU_S
+from firmware_py.modes import hold_fixup
+from firmware_py.params import ParamStore
+from firmware_py.pickup import PickupChoice
 from firmware_py.side import Side
-from firmware_py.step import Navigation, Situation, feed_policy, law_command
 
 #: What navigation sensors make of the truth at step i: (fix x, fix y (NaN without a fix), psi, u, v, r).
 Measure = Callable[[int, State], tuple[float, float, float, float, float, float]]
@@ -71,9 +73,9 @@ class Result:
 
 @dataclass(frozen=True)
 class RouteSetup:
-    """The fence the closed loop homes round as the controller does (firmware_py.avoidance): the zones,
-    their index, the rally points (local, m) and the avoidance and pickup parameters (FTC_OA_*,
-    FTC_PU_*; the defaults where not given)."""
+    """The fence in force from the start (its zones, their index, the rally points: local, m) and the
+    avoidance's and the pickup's parameters (FTC_OA_*, FTC_PU_*; the defaults where not given), which
+    the step homes round and chooses by (firmware_py.avoidance, firmware_py.pickup)."""
 
     fence: Fence
     index: FenceIndex
@@ -83,8 +85,25 @@ class RouteSetup:
     #: given, does not.
     estimate_current: bool = True
 
-    def parameters(self) -> dict[str, float]:
-        return {**{d.name: d.default for d in (*AVOIDANCE_PARAMS, *PICKUP_PARAMS)}, **dict(self.params)}
+
+@dataclass(frozen=True)
+class PlanChange:
+    """At ``t_s`` (before the first step at or after it), the fence and rally points put in force
+    (local, m; ``index``: the zones' if it is at hand), as an upload is: an empty fence and no rally
+    points clear them."""
+
+    t_s: float
+    fence: Fence
+    rally: tuple[tuple[float, float], ...] = ()
+    index: FenceIndex | None = None
+
+
+@dataclass(frozen=True)
+class ParamChange:
+    """At ``t_s`` (before the first step at or after it), parameters set, as a PARAM_SET sets them."""
+
+    t_s: float
+    values: tuple[tuple[str, float], ...]
 
 
 class _Attached:
@@ -94,118 +113,131 @@ class _Attached:
         self.command, self.failed_side = command, failed_side
 
 
+#: The closed loop's parameter definitions: the step's, but for two ranges an evaluator needs wider than
+#: an operator may set: T_f is the flight's duration (a rollout's may be under a second), and a rollout's
+#: route keeps the margin of now, the current's share in it (more than FTC_OA_MARGIN's 500 m in a strong
+#: current with a large FTC_OA_CUR_K).
+LOOP_PARAMS = tuple(dataclasses.replace(d, min=0.0) if d.name == "FTC_TF"
+                    else dataclasses.replace(d, max=math.inf) if d.name == "FTC_OA_MARGIN" else d
+                    for d in step_parameters())
+
+
+def loop_parameters(scenario: Scenario, hold: HoldGate | None, navigation: NavigationSettings,
+                    route: RouteSetup | None) -> ParamStore:
+    """The parameters the loop's step reads: the recovery point, the failed side and T_f of ``scenario``,
+    the hold gate's radii (FTC_HOLD_EN 0 without one), the navigation's settings and the route's."""
+    store = ParamStore(LOOP_PARAMS, (hold_fixup,))
+    values = {"FTC_HOME_X": scenario.target[0], "FTC_HOME_Y": scenario.target[1],
+              "FTC_FAIL_SIDE": int(scenario.failed_side), "FTC_TF": scenario.duration,
+              "FTC_HOLD_EN": int(hold is not None),
+              "FTC_NAV_PROP": int(navigation.propagate), "FTC_FIX_TOUT": navigation.fix_timeout_s,
+              "FTC_FIX_LAT": navigation.fix_latency_s, "FTC_FIX_GATE": navigation.gate_m,
+              "FTC_FIX_GAIN": navigation.gain}
+    if hold is not None:
+        values.update(FTC_ARRIVE_R=hold.arrive_radius_m, FTC_HOLD_REL=hold.release_radius_m)
+    if route is not None:
+        values.update(route.params)
+    store.update(values, "the closed loop's")
+    return store
+
+
 class ClosedLoop:
     """The closed loop, resumable: ``advance(n)`` runs up to n control periods and says how many
     it ran; ``simulate`` runs it to the end, a rollout (firmware_py.model.rollout) a slice at a time.
 
-    Each step decides as the controller core does (firmware_py.step): navigation on ``measure``'s
-    samples (the truth without it: a fix at every step, which the estimator takes as it is), the
-    hold gate, the battery policy fed (a law with ``observe``: the energy left is the plant's), the
-    law's command. The vehicle is armed at t = 0 and T_f is the scenario's duration. One thing it
-    knows that a controller does not: once the plant's battery is empty nothing it commands reaches
-    the water, so the law is no longer evaluated (the command is 0; the rollouts fly on to T_f)."""
+    Each step is the control step's (firmware_py.control_step.ControlStep), given a sample of
+    ``measure`` (the truth without it: a fix at every step, which the estimator takes as it is) and the
+    plant's energy left: the law is given whole (``law``, and its battery policy fed when it has one),
+    the vehicle armed at t = 0 (inside the hold gate if ``hold`` holds) with T_f the scenario's duration,
+    the parameters are ``loop_parameters``' and ``route``'s plan is in force from the start. ``changes``:
+    plans put in force and parameters set mid-flight (PlanChange, ParamChange), through the step's
+    own install_plan and set_params. One thing the loop knows that a controller does not: once the
+    plant's battery is empty nothing it commands reaches the water, so the law is no longer evaluated
+    (the command is 0; the rollouts fly on to T_f). ``said``: (t, severity, text) of what the route and
+    the pickup said; ``events``: of everything else the step said."""
 
     def __init__(self, law: Law | StateLaw, scenario: Scenario, record: bool = False, hold: HoldGate | None = None,
                  measure: Measure | None = None, navigation: NavigationSettings | None = None,
-                 route: RouteSetup | None = None):
+                 route: RouteSetup | None = None, changes: Sequence[PlanChange | ParamChange] = ()):
         if law.failed_side != scenario.failed_side:
             raise ValueError(f"law is for a failed {law.failed_side} thruster, scenario has {scenario.failed_side}")
         attach = getattr(law, "attach", None)  # a StateLaw (sim_bridge.mpc.law)
         if attach is not None and measure is not None:
             raise ValueError("a law that reads the plant's state (an MPC) cannot fly on sensors")
-        self.law, self.scenario, self.hold = law, scenario, hold
+        self.law, self.scenario = law, scenario
         self.plant = Plant(scenario)
-        self._law = law if attach is None else _Attached(attach(self.plant), law.failed_side)
+        flown = law if attach is None else _Attached(attach(self.plant), law.failed_side)
         self.trajectory: list[Sample] | None = [] if record else None
         self._measure = measure
-        # the controller's own estimate of the sea only for a law that adapts (firmware_py.adaptive)
-        # (and for the route's margin, which widens with the current: firmware_py.avoidance)
-        estimate = hasattr(law, "observe") or (route is not None and route.estimate_current)
-        self.navigation = Navigation(navigation or NavigationSettings(), CURRENT_TAU_S if estimate else None)
-        #: With ``route``: the route round its fence that the law homes along, as in the controller.
-        self.route = route
-        self.avoidance = Avoidance() if route is not None and not route.fence.empty else None
-        self._route_params = None if route is None else route.parameters()
-        #: With rally points and a battery policy: the pickup point it homes to, as in the controller.
-        self.pickup = PickupChoice() if route is not None and route.rally and hasattr(law, "policy") else None
-        self.said: list[tuple[float, str, str]] = []  # (t, severity, text) of what the avoidance said
+        if navigation is None:  # the controller's defaults; on the truth a fix at every step: nothing to propagate
+            navigation = NavigationSettings(propagate=measure is not None)
+        self.params = loop_parameters(scenario, hold, navigation, route)
+        self.said: list[tuple[float, str, str]] = []
+        self.events: list[tuple[float, str, str]] = []
+        plant = self.plant
+        # the sea's current is estimated only for a law that adapts (firmware_py.adaptive) and for the
+        # route's margin, which widens with it (firmware_py.avoidance)
+        estimates = hasattr(law, "observe") or (route is not None and route.estimate_current)
+        self.control = ControlStep(self.params, GivenLaw(flown), lambda now: plant.energy_left_j, self._heard,
+                                   self._said, DEFAULT_ORIGIN, estimates_current=estimates)
+        self._clock = 0.0  # the time of the last step (the controller's clock between steps)
+        if route is not None:
+            self._install(route.fence, route.rally, route.index)
+        self.control.arm(0.0, hold is not None and hold.holding)
+        self._changes = sorted(changes, key=lambda change: change.t_s)
+
+    @property
+    def avoidance(self) -> Avoidance:
+        """The route round the fence the law homes along (firmware_py.avoidance)."""
+        return self.control.avoidance
+
+    @property
+    def pickup(self) -> PickupChoice:
+        """The pickup point (firmware_py.pickup)."""
+        return self.control.pickup
 
     @property
     def done(self) -> bool:
         return self.plant.done
 
+    def _heard(self, severity: str, text: str, audit: bool = False) -> None:
+        self.events.append((self.plant.t_s, severity, text))
+
+    def _said(self, severity: str, text: str) -> None:
+        self.said.append((self.plant.t_s, severity, text))
+
+    def _install(self, fence: Fence, rally, index: FenceIndex | None) -> None:
+        control = self.control
+        control.install_plan(control.geofence.check_local(fence, rally, home_of(self.params), index), self._clock)
+
+    def _apply(self, change: PlanChange | ParamChange) -> None:
+        if isinstance(change, PlanChange):
+            self._install(change.fence, change.rally, change.index)
+        else:
+            self.control.set_params(dict(change.values))
+
     def advance(self, steps: int) -> int:
         """Run up to ``steps`` more control periods (fewer at the end); returns how many ran."""
-        plant, hold, law, navigation = self.plant, self.hold, self._law, self.navigation
-        avoidance, route, pickup = self.avoidance, self.route, self.pickup
-        home = self.scenario.target
-        horizon = self.scenario.duration
-        observe = getattr(self.law, "observe", None)
-        to_thrusters, step, battery = plant.command, plant.step, plant.battery
+        plant, step, changes = self.plant, self.control.step, self._changes
+        to_thrusters, integrate, battery = plant.command, plant.step, plant.battery
         measure, trajectory = self._measure, self.trajectory
-        estimating = measure is not None or navigation.currents is not None
         record = trajectory is not None
         count = min(steps, plant.n + 1 - plant.index)
         for _ in range(count):
             t_s = plant.t_s
+            while changes and changes[0].t_s <= t_s:
+                self._apply(changes.pop(0))
             x, y, psi, u, v, r = state = plant.state
-            known = True
-            if estimating:
-                fix = (x, y)
-                if measure is not None:  # the controller's view: measured heading, velocities, yaw rate; fixes
-                    fix_x, fix_y, psi, u, v, r = measure(plant.index, state)
-                    fix = None if fix_x != fix_x else (fix_x, fix_y)
-                position = navigation.update(t_s, fix, psi, u, v)
-                known = position is not None
-                if known:
-                    x, y = position
-            target = home if pickup is None else pickup.target(home)
-            holding = False
-            if observe is not None or hold is not None:
-                distance = math.hypot(x - target[0], y - target[1]) if known else None
-                if hold is not None:
-                    holding = hold_step(hold, distance)
-                if observe is not None:
-                    nav = NavSample(t_s, x, y, psi, 0.0, u, v, r) if known else None
-                    here = Situation(nav, distance, None)
-                    way = fence_margin = None
-                    if avoidance is not None and self._route_params["FTC_OA_EN"]:
-                        way = avoidance.way(x, y) if known else None
-                        fence_margin = (route.fence, margin_for(self._route_params, navigation.estimate),
-                                        route.index)
-                    feed_policy(self.law, t_s, plant.energy_left_j, here, horizon - t_s, hold is not None, holding,
-                                navigation, target, way, fence_margin)
-            drive = known and not holding and not (battery is not None and battery.depleted)
-            steer = target
-            tests = 0 if avoidance is None else avoidance.tests
-            if avoidance is not None and known:
-                steer = avoidance.steer(t_s, route.fence, route.index, x, y, target, route.rally, self._route_params,
-                                        self._say(t_s), navigation.estimate,
-                                        "recovery point" if target == home else "pickup point", home)
-                if steer is None:  # no route (yet): hold
-                    drive, steer = False, target
-            if pickup is not None and known:  # for the steps to come, as the controller core (Controller._step)
-                spent = 0 if avoidance is None else avoidance.tests - tests
-                self._choose_pickup(t_s, x, y, horizon - t_s, hold is not None, ROUTE_TESTS_PER_STEP - spent)
-            to_thrusters(*law_command(law, drive, x, y, psi, r, u, steer, t_s))
-            sample = step(record)
+            if measure is not None:  # the controller's view: measured heading, velocities, yaw rate; fixes
+                x, y, psi, u, v, r = measure(plant.index, state)  # (x, y NaN without a fix)
+            out = step(t_s, NavSample(t_s, x, y, psi, 0.0, u, v, r), paced=True,
+                       battery_empty=battery is not None and battery.depleted)
+            self._clock = t_s
+            to_thrusters(out.a_port, out.a_stbd)
+            sample = integrate(record)
             if record:
                 trajectory.append(sample)
         return count
-
-    def _say(self, t_s: float):
-        return lambda severity, text: self.said.append((t_s, severity, text))
-
-    def _choose_pickup(self, t_s: float, x: float, y: float, time_left_s: float, hold: bool, budget: int) -> None:
-        """The pickup point from here, as the controller core chooses it (Controller._choose_pickup)."""
-        route, params, navigation = self.route, self._route_params, self.navigation
-        setup = None
-        if self.avoidance is not None and params["FTC_OA_EN"]:
-            setup = (route.fence, route.index, margin_for(params, navigation.estimate))
-        predict = pickup_predictor(self.law.policy, self.plant.energy_left_j, time_left_s, hold, navigation.estimate,
-                                   x, y, setup is not None)
-        self.pickup.update(t_s, x, y, self.scenario.target, route.rally, params, predict, setup, max(budget, 0),
-                           self._say(t_s))
 
     def result(self, lam: float | None = None) -> Result:
         out = self.plant.outcome()

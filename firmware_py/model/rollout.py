@@ -7,8 +7,9 @@ The rollout starts with the thrusters at rest (their lag and delay states are no
 measured), in a constant current equal to the estimate (still water if there is none),
 with the battery at the energy left (unlimited if unknown), and with the hold gate of the
 service (arrival and release radii) in the state the vehicle is in. It homes to the point the
-vehicle homes to (the recovery point, or the pickup point chosen) and, with a fence, round it by
-the controller's own avoidance at the margin of now (firmware_py.avoidance).
+vehicle homes to (the recovery point, or the pickup point chosen) and, with a fence, round it at the
+margin of now: the closed loop flies the control step itself (firmware_py.control_step), its
+avoidance with it (firmware_py.avoidance).
 """
 
 from __future__ import annotations
@@ -93,13 +94,14 @@ class RolloutFactory:
 
     def _route(self, standing: Standing) -> RouteSetup | None:
         """The fence the rollout homes round, at the margin of the standing (its current share held:
-        the rollout's current is the constant estimate), or None."""
+        the rollout's current is the constant estimate), or None. A rollout tells no one of a breach
+        (FTC_FENCE_EN 0: its verdict would be heard by nobody)."""
         if standing.route is None:
             return None
         fence, margin, index = standing.route
         return RouteSetup(fence, index if index is not None else index_of(fence), (),
-                          (("FTC_OA_MARGIN", margin), ("FTC_OA_CUR_K", 0.0), ("FTC_OA_NAV", 0.0)),
-                          estimate_current=False)
+                          (("FTC_OA_MARGIN", margin), ("FTC_OA_CUR_K", 0.0), ("FTC_OA_NAV", 0.0),
+                           ("FTC_FENCE_EN", 0)), estimate_current=False)
 
     def steps(self, standing: Standing) -> int:
         """Control periods of a rollout from ``standing``: to T_f and the sample there."""

@@ -37,7 +37,6 @@ import signal
 import socket
 import sys
 import time
-from types import SimpleNamespace
 
 from firmware_py import __version__
 from firmware_py.controller import COUNTER_NAMES, Controller
@@ -45,6 +44,7 @@ from firmware_py.inputs import MALFORMED, UNEXPECTED_SYSTEM, Odometry
 from firmware_py.modes import Mode
 from firmware_py.service.config import signing_state_file
 from firmware_py.service.startup import StartupError, prepare, rollout_planners
+from firmware_py.step import ControlOutput, idle_output
 from firmware_py.timing import Every, FixedRate, TokenBucket
 
 log = logging.getLogger("homing-controller")
@@ -363,10 +363,10 @@ class Service:
             self._handler_failed("telemetry", bad_input=False)
         self.drain_gcs(now, self.wall() + INPUT_SLICE)
 
-    @staticmethod
-    def _zero_output(now: float):
-        """What is commanded when a step failed: 0 (send_controls sends 0 outside HOMING)."""
-        return SimpleNamespace(t=now, mode=Mode.FAULT, a_port=0.0, a_stbd=0.0)
+    def _zero_output(self, now: float) -> ControlOutput:
+        """What is commanded when a step failed: 0 (send_controls sends 0 outside HOMING, too)."""
+        params = self.core.params
+        return idle_output(now, Mode.FAULT, None, params.enum("FTC_FAIL_SIDE"), (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]))
 
     def drain_wake(self) -> None:
         try:

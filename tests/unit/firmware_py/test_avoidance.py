@@ -13,7 +13,7 @@ import pytest
 from firmware_py import avoidance as A
 from firmware_py.fence import Fence, FenceIndex, PolygonZone
 
-PARAMS = {d.name: d.default for d in A.PARAMS}
+PARAMS = {**{d.name: d.default for d in A.PARAMS}, "FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
 WALL = Fence(polygons=(PolygonZone(((30.0, -30.0), (34.0, -30.0), (34.0, 30.0), (30.0, 30.0)), False),))
 HOME = (0.0, 0.0)
 #: The wall and ten small squares far off: more corners than one step's budget of tests reaches.
@@ -33,28 +33,50 @@ class Said:
         self.lines.append((severity, text))
 
 
-def steer_until_route(av: A.Avoidance, fence: Fence, index: FenceIndex, x: float, y: float, say=None,
-                      params=PARAMS, rally=(), t0: float = 0.0, limit: int = 2000, current=None):
+class InForce:
+    """What an Avoidance reads, as a test sets it between steps: the plan in force (``put``: the zones, their
+    index, the rally points), the parameters and the current estimate (a Navigation's ``estimate``)."""
+
+    def __init__(self, fence: Fence | None = None, index: FenceIndex | None = None, rally=(), params=PARAMS,
+                 current=None):
+        self.put(fence, index, rally)
+        self.params, self.estimate = dict(params), current
+
+    def put(self, fence: Fence | None, index: FenceIndex | None = None, rally=()) -> None:
+        self.fence = Fence() if fence is None else fence
+        self.index = None if fence is None else index if index is not None else FenceIndex(fence)
+        self.rally = tuple(rally)
+
+
+def avoidance(world: InForce, say=None) -> A.Avoidance:
+    return A.Avoidance(world, world.params, world, say)
+
+
+def steer_until_route(av: A.Avoidance, x: float, y: float, t0: float = 0.0, limit: int = 2000):
     """Steps at 0.1 s until the avoidance has a route (or says there is none); the points it gave."""
     given = []
     for k in range(limit):
-        given.append(av.steer(t0 + 0.1 * k, fence, index, x, y, HOME, rally, params, say, current))
+        given.append(av.steer(t0 + 0.1 * k, x, y, HOME))
         if av.search is None:
             return given
     raise AssertionError("no result")
 
 
 def test_without_a_fence_or_switched_off_the_law_homes_to_the_recovery_point():
-    av, said = A.Avoidance(), Said()
-    assert av.steer(0.0, None, None, 50.0, 0.0, HOME, (), PARAMS, said) == HOME
-    assert av.steer(0.1, WALL, FenceIndex(WALL), 50.0, 0.0, HOME, (), {**PARAMS, "FTC_OA_EN": 0}, said) == HOME
+    said = Said()
+    world = InForce()
+    av = avoidance(world, said)
+    assert av.steer(0.0, 50.0, 0.0, HOME) == HOME
+    world.put(WALL)
+    world.params["FTC_OA_EN"] = 0
+    assert av.steer(0.1, 50.0, 0.0, HOME) == HOME
     assert said.lines == [] and not av.active and av.replans == 0
 
 
 def test_a_route_is_planned_in_slices_and_the_vehicle_holds_until_it_comes():
-    av, said = A.Avoidance(), Said()
-    index = FenceIndex(FIELD)
-    given = steer_until_route(av, FIELD, index, 60.0, 0.0, said)
+    said = Said()
+    av = avoidance(InForce(FIELD), said)
+    given = steer_until_route(av, 60.0, 0.0)
     assert all(point is None for point in given[:-1]) and len(given) > 1  # more than one step's budget
     assert av.tests <= A.ROUTE_TESTS_PER_STEP * len(given)
     route = av.route
@@ -66,80 +88,80 @@ def test_a_route_is_planned_in_slices_and_the_vehicle_holds_until_it_comes():
 
 
 def test_a_zone_that_appears_mid_flight_is_planned_round_while_the_old_route_is_flown():
-    av = A.Avoidance()
     empty_far = Fence(polygons=(PolygonZone(((500.0, 500.0), (510.0, 500.0), (510.0, 510.0)), False),))
-    steer_until_route(av, empty_far, FenceIndex(empty_far), 60.0, 0.0)
+    world = InForce(empty_far)
+    av = avoidance(world)
+    steer_until_route(av, 60.0, 0.0)
     assert av.route.points == ((60.0, 0.0), HOME)  # nothing in the way: the straight line
-    index = FenceIndex(FIELD)
-    first = av.steer(10.0, FIELD, index, 60.0, 0.0, HOME, (), PARAMS)
+    world.put(FIELD)
+    first = av.steer(10.0, 60.0, 0.0, HOME)
     assert av.search is not None and first == HOME  # still the old route's point
-    steer_until_route(av, FIELD, index, 60.0, 0.0, t0=10.1)
+    steer_until_route(av, 60.0, 0.0, t0=10.1)
     assert len(av.route.points) == 4 and av.replans == 2
 
 
 def test_off_the_route_by_more_than_the_margin_it_plans_again_from_where_it_is():
-    av = A.Avoidance()
-    index = FenceIndex(FIELD)
-    steer_until_route(av, FIELD, index, 60.0, 0.0)
+    av = avoidance(InForce(FIELD))
+    steer_until_route(av, 60.0, 0.0)
     (ax, ay), (bx, by) = av.route.points[:2]
     margin = PARAMS["FTC_OA_MARGIN"]
     mid = (0.5 * (ax + bx), 0.5 * (ay + by))
-    av.steer(50.0, FIELD, index, *mid, HOME, (), PARAMS)  # on the first leg: no replan
+    av.steer(50.0, *mid, HOME)  # on the first leg: no replan
     assert av.replans == 1 and av.search is None
     length = math.hypot(bx - ax, by - ay)
     off = (mid[0] + (by - ay) / length * (margin + 1.0), mid[1] - (bx - ax) / length * (margin + 1.0))
     assert av.guidance.off_route(*off) == pytest.approx(margin + 1.0)
-    av.steer(51.0, FIELD, index, *off, HOME, (), PARAMS)
-    av.steer(51.0 + A.OFF_ROUTE_S - 0.1, FIELD, index, *off, HOME, (), PARAMS)
+    av.steer(51.0, *off, HOME)
+    av.steer(51.0 + A.OFF_ROUTE_S - 0.1, *off, HOME)
     assert av.replans == 1  # one outlying fix is no reason
-    av.steer(51.0 + A.OFF_ROUTE_S, FIELD, index, *off, HOME, (), PARAMS)
+    av.steer(51.0 + A.OFF_ROUTE_S, *off, HOME)
     assert av.replans == 2 and av.search is not None and av.search.start == off
 
 
 def test_a_margin_grown_with_the_current_estimate_plans_again():
     from firmware_py.sea_current_estimate import CurrentEstimate
-    av = A.Avoidance()
-    index = FenceIndex(FIELD)
-    steer_until_route(av, FIELD, index, 60.0, 0.0)
+    world = InForce(FIELD)
+    av = avoidance(world)
+    steer_until_route(av, 60.0, 0.0)
     assert av.route.margin_m == PARAMS["FTC_OA_MARGIN"]
     start = av.route.points[0]
     within = 0.9 * A.MARGIN_STEP_M / PARAMS["FTC_OA_CUR_K"]  # m/s of current that add 0.9 MARGIN_STEP_M
     slow = CurrentEstimate(within - 0.001, 0.0, 0.001, 50, True)
-    av.steer(60.0, FIELD, index, *start, HOME, (), PARAMS, None, slow)
+    world.estimate = slow
+    av.steer(60.0, *start, HOME)
     assert av.replans == 1
     unsure = CurrentEstimate(0.5, 0.0, 0.2, 50, True)  # not usable yet (sigma): no margin from it
     assert A.margin_for(PARAMS, unsure) == PARAMS["FTC_OA_MARGIN"]
     fast = CurrentEstimate(0.03, 0.0, 0.003, 50, True)
     expected = PARAMS["FTC_OA_MARGIN"] + PARAMS["FTC_OA_CUR_K"] * 0.033
     assert A.margin_for(PARAMS, fast) == pytest.approx(expected)
-    av.steer(61.0, FIELD, index, *start, HOME, (), PARAMS, None, fast)
+    world.estimate = fast
+    av.steer(61.0, *start, HOME)
     assert av.replans == 2 and av.search.margin == pytest.approx(expected)
     assert A.margin_for({**PARAMS, "FTC_OA_NAV": 5.0}, None) == PARAMS["FTC_OA_MARGIN"] + 5.0
 
 
 def test_a_line_to_the_next_point_that_enters_a_zone_is_replanned_after_two_checks():
-    av = A.Avoidance()
-    index = FenceIndex(FIELD)
-    steer_until_route(av, FIELD, index, 60.0, 0.0)
+    av = avoidance(InForce(FIELD))
+    steer_until_route(av, 60.0, 0.0)
     corner = av.route.points[1]
     behind = (20.0, 0.5 * corner[1])  # pushed across: the line to the corner goes through the wall
     t = 100.0
-    av.steer(t, FIELD, index, *behind, HOME, (), PARAMS)
+    av.steer(t, *behind, HOME)
     assert av.replans == 1
-    av.steer(t + A.LEG_CHECK_S, FIELD, index, *behind, HOME, (), PARAMS)
+    av.steer(t + A.LEG_CHECK_S, *behind, HOME)
     assert av.replans == 2 and av.search.start == behind
 
 
 def test_no_route_is_said_once_critical_held_and_tried_again_later():
-    av, said = A.Avoidance(), Said()
-    index = FenceIndex(BOXED)
-    params = {**PARAMS, "FTC_OA_MARGIN": 40.0}
-    given = steer_until_route(av, BOXED, index, 60.0, 0.0, said, params=params)
+    said = Said()
+    av = avoidance(InForce(BOXED, params={**PARAMS, "FTC_OA_MARGIN": 40.0}), said)
+    given = steer_until_route(av, 60.0, 0.0)
     assert given[-1] is None and av.no_route and av.route is None
     assert said.lines == [("CRITICAL", "No route: no route keeps 40.0 m from the fence zones; holding (thruster off)")]
-    av.steer(5.0, BOXED, index, 60.0, 0.0, HOME, (), params, said)
+    av.steer(5.0, 60.0, 0.0, HOME)
     assert av.replans == 1  # not before REPLAN_NO_ROUTE_S
-    av.steer(A.REPLAN_NO_ROUTE_S + 1.0, BOXED, index, 60.0, 0.0, HOME, (), params, said)
+    av.steer(A.REPLAN_NO_ROUTE_S + 1.0, 60.0, 0.0, HOME)
     assert av.replans == 2 and len(said.lines) == 1  # tried again, not said again
 
 
@@ -149,15 +171,16 @@ def test_in_a_current_a_route_with_less_than_the_margin_needed_is_never_flown():
     water the same margin needed gives no route and a hold."""
     from firmware_py.sea_current_estimate import CurrentEstimate
     current = CurrentEstimate(0.03, 0.0, 0.003, 50, True)  # 0.033 m/s with its sigma: 33 m more at 1000 s
-    params = {**PARAMS, "FTC_OA_CUR_K": 1000.0}
-    av, said = A.Avoidance(), Said()
-    index = FenceIndex(BOXED)
-    point = steer_until_route(av, BOXED, index, 60.0, 0.0, said, params, current=current)[-1]
+    said = Said()
+    world = InForce(BOXED, params={**PARAMS, "FTC_OA_CUR_K": 1000.0}, current=current)
+    index = world.index
+    av = avoidance(world, said)
+    point = steer_until_route(av, 60.0, 0.0)[-1]
     assert av.no_route and av.route is None and point == av.refuge and point is not None
     assert [s for s, _ in said.lines] == ["CRITICAL"] and "keeping station" in said.lines[0][1]
     assert index.clearance(*point) >= index.clearance(60.0, 0.0)  # no nearer a zone than where it was
-    still = A.Avoidance()
-    assert steer_until_route(still, BOXED, index, 60.0, 0.0, params={**PARAMS, "FTC_OA_MARGIN": 40.0})[-1] is None
+    still = avoidance(InForce(BOXED, index, params={**PARAMS, "FTC_OA_MARGIN": 40.0}))
+    assert steer_until_route(still, 60.0, 0.0)[-1] is None
     assert still.no_route and still.route is None and still.refuge is None
 
 
@@ -168,9 +191,11 @@ def test_in_a_current_with_no_route_the_vehicle_keeps_station_clear_of_the_zones
     from firmware_py.sea_current_estimate import CurrentEstimate
     current = CurrentEstimate(0.03, 0.0, 0.003, 50, True)
     params = {**PARAMS, "FTC_OA_MARGIN": 40.0}
-    av, said = A.Avoidance(), Said()
-    index = FenceIndex(BOXED)
-    given = steer_until_route(av, BOXED, index, 60.0, 0.0, said, params, current=current)
+    said = Said()
+    world = InForce(BOXED, params=params, current=current)
+    index = world.index
+    av = avoidance(world, said)
+    given = steer_until_route(av, 60.0, 0.0)
     point = given[-1]
     refuge = av.refuge
     assert av.no_route and av.route is None and point == refuge
@@ -184,52 +209,51 @@ def test_in_a_current_with_no_route_the_vehicle_keeps_station_clear_of_the_zones
                                        "holding vehicle)")]
     t = 0.1 * len(given)
     drifted = (70.0, 10.0)
-    assert av.steer(t + 5.0, BOXED, index, *drifted, HOME, (), params, said, current) == refuge
+    assert av.steer(t + 5.0, *drifted, HOME) == refuge
     # the search again from where it has drifted: none; the refuge stays put
-    point = steer_until_route(av, BOXED, index, *drifted, said, params, t0=t + A.REPLAN_NO_ROUTE_S,
-                              current=current)[-1]
+    point = steer_until_route(av, *drifted, t0=t + A.REPLAN_NO_ROUTE_S)[-1]
     assert av.replans == 2 and point == refuge and len(said.lines) == 1
     # a margin that fits (the current's share off): the route, and no refuge
-    point = steer_until_route(av, BOXED, index, *drifted, said, {**PARAMS, "FTC_OA_CUR_K": 0.0}, t0=t + 100.0,
-                              current=current)[-1]
+    world.params.update({**PARAMS, "FTC_OA_CUR_K": 0.0})
+    point = steer_until_route(av, *drifted, t0=t + 100.0)[-1]
     assert av.route is not None and av.refuge is None and not av.no_route and point == av.route.points[1]
 
 
 def test_a_vehicle_in_a_zone_is_routed_out_by_the_shortest_way_and_not_replanned_for_crossing_its_edge():
-    av, said = A.Avoidance(), Said()
-    index = FenceIndex(WALL)
+    said = Said()
+    av = avoidance(InForce(WALL), said)
     inside = (31.0, 5.0)  # 1 m into the wall's near side (x = 30)
-    steer_until_route(av, WALL, index, *inside, said)
+    steer_until_route(av, *inside)
     route = av.route
     margin = PARAMS["FTC_OA_MARGIN"]
     assert route.points[0] == inside and route.points[1] == pytest.approx((30.0 - margin * 1.02, 5.0))
     assert route.points[-1] == HOME and not av.no_route
-    assert av.steer(10.0, WALL, index, *inside, HOME, (), PARAMS, said) == route.points[1]
+    assert av.steer(10.0, *inside, HOME) == route.points[1]
     for k in range(1, 4):  # the line out crosses the wall's edge: that is the route, not a reason to replan
-        av.steer(10.0 + k * A.LEG_CHECK_S, WALL, index, *inside, HOME, (), PARAMS, said)
-    assert av.replans == 1 and av.steer(14.0, WALL, index, *inside, HOME, (), PARAMS, said) == route.points[1]
+        av.steer(10.0 + k * A.LEG_CHECK_S, *inside, HOME)
+    assert av.replans == 1 and av.steer(14.0, *inside, HOME) == route.points[1]
 
 
 def test_with_the_recovery_point_unreachable_the_nearest_reachable_rally_point_is_taken():
     # the recovery point boxed in by a ring of walls with no gap wider than twice the margin
     box = Fence(polygons=(PolygonZone(((-10.0, -10.0), (10.0, -10.0), (10.0, 10.0), (-10.0, 10.0)), False),))
-    av, said = A.Avoidance(), Said()
-    index = FenceIndex(box)
-    params = {**PARAMS, "FTC_OA_MARGIN": 5.0}
     home_inside_margin = (0.0, 13.0)  # 3 m from the box: routes to it keep its own 3 m
     rally = ((60.0, 40.0), (80.0, 0.0))
+    params = {**PARAMS, "FTC_OA_MARGIN": 5.0, "FTC_HOME_Y": home_inside_margin[1]}
+    said = Said()
+    av = avoidance(InForce(box, rally=rally, params=params), said)
     for k in range(1000):
-        point = av.steer(0.1 * k, box, index, 60.0, 0.0, home_inside_margin, rally, params, said)
+        point = av.steer(0.1 * k, 60.0, 0.0, home_inside_margin)
         if av.search is None:
             break
     assert av.goal == home_inside_margin  # reachable: no rally point
     ring = Fence(polygons=tuple(PolygonZone(((x0, y0), (x0 + 4, y0), (x0 + 4, y0 + 4), (x0, y0 + 4)), False)
                                 for x0, y0 in ((-12, -12), (-12, -2), (-12, 8), (-2, 8), (8, 8), (8, -2), (8, -12),
                                                (-2, -12))))
-    av, said = A.Avoidance(), Said()
-    index = FenceIndex(ring)
+    said = Said()
+    av = avoidance(InForce(ring, rally=rally, params={**params, "FTC_HOME_Y": 0.0}), said)
     for k in range(5000):
-        point = av.steer(0.1 * k, ring, index, 60.0, 0.0, HOME, rally, params, said)
+        point = av.steer(0.1 * k, 60.0, 0.0, HOME)
         if av.search is None:
             break
     assert av.goal == (80.0, 0.0) and point == (80.0, 0.0)  # the nearer of the two, from (60, 0)
@@ -267,7 +291,7 @@ def test_the_controller_homes_to_the_route_s_corner():
     core = controller(FTC_LAMBDA=0.5)
     assert core.arm(0.0) == "ACCEPTED"
     fly_steps(core, 100)
-    route = core.avoidance.route
+    route = core.control.avoidance.route
     assert route is not None and len(route.points) == 4
     corner = route.points[1]
     out = core.output
@@ -283,10 +307,10 @@ def test_the_controller_without_a_route_holds_and_is_critical():
     core = controller(BOXED, FTC_LAMBDA=0.5, FTC_OA_MARGIN=40.0)
     assert core.arm(0.0) == "ACCEPTED"
     fly_steps(core, 300)
-    assert core.avoidance.no_route and core.output.a_port == 0.0 and core.output.a_stbd == 0.0
+    assert core.control.avoidance.no_route and core.output.a_port == 0.0 and core.output.a_stbd == 0.0
     assert core.system_status == "CRITICAL"
     said = [e.text for e in core.take_events() if e.text.startswith("No route")]
     assert len(said) == 1
     core.set_param("FTC_OA_EN", 0)  # avoidance off: the straight line again
     fly_steps(core, 1)
-    assert not core.avoidance.no_route and core.output.a_port != 0.0 and core.system_status == "ACTIVE"
+    assert not core.control.avoidance.no_route and core.output.a_port != 0.0 and core.system_status == "ACTIVE"

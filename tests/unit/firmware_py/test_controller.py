@@ -15,6 +15,7 @@ from firmware_py.coefficients import default_table_path, load_table
 from firmware_py.controller import Controller
 from firmware_py.geo import DEFAULT_ORIGIN, Origin, to_geodetic, to_local
 from firmware_py.law import FourierLaw
+from firmware_py.law_selector import home_of
 from firmware_py.modes import Mode
 from firmware_py.params import ParamStore
 from firmware_py.service.param_registry import registry
@@ -56,22 +57,30 @@ def test_control_step_is_the_fourier_law_on_the_working_thruster(side_param, sid
     law = FourierLaw(TABLE.row(0.3).theta, -60.0, 60.0, side)
     for _ in range(200):
         x, y, psi = rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(-7, 7)
-        out = step.control_step(0.0, Mode.HOMING, step.situation(I.NavSample(0.0, x, y, psi), step.home_of(params)), params, law, 0.3,
-                                step.home_of(params))
+        here = step.situation(I.NavSample(0.0, x, y, psi), home_of(params))
+        out = step.control_output(0.0, Mode.HOMING, here, params, law, 0.3, home_of(params), False)
         assert (out.a_port, out.a_stbd) == expected(x, y, psi, 0.3, side, (5.0, -3.0))
+        working = out.a_port if side is Side.STARBOARD else out.a_stbd
+        assert out.actuator == (side.working_channel, working * 0.01)  # within the saturation: as it is
         assert out.distance == pytest.approx(math.hypot(x - 5.0, y + 3.0))
         assert -math.pi <= out.alpha <= math.pi
 
 
 @pytest.mark.parametrize("mode", [Mode.STANDBY, Mode.NAV_FAILSAFE, Mode.HOLD, Mode.FAULT])
 def test_every_mode_but_homing_commands_zero(mode):
-    params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
+    params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0, "FTC_SAT_MIN": -60.0, "FTC_SAT_MAX": 60.0}
     law = FourierLaw(TABLE.row(0.5).theta)
-    out = step.control_step(0.0, mode, step.situation(I.NavSample(0.0, 70.0, 70.0, 5.14), step.home_of(params)), params, law, 0.5,
-                            (0.0, 0.0))
-    assert (out.a_port, out.a_stbd) == (0.0, 0.0) and out.distance == pytest.approx(70.0 * math.sqrt(2))
-    out = step.control_step(0.0, Mode.HOMING, step.situation(None, step.home_of(params)), params, law, 0.5, (0.0, 0.0))
+    here = step.situation(I.NavSample(0.0, 70.0, 70.0, 5.14), home_of(params))
+    out = step.control_output(0.0, mode, here, params, law, 0.5, (0.0, 0.0), False)
+    assert (out.a_port, out.a_stbd, out.actuator) == (0.0, 0.0, (0, 0.0))
+    assert out.distance == pytest.approx(70.0 * math.sqrt(2))
+    out = step.control_output(0.0, Mode.HOMING, step.situation(None, home_of(params)), params, law, 0.5, (0.0, 0.0),
+                              False)
     assert (out.a_port, out.a_stbd, out.alpha, out.distance) == (0.0, 0.0, None, None)
+    homing = step.control_output(0.0, Mode.HOMING, here, params, law, 0.5, (0.0, 0.0), False)
+    assert homing.a_port != 0.0
+    empty = step.control_output(0.0, Mode.HOMING, here, params, law, 0.5, (0.0, 0.0), True)  # the battery empty
+    assert (empty.a_port, empty.a_stbd, empty.actuator) == (0.0, 0.0, (0, 0.0))
 
 
 # --- input validation -------------------------------------------------------
@@ -408,10 +417,10 @@ def test_adapter_conversions():
         assert A.yaw_from_quaternion(*q) == pytest.approx(psi)
         assert A.yaw_from_quaternion(*(1.05 * v for v in q)) == pytest.approx(psi)  # scale-free
     assert math.isnan(A.yaw_from_quaternion(math.nan, 0, 0, 0))
-    assert A.thrust_percent(math.nan, -60, 60) == 0.0 and A.thrust_percent(math.inf, -60, 60) == 0.0
-    assert A.thrust_percent(75.0, -60, 60) == 60.0 and A.thrust_percent(-75.0, -60, 60) == -60.0
-    assert A.thrust_percent(0.0, 10.0, 60.0) == 0.0  # zero is always allowed: the safe command
-    assert A.thrust_percent(150.0, -100.0, 200.0) == 100.0
+    assert step.thrust_percent(math.nan, -60, 60) == 0.0 and step.thrust_percent(math.inf, -60, 60) == 0.0
+    assert step.thrust_percent(75.0, -60, 60) == 60.0 and step.thrust_percent(-75.0, -60, 60) == -60.0
+    assert step.thrust_percent(0.0, 10.0, 60.0) == 0.0  # zero is always allowed: the safe command
+    assert step.thrust_percent(150.0, -100.0, 200.0) == 100.0
     assert (A.deg_e7(38.6936), A.to_mm(-1.2345)) == (386936000, -1234)
 
     class Battery:

@@ -12,7 +12,8 @@ import pytest
 from firmware_py import inputs as I
 from firmware_py import law_selector as C
 from firmware_py.coefficients import default_table_path, load_table
-from firmware_py.controller import SOURCE_RESTARTED, Controller
+from firmware_py.control_step import SOURCE_RESTARTED
+from firmware_py.controller import Controller
 from firmware_py.geo import DEFAULT_ORIGIN
 from firmware_py.law import FourierLaw
 from firmware_py.model.paper import CHI_0W

@@ -1,5 +1,5 @@
-"""The controller core with rally points as pickups (firmware_py.controller: _choose_pickup, _steer,
-advance)."""
+"""The controller core with rally points as pickups (its control step's next pickup and steer,
+firmware_py.control_step; the clock, firmware_py.controller.advance)."""
 
 from helpers_core import TABLE, odometry
 
@@ -43,7 +43,7 @@ SCATTER = tuple(((x, y), (x + 4.0, y), (x + 4.0, y + 4.0), (x, y + 4.0))
 
 def test_one_control_step_spends_at_most_one_budget_of_segment_tests():
     """The survey runs "only in steps where the avoidance is not searching itself"; but the budget is
-    judged before _steer, so the step in which the pickup changes (the avoidance plans afresh for it)
+    judged before the steer, so the step in which the pickup changes (the avoidance plans afresh for it)
     does both: the survey's last slice and the avoidance's first."""
     core = core_with(SCATTER)
     plant = Plant(Scenario(x0=CHI_0W, battery_energy_j=ENERGY, reach_radius=3.0, duration=1600.0))
@@ -52,14 +52,14 @@ def test_one_control_step_spends_at_most_one_budget_of_segment_tests():
     for _ in range(600):
         t = plant.t_s
         battery(core, plant, t)
-        p0, a0, changes = core.pickup.tests, core.avoidance.tests, core.pickup.changes
+        p0, a0, changes = core.control.pickup.tests, core.control.avoidance.tests, core.control.pickup.changes
         out = core.lockstep(odometry(t, plant.state))
-        spent = max(core.pickup.tests - p0, 0) + core.avoidance.tests - a0
+        spent = max(core.control.pickup.tests - p0, 0) + core.control.avoidance.tests - a0
         if spent > worst[0]:
-            worst = (spent, (t, core.pickup.changes > changes))
+            worst = (spent, (t, core.control.pickup.changes > changes))
         plant.command(out.a_port, out.a_stbd)
         plant.step()
-    assert core.pickup.point is not None  # the rally point was taken
+    assert core.control.pickup.point is not None  # the rally point was taken
     assert worst[0] <= ROUTE_TESTS_PER_STEP, f"{worst[0]} segment tests in one step (t, pickup changed) = {worst[1]}"
 
 
@@ -75,7 +75,7 @@ def test_a_clock_that_went_back_does_not_stop_the_pickup_surveys():
         core.on_input(odometry(t, plant.state), t)
         core.step(t)
         t += 0.1
-    surveys = core.pickup.surveys
+    surveys = core.control.pickup.surveys
     assert surveys >= 1
     t = 10.0  # the controller clock went back (e.g. a restarted time source): a clock reset
     for k in range(int(120 / 0.5)):  # two minutes, four survey periods
@@ -83,8 +83,8 @@ def test_a_clock_that_went_back_does_not_stop_the_pickup_surveys():
         core.on_input(odometry(t, plant.state), t)
         core.step(t)
         t += 0.5
-    assert core.pickup.surveys > surveys, f"no survey in 120 s after the clock reset (next due at " \
-                                          f"{core.pickup._next_survey_s:.0f} s, now {t:.0f} s)"
+    assert core.control.pickup.surveys > surveys, f"no survey in 120 s after the clock reset (next due at " \
+                                          f"{core.control.pickup._next_survey_s:.0f} s, now {t:.0f} s)"
 
 
 def test_with_the_pickup_point_unreachable_the_recovery_point_is_still_a_fallback():
@@ -104,7 +104,7 @@ def test_with_the_pickup_point_unreachable_the_recovery_point_is_still_a_fallbac
         if t < 1.0:
             battery(core, plant, t)
         if abs(t - 12.0) < 0.05:
-            assert core.pickup.point == core.geofence.rally[0] and core.energy_left(t) is None
+            assert core.control.pickup.point == core.geofence.rally[0] and core.energy_left(t) is None
             assert core.set_param("FTC_OA_MARGIN", 7.0)
         out = core.lockstep(odometry(t, plant.state))
         plant.command(out.a_port, out.a_stbd)
@@ -112,5 +112,5 @@ def test_with_the_pickup_point_unreachable_the_recovery_point_is_still_a_fallbac
     from firmware_py.route import plan_route
     reachable = plan_route(core.geofence.fence, (core.nav.x, core.nav.y), (0.0, 0.0), 7.0, core.geofence.index)
     assert hasattr(reachable, "points")  # the recovery point is reachable from where the vehicle is
-    assert not core.avoidance.no_route, (f"no route and {core.system_status}: holding at "
+    assert not core.control.avoidance.no_route, (f"no route and {core.system_status}: holding at "
                                          f"({core.nav.x:.0f}, {core.nav.y:.0f}) with the recovery point reachable")

@@ -210,6 +210,6 @@ def test_a_checked_fence_s_index_has_its_distance_grids_built_off_the_loop():
     distance grids, built lazily at the first ask, are built by the check (the upload's worker thread),
     so the first route search in a control step builds nothing (it was 85 ms for a 250-vertex star)."""
     square = [to_geodetic(x, y, DEFAULT_ORIGIN) for x, y in ((40, -10), (60, -10), (60, 10), (40, 10))]
-    fence, index, _ = Geofence(DEFAULT_ORIGIN).check(Plan(GeoFence(polygons=(GeoPolygon(tuple(square), False),))),
-                                                     (0.0, 0.0))
+    index = Geofence(DEFAULT_ORIGIN).check(Plan(GeoFence(polygons=(GeoPolygon(tuple(square), False),))),
+                                           (0.0, 0.0)).index
     assert index._nearest_built and all(polygon._distance is not None for polygon in index._polygons)

@@ -220,21 +220,27 @@ def test_sampled_law_holds_whole_periods_on_a_late_or_early_clock_and_a_new_poin
 
 
 def test_the_control_step_resets_a_held_law_when_it_stops_driving():
-    """Disarmed, holding or without navigation, the next HOMING step evaluates afresh: a command
-    from before the break is never flown after it."""
+    """Disarmed, holding, without navigation or with the battery empty, the next HOMING step evaluates
+    afresh: a command from before the break is never flown after it."""
     from firmware_py.inputs import NavSample
     from firmware_py.modes import Mode
-    from firmware_py.step import Situation, control_step
-    params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
+    from firmware_py.step import Situation, control_output
+
+    params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0, "FTC_SAT_MIN": -60.0, "FTC_SAT_MAX": 60.0}
     here = Situation(NavSample(0.0, 50.0, 0.0, 0.0), 50.0, 0.0)
-    for pause in (Mode.STANDBY, Mode.HOLD, None):
+
+    def step(t, mode, where, steer=(0.0, 0.0), battery_empty=False):
+        return control_output(t, mode, where, params, law, 0.5, steer, battery_empty).a_port
+    for pause in (Mode.STANDBY, Mode.HOLD, None, "battery"):
         law = SampledLaw(CountingLaw(), 3.0)
-        assert control_step(0.0, Mode.HOMING, here, params, law, 0.5, (0.0, 0.0)).a_port == 1.0
-        assert control_step(0.1, Mode.HOMING, here, params, law, 0.5, (0.0, 0.0)).a_port == 1.0  # held
+        assert step(0.0, Mode.HOMING, here) == 1.0
+        assert step(0.1, Mode.HOMING, here) == 1.0  # held
         if pause is None:
-            control_step(0.2, Mode.HOMING, Situation(None, None, None), params, law, 0.5, (0.0, 0.0))  # nav lost
+            step(0.2, Mode.HOMING, Situation(None, None, None))  # nav lost
+        elif pause == "battery":
+            assert step(0.2, Mode.HOMING, here, battery_empty=True) == 0.0
         else:
-            assert control_step(0.2, pause, here, params, law, 0.5, (0.0, 0.0)).a_port == 0.0
+            assert step(0.2, pause, here) == 0.0
         if pause is Mode.HOLD:  # no route (firmware_py.avoidance): HOMING without a point to home to
-            assert control_step(0.25, Mode.HOMING, here, params, law, 0.5, None).a_port == 0.0
-        assert control_step(0.3, Mode.HOMING, here, params, law, 0.5, (0.0, 0.0)).a_port == 2.0, pause
+            assert step(0.25, Mode.HOMING, here, None) == 0.0
+        assert step(0.3, Mode.HOMING, here) == 2.0, pause

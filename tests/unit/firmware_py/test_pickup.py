@@ -7,15 +7,22 @@ HOME at the recovery point."""
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import pytest
 
 from firmware_py import pickup as P
+from firmware_py.avoidance import RouteFence
 from firmware_py.fence import Fence, FenceIndex, PolygonZone
 
-PARAMS = {d.name: d.default for d in P.PARAMS}
+PARAMS = {**{d.name: d.default for d in P.PARAMS}, "FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
 HOME = (0.0, 0.0)
 RALLY = ((100.0, 0.0), (0.0, 100.0))
+
+
+def pickup(rally=RALLY, params=PARAMS, say=None) -> P.PickupChoice:
+    """A PickupChoice with ``rally`` points in force (what it reads of a Geofence)."""
+    return P.PickupChoice(SimpleNamespace(rally=tuple(rally)), params, say)
 
 
 class Said:
@@ -32,52 +39,55 @@ def by_way(point, way_m):
 
 
 def test_without_rally_points_or_a_policy_the_pickup_is_the_recovery_point():
-    choice = P.PickupChoice()
-    assert choice.update(0.0, 90.0, 0.0, HOME, (), PARAMS, by_way) == HOME
-    assert choice.update(0.0, 90.0, 0.0, HOME, RALLY, PARAMS, None) == HOME
-    assert choice.update(0.0, 90.0, 0.0, HOME, RALLY, {**PARAMS, "FTC_PU_EN": 0}, by_way) == HOME
+    assert pickup(()).update(0.0, 90.0, 0.0, by_way, None, 0) == HOME
+    choice = pickup()
+    assert choice.update(0.0, 90.0, 0.0, None, None, 0) == HOME
+    assert pickup(params={**PARAMS, "FTC_PU_EN": 0}).update(0.0, 90.0, 0.0, by_way, None, 0) == HOME
     assert choice.surveys == 0 and choice.changes == 0
 
 
 def test_the_rally_point_predicted_closest_is_taken_said_once_and_kept_within_the_hysteresis():
-    choice, said = P.PickupChoice(), Said()
+    said = Said()
+    choice = pickup(say=said)
     # from (90, 0): the recovery point 90 m away (40 m short at T_f), rally point 1 10 m away (there)
-    assert choice.update(0.0, 90.0, 0.0, HOME, RALLY, PARAMS, by_way, say=said) == RALLY[0]
+    assert choice.update(0.0, 90.0, 0.0, by_way, None, 0) == RALLY[0]
     assert choice.predicted == {HOME: 40.0, RALLY[0]: 0.0, RALLY[1]: pytest.approx(math.hypot(90, 100) - 50)}
     assert said.lines == [("NOTICE", "Pickup: rally point 1, predicted 0 m from it at T_f (the recovery point: 40 m)")]
     # next survey, from where the recovery point is better, but by 2 m, less than FTC_PU_HYST: kept
     t = P.SURVEY_PERIOD_S + PARAMS["FTC_PU_DWELL"]
-    assert choice.update(t, 48.0, 0.0, HOME, RALLY, PARAMS, by_way, say=said) == RALLY[0]
+    assert choice.update(t, 48.0, 0.0, by_way, None, 0) == RALLY[0]
     assert choice.predicted[HOME] == 0.0 and choice.predicted[RALLY[0]] == pytest.approx(2.0)
     assert choice.changes == 1
-    assert P.PickupChoice().update(0.0, 48.0, 0.0, HOME, RALLY, PARAMS, by_way) == HOME  # afresh: the recovery point
+    assert pickup().update(0.0, 48.0, 0.0, by_way, None, 0) == HOME  # afresh: the recovery point
     # from the far side the recovery point is 10 m better or more: back to it
     t += P.SURVEY_PERIOD_S
-    assert choice.update(t, -60.0, 0.0, HOME, RALLY, PARAMS, by_way, say=said) == HOME
+    assert choice.update(t, -60.0, 0.0, by_way, None, 0) == HOME
     assert said.lines[-1] == ("NOTICE", "Pickup: the recovery point, predicted 10 m from it at T_f "
                                         "(rally point 1: 110 m)")
 
 
 def test_a_change_waits_for_the_dwell_and_an_unknown_energy_changes_nothing():
-    choice = P.PickupChoice()
     params = {**PARAMS, "FTC_PU_DWELL": 100.0}
-    choice.update(0.0, 90.0, 0.0, HOME, RALLY, params, by_way)
+    choice = pickup(params=params)
+    choice.update(0.0, 90.0, 0.0, by_way, None, 0)
     assert choice.point == RALLY[0]
-    choice.update(P.SURVEY_PERIOD_S, -60.0, 0.0, HOME, RALLY, params, by_way)  # better, but within the dwell
+    choice.update(P.SURVEY_PERIOD_S, -60.0, 0.0, by_way, None, 0)  # better, but within the dwell
     assert choice.point == RALLY[0] and choice.surveys == 2
-    choice.update(100.0 + 0.1, -60.0, 0.0, HOME, RALLY, params, by_way)  # the next survey is past the dwell
+    choice.update(100.0 + 0.1, -60.0, 0.0, by_way, None, 0)  # the next survey is past the dwell
     assert choice.point is None and choice.changes == 2
-    unknown = P.PickupChoice()
-    unknown.update(0.0, 90.0, 0.0, HOME, RALLY, params, lambda point, way: None)
+    unknown = pickup(params=params)
+    unknown.update(0.0, 90.0, 0.0, lambda point, way: None, None, 0)
     assert unknown.point is None and unknown.surveys == 1
 
 
 def test_new_rally_points_are_judged_afresh_from_the_recovery_point():
-    choice, said = P.PickupChoice(), Said()
-    choice.update(0.0, 90.0, 0.0, HOME, RALLY, PARAMS, by_way, say=said)
+    said = Said()
+    in_force = SimpleNamespace(rally=RALLY)
+    choice = P.PickupChoice(in_force, PARAMS, said)
+    choice.update(0.0, 90.0, 0.0, by_way, None, 0)
     assert choice.point == RALLY[0]
-    far = ((0.0, 500.0),)
-    assert choice.update(1.0, 90.0, 0.0, HOME, far, PARAMS, by_way, say=said) == HOME
+    in_force.rally = ((0.0, 500.0),)  # uploaded
+    assert choice.update(1.0, 90.0, 0.0, by_way, None, 0) == HOME
     assert said.lines[-1] == ("NOTICE", "Pickup: the recovery point (the rally points or the fence changed)")
 
 
@@ -88,11 +98,11 @@ def test_round_a_fence_the_way_is_the_route_measured_within_the_step_budget():
     """A wall between the vehicle and the recovery point: its way is the route round the wall (longer than
     the line), measured over steps of at most ``budget`` segment tests; rally point 1, on the vehicle's
     side, wins."""
-    index = FenceIndex(WALL)
-    choice = P.PickupChoice()
+    keep = RouteFence(WALL, 5.0, FenceIndex(WALL))
+    choice = pickup()
     given, steps = [], 0
     while True:
-        given.append(choice.update(0.1 * steps, 90.0, 0.0, HOME, RALLY, PARAMS, by_way, (WALL, index, 5.0), 5))
+        given.append(choice.update(0.1 * steps, 90.0, 0.0, by_way, keep, 5))
         steps += 1
         if choice.predicted:
             break
@@ -160,11 +170,11 @@ def test_the_controller_core_homes_to_the_rally_point_it_chose_as_the_closed_loo
         plant.step()
     chosen = [text for text in texts if text.startswith("Pickup:")]
     assert chosen and chosen[0].startswith("Pickup: rally point 1, predicted ") and len(chosen) == 1
-    assert core.pickup.point == pytest.approx(rally) and core.status.home == (0.0, 0.0)
-    assert targets >= {core.pickup.point}
+    assert core.control.pickup.point == pytest.approx(rally) and core.status.home == (0.0, 0.0)
+    assert targets >= {core.control.pickup.point}
     assert math.dist(plant.state[:2], rally) < 10.0  # waiting at the rally point, not short of the recovery point
     reference = AdaptiveFourierLaw(TABLE, "starboard", initial_lambda=0.5)
     expected = simulate(reference, scenario, hold=HoldGate(3.0, 6.0),
-                        route=RouteSetup(Fence(), FenceIndex(Fence()), (core.pickup.point,)))
+                        route=RouteSetup(Fence(), FenceIndex(Fence()), (core.control.pickup.point,)))
     assert plant.battery.energy_used_j == pytest.approx(expected.j_e, rel=1e-9)
     assert plant.state == pytest.approx(expected.final_state, abs=1e-6)

@@ -240,6 +240,7 @@ def test_a_rollout_round_a_fence_is_the_closed_loop_s_flight_round_it_to_the_poi
     from firmware_py.fence import Fence, FenceIndex, PolygonZone
     import dataclasses
 
+    from firmware_py.avoidance import RouteFence
     from firmware_py.model.closed_loop import RouteSetup
     x0 = NAMED_INITIAL_CONDITIONS["A"]
     target = (10.0, -5.0)
@@ -254,16 +255,17 @@ def test_a_rollout_round_a_fence_is_the_closed_loop_s_flight_round_it_to_the_poi
                      dataclasses.replace(scenario, target=target), route=setup)
     model = RolloutFactory(scenario, TABLE.lower, TABLE.upper, None)
     for given in (index, None):
-        rollout = model(Standing(0.0, x0, False, None, None, 2500.0, target, (wall, 9.0, given)), theta)
+        rollout = model(Standing(0.0, x0, False, None, None, 2500.0, target, RouteFence(wall, 9.0, given)), theta)
         rollout.advance(10**6)
         assert rollout.final_distance_m == flown.final_distance_m < 3.0
         assert rollout.loop.avoidance.route is not None and len(rollout.loop.avoidance.route.points) > 2
     straight = model(Standing(0.0, x0, False, None, None, 2500.0, target), theta)
     straight.advance(10**6)
-    assert straight.loop.avoidance is None
+    assert straight.loop.avoidance.replans == 0 and straight.loop.avoidance.route is None
     own = model(Standing(0.0, x0, False, None, None, 2500.0), theta).loop.plant  # no target: the model's own
     assert (own.x_r, own.y_r) == scenario.target
-    assert Standing(0.0, x0, False, None, None, 1.0, target, (wall, 9.0, index)).portable().route == (wall, 9.0, None)
+    kept = Standing(0.0, x0, False, None, None, 1.0, target, RouteFence(wall, 9.0, index))
+    assert kept.portable().route == RouteFence(wall, 9.0, None)
 
 
 def test_the_automatic_law_abandons_a_round_it_cannot_start_and_keeps_flying():

@@ -160,7 +160,7 @@ def test_the_controller_core_and_the_closed_loop_command_alike_every_step_to_the
     until = flown * flight.scenario().dt
     assert [s for s in said if s[0] < until] == [s for s in expected_said if s[0] < until]
     # what each flight is there for happened
-    avoidance, pickup = core.avoidance, core.pickup
+    avoidance, pickup = core.control.avoidance, core.control.pickup
     texts = [text for _, _, text in said]
     if name == "replans":
         assert avoidance.replans >= 3 and not avoidance.no_route

@@ -68,12 +68,13 @@ def test_the_controller_reply_is_the_same_frame_as_before_and_falls_back_when_si
 
     from firmware_py.mavlink.plant import Plant
     from firmware_py.modes import Mode
+    from firmware_py.step import ActuatorCommand
 
     class Params(dict):
         def enum(self, name):
             return SimpleNamespace(working_channel=0)
 
-    params = Params(FTC_SAT_MIN=-60.0, FTC_SAT_MAX=60.0)
+    params = Params()
     for signed in (False, True):
         mav = link(seq=9)
         if signed:
@@ -82,7 +83,7 @@ def test_the_controller_reply_is_the_same_frame_as_before_and_falls_back_when_si
             mav.signing.timestamp = 10**12
         plant = Plant(SimpleNamespace(mav=mav), core=None, vehicle_sysid=1)
         plant.odometry_time_usec = 123_456_789
-        plant.reply(SimpleNamespace(mode=Mode.HOMING, a_port=37.5, a_stbd=0.0), True, params)
+        plant.reply(SimpleNamespace(mode=Mode.HOMING, actuator=ActuatorCommand(0, 0.375)), True, params)
         frame = mav.file.frames[-1]
         assert bool(frame[2] & 0x01) is signed
         if not signed:

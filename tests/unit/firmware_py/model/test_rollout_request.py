@@ -6,6 +6,7 @@ import math
 import pickle
 import time
 
+from firmware_py.avoidance import RouteFence
 from firmware_py.fence import Fence, FenceIndex, PolygonZone
 from firmware_py.model.plant import Scenario
 from firmware_py.model.rollout import RolloutFactory
@@ -22,7 +23,7 @@ def test_the_request_sent_to_the_helper_does_not_carry_the_controllers_fence_ind
     index.clearance(0.0, 0.0)  # the controller's index, used by its own avoidance
     model = RolloutFactory(Scenario(duration=20.0), -100.0, 100.0)
     standing = Standing(0.0, (300.0, 0.0, 0.0, 0.0, 0.0, 0.0), False, None, None, 20.0, (0.0, 0.0),
-                        (FENCE, 7.0, index))
+                        RouteFence(FENCE, 7.0, index))
     small = len(pickle.dumps((model, standing.portable())))
     model(standing, None)  # a round in the control step (schedule.start when the helper cannot take it)
     t = time.perf_counter()

@@ -14,6 +14,7 @@ from firmware_py.mavlink import units
 from firmware_py.mavlink.dialect import mavlink as fw_mavlink
 from firmware_py.model.battery import BatteryStatus, ChargeState
 from firmware_py.side import Side
+from firmware_py.step import thrust_fraction
 from sim_bridge.sitl import mavlink_io as sitl
 
 
@@ -56,12 +57,13 @@ def test_the_plants_battery_status_is_the_controllers_battery():
 
 @pytest.mark.parametrize("side", list(Side))
 def test_the_controllers_thruster_command_is_what_the_plants_driver_takes(side):
-    """The controller's HIL_ACTUATOR_CONTROLS (firmware_py.mavlink.plant's encoding, units.thrust_fraction)
-    read back by the SITL's driver (sitl.from_control and its fast decoder) is the command."""
+    """The controller's HIL_ACTUATOR_CONTROLS (the step's actuator command, firmware_py.step.thrust_fraction,
+    as firmware_py.mavlink.plant encodes it) read back by the SITL's driver (sitl.from_control and its fast
+    decoder) is the command."""
     mav = fw_mavlink.MAVLink(None, 1, 1)
     for command in (-60.0, -12.5, 0.0, 0.3, 37.25, 60.0):
         controls = [0.0] * 16
-        controls[side.working_channel] = units.thrust_fraction(command, -60.0, 60.0)
+        controls[side.working_channel] = thrust_fraction(command, -60.0, 60.0)
         frame = bytes(fw_mavlink.MAVLink_hil_actuator_controls_message(123456, controls, 129, 1).pack(mav))
         sysid, stamp, port, stbd, mode, flags = sitl.fast_actuators(frame)
         assert (sysid, stamp, mode, flags) == (1, 123456, 129, 1)
