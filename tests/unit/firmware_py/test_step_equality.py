@@ -1,8 +1,10 @@
-"""One control step: the controller core (fed ODOMETRY and BATTERY_STATUS, in lockstep) and the in-process
-closed loop that homing-eval, the avoidance study and the rollouts fly command alike, every step, to the
-bit, over whole flights round a fence on acoustic navigation in a current, with rally points and the
-battery policy choosing the pickup: a flight that replans, one with no route that keeps station, one that
-falls back to a rally point, and one short flight with the policy's rollouts."""
+"""One control step (firmware_py.control_step): the controller core (fed ODOMETRY and BATTERY_STATUS, in
+lockstep) and the in-process closed loop that homing-eval, the avoidance study and the rollouts fly command
+alike, every step, to the bit, and say the same, over whole flights round a fence on acoustic navigation in
+a current, with rally points and the battery policy choosing the pickup: a flight that replans, one with no
+route that keeps station, one that falls back to a rally point, one with a fence uploaded (and cleared)
+mid-flight, one with parameters set mid-flight, and one short flight with the policy's rollouts. Longer
+flights with -m long."""
 
 from __future__ import annotations
 
@@ -16,10 +18,11 @@ from firmware_py import inputs as I
 from firmware_py import law_selector
 from firmware_py.adaptive import AdaptiveFourierLaw
 from firmware_py.controller import Controller
-from firmware_py.fence import Fence, PolygonZone
+from firmware_py.fence import Fence, FenceIndex, PolygonZone
 from firmware_py.geo import DEFAULT_ORIGIN, to_geodetic
+from firmware_py.geofence import Geofence
 from firmware_py.hold import HoldGate
-from firmware_py.model.closed_loop import RouteSetup
+from firmware_py.model.closed_loop import ParamChange, PlanChange, RouteSetup
 from firmware_py.model.paper import CHI_0W
 from firmware_py.model.plant import Plant, Scenario
 from firmware_py.model.rollout import ServiceRollouts, automatic_law
@@ -35,6 +38,12 @@ ACOUSTIC = SENSOR_PRESETS["acoustic"]
 ARRIVE_R, HOLD_REL = 3.0, 6.0
 #: What a route and a pickup say (the statements compared besides the commands).
 STATEMENTS = ("Route to", "No route", "Pickup:")
+
+
+def plan_of(fence: Fence, rally=()) -> Plan:
+    """A plan as a ground station uploads it (in degrees)."""
+    return Plan(fence=to_geo_fence(fence, DEFAULT_ORIGIN),
+                rally=tuple(RallyPoint(*to_geodetic(x, y, DEFAULT_ORIGIN)) for x, y in rally))
 
 
 def rect(x0: float, x1: float, y0: float, y1: float) -> PolygonZone:
@@ -66,14 +75,15 @@ class Flight:
     rollout_period_s: float = 0.0
     seed: int = 3
     params: dict = field(default_factory=dict)
+    #: (t, a Plan put in force or a dict of parameters set) in the flight, before the step at t
+    changes: tuple = ()
 
     def scenario(self) -> Scenario:
         return Scenario(x0=self.x0, duration=self.duration, battery_energy_j=self.energy_j, reach_radius=ARRIVE_R,
                         current=self.current)
 
     def plan(self) -> Plan:
-        return Plan(fence=to_geo_fence(self.fence, DEFAULT_ORIGIN),
-                    rally=tuple(RallyPoint(*to_geodetic(x, y, DEFAULT_ORIGIN)) for x, y in self.rally))
+        return plan_of(self.fence, self.rally)
 
     def parameters(self) -> dict:
         return {"FTC_LAMBDA": -1.0, "FTC_BATT_J": self.energy_j, "FTC_ARRIVE_R": ARRIVE_R, "FTC_HOLD_REL": HOLD_REL,
@@ -90,8 +100,27 @@ FLIGHTS = {
     # no way to the walled-in recovery point: a rally point instead
     "rally point fallback": Flight(BOXED_HOME, ((60.0, 20.0), (40.0, -40.0)), duration=1000.0, energy_j=30_000.0,
                                    current=(0.01, 0.01)),
+    # open water with a rally point beyond the recovery point (judged, never better); at 100 s the pier is
+    # uploaded across the way (a route round it), at 900 s everything is cleared (the straight line)
+    "fence uploaded mid-flight": Flight(Fence(), ((-40.0, -40.0),),
+                                        changes=((100.0, plan_of(PIER, ((-40.0, -40.0),))), (900.0, Plan()))),
+    # round the pier, parameters set as PARAM_SETs set them: a wider margin (a route planned afresh), the
+    # estimators' settings (an outlier gate, a shorter current time constant), the pickup's hysteresis,
+    # avoidance off (the straight line) and on again (a route from where it is)
+    "parameters set mid-flight": Flight(PIER, ((-40.0, -40.0),), changes=(
+        (300.0, {"FTC_OA_MARGIN": 12.0}), (450.0, {"FTC_FIX_GATE": 10.0, "FTC_CUR_TAU": 60.0}),
+        (600.0, {"FTC_PU_HYST": 0.0}), (800.0, {"FTC_OA_EN": 0}), (950.0, {"FTC_OA_EN": 1}))),
     # the recovery point out of reach on 15 kJ: the policy's rollouts (round the fence) and the pickup choose
     "rollouts, pickup": Flight(PIER, ((70.0, 40.0),), duration=800.0, energy_j=15_000.0, rollout_period_s=200.0),
+}
+#: The same, longer or on another seed: -m long.
+LONG_FLIGHTS = {
+    "replans, seed 7, 3000 s": Flight(PIER, ((70.0, 40.0), (20.0, 80.0)), duration=3000.0, seed=7),
+    "rollouts, pickup, 1600 s": Flight(PIER, ((70.0, 40.0),), duration=1600.0, energy_j=25_000.0,
+                                       rollout_period_s=200.0),
+    "fence uploaded mid-flight, seed 11": Flight(Fence(), ((70.0, 40.0),), seed=11, current=(-0.03, 0.01),
+                                                 changes=((50.0, plan_of(BOXED_HOME, ((60.0, 20.0),))),
+                                                          (700.0, plan_of(PIER, ((70.0, 40.0),))))),
 }
 
 
@@ -109,8 +138,16 @@ def controller_flight(flight: Flight):
     core.arm(0.0)
     core.take_events()
     commands, said = [], []
+    changes = list(flight.changes)
     while not plant.done:
         t = plant.t_s
+        while changes and changes[0][0] <= t:  # an upload, a PARAM_SET: between two steps
+            change = changes.pop(0)[1]
+            if isinstance(change, Plan):
+                core.replace_plan(change)
+            else:
+                for name, value in change.items():
+                    assert core.set_param(name, value)
         x, y, psi, u, v, r = measure(plant.index, plant.state)
         battery = plant.battery
         core.on_input(I.Battery(voltage=15.8, current=1.8, remaining=battery.remaining_fraction,
@@ -135,17 +172,25 @@ def closed_loop_flight(flight: Flight, core: Controller):
     else:
         law = AdaptiveFourierLaw(TABLE, scenario.failed_side, initial_lambda=0.5)
     params = tuple((name, value) for name, value in flight.parameters().items() if name.startswith(("FTC_OA", "FTC_PU")))
-    route = RouteSetup(core.geofence.fence, core.geofence.index, core.geofence.rally, params)
-    loop = closed_loop(law, scenario, True, hold, ACOUSTIC, None, flight.seed, route)
+    first = Geofence(DEFAULT_ORIGIN).check(flight.plan(), scenario.target)  # the zones as the core has them (m)
+    route = RouteSetup(first.fence, first.index or FenceIndex(first.fence), first.rally, params)
+    changes = []
+    for t, change in flight.changes:
+        if isinstance(change, Plan):
+            checked = Geofence(DEFAULT_ORIGIN).check(change, scenario.target)
+            changes.append(PlanChange(t, checked.fence, checked.rally))
+        else:
+            changes.append(ParamChange(t, tuple(change.items())))
+    loop = closed_loop(law, scenario, True, hold, ACOUSTIC, None, flight.seed, route, changes)
     evaluated = run_closed_loop(loop, scenario)
     commands = [(sample.cmd_port, sample.cmd_stbd) for sample in evaluated.trajectory]
     said = [(t, severity, text) for t, severity, text in loop.said if text.startswith(STATEMENTS)]
     return commands, said, evaluated, law
 
 
-@pytest.mark.parametrize("name", FLIGHTS)
+@pytest.mark.parametrize("name", [*FLIGHTS, *(pytest.param(name, marks=pytest.mark.long) for name in LONG_FLIGHTS)])
 def test_the_controller_core_and_the_closed_loop_command_alike_every_step_to_the_bit(name):
-    flight = FLIGHTS[name]
+    flight = FLIGHTS.get(name) or LONG_FLIGHTS[name]
     commands, said, core = controller_flight(flight)
     expected, expected_said, evaluated, law = closed_loop_flight(flight, core)
     # until the battery is empty: from then on the plant drives nothing, and the closed loop no longer
@@ -162,7 +207,7 @@ def test_the_controller_core_and_the_closed_loop_command_alike_every_step_to_the
     # what each flight is there for happened
     avoidance, pickup = core.control.avoidance, core.control.pickup
     texts = [text for _, _, text in said]
-    if name == "replans":
+    if name.startswith("replans"):
         assert avoidance.replans >= 3 and not avoidance.no_route
     elif name == "no route, keeping station":
         assert avoidance.no_route and avoidance.refuge is not None
@@ -170,6 +215,14 @@ def test_the_controller_core_and_the_closed_loop_command_alike_every_step_to_the
     elif name == "rally point fallback":
         assert any(text.startswith("Route to the rally point") for text in texts), texts
         assert pickup.point in core.geofence.rally
-    elif name == "rollouts, pickup":
+    elif name.startswith("rollouts, pickup"):
         assert len(law.changes) >= 2 and law.planner.rounds >= 3  # the rollouts' outlooks are in the comparison
         assert pickup.point == core.geofence.rally[0]
+    elif name == "fence uploaded mid-flight":
+        routes = [t for t, _, text in said if text.startswith("Route to")]
+        assert routes and routes[0] >= 100.0  # a route round the pier, once it was uploaded
+        assert core.geofence.index is None and not core.geofence.rally and not avoidance.active  # cleared
+    elif name == "parameters set mid-flight":
+        assert core.params["FTC_OA_EN"] == 1 and core.params["FTC_CUR_TAU"] == 60.0
+        routes = [t for t, _, text in said if text.startswith("Route to")]
+        assert any(300.0 <= t < 450.0 for t in routes) and any(t >= 950.0 for t in routes), said
