@@ -6,6 +6,7 @@ processes (the transport's floor); optionally beside CPU-bound jobs and several 
     python benchmarks/bench_sitl.py --load 1        # ... and 3 more beside one CPU-bound job
     python benchmarks/bench_sitl.py --parallel      # ... and as many missions at once as cores
     python benchmarks/bench_sitl.py --duration 100 --runs 1   # a short smoke (what the tests run)
+    python benchmarks/bench_sitl.py --baseline ../base        # ... and the core's step against another tree's
 
 Each mission is ``homing-sitl --spawn-controller --x0 chi0w --lambda 0.05`` as a separate process
 (the controller is its child, on free loopback ports): one ODOMETRY / HIL_ACTUATOR_CONTROLS round
@@ -17,12 +18,16 @@ sleep in select(); the controller's step is the controller core (``Controller.lo
 stepped in this process through the first quiet mission's own states (its states.csv). The floor
 and the step together are what no SITL of this design can go below: their sum against the
 in-process mission says how far the 15x target is from reach on this machine.
-A CPU-bound job is ``python -c 'while True: pass'``.
+A CPU-bound job is ``python -c 'while True: pass'``. With ``--baseline PATH`` (a checkout of another
+commit, e.g. the one before a change) the controller core of this tree and of PATH are stepped through
+those same states, each in a fresh process, in turns, ``--runs`` times each (at least 3): the medians'
+ratio is this tree's step against the baseline's.
 
 Targets (checked, exit 1 if one is missed; 2 if a run fails or misses replies):
 * SITL mission <= 15x the in-process mission (medians);
 * with --load 1: <= 1.5x the quiet SITL mission of this run;
-* with --parallel: the missions at once give >= 1.3x the throughput of one alone (2 cores).
+* with --parallel: the missions at once give >= 1.3x the throughput of one alone (2 cores);
+* with --baseline: the controller core's steps <= 1.05x the baseline's (medians).
 """
 
 from __future__ import annotations
@@ -54,6 +59,7 @@ MISSION_S = 1600.0
 RATIO_IN_PROCESS_MAX = 15.0
 LOADED_OVER_QUIET_MAX = 1.5
 PARALLEL_THROUGHPUT_MIN = 1.3
+BASELINE_RATIO_MAX = 1.05
 HOG = "while True: pass"
 
 
@@ -166,6 +172,46 @@ def controller_steps(states_csv: Path) -> float:
     return time.perf_counter() - start
 
 
+#: The controller core of the tree at argv[1] stepped through the states of argv[2] (ideal sensors, armed,
+#: lambda 0.05, no I/O), in a process of its own; prints the steps' wall time (s).
+TREE_STEPS = """
+import csv, sys, time
+root, states = sys.argv[1], sys.argv[2]
+sys.path[:0] = [root, root + "/tests/support", root + "/benchmarks"]
+from bench_fence import armed_core
+from helpers_core import odometry
+with open(states) as f:
+    rows = [(float(r["t_s"]), tuple(float(r[k]) for k in ("x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps")))
+            for r in csv.DictReader(f)]
+samples = [odometry(t, state) for t, state in rows]
+core = armed_core(None)
+start = time.perf_counter()
+for odo in samples:
+    core.lockstep(odo)
+print(time.perf_counter() - start)
+"""
+
+
+def tree_steps(tree: Path, states_csv: Path, timeout: float) -> float:
+    """Wall time (s) of the controller core of ``tree`` stepped through ``states_csv``, in a fresh process
+    that imports nothing but that tree (firmware_py, its tests/support and benchmarks)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    proc = subprocess.run([sys.executable, "-c", TREE_STEPS, str(tree), str(states_csv)], capture_output=True,
+                          text=True, timeout=timeout, env=env, cwd=tree)
+    if proc.returncode != 0:
+        raise RuntimeError(f"the controller's steps in {tree} failed: {proc.stderr.strip()[-2000:]}")
+    return float(proc.stdout.split()[-1])
+
+
+def against_baseline(baseline: Path, states_csv: Path, runs: int, timeout: float) -> tuple[list[float], list[float]]:
+    """(this tree's, the baseline's) step times, measured in turns (baseline first), ``runs`` each."""
+    ours, theirs = [], []
+    for _ in range(runs):
+        theirs.append(tree_steps(baseline, states_csv, timeout))
+        ours.append(tree_steps(ROOT, states_csv, timeout))
+    return ours, theirs
+
+
 def check_replies(records: list[dict]) -> bool:
     return all(r["replies_missed"] <= 5 for r in records)
 
@@ -184,7 +230,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sensors", default=None, metavar="PRESET",
                         help="homing-sitl --sensors (default: ideal); e.g. acoustic for the full sensor model")
     parser.add_argument("--vehicle", default=None, help="homing-sitl --vehicle (default: paper)")
+    parser.add_argument("--baseline", metavar="PATH", default=None,
+                        help="a checkout of another commit: its controller core stepped through the same states "
+                             "as this tree's, in turns (at least 3 runs each), and the ratio of the medians")
     args = parser.parse_args(argv)
+    baseline = None if args.baseline is None else Path(args.baseline).resolve()
+    if baseline is not None and not (baseline / "firmware_py" / "controller.py").is_file():
+        parser.error(f"--baseline {args.baseline}: not a checkout of this project (no firmware_py/controller.py)")
     extra = [*(["--sensors", args.sensors] if args.sensors else []),
              *(["--vehicle", args.vehicle] if args.vehicle else [])]
     info = describe()
@@ -199,6 +251,10 @@ def main(argv: list[str] | None = None) -> int:
             floor = ping_pong(steps)
             quiet = sitl_missions(folder, "quiet", args.runs, 1, args.duration, args.timeout, extra)
             core_step = controller_steps(folder / "quiet0-0" / "states.csv")
+            ours = theirs = None
+            if baseline is not None:
+                ours, theirs = against_baseline(baseline, folder / "quiet0-0" / "states.csv", max(3, args.runs),
+                                                args.timeout)
             loaded = parallel = []
             if args.load:
                 hogs = start_hogs(args.load)
@@ -241,6 +297,14 @@ def main(argv: list[str] | None = None) -> int:
             (f"the controller core's {steps} steps alone, in this process (s)", f"{core_step:.3f}", "-", None),
             ("(ping-pong + the controller's steps) / in-process: the design's floor",
              f"{result['floor_and_step_ratio_to_in_process']:.1f}x", "-", None)]
+    if ours is not None:
+        ratio = statistics.median(ours) / statistics.median(theirs)
+        result.update({"baseline": str(baseline), "baseline_steps_wall_s": theirs, "tree_steps_wall_s": ours,
+                       "steps_over_baseline": ratio})
+        rows += [(f"the controller core's {steps} steps, a process each: this tree, median s ({len(ours)} runs)",
+                  f"{statistics.median(ours):.3f}", "-", None),
+                 (f"the same, {baseline.name} (the baseline), median s", f"{statistics.median(theirs):.3f}", "-", None),
+                 ("this tree / the baseline", f"{ratio:.3f}x", f"<= {BASELINE_RATIO_MAX:g}x", ratio <= BASELINE_RATIO_MAX)]
     if loaded:
         ratio = median(loaded) / quiet_wall
         result.update({"load_jobs": args.load, "loaded_wall_s": [r["wall_s"] for r in loaded],
