@@ -109,9 +109,9 @@ def bench_mission(repeats: int, duration: float = 1600.0) -> float:
 
 
 def bench_onboard_estimation(repeats: int, rollouts: str | None = None) -> dict:
-    """The estimators and the battery policy as the controller runs them, over the samples of a
-    recorded 1600 s mission from chi_0w on GNSS sensors (a fix every other step) in a 0.5 v_f
-    current with a 60 kJ battery. ``rollouts``: None (off), "in-step" (firmware_py.planner's
+    """The control step's estimators and battery policy alone (composed here to time just them), over
+    the samples of a recorded 1600 s mission from chi_0w on GNSS sensors (a fix every other step) in a
+    0.5 v_f current with a 60 kJ battery. ``rollouts``: None (off), "in-step" (firmware_py.planner's
     rounds a slice per control step) or "helper" (the service's: a helper process,
     firmware_py.service.rollout_helper); the planner's defaults (the first round 120 s in, then every
     300 s, 1000 model steps per control step). The steps run back to back; with the helper, the

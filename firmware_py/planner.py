@@ -59,7 +59,7 @@ class PlannerSettings:
 
 @dataclass(frozen=True)
 class Standing:
-    """Where the vehicle stands, as the controller knows it (SI): the start of a rollout."""
+    """Where the vehicle stands, what the control step knows of it (SI): the start of a rollout."""
 
     t_s: float
     state: tuple[float, float, float, float, float, float]  # x, y (m, local NED), psi (rad), u, v (m/s), r (rad/s)

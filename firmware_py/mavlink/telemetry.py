@@ -191,7 +191,8 @@ class Telemetry:
         self.mav.attitude_send(self.boot_ms(), 0.0, 0.0, wrap_angle(nav.psi), 0.0, 0.0, nav.r)
 
     def send_battery(self) -> None:
-        """BATTERY_STATUS as the controller believes it (once reported; unknown fields as the spec says)."""
+        """BATTERY_STATUS of the battery state the controller believes (once reported; unknown fields as the
+        spec says)."""
         s = self.status()
         if not s.battery_reported:
             return

@@ -366,7 +366,8 @@ class Service:
     def _zero_output(self, now: float) -> ControlOutput:
         """What is commanded when a step failed: 0 (send_controls sends 0 outside HOMING, too)."""
         params = self.core.params
-        return idle_output(now, Mode.FAULT, None, params.enum("FTC_FAIL_SIDE"), (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]))
+        return idle_output(now, Mode.FAULT, None, params.enum("FTC_FAIL_SIDE"),
+                           (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]))
 
     def drain_wake(self) -> None:
         try:

@@ -54,7 +54,7 @@ def build_parser() -> OneLineParser:
                              "radius in m (default: off, the paper's law keeps circling)")
     add_obstacle_arguments(parser)
     parser.add_argument("--avoid", choices=("on", "off"), default="on",
-                        help="with --plan: home along a route round the zones as the controller does (on, its "
+                        help="with --plan: home along a route round the zones, the controller's own avoidance (on, its "
                              "FTC_OA_EN default), or along the straight line (off) (default: on)")
     parser.add_argument("--oa-margin", type=float, default=None, metavar="M",
                         help="the route's margin from the zones in m (default: the controller's FTC_OA_MARGIN)")

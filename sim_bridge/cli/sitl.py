@@ -266,7 +266,7 @@ def make_run(argv: list[str] | None = None, out=sys.stderr) -> tuple[SitlRun, ar
         parser.error("homing-sitl flies the controller, whose law is the Fourier law (--law fourier); "
                      "the reference law is homing-eval's")
     if args.speed is not None and not args.realtime:
-        parser.error("--speed needs --realtime (a lockstep run goes as fast as the controller answers)")
+        parser.error("--speed needs --realtime (a lockstep run goes at the pace the controller answers at)")
     for url in (args.plant, args.gcs, args.gcs_forward):
         if url is not None and url != "off":
             try:

@@ -34,7 +34,7 @@ def simulate(law: Law | StateLaw, scenario: Scenario, lam: float | None = None, 
     controller gets, not on the truth: heading and velocities as measured, the position
     from firmware_py.navigation's estimator (``navigation``: its settings, the
     controller's defaults if None) on the fixes; without a valid position the thruster
-    is off, as in the controller's NAV_FAILSAFE. The costs are always the truth's.
+    is off (NAV_FAILSAFE). The costs are always the truth's.
 
     A StateLaw (one with ``attach``) flies on the plant's own state, so not on sensors.
 

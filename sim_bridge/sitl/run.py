@@ -20,7 +20,7 @@ fault schedule (faults.py) and the plant link (transport.py). With
 --spawn-controller the bridge starts homing-controller (controller_process.py),
 sets its parameters and arms it over MAVLink as a ground station would
 (gcs_client.py), and stops it at the end. With obstacles (sim_bridge.world.obstacles)
-the ground-station client uploads them as the controller's fence (and rally points)
+the ground-station client uploads them to be the controller's fence (and rally points)
 before arming, and the plant judges every sample against them (collisions,
 min_clearance_m). Every run writes a run folder (runlog.py: mavlink.tlog, states.csv,
 summary.json, trajectory.png).
@@ -135,7 +135,7 @@ class Options:
     param_changes: tuple[tuple[float, str, float], ...] = ()  # (t, NAME, value): PARAM_SET at simulated t
     clock_jump: tuple[float, float, float] | None = None  # (at, ahead, duration) s of the navigation clock
     origin: Origin = DEFAULT_ORIGIN  # the local frame's origin, given to a spawned controller
-    obstacles: Obstacles | None = None  # the zones: judged at every sample, uploaded as the controller's fence
+    obstacles: Obstacles | None = None  # the zones: judged at every sample, uploaded to be the controller's fence
 
 
 class SitlRun:
@@ -272,7 +272,7 @@ class SitlRun:
             settings.append(("FTC_RATE_HZ", self.controller.rate_hz, integer_))
         settings += [(name, value, real) for name, value in self.opt.controller_params]
         for name, value, kind in settings:
-            self.settings_sent[name] = gs.set_param(name, value, kind)  # the value as the controller holds it
+            self.settings_sent[name] = gs.set_param(name, value, kind)  # the value the controller holds
         if self.opt.obstacles is not None:  # after FTC_HOME_X/Y: the controller checks the point against the zones
             self._upload_obstacles(self.opt.obstacles)
         if not self.opt.realtime and gs.forward is None:
@@ -288,7 +288,7 @@ class SitlRun:
         self.say("controller armed (COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM)")
 
     def _upload_obstacles(self, obstacles: Obstacles) -> None:
-        """The obstacles as the controller's fence (and its rally points), by the mission protocol."""
+        """The obstacles uploaded to be the controller's fence (and its rally points), by the mission protocol."""
         plan = obstacles.plan
         for mission_type in (FENCE, RALLY):
             items = items_of(mission_type, plan)

@@ -100,7 +100,7 @@ def replay(tlog: Path) -> tuple[int, list[int]]:
 
 
 def test_a_lockstep_flight_over_udp_commands_what_the_controller_core_does_fed_what_the_sitl_sent(tmp_path):
-    # the pier in the degrees its upload carries (degE7, as the controller reads them back), so that
+    # the pier in the degrees its upload carries (degE7, read back the controller's way), so that
     # homing-eval's fence is the controller's to the bit
     def as_uploaded(lat_lon):
         return tuple(from_deg_e7(deg_e7(value)) for value in lat_lon)
