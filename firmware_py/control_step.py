@@ -108,6 +108,7 @@ class ControlStep:
         self.route_target: tuple[float, float] | None = None
         self.output = self._idle(0.0, Mode.STANDBY, laws.effective_lambda(params))
         self.law_ok = self.preflight() is None  # the law could be built at the last step
+        self._law = self._observes = self._suspend = None  # the last law stepped, and what it can do
 
     # -- the step ----------------------------------------------------------------
 
@@ -155,7 +156,7 @@ class ControlStep:
         """The stages after the estimate at ``now``, with the latest navigation sample. ``paced``: lockstep
         (a helper's round of rollouts keeps pace with the steps); ``battery_empty``: nothing commanded
         reaches the water (the law is not evaluated; a controller cannot know, a closed loop does)."""
-        params, geofence, avoidance = self.params, self.geofence, self.avoidance
+        params, geofence, modes = self.params, self.geofence, self.modes
         # situation: from the point homed to (the pickup point the last step chose, or the recovery point)
         home = home_of(params)
         point = self.pickup.point
@@ -164,25 +165,28 @@ class ControlStep:
         # law and modes
         law = self.refresh(now, here)
         # fence verdict (nothing to judge without a zone, once the monitor is clear)
-        if geofence.index is not None or geofence.breached:
+        index = geofence.index
+        if index is not None or geofence.breached:
             self.watch_fence(now)
         if law is None:
-            out = self._idle(now, self.modes.mode, self.laws.effective_lambda(params))
-            self.output = out
+            out = self.output = self._idle(now, modes.mode, self.laws.effective_lambda(params))
             return out
+        if law is not self._law:  # what the law can do, looked up once a law
+            self._law, self._observes, self._suspend = law, hasattr(law, "observe"), getattr(law, "suspend", None)
         # policy feed, round the fence routes keep clear of
-        keep = None if geofence.index is None else route_fence(geofence, params, self.navigation.estimate)
-        if hasattr(law, "observe") and self.modes.armed:
+        keep = None if index is None else route_fence(geofence, params, self.navigation.estimate)
+        if self._observes and modes.armed:
             self._feed(law, now, here, paced, target, keep)
         else:
             self.outlook = None  # a fixed set, or disarmed: no outlook to report
-            if hasattr(law, "suspend"):
-                law.suspend()
+            if self._suspend is not None:
+                self._suspend()
         lam = self.laws.effective_lambda(params)
+        avoidance = self.avoidance
         tests = avoidance.tests
         # steer and command
         try:
-            out = control_output(now, self.modes.mode, here, params, law, lam, self._steer(now, here, home, target),
+            out = control_output(now, modes.mode, here, params, law, lam, self._steer(now, here, home, target),
                                  battery_empty)
         except (ArithmeticError, ValueError) as error:  # never expected: input is validated
             out = None
@@ -190,10 +194,10 @@ class ControlStep:
         else:
             reason = "non-finite thruster command"
         if out is None or not (math.isfinite(out.a_port) and math.isfinite(out.a_stbd)):
-            self.modes.set_fault(reason)
-            for event in self.modes.update(now):
+            modes.set_fault(reason)
+            for event in modes.update(now):
                 self.emit(event.severity, event.text, event.audit)
-            out = self._idle(now, self.modes.mode, lam)
+            out = self._idle(now, modes.mode, lam)
         self.output = out
         # next pickup: for the steps to come, with what is left of this step's segment tests
         if self.nav is not None and (geofence.rally or self.pickup.active):
@@ -201,6 +205,7 @@ class ControlStep:
         return out
 
     def _idle(self, now: float, mode: Mode, lam: float | None) -> ControlOutput:
+        """0 on both thrusters at ``now`` (no law, or a failed step)."""
         params = self.params
         return idle_output(now, mode, lam, params.enum("FTC_FAIL_SIDE"), (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]))
 

@@ -173,6 +173,7 @@ class GivenLaw:
 
     def __init__(self, law) -> None:
         self.law = law
+        self._has_lambda = hasattr(law, "lam")
 
     def get(self, params: Mapping[str, float]):
         return self.law
@@ -185,7 +186,7 @@ class GivenLaw:
 
     def effective_lambda(self, params: Mapping[str, float]) -> float | None:
         """The lambda the law flies, if it has one (the battery policy's; a row's law does not say)."""
-        return getattr(self.law, "lam", None)
+        return self.law.lam if self._has_lambda else None
 
     def clock_reset(self, now: float, jump: float) -> None:
         reset = getattr(self.law, "clock_reset", None)
