@@ -93,7 +93,10 @@ class ControlStep:
         #: from the same stream (FTC_CUR_TAU); their settings follow the parameters.
         self.navigation = Navigation(NavigationSettings.from_params(params),
                                      params["FTC_CUR_TAU"] if estimates_current else None)
-        self._estimators_follow = params.values  # the parameter values their settings came from
+        # what the step reads of the parameters once per change (_follow): the parameter values it came
+        # from, the recovery point (m) and the saturation (%)
+        self._follows = self._home = self._saturation = None
+        self._follow()
         #: The fence and rally points in force, and the breach verdict (firmware_py.geofence).
         self.geofence = Geofence(origin)
         #: The route round the fence that the law homes along (firmware_py.avoidance).
@@ -123,11 +126,8 @@ class ControlStep:
         """A valid sample (with or without a position fix) through the navigation estimators; it becomes
         the navigation sample if there is a valid position (True)."""
         params, navigation = self.params, self.navigation
-        if params.values is not self._estimators_follow:  # a parameter changed (ParamStore replaces values)
-            self._estimators_follow = params.values
-            navigation.position.settings = NavigationSettings.from_params(params)
-            if navigation.currents is not None:
-                navigation.currents.tau = params["FTC_CUR_TAU"]
+        if params.values is not self._follows:
+            self._follow()
         last_t = navigation.position.t
         if last_t is not None and measured.t < last_t:
             # Each source's order is checked, but ODOMETRY and LOCAL_POSITION/ATTITUDE run on clocks of
@@ -147,6 +147,17 @@ class ControlStep:
         self.modes.on_nav(now)
         return True
 
+    def _follow(self) -> None:
+        """Take again what the step reads of the parameters once per change, not every step: the
+        estimators' settings, the recovery point, the saturation (a change replaces ParamStore.values)."""
+        params, navigation = self.params, self.navigation
+        self._follows = params.values
+        navigation.position.settings = NavigationSettings.from_params(params)
+        if navigation.currents is not None:
+            navigation.currents.tau = params["FTC_CUR_TAU"]
+        self._home = home_of(params)
+        self._saturation = (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"])
+
     def source_restarted(self) -> None:
         """The navigation source's time went back: what the estimators learnt is of another clock."""
         self.emit("NOTICE", SOURCE_RESTARTED, True)
@@ -157,8 +168,10 @@ class ControlStep:
         (a helper's round of rollouts keeps pace with the steps); ``battery_empty``: nothing commanded
         reaches the water (the law is not evaluated; a controller cannot know, a closed loop does)."""
         params, geofence, modes = self.params, self.geofence, self.modes
+        if params.values is not self._follows:
+            self._follow()
         # situation: from the point homed to (the pickup point the last step chose, or the recovery point)
-        home = home_of(params)
+        home = self._home
         point = self.pickup.point
         target = home if point is None else point
         here = situation(self.nav, target)
@@ -186,8 +199,8 @@ class ControlStep:
         tests = avoidance.tests
         # steer and command
         try:
-            out = control_output(now, modes.mode, here, params, law, lam, self._steer(now, here, home, target),
-                                 battery_empty)
+            out = control_output(now, modes.mode, here, self._saturation, law, lam,
+                                 self._steer(now, here, home, target), battery_empty)
         except (ArithmeticError, ValueError) as error:  # never expected: input is validated
             out = None
             reason = f"control step failed: {error}"
@@ -206,8 +219,7 @@ class ControlStep:
 
     def _idle(self, now: float, mode: Mode, lam: float | None) -> ControlOutput:
         """0 on both thrusters at ``now`` (no law, or a failed step)."""
-        params = self.params
-        return idle_output(now, mode, lam, params.enum("FTC_FAIL_SIDE"), (params["FTC_SAT_MIN"], params["FTC_SAT_MAX"]))
+        return idle_output(now, mode, lam, self.params.enum("FTC_FAIL_SIDE"), self._saturation)
 
     def refresh(self, now: float, here: Situation):
         """The law (None if it cannot be built: FAULT while armed) and the mode at ``now`` in ``here``."""

@@ -226,11 +226,10 @@ def test_the_control_step_resets_a_held_law_when_it_stops_driving():
     from firmware_py.modes import Mode
     from firmware_py.step import Situation, control_output
 
-    params = {"FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0, "FTC_SAT_MIN": -60.0, "FTC_SAT_MAX": 60.0}
     here = Situation(NavSample(0.0, 50.0, 0.0, 0.0), 50.0, 0.0)
 
     def step(t, mode, where, steer=(0.0, 0.0), battery_empty=False):
-        return control_output(t, mode, where, params, law, 0.5, steer, battery_empty).a_port
+        return control_output(t, mode, where, (-60.0, 60.0), law, 0.5, steer, battery_empty).a_port
     for pause in (Mode.STANDBY, Mode.HOLD, None, "battery"):
         law = SampledLaw(CountingLaw(), 3.0)
         assert step(0.0, Mode.HOMING, here) == 1.0
