@@ -111,7 +111,7 @@ class ControlStep:
         self.route_target: tuple[float, float] | None = None
         self.output = self._idle(0.0, Mode.STANDBY, laws.effective_lambda(params))
         self.law_ok = self.preflight() is None  # the law could be built at the last step
-        self._law = self._observes = self._suspend = None  # the last law stepped, and what it can do
+        self._law = self._observes = self._suspend = self._channel = None  # the last law stepped, what it can do
 
     # -- the step ----------------------------------------------------------------
 
@@ -128,14 +128,14 @@ class ControlStep:
         params, navigation = self.params, self.navigation
         if params.values is not self._follows:
             self._follow()
+        t, x, y, psi, _, u, v, _, velocities_known = measured
         last_t = navigation.position.t
-        if last_t is not None and measured.t < last_t:
+        if last_t is not None and t < last_t:
             # Each source's order is checked, but ODOMETRY and LOCAL_POSITION/ATTITUDE run on clocks of
             # their own: a sample from the other one may be older than what the estimators hold.
             self.source_restarted()
-        fix = (measured.x, measured.y) if measured.has_fix else None
-        position = navigation.update(measured.t, fix, measured.psi, measured.u, measured.v, measured.velocities_known,
-                                     now)
+        fix = (x, y) if measured.has_fix else None
+        position = navigation.update(t, fix, psi, u, v, velocities_known, now)
         if position is None:  # no fix for FTC_FIX_TOUT (or none yet): where we are is not known,
             if self.nav is not None:  # though the heading stream is fine: thruster off and NAV_FAILSAFE now
                 self.modes.nav_lost(f"no position fix for {params['FTC_FIX_TOUT']:g} s")
@@ -184,8 +184,9 @@ class ControlStep:
         if law is None:
             out = self.output = self._idle(now, modes.mode, self.laws.effective_lambda(params))
             return out
-        if law is not self._law:  # what the law can do, looked up once a law
+        if law is not self._law:  # what the law can do, and its thruster's channel, looked up once a law
             self._law, self._observes, self._suspend = law, hasattr(law, "observe"), getattr(law, "suspend", None)
+            self._channel = law.failed_side.working_channel
         # policy feed, round the fence routes keep clear of
         keep = None if index is None else route_fence(geofence, params, self.navigation.estimate)
         if self._observes and modes.armed:
@@ -199,7 +200,7 @@ class ControlStep:
         tests = avoidance.tests
         # steer and command
         try:
-            out = control_output(now, modes.mode, here, self._saturation, law, lam,
+            out = control_output(now, modes.mode, here, self._saturation, law, self._channel, lam,
                                  self._steer(now, here, home, target), battery_empty)
         except (ArithmeticError, ValueError) as error:  # never expected: input is validated
             out = None

@@ -173,16 +173,16 @@ def idle_output(now: float, mode: Mode, lam: float | None, working: Side,
     return ControlOutput(now, mode, 0.0, 0.0, lam, None, None, working.working_channel, saturation)
 
 
-def control_output(now: float, mode: Mode, here: Situation, saturation: tuple[float, float], law, lam: float | None,
-                   steer: tuple[float, float] | None, battery_empty: bool) -> ControlOutput:
+def control_output(now: float, mode: Mode, here: Situation, saturation: tuple[float, float], law, channel: int,
+                   lam: float | None, steer: tuple[float, float] | None, battery_empty: bool) -> ControlOutput:
     """The command in ``mode``: the law homing to ``steer`` (the recovery point, the pickup point, or
     the route's next point: firmware_py.avoidance) on the working thruster in a driving mode (HOMING)
     with a navigation sample; 0 (the vehicle is positively buoyant: 0 is safe) in every other, while
     ``steer`` is None (no route: hold) and once the battery is empty (nothing commanded reaches the
     water: the law is not evaluated). A held law (firmware_py.law.SampledLaw) starts afresh whenever it
     does not drive, so a resumed flight never flies a command from before the break. The actuator
-    command is the working thruster's, saturated to ``saturation`` (%, FTC_SAT_MIN and FTC_SAT_MAX:
-    ControlOutput.actuator)."""
+    command is the working thruster's (``channel``: the law's failed side's working channel), saturated to
+    ``saturation`` (%, FTC_SAT_MIN and FTC_SAT_MAX: ControlOutput.actuator)."""
     nav = here.nav
     if nav is not None and mode in DRIVING_MODES and steer is not None and not battery_empty:
         command = law.command(nav.x, nav.y, nav.psi, steer[0], steer[1], nav.r, nav.u, now)
@@ -191,6 +191,5 @@ def control_output(now: float, mode: Mode, here: Situation, saturation: tuple[fl
         if reset is not None:
             reset()
         command = 0.0
-    side = law.failed_side
-    a_port, a_stbd = thruster_pair(command, side)
-    return ControlOutput(now, mode, a_port, a_stbd, lam, here.alpha, here.distance, side.working_channel, saturation)
+    a_port, a_stbd = thruster_pair(command, law.failed_side)
+    return ControlOutput(now, mode, a_port, a_stbd, lam, here.alpha, here.distance, channel, saturation)

@@ -58,7 +58,8 @@ def test_control_step_is_the_fourier_law_on_the_working_thruster(side_param, sid
     for _ in range(200):
         x, y, psi = rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(-7, 7)
         here = step.situation(I.NavSample(0.0, x, y, psi), home_of(params))
-        out = step.control_output(0.0, Mode.HOMING, here, (-60.0, 60.0), law, 0.3, home_of(params), False)
+        out = step.control_output(0.0, Mode.HOMING, here, (-60.0, 60.0), law, side.working_channel, 0.3,
+                                  home_of(params), False)
         assert (out.a_port, out.a_stbd) == expected(x, y, psi, 0.3, side, (5.0, -3.0))
         working = out.a_port if side is Side.STARBOARD else out.a_stbd
         assert out.actuator == (side.working_channel, working * 0.01)  # within the saturation: as it is
@@ -70,15 +71,15 @@ def test_control_step_is_the_fourier_law_on_the_working_thruster(side_param, sid
 def test_every_mode_but_homing_commands_zero(mode):
     law, saturation = FourierLaw(TABLE.row(0.5).theta), (-60.0, 60.0)
     here = step.situation(I.NavSample(0.0, 70.0, 70.0, 5.14), (0.0, 0.0))
-    out = step.control_output(0.0, mode, here, saturation, law, 0.5, (0.0, 0.0), False)
+    out = step.control_output(0.0, mode, here, saturation, law, 0, 0.5, (0.0, 0.0), False)
     assert (out.a_port, out.a_stbd, out.actuator) == (0.0, 0.0, (0, 0.0))
     assert out.distance == pytest.approx(70.0 * math.sqrt(2))
-    out = step.control_output(0.0, Mode.HOMING, step.situation(None, (0.0, 0.0)), saturation, law, 0.5, (0.0, 0.0),
-                              False)
+    out = step.control_output(0.0, Mode.HOMING, step.situation(None, (0.0, 0.0)), saturation, law, 0, 0.5,
+                              (0.0, 0.0), False)
     assert (out.a_port, out.a_stbd, out.alpha, out.distance) == (0.0, 0.0, None, None)
-    homing = step.control_output(0.0, Mode.HOMING, here, saturation, law, 0.5, (0.0, 0.0), False)
+    homing = step.control_output(0.0, Mode.HOMING, here, saturation, law, 0, 0.5, (0.0, 0.0), False)
     assert homing.a_port != 0.0
-    empty = step.control_output(0.0, Mode.HOMING, here, saturation, law, 0.5, (0.0, 0.0), True)  # the battery empty
+    empty = step.control_output(0.0, Mode.HOMING, here, saturation, law, 0, 0.5, (0.0, 0.0), True)  # the battery empty
     assert (empty.a_port, empty.a_stbd, empty.actuator) == (0.0, 0.0, (0, 0.0))
 
 

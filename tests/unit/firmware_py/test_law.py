@@ -229,7 +229,7 @@ def test_the_control_step_resets_a_held_law_when_it_stops_driving():
     here = Situation(NavSample(0.0, 50.0, 0.0, 0.0), 50.0, 0.0)
 
     def step(t, mode, where, steer=(0.0, 0.0), battery_empty=False):
-        return control_output(t, mode, where, (-60.0, 60.0), law, 0.5, steer, battery_empty).a_port
+        return control_output(t, mode, where, (-60.0, 60.0), law, 0, 0.5, steer, battery_empty).a_port
     for pause in (Mode.STANDBY, Mode.HOLD, None, "battery"):
         law = SampledLaw(CountingLaw(), 3.0)
         assert step(0.0, Mode.HOMING, here) == 1.0
