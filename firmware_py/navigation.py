@@ -79,6 +79,16 @@ class PositionEstimator:
         there is no valid position (never had one, or the last fix is older than the timeout on
         the source clock ``t`` or on the controller clock ``now``, when it is given)."""
         s = self.settings
+        if fix is not None and not s.propagate and s.gain >= 1.0 and not s.gate_m > 0.0:
+            # nothing propagated, and a fix taken as it is (the closed loop on the truth: a fix at every
+            # step): the general path's outcome, without its steps
+            self.t, self._motion = t, (psi, u, v)
+            self.x, self.y = fix
+            self.have_position = True
+            self.rejected_in_a_row = 0
+            self.t_fix, self.fix_seen = t, now
+            self.fixes += 1
+            return self.position_now(t, now)
         if self.t is not None and s.propagate and self._motion is not None:
             dt = t - self.t
             if 0.0 < dt <= MAX_PROPAGATION_STEP_S:  # the last sample's motion held since (as the plant's Euler step)
@@ -99,9 +109,15 @@ class PositionEstimator:
                 track.popleft()
         if fix is not None:
             self._take(t, fix, now)
-        if not self.have_position or self.t_fix is None or t - self.t_fix > s.fix_timeout_s:
+        return self.position_now(t, now)
+
+    def position_now(self, t: float, now: float | None) -> tuple[float, float] | None:
+        """The position at ``t`` (source clock) and ``now`` (the controller's, when given), None while it is
+        not valid: never one, or the last fix older than FTC_FIX_TOUT on either clock."""
+        timeout = self.settings.fix_timeout_s
+        if not self.have_position or self.t_fix is None or t - self.t_fix > timeout:
             return None
-        if now is not None and self.fix_seen is not None and now - self.fix_seen > s.fix_timeout_s:
+        if now is not None and self.fix_seen is not None and now - self.fix_seen > timeout:
             return None
         return self.x, self.y
 

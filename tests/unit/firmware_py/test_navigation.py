@@ -84,3 +84,17 @@ def test_a_source_clock_that_only_creeps_does_not_keep_a_fix_fresh():
     creeping = PositionEstimator(NavigationSettings(fix_timeout_s=5.0))
     creeping.update(0.0, (0.0, 0.0), 0.0, 1.0, 0.0)
     assert creeping.update(1e-6 * 100, None, 0.0, 1.0, 0.0) is not None
+
+
+def test_without_propagation_a_fix_taken_as_it_is_leaves_the_estimator_as_the_general_path_does():
+    """FTC_NAV_PROP = 0, no gate, gain 1 (the closed loop on the truth) takes a shorter path through
+    update; an outlier gate too wide to reject anything takes the general one: the same estimate, the
+    same state, at every sample, through gaps and a timeout."""
+    quick = PositionEstimator(NavigationSettings(propagate=False, fix_timeout_s=1.0))
+    general = PositionEstimator(NavigationSettings(propagate=False, fix_timeout_s=1.0, gate_m=1e9))
+    for k in range(80):
+        t = 0.1 * k
+        fix = None if 20 <= k < 40 else (3.0 * t, -t)  # 2 s without a fix: invalid after 1 s
+        now = None if k % 3 else t + 5.0
+        assert quick.update(t, fix, 0.2 * k, 0.5, 0.1, now) == general.update(t, fix, 0.2 * k, 0.5, 0.1, now), k
+        assert vars(quick) == {**vars(general), "settings": quick.settings}, k
