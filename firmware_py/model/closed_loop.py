@@ -230,6 +230,7 @@ class ClosedLoop:
             x, y, psi, u, v, r = state = plant.state
             if measure is not None:  # the controller's view: measured heading, velocities, yaw rate; fixes
                 x, y, psi, u, v, r = measure(plant.index, state)  # (x, y NaN without a fix)
+            # paced: the loop's time is simulated, each step waits for what it owes (lockstep)
             out = step(t_s, NavSample(t_s, x, y, psi, 0.0, u, v, r), paced=True,
                        battery_empty=battery is not None and battery.depleted)
             self._clock = t_s
