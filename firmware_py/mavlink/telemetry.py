@@ -33,7 +33,6 @@ from firmware_py.mavlink.units import (
     heading_cdeg,
     percent,
     permille,
-    thrust_fraction,
     to_boot_ms,
     to_cm_s,
     to_mm,
@@ -195,7 +194,8 @@ class Telemetry:
         self.mav.attitude_send(self.boot_ms(), 0.0, 0.0, wrap_angle(nav.psi), 0.0, 0.0, nav.r)
 
     def send_battery(self) -> None:
-        """BATTERY_STATUS as the controller believes it (once reported; unknown fields as the spec says)."""
+        """BATTERY_STATUS of the battery state the controller believes (once reported; unknown fields as the
+        spec says)."""
         s = self.status()
         if not s.battery_reported:
             return
@@ -267,11 +267,9 @@ class Telemetry:
 
     def send_actuator_status(self) -> None:
         s = self.status()
-        out = s.output
-        lower, upper = s.saturation
+        command = s.output.actuator
         values = [0.0] * 32
-        values[0] = thrust_fraction(out.a_port, lower, upper)
-        values[1] = thrust_fraction(out.a_stbd, lower, upper)
+        values[command.channel] = command.fraction
         self.mav.actuator_output_status_send(to_usec(self.now), 1 << s.working_channel, values)
 
     def send_home(self) -> None:

@@ -1,5 +1,6 @@
-"""What the route tests share (firmware_py.route): random fences, the exhaustive shortest way over the
-search's graph (Dijkstra over every edge, no heuristic, no pruning), and a plain point-segment distance."""
+"""What the route tests share (firmware_py.route_search, firmware_py.avoidance): random fences, the
+exhaustive shortest way over the search's graph (Dijkstra over every edge, no heuristic, no pruning), a
+plain point-segment distance, and what an Avoidance reads as a test sets it (InForce)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import heapq
 import math
 import random
 
+from firmware_py.avoidance import PARAMS
 from firmware_py.fence import CircleZone, Fence, FenceIndex, PolygonZone
 from firmware_py.route_search import candidate_corners
 from firmware_py.route_zones import Zones
@@ -52,3 +54,22 @@ def point_segment_distance(p, a, b) -> float:
     length2 = ex * ex + ey * ey
     t = 0.0 if length2 == 0.0 else max(0.0, min(1.0, ((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / length2))
     return math.hypot(p[0] - a[0] - t * ex, p[1] - a[1] - t * ey)
+
+
+#: The avoidance's parameters at their defaults, the recovery point at the origin.
+AVOIDANCE_DEFAULTS = {**{d.name: d.default for d in PARAMS}, "FTC_HOME_X": 0.0, "FTC_HOME_Y": 0.0}
+
+
+class InForce:
+    """What an Avoidance reads, as a test sets it between steps: the plan in force (``put``: the zones, their
+    index, the rally points), the parameters and the current estimate (a Navigation's ``estimate``)."""
+
+    def __init__(self, fence: Fence | None = None, index: FenceIndex | None = None, rally=(), params=None,
+                 current=None):
+        self.put(fence, index, rally)
+        self.params, self.estimate = dict(AVOIDANCE_DEFAULTS if params is None else params), current
+
+    def put(self, fence: Fence | None, index: FenceIndex | None = None, rally=()) -> None:
+        self.fence = Fence() if fence is None else fence
+        self.index = None if fence is None else index if index is not None else FenceIndex(fence)
+        self.rally = tuple(rally)

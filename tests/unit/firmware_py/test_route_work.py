@@ -8,7 +8,7 @@ import math
 import random
 
 import pytest
-from route_checks import exhaustive, point_segment_distance
+from route_checks import AVOIDANCE_DEFAULTS, InForce, exhaustive, point_segment_distance
 
 from firmware_py import avoidance as A
 from firmware_py.fence import CircleZone, Fence, FenceIndex, PolygonZone
@@ -19,7 +19,7 @@ from firmware_py.route_zones import Zones, zones_of
 from firmware_py.sliced_work import PIECE_MAX_UNITS
 from sim_bridge.world import costly_fences as C
 
-PARAMS = {d.name: d.default for d in A.PARAMS}
+PARAMS = AVOIDANCE_DEFAULTS
 HOME = (0.0, 0.0)
 
 
@@ -51,10 +51,11 @@ def test_no_slice_of_a_search_on_the_costliest_fences_passes_its_budget_by_more_
 def steps_to_an_end(fence: Fence, start, params=PARAMS, current=None, limit: int = 100_000):
     """Control steps at 0.1 s of the avoidance from ``start`` until its first search ends (a route, or no
     route said); (steps, what was said, the avoidance)."""
-    av, said = A.Avoidance(), []
-    index = FenceIndex(fence)
+    said = []
+    world = InForce(fence, params=params, current=current)
+    av = A.Avoidance(world, world.params, world, lambda *line: said.append(line))
     for k in range(limit):
-        av.steer(0.1 * k, fence, index, *start, HOME, (), params, lambda *line: said.append(line), current)
+        av.steer(0.1 * k, *start, HOME)
         if av.search is None and av.climb is None:
             return k + 1, said, av
     raise AssertionError("the search did not end")
@@ -222,12 +223,12 @@ def test_a_decision_with_a_hundred_rally_points_ends_within_its_one_bound():
     from firmware_py.sea_current_estimate import CurrentEstimate
     params = {**PARAMS, "FTC_OA_MARGIN": 2.0, "FTC_OA_SRCH": 5.0}
     current = CurrentEstimate(0.02, 0.0, 0.002, 50, True)
-    fence = C.buoy_grid()
-    index = FenceIndex(fence)
     rally = tuple((-5.0 - 3.0 * k, 10.0) for k in range(100))
-    av, said = A.Avoidance(), []
+    said = []
+    world = InForce(C.buoy_grid(), rally=rally, params=params, current=current)
+    av = A.Avoidance(world, world.params, world, lambda *line: said.append(line))
     for step in range(200):
-        av.steer(0.1 * step, fence, index, *C.START, HOME, rally, params, lambda *line: said.append(line), current)
+        av.steer(0.1 * step, *C.START, HOME)
         if said:
             break
     bound_steps = params["FTC_OA_SRCH"] * A.SEARCH_BOUND_RATE_HZ
